@@ -1,0 +1,10 @@
+//! rotorsweep — design-oriented helicopter analysis as a parallel batch sweep engine.
+//!
+//! The modules follow the pipeline (DESIGN.md §1):
+//! configuration → blade → aero/inflow → model → trim → linear → hq → sensitivity → sweep.
+pub mod aero;
+pub mod blade;
+pub mod config;
+pub mod hq;
+pub mod linear;
+pub mod sweep;
