@@ -1,0 +1,4 @@
+//! Benchmarks: aero (placeholder until the module lands).
+fn main() {
+    divan::main();
+}

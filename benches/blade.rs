@@ -1,0 +1,4 @@
+//! Benchmarks: blade (placeholder until the module lands).
+fn main() {
+    divan::main();
+}

@@ -1,0 +1,4 @@
+//! Benchmarks: hq (placeholder until the module lands).
+fn main() {
+    divan::main();
+}

@@ -1,0 +1,4 @@
+//! Benchmarks: linear (placeholder until the module lands).
+fn main() {
+    divan::main();
+}

@@ -1,0 +1,4 @@
+//! Benchmarks: sweep (placeholder until the module lands).
+fn main() {
+    divan::main();
+}
