@@ -1,1 +1,7 @@
-fn main() {}
+//! The `rotorsweep` command line: a thin layer over the library that maps
+//! every outcome to a documented exit code (INTERFACE.md).
+mod cli;
+
+fn main() {
+    std::process::exit(cli::main());
+}

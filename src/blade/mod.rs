@@ -1,1 +1,15 @@
-//! placeholder
+//! The elastic blade (DESIGN.md §3.1-3.3): finite elements, structural loads
+//! (Eq. 17-29), section inertia and the rotating natural modes.
+pub mod modes;
+
+pub use modes::{BladeMode, BladeModes, ModeKind, ModeOptions, rotating_modes};
+
+/// Errors of the blade analysis.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BladeError {
+    #[error("blade modal analysis failed: {0}")]
+    Eigen(String),
+    #[error("blade has only {available} degrees of freedom, {requested} modes requested")]
+    TooManyModes { requested: usize, available: usize },
+}

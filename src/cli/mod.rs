@@ -1,0 +1,83 @@
+//! Command-line parsing (clap) and dispatch. Exit codes: 0 success, 1 a failed
+//! analysis (some baseline or the requested analysis failed), 2 bad input.
+
+mod analysis;
+mod output;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+
+/// Exit code of a successful command.
+pub const EXIT_OK: i32 = 0;
+/// Exit code when an analysis failed (a baseline, a trim that did not converge, …).
+pub const EXIT_FAILED: i32 = 1;
+/// Exit code for bad input (spec, configuration, arguments, files).
+pub const EXIT_BAD_INPUT: i32 = 2;
+
+/// rotorsweep: design-oriented helicopter analysis — blade modes, trim, poles,
+/// ADS-33 handling-qualities metrics and their element-wise sensitivities to
+/// blade stiffness, swept in parallel into Parquet datasets.
+#[derive(Parser, Debug)]
+#[command(name = "rotorsweep", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a sweep spec and write its Parquet dataset.
+    Run(sweep::RunArgs),
+    /// Expand a sweep spec and print its baselines without running anything.
+    Plan(sweep::PlanArgs),
+    /// List the shipped configurations, or print one as TOML.
+    Configs(analysis::ConfigsArgs),
+    /// Rotating blade natural frequencies and mode kinds (fan plot with --rotor-speed).
+    Modes(analysis::ModesArgs),
+}
+
+/// An error that reached the command line, with its exit code.
+#[derive(Debug)]
+pub struct CliError {
+    pub code: i32,
+    pub message: String,
+}
+
+impl CliError {
+    pub fn bad_input(e: impl std::fmt::Display) -> CliError {
+        CliError {
+            code: EXIT_BAD_INPUT,
+            message: e.to_string(),
+        }
+    }
+    pub fn failed(e: impl std::fmt::Display) -> CliError {
+        CliError {
+            code: EXIT_FAILED,
+            message: e.to_string(),
+        }
+    }
+}
+
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { EXIT_OK };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match &cli.command {
+        Command::Run(a) => sweep::run(a),
+        Command::Plan(a) => sweep::plan(a),
+        Command::Configs(a) => analysis::configs(a),
+        Command::Modes(a) => analysis::modes(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("rotorsweep: error: {}", e.message);
+            e.code
+        }
+    }
+}

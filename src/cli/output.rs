@@ -1,0 +1,86 @@
+//! Row output for commands: an aligned table for people, CSV and JSON
+//! (`{"rows": [...]}`) for scripts (INTERFACE.md).
+use serde::Serialize;
+use std::io::Write;
+
+/// Output format selected with `--format`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Table,
+    Csv,
+    Json,
+}
+
+/// Writes `rows` (structs serialised to flat JSON objects) in `format`.
+pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<()> {
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let values: Vec<serde_json::Map<String, serde_json::Value>> = rows
+        .iter()
+        .map(|r| match serde_json::to_value(r) {
+            Ok(serde_json::Value::Object(m)) => m,
+            _ => serde_json::Map::new(),
+        })
+        .collect();
+    match format {
+        Format::Json => {
+            let doc = serde_json::json!({ "rows": values });
+            writeln!(out, "{doc}")
+        }
+        Format::Csv => {
+            let Some(first) = values.first() else {
+                return Ok(());
+            };
+            let header: Vec<&String> = first.keys().collect();
+            writeln!(out, "{}", header.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(","))?;
+            for v in &values {
+                let cells: Vec<String> = header.iter().map(|k| cell(&v[k.as_str()], true)).collect();
+                writeln!(out, "{}", cells.join(","))?;
+            }
+            Ok(())
+        }
+        Format::Table => {
+            let Some(first) = values.first() else {
+                return writeln!(out, "(no rows)");
+            };
+            let header: Vec<&String> = first.keys().collect();
+            let cells: Vec<Vec<String>> = values
+                .iter()
+                .map(|v| header.iter().map(|k| cell(&v[k.as_str()], false)).collect())
+                .collect();
+            let widths: Vec<usize> = header
+                .iter()
+                .enumerate()
+                .map(|(i, h)| cells.iter().map(|r| r[i].len()).max().unwrap_or(0).max(h.len()))
+                .collect();
+            let line = |items: Vec<&str>| {
+                items
+                    .iter()
+                    .zip(&widths)
+                    .map(|(s, w)| format!("{s:>w$}"))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            };
+            writeln!(out, "{}", line(header.iter().map(|s| s.as_str()).collect()))?;
+            for r in &cells {
+                writeln!(out, "{}", line(r.iter().map(|s| s.as_str()).collect()))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn cell(v: &serde_json::Value, csv: bool) -> String {
+    match v {
+        serde_json::Value::Null => String::new(),
+        serde_json::Value::String(s) if csv && (s.contains(',') || s.contains('"')) => {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        }
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Number(n) if !csv => match n.as_f64() {
+            Some(x) if n.is_f64() => format!("{x:.6}"),
+            _ => n.to_string(),
+        },
+        other => other.to_string(),
+    }
+}

@@ -1,0 +1,141 @@
+//! Maps a dotted key path back to its line and column in the TOML text, so
+//! errors found after deserialization (validation) still point into the file.
+
+use toml::de::{DeArray, DeTable, DeValue};
+
+/// One step of a key path: a table key or an array index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PathStep {
+    Key(String),
+    Index(usize),
+}
+
+/// Parses `blade.station[2].gj_nm2` into steps.
+pub fn parse_path(path: &str) -> Vec<PathStep> {
+    let mut steps = Vec::new();
+    for part in path.split('.') {
+        let mut rest = part;
+        if let Some(open) = rest.find('[') {
+            if open > 0 {
+                steps.push(PathStep::Key(rest[..open].to_string()));
+            }
+            rest = &rest[open..];
+            while let Some(close) = rest.find(']') {
+                if let Ok(i) = rest[1..close].parse() {
+                    steps.push(PathStep::Index(i));
+                }
+                rest = &rest[close + 1..];
+                if !rest.starts_with('[') {
+                    break;
+                }
+            }
+        } else if !rest.is_empty() {
+            steps.push(PathStep::Key(rest.to_string()));
+        }
+    }
+    steps
+}
+
+/// 1-based (line, column) of byte offset `pos` in `text`.
+pub fn line_column(text: &str, pos: usize) -> (usize, usize) {
+    let pos = pos.min(text.len());
+    let before = &text[..pos];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(pos, |nl| pos - nl - 1) + 1;
+    (line, column)
+}
+
+/// Line and column of the deepest part of `path` present in `text`: the value
+/// of the key when it exists, else the closest enclosing table's key.
+pub fn locate(text: &str, path: &str) -> Option<(usize, usize)> {
+    let doc = DeTable::parse(text).ok()?;
+    let steps = parse_path(path);
+    let mut best = None;
+    let mut table: Option<&DeTable> = Some(doc.get_ref());
+    let mut array: Option<&DeArray> = None;
+    for step in &steps {
+        let value = match step {
+            PathStep::Key(k) => {
+                let t = table?;
+                let (key, value) = t.iter().find(|(key, _)| key.get_ref().as_ref() == k)?;
+                best = Some(key.span().start);
+                value
+            }
+            PathStep::Index(i) => {
+                let a = array?;
+                let value = a.get(*i)?;
+                best = Some(value.span().start);
+                value
+            }
+        };
+        table = None;
+        array = None;
+        match value.get_ref() {
+            DeValue::Table(t) => table = Some(t),
+            DeValue::Array(a) => array = Some(a),
+            _ => best = Some(value.span().start),
+        }
+    }
+    best.map(|pos| line_column(text, pos))
+}
+
+/// The candidate closest to `word` by edit distance, if it is close enough to
+/// be a plausible typo.
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, c)| *d <= (c.len().max(word.len()) / 2).max(2))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == *cb {
+                prev
+            } else {
+                1 + prev.min(row[j]).min(row[j + 1])
+            };
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse_into_keys_and_indices() {
+        assert_eq!(
+            parse_path("blade.station[2].gj_nm2"),
+            vec![
+                PathStep::Key("blade".into()),
+                PathStep::Key("station".into()),
+                PathStep::Index(2),
+                PathStep::Key("gj_nm2".into())
+            ]
+        );
+    }
+
+    #[test]
+    fn locates_keys_in_arrays_of_tables() {
+        let text = "a = 1\n[blade]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
+        assert_eq!(locate(text, "blade.x"), Some((3, 5)));
+        assert_eq!(locate(text, "blade.station[1].r"), Some((7, 5)));
+    }
+
+    #[test]
+    fn suggests_close_keys_only() {
+        assert_eq!(closest("gj_scal", ["gj_scale", "ei_lag_scale"]), Some("gj_scale"));
+        assert_eq!(closest("zzzzzzzzz", ["gj_scale"]), None);
+    }
+}
