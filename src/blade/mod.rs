@@ -1,7 +1,14 @@
 //! The elastic blade (DESIGN.md §3.1-3.3): finite elements, structural loads
 //! (Eq. 17-29), section inertia and the rotating natural modes.
+pub mod discretization;
+pub mod jet;
 pub mod modes;
+pub mod residual;
+pub mod section;
+pub mod shape;
+pub mod structure;
 
+pub use discretization::{Blade, Element};
 pub use modes::{BladeMode, BladeModes, ModeKind, ModeOptions, rotating_modes};
 
 /// Errors of the blade analysis.

@@ -1,8 +1,25 @@
-//! Rotating blade modes in vacuum (DESIGN.md §3.2). PLACEHOLDER: the real
-//! finite-element modal analysis replaces this body; the API is final.
+//! Rotating blade modes in vacuum (DESIGN.md §3.2): the blade residual
+//! (structure + inertia, the same code the coupled model uses) linearized
+//! about the undeformed blade at the reference collective, K = ∂F/∂q (central
+//! differences) and M = ∂F/∂q̈, and the generalized symmetric eigenproblem
+//! K φ = ω² M φ. The gyroscopic (Coriolis) matrix is left out, as usual for
+//! vacuum modes. Modes are mass-normalised (φᵀMφ = 1) with their largest
+//! component positive, and labelled flap / lag / torsion / mixed by the share
+//! of modal kinetic energy in each kind of DOF. Φ_i of Eq. 17 is the
+//! restriction of `shape` to element i's DOFs.
+
 use super::BladeError;
+use super::discretization::{Blade, DofKind};
+use super::jet::{Jet, jmat_const, jmat_mul, rot_z};
+use super::residual::{BladeState, ResidualWorkspace, blade_residual};
+use super::section::FrameMotion;
 use crate::config::Configuration;
+use faer::{Mat, Side};
 use serde::Serialize;
+
+/// A mode is labelled by one kind of DOF when that kind holds at least this
+/// share of its kinetic energy.
+pub const KIND_THRESHOLD: f64 = 0.7;
 
 /// What a mode mostly is, from its participation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -36,7 +53,7 @@ pub struct BladeMode {
     pub participation_flap: f64,
     pub participation_lag: f64,
     pub participation_torsion: f64,
-    /// Mode shape over the blade's free degrees of freedom.
+    /// Mode shape over ALL global DOFs of the blade (constrained ones zero).
     pub shape: Vec<f64>,
 }
 
@@ -65,25 +82,228 @@ impl Default for ModeOptions {
 }
 
 /// Rotating natural modes of the configuration's blade.
-pub fn rotating_modes(config: &Configuration, options: &ModeOptions) -> Result<BladeModes, BladeError> {
+pub fn rotating_modes(
+    config: &Configuration,
+    options: &ModeOptions,
+) -> Result<BladeModes, BladeError> {
+    let blade = Blade::from_config(config);
     let omega = config.rotor.omega_rad_s * options.rotor_speed_fraction;
-    let gj = config.design.gj_scale;
-    let modes = (0..options.modes)
-        .map(|i| {
-            let per_rev = 0.7 + i as f64 * (0.5 + 0.1 * gj);
-            BladeMode {
-                frequency_rad_s: per_rev * omega,
-                frequency_per_rev: per_rev,
-                kind: ModeKind::Mixed,
-                participation_flap: 1.0 / 3.0,
-                participation_lag: 1.0 / 3.0,
-                participation_torsion: 1.0 / 3.0,
-                shape: vec![0.0; 10],
+    let theta = config.rotor.reference_collective_deg.to_radians();
+    blade_modes(&blade, omega, theta, options.modes)
+}
+
+/// The blade frame of a hub at rest spinning at Ω: azimuth Ωτ, then precone.
+pub fn spinning_frame(omega: f64, precone: f64) -> FrameMotion {
+    let (s, c) = precone.sin_cos();
+    let precone_m = jmat_const([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]]);
+    FrameMotion {
+        origin: [Jet::ZERO; 3],
+        rotation: jmat_mul(&rot_z(Jet::new(0.0, omega, 0.0)), &precone_m),
+        gravity: [0.0; 3],
+    }
+}
+
+/// Linearized stiffness and mass matrices over the free DOFs at q = 0.
+pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Mat<f64>, Mat<f64>) {
+    let n = blade.dof_count();
+    let free = &blade.free;
+    let nf = free.len();
+    let frame = spinning_frame(omega, blade.precone);
+    let mut ws = ResidualWorkspace::new(blade);
+    let zero = vec![0.0; n];
+    let mut q = vec![0.0; n];
+    let mut r_plus = vec![0.0; n];
+    let mut r_minus = vec![0.0; n];
+    let theta = Jet::constant(theta_control);
+    let mut k = Mat::<f64>::zeros(nf, nf);
+    let mut m = Mat::<f64>::zeros(nf, nf);
+    let eval = |q: &[f64], qdd: &[f64], out: &mut Vec<f64>, ws: &mut ResidualWorkspace| {
+        out.iter_mut().for_each(|x| *x = 0.0);
+        blade_residual(
+            blade,
+            BladeState { q, qd: &zero, qdd },
+            theta,
+            &frame,
+            ws,
+            out,
+        );
+    };
+    // Steps: 1e-6 of the DOF's natural scale (m for displacements, rad for slopes and twist).
+    let step = 1e-6;
+    for (j, &dj) in free.iter().enumerate() {
+        q[dj] = step;
+        eval(&q, &zero, &mut r_plus, &mut ws);
+        q[dj] = -step;
+        eval(&q, &zero, &mut r_minus, &mut ws);
+        q[dj] = 0.0;
+        for (i, &di) in free.iter().enumerate() {
+            k[(i, j)] = (r_plus[di] - r_minus[di]) / (2.0 * step);
+        }
+        // the residual is linear in q̈: one-sided is exact
+        let mut qdd = vec![0.0; n];
+        qdd[dj] = 1.0;
+        eval(&zero, &qdd, &mut r_plus, &mut ws);
+        eval(&zero, &zero, &mut r_minus, &mut ws);
+        for (i, &di) in free.iter().enumerate() {
+            m[(i, j)] = r_plus[di] - r_minus[di];
+        }
+    }
+    // symmetric parts (the conservative system; rounding makes them differ at 1e-10)
+    let ks = Mat::from_fn(nf, nf, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]));
+    let ms = Mat::from_fn(nf, nf, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+    (ks, ms)
+}
+
+/// Modes of a discretized blade at rotor speed `omega` and control pitch `theta`.
+pub fn blade_modes(
+    blade: &Blade,
+    omega: f64,
+    theta: f64,
+    count: usize,
+) -> Result<BladeModes, BladeError> {
+    let nf = blade.free.len();
+    if count > nf {
+        return Err(BladeError::TooManyModes {
+            requested: count,
+            available: nf,
+        });
+    }
+    let (k, m) = linearized_matrices(blade, omega, theta);
+    let (values, vectors) = generalized_symmetric_eigen(&k, &m)?;
+    let n = blade.dof_count();
+    let mut modes = Vec::with_capacity(count);
+    for j in 0..count {
+        let lambda = values[j];
+        // a rigid-body mode (hinged blade at rest) has ω² = 0 up to rounding
+        let rounding = 1e-9 * values.last().copied().unwrap_or(1.0).abs();
+        if !lambda.is_finite() || lambda < -rounding {
+            return Err(BladeError::Eigen(format!(
+                "mode {} has ω² = {lambda:.4e} ≤ 0 (blade unstable or unconstrained)",
+                j + 1
+            )));
+        }
+        let mut phi: Vec<f64> = (0..nf).map(|i| vectors[(i, j)]).collect();
+        let imax = (0..nf)
+            .max_by(|&a, &b| phi[a].abs().total_cmp(&phi[b].abs()))
+            .unwrap_or(0);
+        if phi[imax] < 0.0 {
+            phi.iter_mut().for_each(|x| *x = -*x);
+        }
+        // kinetic-energy shares by DOF kind: φ_kᵀ M_kk φ_k, normalised
+        let mut share = [0.0; 3];
+        for (a, &da) in blade.free.iter().enumerate() {
+            for (b, &db) in blade.free.iter().enumerate() {
+                let ka = blade.dof_kind(da);
+                if ka == blade.dof_kind(db) {
+                    let idx = match ka {
+                        DofKind::Flap => 0,
+                        DofKind::Lag => 1,
+                        DofKind::Torsion => 2,
+                    };
+                    share[idx] += phi[a] * m[(a, b)] * phi[b];
+                }
             }
-        })
-        .collect();
+        }
+        let total: f64 = share.iter().map(|s| s.max(0.0)).sum();
+        let share = share.map(|s| s.max(0.0) / total);
+        let kind = if share[0] >= KIND_THRESHOLD {
+            ModeKind::Flap
+        } else if share[1] >= KIND_THRESHOLD {
+            ModeKind::Lag
+        } else if share[2] >= KIND_THRESHOLD {
+            ModeKind::Torsion
+        } else {
+            ModeKind::Mixed
+        };
+        let mut shape = vec![0.0; n];
+        for (a, &da) in blade.free.iter().enumerate() {
+            shape[da] = phi[a];
+        }
+        let w = lambda.max(0.0).sqrt();
+        modes.push(BladeMode {
+            frequency_rad_s: w,
+            frequency_per_rev: if omega > 0.0 {
+                w / omega
+            } else {
+                f64::INFINITY
+            },
+            kind,
+            participation_flap: share[0],
+            participation_lag: share[1],
+            participation_torsion: share[2],
+            shape,
+        });
+    }
     Ok(BladeModes {
         rotor_speed_rad_s: omega,
         modes,
     })
+}
+
+/// Solves K φ = λ M φ for symmetric K and symmetric positive definite M by
+/// shift-and-invert: with A = K + σM = LLᵀ (σ > 0 chosen below), the largest
+/// eigenvalues μ of L⁻¹ M L⁻ᵀ give λ = 1/μ − σ. The lowest modes, the ones we
+/// keep, are then computed to relative accuracy even when the highest
+/// element modes are 10¹² times stiffer. Eigenvalues ascending; eigenvectors
+/// M-orthonormal. Fails if some λ < −σ (an unstable blade).
+pub fn generalized_symmetric_eigen(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>), BladeError> {
+    let n = k.nrows();
+    let trace = |a: &Mat<f64>| (0..n).map(|i| a[(i, i)]).sum::<f64>();
+    let sigma = 1e-8 * (trace(k) / trace(m)).abs() + 1e-12;
+    let shift = |sigma: f64| Mat::from_fn(n, n, |i, j| k[(i, j)] + sigma * m[(i, j)]);
+    let llt = shift(sigma).llt(Side::Lower).map_err(|e| {
+        BladeError::Eigen(format!(
+            "K + σM is not positive definite (σ = {sigma:.3e}): the blade has an unstable or unconstrained mode ({e:?})"
+        ))
+    })?;
+    let l = llt.L().to_owned();
+    let forward = |b: &Mat<f64>| -> Mat<f64> {
+        let mut x = b.clone();
+        for c in 0..x.ncols() {
+            for i in 0..n {
+                let mut s = x[(i, c)];
+                for p in 0..i {
+                    s -= l[(i, p)] * x[(p, c)];
+                }
+                x[(i, c)] = s / l[(i, i)];
+            }
+        }
+        x
+    };
+    let x = forward(m);
+    let c = forward(&x.transpose().to_owned());
+    let c = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
+    let evd = c
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| BladeError::Eigen(format!("{e:?}")))?;
+    // μ ascending ⇒ λ = 1/μ − σ descending: reverse
+    let mut values = Vec::with_capacity(n);
+    let mut phi = Mat::<f64>::zeros(n, n);
+    for (out, src) in (0..n).rev().enumerate() {
+        let mu = evd.S()[src];
+        values.push(1.0 / mu - sigma);
+        // φ = L⁻ᵀ y (back substitution), then M-normalise
+        let mut col: Vec<f64> = (0..n).map(|i| evd.U()[(i, src)]).collect();
+        for i in (0..n).rev() {
+            let mut s = col[i];
+            for p in i + 1..n {
+                s -= l[(p, i)] * col[p];
+            }
+            col[i] = s / l[(i, i)];
+        }
+        let mut norm = 0.0;
+        for a in 0..n {
+            for b in 0..n {
+                norm += col[a] * m[(a, b)] * col[b];
+            }
+        }
+        let scale = 1.0 / norm.sqrt();
+        for i in 0..n {
+            phi[(i, out)] = col[i] * scale;
+        }
+    }
+    Ok((values, phi))
 }

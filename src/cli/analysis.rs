@@ -2,6 +2,7 @@
 use super::output::{Format, write_rows};
 use super::{CliError, EXIT_OK};
 use clap::{Args, Subcommand};
+use rotorsweep::blade::{ModeOptions, rotating_modes};
 use rotorsweep::config;
 
 #[derive(Args, Debug)]
@@ -55,7 +56,93 @@ pub struct ModesArgs {
     pub format: Format,
 }
 
-pub fn modes(_args: &ModesArgs) -> Result<i32, CliError> {
-    let _ = write_rows::<()>(&[], Format::Table);
-    Err(CliError::failed("`modes` is not implemented yet"))
+/// One row of `rotorsweep modes` (the `modes` table plus the rotor speed).
+#[derive(serde::Serialize)]
+struct ModeRow {
+    configuration: String,
+    rotor_speed_fraction: f64,
+    gj_scale: f64,
+    ei_flap_scale: f64,
+    ei_lag_scale: f64,
+    mode: usize,
+    frequency_per_rev: f64,
+    frequency_rad_s: f64,
+    kind: &'static str,
+    participation_flap: f64,
+    participation_lag: f64,
+    participation_torsion: f64,
+}
+
+pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
+    let overrides = args
+        .set
+        .iter()
+        .map(|s| config::Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::bad_input)?;
+    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    let speeds = parse_list(&args.rotor_speed)
+        .map_err(|e| CliError::bad_input(format!("--rotor-speed: {e}")))?;
+    let mut rows = Vec::new();
+    for fraction in speeds {
+        let options = ModeOptions {
+            modes: args.modes,
+            rotor_speed_fraction: fraction,
+        };
+        let result = rotating_modes(&cfg, &options).map_err(CliError::failed)?;
+        for (i, m) in result.modes.iter().enumerate() {
+            rows.push(ModeRow {
+                configuration: cfg.name.clone(),
+                rotor_speed_fraction: fraction,
+                gj_scale: cfg.design.gj_scale,
+                ei_flap_scale: cfg.design.ei_flap_scale,
+                ei_lag_scale: cfg.design.ei_lag_scale,
+                mode: i + 1,
+                frequency_per_rev: m.frequency_per_rev,
+                frequency_rad_s: m.frequency_rad_s,
+                kind: m.kind.as_str(),
+                participation_flap: m.participation_flap,
+                participation_lag: m.participation_lag,
+                participation_torsion: m.participation_torsion,
+            });
+        }
+    }
+    write_rows(&rows, args.format).map_err(CliError::failed)?;
+    Ok(EXIT_OK)
+}
+
+/// Parses `1.0`, `0.8,1.0` or `start:stop:step` (inclusive) into values.
+pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{s}` is not a number"))
+            .and_then(|x| {
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(format!("`{s}` is not finite"))
+                }
+            })
+    };
+    let values = if let [a, b, c] = text.split(':').collect::<Vec<_>>()[..] {
+        let (start, stop, step) = (num(a)?, num(b)?, num(c)?);
+        if step <= 0.0 || stop < start {
+            return Err(format!("`{text}`: need start ≤ stop and a positive step"));
+        }
+        let n = ((stop - start) / step + 1e-9).floor() as usize;
+        if n > 10_000 {
+            return Err(format!("`{text}` expands to more than 10 000 values"));
+        }
+        (0..=n).map(|i| start + i as f64 * step).collect()
+    } else {
+        text.split(',').map(num).collect::<Result<Vec<_>, _>>()?
+    };
+    if values.is_empty() {
+        return Err("empty list".into());
+    }
+    if let Some(bad) = values.iter().find(|v| **v <= 0.0) {
+        return Err(format!("rotor speed fractions must be positive, got {bad}"));
+    }
+    Ok(values)
 }

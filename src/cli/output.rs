@@ -32,9 +32,18 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
                 return Ok(());
             };
             let header: Vec<&String> = first.keys().collect();
-            writeln!(out, "{}", header.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(","))?;
+            writeln!(
+                out,
+                "{}",
+                header
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )?;
             for v in &values {
-                let cells: Vec<String> = header.iter().map(|k| cell(&v[k.as_str()], true)).collect();
+                let cells: Vec<String> =
+                    header.iter().map(|k| cell(&v[k.as_str()], true)).collect();
                 writeln!(out, "{}", cells.join(","))?;
             }
             Ok(())
@@ -51,7 +60,14 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
             let widths: Vec<usize> = header
                 .iter()
                 .enumerate()
-                .map(|(i, h)| cells.iter().map(|r| r[i].len()).max().unwrap_or(0).max(h.len()))
+                .map(|(i, h)| {
+                    cells
+                        .iter()
+                        .map(|r| r[i].len())
+                        .max()
+                        .unwrap_or(0)
+                        .max(h.len())
+                })
                 .collect();
             let line = |items: Vec<&str>| {
                 items

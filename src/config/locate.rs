@@ -128,14 +128,18 @@ mod tests {
 
     #[test]
     fn locates_keys_in_arrays_of_tables() {
-        let text = "a = 1\n[blade]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
+        let text =
+            "a = 1\n[blade]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
         assert_eq!(locate(text, "blade.x"), Some((3, 5)));
         assert_eq!(locate(text, "blade.station[1].r"), Some((7, 5)));
     }
 
     #[test]
     fn suggests_close_keys_only() {
-        assert_eq!(closest("gj_scal", ["gj_scale", "ei_lag_scale"]), Some("gj_scale"));
+        assert_eq!(
+            closest("gj_scal", ["gj_scale", "ei_lag_scale"]),
+            Some("gj_scale")
+        );
         assert_eq!(closest("zzzzzzzzz", ["gj_scale"]), None);
     }
 }

@@ -18,7 +18,10 @@ use std::path::Path;
 
 /// Configurations embedded in the binary: (name, TOML text).
 const SHIPPED: &[(&str, &str)] = &[
-    ("bo105", include_str!("../../data/configurations/bo105.toml")),
+    (
+        "bo105",
+        include_str!("../../data/configurations/bo105.toml"),
+    ),
     ("uh60", include_str!("../../data/configurations/uh60.toml")),
 ];
 
@@ -150,17 +153,19 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
 }
 
 /// Turns a serde/TOML error into a located error with a key suggestion.
-fn deserialize_error(file: &str, text: &str, e: &toml::de::Error, from_override: bool) -> ConfigError {
+fn deserialize_error(
+    file: &str,
+    text: &str,
+    e: &toml::de::Error,
+    from_override: bool,
+) -> ConfigError {
     let message = e.message().to_string();
     let line_column = if from_override {
         None
     } else {
         e.span().map(|s| locate::line_column(text, s.start))
     };
-    let key = e
-        .span()
-        .map(|s| key_at(text, s.start))
-        .unwrap_or_default();
+    let key = e.span().map(|s| key_at(text, s.start)).unwrap_or_default();
     let mut reason = message.clone();
     if let Some(rest) = message.strip_prefix("unknown field `") {
         let unknown = rest.split('`').next().unwrap_or("");
@@ -199,7 +204,10 @@ fn key_at(text: &str, pos: usize) -> String {
         .find(|l| l.starts_with('['))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
     if line.starts_with('[') {
-        return line.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        return line
+            .trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_string();
     }
     let key = line.split('=').next().unwrap_or("").trim().to_string();
     match header {

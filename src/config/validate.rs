@@ -99,7 +99,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
     let r = &c.rotor;
     if r.blades < 2 {
-        k.fail("rotor.blades", format!("needs at least 2 blades, got {}", r.blades));
+        k.fail(
+            "rotor.blades",
+            format!("needs at least 2 blades, got {}", r.blades),
+        );
     }
     k.positive("rotor.radius_m", r.radius_m);
     k.positive("rotor.omega_rad_s", r.omega_rad_s);
@@ -126,7 +129,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     match (&b.element_boundaries, b.elements) {
         (Some(bounds), _) => {
             if bounds.len() < 2 {
-                k.fail("blade.element_boundaries", "needs at least two boundaries (one element)");
+                k.fail(
+                    "blade.element_boundaries",
+                    "needs at least two boundaries (one element)",
+                );
             }
             k.all_finite("blade.element_boundaries", bounds);
             k.increasing("blade.element_boundaries", bounds);
@@ -158,9 +164,17 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
     k.within("blade.aero_root_cutout", b.aero_root_cutout, 0.0, 0.9);
     k.within("blade.tip_loss", b.tip_loss, 0.8, 1.0);
-    k.within("blade.aero_center_offset_chord", b.aero_center_offset_chord, -0.5, 0.5);
+    k.within(
+        "blade.aero_center_offset_chord",
+        b.aero_center_offset_chord,
+        -0.5,
+        0.5,
+    );
     if b.station.len() < 2 {
-        k.fail("blade.station", "needs at least two stations (root and tip)");
+        k.fail(
+            "blade.station",
+            "needs at least two stations (root and tip)",
+        );
     }
     for (i, s) in b.station.iter().enumerate() {
         let p = |f: &str| format!("blade.station[{i}].{f}");
@@ -199,7 +213,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         if first.r > root.offset + 1e-9 {
             k.fail(
                 "blade.station[0].r",
-                format!("stations must start at or inboard of root.offset = {}, got {}", root.offset, first.r),
+                format!(
+                    "stations must start at or inboard of root.offset = {}, got {}",
+                    root.offset, first.r
+                ),
             );
         }
         if last.r < 1.0 - 1e-9 {
@@ -217,7 +234,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     k.positive("fuselage.izz_kgm2", f.izz_kgm2);
     k.finite("fuselage.ixz_kgm2", f.ixz_kgm2);
     if f.ixz_kgm2.is_finite() && f.ixz_kgm2 * f.ixz_kgm2 >= f.ixx_kgm2 * f.izz_kgm2 {
-        k.fail("fuselage.ixz_kgm2", "inertia tensor is not positive definite (Ixz² ≥ Ixx·Izz)");
+        k.fail(
+            "fuselage.ixz_kgm2",
+            "inertia tensor is not positive definite (Ixz² ≥ Ixx·Izz)",
+        );
     }
     let a = &f.aero;
     k.table(
@@ -238,10 +258,18 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
             ("fuselage.aero.yaw_moment_m3", &a.yaw_moment_m3),
         ],
     );
-    for (name, s) in [("horizontal_tail", &c.horizontal_tail), ("vertical_fin", &c.vertical_fin)] {
+    for (name, s) in [
+        ("horizontal_tail", &c.horizontal_tail),
+        ("vertical_fin", &c.vertical_fin),
+    ] {
         k.non_negative(&format!("{name}.area_m2"), s.area_m2);
         k.all_finite(&format!("{name}.position_m"), &s.position_m);
-        k.within(&format!("{name}.incidence_deg"), s.incidence_deg, -45.0, 45.0);
+        k.within(
+            &format!("{name}.incidence_deg"),
+            s.incidence_deg,
+            -45.0,
+            45.0,
+        );
         k.non_negative(&format!("{name}.cd0"), s.cd0);
         k.table(
             &format!("{name}.alpha_deg"),
@@ -251,7 +279,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
     let t = &c.tail_rotor;
     if t.blades < 2 {
-        k.fail("tail_rotor.blades", format!("needs at least 2 blades, got {}", t.blades));
+        k.fail(
+            "tail_rotor.blades",
+            format!("needs at least 2 blades, got {}", t.blades),
+        );
     }
     k.positive("tail_rotor.radius_m", t.radius_m);
     k.positive("tail_rotor.chord_m", t.chord_m);
@@ -265,7 +296,12 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
 
     let fl = &c.flight;
     k.within("flight.speed_kt", fl.speed_kt, 0.0, 250.0);
-    k.within("flight.density_altitude_m", fl.density_altitude_m, -500.0, 11000.0);
+    k.within(
+        "flight.density_altitude_m",
+        fl.density_altitude_m,
+        -500.0,
+        11000.0,
+    );
     k.within("flight.climb_rate_m_s", fl.climb_rate_m_s, -30.0, 30.0);
     k.positive("flight.gravity_m_s2", fl.gravity_m_s2);
 
@@ -281,7 +317,11 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         if !CONTROLS.contains(&g.control.as_str()) {
             k.fail(
                 format!("feedback[{i}].control"),
-                format!("unknown control `{}`; one of {}", g.control, CONTROLS.join(" ")),
+                format!(
+                    "unknown control `{}`; one of {}",
+                    g.control,
+                    CONTROLS.join(" ")
+                ),
             );
         }
         k.finite(&format!("feedback[{i}].gain"), g.gain);

@@ -1,0 +1,200 @@
+//! The residual of one blade's equations in its rotating frame,
+//! F(q, q̇, q̈) = F_S + F_I (+ root springs and damper), assembled over the
+//! elements (Eq. 15, 17) in the global DOFs. Structural part: Eq. 19-25
+//! (`structure`); inertial part: the section integrals of `section`, with the
+//! foreshortening u_f = −½∫₀ˣ(v′² + w′²)dξ in the kinematics. The virtual work
+//! of the axial section load on δu_f is −∫N(ξ)(v′δv′ + w′δw′)dξ with
+//! N(ξ) = ∫_ξ^R f_x dx the outboard integral of the section's axial residual
+//! load (for a spinning blade N = −T, the centrifugal tension): the tension is
+//! counted once, through the kinematics (DESIGN.md §3.1).
+//!
+//! Also returns the blade's summed section loads (force and moment about the
+//! blade-frame origin), the inertial part of the hub loads (force summation).
+
+use super::discretization::Blade;
+use super::jet::Jet;
+use super::section::{FrameMotion, SectionJets, SectionMass, section_inertia};
+use super::shape::{
+    ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI, GAUSS3_W, GAUSS3_XI, Hermite,
+    gauss_tail_weights,
+};
+use super::structure::structural_load_vector;
+
+/// Blade state in global DOFs (constrained entries are zero).
+#[derive(Debug, Clone, Copy)]
+pub struct BladeState<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub qdd: &'a [f64],
+}
+
+/// Summed section loads of the blade (blade frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BladeLoads {
+    /// ∫ f dx: net residual force (inertia − gravity − applied).
+    pub force: [f64; 3],
+    /// ∫ m dx about the blade-frame origin (the hub centre).
+    pub moment: [f64; 3],
+}
+
+/// Scratch space for `blade_residual`, sized for one blade; reused across calls.
+#[derive(Debug, Clone)]
+pub struct ResidualWorkspace {
+    shapes: Vec<[ElementShape; GAUSS_POINTS]>,
+    tail: [[f64; GAUSS_POINTS]; GAUSS_POINTS],
+    axial: Vec<[f64; GAUSS_POINTS]>,
+    generalized: Vec<[[f64; 5]; GAUSS_POINTS]>,
+    slopes: Vec<[(f64, f64); GAUSS_POINTS]>,
+}
+
+impl ResidualWorkspace {
+    pub fn new(blade: &Blade) -> ResidualWorkspace {
+        let n = blade.elements.len();
+        ResidualWorkspace {
+            shapes: blade
+                .elements
+                .iter()
+                .map(|e| std::array::from_fn(|g| ElementShape::at(GAUSS_XI[g], e.length)))
+                .collect(),
+            tail: gauss_tail_weights(),
+            axial: vec![[0.0; GAUSS_POINTS]; n],
+            generalized: vec![[[0.0; 5]; GAUSS_POINTS]; n],
+            slopes: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
+        }
+    }
+}
+
+fn gather(v: &[f64], dofs: &[usize; ELEMENT_DOFS]) -> [f64; ELEMENT_DOFS] {
+    std::array::from_fn(|i| v[dofs[i]])
+}
+
+/// Jet of a linear combination of DOFs with coefficients `c`.
+fn jet_of(c: &[f64], q: &[f64], qd: &[f64], qdd: &[f64]) -> Jet {
+    let mut j = Jet::ZERO;
+    for (i, ci) in c.iter().enumerate() {
+        j.v += ci * q[i];
+        j.d1 += ci * qd[i];
+        j.d2 += ci * qdd[i];
+    }
+    j
+}
+
+/// Sum of squared slopes v′² + w′² (as a jet) at local ξ of an element.
+fn slope_square(xi: f64, l: f64, q: &[f64; 11], qd: &[f64; 11], qdd: &[f64; 11]) -> Jet {
+    let h = Hermite::at(xi, l);
+    let vp = jet_of(&h.dh, &q[0..4], &qd[0..4], &qdd[0..4]);
+    let wp = jet_of(&h.dh, &q[4..8], &qd[4..8], &qdd[4..8]);
+    vp * vp + wp * wp
+}
+
+/// Adds the blade residual at `state` to `out` (global DOFs) and returns the
+/// summed section loads. `theta_control` is the control pitch θ(τ) of this
+/// blade (collective plus cyclic, as a jet); θ_G = θ_control + twist.
+pub fn blade_residual(
+    blade: &Blade,
+    state: BladeState,
+    theta_control: Jet,
+    frame: &FrameMotion,
+    ws: &mut ResidualWorkspace,
+    out: &mut [f64],
+) -> BladeLoads {
+    let mut loads = BladeLoads::default();
+    let mut uf_start = Jet::ZERO;
+    for (e, el) in blade.elements.iter().enumerate() {
+        let dofs = blade.element_dofs(e);
+        let (q, qd, qdd) = (
+            gather(state.q, &dofs),
+            gather(state.qd, &dofs),
+            gather(state.qdd, &dofs),
+        );
+        let l = el.length;
+        let mass = SectionMass {
+            mass: el.mass,
+            cg_offset: el.cg_offset,
+            k_m1: el.k_m1,
+            k_m2: el.k_m2,
+        };
+        for g in 0..GAUSS_POINTS {
+            let sh = &ws.shapes[e][g];
+            let h = &sh.hermite;
+            let n = &sh.quadratic;
+            // foreshortening at this Gauss point: u_f(start) − ½∫_start^x (v′² + w′²)
+            let xg = GAUSS_XI[g];
+            let mut partial = Jet::ZERO;
+            for k in 0..3 {
+                partial +=
+                    slope_square(xg * GAUSS3_XI[k], l, &q, &qd, &qdd).scale(GAUSS3_W[k] * xg * l);
+            }
+            let jets = SectionJets {
+                x: el.gauss_x(g),
+                v: jet_of(&h.h, &q[0..4], &qd[0..4], &qdd[0..4]),
+                vp: jet_of(&h.dh, &q[0..4], &qd[0..4], &qdd[0..4]),
+                w: jet_of(&h.h, &q[4..8], &qd[4..8], &qdd[4..8]),
+                wp: jet_of(&h.dh, &q[4..8], &qd[4..8], &qdd[4..8]),
+                phi: jet_of(&n.n, &q[8..11], &qd[8..11], &qdd[8..11]),
+                theta_g: theta_control + Jet::constant(el.twist[g]),
+                uf: uf_start - partial.scale(0.5),
+            };
+            let si = section_inertia(&jets, &mass, frame);
+            ws.axial[e][g] = si.force[0];
+            ws.generalized[e][g] = si.generalized;
+            ws.slopes[e][g] = (jets.vp.v, jets.wp.v);
+            let w = GAUSS_W[g] * l;
+            for i in 0..3 {
+                loads.force[i] += w * si.force[i];
+                loads.moment[i] += w * si.moment[i];
+            }
+        }
+        let mut total = Jet::ZERO;
+        for k in 0..3 {
+            total += slope_square(GAUSS3_XI[k], l, &q, &qd, &qdd).scale(GAUSS3_W[k] * l);
+        }
+        uf_start = uf_start - total.scale(0.5);
+    }
+
+    // axial load N(ξ) = ∫_ξ^R f_x, outboard to inboard; then assemble
+    let mut outboard = 0.0;
+    for (e, el) in blade.elements.iter().enumerate().rev() {
+        let l = el.length;
+        let dofs = blade.element_dofs(e);
+        let mut element = [0.0; ELEMENT_DOFS];
+        for g in 0..GAUSS_POINTS {
+            let within: f64 = (0..GAUSS_POINTS)
+                .map(|k| ws.tail[g][k] * ws.axial[e][k])
+                .sum::<f64>()
+                * l;
+            let axial = outboard + within;
+            let (vp, wp) = ws.slopes[e][g];
+            let mut s = ws.generalized[e][g];
+            s[1] -= axial * vp;
+            s[3] -= axial * wp;
+            let sh = &ws.shapes[e][g];
+            let w = GAUSS_W[g] * l;
+            for i in 0..4 {
+                element[i] += w * (s[0] * sh.hermite.h[i] + s[1] * sh.hermite.dh[i]);
+                element[4 + i] += w * (s[2] * sh.hermite.h[i] + s[3] * sh.hermite.dh[i]);
+            }
+            for i in 0..3 {
+                element[8 + i] += w * s[4] * sh.quadratic.n[i];
+            }
+        }
+        outboard += (0..GAUSS_POINTS)
+            .map(|k| GAUSS_W[k] * ws.axial[e][k])
+            .sum::<f64>()
+            * l;
+        let q = gather(state.q, &dofs);
+        let structural = structural_load_vector(el, &q, theta_control.v);
+        for i in 0..ELEMENT_DOFS {
+            out[dofs[i]] += element[i] + structural[i];
+        }
+    }
+
+    // root springs and damper
+    let r = &blade.root;
+    out[3] += r.flap_spring * state.q[3];
+    out[1] += r.lag_spring * state.q[1] + r.lag_damper * state.qd[1];
+    if let Some(kp) = r.pitch_link {
+        out[4] += kp * state.q[4];
+    }
+    loads
+}

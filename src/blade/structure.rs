@@ -1,0 +1,408 @@
+//! Structural load vector of one blade element and its sensitivities
+//! (paper Eq. 19-29; DESIGN.md §3.1).
+//!
+//! The element loads are the gradient of the moderate-deflection strain energy
+//! per unit length, integrated by Gauss quadrature (Eq. 19):
+//!
+//! ```text
+//! U = ½ EI_lag κ₂² + ½ EI_flap κ₃² + ½ GJ τ²,   θ₁ = θ_G + φ,
+//! κ₂ = v″cos θ₁ + w″sin θ₁,  κ₃ = w″cos θ₁ − v″sin θ₁,  τ = φ′ + v″w′.
+//! ```
+//!
+//! Its partial derivatives are the paper's moments: M_t1 = ∂U/∂φ′ = GJ(φ′ + v″w′)
+//! (Eq. 20); M_t0 = ∂U/∂φ = (EI₂ − EI₃)κ₂κ₃ (Eq. 21); M_f2 = ∂U/∂w″ (Eq. 22);
+//! M_f1 = ∂U/∂w′ = GJτv″ (Eq. 23 without the tension term); M_l2 = ∂U/∂v″
+//! (Eq. 24, with the GJτw′ term of the torsion kinematics); M_l1 = ∂U/∂v′ = 0
+//! (Eq. 25 without the tension term). Eq. 21, 22 and 24 are the first-order
+//! expansions in φ of these exact-in-θ₁ forms. The tension T is NOT here: the
+//! blade is inextensible with the foreshortening in the inertial kinematics
+//! (DESIGN.md §3.1, "count the tension once"). The GJ kinematic coupling of the
+//! lag equation sits on v″ (weak form of Eq. 25's GJφ′w″ after integration by
+//! parts).
+//!
+//! U is linear in (EI_lag, EI_flap, GJ), so the load vector is
+//! p = EI_lag·p_EI_lag + EI_flap·p_EI_flap + GJ·p_GJ and the sensitivity load
+//! vectors of Eq. 26-29 (and their EI analogues) are the parts p_k: they
+//! depend on the deformation and on θ_G (hence on the controls), not on the
+//! stiffness itself.
+
+use super::discretization::Element;
+use super::shape::{ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI};
+
+/// The stiffness properties an element's structural loads depend on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StiffnessProperty {
+    Gj,
+    EiFlap,
+    EiLag,
+}
+
+impl StiffnessProperty {
+    pub const ALL: [StiffnessProperty; 3] = [
+        StiffnessProperty::Gj,
+        StiffnessProperty::EiFlap,
+        StiffnessProperty::EiLag,
+    ];
+
+    /// Name used in tables (`GJ`, `EI_flap`, `EI_lag`).
+    pub fn name(self) -> &'static str {
+        match self {
+            StiffnessProperty::Gj => "GJ",
+            StiffnessProperty::EiFlap => "EI_flap",
+            StiffnessProperty::EiLag => "EI_lag",
+        }
+    }
+
+    pub fn value(self, e: &Element) -> f64 {
+        match self {
+            StiffnessProperty::Gj => e.gj,
+            StiffnessProperty::EiFlap => e.ei_flap,
+            StiffnessProperty::EiLag => e.ei_lag,
+        }
+    }
+}
+
+/// Element vector of 11 generalised loads.
+pub type ElementVector = [f64; ELEMENT_DOFS];
+/// Element matrix 11 × 11, row-major.
+pub type ElementMatrix = [[f64; ELEMENT_DOFS]; ELEMENT_DOFS];
+
+/// Per-property parts of the element loads: p = Σ_k value_k · part_k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StructuralParts {
+    pub gj: ElementVector,
+    pub ei_flap: ElementVector,
+    pub ei_lag: ElementVector,
+}
+
+impl StructuralParts {
+    pub fn part(&self, p: StiffnessProperty) -> &ElementVector {
+        match p {
+            StiffnessProperty::Gj => &self.gj,
+            StiffnessProperty::EiFlap => &self.ei_flap,
+            StiffnessProperty::EiLag => &self.ei_lag,
+        }
+    }
+}
+
+/// Section strain measures e = (v″, w″, φ, φ′, w′) and their rows of the
+/// strain-displacement matrix B (e = B q).
+struct Strains {
+    e: [f64; 5],
+    b: [[f64; ELEMENT_DOFS]; 5],
+}
+
+fn strains(el: &Element, xi: f64, q: &ElementVector) -> Strains {
+    let shape = ElementShape::at(xi, el.length);
+    let s = shape.interpolate(q);
+    let mut b = [[0.0; ELEMENT_DOFS]; 5];
+    b[0][..4].copy_from_slice(&shape.hermite.ddh);
+    b[1][4..8].copy_from_slice(&shape.hermite.ddh);
+    b[2][8..].copy_from_slice(&shape.quadratic.n);
+    b[3][8..].copy_from_slice(&shape.quadratic.dn);
+    b[4][4..8].copy_from_slice(&shape.hermite.dh);
+    Strains {
+        e: [s.vpp, s.wpp, s.phi, s.phip, s.wp],
+        b,
+    }
+}
+
+/// Gradient (and optionally Hessian) of the three energy parts with respect to
+/// e = (v″, w″, φ, φ′, w′) at pitch θ_G.
+struct EnergyDerivatives {
+    grad: [[f64; 5]; 3],
+    hess: [[[f64; 5]; 5]; 3],
+}
+
+const GJ: usize = 0;
+const EI_FLAP: usize = 1;
+const EI_LAG: usize = 2;
+
+fn energy_derivatives(e: &[f64; 5], theta_g: f64, with_hessian: bool) -> EnergyDerivatives {
+    let [vpp, wpp, phi, _phip, wp] = *e;
+    let (s, c) = (theta_g + phi).sin_cos();
+    let k2 = vpp * c + wpp * s;
+    let k3 = wpp * c - vpp * s;
+    let tau = e[3] + vpp * wp;
+    let dk2 = [c, s, k3, 0.0, 0.0];
+    let dk3 = [-s, c, -k2, 0.0, 0.0];
+    let dtau = [wp, 0.0, 0.0, 1.0, vpp];
+    let mut d = EnergyDerivatives {
+        grad: [[0.0; 5]; 3],
+        hess: [[[0.0; 5]; 5]; 3],
+    };
+    for i in 0..5 {
+        d.grad[EI_LAG][i] = k2 * dk2[i];
+        d.grad[EI_FLAP][i] = k3 * dk3[i];
+        d.grad[GJ][i] = tau * dtau[i];
+    }
+    if with_hessian {
+        for i in 0..5 {
+            for j in 0..5 {
+                d.hess[EI_LAG][i][j] = dk2[i] * dk2[j];
+                d.hess[EI_FLAP][i][j] = dk3[i] * dk3[j];
+                d.hess[GJ][i][j] = dtau[i] * dtau[j];
+            }
+        }
+        // second derivatives of κ₂, κ₃ (through θ₁ = θ_G + φ) and of τ
+        let sym = |h: &mut [[f64; 5]; 5], i: usize, j: usize, v: f64| {
+            h[i][j] += v;
+            if i != j {
+                h[j][i] += v;
+            }
+        };
+        sym(&mut d.hess[EI_LAG], 0, 2, k2 * -s);
+        sym(&mut d.hess[EI_LAG], 1, 2, k2 * c);
+        sym(&mut d.hess[EI_LAG], 2, 2, k2 * -k2);
+        sym(&mut d.hess[EI_FLAP], 0, 2, k3 * -c);
+        sym(&mut d.hess[EI_FLAP], 1, 2, k3 * -s);
+        sym(&mut d.hess[EI_FLAP], 2, 2, k3 * -k3);
+        sym(&mut d.hess[GJ], 0, 4, tau);
+    }
+    d
+}
+
+/// The per-property parts of element `el`'s structural load vector at element
+/// DOFs `q` and control pitch `theta_control` (θ_G = θ_control + twist), Eq. 19.
+/// These are also the sensitivity load vectors ∂p_S/∂GJ (Eq. 26-29),
+/// ∂p_S/∂EI_flap and ∂p_S/∂EI_lag.
+pub fn structural_parts(el: &Element, q: &ElementVector, theta_control: f64) -> StructuralParts {
+    let mut parts = [[0.0; ELEMENT_DOFS]; 3];
+    for g in 0..GAUSS_POINTS {
+        let st = strains(el, GAUSS_XI[g], q);
+        let d = energy_derivatives(&st.e, theta_control + el.twist[g], false);
+        let w = GAUSS_W[g] * el.length;
+        for (k, part) in parts.iter_mut().enumerate() {
+            for (i, row) in st.b.iter().enumerate() {
+                let gi = w * d.grad[k][i];
+                if gi != 0.0 {
+                    for (pj, bij) in part.iter_mut().zip(row) {
+                        *pj += gi * bij;
+                    }
+                }
+            }
+        }
+    }
+    StructuralParts {
+        gj: parts[GJ],
+        ei_flap: parts[EI_FLAP],
+        ei_lag: parts[EI_LAG],
+    }
+}
+
+/// Element structural load vector p_Si (Eq. 19-25).
+pub fn structural_load_vector(
+    el: &Element,
+    q: &ElementVector,
+    theta_control: f64,
+) -> ElementVector {
+    let parts = structural_parts(el, q, theta_control);
+    std::array::from_fn(|j| {
+        el.gj * parts.gj[j] + el.ei_flap * parts.ei_flap[j] + el.ei_lag * parts.ei_lag[j]
+    })
+}
+
+/// Per-property parts of the element tangent stiffness ∂p_Si/∂q (the Jacobian
+/// of Eq. 19); also the Jacobians ∂(∂p_Si/∂property)/∂q of the sensitivity
+/// load vectors, needed for ∂Δ/∂x (Eq. 10-11).
+pub fn structural_tangent_parts(
+    el: &Element,
+    q: &ElementVector,
+    theta_control: f64,
+) -> [ElementMatrix; 3] {
+    let mut parts = [[[0.0; ELEMENT_DOFS]; ELEMENT_DOFS]; 3];
+    for g in 0..GAUSS_POINTS {
+        let st = strains(el, GAUSS_XI[g], q);
+        let d = energy_derivatives(&st.e, theta_control + el.twist[g], true);
+        let w = GAUSS_W[g] * el.length;
+        for (k, part) in parts.iter_mut().enumerate() {
+            // Bᵀ H B
+            let mut hb = [[0.0; ELEMENT_DOFS]; 5];
+            for i in 0..5 {
+                for m in 0..5 {
+                    let him = d.hess[k][i][m];
+                    if him != 0.0 {
+                        for j in 0..ELEMENT_DOFS {
+                            hb[i][j] += him * st.b[m][j];
+                        }
+                    }
+                }
+            }
+            for i in 0..5 {
+                for (a, row) in part.iter_mut().enumerate() {
+                    let bia = w * st.b[i][a];
+                    if bia != 0.0 {
+                        for (rj, hbj) in row.iter_mut().zip(&hb[i]) {
+                            *rj += bia * hbj;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // order as StiffnessProperty::ALL: GJ, EI_flap, EI_lag
+    [parts[GJ], parts[EI_FLAP], parts[EI_LAG]]
+}
+
+/// Element tangent stiffness ∂p_Si/∂q.
+pub fn structural_tangent(el: &Element, q: &ElementVector, theta_control: f64) -> ElementMatrix {
+    let [gj, ef, el_] = structural_tangent_parts(el, q, theta_control);
+    let mut k = [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS];
+    for i in 0..ELEMENT_DOFS {
+        for j in 0..ELEMENT_DOFS {
+            k[i][j] = el.gj * gj[i][j] + el.ei_flap * ef[i][j] + el.ei_lag * el_[i][j];
+        }
+    }
+    k
+}
+
+/// Element strain energy (for tests: the load vector is its gradient).
+pub fn element_strain_energy(el: &Element, q: &ElementVector, theta_control: f64) -> f64 {
+    let mut u = 0.0;
+    for g in 0..GAUSS_POINTS {
+        let st = strains(el, GAUSS_XI[g], q);
+        let [vpp, wpp, phi, phip, wp] = st.e;
+        let (s, c) = (theta_control + el.twist[g] + phi).sin_cos();
+        let k2 = vpp * c + wpp * s;
+        let k3 = wpp * c - vpp * s;
+        let tau = phip + vpp * wp;
+        u += GAUSS_W[g]
+            * el.length
+            * 0.5
+            * (el.ei_lag * k2 * k2 + el.ei_flap * k3 * k3 + el.gj * tau * tau);
+    }
+    u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_element() -> Element {
+        Element {
+            x_start: 1.0,
+            length: 0.45,
+            mass: 6.0,
+            gj: 4.5e3,
+            ei_flap: 2.0e4,
+            ei_lag: 2.5e5,
+            k_m1: 0.01,
+            k_m2: 0.07,
+            cg_offset: 0.0,
+            twist: [0.09, 0.085, 0.08, 0.075, 0.07],
+            chord: [0.27; 5],
+        }
+    }
+
+    /// A deformed, twisted state with all coupling terms active.
+    fn deformed() -> ElementVector {
+        [
+            0.012, 0.031, 0.027, 0.052, 0.041, 0.09, 0.083, 0.11, 0.021, -0.034, 0.047,
+        ]
+    }
+
+    /// The load vector is the gradient of the strain energy (central differences).
+    #[test]
+    fn load_vector_is_the_energy_gradient() {
+        let (el, q, th) = (test_element(), deformed(), 0.14);
+        let p = structural_load_vector(&el, &q, th);
+        for j in 0..ELEMENT_DOFS {
+            let h = 1e-6;
+            let (mut a, mut b) = (q, q);
+            a[j] += h;
+            b[j] -= h;
+            let fd = (element_strain_energy(&el, &a, th) - element_strain_energy(&el, &b, th))
+                / (2.0 * h);
+            let scale = p.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            assert!(
+                (fd - p[j]).abs() < 1e-6 * scale,
+                "dof {j}: fd {fd} vs {}",
+                p[j]
+            );
+        }
+    }
+
+    /// The analytic Jacobian against central differences of the load vector.
+    #[test]
+    fn tangent_matches_finite_differences() {
+        let (el, q, th) = (test_element(), deformed(), 0.14);
+        let k = structural_tangent(&el, &q, th);
+        let scale = k.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+        for j in 0..ELEMENT_DOFS {
+            let h = 1e-6;
+            let (mut a, mut b) = (q, q);
+            a[j] += h;
+            b[j] -= h;
+            let pa = structural_load_vector(&el, &a, th);
+            let pb = structural_load_vector(&el, &b, th);
+            for i in 0..ELEMENT_DOFS {
+                let fd = (pa[i] - pb[i]) / (2.0 * h);
+                assert!(
+                    (fd - k[i][j]).abs() < 1e-7 * scale,
+                    "K[{i}][{j}] fd {fd} vs {}",
+                    k[i][j]
+                );
+            }
+        }
+    }
+
+    /// Sensitivity load vectors ∂p/∂GJ, ∂p/∂EI_flap, ∂p/∂EI_lag (Eq. 26-29 and
+    /// analogues) against central differences of the load vector in the property.
+    #[test]
+    fn sensitivity_load_vectors_match_finite_differences() {
+        let (q, th) = (deformed(), 0.14);
+        let base = test_element();
+        let parts = structural_parts(&base, &q, th);
+        for prop in StiffnessProperty::ALL {
+            let h = 1e-4 * prop.value(&base);
+            let with = |d: f64| {
+                let mut e = base.clone();
+                match prop {
+                    StiffnessProperty::Gj => e.gj += d,
+                    StiffnessProperty::EiFlap => e.ei_flap += d,
+                    StiffnessProperty::EiLag => e.ei_lag += d,
+                }
+                structural_load_vector(&e, &q, th)
+            };
+            let (pa, pb) = (with(h), with(-h));
+            let part = parts.part(prop);
+            let scale = part.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            assert!(scale > 0.0);
+            for i in 0..ELEMENT_DOFS {
+                let fd = (pa[i] - pb[i]) / (2.0 * h);
+                assert!(
+                    (fd - part[i]).abs() < 1e-8 * scale,
+                    "{} dof {i}: {fd} vs {}",
+                    prop.name(),
+                    part[i]
+                );
+            }
+        }
+    }
+
+    /// Eq. 27: the GJ sensitivity of the torsion moment is φ′ + v″w′, so the
+    /// φ-rows of ∂p/∂GJ are ∫(φ′ + v″w′) H_φ,x dx: checked by direct quadrature.
+    #[test]
+    fn gj_sensitivity_torsion_rows_follow_eq_27() {
+        let (el, q) = (test_element(), deformed());
+        let parts = structural_parts(&el, &q, 0.1);
+        let mut expect = [0.0; 3];
+        for g in 0..GAUSS_POINTS {
+            let sh = ElementShape::at(GAUSS_XI[g], el.length);
+            let s = sh.interpolate(&q);
+            for (k, e) in expect.iter_mut().enumerate() {
+                *e += GAUSS_W[g] * el.length * (s.phip + s.vpp * s.wp) * sh.quadratic.dn[k];
+            }
+        }
+        for k in 0..3 {
+            assert!((parts.gj[8 + k] - expect[k]).abs() < 1e-12);
+        }
+    }
+
+    /// Undeformed blade: no structural load at any pitch.
+    #[test]
+    fn undeformed_blade_carries_no_structural_load() {
+        let p = structural_load_vector(&test_element(), &[0.0; ELEMENT_DOFS], 0.3);
+        assert!(p.iter().all(|x| *x == 0.0));
+    }
+}

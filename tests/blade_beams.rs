@@ -1,0 +1,255 @@
+//! Rotating uniform beams against published and analytic references
+//! (shared/reference/beams.md): clamped–free and pinned–free roots at rest,
+//! the centrifugally stiffened cantilever of Wright et al. (1982) and Hodges &
+//! Rutkowski (1981), the exact lag identity ω̄_lag² = ω̄_flap² − λ², the hinged
+//! 1/rev flap mode, torsion with the propeller moment and the articulated
+//! rigid-blade limits. All with the default element count (10).
+
+use rotorsweep::blade::discretization::{Blade, Element, RootModel};
+use rotorsweep::blade::modes::blade_modes;
+use rotorsweep::blade::{BladeModes, ModeKind};
+use rotorsweep::config::RootKind;
+
+const DEFAULT_ELEMENTS: usize = 10;
+
+struct Beam {
+    elements: usize,
+    root: RootKind,
+    offset: f64,
+    ei_flap: f64,
+    ei_lag: f64,
+    gj: f64,
+    k_m1: f64,
+    k_m2: f64,
+}
+
+impl Default for Beam {
+    fn default() -> Self {
+        // unit length, unit mass per length, EI = 1; lag and torsion stiff so
+        // they stay out of the way of the flap modes
+        Beam {
+            elements: DEFAULT_ELEMENTS,
+            root: RootKind::Hingeless,
+            offset: 0.0,
+            ei_flap: 1.0,
+            ei_lag: 1e4,
+            gj: 1e3,
+            k_m1: 1e-3,
+            k_m2: 1e-2,
+        }
+    }
+}
+
+impl Beam {
+    fn blade(&self) -> Blade {
+        let len = (1.0 - self.offset) / self.elements as f64;
+        let elements = (0..self.elements)
+            .map(|i| Element {
+                x_start: self.offset + i as f64 * len,
+                length: len,
+                mass: 1.0,
+                gj: self.gj,
+                ei_flap: self.ei_flap,
+                ei_lag: self.ei_lag,
+                k_m1: self.k_m1,
+                k_m2: self.k_m2,
+                cg_offset: 0.0,
+                twist: [0.0; 5],
+                chord: [0.1; 5],
+            })
+            .collect();
+        let root = RootModel {
+            kind: self.root,
+            flap_spring: 0.0,
+            lag_spring: 0.0,
+            lag_damper: 0.0,
+            pitch_link: None,
+        };
+        Blade::new(1.0, self.offset, 0.0, elements, root)
+    }
+
+    fn modes(&self, omega: f64) -> BladeModes {
+        blade_modes(&self.blade(), omega, 0.0, 24).unwrap()
+    }
+}
+
+fn of_kind(m: &BladeModes, kind: ModeKind, count: usize) -> Vec<f64> {
+    m.modes
+        .iter()
+        .filter(|x| x.kind == kind)
+        .map(|x| x.frequency_rad_s)
+        .take(count)
+        .collect()
+}
+
+fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
+    let rel = (got - want).abs() / want.abs();
+    assert!(
+        rel <= tol,
+        "{what}: got {got:.6}, want {want:.6} (rel. error {rel:.2e} > {tol:.0e})"
+    );
+}
+
+#[test]
+fn nonrotating_roots_match_the_analytic_values() {
+    // beams.md: (β_n L)² clamped–free and pinned–free
+    let clamped = of_kind(&Beam::default().modes(0.0), ModeKind::Flap, 3);
+    for (got, want) in clamped.iter().zip([3.51602, 22.03449, 61.69721]) {
+        assert_rel(*got, want, 1e-3, "clamped–free");
+    }
+    let hinged = of_kind(
+        &Beam {
+            root: RootKind::Articulated,
+            ..Beam::default()
+        }
+        .modes(0.0),
+        ModeKind::Flap,
+        3,
+    );
+    assert!(
+        hinged[0].abs() < 1e-4,
+        "pinned–free rigid mode: {}",
+        hinged[0]
+    );
+    for (got, want) in hinged[1..].iter().zip([15.41821, 49.96486]) {
+        assert_rel(*got, want, 1e-3, "pinned–free");
+    }
+}
+
+#[test]
+fn rotating_cantilever_matches_wright_and_hodges() {
+    // beams.md: Wright et al. 1982 / Hodges & Rutkowski 1981, ω̄ at λ = 1 and 12
+    for (lambda, want) in [
+        (1.0, [3.6816, 22.1810, 61.8418]),
+        (12.0, [13.1702, 37.6031, 79.6145]),
+    ] {
+        let got = of_kind(&Beam::default().modes(lambda), ModeKind::Flap, 3);
+        for (g, w) in got.iter().zip(want) {
+            assert_rel(*g, w, 1e-3, &format!("cantilever flap λ = {lambda}"));
+        }
+    }
+}
+
+#[test]
+fn hinged_beam_first_flap_mode_is_one_per_rev() {
+    // beams.md: zero offset ⇒ ω̄₁ = λ exactly at every λ
+    for lambda in [0.5, 1.0, 3.0, 6.0, 12.0] {
+        let got = of_kind(
+            &Beam {
+                root: RootKind::Articulated,
+                ..Beam::default()
+            }
+            .modes(lambda),
+            ModeKind::Flap,
+            1,
+        );
+        assert_rel(
+            got[0],
+            lambda,
+            1e-4,
+            &format!("hinged 1/rev at λ = {lambda}"),
+        );
+    }
+}
+
+#[test]
+fn lag_frequencies_follow_the_flap_ones_minus_one_per_rev_squared() {
+    // uniform beam, zero offset: ω̄_lag² = ω̄_flap² − λ² exactly (beams.md)
+    for lambda in [0.0, 1.0, 4.0, 12.0] {
+        let flap = of_kind(&Beam::default().modes(lambda), ModeKind::Flap, 3);
+        // Euler–Bernoulli reference: no section rotary inertia (k_m2 → 0)
+        let lag_beam = Beam {
+            ei_flap: 1e4,
+            ei_lag: 1.0,
+            k_m1: 1e-4,
+            k_m2: 1e-3,
+            ..Beam::default()
+        };
+        let lag = of_kind(&lag_beam.modes(lambda), ModeKind::Lag, 3);
+        for (l, f) in lag.iter().zip(&flap) {
+            assert_rel(
+                *l,
+                (f * f - lambda * lambda).sqrt(),
+                1e-3,
+                &format!("lag at λ = {lambda}"),
+            );
+        }
+    }
+}
+
+#[test]
+fn flap_frequencies_converge_with_element_count() {
+    // third cantilever mode at λ = 12 against Wright et al.: the error falls
+    // as elements are added (printed for the closing note)
+    let mut last = f64::INFINITY;
+    for n in [4, 6, 8, 10, 16] {
+        let got = of_kind(
+            &Beam {
+                elements: n,
+                ..Beam::default()
+            }
+            .modes(12.0),
+            ModeKind::Flap,
+            3,
+        );
+        let err = (got[2] - 79.6145).abs() / 79.6145;
+        println!("elements {n:>2}: ω̄₃ = {:.4}  rel. error {err:.2e}", got[2]);
+        assert!(err < last, "error did not decrease at {n} elements");
+        last = err;
+    }
+    assert!(last < 2e-4);
+}
+
+#[test]
+fn torsion_frequency_includes_the_propeller_moment() {
+    // beams.md: ω_n0 = (2n−1)(π/2) sqrt(GJ/(I_p L²)), ω_n² = ω_n0² + Ω²(k_m2² − k_m1²)/k_m²
+    for (k1, k2) in [(1e-3, 5e-2), (2e-2, 4e-2)] {
+        let gj = 0.05;
+        let beam = Beam {
+            gj,
+            k_m1: k1,
+            k_m2: k2,
+            ei_flap: 1e4,
+            ei_lag: 1e5,
+            ..Beam::default()
+        };
+        let ip = k1 * k1 + k2 * k2;
+        for omega in [0.0, 2.0, 5.0] {
+            let got = of_kind(&beam.modes(omega), ModeKind::Torsion, 2);
+            for (n, g) in got.iter().enumerate() {
+                let w0 = (2 * n + 1) as f64 * std::f64::consts::FRAC_PI_2 * (gj / ip).sqrt();
+                let want = (w0 * w0 + omega * omega * (k2 * k2 - k1 * k1) / ip).sqrt();
+                assert_rel(
+                    *g,
+                    want,
+                    1e-3,
+                    &format!("torsion mode {} at Ω = {omega}", n + 1),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn articulated_rigid_blade_limits() {
+    // ν_β² = 1 + 3e/(2(1−e)), ν_ζ² = 3e/(2(1−e)) for a rigid uniform blade; the
+    // beam is made stiff (ω_elastic ≈ 500/rev) so elastic corrections are < 1e-5
+    for e in [0.0466, 0.1, 0.2] {
+        // rigid-blade theory has no section rotary inertia: k_m → 0
+        let beam = Beam {
+            root: RootKind::Articulated,
+            offset: e,
+            ei_flap: 1e4,
+            ei_lag: 1e4,
+            k_m1: 1e-4,
+            k_m2: 1e-3,
+            ..Beam::default()
+        };
+        let modes = beam.modes(1.0);
+        let flap = of_kind(&modes, ModeKind::Flap, 1)[0];
+        let lag = of_kind(&modes, ModeKind::Lag, 1)[0];
+        let k = 3.0 * e / (2.0 * (1.0 - e));
+        assert_rel(flap, (1.0 + k).sqrt(), 1e-4, &format!("ν_β at e = {e}"));
+        assert_rel(lag, k.sqrt(), 1e-4, &format!("ν_ζ at e = {e}"));
+    }
+}
