@@ -2,6 +2,9 @@
 //!
 //! The modules follow the pipeline (DESIGN.md §1):
 //! configuration → blade → aero/inflow → model → trim → linear → hq → sensitivity → sweep.
+// Index loops mirror the mathematics (sums over DOFs, Gauss points, states).
+#![allow(clippy::needless_range_loop)]
+
 pub mod aero;
 pub mod blade;
 pub mod config;

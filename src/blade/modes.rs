@@ -130,6 +130,9 @@ pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Ma
     };
     // Steps: 1e-6 of the DOF's natural scale (m for displacements, rad for slopes and twist).
     let step = 1e-6;
+    let mut at_rest = vec![0.0; n];
+    eval(&zero, &zero, &mut at_rest, &mut ws);
+    let mut qdd = vec![0.0; n];
     for (j, &dj) in free.iter().enumerate() {
         q[dj] = step;
         eval(&q, &zero, &mut r_plus, &mut ws);
@@ -140,12 +143,11 @@ pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Ma
             k[(i, j)] = (r_plus[di] - r_minus[di]) / (2.0 * step);
         }
         // the residual is linear in q̈: one-sided is exact
-        let mut qdd = vec![0.0; n];
         qdd[dj] = 1.0;
         eval(&zero, &qdd, &mut r_plus, &mut ws);
-        eval(&zero, &zero, &mut r_minus, &mut ws);
+        qdd[dj] = 0.0;
         for (i, &di) in free.iter().enumerate() {
-            m[(i, j)] = r_plus[di] - r_minus[di];
+            m[(i, j)] = r_plus[di] - at_rest[di];
         }
     }
     // symmetric parts (the conservative system; rounding makes them differ at 1e-10)
@@ -306,4 +308,35 @@ pub fn generalized_symmetric_eigen(
         }
     }
     Ok((values, phi))
+}
+
+/// Modal assurance criterion |aᵀb|² / (aᵀa · bᵀb) of two mode shapes.
+pub fn modal_assurance(a: &[f64], b: &[f64]) -> f64 {
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+    let ab = dot(a, b);
+    ab * ab / (dot(a, a) * dot(b, b))
+}
+
+/// Follows modes from one analysis to the next (a rotor-speed or design step):
+/// `branch[i]` is the index in `previous` of the mode that `current[i]`
+/// continues, chosen by the largest modal assurance criterion with a greedy
+/// one-to-one assignment (not by frequency order, so crossings and veerings
+/// keep their identity); `None` when nothing correlates (MAC < 0.3).
+pub fn track_modes(previous: &[BladeMode], current: &[BladeMode]) -> Vec<Option<usize>> {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, c) in current.iter().enumerate() {
+        for (j, p) in previous.iter().enumerate() {
+            pairs.push((modal_assurance(&c.shape, &p.shape), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut branch = vec![None; current.len()];
+    let mut taken = vec![false; previous.len()];
+    for (mac, i, j) in pairs {
+        if mac >= 0.3 && branch[i].is_none() && !taken[j] {
+            branch[i] = Some(j);
+            taken[j] = true;
+        }
+    }
+    branch
 }

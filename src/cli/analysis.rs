@@ -2,7 +2,8 @@
 use super::output::{Format, write_rows};
 use super::{CliError, EXIT_OK};
 use clap::{Args, Subcommand};
-use rotorsweep::blade::{ModeOptions, rotating_modes};
+use rotorsweep::blade::modes::track_modes;
+use rotorsweep::blade::{BladeMode, ModeOptions, rotating_modes};
 use rotorsweep::config;
 
 #[derive(Args, Debug)]
@@ -65,6 +66,8 @@ struct ModeRow {
     ei_flap_scale: f64,
     ei_lag_scale: f64,
     mode: usize,
+    /// The physical mode followed across rotor speeds (numbered at the first speed).
+    branch: usize,
     frequency_per_rev: f64,
     frequency_rad_s: f64,
     kind: &'static str,
@@ -84,12 +87,30 @@ pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
     let speeds = parse_list(&args.rotor_speed)
         .map_err(|e| CliError::bad_input(format!("--rotor-speed: {e}")))?;
     let mut rows = Vec::new();
+    let mut previous: Option<(Vec<BladeMode>, Vec<usize>)> = None;
     for fraction in speeds {
         let options = ModeOptions {
             modes: args.modes,
             rotor_speed_fraction: fraction,
         };
         let result = rotating_modes(&cfg, &options).map_err(CliError::failed)?;
+        // follow each physical mode across speeds by shape correlation
+        let branches: Vec<usize> = match &previous {
+            None => (1..=result.modes.len()).collect(),
+            Some((prev, prev_branch)) => {
+                let mut next = prev_branch.iter().max().copied().unwrap_or(0);
+                track_modes(prev, &result.modes)
+                    .iter()
+                    .map(|m| match m {
+                        Some(j) => prev_branch[*j],
+                        None => {
+                            next += 1;
+                            next
+                        }
+                    })
+                    .collect()
+            }
+        };
         for (i, m) in result.modes.iter().enumerate() {
             rows.push(ModeRow {
                 configuration: cfg.name.clone(),
@@ -98,6 +119,7 @@ pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
                 ei_flap_scale: cfg.design.ei_flap_scale,
                 ei_lag_scale: cfg.design.ei_lag_scale,
                 mode: i + 1,
+                branch: branches[i],
                 frequency_per_rev: m.frequency_per_rev,
                 frequency_rad_s: m.frequency_rad_s,
                 kind: m.kind.as_str(),
@@ -106,6 +128,7 @@ pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
                 participation_torsion: m.participation_torsion,
             });
         }
+        previous = Some((result.modes, branches));
     }
     write_rows(&rows, args.format).map_err(CliError::failed)?;
     Ok(EXIT_OK)

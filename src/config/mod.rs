@@ -169,7 +169,7 @@ fn deserialize_error(
     let mut reason = message.clone();
     if let Some(rest) = message.strip_prefix("unknown field `") {
         let unknown = rest.split('`').next().unwrap_or("");
-        let expected: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+        let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
         reason = format!("unknown key `{unknown}`");
         match closest(unknown, expected.iter().copied()) {
             Some(s) => reason.push_str(&format!("; did you mean `{s}`?")),
