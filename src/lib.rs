@@ -9,5 +9,6 @@ pub mod aero;
 pub mod blade;
 pub mod config;
 pub mod hq;
+pub mod inflow;
 pub mod linear;
 pub mod sweep;

@@ -18,7 +18,18 @@ fn loads_at_rest(blade: &Blade, frame: &FrameMotion) -> ([f64; 3], [f64; 3], Vec
     let z = vec![0.0; n];
     let mut out = vec![0.0; n];
     let mut ws = ResidualWorkspace::new(blade);
-    let l = blade_residual(blade, BladeState { q: &z, qd: &z, qdd: &z }, Jet::constant(0.1), frame, &mut ws, &mut out);
+    let l = blade_residual(
+        blade,
+        BladeState {
+            q: &z,
+            qd: &z,
+            qdd: &z,
+        },
+        Jet::constant(0.1),
+        frame,
+        &mut ws,
+        &mut out,
+    );
     (l.force, l.moment, out)
 }
 
@@ -45,7 +56,12 @@ fn uniformly_accelerating_hub_loads_the_blade_with_m_times_a() {
     let (force, moment, _) = loads_at_rest(&blade, &frame);
     let (m, s) = moments(&blade);
     for i in 0..3 {
-        assert!((force[i] - m * acc[i]).abs() < 1e-9 * m, "force {i}: {} vs {}", force[i], m * acc[i]);
+        assert!(
+            (force[i] - m * acc[i]).abs() < 1e-9 * m,
+            "force {i}: {} vs {}",
+            force[i],
+            m * acc[i]
+        );
     }
     // moment about the hub: ∫ x e_x × m a dx = s (0, −a_z, a_y)
     assert!((moment[1] + s * acc[2]).abs() < 1e-9 * s);
