@@ -4,7 +4,7 @@
 use divan::{Bencher, black_box};
 use rotorsweep::blade::discretization::Blade;
 use rotorsweep::blade::modes::spinning_frame;
-use rotorsweep::blade::residual::{BladeState, ResidualWorkspace, blade_residual};
+use rotorsweep::blade::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
 use rotorsweep::blade::structure::{structural_load_vector, structural_tangent};
 use rotorsweep::blade::{ModeOptions, jet::Jet, rotating_modes};
 use rotorsweep::config;
@@ -63,6 +63,7 @@ fn blade_residual_bo105(b: Bencher) {
             },
             Jet::constant(0.14),
             &frame,
+            &mut Vacuum,
             &mut ws,
             &mut out,
         )

@@ -5,7 +5,7 @@
 use rotorsweep::blade::Blade;
 use rotorsweep::blade::jet::{Jet, jmat_const};
 use rotorsweep::blade::modes::spinning_frame;
-use rotorsweep::blade::residual::{BladeState, ResidualWorkspace, blade_residual};
+use rotorsweep::blade::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
 use rotorsweep::blade::section::FrameMotion;
 use rotorsweep::config;
 
@@ -27,6 +27,7 @@ fn loads_at_rest(blade: &Blade, frame: &FrameMotion) -> ([f64; 3], [f64; 3], Vec
         },
         Jet::constant(0.1),
         frame,
+        &mut Vacuum,
         &mut ws,
         &mut out,
     );

@@ -11,7 +11,7 @@
 use super::BladeError;
 use super::discretization::{Blade, DofKind};
 use super::jet::{Jet, jmat_const, jmat_mul, rot_z};
-use super::residual::{BladeState, ResidualWorkspace, blade_residual};
+use super::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
 use super::section::FrameMotion;
 use crate::config::Configuration;
 use faer::{Mat, Side};
@@ -124,6 +124,7 @@ pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Ma
             BladeState { q, qd: &zero, qdd },
             theta,
             &frame,
+            &mut Vacuum,
             ws,
             out,
         );

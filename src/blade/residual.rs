@@ -12,8 +12,12 @@
 //! blade-frame origin), the inertial part of the hub loads (force summation).
 
 use super::discretization::Blade;
+use super::discretization::Element;
 use super::jet::Jet;
-use super::section::{FrameMotion, SectionJets, SectionMass, section_inertia};
+use super::section::{
+    FrameMotion, SectionJets, SectionLoads, SectionMass, SectionMotion, inertia_of_motion,
+    section_motion,
+};
 use super::shape::{
     ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI, GAUSS3_W, GAUSS3_XI, Hermite,
     gauss_tail_weights,
@@ -31,10 +35,41 @@ pub struct BladeState<'a> {
 /// Summed section loads of the blade (blade frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BladeLoads {
-    /// ∫ f dx: net residual force (inertia − gravity − applied).
+    /// ∫ f dx: net residual force (inertia − gravity − applied); the force the
+    /// hub exerts on the blade, so the blade loads the hub with −force.
     pub force: [f64; 3],
-    /// ∫ m dx about the blade-frame origin (the hub centre).
+    /// ∫ m dx about the blade-frame origin (the hub centre), same sign convention.
     pub moment: [f64; 3],
+    /// The applied (aerodynamic) part alone: ∫ f_applied dx and its moment.
+    pub applied_force: [f64; 3],
+    pub applied_moment: [f64; 3],
+}
+
+/// Applied (non-inertial) section loads per unit span, e.g. the blade-element
+/// aerodynamics; evaluated at every Gauss point with the section kinematics.
+pub trait AppliedSectionLoads {
+    fn section_loads(
+        &mut self,
+        element: usize,
+        gauss: usize,
+        el: &Element,
+        motion: &SectionMotion,
+    ) -> SectionLoads;
+}
+
+/// No applied loads: the blade in vacuum.
+pub struct Vacuum;
+
+impl AppliedSectionLoads for Vacuum {
+    fn section_loads(
+        &mut self,
+        _: usize,
+        _: usize,
+        _: &Element,
+        _: &SectionMotion,
+    ) -> SectionLoads {
+        SectionLoads::default()
+    }
 }
 
 /// Scratch space for `blade_residual`, sized for one blade; reused across calls.
@@ -95,6 +130,7 @@ pub fn blade_residual(
     state: BladeState,
     theta_control: Jet,
     frame: &FrameMotion,
+    applied: &mut dyn AppliedSectionLoads,
     ws: &mut ResidualWorkspace,
     out: &mut [f64],
 ) -> BladeLoads {
@@ -135,15 +171,23 @@ pub fn blade_residual(
                 theta_g: theta_control + Jet::constant(el.twist[g]),
                 uf: uf_start - partial.scale(0.5),
             };
-            let si = section_inertia(&jets, &mass, frame);
-            ws.axial[e][g] = si.force[0];
-            ws.generalized[e][g] = si.generalized;
-            ws.slopes[e][g] = (jets.vp.v, jets.wp.v);
+            let motion = section_motion(&jets, frame);
+            let inertia = inertia_of_motion(&motion, &mass);
+            let ext = applied.section_loads(e, g, el, &motion);
             let w = GAUSS_W[g] * l;
-            for i in 0..3 {
-                loads.force[i] += w * si.force[i];
-                loads.moment[i] += w * si.moment[i];
+            let mut generalized = inertia.generalized;
+            for i in 0..5 {
+                generalized[i] -= ext.generalized[i];
             }
+            for i in 0..3 {
+                loads.force[i] += w * (inertia.force[i] - ext.force[i]);
+                loads.moment[i] += w * (inertia.moment[i] - ext.moment[i]);
+                loads.applied_force[i] += w * ext.force[i];
+                loads.applied_moment[i] += w * ext.moment[i];
+            }
+            ws.axial[e][g] = inertia.force[0] - ext.force[0];
+            ws.generalized[e][g] = generalized;
+            ws.slopes[e][g] = (jets.vp.v, jets.wp.v);
         }
         let mut total = Jet::ZERO;
         for k in 0..3 {

@@ -71,22 +71,102 @@ pub fn hodges_dowell_rotation(vp: f64, wp: f64, theta1: f64) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Residual inertial loads of one section per unit span.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SectionInertia {
-    /// ∫ρ(a − g)·∂r/∂s for s = (v, v′, w, w′, φ).
+/// Kinematics of one section: deformed axes, position and the absolute
+/// acceleration split affinely in (η, ζ), in the blade frame; and the inertial
+/// velocity of the elastic-axis point and of the chord direction, for the
+/// aerodynamics (the velocity of the point at η is `velocity + η·velocity_eta`).
+#[derive(Debug, Clone, Copy)]
+pub struct SectionMotion {
+    pub r0: [f64; 3],
+    pub e_eta: [f64; 3],
+    pub e_zeta: [f64; 3],
+    /// (a − g) of the elastic-axis point, blade frame.
+    pub a0: [f64; 3],
+    pub a_eta: [f64; 3],
+    pub a_zeta: [f64; 3],
+    /// Inertial velocity of the elastic-axis point, blade frame.
+    pub velocity: [f64; 3],
+    pub velocity_eta: [f64; 3],
+    /// θ₁ = θ_G + φ and the slopes, for the virtual displacements.
+    pub theta1: f64,
+    pub vp: f64,
+    pub wp: f64,
+}
+
+impl SectionMotion {
+    /// ∂r/∂s of the section point at (η, ζ) = (0,0), and ∂e_η/∂s, ∂e_ζ/∂s, for
+    /// s = (v, v′, w, w′, φ).
+    pub fn virtual_displacements(&self) -> ([[f64; 3]; 5], [[f64; 3]; 5], [[f64; 3]; 5]) {
+        let (vp, wp) = (self.vp, self.wp);
+        let (sn, cs) = self.theta1.sin_cos();
+        let (eta, zeta) = (self.e_eta, self.e_zeta);
+        let zero = [0.0; 3];
+        let d0 = [[0.0, 1.0, 0.0], zero, [0.0, 0.0, 1.0], zero, zero];
+        let d_eta = [
+            zero,
+            [-cs, -vp * cs - wp * sn, 0.0],
+            zero,
+            [-sn, -vp * sn, -wp * sn],
+            zeta,
+        ];
+        let d_zeta = [
+            zero,
+            [sn, vp * sn - wp * cs, 0.0],
+            zero,
+            [-cs, -vp * cs, -wp * cs],
+            [-eta[0], -eta[1], -eta[2]],
+        ];
+        (d0, d_eta, d_zeta)
+    }
+}
+
+/// Section kinematics from the jets and the frame motion (recipe steps 2-3).
+pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
+    let theta1 = s.theta_g + s.phi;
+    let (e_eta, e_zeta) = section_axes(s.vp, s.wp, theta1);
+    let r0 = [Jet::constant(s.x) + s.uf, s.v, s.w];
+    let p0 = jvec_add(&frame.origin, &jmat_vec(&frame.rotation, &r0));
+    let p_eta = jmat_vec(&frame.rotation, &e_eta);
+    let p_zeta = jmat_vec(&frame.rotation, &e_zeta);
+    let r = &frame.rotation;
+    let rt = |a: [f64; 3]| -> [f64; 3] {
+        [0, 1, 2].map(|j| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2])
+    };
+    let first = |x: &JetVec| [x[0].d1, x[1].d1, x[2].d1];
+    let a0_in = second(&p0);
+    let g = frame.gravity;
+    SectionMotion {
+        r0: value(&r0),
+        e_eta: value(&e_eta),
+        e_zeta: value(&e_zeta),
+        a0: rt([a0_in[0] - g[0], a0_in[1] - g[1], a0_in[2] - g[2]]),
+        a_eta: rt(second(&p_eta)),
+        a_zeta: rt(second(&p_zeta)),
+        velocity: rt(first(&p0)),
+        velocity_eta: rt(first(&p_eta)),
+        theta1: theta1.v,
+        vp: s.vp.v,
+        wp: s.wp.v,
+    }
+}
+
+/// Loads of one section per unit span: generalised loads on s = (v, v′, w, w′, φ),
+/// the net force and the moment about the blade-frame origin (blade frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SectionLoads {
     pub generalized: [f64; 5],
-    /// Net ∫ρ(a − g) in the blade frame (its x part feeds the axial force).
     pub force: [f64; 3],
-    /// ∫ρ r × (a − g) about the blade-frame origin, blade frame.
     pub moment: [f64; 3],
 }
 
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+/// Residual inertial loads of one section per unit span.
+pub type SectionInertia = SectionLoads;
+
+pub(crate) fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -94,46 +174,15 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Inertial (and gravity) residual loads of a section (recipe steps 2-4).
+/// Inertial (and gravity) residual loads ∫ρ(a − g)·∂r/∂s of a section (recipe step 4).
 pub fn section_inertia(s: &SectionJets, mass: &SectionMass, frame: &FrameMotion) -> SectionInertia {
-    let theta1 = s.theta_g + s.phi;
-    let (e_eta, e_zeta) = section_axes(s.vp, s.wp, theta1);
-    let r0 = [Jet::constant(s.x) + s.uf, s.v, s.w];
-    let p0 = jvec_add(&frame.origin, &jmat_vec(&frame.rotation, &r0));
-    let p_eta = jmat_vec(&frame.rotation, &e_eta);
-    let p_zeta = jmat_vec(&frame.rotation, &e_zeta);
-    // accelerations back into the blade frame: ã = R(0)ᵀ a
-    let rt = |a: [f64; 3]| -> [f64; 3] {
-        let r = &frame.rotation;
-        [0, 1, 2].map(|j| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2])
-    };
-    let a0_in = second(&p0);
-    let g = frame.gravity;
-    let a0 = rt([a0_in[0] - g[0], a0_in[1] - g[1], a0_in[2] - g[2]]);
-    let a_eta = rt(second(&p_eta));
-    let a_zeta = rt(second(&p_zeta));
+    inertia_of_motion(&section_motion(s, frame), mass)
+}
 
-    // virtual displacements: d0 = ∂r0/∂s, dη = ∂e_η/∂s, dζ = ∂e_ζ/∂s
-    let (vp, wp) = (s.vp.v, s.wp.v);
-    let (sn, cs) = theta1.v.sin_cos();
-    let eta = value(&e_eta);
-    let zeta = value(&e_zeta);
-    let zero = [0.0; 3];
-    let d0 = [[0.0, 1.0, 0.0], zero, [0.0, 0.0, 1.0], zero, zero];
-    let d_eta = [
-        zero,
-        [-cs, -vp * cs - wp * sn, 0.0],
-        zero,
-        [-sn, -vp * sn, -wp * sn],
-        zeta,
-    ];
-    let d_zeta = [
-        zero,
-        [sn, vp * sn - wp * cs, 0.0],
-        zero,
-        [-cs, -vp * cs, -wp * cs],
-        [-eta[0], -eta[1], -eta[2]],
-    ];
+/// Section inertia from precomputed kinematics.
+pub fn inertia_of_motion(k: &SectionMotion, mass: &SectionMass) -> SectionInertia {
+    let (d0, d_eta, d_zeta) = k.virtual_displacements();
+    let (a0, a_eta, a_zeta) = (k.a0, k.a_eta, k.a_zeta);
     let m = mass.mass;
     let me = m * mass.cg_offset;
     let m22 = m * mass.k_m2 * mass.k_m2;
@@ -145,15 +194,14 @@ pub fn section_inertia(s: &SectionJets, mass: &SectionMass, frame: &FrameMotion)
             + m11 * dot(&a_zeta, &d_zeta[i])
     });
     let force = std::array::from_fn(|i| m * a0[i] + me * a_eta[i]);
-    let r0v = value(&r0);
-    let c1 = cross(&r0v, &a0);
-    let c2 = cross(&r0v, &a_eta);
-    let c3 = cross(&eta, &a0);
-    let c4 = cross(&eta, &a_eta);
-    let c5 = cross(&zeta, &a_zeta);
+    let c1 = cross(&k.r0, &a0);
+    let c2 = cross(&k.r0, &a_eta);
+    let c3 = cross(&k.e_eta, &a0);
+    let c4 = cross(&k.e_eta, &a_eta);
+    let c5 = cross(&k.e_zeta, &a_zeta);
     let moment =
         std::array::from_fn(|i| m * c1[i] + me * (c2[i] + c3[i]) + m22 * c4[i] + m11 * c5[i]);
-    SectionInertia {
+    SectionLoads {
         generalized,
         force,
         moment,
