@@ -11,4 +11,6 @@ pub mod config;
 pub mod hq;
 pub mod inflow;
 pub mod linear;
+pub mod model;
 pub mod sweep;
+pub mod trim;

@@ -1,0 +1,122 @@
+//! Quasi-steady blade-element aerodynamics of a main-rotor section (DESIGN.md
+//! §3.4). The velocity of the three-quarter-chord point relative to the air
+//! (hub motion, rotation, elastic motion, free stream and induced inflow, all
+//! from the section's jets) is resolved in the deformed section frame into
+//! U_T (along the chord, toward the leading edge) and U_P (normal, from below);
+//! α = atan2(U_P, U_T) from the chord line with no small-angle assumption,
+//! Mach from the U_T, U_P resultant, lift ⟂ and drag ∥ to that resultant, the
+//! pitching moment about the aerodynamic centre. Generalised forces by
+//! virtual work at the aerodynamic centre.
+
+use crate::blade::discretization::Element;
+use crate::blade::residual::AppliedSectionLoads;
+use crate::blade::section::{SectionLoads, SectionMotion, cross, dot};
+
+/// Section coefficients (c_l, c_d, c_m about the aerodynamic centre) versus
+/// angle of attack (rad) and Mach number.
+pub trait Airfoil: Send + Sync {
+    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3];
+}
+
+/// Thin-airfoil section: c_l = a·sin α cos α-free linear lift, constant drag
+/// and moment (for analytic tests; the model uses C81 tables).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThinAirfoil {
+    pub lift_slope: f64,
+    pub cd0: f64,
+    pub cm0: f64,
+}
+
+impl Airfoil for ThinAirfoil {
+    fn coefficients(&self, alpha: f64, _mach: f64) -> [f64; 3] {
+        [self.lift_slope * alpha, self.cd0, self.cm0]
+    }
+}
+
+/// ISA atmosphere at a density altitude: (density kg/m³, speed of sound m/s).
+pub fn isa(altitude_m: f64) -> (f64, f64) {
+    let t = 288.15 - 0.0065 * altitude_m;
+    let rho = 1.225 * (t / 288.15).powf(4.255_876);
+    (rho, 340.294 * (t / 288.15).sqrt())
+}
+
+/// Blade-element aerodynamics of one blade at one instant: the applied
+/// section loads for the blade residual.
+pub struct BladeAerodynamics<'a> {
+    pub airfoil: &'a dyn Airfoil,
+    pub density: f64,
+    pub speed_of_sound: f64,
+    pub radius: f64,
+    /// ΩR, m/s.
+    pub tip_speed: f64,
+    /// Lifting span r/R: aerodynamic loads only for cutout ≤ r; lift only for r ≤ tip_loss.
+    pub cutout: f64,
+    pub tip_loss: f64,
+    /// Aerodynamic centre ahead of the elastic axis, fraction of chord.
+    pub ac_offset_chord: f64,
+    /// Pitt–Peters inflow (ν₀, ν_s, ν_c) and this blade's azimuth.
+    pub inflow: [f64; 3],
+    pub azimuth: f64,
+    /// The hub's z axis (shaft, up) in this blade's frame.
+    pub shaft_axis: [f64; 3],
+}
+
+impl AppliedSectionLoads for BladeAerodynamics<'_> {
+    fn section_loads(
+        &mut self,
+        _e: usize,
+        g: usize,
+        el: &Element,
+        m: &SectionMotion,
+    ) -> SectionLoads {
+        let r = el.gauss_x(g) / self.radius;
+        if r < self.cutout {
+            return SectionLoads::default();
+        }
+        let chord = el.chord[g];
+        let eta_ac = self.ac_offset_chord * chord;
+        let eta_34 = eta_ac - 0.5 * chord;
+        // induced inflow, positive down along the shaft: the air moves with −λ_i ΩR z_H
+        let (s, c) = self.azimuth.sin_cos();
+        let lambda_i = self.inflow[0] + r * (self.inflow[1] * s + self.inflow[2] * c);
+        let rel: [f64; 3] = std::array::from_fn(|i| {
+            m.velocity[i]
+                + eta_34 * m.velocity_eta[i]
+                + lambda_i * self.tip_speed * self.shaft_axis[i]
+        });
+        let ut = dot(&rel, &m.e_eta);
+        let up = -dot(&rel, &m.e_zeta);
+        let u2 = ut * ut + up * up;
+        if u2 < 1e-12 {
+            return SectionLoads::default();
+        }
+        let u = u2.sqrt();
+        let alpha = up.atan2(ut);
+        let [mut cl, cd, cm] = self.airfoil.coefficients(alpha, u / self.speed_of_sound);
+        if r > self.tip_loss {
+            cl = 0.0;
+        }
+        let q = 0.5 * self.density * u2;
+        // lift ⟂ to the relative flow, drag along it, in (η, ζ)
+        let f_eta = q * chord * (cl * up - cd * ut) / u;
+        let f_zeta = q * chord * (cl * ut + cd * up) / u;
+        let force: [f64; 3] = std::array::from_fn(|i| f_eta * m.e_eta[i] + f_zeta * m.e_zeta[i]);
+        let pitch_moment = q * chord * chord * cm;
+        // virtual work at the aerodynamic centre r0 + η_ac e_η, moment on δφ
+        let (d0, d_eta, _) = m.virtual_displacements();
+        let mut generalized: [f64; 5] = std::array::from_fn(|k| {
+            let d: [f64; 3] = std::array::from_fn(|i| d0[k][i] + eta_ac * d_eta[k][i]);
+            dot(&force, &d)
+        });
+        generalized[4] += pitch_moment;
+        let r_ac: [f64; 3] = std::array::from_fn(|i| m.r0[i] + eta_ac * m.e_eta[i]);
+        let arm = cross(&r_ac, &force);
+        let axis = [1.0, m.vp, m.wp];
+        let moment = std::array::from_fn(|i| arm[i] + pitch_moment * axis[i]);
+        SectionLoads {
+            generalized,
+            force,
+            moment,
+        }
+    }
+}

@@ -1,0 +1,455 @@
+//! The coupled rotor–fuselage model (paper, "Mathematical Model"; DESIGN.md
+//! §3): implicit equations f(x, ẋ, u; t) = 0 for N_b elastic blades in modal
+//! coordinates (Eq. 15, 17), the 3-state main-rotor inflow and the nine
+//! fuselage states, with hub loads by force summation.
+//!
+//! Residual rows match the state layout: blade modal positions
+//! (η̇ − s = 0), blade modal rates (Φᵀ F(q, q̇, q̈) = 0, F the blade residual of
+//! `blade::residual` with the aerodynamics of `aero`), fuselage
+//! (m(V̇ + ω×V) − ΣF = 0, Iω̇ + ω×Iω − ΣM = 0, Euler kinematics), inflow
+//! (Pitt–Peters). Controls u = [θ0, θ1c, θ1s, θ0_TR]; blade pitch
+//! θ_k = θ0 + θ1c cos ψ_k + θ1s sin ψ_k.
+
+pub mod aero;
+pub mod airframe;
+pub mod frames;
+
+use crate::blade::BladeError;
+use crate::blade::discretization::Blade;
+use crate::blade::jet::Jet;
+use crate::blade::modes::blade_modes;
+use crate::blade::residual::{BladeState, ResidualWorkspace, blade_residual};
+use crate::config::Configuration;
+use crate::inflow::pitt_peters::{APPARENT_MASS, DiscFlow, inverse_l};
+use crate::inflow::tail_rotor::TailRotorModel;
+use aero::{Airfoil, BladeAerodynamics, isa};
+use airframe::{
+    Loads, SurfaceKind, fuselage_loads, surface_loads, tail_rotor_loads, tail_rotor_model,
+};
+use frames::{
+    BodyMotion, Mat3, blade_frame, blade_to_body, body_to_inertial, cross, euler_rates,
+    hub_to_body, mat_t_vec, mat_vec, precone_matrix,
+};
+
+/// Names of the fuselage states, in order.
+pub const FUSELAGE_STATES: [&str; 9] = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"];
+/// Names of the inflow states, in order.
+pub const INFLOW_STATES: [&str; 3] = ["lambda0", "lambda_s", "lambda_c"];
+/// Names of the controls, in order.
+pub const CONTROLS: [&str; 4] = ["theta0", "theta1c", "theta1s", "theta0_tr"];
+
+/// Layout of the coupled model's state vector: fuselage (9), inflow (3), blade
+/// modal positions (blade-major: blade k, mode j), blade modal rates (same order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StateLayout {
+    pub blades: usize,
+    pub modes: usize,
+}
+
+impl StateLayout {
+    pub fn len(&self) -> usize {
+        12 + 2 * self.blades * self.modes
+    }
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    pub fn inflow(&self, i: usize) -> usize {
+        9 + i
+    }
+    /// Blade k (0-based) mode j (0-based) position.
+    pub fn position(&self, k: usize, j: usize) -> usize {
+        12 + k * self.modes + j
+    }
+    pub fn rate(&self, k: usize, j: usize) -> usize {
+        12 + (self.blades + k) * self.modes + j
+    }
+    /// State names (INTERFACE.md): `u … psi`, `lambda0 …`, `blade{k}.mode{j}[.rate]`.
+    pub fn names(&self) -> Vec<String> {
+        let mut n: Vec<String> = FUSELAGE_STATES
+            .iter()
+            .chain(&INFLOW_STATES)
+            .map(|s| s.to_string())
+            .collect();
+        for suffix in ["", ".rate"] {
+            for k in 1..=self.blades {
+                for j in 1..=self.modes {
+                    n.push(format!("blade{k}.mode{j}{suffix}"));
+                }
+            }
+        }
+        n
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    #[error(transparent)]
+    Blade(#[from] BladeError),
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+/// A helicopter ready for residual evaluations: configuration, discretized
+/// blade, its modes, airfoil and atmosphere.
+pub struct Helicopter {
+    pub config: Configuration,
+    pub layout: StateLayout,
+    pub blade: Blade,
+    /// Mode shapes over the blade's global DOFs (Φ of Eq. 17), one per mode.
+    pub modes: Vec<Vec<f64>>,
+    pub mode_frequencies_rad_s: Vec<f64>,
+    pub airfoil: Box<dyn Airfoil>,
+    pub density: f64,
+    pub speed_of_sound: f64,
+    pub omega: f64,
+    pub radius: f64,
+    pub hub_to_body: Mat3,
+    pub precone: Mat3,
+    pub tail_rotor: TailRotorModel,
+    pub gravity: f64,
+    /// The shaft (z_H) in any blade frame.
+    pub shaft_in_blade: [f64; 3],
+}
+
+/// Per-thread scratch for residual evaluations.
+pub struct ModelWorkspace {
+    blade: ResidualWorkspace,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    out: Vec<f64>,
+}
+
+/// What one blade contributes at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BladeContribution {
+    /// Φᵀ F: the modal residual of the blade equations.
+    pub modal: Vec<f64>,
+    /// Force and moment of the blade on the fuselage (body axes, about the CG).
+    pub on_body: Loads,
+    /// Aerodynamic force and moment of the blade about the hub centre, hub axes.
+    pub aero_hub: Loads,
+}
+
+/// Derived rotor-level quantities at one instant (for reports and inflow).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RotorAero {
+    pub loads_hub: Loads,
+}
+
+impl Helicopter {
+    pub fn new(
+        config: &Configuration,
+        modes: usize,
+        airfoil: Box<dyn Airfoil>,
+    ) -> Result<Helicopter, ModelError> {
+        if config.rotor.rotation == crate::config::RotationSense::Clockwise {
+            return Err(ModelError::Unsupported(format!(
+                "{}: rotor.rotation = \"clockwise\" is not supported yet by the coupled model",
+                config.name
+            )));
+        }
+        let blade = Blade::from_config(config);
+        let omega = config.rotor.omega_rad_s;
+        let m = blade_modes(
+            &blade,
+            omega,
+            config.rotor.reference_collective_deg.to_radians(),
+            modes,
+        )?;
+        let (density, speed_of_sound) = isa(config.flight.density_altitude_m);
+        let precone = precone_matrix(config.rotor.precone_deg.to_radians());
+        Ok(Helicopter {
+            layout: StateLayout {
+                blades: config.rotor.blades,
+                modes,
+            },
+            modes: m.modes.iter().map(|x| x.shape.clone()).collect(),
+            mode_frequencies_rad_s: m.modes.iter().map(|x| x.frequency_rad_s).collect(),
+            airfoil,
+            density,
+            speed_of_sound,
+            omega,
+            radius: config.rotor.radius_m,
+            hub_to_body: hub_to_body(config.rotor.shaft_tilt_deg.to_radians()),
+            shaft_in_blade: [precone[2][0], precone[2][1], precone[2][2]],
+            precone,
+            tail_rotor: tail_rotor_model(&config.tail_rotor),
+            gravity: config.flight.gravity_m_s2,
+            blade,
+            config: config.clone(),
+        })
+    }
+
+    pub fn workspace(&self) -> ModelWorkspace {
+        let n = self.blade.dof_count();
+        ModelWorkspace {
+            blade: ResidualWorkspace::new(&self.blade),
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            out: vec![0.0; n],
+        }
+    }
+
+    /// Blade azimuth ψ_k of blade k (0-based) when blade 1 is at ψ.
+    pub fn azimuth(&self, psi: f64, k: usize) -> f64 {
+        psi + 2.0 * std::f64::consts::PI * k as f64 / self.layout.blades as f64
+    }
+
+    /// One blade's modal residual and loads. `eta`, `eta_d`, `eta_dd` are its
+    /// modal coordinates and their time derivatives.
+    #[allow(clippy::too_many_arguments)]
+    pub fn blade_contribution(
+        &self,
+        body: &BodyMotion,
+        inflow: [f64; 3],
+        controls: &[f64; 4],
+        psi_k: f64,
+        eta: &[f64],
+        eta_d: &[f64],
+        eta_dd: &[f64],
+        ws: &mut ModelWorkspace,
+    ) -> BladeContribution {
+        let n = self.blade.dof_count();
+        for v in [&mut ws.q, &mut ws.qd, &mut ws.qdd, &mut ws.out] {
+            v.iter_mut().for_each(|x| *x = 0.0);
+        }
+        for (j, phi) in self.modes.iter().enumerate() {
+            for d in 0..n {
+                ws.q[d] += phi[d] * eta[j];
+                ws.qd[d] += phi[d] * eta_d[j];
+                ws.qdd[d] += phi[d] * eta_dd[j];
+            }
+        }
+        let (s, c) = psi_k.sin_cos();
+        let om = self.omega;
+        let theta = Jet::new(
+            controls[0] + controls[1] * c + controls[2] * s,
+            om * (-controls[1] * s + controls[2] * c),
+            -om * om * (controls[1] * c + controls[2] * s),
+        );
+        let frame = blade_frame(
+            body,
+            self.config.rotor.hub_position_m,
+            &self.hub_to_body,
+            psi_k,
+            om,
+            &self.precone,
+            self.gravity,
+        );
+        let b = &self.config.blade;
+        let mut aero = BladeAerodynamics {
+            airfoil: self.airfoil.as_ref(),
+            density: self.density,
+            speed_of_sound: self.speed_of_sound,
+            radius: self.radius,
+            tip_speed: om * self.radius,
+            cutout: b.aero_root_cutout,
+            tip_loss: b.tip_loss,
+            ac_offset_chord: b.aero_center_offset_chord,
+            inflow,
+            azimuth: psi_k,
+            shaft_axis: self.shaft_in_blade,
+        };
+        let state = BladeState {
+            q: &ws.q,
+            qd: &ws.qd,
+            qdd: &ws.qdd,
+        };
+        let loads = blade_residual(
+            &self.blade,
+            state,
+            theta,
+            &frame,
+            &mut aero,
+            &mut ws.blade,
+            &mut ws.out,
+        );
+        let modal = self
+            .modes
+            .iter()
+            .map(|phi| phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum())
+            .collect();
+        let to_body = blade_to_body(&self.hub_to_body, psi_k, &self.precone);
+        let hub = self.config.rotor.hub_position_m;
+        let force = mat_vec(&to_body, &loads.force).map(|x| -x);
+        let moment_hub = mat_vec(&to_body, &loads.moment).map(|x| -x);
+        let arm = cross(&hub, &force);
+        let on_body = Loads {
+            force,
+            moment: std::array::from_fn(|i| moment_hub[i] + arm[i]),
+        };
+        // blade → hub: rotation by ψ_k then precone
+        let (sk, ck) = psi_k.sin_cos();
+        let to_hub = frames::mat_mul(
+            &[[ck, -sk, 0.0], [sk, ck, 0.0], [0.0, 0.0, 1.0]],
+            &self.precone,
+        );
+        let aero_hub = Loads {
+            force: mat_vec(&to_hub, &loads.applied_force),
+            moment: mat_vec(&to_hub, &loads.applied_moment),
+        };
+        BladeContribution {
+            modal,
+            on_body,
+            aero_hub,
+        }
+    }
+
+    /// Flow through the main-rotor disc from the body motion.
+    pub fn disc_flow(&self, velocity: [f64; 3], rates: [f64; 3]) -> DiscFlow {
+        let hub = self.config.rotor.hub_position_m;
+        let wxr = cross(&rates, &hub);
+        let v = [
+            velocity[0] + wxr[0],
+            velocity[1] + wxr[1],
+            velocity[2] + wxr[2],
+        ];
+        let vh = mat_t_vec(&self.hub_to_body, &v);
+        let tip = self.omega * self.radius;
+        DiscFlow {
+            mu: (vh[0] * vh[0] + vh[1] * vh[1]).sqrt() / tip,
+            lambda_c: vh[2] / tip,
+        }
+    }
+
+    /// Pitt–Peters forcing {C_T, C_L, C_M} from the rotor's aerodynamic hub loads (hub axes).
+    pub fn inflow_forcing(&self, aero_hub: &Loads) -> [f64; 3] {
+        let tip = self.omega * self.radius;
+        let norm = self.density * std::f64::consts::PI * self.radius * self.radius * tip * tip;
+        [
+            aero_hub.force[2] / norm,
+            -aero_hub.moment[0] / (norm * self.radius),
+            aero_hub.moment[1] / (norm * self.radius),
+        ]
+    }
+
+    /// Loads of everything but the main rotor on the fuselage (body axes, CG),
+    /// including the fuselage's weight (blades weigh through their own loads).
+    pub fn airframe_loads(
+        &self,
+        attitude: &Mat3,
+        velocity: [f64; 3],
+        rates: [f64; 3],
+        theta_tr: f64,
+    ) -> (Loads, f64) {
+        let c = &self.config;
+        let rho = self.density;
+        let mut total = fuselage_loads(&c.fuselage.aero, velocity, rho);
+        total.add(&surface_loads(
+            &c.horizontal_tail,
+            SurfaceKind::Horizontal,
+            velocity,
+            rates,
+            rho,
+        ));
+        total.add(&surface_loads(
+            &c.vertical_fin,
+            SurfaceKind::Vertical,
+            velocity,
+            rates,
+            rho,
+        ));
+        let tr = tail_rotor_loads(
+            &c.tail_rotor,
+            &self.tail_rotor,
+            theta_tr,
+            velocity,
+            rates,
+            rho,
+        );
+        total.add(&tr.loads);
+        let weight = mat_t_vec(attitude, &[0.0, 0.0, c.fuselage.mass_kg * self.gravity]);
+        for i in 0..3 {
+            total.force[i] += weight[i];
+        }
+        (total, tr.power)
+    }
+
+    /// Residual f(x, ẋ, u; ψ) of the whole helicopter with blade 1 at azimuth ψ.
+    pub fn residual(
+        &self,
+        x: &[f64],
+        xdot: &[f64],
+        u: &[f64; 4],
+        psi: f64,
+        ws: &mut ModelWorkspace,
+        f: &mut [f64],
+    ) {
+        let lay = self.layout;
+        let (nb, nm) = (lay.blades, lay.modes);
+        let velocity = [x[0], x[1], x[2]];
+        let rates = [x[3], x[4], x[5]];
+        let attitude = body_to_inertial(x[6], x[7], x[8]);
+        let body = BodyMotion {
+            attitude,
+            velocity,
+            rates,
+            velocity_dot: [xdot[0], xdot[1], xdot[2]],
+            rates_dot: [xdot[3], xdot[4], xdot[5]],
+        };
+        let inflow = [x[9], x[10], x[11]];
+        let mut on_body = Loads::default();
+        let mut aero_hub = Loads::default();
+        let mut eta = vec![0.0; nm];
+        let mut eta_d = vec![0.0; nm];
+        let mut eta_dd = vec![0.0; nm];
+        for k in 0..nb {
+            for j in 0..nm {
+                eta[j] = x[lay.position(k, j)];
+                eta_d[j] = x[lay.rate(k, j)];
+                eta_dd[j] = xdot[lay.rate(k, j)];
+                f[lay.position(k, j)] = xdot[lay.position(k, j)] - eta_d[j];
+            }
+            let b = self.blade_contribution(
+                &body,
+                inflow,
+                u,
+                self.azimuth(psi, k),
+                &eta,
+                &eta_d,
+                &eta_dd,
+                ws,
+            );
+            for j in 0..nm {
+                f[lay.rate(k, j)] = b.modal[j];
+            }
+            on_body.add(&b.on_body);
+            aero_hub.add(&b.aero_hub);
+        }
+        let (airframe, _) = self.airframe_loads(&attitude, velocity, rates, u[3]);
+        on_body.add(&airframe);
+        let fus = &self.config.fuselage;
+        let m = fus.mass_kg;
+        let wxv = cross(&rates, &velocity);
+        let inertia = [
+            [fus.ixx_kgm2, 0.0, -fus.ixz_kgm2],
+            [0.0, fus.iyy_kgm2, 0.0],
+            [-fus.ixz_kgm2, 0.0, fus.izz_kgm2],
+        ];
+        let iw = mat_vec(&inertia, &rates);
+        let iwd = mat_vec(&inertia, &[xdot[3], xdot[4], xdot[5]]);
+        let wxiw = cross(&rates, &iw);
+        for i in 0..3 {
+            f[i] = m * (xdot[i] + wxv[i]) - on_body.force[i];
+            f[3 + i] = iwd[i] + wxiw[i] - on_body.moment[i];
+        }
+        let e = euler_rates(x[6], x[7], rates);
+        for i in 0..3 {
+            f[6 + i] = xdot[6 + i] - e[i];
+        }
+        let forcing = self.inflow_forcing(&aero_hub);
+        let flow = self.disc_flow(velocity, rates);
+        let li = inverse_l(flow, inflow[0]);
+        let rhs = [forcing[0], -forcing[1], -forcing[2]];
+        for i in 0..3 {
+            f[9 + i] = APPARENT_MASS[i] * xdot[9 + i] / self.omega
+                + li[i][0] * inflow[0]
+                + li[i][1] * inflow[1]
+                + li[i][2] * inflow[2]
+                - rhs[i];
+        }
+    }
+}
