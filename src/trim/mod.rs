@@ -462,3 +462,28 @@ fn initial_guess(h: &Helicopter, p: &TrimProblem) -> Vec<f64> {
     z[uk.controls() + 3] = 6.0 * ct_tr / (m.solidity * m.lift_slope) + 1.5 * lam_tr;
     z
 }
+
+/// The trimmed periodic state of the whole model when blade 1 is at ψ:
+/// (x, ẋ, u). Blade k takes the reference blade's motion at its own azimuth;
+/// the fuselage and inflow are steady.
+pub fn periodic_state(heli: &Helicopter, sol: &TrimSolution, psi: f64) -> (Vec<f64>, Vec<f64>, [f64; 4]) {
+    let lay = heli.layout;
+    let mut x = vec![0.0; lay.len()];
+    let mut xdot = vec![0.0; lay.len()];
+    x[0..3].copy_from_slice(&sol.velocity);
+    x[6] = sol.roll;
+    x[7] = sol.pitch;
+    x[9..12].copy_from_slice(&sol.inflow);
+    let om = heli.omega;
+    for k in 0..lay.blades {
+        let psi_k = heli.azimuth(psi, k);
+        for j in 0..lay.modes {
+            let s = sol.modal(j, psi_k);
+            x[lay.position(k, j)] = s[0];
+            x[lay.rate(k, j)] = om * s[1];
+            xdot[lay.position(k, j)] = om * s[1];
+            xdot[lay.rate(k, j)] = om * om * s[2];
+        }
+    }
+    (x, xdot, sol.controls)
+}
