@@ -23,7 +23,7 @@ fn inputs() -> Vec<(f64, f64)> {
 }
 
 /// One (c_l, c_d, c_m) lookup.
-#[divan::bench]
+#[divan::bench(sample_count = 1000, sample_size = 1000)]
 fn coefficients(bencher: Bencher) {
     let t = table();
     let xs = inputs();
@@ -36,7 +36,7 @@ fn coefficients(bencher: Bencher) {
 }
 
 /// One lookup with the α derivatives.
-#[divan::bench]
+#[divan::bench(sample_count = 1000, sample_size = 1000)]
 fn coefficients_with_alpha_derivatives(bencher: Bencher) {
     let t = table();
     let xs = inputs();
@@ -50,7 +50,7 @@ fn coefficients_with_alpha_derivatives(bencher: Bencher) {
 
 /// One lookup on a user-style table whose CL, CD, CM grids have different axes (three
 /// separate interval searches).
-#[divan::bench]
+#[divan::bench(sample_count = 1000, sample_size = 1000)]
 fn coefficients_separate_axes(bencher: Bencher) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("data/airfoils/fixtures/naca0012_quirks.c81");

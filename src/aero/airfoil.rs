@@ -91,6 +91,8 @@ struct Axis {
     bin_interval: Vec<u32>,
     /// Index of the last interval, n − 2 (0 for a single-point axis).
     last_interval: usize,
+    /// 1/(v_{i+1} − v_i) per interval (no division per lookup).
+    inv_gap: Vec<f64>,
 }
 
 /// Where a coordinate falls on an axis: interval `i`, fraction `t` ∈ [0, 1], the offset to the
@@ -128,6 +130,7 @@ impl Axis {
                 inv_bin: 0.0,
                 bin_interval: vec![0],
                 last_interval: 0,
+                inv_gap: vec![0.0],
             });
         }
         let range = values[n - 1] - values[0];
@@ -148,11 +151,13 @@ impl Axis {
             }
             bin_interval.push(i as u32);
         }
+        let inv_gap = values.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         Ok(Self {
             values,
             inv_bin,
             bin_interval,
             last_interval,
+            inv_gap,
         })
     }
 
@@ -182,7 +187,7 @@ impl Axis {
         while i > 0 && xc < v[i] {
             i -= 1;
         }
-        let inv_h = 1.0 / (v[i + 1] - v[i]);
+        let inv_h = self.inv_gap[i];
         Location {
             i,
             t: (xc - v[i]) * inv_h,
@@ -570,8 +575,8 @@ mod tests {
         let cd = CoefficientGrid::new(alpha, mach, cd_values).unwrap();
         let table = AirfoilTable::new("t", grid.clone(), cd, grid);
         let h = 1e-7;
-        for a_deg in [-150.0, -15.0, -1.0, 1.0, 5.0, 30.0, 100.0] {
-            let a = (a_deg as f64).to_radians();
+        for a_deg in [-150.0f64, -15.0, -1.0, 1.0, 5.0, 30.0, 100.0] {
+            let a = a_deg.to_radians();
             let (_, d) = table.coefficients_with_alpha_derivatives(a, 0.45);
             let p = table.coefficients(a + h, 0.45);
             let m = table.coefficients(a - h, 0.45);
