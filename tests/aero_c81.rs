@@ -154,6 +154,10 @@ fn crlf_trailing_blanks_and_blank_lines_are_accepted() {
         .collect();
     let a = parse_c81(&crlf, "crlf").unwrap();
     assert_eq!(a, fixture());
+    // Merged text starting inside the 9th field (column 70): ".80 .90" instead of ".80  .90".
+    let shifted = text.replace(".80  .90", ".80 .90");
+    assert_ne!(shifted, text);
+    assert_eq!(parse_c81(&shifted, "shifted").unwrap(), fixture());
 }
 
 fn error_of(text: &str) -> String {

@@ -14,7 +14,9 @@
 //!   line is the row's continuation. Its alignment is not reliable in such files (the padding
 //!   varies from line to line), so it is read as free-format numbers: blanks separate numbers,
 //!   and numbers written without a separating blank (`-1.161-1.161`) are split where a new
-//!   sign or a second decimal point starts a number.
+//!   sign or a second decimal point starts a number. If merged text starts before column 70
+//!   (a fixed field then holds two blank-separated items), the rest of that line is read in
+//!   free format too.
 //! * **Numbers with no separating blank** in columns 1–70 (quirk 2): fixed 7-column fields are
 //!   read, so `-1.161-1.161` in two fields is two numbers. All-blank fields are skipped.
 //! * **A dummy value in the 7X field of Mach rows** (quirk 3, e.g. "0."): ignored. So the CM
@@ -400,7 +402,9 @@ impl<'a> LineReader<'a> {
     }
 
     /// Values of one line after its leading 7 columns: fixed fields in columns 8–70 (blank
-    /// fields skipped), then free-format numbers beyond column 70 (merged continuation).
+    /// fields skipped), then free-format numbers beyond column 70 (merged continuation). A
+    /// fixed field holding two blank-separated items (merged text that starts before column
+    /// 70) switches the rest of the line to free format.
     fn values_of_line(
         &self,
         number: usize,
@@ -414,25 +418,35 @@ impl<'a> LineReader<'a> {
             if text.is_empty() {
                 continue;
             }
+            if text.contains(' ') {
+                return self.free_numbers(number, line, FIELD_WIDTH * k, context, out);
+            }
             let value = parse_number(text)
                 .ok_or_else(|| self.bad_number(number, FIELD_WIDTH * k + 1, text, context))?;
             out.push((number, value));
         }
         if line.len() > FIXED_END {
-            scan_free_numbers(&line[FIXED_END..], |start, end, token| {
-                let value = parse_number(token).ok_or_else(|| {
-                    self.bad_number(
-                        number,
-                        FIXED_END + start + 1,
-                        &line[FIXED_END + start..FIXED_END + end],
-                        context,
-                    )
-                })?;
-                out.push((number, value));
-                Ok(())
-            })?;
+            self.free_numbers(number, line, FIXED_END, context, out)?;
         }
         Ok(())
+    }
+
+    /// Free-format numbers of `line[start..]` (see [`scan_free_numbers`]).
+    fn free_numbers(
+        &self,
+        number: usize,
+        line: &str,
+        start: usize,
+        context: &str,
+        out: &mut Vec<(usize, f64)>,
+    ) -> Result<(), C81Error> {
+        let rest = &line[start..];
+        scan_free_numbers(rest, |a, b, token| {
+            let value = parse_number(token)
+                .ok_or_else(|| self.bad_number(number, start + a + 1, &rest[a..b], context))?;
+            out.push((number, value));
+            Ok(())
+        })
     }
 
     fn bad_number(&self, line: usize, column: usize, text: &str, context: &str) -> C81Error {
