@@ -13,8 +13,11 @@
 //!   CL_att = s α_e for |α_e| ≤ x₁; c − (1−r) c ((x_p − |α_e|)/(x_p − x₁))² (sign of α_e) up to
 //!   x_p; ±c beyond. This is C¹, reaches exactly CL_max at the stall angle α₀ ± x_p, and the
 //!   stall angle falls with Mach because c falls and s rises.
-//! * Post-stall blend to the flat plate over `stall_width_deg`: σ = smoothstep((|α_e| − x_p)/Δ)
-//!   (3t² − 2t³), coefficient = (1 − σ)·attached + σ·flat plate.
+//! * Post-stall blend to the flat plate over a width Δ(M): σ = smoothstep((|α_e| − x_p)/Δ)
+//!   (3t² − 2t³), coefficient = (1 − σ)·attached + σ·flat plate. Δ grows linearly from
+//!   `stall_width_low_mach_deg` at M ≤ 0.3 to `stall_width_high_mach_deg` at M ≥ 0.8: at high
+//!   subsonic Mach the lift plateaus instead of dropping (reference NACA 0012 table: within
+//!   15 % of its maximum over 8–16.5° at M 0.6–0.8, but 1.33 → 0.8 between 13° and 21° at M 0).
 //! * Flat plate (Hoerner normal-force model, geometric α): C_N = CD90 sin α,
 //!   CL_fp = C_N cos α = (CD90/2) sin 2α, CD_fp = CD_edge cos²α + CD90 sin²α,
 //!   CM_fp = −C_N (x_cp − ¼), centre of pressure x_cp = ¼ + ¼ |α|/90° (quarter chord at 0°,
@@ -52,8 +55,10 @@ pub struct AirfoilModel {
     pub cl_max_by_mach: &'static [(f64, f64)],
     /// Fraction r of CL_max up to which lift is linear in α.
     pub linear_fraction: f64,
-    /// Width Δ (deg) of the blend from the stall peak to the flat plate.
-    pub stall_width_deg: f64,
+    /// Width Δ (deg) of the blend from the stall peak to the flat plate at M ≤ 0.3.
+    pub stall_width_low_mach_deg: f64,
+    /// Width Δ (deg) of that blend at M ≥ 0.8 (linear in Mach between).
+    pub stall_width_high_mach_deg: f64,
     /// Mach up to which Prandtl–Glauert scaling of the lift slope is used.
     pub pg_mach_limit: f64,
     /// Minimum profile drag CD₀.
@@ -76,7 +81,8 @@ pub struct AirfoilModel {
 
 /// Common values, with sources:
 /// * r = 0.9: the NACA 0012 table (reference §6.2) is linear to CL ≈ 1.25 of CL_max 1.334.
-/// * Δ = 8°: that table falls from its peak at 13–14° to 0.8 at 21° (≈ the flat plate).
+/// * Δ = 8° at M ≤ 0.3: that table falls from its peak at 13–14° to 0.8 at 21° (≈ the flat
+///   plate); Δ = 20° at M ≥ 0.8: at M 0.8 it falls only from .82 (12°) to .68 (21°).
 /// * PG limit 0.8: slope factor capped at 1/0.6 (the table's CL(2°) slope at M 0.8 is ≈ 1.9 a₀,
 ///   at M 0.9 ≈ a₀; a cap keeps the model finite and monotone until transonic lift loss).
 /// * k = 0.0085: fit to that table at M = 0: (CD − .008)/CL² = .0081 at 8°, .0089 at 12°.
@@ -85,7 +91,8 @@ pub struct AirfoilModel {
 ///   1965, ≈ 1.98–2.0; UNVERIFIED-RECOLLECTION); the NACA 0012 table has 2.022 at 90°.
 /// * CD_edge = 0.02: the NACA 0012 table gives .022 at ±180°.
 const LINEAR_FRACTION: f64 = 0.9;
-const STALL_WIDTH_DEG: f64 = 8.0;
+const STALL_WIDTH_LOW_MACH_DEG: f64 = 8.0;
+const STALL_WIDTH_HIGH_MACH_DEG: f64 = 20.0;
 const PG_MACH_LIMIT: f64 = 0.8;
 const DRAG_POLAR_K: f64 = 0.0085;
 const WAVE_DRAG_MACH_SPAN: f64 = 0.15;
@@ -98,8 +105,9 @@ const CD_EDGEWISE: f64 = 0.02;
 /// * CL_max(M): maxima of that table's columns (1.334 at M 0–0.2, 1.28 at 0.3, 1.13 at 0.4,
 ///   1.0 at 0.5, ≈ .97 at 0.6–0.7, .85 at 0.75, .82 at 0.8, .74 at 0.9–1.0).
 /// * CD₀ = 0.008: that table at α = 0, M ≤ 0.7.
-/// * κ_A = 0.87 (Korn, conventional sections), t/c = 0.12 ⇒ M_dd(CL = 0) = 0.75; McCroskey
-///   (NASA TM-100019, 1987) places the NACA 0012's M_dd near 0.75–0.78 (UNVERIFIED-RECOLLECTION).
+/// * t/c = 0.12, κ_A = 0.90 ⇒ M_dd(CL = 0) = 0.78: calibrated to that table, whose CD(0°) is
+///   .008 at M .75 and .0137 at M .8 (the Lock law with M_dd 0.78 gives .0087 and .0134).
+///   Korn's textbook κ_A = 0.87 for conventional sections would give 0.75.
 pub const NACA0012: AirfoilModel = AirfoilModel {
     name: "naca0012",
     title: "NACA 0012-LIKE ROTORSWEEP V1",
@@ -117,11 +125,12 @@ pub const NACA0012: AirfoilModel = AirfoilModel {
         (0.9, 0.74),
     ],
     linear_fraction: LINEAR_FRACTION,
-    stall_width_deg: STALL_WIDTH_DEG,
+    stall_width_low_mach_deg: STALL_WIDTH_LOW_MACH_DEG,
+    stall_width_high_mach_deg: STALL_WIDTH_HIGH_MACH_DEG,
     pg_mach_limit: PG_MACH_LIMIT,
     cd0: 0.008,
     drag_polar_k: DRAG_POLAR_K,
-    korn_factor: 0.87,
+    korn_factor: 0.90,
     thickness_ratio: 0.12,
     wave_drag_mach_span: WAVE_DRAG_MACH_SPAN,
     cd90: CD90,
@@ -137,7 +146,7 @@ pub const NACA0012: AirfoilModel = AirfoilModel {
 ///   CM₀ ≈ −0.01).
 /// * CL_max(M): 1.45 at M 0.3 (brief: 1.4–1.5); the Mach trend is the NACA 0012 table's,
 ///   raised by a camber increment of 0.15 at low Mach tapering to 0.04 at M 0.9.
-/// * CD₀ = 0.008, κ_A = 0.87, t/c = 0.12 (as the NACA 0012; same thickness).
+/// * CD₀ = 0.008, κ_A = 0.90, t/c = 0.12 (as the NACA 0012-like set; same thickness).
 pub const NACA23012: AirfoilModel = AirfoilModel {
     name: "naca23012",
     title: "NACA 23012-LIKE ROTORSWEEP V1",
@@ -154,11 +163,12 @@ pub const NACA23012: AirfoilModel = AirfoilModel {
         (0.9, 0.78),
     ],
     linear_fraction: LINEAR_FRACTION,
-    stall_width_deg: STALL_WIDTH_DEG,
+    stall_width_low_mach_deg: STALL_WIDTH_LOW_MACH_DEG,
+    stall_width_high_mach_deg: STALL_WIDTH_HIGH_MACH_DEG,
     pg_mach_limit: PG_MACH_LIMIT,
     cd0: 0.008,
     drag_polar_k: DRAG_POLAR_K,
-    korn_factor: 0.87,
+    korn_factor: 0.90,
     thickness_ratio: 0.12,
     wave_drag_mach_span: WAVE_DRAG_MACH_SPAN,
     cd90: CD90,
@@ -175,8 +185,8 @@ pub const NACA23012: AirfoilModel = AirfoilModel {
 /// * CL_max(M): 1.45 at M 0.3 (SC1095 static CL_max ≈ 1.4–1.5 at M 0.3, e.g. Bousman, NASA
 ///   TM-2000-209601; UNVERIFIED-RECOLLECTION); Mach trend as the NACA 23012-like set, slightly
 ///   higher above M 0.4 for the thinner section.
-/// * t/c = 0.095 (SC1095), κ_A = 0.89 (between Korn's 0.87 conventional and 0.95
-///   supercritical for a later-generation rotor section; chosen) ⇒ M_dd(CL = 0) = 0.795.
+/// * t/c = 0.095 (SC1095), κ_A = 0.905 ⇒ M_dd(CL = 0) = 0.81: chosen 0.03 above the NACA
+///   0012-like set, for a thinner rotor section designed for the advancing tip (not sourced).
 pub const SC1095: AirfoilModel = AirfoilModel {
     name: "sc1095",
     title: "SC1095-LIKE ROTORSWEEP V1",
@@ -193,11 +203,12 @@ pub const SC1095: AirfoilModel = AirfoilModel {
         (0.9, 0.80),
     ],
     linear_fraction: LINEAR_FRACTION,
-    stall_width_deg: STALL_WIDTH_DEG,
+    stall_width_low_mach_deg: STALL_WIDTH_LOW_MACH_DEG,
+    stall_width_high_mach_deg: STALL_WIDTH_HIGH_MACH_DEG,
     pg_mach_limit: PG_MACH_LIMIT,
     cd0: 0.008,
     drag_polar_k: DRAG_POLAR_K,
-    korn_factor: 0.89,
+    korn_factor: 0.905,
     thickness_ratio: 0.095,
     wave_drag_mach_span: WAVE_DRAG_MACH_SPAN,
     cd90: CD90,
@@ -278,6 +289,14 @@ impl AirfoilModel {
         (2.0 - self.linear_fraction) * self.cl_max(mach) / s
     }
 
+    /// Post-stall blend width Δ(M) (deg): linear from the low-Mach width at M 0.3 to the
+    /// high-Mach width at M 0.8, constant outside.
+    pub fn stall_width_deg(&self, mach: f64) -> f64 {
+        let t = ((mach - 0.3) / 0.5).clamp(0.0, 1.0);
+        self.stall_width_low_mach_deg
+            + t * (self.stall_width_high_mach_deg - self.stall_width_low_mach_deg)
+    }
+
     /// Korn drag-divergence Mach M_dd = κ_A − t/c − |CL|/10.
     pub fn drag_divergence_mach(&self, cl: f64) -> f64 {
         self.korn_factor - self.thickness_ratio - cl.abs() / 10.0
@@ -318,7 +337,8 @@ impl AirfoilModel {
     pub fn coefficients(&self, alpha_deg: f64, mach: f64) -> (f64, f64, f64) {
         let alpha = wrap_alpha_deg(alpha_deg);
         let alpha_e = wrap_alpha_deg(alpha - self.zero_lift_alpha_deg);
-        let sigma = smoothstep((alpha_e.abs() - self.peak_offset_deg(mach)) / self.stall_width_deg);
+        let sigma =
+            smoothstep((alpha_e.abs() - self.peak_offset_deg(mach)) / self.stall_width_deg(mach));
 
         let cl_att = self.attached_lift(alpha_e, mach);
         let cd_att = self.cd0 + self.drag_polar_k * cl_att * cl_att + self.wave_drag(mach, cl_att);
@@ -398,7 +418,8 @@ pub fn models_markdown() -> String {
     write!(s, "{}; Mach {}.\n\n", alpha.join(" "), mach.join(" ")).expect("String write");
     write!(
         s,
-        "Common: linear to {LINEAR_FRACTION}·CL_max, stall blend {STALL_WIDTH_DEG}°, \
+        "Common: linear to {LINEAR_FRACTION}·CL_max, stall blend {STALL_WIDTH_LOW_MACH_DEG}° (M ≤ 0.3) to \
+         {STALL_WIDTH_HIGH_MACH_DEG}° (M ≥ 0.8), \
          Prandtl–Glauert to M {PG_MACH_LIMIT}, k = {DRAG_POLAR_K}, wave-drag span \
          {WAVE_DRAG_MACH_SPAN}, CD90 = {CD90}, CD_edge = {CD_EDGEWISE}.\n\n"
     )
