@@ -4,17 +4,24 @@
 
 use rotorsweep::config;
 use rotorsweep::model::Helicopter;
-use rotorsweep::model::aero::ThinAirfoil;
 use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, periodic_state, trim};
 use std::f64::consts::PI;
 
 fn helicopter(name: &str) -> Helicopter {
     let c = config::load(name, &[]).unwrap();
-    Helicopter::new(&c, 6, Box::new(ThinAirfoil { lift_slope: 5.73, cd0: 0.008, cm0: 0.0 })).unwrap()
+    Helicopter::from_config(&c, 6).unwrap()
 }
 
 fn trimmed(h: &Helicopter, speed_kt: f64, options: TrimOptions) -> TrimSolution {
-    trim(h, FlightCondition { speed_kt, climb_rate_m_s: 0.0 }, options).unwrap_or_else(|e| panic!("{} at {speed_kt} kt: {e}", h.config.name))
+    trim(
+        h,
+        FlightCondition {
+            speed_kt,
+            climb_rate_m_s: 0.0,
+        },
+        options,
+    )
+    .unwrap_or_else(|e| panic!("{} at {speed_kt} kt: {e}", h.config.name))
 }
 
 /// Body-axis force and moment of everything on the fuselage over one
@@ -48,10 +55,18 @@ fn hover_inflow_is_the_momentum_value_for_the_weight() {
         let ct_rotor = s.thrust_n / (h.density * PI * h.radius * h.radius * tip * tip);
         let momentum = (ct_rotor / 2.0).sqrt();
         let rel = (s.inflow[0] - momentum).abs() / momentum;
-        assert!(rel < 1e-6, "{name}: λ0 = {} vs momentum {momentum} ({rel:.2e})", s.inflow[0]);
+        assert!(
+            rel < 1e-6,
+            "{name}: λ0 = {} vs momentum {momentum} ({rel:.2e})",
+            s.inflow[0]
+        );
         // and the thrust carries the weight: within the attitude/shaft-tilt
         // cosines and the canted tail rotor's lift (UH-60: 20° cant, ≈ 2 %)
-        assert!((s.thrust_n - weight).abs() / weight < 0.03, "{name}: thrust {} vs weight {weight}", s.thrust_n);
+        assert!(
+            (s.thrust_n - weight).abs() / weight < 0.03,
+            "{name}: thrust {} vs weight {weight}",
+            s.thrust_n
+        );
         assert!((s.inflow[0] - (ct / 2.0).sqrt()).abs() / (ct / 2.0).sqrt() < 0.015);
     }
 }
@@ -65,7 +80,11 @@ fn hub_loads_contain_only_blade_passage_harmonics_and_balance_on_average() {
     let nb = h.layout.blades;
     for k in 0..6 {
         let mean: f64 = loads.iter().map(|l| l[k]).sum::<f64>() / n as f64;
-        let scale = if k < 3 { s.thrust_n } else { s.thrust_n * h.radius };
+        let scale = if k < 3 {
+            s.thrust_n
+        } else {
+            s.thrust_n * h.radius
+        };
         // the full model (all blades) balances like the trim (reference blade × N_b)
         assert!(mean.abs() < 1e-4 * scale, "component {k}: mean {mean}");
         let mut peak: f64 = 0.0;
@@ -80,11 +99,17 @@ fn hub_loads_contain_only_blade_passage_harmonics_and_balance_on_average() {
             if harmonic % nb == 0 {
                 peak = peak.max(amp);
             } else {
-                assert!(amp < 1e-9 * scale, "component {k}: {harmonic}/rev amplitude {amp}");
+                assert!(
+                    amp < 1e-9 * scale,
+                    "component {k}: {harmonic}/rev amplitude {amp}"
+                );
             }
         }
         if k == 2 {
-            assert!(peak > 1e-4 * scale, "the 4/rev vertical shear should be visible: {peak}");
+            assert!(
+                peak > 1e-4 * scale,
+                "the 4/rev vertical shear should be visible: {peak}"
+            );
         }
     }
 }
@@ -98,7 +123,12 @@ fn control_derivative(h: &Helicopter, s: &TrimSolution, control: usize, componen
     let plus = fuselage_loads_over_revolution(h, &s2, 24);
     s2.controls[control] -= 2.0 * d;
     let minus = fuselage_loads_over_revolution(h, &s2, 24);
-    -(plus.iter().zip(&minus).map(|(p, m)| p[component] - m[component]).sum::<f64>()) / (24.0 * 2.0 * d)
+    -(plus
+        .iter()
+        .zip(&minus)
+        .map(|(p, m)| p[component] - m[component])
+        .sum::<f64>())
+        / (24.0 * 2.0 * d)
 }
 
 #[test]
@@ -117,8 +147,18 @@ fn controls_have_their_textbook_effect() {
         // the advancing side), and a nose-down attitude at high speed.
         let slow = trimmed(&h, 40.0, TrimOptions::default());
         let fast = trimmed(&h, 120.0, TrimOptions::default());
-        assert!(fast.controls[2] < slow.controls[2] && fast.controls[2] < 0.0, "{name}: θ1s {} → {}", slow.controls[2], fast.controls[2]);
-        assert!(fast.pitch < slow.pitch, "{name}: pitch {} → {}", slow.pitch, fast.pitch);
+        assert!(
+            fast.controls[2] < slow.controls[2] && fast.controls[2] < 0.0,
+            "{name}: θ1s {} → {}",
+            slow.controls[2],
+            fast.controls[2]
+        );
+        assert!(
+            fast.pitch < slow.pitch,
+            "{name}: pitch {} → {}",
+            slow.pitch,
+            fast.pitch
+        );
         // hover anti-torque: positive tail-rotor pitch (thrust to the right)
         assert!(s.controls[3] > 0.0);
     }
@@ -128,10 +168,23 @@ fn controls_have_their_textbook_effect() {
 fn trims_across_the_speed_range_with_a_power_bucket() {
     for (name, top) in [("bo105", 120), ("uh60", 140)] {
         let h = helicopter(name);
-        let powers: Vec<f64> = (0..=top).step_by(10).map(|v| trimmed(&h, v as f64, TrimOptions::default()).power_w).collect();
-        let (imin, pmin) = powers.iter().enumerate().fold((0, f64::INFINITY), |b, (i, p)| if *p < b.1 { (i, *p) } else { b });
-        assert!(imin > 0 && imin < powers.len() - 1, "{name}: minimum power at an end: {powers:?}");
-        assert!(pmin < 0.8 * powers[0] && pmin < 0.8 * powers[powers.len() - 1], "{name}: no bucket: {powers:?}");
+        let powers: Vec<f64> = (0..=top)
+            .step_by(10)
+            .map(|v| trimmed(&h, v as f64, TrimOptions::default()).power_w)
+            .collect();
+        let (imin, pmin) =
+            powers.iter().enumerate().fold(
+                (0, f64::INFINITY),
+                |b, (i, p)| if *p < b.1 { (i, *p) } else { b },
+            );
+        assert!(
+            imin > 0 && imin < powers.len() - 1,
+            "{name}: minimum power at an end: {powers:?}"
+        );
+        assert!(
+            pmin < 0.8 * powers[0] && pmin < 0.8 * powers[powers.len() - 1],
+            "{name}: no bucket: {powers:?}"
+        );
     }
 }
 
@@ -143,13 +196,33 @@ fn trim_converges_in_harmonics_and_azimuths() {
         let h = helicopter(name);
         for speed in [0.0, 80.0] {
             let base = trimmed(&h, speed, TrimOptions::default());
-            let more_h = trimmed(&h, speed, TrimOptions { harmonics: 6, azimuths: 32, ..TrimOptions::default() });
-            let more_psi = trimmed(&h, speed, TrimOptions { azimuths: 48, ..TrimOptions::default() });
+            let more_h = trimmed(
+                &h,
+                speed,
+                TrimOptions {
+                    harmonics: 6,
+                    azimuths: 32,
+                    ..TrimOptions::default()
+                },
+            );
+            let more_psi = trimmed(
+                &h,
+                speed,
+                TrimOptions {
+                    azimuths: 48,
+                    ..TrimOptions::default()
+                },
+            );
             for other in [&more_h, &more_psi] {
                 for i in 0..4 {
                     let scale = base.controls[i].abs().max(base.controls[0].abs() * 0.1);
                     let rel = (other.controls[i] - base.controls[i]).abs() / scale;
-                    assert!(rel < 1e-3, "{name} {speed} kt control {i}: {} vs {} ({rel:.1e})", other.controls[i], base.controls[i]);
+                    assert!(
+                        rel < 1e-3,
+                        "{name} {speed} kt control {i}: {} vs {} ({rel:.1e})",
+                        other.controls[i],
+                        base.controls[i]
+                    );
                 }
             }
         }

@@ -134,8 +134,106 @@ pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
     Ok(EXIT_OK)
 }
 
-/// Parses `1.0`, `0.8,1.0` or `start:stop:step` (inclusive) into values.
+/// Parses rotor-speed fractions (`1.0`, `0.8,1.0`, `0.2:1.2:0.05`); all positive.
 pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
+    let values = parse_values(text, 0.0)?;
+    if let Some(bad) = values.iter().find(|v| **v <= 0.0) {
+        return Err(format!("rotor speed fractions must be positive, got {bad}"));
+    }
+    Ok(values)
+}
+
+#[derive(Args, Debug)]
+pub struct TrimArgs {
+    /// Shipped configuration name or path to a configuration file.
+    #[arg(long)]
+    pub config: String,
+    /// Level-flight speed(s), knots: `80`, `0,40,80` or `0:120:10`.
+    #[arg(long = "speed-kt")]
+    pub speed_kt: String,
+    /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Blade modes in the model.
+    #[arg(long, default_value_t = 6)]
+    pub modes: usize,
+    /// Harmonics of the blade motion in the trim.
+    #[arg(long, default_value_t = 4)]
+    pub harmonics: usize,
+    /// Azimuth samples per revolution.
+    #[arg(long, default_value_t = 24)]
+    pub azimuths: usize,
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
+}
+
+/// One row of `rotorsweep trim` (the `trim` table with its keys).
+#[derive(serde::Serialize)]
+struct TrimOutput {
+    configuration: String,
+    speed_kt: f64,
+    gj_scale: f64,
+    ei_flap_scale: f64,
+    ei_lag_scale: f64,
+    status: &'static str,
+    #[serde(flatten)]
+    trim: Option<rotorsweep::trim::TrimRow>,
+    message: String,
+}
+
+pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
+    use rotorsweep::model::Helicopter;
+    use rotorsweep::trim::{FlightCondition, TrimOptions};
+    let overrides = args
+        .set
+        .iter()
+        .map(|s| config::Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::bad_input)?;
+    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    let speeds = parse_values(&args.speed_kt, 0.0)
+        .map_err(|e| CliError::bad_input(format!("--speed-kt: {e}")))?;
+    let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
+    let options = TrimOptions {
+        harmonics: args.harmonics,
+        azimuths: args.azimuths,
+        ..TrimOptions::default()
+    };
+    let mut rows = Vec::new();
+    let mut failed = false;
+    for speed_kt in speeds {
+        let result = rotorsweep::trim::trim(
+            &heli,
+            FlightCondition {
+                speed_kt,
+                climb_rate_m_s: cfg.flight.climb_rate_m_s,
+            },
+            options,
+        );
+        let (status, trim, message) = match result {
+            Ok(s) => ("ok", Some(s.row()), String::new()),
+            Err(e) => {
+                failed = true;
+                ("trim_failed", None, e.to_string())
+            }
+        };
+        rows.push(TrimOutput {
+            configuration: cfg.name.clone(),
+            speed_kt,
+            gj_scale: cfg.design.gj_scale,
+            ei_flap_scale: cfg.design.ei_flap_scale,
+            ei_lag_scale: cfg.design.ei_lag_scale,
+            status,
+            trim,
+            message,
+        });
+    }
+    write_rows(&rows, args.format).map_err(CliError::failed)?;
+    Ok(if failed { super::EXIT_FAILED } else { EXIT_OK })
+}
+
+/// Parses `v`, `a,b,c` or `start:stop:step` (inclusive) into values ≥ `min`.
+pub fn parse_values(text: &str, min: f64) -> Result<Vec<f64>, String> {
     let num = |s: &str| {
         s.trim()
             .parse::<f64>()
@@ -148,7 +246,7 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
                 }
             })
     };
-    let values = if let [a, b, c] = text.split(':').collect::<Vec<_>>()[..] {
+    let values: Vec<f64> = if let [a, b, c] = text.split(':').collect::<Vec<_>>()[..] {
         let (start, stop, step) = (num(a)?, num(b)?, num(c)?);
         if step <= 0.0 || stop < start {
             return Err(format!("`{text}`: need start ≤ stop and a positive step"));
@@ -164,8 +262,8 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>, String> {
     if values.is_empty() {
         return Err("empty list".into());
     }
-    if let Some(bad) = values.iter().find(|v| **v <= 0.0) {
-        return Err(format!("rotor speed fractions must be positive, got {bad}"));
+    if let Some(bad) = values.iter().find(|v| **v < min) {
+        return Err(format!("values must be at least {min}, got {bad}"));
     }
     Ok(values)
 }

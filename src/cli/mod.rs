@@ -34,6 +34,8 @@ pub enum Command {
     Configs(analysis::ConfigsArgs),
     /// Rotating blade natural frequencies and mode kinds (fan plot with --rotor-speed).
     Modes(analysis::ModesArgs),
+    /// Trim the helicopter in level flight (harmonic balance) at one or more speeds.
+    Trim(analysis::TrimArgs),
 }
 
 /// An error that reached the command line, with its exit code.
@@ -76,6 +78,7 @@ pub fn main() -> i32 {
         Command::Plan(a) => sweep::plan(a),
         Command::Configs(a) => analysis::configs(a),
         Command::Modes(a) => analysis::modes(a),
+        Command::Trim(a) => analysis::trim(a),
     };
     match result {
         Ok(code) => code,

@@ -132,6 +132,8 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
         })?;
         toml::from_str(&text).map_err(|e| deserialize_error(&source.label, &text, &e, true))?
     };
+    let mut config = config;
+    config.source_dir = source.base_dir.clone();
     let problems = validate::problems(&config);
     if let Some(p) = problems.into_iter().next() {
         let from_override = overrides.iter().any(|o| p.key.starts_with(&o.key));

@@ -29,6 +29,10 @@ pub struct Configuration {
     pub feedback: Vec<FeedbackGain>,
     #[serde(default)]
     pub design: Design,
+    /// Folder of the file the configuration came from (relative airfoil paths
+    /// start there); not part of the format.
+    #[serde(skip)]
+    pub source_dir: Option<std::path::PathBuf>,
 }
 
 /// Rotation sense of the main rotor seen from above.

@@ -18,8 +18,15 @@ pub trait Airfoil: Send + Sync {
     fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3];
 }
 
-/// Thin-airfoil section: c_l = a·sin α cos α-free linear lift, constant drag
-/// and moment (for analytic tests; the model uses C81 tables).
+impl Airfoil for crate::aero::airfoil::AirfoilTable {
+    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3] {
+        let (cl, cd, cm) = crate::aero::airfoil::AirfoilTable::coefficients(self, alpha, mach);
+        [cl, cd, cm]
+    }
+}
+
+/// Thin-airfoil section: linear lift c_l = aα, constant drag and moment (for
+/// analytic tests; configurations use C81 tables).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThinAirfoil {
     pub lift_slope: f64,

@@ -88,6 +88,8 @@ pub enum ModelError {
     Blade(#[from] BladeError),
     #[error("{0}")]
     Unsupported(String),
+    #[error("blade.airfoil: {0}")]
+    Airfoil(#[from] crate::aero::airfoil::AirfoilError),
 }
 
 /// A helicopter ready for residual evaluations: configuration, discretized
@@ -139,6 +141,16 @@ pub struct RotorAero {
 }
 
 impl Helicopter {
+    /// The helicopter of a configuration with its own airfoil table.
+    pub fn from_config(config: &Configuration, modes: usize) -> Result<Helicopter, ModelError> {
+        let table = crate::aero::airfoil::load_airfoil(
+            &config.blade.airfoil,
+            config.source_dir.as_deref(),
+        )?;
+        Helicopter::new(config, modes, Box::new(table))
+    }
+
+    /// The helicopter of a configuration with a given airfoil.
     pub fn new(
         config: &Configuration,
         modes: usize,

@@ -329,9 +329,16 @@ pub fn trim(
         let rhs = Mat::from_fn(n, 1, |i, _| -r[i]);
         let dz = jac.partial_piv_lu().solve(&rhs);
         let dz: Vec<f64> = (0..n).map(|i| dz[(i, 0)]).collect();
-        // limit angle steps to 0.1 rad for robustness far from the solution
+        // limit control and attitude steps to 0.1 rad far from the solution
+        // (modal coordinates are mass-normalised and may legitimately move more)
+        let angles = problem.unknowns.controls();
+        let biggest_angle = dz[angles..].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let scale = if biggest_angle > 0.1 {
+            0.1 / biggest_angle
+        } else {
+            1.0
+        };
         let biggest = dz.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let scale = if biggest > 0.1 { 0.1 / biggest } else { 1.0 };
         let z_new: Vec<f64> = z.iter().zip(&dz).map(|(a, b)| a + scale * b).collect();
         let mut r_new = vec![0.0; n];
         eval(&z_new, &mut r_new, &mut ws, &mut evaluations);
@@ -340,7 +347,12 @@ pub fn trim(
         }
         let step = scale * biggest;
         let new_norm = norm(&r_new);
-        if new_norm > 2.0 * last_norm && !fresh {
+        if std::env::var_os("ROTORSWEEP_TRIM_TRACE").is_some() {
+            eprintln!(
+                "iter {iterations} evals {evaluations} norm {new_norm:.3e} step {step:.3e} scale {scale:.2} fresh {fresh}"
+            );
+        }
+        if new_norm > last_norm && !fresh {
             // Broyden lost its way: a fresh Jacobian at the current point
             jac = jacobian(&z, &r, &mut ws, &mut evaluations);
             fresh = true;
@@ -358,7 +370,7 @@ pub fn trim(
                 }
             }
         }
-        fresh = false;
+        let slow = new_norm > 0.25 * last_norm;
         z = z_new;
         r = r_new;
         last_norm = new_norm;
@@ -371,6 +383,12 @@ pub fn trim(
                 last_norm,
                 &mut ws,
             ));
+        }
+        // slow (linear) convergence: Broyden's Jacobian is stale, refresh it
+        fresh = false;
+        if slow && iterations % 3 == 0 {
+            jac = jacobian(&z, &r, &mut ws, &mut evaluations);
+            fresh = true;
         }
     }
     Err(TrimError::NotConverged {
@@ -466,7 +484,11 @@ fn initial_guess(h: &Helicopter, p: &TrimProblem) -> Vec<f64> {
 /// The trimmed periodic state of the whole model when blade 1 is at ψ:
 /// (x, ẋ, u). Blade k takes the reference blade's motion at its own azimuth;
 /// the fuselage and inflow are steady.
-pub fn periodic_state(heli: &Helicopter, sol: &TrimSolution, psi: f64) -> (Vec<f64>, Vec<f64>, [f64; 4]) {
+pub fn periodic_state(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    psi: f64,
+) -> (Vec<f64>, Vec<f64>, [f64; 4]) {
     let lay = heli.layout;
     let mut x = vec![0.0; lay.len()];
     let mut xdot = vec![0.0; lay.len()];
