@@ -1,1 +1,298 @@
-//! placeholder
+//! ADS-33 handling-qualities metrics of a linear model and their sensitivities (paper Eq. 2-6):
+//! exact single-channel frequency response, ω180 / phase and gain bandwidth / phase delay τp,
+//! Level boundaries as data with the distance D from Level 1, and the derivatives of all of them
+//! with respect to a design parameter from ∂A/∂p, ∂B/∂p (DESIGN.md §6).
+//!
+//! Submodules: [`state_space`] (model + JSON reader), [`response`] (G(iω), Eq. 2-3),
+//! [`metrics`] (bandwidth, τp), [`boundary`] (Level boundaries, D, Eq. 5-6),
+//! [`sensitivity`] (metric derivatives).
+
+pub mod boundary;
+pub mod metrics;
+pub mod response;
+pub mod sensitivity;
+pub mod state_space;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+pub use boundary::{
+    Axis, BoundaryDistance, BoundaryPoint, BoundarySet, ClosestFeature, DistanceScaling,
+    LevelAssessment, LevelBoundary, assess_level,
+};
+pub use metrics::{
+    BandwidthLimit, HqMetrics, HqNote, HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule,
+    hq_metrics,
+};
+pub use response::{
+    ChannelModel, FnResponse, FrequencyResponse, ModalOptions, RationalDelay, ResponseMethod,
+};
+pub use sensitivity::{
+    HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,
+    metric_derivatives_from_samples, metric_derivatives_with,
+};
+pub use state_space::{
+    ResponseType, StateSpace, StateSpaceFile, parse_state_space_json, read_state_space_file,
+};
+
+/// Errors of the handling-qualities module.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HqError {
+    /// A file could not be read.
+    #[error("{file}: cannot read: {reason}")]
+    Io {
+        /// File.
+        file: String,
+        /// OS message.
+        reason: String,
+    },
+    /// A value in an input file (or in-memory input) is wrong.
+    #[error("{file}: key `{key}`: {reason}")]
+    Input {
+        /// File (or `<in memory>`).
+        file: String,
+        /// Key path.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// No boundary for the requested (axis, regime, mte).
+    #[error(
+        "no Level boundary for axis {axis}, regime {regime}, mte {mte} (available: {available})"
+    )]
+    NoBoundary {
+        /// Axis.
+        axis: String,
+        /// Regime.
+        regime: String,
+        /// MTE.
+        mte: String,
+        /// Available MTE names.
+        available: String,
+    },
+    /// A numerical kernel failed.
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+}
+
+/// One row of the `hq` table (INTERFACE.md), plus `regime` and `status`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HqRow {
+    /// `pitch` | `roll`.
+    pub axis: String,
+    /// Mission-task-element class (boundary set name).
+    pub mte: String,
+    /// Flight regime of the boundaries (extension).
+    pub regime: String,
+    /// ω_BW [rad/s].
+    pub omega_bw_rad_s: Option<f64>,
+    /// Phase bandwidth [rad/s].
+    pub omega_bw_phase_rad_s: Option<f64>,
+    /// Gain bandwidth [rad/s].
+    pub omega_bw_gain_rad_s: Option<f64>,
+    /// `phase` | `gain`.
+    pub limited_by: Option<String>,
+    /// ω180 [rad/s].
+    pub omega_180_rad_s: Option<f64>,
+    /// τp [s].
+    pub tau_p_s: Option<f64>,
+    /// `linear` | `least_squares`.
+    pub phase_fit: Option<String>,
+    /// Signed distance from the Level 1 boundary (+ inside), scaled units (see the boundary file).
+    pub distance_level1: Option<f64>,
+    /// Level 1, 2, 3.
+    pub level: Option<i64>,
+    /// `ok`, or the notes (missing crossings, unverified boundaries) joined by `;`.
+    pub status: String,
+}
+
+/// The JSON document of `rotorsweep hq --format json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HqRows {
+    /// Rows.
+    pub rows: Vec<HqRow>,
+}
+
+/// Options of a full evaluation.
+#[derive(Debug, Clone, Default)]
+pub struct EvaluationOptions {
+    /// Metric options.
+    pub metrics: HqOptions,
+    /// Modal fast path options.
+    pub modal: ModalOptions,
+    /// A user boundary file replacing the shipped sets.
+    pub boundary_file: Option<PathBuf>,
+    /// Flight regime override (else the file's `regime`, else `hover_low_speed`).
+    pub regime: Option<String>,
+}
+
+/// Metrics of one channel and its Level assessments, one per MTE class.
+#[derive(Debug, Clone)]
+pub struct HqChannelEvaluation {
+    /// Prepared channel (kept for the sensitivities).
+    pub model: ChannelModel,
+    /// Metrics.
+    pub metrics: HqMetrics,
+    /// Axis.
+    pub axis: Axis,
+    /// Regime.
+    pub regime: String,
+    /// (mte, assessment) — the assessment is None when ω_BW or τp is missing.
+    pub assessments: Vec<(String, Option<LevelAssessment>)>,
+    /// Whether the boundary set used is verified.
+    pub boundaries_verified: bool,
+}
+
+impl HqChannelEvaluation {
+    /// The `hq` table rows, one per MTE class.
+    pub fn rows(&self) -> Vec<HqRow> {
+        let m = &self.metrics;
+        let mut notes: Vec<String> = m.notes.iter().map(|n| n.to_string()).collect();
+        if !self.boundaries_verified {
+            notes.push("boundaries_unverified".into());
+        }
+        let status = if notes.is_empty() {
+            "ok".to_string()
+        } else {
+            notes.join(";")
+        };
+        self.assessments
+            .iter()
+            .map(|(mte, a)| HqRow {
+                axis: self.axis.as_str().into(),
+                mte: mte.clone(),
+                regime: self.regime.clone(),
+                omega_bw_rad_s: m.omega_bw,
+                omega_bw_phase_rad_s: m.omega_bw_phase,
+                omega_bw_gain_rad_s: m.omega_bw_gain,
+                limited_by: m.limited_by.map(|l| match l {
+                    BandwidthLimit::Phase => "phase".into(),
+                    BandwidthLimit::Gain => "gain".into(),
+                }),
+                omega_180_rad_s: m.omega_180,
+                tau_p_s: m.tau_p,
+                phase_fit: m.phase_fit.map(|f| match f {
+                    PhaseFit::Linear => "linear".into(),
+                    PhaseFit::LeastSquares => "least_squares".into(),
+                }),
+                distance_level1: a.map(|a| a.level1.distance),
+                level: a.and_then(|a| a.level.map(i64::from)),
+                status: status.clone(),
+            })
+            .collect()
+    }
+
+    /// Reusable sensitivity context for MTE `index` (D derivative against its boundary).
+    pub fn sensitivity_context(&self, index: usize) -> HqSensitivityContext {
+        let d = self
+            .assessments
+            .get(index)
+            .and_then(|(_, a)| a.as_ref().map(|a| a.level1));
+        HqSensitivityContext::new(&self.model, &self.metrics, d.as_ref())
+    }
+}
+
+/// Loads the boundary sets: the user file if given, else the shipped ones.
+pub fn load_boundaries(options: &EvaluationOptions) -> Result<Vec<BoundarySet>, HqError> {
+    match &options.boundary_file {
+        Some(p) => Ok(vec![BoundarySet::from_path(p)?]),
+        None => BoundarySet::shipped(),
+    }
+}
+
+/// Metrics and Level assessment of channel (input, output) of `model`; `mte` None = every
+/// MTE class available for (axis, regime).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_channel(
+    model: &StateSpace,
+    input: usize,
+    output: usize,
+    response: ResponseType,
+    axis: Axis,
+    regime: &str,
+    mte: Option<&str>,
+    options: &EvaluationOptions,
+) -> Result<HqChannelEvaluation, HqError> {
+    let sets = load_boundaries(options)?;
+    let channel = ChannelModel::new(model, input, output, &options.modal)?;
+    let metrics = hq_metrics(&channel, response, &options.metrics);
+    let available: Vec<String> = {
+        let mut v: Vec<String> = sets
+            .iter()
+            .flat_map(|s| s.mte_names(axis, regime))
+            .collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    let wanted: Vec<String> = match mte {
+        Some(name) => vec![name.to_string()],
+        None => available.clone(),
+    };
+    if wanted.is_empty() {
+        return Err(HqError::NoBoundary {
+            axis: axis.as_str().into(),
+            regime: regime.into(),
+            mte: "<any>".into(),
+            available: "none".into(),
+        });
+    }
+    let mut assessments = Vec::new();
+    let mut verified = true;
+    for name in wanted {
+        let found = sets
+            .iter()
+            .find_map(|s| s.find(axis, regime, &name).map(|f| (s, f)));
+        let Some((set, (l1, l2))) = found else {
+            return Err(HqError::NoBoundary {
+                axis: axis.as_str().into(),
+                regime: regime.into(),
+                mte: name,
+                available: available.join(", "),
+            });
+        };
+        verified &= set.verified;
+        let a = match (metrics.omega_bw, metrics.tau_p) {
+            (Some(w), Some(t)) => Some(assess_level(w, t, l1, l2, set.distance_scaling)),
+            _ => None,
+        };
+        assessments.push((name, a));
+    }
+    Ok(HqChannelEvaluation {
+        model: channel,
+        metrics,
+        axis,
+        regime: regime.to_string(),
+        assessments,
+        boundaries_verified: verified,
+    })
+}
+
+/// `rotorsweep hq --state-space FILE`: reads the INTERFACE.md state-space JSON and returns the
+/// `hq` rows (one per MTE class when `mte` is None).
+pub fn evaluate_state_space_file(
+    path: &Path,
+    axis: Axis,
+    mte: Option<&str>,
+    options: &EvaluationOptions,
+) -> Result<Vec<HqRow>, HqError> {
+    let file = read_state_space_file(path)?;
+    let regime = options
+        .regime
+        .clone()
+        .or(file.regime.clone())
+        .unwrap_or_else(|| "hover_low_speed".into());
+    let eval = evaluate_channel(
+        &file.model,
+        file.input,
+        file.output,
+        file.response,
+        axis,
+        &regime,
+        mte,
+        options,
+    )?;
+    Ok(eval.rows())
+}

@@ -1,0 +1,547 @@
+//! ADS-33 small-amplitude attitude metrics from an exact frequency response: unwrapped phase,
+//! ω180, phase and gain bandwidth, ω_BW by the response-type rule, and the phase delay τp with
+//! the ADS-33 least-squares rule for a nonlinear phase (paper Eq. 2 evaluated by
+//! [`FrequencyResponse`]; τp as quoted in the paper's discussion of negative τp).
+//!
+//! Every crossing is bracketed on a logarithmic grid (refined until adjacent grid phases differ
+//! by less than [`HqOptions::max_phase_step_deg`]) and then solved by Brent's method on the exact
+//! response to a relative tolerance [`HqOptions::root_rel_tol`] — nothing is read off a sampled
+//! curve.
+//!
+//! Conventions (documented choices where ADS-33 is silent):
+//! * Phase branch at `omega_min`: the value of arg G in (ref − 180°, ref + 180°] with
+//!   ref = [`HqOptions::phase_reference_deg`] (default −90°, where attitude responses of rate
+//!   response types start); from there the phase is continuous.
+//! * ω180: lowest frequency with unwrapped phase −180°. ω_BW,phase: lowest frequency with phase
+//!   −135°. ω_BW,gain: the highest frequency below ω180 where the gain is gain(ω180) + 6 dB
+//!   (6 dB = factor 10^(6/20) = 1.99526, exactly).
+//! * τp two-point: τp = −(Φ(2ω180) + π)/(2ω180) with Φ in rad — the ADS-33 formula
+//!   Δφ/(57.3·2ω180) with 57.3 read as 180/π exactly (the rounded 57.3 shifts τp by 5e-5 relative).
+//! * Nonlinearity criterion: max |Φ(ω) − chord(ω)| over [ω180, 2ω180] (chord through
+//!   (ω180, −180°) and (2ω180, Φ(2ω180)), sampled at the fit nodes) above
+//!   [`HqOptions::nonlinearity_threshold_deg`] (default 5°) → least-squares branch.
+//! * Least-squares fit: the continuous fit Φ ≈ q0 + q1·s, s = ω/ω180 − 1 ∈ [0, 1], minimising
+//!   ∫₀¹ (Φ − q0 − q1 s)² ds, integrated by Gauss–Legendre with [`HqOptions::fit_nodes`] nodes.
+//!   Reading [`LeastSquaresReading::FitAt2w180`]: τp = −(q0 + q1 + π)/(2ω180) (the fitted line at
+//!   2ω180 in the τp formula). [`LeastSquaresReading::HalfSlope`]: τp = −(slope)/2 =
+//!   −q1/(2ω180). Negative τp are kept (paper).
+
+use faer::c64;
+use serde::{Deserialize, Serialize};
+
+use super::response::FrequencyResponse;
+use super::state_space::ResponseType;
+
+const PI: f64 = std::f64::consts::PI;
+
+/// Which of the two readings of the ADS-33 least-squares rule gives τp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeastSquaresReading {
+    /// Evaluate the fitted line at 2ω180 and use it in the τp formula.
+    FitAt2w180,
+    /// τp = −b/2 with b the fitted slope [rad per rad/s].
+    HalfSlope,
+}
+
+/// When to use the least-squares fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseFitRule {
+    /// Least squares when the phase is nonlinear by the criterion (default).
+    Auto,
+    /// Always the two-point formula.
+    AlwaysLinear,
+    /// Always the least-squares fit.
+    AlwaysLeastSquares,
+}
+
+/// How τp was obtained (`phase_fit` column).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseFit {
+    /// Two-point formula.
+    Linear,
+    /// Least-squares fit over [ω180, 2ω180].
+    LeastSquares,
+}
+
+/// Which bandwidth limits ω_BW (`limited_by` column).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BandwidthLimit {
+    /// ω_BW = ω_BW,phase.
+    Phase,
+    /// ω_BW = ω_BW,gain.
+    Gain,
+}
+
+/// Tuning of the metric computation; `Default` gives the documented defaults.
+#[derive(Debug, Clone, Copy)]
+pub struct HqOptions {
+    /// Lowest frequency of the search [rad/s] (default 0.01).
+    pub omega_min: f64,
+    /// Highest frequency of the search [rad/s] (default 1000; extended to 2ω180 for τp).
+    pub omega_max: f64,
+    /// Initial log-grid density (default 40 per decade).
+    pub points_per_decade: usize,
+    /// Grid refinement until adjacent phases differ by less than this [deg] (default 10°).
+    pub max_phase_step_deg: f64,
+    /// Relative tolerance of the crossing root finder (default 1e-12).
+    pub root_rel_tol: f64,
+    /// Branch reference for the phase at `omega_min` [deg] (default −90°).
+    pub phase_reference_deg: f64,
+    /// Nonlinearity threshold [deg] for the least-squares branch (default 5°).
+    pub nonlinearity_threshold_deg: f64,
+    /// Rule for the least-squares branch (default `Auto`).
+    pub phase_fit_rule: PhaseFitRule,
+    /// Reading of the least-squares rule (default `FitAt2w180`).
+    pub least_squares_reading: LeastSquaresReading,
+    /// Gauss–Legendre nodes of the fit integral (default 24).
+    pub fit_nodes: usize,
+}
+
+impl Default for HqOptions {
+    fn default() -> Self {
+        HqOptions {
+            omega_min: 0.01,
+            omega_max: 1000.0,
+            points_per_decade: 40,
+            max_phase_step_deg: 10.0,
+            root_rel_tol: 1e-12,
+            phase_reference_deg: -90.0,
+            nonlinearity_threshold_deg: 5.0,
+            phase_fit_rule: PhaseFitRule::Auto,
+            least_squares_reading: LeastSquaresReading::FitAt2w180,
+            fit_nodes: 24,
+        }
+    }
+}
+
+/// Something the metric computation could not find (not an error: reported in `status`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HqNote {
+    /// The phase never reaches −180° in [omega_min, omega_max]: no ω180, gain bandwidth, τp.
+    NoOmega180,
+    /// The phase never reaches −135°.
+    NoPhaseBandwidth,
+    /// No gain crossing of gain(ω180) + 6 dB below ω180.
+    NoGainBandwidth,
+}
+
+impl std::fmt::Display for HqNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            HqNote::NoOmega180 => "no_omega_180_in_range",
+            HqNote::NoPhaseBandwidth => "no_phase_bandwidth_crossing",
+            HqNote::NoGainBandwidth => "no_gain_bandwidth_crossing",
+        })
+    }
+}
+
+/// Least-squares phase fit Φ ≈ q0 + q1·s, s = ω/ω180 − 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseLineFit {
+    /// Fitted phase at ω180 [rad].
+    pub q0: f64,
+    /// Fitted phase change over [ω180, 2ω180] [rad] (slope = q1/ω180).
+    pub q1: f64,
+}
+
+/// The ADS-33 metrics of one channel. Angles in rad unless the name says deg.
+#[derive(Debug, Clone)]
+pub struct HqMetrics {
+    /// Response type used for the bandwidth rule.
+    pub response_type: ResponseType,
+    /// ω180 [rad/s].
+    pub omega_180: Option<f64>,
+    /// Phase bandwidth [rad/s].
+    pub omega_bw_phase: Option<f64>,
+    /// Gain bandwidth [rad/s].
+    pub omega_bw_gain: Option<f64>,
+    /// Bandwidth by the response-type rule [rad/s].
+    pub omega_bw: Option<f64>,
+    /// Which bandwidth limits ω_BW.
+    pub limited_by: Option<BandwidthLimit>,
+    /// 20·log10|G(iω180)| [dB].
+    pub gain_180_db: Option<f64>,
+    /// Unwrapped phase at 2ω180 [rad].
+    pub phase_2w180: Option<f64>,
+    /// τp of the branch taken [s].
+    pub tau_p: Option<f64>,
+    /// Branch taken.
+    pub phase_fit: Option<PhaseFit>,
+    /// Two-point τp [s] (always computed when ω180 exists).
+    pub tau_p_two_point: Option<f64>,
+    /// Least-squares τp, reading (i) [s].
+    pub tau_p_ls_fit_at_2w180: Option<f64>,
+    /// Least-squares τp, reading (ii) [s].
+    pub tau_p_ls_half_slope: Option<f64>,
+    /// The least-squares fit.
+    pub fit: Option<PhaseLineFit>,
+    /// Max deviation of the phase from the chord over [ω180, 2ω180] [deg].
+    pub phase_nonlinearity_deg: Option<f64>,
+    /// Reading used for the least-squares branch.
+    pub least_squares_reading: LeastSquaresReading,
+    /// Gauss–Legendre nodes s_j ∈ [0, 1] and weights (sum 1) of the fit.
+    pub fit_rule: Vec<(f64, f64)>,
+    /// What could not be found.
+    pub notes: Vec<HqNote>,
+}
+
+/// Unwrapped phase and log-gain on a refined log grid, with exact evaluation in between.
+pub struct PhaseTrack<'m, M: FrequencyResponse + ?Sized> {
+    model: &'m M,
+    omega: Vec<f64>,
+    phase: Vec<f64>,
+    max_step: f64,
+}
+
+/// Wraps an angle to (−π, π].
+fn wrap(x: f64) -> f64 {
+    let y = x.rem_euclid(2.0 * PI);
+    if y > PI { y - 2.0 * PI } else { y }
+}
+
+impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
+    /// Tracks the phase over [omega_min, omega_max] (plus the model's phase hints).
+    pub fn new(model: &'m M, options: &HqOptions) -> Self {
+        let (w0, w1) = (options.omega_min, options.omega_max);
+        let decades = (w1 / w0).log10();
+        let n = ((decades * options.points_per_decade as f64).ceil() as usize).max(2);
+        let mut grid: Vec<f64> = (0..=n)
+            .map(|k| w0 * 10f64.powf(decades * k as f64 / n as f64))
+            .collect();
+        grid.extend(
+            model
+                .phase_hints()
+                .into_iter()
+                .filter(|w| *w > w0 && *w < w1),
+        );
+        grid.sort_by(|a, b| a.total_cmp(b));
+        grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+        let reference = options.phase_reference_deg.to_radians();
+        let p0 = reference + wrap(model.response(grid[0]).arg() - reference);
+        let mut track = PhaseTrack {
+            model,
+            omega: vec![grid[0]],
+            phase: vec![p0],
+            max_step: options.max_phase_step_deg.to_radians(),
+        };
+        for &w in &grid[1..] {
+            track.push_refined(w);
+        }
+        track
+    }
+
+    /// Appends ω (> last), bisecting (geometrically) while the phase step is too large.
+    fn push_refined(&mut self, w_new: f64) {
+        let mut stack = vec![w_new];
+        while let Some(w) = stack.pop() {
+            let (wl, pl) = (*self.omega.last().unwrap(), *self.phase.last().unwrap());
+            let p = pl + wrap(self.model.response(w).arg() - pl);
+            if (p - pl).abs() > self.max_step && w / wl > 1.0 + 1e-9 {
+                stack.push(w);
+                stack.push((w * wl).sqrt());
+            } else {
+                self.omega.push(w);
+                self.phase.push(p);
+            }
+        }
+    }
+
+    /// Extends the track to at least ω.
+    pub fn extend_to(&mut self, w: f64) {
+        let last = *self.omega.last().unwrap();
+        if w > last {
+            let n = ((w / last).log10() * 40.0).ceil().max(1.0) as usize;
+            for k in 1..=n {
+                self.push_refined(last * (w / last).powf(k as f64 / n as f64) * (1.0 + 1e-9));
+            }
+        }
+    }
+
+    /// Highest tracked frequency.
+    pub fn omega_end(&self) -> f64 {
+        *self.omega.last().unwrap()
+    }
+
+    /// Grid frequencies and unwrapped phases.
+    pub fn grid(&self) -> (&[f64], &[f64]) {
+        (&self.omega, &self.phase)
+    }
+
+    /// Exact unwrapped phase at ω, anchored at grid point k (ω near ω_k).
+    fn phase_anchored(&self, k: usize, w: f64) -> f64 {
+        let pk = self.phase[k];
+        pk + wrap(self.model.response(w).arg() - pk)
+    }
+
+    /// Exact unwrapped phase at any ω in the tracked range [rad].
+    pub fn phase_at(&self, w: f64) -> f64 {
+        let k = self.omega.partition_point(|x| *x <= w).saturating_sub(1);
+        self.phase_anchored(k, w)
+    }
+
+    /// Lowest crossing of the unwrapped phase with `target` [rad], solved exactly.
+    pub fn lowest_phase_crossing(&self, target: f64, tol: f64) -> Option<f64> {
+        for k in 0..self.omega.len() - 1 {
+            let (f0, f1) = (self.phase[k] - target, self.phase[k + 1] - target);
+            if f0 == 0.0 {
+                return Some(self.omega[k]);
+            }
+            if f0 * f1 <= 0.0 {
+                let f = |w: f64| self.phase_anchored(k, w) - target;
+                return brent(f, self.omega[k], self.omega[k + 1], f0, f1, tol);
+            }
+        }
+        None
+    }
+}
+
+/// ln|G(iω)|.
+fn log_gain<M: FrequencyResponse + ?Sized>(m: &M, w: f64) -> f64 {
+    m.response(w).norm().ln()
+}
+
+/// Brent's root finder on [a, b] with f(a) = fa, f(b) = fb of opposite sign; relative x-tolerance.
+pub fn brent(
+    f: impl Fn(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut fa: f64,
+    mut fb: f64,
+    rel_tol: f64,
+) -> Option<f64> {
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if fa * fb > 0.0 || !fa.is_finite() || !fb.is_finite() {
+        return None;
+    }
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut e = d;
+    for _ in 0..200 {
+        if fb * fc > 0.0 {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * rel_tol * b.abs();
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol || fb == 0.0 {
+            return Some(b);
+        }
+        if e.abs() >= tol && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q);
+            if a == c {
+                p = 2.0 * m * s;
+                q = 1.0 - s;
+            } else {
+                let qq = fa / fc;
+                let r = fb / fc;
+                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
+                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
+            }
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol { d } else { tol * m.signum() };
+        fb = f(b);
+    }
+    Some(b)
+}
+
+/// Gauss–Legendre nodes and weights mapped to [0, 1] (weights sum to 1).
+pub fn gauss_legendre_unit(n: usize) -> Vec<(f64, f64)> {
+    let n = n.max(2);
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        let w = 2.0 / ((1.0 - x * x) * dp * dp);
+        out.push((0.5 * (1.0 - x), 0.5 * w));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// Continuous least-squares line through phases φ_j at nodes s_j (Gram matrix of {1, s} on
+/// [0, 1] inverted exactly: [[4, −6], [−6, 12]]).
+pub fn fit_line(rule: &[(f64, f64)], phase: &[f64]) -> PhaseLineFit {
+    let (mut m0, mut m1) = (0.0, 0.0);
+    for ((s, w), p) in rule.iter().zip(phase) {
+        m0 += w * p;
+        m1 += w * s * p;
+    }
+    PhaseLineFit {
+        q0: 4.0 * m0 - 6.0 * m1,
+        q1: -6.0 * m0 + 12.0 * m1,
+    }
+}
+
+/// Computes the ADS-33 metrics of one channel (see the module doc for every convention).
+pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
+    model: &M,
+    response_type: ResponseType,
+    options: &HqOptions,
+) -> HqMetrics {
+    let mut track = PhaseTrack::new(model, options);
+    let tol = options.root_rel_tol;
+    let mut out = HqMetrics {
+        response_type,
+        omega_180: None,
+        omega_bw_phase: None,
+        omega_bw_gain: None,
+        omega_bw: None,
+        limited_by: None,
+        gain_180_db: None,
+        phase_2w180: None,
+        tau_p: None,
+        phase_fit: None,
+        tau_p_two_point: None,
+        tau_p_ls_fit_at_2w180: None,
+        tau_p_ls_half_slope: None,
+        fit: None,
+        phase_nonlinearity_deg: None,
+        least_squares_reading: options.least_squares_reading,
+        fit_rule: gauss_legendre_unit(options.fit_nodes),
+        notes: Vec::new(),
+    };
+    out.omega_bw_phase = track.lowest_phase_crossing(-0.75 * PI, tol);
+    out.omega_180 = track.lowest_phase_crossing(-PI, tol);
+    if out.omega_bw_phase.is_none() {
+        out.notes.push(HqNote::NoPhaseBandwidth);
+    }
+    match out.omega_180 {
+        None => out.notes.push(HqNote::NoOmega180),
+        Some(w180) => {
+            let l180 = log_gain(model, w180);
+            out.gain_180_db = Some(20.0 * l180 / std::f64::consts::LN_10);
+            // Gain bandwidth: highest crossing of ln|G| = ln|G(ω180)| + 6 dB below ω180.
+            let target = l180 + 0.3 * std::f64::consts::LN_10;
+            let (grid, _) = track.grid();
+            let mut hi = (w180, l180 - target);
+            let below = grid.partition_point(|w| *w < w180);
+            for k in (0..below).rev() {
+                let lo = (grid[k], log_gain(model, grid[k]) - target);
+                if lo.1 * hi.1 <= 0.0 {
+                    let f = |w: f64| log_gain(model, w) - target;
+                    out.omega_bw_gain = brent(f, lo.0, hi.0, lo.1, hi.1, tol);
+                    break;
+                }
+                hi = lo;
+            }
+            if out.omega_bw_gain.is_none() {
+                out.notes.push(HqNote::NoGainBandwidth);
+            }
+            // Phase delay.
+            let b = 2.0 * w180;
+            track.extend_to(b);
+            let pb = track.phase_at(b);
+            out.phase_2w180 = Some(pb);
+            let two_point = -(pb + PI) / b;
+            out.tau_p_two_point = Some(two_point);
+            let phases: Vec<f64> = out
+                .fit_rule
+                .iter()
+                .map(|(s, _)| track.phase_at(w180 * (1.0 + s)))
+                .collect();
+            let dev = out
+                .fit_rule
+                .iter()
+                .zip(&phases)
+                .map(|((s, _), p)| (p - (-PI + (pb + PI) * s)).abs())
+                .fold(0.0, f64::max);
+            out.phase_nonlinearity_deg = Some(dev.to_degrees());
+            let fit = fit_line(&out.fit_rule, &phases);
+            out.fit = Some(fit);
+            let ls_i = -(fit.q0 + fit.q1 + PI) / b;
+            let ls_ii = -fit.q1 / b;
+            out.tau_p_ls_fit_at_2w180 = Some(ls_i);
+            out.tau_p_ls_half_slope = Some(ls_ii);
+            let use_ls = match options.phase_fit_rule {
+                PhaseFitRule::Auto => dev.to_degrees() > options.nonlinearity_threshold_deg,
+                PhaseFitRule::AlwaysLinear => false,
+                PhaseFitRule::AlwaysLeastSquares => true,
+            };
+            if use_ls {
+                out.phase_fit = Some(PhaseFit::LeastSquares);
+                out.tau_p = Some(match options.least_squares_reading {
+                    LeastSquaresReading::FitAt2w180 => ls_i,
+                    LeastSquaresReading::HalfSlope => ls_ii,
+                });
+            } else {
+                out.phase_fit = Some(PhaseFit::Linear);
+                out.tau_p = Some(two_point);
+            }
+        }
+    }
+    // Response-type rule.
+    match (response_type, out.omega_bw_phase, out.omega_bw_gain) {
+        (ResponseType::Rate, Some(p), Some(g)) if g < p => {
+            out.omega_bw = Some(g);
+            out.limited_by = Some(BandwidthLimit::Gain);
+        }
+        (_, Some(p), _) => {
+            out.omega_bw = Some(p);
+            out.limited_by = Some(BandwidthLimit::Phase);
+        }
+        (ResponseType::Rate, None, Some(g)) => {
+            out.omega_bw = Some(g);
+            out.limited_by = Some(BandwidthLimit::Gain);
+        }
+        _ => {}
+    }
+    out
+}
+
+/// ∂(unwrapped phase)/∂x and ∂(ln gain)/∂x from G and ∂G/∂x: Im and Re of (∂G/∂x)/G.
+pub fn phase_and_log_gain_rates(g: c64, dg: c64) -> (f64, f64) {
+    let r = dg / g;
+    (r.im, r.re)
+}

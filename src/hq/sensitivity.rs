@@ -1,0 +1,294 @@
+//! Derivatives of the ADS-33 metrics with respect to a design parameter p from ∂G/∂p
+//! (paper Eq. 3) at the few frequencies the metrics depend on, and of the distance D (Eq. 6).
+//!
+//! * Crossing frequencies by the implicit function theorem: Φ(ω*(p), p) = target gives
+//!   ∂ω*/∂p = −(∂Φ/∂p)/(∂Φ/∂ω), with ∂Φ/∂x = Im((∂G/∂x)/G) and ∂ln|G|/∂x = Re((∂G/∂x)/G).
+//! * Gain bandwidth: ln|G(ω_g)| = ln|G(ω180)| + ln(10^0.3), so
+//!   ∂ω_g/∂p = [L_p(ω180) + L_ω(ω180)·∂ω180/∂p − L_p(ω_g)] / L_ω(ω_g).
+//! * Two-point τp = −(Φ(2ω180) + π)/(2ω180): differentiated with the 2ω180 shift.
+//! * Least-squares τp: the fit q = Gram⁻¹ ∫₀¹ [1, s]ᵀ Φ(ω180(1 + s)) ds (Gauss–Legendre) is
+//!   differentiated under the integral: ∂Φ_j = Φ_p(ω_j) + Φ_ω(ω_j)(1 + s_j)·∂ω180/∂p.
+//! * D: Eq. 6 via [`BoundaryDistance::derivative`].
+//!
+//! The state-space path ([`HqSensitivityContext`]) stores x = (iωI − A)⁻¹b and
+//! y = (iωI − A)⁻ᵀcᵀ at those frequencies once per baseline; each parameter then costs two real
+//! n×n by n×K products: ∂G/∂p = yᵀ(∂A/∂p)x + yᵀ(∂B/∂p)_col (Eq. 3).
+
+use faer::{Mat, MatRef, c64};
+
+use super::boundary::BoundaryDistance;
+use super::metrics::{
+    BandwidthLimit, HqMetrics, LeastSquaresReading, PhaseFit, phase_and_log_gain_rates,
+};
+use super::response::{ChannelModel, FrequencyResponse};
+
+const PI: f64 = std::f64::consts::PI;
+
+/// The frequencies [rad/s] at which ∂G/∂p is needed, with the role of each.
+#[derive(Debug, Clone)]
+pub struct SensitivityPlan {
+    /// Frequencies.
+    pub frequencies: Vec<f64>,
+    i180: Option<usize>,
+    iphase: Option<usize>,
+    igain: Option<usize>,
+    i2w: Option<usize>,
+    ifit: Option<usize>,
+}
+
+impl SensitivityPlan {
+    /// The plan for these metrics: ω180, ω_BW,phase, ω_BW,gain, 2ω180 and the fit nodes.
+    pub fn new(m: &HqMetrics) -> Self {
+        let mut f = Vec::new();
+        let push = |w: Option<f64>, f: &mut Vec<f64>| {
+            w.map(|w| {
+                f.push(w);
+                f.len() - 1
+            })
+        };
+        let i180 = push(m.omega_180, &mut f);
+        let iphase = push(m.omega_bw_phase, &mut f);
+        let igain = push(m.omega_bw_gain, &mut f);
+        let i2w = push(m.omega_180.map(|w| 2.0 * w), &mut f);
+        let ifit = m.omega_180.map(|w| {
+            let start = f.len();
+            f.extend(m.fit_rule.iter().map(|(s, _)| w * (1.0 + s)));
+            start
+        });
+        SensitivityPlan {
+            frequencies: f,
+            i180,
+            iphase,
+            igain,
+            i2w,
+            ifit,
+        }
+    }
+}
+
+/// Derivatives of the metrics with respect to one parameter (None where the metric is missing).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HqMetricDerivatives {
+    /// ∂ω180/∂p.
+    pub d_omega_180: Option<f64>,
+    /// ∂ω_BW,phase/∂p.
+    pub d_omega_bw_phase: Option<f64>,
+    /// ∂ω_BW,gain/∂p.
+    pub d_omega_bw_gain: Option<f64>,
+    /// ∂ω_BW/∂p (of the limiting bandwidth).
+    pub d_omega_bw: Option<f64>,
+    /// ∂τp/∂p of the branch and reading the metrics used.
+    pub d_tau_p: Option<f64>,
+    /// ∂τp/∂p, two-point formula.
+    pub d_tau_p_two_point: Option<f64>,
+    /// ∂τp/∂p, least squares reading (i).
+    pub d_tau_p_ls_fit_at_2w180: Option<f64>,
+    /// ∂τp/∂p, least squares reading (ii).
+    pub d_tau_p_ls_half_slope: Option<f64>,
+    /// ∂D/∂p (Eq. 6), when a distance was given.
+    pub d_distance: Option<f64>,
+}
+
+/// Metric derivatives from samples at `plan.frequencies`: G, dG/dω and ∂G/∂p.
+pub fn metric_derivatives_from_samples(
+    m: &HqMetrics,
+    plan: &SensitivityPlan,
+    g: &[c64],
+    g_omega: &[c64],
+    dg: &[c64],
+    distance: Option<&BoundaryDistance>,
+) -> HqMetricDerivatives {
+    // (Φ_p, L_p, Φ_ω, L_ω) at plan index k.
+    let rates = |k: usize| {
+        let (pp, lp) = phase_and_log_gain_rates(g[k], dg[k]);
+        let (pw, lw) = phase_and_log_gain_rates(g[k], g_omega[k]);
+        (pp, lp, pw, lw)
+    };
+    let mut out = HqMetricDerivatives::default();
+    out.d_omega_bw_phase = plan.iphase.map(|k| {
+        let (pp, _, pw, _) = rates(k);
+        -pp / pw
+    });
+    if let Some(k180) = plan.i180 {
+        let (pp, lp180, pw, lw180) = rates(k180);
+        let dw180 = -pp / pw;
+        out.d_omega_180 = Some(dw180);
+        out.d_omega_bw_gain = plan.igain.map(|kg| {
+            let (_, lpg, _, lwg) = rates(kg);
+            (lp180 + lw180 * dw180 - lpg) / lwg
+        });
+        let a = m.omega_180.expect("plan has ω180");
+        let b = 2.0 * a;
+        let db = 2.0 * dw180;
+        if let (Some(k2), Some(pb)) = (plan.i2w, m.phase_2w180) {
+            let (pp2, _, pw2, _) = rates(k2);
+            out.d_tau_p_two_point = Some(-(pp2 + pw2 * db) / b + (pb + PI) * db / (b * b));
+        }
+        if let (Some(kf), Some(fit)) = (plan.ifit, m.fit) {
+            let (mut dm0, mut dm1) = (0.0, 0.0);
+            for (j, (s, w)) in m.fit_rule.iter().enumerate() {
+                let (pp, _, pw, _) = rates(kf + j);
+                let dphi = pp + pw * (1.0 + s) * dw180;
+                dm0 += w * dphi;
+                dm1 += w * s * dphi;
+            }
+            let dq0 = 4.0 * dm0 - 6.0 * dm1;
+            let dq1 = -6.0 * dm0 + 12.0 * dm1;
+            out.d_tau_p_ls_fit_at_2w180 =
+                Some(-(dq0 + dq1) / b + (fit.q0 + fit.q1 + PI) * db / (b * b));
+            out.d_tau_p_ls_half_slope = Some(-dq1 / b + fit.q1 * db / (b * b));
+        }
+        out.d_tau_p = match m.phase_fit {
+            Some(PhaseFit::Linear) => out.d_tau_p_two_point,
+            Some(PhaseFit::LeastSquares) => match m.least_squares_reading {
+                LeastSquaresReading::FitAt2w180 => out.d_tau_p_ls_fit_at_2w180,
+                LeastSquaresReading::HalfSlope => out.d_tau_p_ls_half_slope,
+            },
+            None => None,
+        };
+    }
+    out.d_omega_bw = match m.limited_by {
+        Some(BandwidthLimit::Phase) => out.d_omega_bw_phase,
+        Some(BandwidthLimit::Gain) => out.d_omega_bw_gain,
+        None => None,
+    };
+    if let (Some(d), Some(dw), Some(dt)) = (distance, out.d_omega_bw, out.d_tau_p) {
+        out.d_distance = Some(d.derivative(dw, dt));
+    }
+    out
+}
+
+/// Metric derivatives of any [`FrequencyResponse`] given ∂G/∂p as a function of ω (e.g. an
+/// analytic transfer function's parameter derivative).
+pub fn metric_derivatives_with<M: FrequencyResponse + ?Sized>(
+    model: &M,
+    m: &HqMetrics,
+    dg_dp: impl Fn(f64) -> c64,
+    distance: Option<&BoundaryDistance>,
+) -> HqMetricDerivatives {
+    let plan = SensitivityPlan::new(m);
+    let g: Vec<c64> = plan
+        .frequencies
+        .iter()
+        .map(|w| model.response(*w))
+        .collect();
+    let gw: Vec<c64> = plan
+        .frequencies
+        .iter()
+        .map(|w| model.response_slope(*w))
+        .collect();
+    let dg: Vec<c64> = plan.frequencies.iter().map(|w| dg_dp(*w)).collect();
+    metric_derivatives_from_samples(m, &plan, &g, &gw, &dg, distance)
+}
+
+/// Baseline data reused for every parameter of one state-space channel.
+#[derive(Debug, Clone)]
+pub struct HqSensitivityContext {
+    metrics: HqMetrics,
+    plan: SensitivityPlan,
+    g: Vec<c64>,
+    g_omega: Vec<c64>,
+    /// Re, Im of x = (iωI − A)⁻¹b, n × K.
+    xr: Mat<f64>,
+    xi: Mat<f64>,
+    /// Re, Im of y = (iωI − A)⁻ᵀcᵀ, n × K.
+    yr: Mat<f64>,
+    yi: Mat<f64>,
+    input: usize,
+    distance: Option<BoundaryDistance>,
+}
+
+impl HqSensitivityContext {
+    /// Evaluates the resolvent vectors at the plan frequencies (once per baseline).
+    pub fn new(
+        model: &ChannelModel,
+        metrics: &HqMetrics,
+        distance: Option<&BoundaryDistance>,
+    ) -> Self {
+        let plan = SensitivityPlan::new(metrics);
+        let n = model.n_states();
+        let k = plan.frequencies.len();
+        let mut xr = Mat::zeros(n, k);
+        let mut xi = Mat::zeros(n, k);
+        let mut yr = Mat::zeros(n, k);
+        let mut yi = Mat::zeros(n, k);
+        let mut g = Vec::with_capacity(k);
+        let mut g_omega = Vec::with_capacity(k);
+        for (j, w) in plan.frequencies.iter().enumerate() {
+            let (x, y) = model.resolvent_vectors(*w);
+            let mut gw = c64::new(0.0, 0.0);
+            for i in 0..n {
+                xr[(i, j)] = x[i].re;
+                xi[(i, j)] = x[i].im;
+                yr[(i, j)] = y[i].re;
+                yi[(i, j)] = y[i].im;
+                gw += x[i] * y[i];
+            }
+            g.push(model.response(*w));
+            g_omega.push(c64::new(0.0, -1.0) * gw);
+        }
+        HqSensitivityContext {
+            metrics: metrics.clone(),
+            plan,
+            g,
+            g_omega,
+            xr,
+            xi,
+            yr,
+            yi,
+            input: model.input(),
+            distance: distance.copied(),
+        }
+    }
+
+    /// The frequencies and roles used.
+    pub fn plan(&self) -> &SensitivityPlan {
+        &self.plan
+    }
+
+    /// ∂G/∂p at the plan frequencies by Eq. 3: yᵀ(∂A/∂p)x + yᵀ(∂B/∂p)e_input.
+    pub fn response_derivatives(&self, d_a: MatRef<'_, f64>, d_b: MatRef<'_, f64>) -> Vec<c64> {
+        let tr = d_a * &self.xr;
+        let ti = d_a * &self.xi;
+        let n = self.xr.nrows();
+        let dbc = d_b.col(self.input);
+        (0..self.plan.frequencies.len())
+            .map(|j| {
+                let (yr, yi) = (self.yr.col(j), self.yi.col(j));
+                let (tr, ti) = (tr.col(j), ti.col(j));
+                let (mut re, mut im) = (0.0, 0.0);
+                for i in 0..n {
+                    let (ar, ai) = (tr[i] + dbc[i], ti[i]);
+                    re += yr[i] * ar - yi[i] * ai;
+                    im += yr[i] * ai + yi[i] * ar;
+                }
+                c64::new(re, im)
+            })
+            .collect()
+    }
+
+    /// Metric derivatives for one parameter with ∂A/∂p (n × n) and ∂B/∂p (n × m).
+    pub fn derivatives(&self, d_a: MatRef<'_, f64>, d_b: MatRef<'_, f64>) -> HqMetricDerivatives {
+        let dg = self.response_derivatives(d_a, d_b);
+        metric_derivatives_from_samples(
+            &self.metrics,
+            &self.plan,
+            &self.g,
+            &self.g_omega,
+            &dg,
+            self.distance.as_ref(),
+        )
+    }
+}
+
+/// One-shot convenience: metric derivatives of a state-space channel for one parameter
+/// (for many parameters build one [`HqSensitivityContext`] and call `derivatives`).
+pub fn hq_metric_derivatives(
+    model: &ChannelModel,
+    metrics: &HqMetrics,
+    d_a: MatRef<'_, f64>,
+    d_b: MatRef<'_, f64>,
+    distance: Option<&BoundaryDistance>,
+) -> HqMetricDerivatives {
+    HqSensitivityContext::new(model, metrics, distance).derivatives(d_a, d_b)
+}
