@@ -53,7 +53,8 @@ fn rel(a: f64, b: f64) -> f64 {
 /// same quantities from the closed-form phase/gain solved by bisection to 1e-6 relative.
 #[test]
 fn ads33_analytic_table() {
-    let rows: [(f64, f64, Option<(f64, f64)>, [f64; 4]); 4] = [
+    type Row = (f64, f64, Option<(f64, f64)>, [f64; 4]);
+    let rows: [Row; 4] = [
         (0.0, 0.10, None, [15.70796, 7.85398, 7.87263, 0.05000]),
         (0.10, 0.05, None, [13.06542, 5.55968, 8.29310, 0.03601]),
         (0.20, 0.02, None, [15.55264, 4.21998, 10.74488, 0.01488]),

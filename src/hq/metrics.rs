@@ -222,7 +222,7 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
         grid.sort_by(|a, b| a.total_cmp(b));
         grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
         let reference = options.phase_reference_deg.to_radians();
-        let p0 = reference + wrap(model.response(grid[0]).arg() - reference);
+        let p0 = reference + wrap(model.response_coarse(grid[0]).arg() - reference);
         let mut track = PhaseTrack {
             model,
             omega: vec![grid[0]],
@@ -240,7 +240,7 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
         let mut stack = vec![w_new];
         while let Some(w) = stack.pop() {
             let (wl, pl) = (*self.omega.last().unwrap(), *self.phase.last().unwrap());
-            let p = pl + wrap(self.model.response(w).arg() - pl);
+            let p = pl + wrap(self.model.response_coarse(w).arg() - pl);
             if (p - pl).abs() > self.max_step && w / wl > 1.0 + 1e-9 {
                 stack.push(w);
                 stack.push((w * wl).sqrt());
@@ -292,8 +292,12 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
                 return Some(self.omega[k]);
             }
             if f0 * f1 <= 0.0 {
+                // Grid phases are coarse: re-evaluate the bracket ends exactly.
                 let f = |w: f64| self.phase_anchored(k, w) - target;
-                return brent(f, self.omega[k], self.omega[k + 1], f0, f1, tol);
+                let (e0, e1) = (f(self.omega[k]), f(self.omega[k + 1]));
+                if e0 * e1 <= 0.0 {
+                    return brent(f, self.omega[k], self.omega[k + 1], e0, e1, tol);
+                }
             }
         }
         None
@@ -467,12 +471,15 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
             let (grid, _) = track.grid();
             let mut hi = (w180, l180 - target);
             let below = grid.partition_point(|w| *w < w180);
+            let f = |w: f64| log_gain(model, w) - target;
             for k in (0..below).rev() {
-                let lo = (grid[k], log_gain(model, grid[k]) - target);
+                let lo = (grid[k], model.response_coarse(grid[k]).norm().ln() - target);
                 if lo.1 * hi.1 <= 0.0 {
-                    let f = |w: f64| log_gain(model, w) - target;
-                    out.omega_bw_gain = brent(f, lo.0, hi.0, lo.1, hi.1, tol);
-                    break;
+                    let (e0, e1) = (f(lo.0), f(hi.0));
+                    if e0 * e1 <= 0.0 {
+                        out.omega_bw_gain = brent(f, lo.0, hi.0, e0, e1, tol);
+                        break;
+                    }
                 }
                 hi = lo;
             }

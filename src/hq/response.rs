@@ -7,6 +7,8 @@
 //! matrix (columns scaled to unit norm) has a 1-norm condition number below
 //! [`ModalOptions::max_condition`] AND agrees with a direct complex LU solve at a few spot
 //! frequencies; otherwise every frequency is a dense complex LU solve of (iωI − A)x = b.
+//! Even on the modal path, a frequency whose modal sum is dominated by cancellation (round-off
+//! estimate above [`ModalOptions::tolerance`]) is evaluated by the direct solve.
 
 use faer::linalg::solvers::{DenseSolveCore, Solve};
 use faer::{Mat, MatRef, c64};
@@ -25,6 +27,12 @@ pub trait FrequencyResponse {
         let h = 1e-4 * omega.abs().max(1e-8);
         let g = |w: f64| self.response(w);
         (g(omega - 2.0 * h) - g(omega + 2.0 * h) + (g(omega + h) - g(omega - h)) * 8.0) / (12.0 * h)
+    }
+
+    /// G(iω) to a loose accuracy (~1e-6 relative suffices), used only to track the phase
+    /// branch and bracket crossings on the grid. Default: [`Self::response`].
+    fn response_coarse(&self, omega: f64) -> c64 {
+        self.response(omega)
     }
 
     /// Frequencies [rad/s] near which the phase may change fast (e.g. |Im λ| of lightly
@@ -100,8 +108,12 @@ impl FrequencyResponse for RationalDelay {
 pub struct ModalOptions {
     /// Largest accepted 1-norm condition number of the unit-column eigenvector matrix.
     pub max_condition: f64,
-    /// Largest accepted relative difference modal vs LU at the spot-check frequencies.
-    pub spot_check_tolerance: f64,
+    /// Relative accuracy demanded from a modal evaluation: each one carries the round-off
+    /// estimate 16·ε·max(cond(V), n)·Σ_k|α_k β_k/(iω − λ_k)| / |G| (cancellation in the modal
+    /// sum, e.g. at high frequency for a high relative degree); above this tolerance that
+    /// frequency is evaluated by the direct LU solve instead. The spot checks against LU must
+    /// agree to 10× this tolerance or the modal path is dropped entirely.
+    pub tolerance: f64,
     /// Disable the modal path (always LU), e.g. for testing the fallback.
     pub force_direct: bool,
 }
@@ -110,7 +122,7 @@ impl Default for ModalOptions {
     fn default() -> Self {
         ModalOptions {
             max_condition: 1e8,
-            spot_check_tolerance: 1e-9,
+            tolerance: 1e-11,
             force_direct: false,
         }
     }
@@ -136,6 +148,10 @@ struct ModalForm {
     alpha: Vec<c64>,
     /// β = V⁻¹b.
     beta: Vec<c64>,
+    /// 16·ε·max(cond(V), n): round-off factor of the modal sums.
+    err_factor: f64,
+    /// Accepted relative error.
+    tolerance: f64,
 }
 
 /// One input–output channel of a [`StateSpace`] model, prepared for exact evaluation.
@@ -228,14 +244,19 @@ impl ChannelModel {
             v_inv,
             alpha,
             beta,
+            err_factor: 16.0 * f64::EPSILON * cond.max(n as f64),
+            tolerance: options.tolerance,
         };
         // Spot check against the direct solve at frequencies spread over the modes.
         let mut spots: Vec<f64> = vec![0.1, 1.0, 10.0];
         spots.extend(modal.lambda.iter().map(|l| l.norm() * 1.1 + 1e-3).take(3));
         for w in spots {
-            let gm = modal_response(&modal, ch.d, w);
+            let Some(gm) = modal_response(&modal, ch.d, w, modal.tolerance) else {
+                continue;
+            };
             let gd = ch.direct_response(w);
-            if !((gm - gd).norm() <= options.spot_check_tolerance * gd.norm().max(1e-300)) {
+            let err = (gm - gd).norm();
+            if err.is_nan() || err > 10.0 * options.tolerance * gd.norm().max(1e-300) {
                 return Ok(ch);
             }
         }
@@ -297,32 +318,36 @@ impl ChannelModel {
     pub fn resolvent_vectors(&self, omega: f64) -> (Vec<c64>, Vec<c64>) {
         let n = self.n_states();
         match &self.modal {
-            Some(m) => {
+            Some(m) if modal_response(m, self.d, omega, m.tolerance).is_some() => {
                 let s = c64::new(0.0, omega);
                 let r: Vec<c64> = m.lambda.iter().map(|l| (s - l).inv()).collect();
                 let mut x = vec![c64::new(0.0, 0.0); n];
                 let mut y = vec![c64::new(0.0, 0.0); n];
-                for k in 0..n {
-                    let xb = m.beta[k] * r[k];
-                    let ya = m.alpha[k] * r[k];
+                for (k, rk) in r.iter().enumerate() {
+                    let xb = m.beta[k] * rk;
+                    let ya = m.alpha[k] * rk;
                     let vk = m.v.col(k);
                     let wk = m.v_inv.row(k);
-                    for i in 0..n {
-                        x[i] += vk[i] * xb;
-                        y[i] += wk[i] * ya;
+                    for (i, (xi, yi)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
+                        *xi += vk[i] * xb;
+                        *yi += wk[i] * ya;
                     }
                 }
                 (x, y)
             }
-            None => {
-                let (x, y) = self.direct_solves(omega, true);
-                let y = y.expect("left solve requested");
-                (
-                    (0..n).map(|i| x[(i, 0)]).collect(),
-                    (0..n).map(|i| y[(i, 0)]).collect(),
-                )
-            }
+            _ => self.direct_vectors(omega),
         }
+    }
+
+    /// x, y of [`Self::resolvent_vectors`] by complex LU.
+    fn direct_vectors(&self, omega: f64) -> (Vec<c64>, Vec<c64>) {
+        let n = self.n_states();
+        let (x, y) = self.direct_solves(omega, true);
+        let y = y.expect("left solve requested");
+        (
+            (0..n).map(|i| x[(i, 0)]).collect(),
+            (0..n).map(|i| y[(i, 0)]).collect(),
+        )
     }
 
     /// ∂G(iω)/∂p by Eq. 3 for one parameter, C and D independent of p.
@@ -335,13 +360,13 @@ impl ChannelModel {
         let (x, y) = self.resolvent_vectors(omega);
         let n = self.n_states();
         let mut acc = c64::new(0.0, 0.0);
-        for j in 0..n {
+        for (j, xj) in x.iter().enumerate() {
             let col = d_a.col(j);
             let mut t = c64::new(0.0, 0.0);
-            for i in 0..n {
-                t += y[i] * col[i];
+            for (i, yi) in y.iter().enumerate() {
+                t += yi * col[i];
             }
-            acc += t * x[j];
+            acc += t * xj;
         }
         for i in 0..n {
             acc += y[i] * d_b[(i, self.input)];
@@ -350,13 +375,17 @@ impl ChannelModel {
     }
 }
 
-fn modal_response(m: &ModalForm, d: f64, omega: f64) -> c64 {
+/// Modal G(iω), or None when its round-off estimate exceeds the tolerance.
+fn modal_response(m: &ModalForm, d: f64, omega: f64, tolerance: f64) -> Option<c64> {
     let s = c64::new(0.0, omega);
     let mut g = c64::new(d, 0.0);
+    let mut size = d.abs();
     for k in 0..m.lambda.len() {
-        g += m.alpha[k] * m.beta[k] / (s - m.lambda[k]);
+        let t = m.alpha[k] * m.beta[k] / (s - m.lambda[k]);
+        g += t;
+        size += t.norm();
     }
-    g
+    (m.err_factor * size <= tolerance * g.norm()).then_some(g)
 }
 
 fn dot_real(c: &[f64], x: MatRef<'_, c64>) -> c64 {
@@ -373,7 +402,8 @@ fn col_norm_1(m: MatRef<'_, c64>) -> f64 {
 impl FrequencyResponse for ChannelModel {
     fn response(&self, omega: f64) -> c64 {
         match &self.modal {
-            Some(m) => modal_response(m, self.d, omega),
+            Some(m) => modal_response(m, self.d, omega, m.tolerance)
+                .unwrap_or_else(|| self.direct_response(omega)),
             None => self.direct_response(omega),
         }
     }
@@ -384,16 +414,31 @@ impl FrequencyResponse for ChannelModel {
             Some(m) => {
                 let s = c64::new(0.0, omega);
                 let mut acc = c64::new(0.0, 0.0);
+                let mut size = 0.0;
                 for k in 0..m.lambda.len() {
                     let r = (s - m.lambda[k]).inv();
-                    acc += m.alpha[k] * m.beta[k] * r * r;
+                    let t = m.alpha[k] * m.beta[k] * r * r;
+                    acc += t;
+                    size += t.norm();
                 }
-                mi * acc
-            }
-            None => {
-                let (x, y) = self.resolvent_vectors(omega);
+                if m.err_factor * size <= m.tolerance * acc.norm() {
+                    return mi * acc;
+                }
+                let (x, y) = self.direct_vectors(omega);
                 mi * x.iter().zip(&y).map(|(a, b)| a * b).sum::<c64>()
             }
+            None => {
+                let (x, y) = self.direct_vectors(omega);
+                mi * x.iter().zip(&y).map(|(a, b)| a * b).sum::<c64>()
+            }
+        }
+    }
+    /// Modal sum accepted to 1e-7 relative round-off estimate (direct solve beyond).
+    fn response_coarse(&self, omega: f64) -> c64 {
+        match &self.modal {
+            Some(m) => modal_response(m, self.d, omega, 1e-7)
+                .unwrap_or_else(|| self.direct_response(omega)),
+            None => self.direct_response(omega),
         }
     }
     fn phase_hints(&self) -> Vec<f64> {

@@ -104,11 +104,13 @@ pub fn metric_derivatives_from_samples(
         let (pw, lw) = phase_and_log_gain_rates(g[k], g_omega[k]);
         (pp, lp, pw, lw)
     };
-    let mut out = HqMetricDerivatives::default();
-    out.d_omega_bw_phase = plan.iphase.map(|k| {
-        let (pp, _, pw, _) = rates(k);
-        -pp / pw
-    });
+    let mut out = HqMetricDerivatives {
+        d_omega_bw_phase: plan.iphase.map(|k| {
+            let (pp, _, pw, _) = rates(k);
+            -pp / pw
+        }),
+        ..Default::default()
+    };
     if let Some(k180) = plan.i180 {
         let (pp, lp180, pw, lw180) = rates(k180);
         let dw180 = -pp / pw;
