@@ -1,1 +1,60 @@
-//! placeholder
+//! Linear model of the coupled rotor–fuselage system: state layout, multiblade
+//! coordinate transform (Eq. 13-14), poles with left/right eigenvectors and mode
+//! labels, and pole sensitivities dλ = wᴴ(∂A/∂p)v / (wᴴv) with the linear
+//! extrapolation of Eq. 30-31 (DESIGN.md §5, §6.2).
+pub mod layout;
+pub mod multiblade;
+pub mod pole_derivatives;
+pub mod poles;
+
+pub use layout::{
+    CONTROL_NAMES, FUSELAGE_STATE_NAMES, Frame, INFLOW_STATE_NAMES, MultibladeComponent, StateKind,
+    StateLayout,
+};
+pub use multiblade::{
+    MultibladeModel, blade_azimuth, blade_transform, blade_transform_derivative,
+    blade_transform_inverse, blade_transform_second_derivative, multiblade_input_matrix,
+    multiblade_state_sensitivity, multiblade_transform, state_transform, state_transform_inverse,
+    state_transform_rate,
+};
+pub use pole_derivatives::{
+    PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues, extrapolate_state_matrix,
+    pole_derivative,
+};
+pub use poles::{EigenAnalysis, Participation, Pole, Poles, match_poles};
+
+/// Errors of the linear-model stage.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum LinearError {
+    /// The multiblade transform needs at least three blades.
+    #[error("multiblade coordinates need at least 3 blades, got {0}")]
+    TooFewBlades(usize),
+    /// A model needs at least one blade mode.
+    #[error("the state layout needs at least one blade mode, got {0}")]
+    NoModes(usize),
+    /// A matrix or list has the wrong size.
+    #[error("{what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        /// Which argument is wrong.
+        what: &'static str,
+        /// The expected size (rows×cols or length).
+        expected: String,
+        /// The size that was passed.
+        found: String,
+    },
+    /// No azimuth samples were given.
+    #[error("the multiblade transform needs at least one azimuth sample")]
+    NoAzimuths,
+    /// A matrix contains NaN or infinity.
+    #[error("{0} contains a non-finite entry")]
+    NonFinite(&'static str),
+    /// The eigen-decomposition did not converge.
+    #[error("eigen-decomposition of the {n}×{n} state matrix failed: {message}")]
+    Eigen {
+        /// Matrix size.
+        n: usize,
+        /// faer's error, formatted.
+        message: String,
+    },
+}

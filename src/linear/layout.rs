@@ -1,0 +1,352 @@
+//! State and control layout of the coupled rotor–fuselage linear model (DESIGN.md §2, §5):
+//! which index holds which state, in the rotating and in the multiblade frame, and the
+//! names INTERFACE.md fixes for Parquet tables and pole labels.
+//!
+//! State vector (both frames have the same size n = 12 + 2·N_b·N_m):
+//! - `0..9`: fuselage `u v w p q r phi theta psi`;
+//! - `9..12`: main-rotor inflow `lambda0 lambda_s lambda_c`;
+//! - `12..12+N_b·N_m`: rotor positions, then `12+N_b·N_m..n`: the same rotor rates.
+//!
+//! Rotor ordering:
+//! - rotating frame: **blade-major**, position of blade b, mode j at
+//!   `12 + b·N_m + j` (each blade's modes contiguous, as the model computes them);
+//! - multiblade frame: **mode-major**, component c of mode j at `12 + j·N_b + c`, with the
+//!   components ordered `0, 1c, 1s, 2c, 2s, …, d` (see [`MultibladeComponent`]).
+//!
+//! Index arguments (`blade`, `mode`, `component`) are 0-based Rust indices; the *names*
+//! are 1-based as INTERFACE.md says (`blade1.mode1`, `mode1.1c`).
+use super::LinearError;
+
+/// Fuselage state names, in layout order.
+pub const FUSELAGE_STATE_NAMES: [&str; 9] = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"];
+/// Main-rotor inflow state names, in layout order.
+pub const INFLOW_STATE_NAMES: [&str; 3] = ["lambda0", "lambda_s", "lambda_c"];
+/// Control names, in layout order (collective, lateral cyclic, longitudinal cyclic, tail rotor).
+pub const CONTROL_NAMES: [&str; 4] = ["theta0", "theta1c", "theta1s", "theta0_tr"];
+
+/// Which coordinates the rotor states are expressed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Frame {
+    /// Individual blade modal coordinates `blade{k}.mode{j}`.
+    Rotating,
+    /// Multiblade coordinates `mode{j}.0`, `mode{j}.1c`, …
+    Multiblade,
+}
+
+/// One multiblade component of a blade mode (η_k = q_0 + Σ q_nc cos nψ_k + q_ns sin nψ_k
+/// + q_d (−1)^(k−1)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MultibladeComponent {
+    /// Collective q_0.
+    Collective,
+    /// Cosine cyclic q_nc, n = 1…(N_b−1)/2.
+    Cosine(usize),
+    /// Sine cyclic q_ns, n = 1…(N_b−1)/2.
+    Sine(usize),
+    /// Differential collective q_d (even N_b only).
+    Differential,
+}
+
+impl MultibladeComponent {
+    /// Name suffix: `0`, `1c`, `1s`, `2c`, …, `d`.
+    pub fn suffix(&self) -> String {
+        match self {
+            Self::Collective => "0".to_string(),
+            Self::Cosine(n) => format!("{n}c"),
+            Self::Sine(n) => format!("{n}s"),
+            Self::Differential => "d".to_string(),
+        }
+    }
+
+    /// The component with 0-based index `c` in a rotor with `n_blades` blades
+    /// (order `0, 1c, 1s, 2c, 2s, …, d`), or `None` when out of range.
+    pub fn from_index(c: usize, n_blades: usize) -> Option<Self> {
+        if c >= n_blades {
+            return None;
+        }
+        if c == 0 {
+            return Some(Self::Collective);
+        }
+        if n_blades.is_multiple_of(2) && c == n_blades - 1 {
+            return Some(Self::Differential);
+        }
+        let n = c.div_ceil(2);
+        Some(if c % 2 == 1 {
+            Self::Cosine(n)
+        } else {
+            Self::Sine(n)
+        })
+    }
+
+    /// Harmonic number n (0 for collective, N_b/2 for differential).
+    pub fn harmonic(&self, n_blades: usize) -> usize {
+        match self {
+            Self::Collective => 0,
+            Self::Cosine(n) | Self::Sine(n) => *n,
+            Self::Differential => n_blades / 2,
+        }
+    }
+}
+
+/// What one entry of the state vector is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StateKind {
+    /// Fuselage state i (index into [`FUSELAGE_STATE_NAMES`]).
+    Fuselage(usize),
+    /// Inflow state i (index into [`INFLOW_STATE_NAMES`]).
+    Inflow(usize),
+    /// Rotating-frame modal position of a blade (0-based blade and mode).
+    BladePosition { blade: usize, mode: usize },
+    /// Rotating-frame modal rate of a blade.
+    BladeRate { blade: usize, mode: usize },
+    /// Multiblade position of a mode.
+    MultibladePosition {
+        mode: usize,
+        component: MultibladeComponent,
+    },
+    /// Multiblade rate of a mode.
+    MultibladeRate {
+        mode: usize,
+        component: MultibladeComponent,
+    },
+}
+
+/// The state layout of a model with `n_blades` blades and `n_modes` modes per blade.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct StateLayout {
+    n_blades: usize,
+    n_modes: usize,
+}
+
+impl StateLayout {
+    /// Number of fuselage states.
+    pub const N_FUSELAGE: usize = 9;
+    /// Number of main-rotor inflow states.
+    pub const N_INFLOW: usize = 3;
+    /// Number of controls.
+    pub const N_CONTROLS: usize = 4;
+    /// Index of the first rotor state (after fuselage and inflow).
+    pub const ROTOR_OFFSET: usize = 12;
+
+    /// A layout for `n_blades ≥ 3` blades with `n_modes ≥ 1` modes each.
+    pub fn new(n_blades: usize, n_modes: usize) -> Result<Self, LinearError> {
+        if n_blades < 3 {
+            return Err(LinearError::TooFewBlades(n_blades));
+        }
+        if n_modes == 0 {
+            return Err(LinearError::NoModes(n_modes));
+        }
+        Ok(Self { n_blades, n_modes })
+    }
+
+    /// Number of blades N_b.
+    pub fn n_blades(&self) -> usize {
+        self.n_blades
+    }
+    /// Number of blade modes N_m.
+    pub fn n_modes(&self) -> usize {
+        self.n_modes
+    }
+    /// Number of rotor position states N_b·N_m (the same number of rates follows).
+    pub fn n_rotor_positions(&self) -> usize {
+        self.n_blades * self.n_modes
+    }
+    /// Total number of states n = 12 + 2·N_b·N_m.
+    pub fn n_states(&self) -> usize {
+        Self::ROTOR_OFFSET + 2 * self.n_rotor_positions()
+    }
+    /// Number of controls (4).
+    pub fn n_controls(&self) -> usize {
+        Self::N_CONTROLS
+    }
+    /// Number of cyclic harmonics (N_b−1)/2 (integer division).
+    pub fn n_cyclic_harmonics(&self) -> usize {
+        (self.n_blades - 1) / 2
+    }
+    /// Whether the rotor has a differential-collective component (even N_b).
+    pub fn has_differential(&self) -> bool {
+        self.n_blades.is_multiple_of(2)
+    }
+
+    /// Index of fuselage state `i` (0 = u … 8 = psi).
+    #[track_caller]
+    pub fn fuselage(&self, i: usize) -> usize {
+        assert!(
+            i < Self::N_FUSELAGE,
+            "fuselage state index {i} out of range"
+        );
+        i
+    }
+    /// Index of inflow state `i` (0 = lambda0, 1 = lambda_s, 2 = lambda_c).
+    #[track_caller]
+    pub fn inflow(&self, i: usize) -> usize {
+        assert!(i < Self::N_INFLOW, "inflow state index {i} out of range");
+        Self::N_FUSELAGE + i
+    }
+    /// Index of the first rotor rate.
+    pub fn rate_offset(&self) -> usize {
+        Self::ROTOR_OFFSET + self.n_rotor_positions()
+    }
+    /// Rotating frame: index of blade `blade`'s mode `mode` position (0-based, blade-major).
+    #[track_caller]
+    pub fn blade_position(&self, blade: usize, mode: usize) -> usize {
+        assert!(
+            blade < self.n_blades && mode < self.n_modes,
+            "blade/mode index out of range"
+        );
+        Self::ROTOR_OFFSET + blade * self.n_modes + mode
+    }
+    /// Rotating frame: index of blade `blade`'s mode `mode` rate.
+    #[track_caller]
+    pub fn blade_rate(&self, blade: usize, mode: usize) -> usize {
+        self.blade_position(blade, mode) + self.n_rotor_positions()
+    }
+    /// Multiblade frame: index of component `component` (0-based, order `0, 1c, 1s, …, d`)
+    /// of mode `mode` (mode-major).
+    #[track_caller]
+    pub fn multiblade_position(&self, mode: usize, component: usize) -> usize {
+        assert!(
+            component < self.n_blades && mode < self.n_modes,
+            "mode/component index out of range"
+        );
+        Self::ROTOR_OFFSET + mode * self.n_blades + component
+    }
+    /// Multiblade frame: index of the rate of component `component` of mode `mode`.
+    #[track_caller]
+    pub fn multiblade_rate(&self, mode: usize, component: usize) -> usize {
+        self.multiblade_position(mode, component) + self.n_rotor_positions()
+    }
+    /// The multiblade component with 0-based index `c`.
+    #[track_caller]
+    pub fn component(&self, c: usize) -> MultibladeComponent {
+        MultibladeComponent::from_index(c, self.n_blades).expect("component index out of range")
+    }
+    /// All multiblade components in layout order.
+    pub fn components(&self) -> Vec<MultibladeComponent> {
+        (0..self.n_blades).map(|c| self.component(c)).collect()
+    }
+
+    /// What state `index` is in `frame`.
+    #[track_caller]
+    pub fn kind(&self, index: usize, frame: Frame) -> StateKind {
+        assert!(index < self.n_states(), "state index {index} out of range");
+        if index < Self::N_FUSELAGE {
+            return StateKind::Fuselage(index);
+        }
+        if index < Self::ROTOR_OFFSET {
+            return StateKind::Inflow(index - Self::N_FUSELAGE);
+        }
+        let rate = index >= self.rate_offset();
+        let r = if rate {
+            index - self.rate_offset()
+        } else {
+            index - Self::ROTOR_OFFSET
+        };
+        match (frame, rate) {
+            (Frame::Rotating, false) => StateKind::BladePosition {
+                blade: r / self.n_modes,
+                mode: r % self.n_modes,
+            },
+            (Frame::Rotating, true) => StateKind::BladeRate {
+                blade: r / self.n_modes,
+                mode: r % self.n_modes,
+            },
+            (Frame::Multiblade, false) => StateKind::MultibladePosition {
+                mode: r / self.n_blades,
+                component: self.component(r % self.n_blades),
+            },
+            (Frame::Multiblade, true) => StateKind::MultibladeRate {
+                mode: r / self.n_blades,
+                component: self.component(r % self.n_blades),
+            },
+        }
+    }
+
+    /// Name of state `index` in `frame` (INTERFACE.md).
+    pub fn state_name(&self, index: usize, frame: Frame) -> String {
+        match self.kind(index, frame) {
+            StateKind::Fuselage(i) => FUSELAGE_STATE_NAMES[i].to_string(),
+            StateKind::Inflow(i) => INFLOW_STATE_NAMES[i].to_string(),
+            StateKind::BladePosition { blade, mode } => {
+                format!("blade{}.mode{}", blade + 1, mode + 1)
+            }
+            StateKind::BladeRate { blade, mode } => {
+                format!("blade{}.mode{}.rate", blade + 1, mode + 1)
+            }
+            StateKind::MultibladePosition { mode, component } => {
+                format!("mode{}.{}", mode + 1, component.suffix())
+            }
+            StateKind::MultibladeRate { mode, component } => {
+                format!("mode{}.{}.rate", mode + 1, component.suffix())
+            }
+        }
+    }
+
+    /// All state names in layout order.
+    pub fn state_names(&self, frame: Frame) -> Vec<String> {
+        (0..self.n_states())
+            .map(|i| self.state_name(i, frame))
+            .collect()
+    }
+
+    /// Control names in layout order.
+    pub fn control_names(&self) -> Vec<String> {
+        CONTROL_NAMES.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_follow_interface() {
+        let l = StateLayout::new(4, 2).unwrap();
+        assert_eq!(l.n_states(), 12 + 16);
+        let rot = l.state_names(Frame::Rotating);
+        assert_eq!(rot[0], "u");
+        assert_eq!(rot[8], "psi");
+        assert_eq!(rot[9], "lambda0");
+        assert_eq!(rot[11], "lambda_c");
+        assert_eq!(rot[12], "blade1.mode1");
+        assert_eq!(rot[13], "blade1.mode2");
+        assert_eq!(rot[14], "blade2.mode1");
+        assert_eq!(rot[l.blade_rate(3, 1)], "blade4.mode2.rate");
+        let mbc = l.state_names(Frame::Multiblade);
+        let expect = ["mode1.0", "mode1.1c", "mode1.1s", "mode1.d", "mode2.0"];
+        assert_eq!(&mbc[12..17], &expect.map(String::from));
+        assert_eq!(mbc[l.multiblade_rate(1, 3)], "mode2.d.rate");
+        let l5 = StateLayout::new(5, 1).unwrap();
+        let names: Vec<_> = l5.state_names(Frame::Multiblade)[12..17].to_vec();
+        assert_eq!(
+            names,
+            ["mode1.0", "mode1.1c", "mode1.1s", "mode1.2c", "mode1.2s"]
+        );
+        assert!(StateLayout::new(2, 1).is_err());
+        assert!(StateLayout::new(3, 0).is_err());
+    }
+
+    #[test]
+    fn kinds_round_trip() {
+        let l = StateLayout::new(3, 3).unwrap();
+        for b in 0..3 {
+            for j in 0..3 {
+                assert_eq!(
+                    l.kind(l.blade_position(b, j), Frame::Rotating),
+                    StateKind::BladePosition { blade: b, mode: j }
+                );
+                assert_eq!(
+                    l.kind(l.blade_rate(b, j), Frame::Rotating),
+                    StateKind::BladeRate { blade: b, mode: j }
+                );
+                assert_eq!(
+                    l.kind(l.multiblade_rate(j, b), Frame::Multiblade),
+                    StateKind::MultibladeRate {
+                        mode: j,
+                        component: l.component(b)
+                    }
+                );
+            }
+        }
+    }
+}
