@@ -6,8 +6,8 @@ use std::f64::consts::TAU;
 use divan::Bencher;
 use faer::Mat;
 use rotorsweep::linear::{
-    EigenAnalysis, Frame, PoleDerivativeKernel, Poles, StateLayout, blade_azimuth,
-    multiblade_transform,
+    EigenAnalysis, Frame, MultibladeTransform, PoleDerivativeKernel, Poles, StateLayout,
+    blade_azimuth, multiblade_transform,
 };
 
 fn main() {
@@ -59,6 +59,14 @@ fn rotating_model(n_psi: usize) -> RotatingModel {
 fn multiblade_transform_60_states_8_azimuths(bencher: Bencher) {
     let (l, a_rot, b_rot, psis, omega) = rotating_model(8);
     bencher.bench(|| multiblade_transform(&a_rot, &b_rot, &psis, omega, &l).unwrap());
+}
+
+/// One ∂A/∂p (8 azimuths) through a prepared transform: the per-parameter MBC cost.
+#[divan::bench]
+fn multiblade_sensitivity_prepared_8_azimuths(bencher: Bencher) {
+    let (l, a_rot, _, psis, omega) = rotating_model(8);
+    let mut t = MultibladeTransform::new(&psis, omega, &l).unwrap();
+    bencher.bench_local(|| t.state_sensitivity(&a_rot).unwrap());
 }
 
 #[divan::bench]

@@ -12,10 +12,10 @@ pub use layout::{
     StateLayout,
 };
 pub use multiblade::{
-    MultibladeModel, blade_azimuth, blade_transform, blade_transform_derivative,
-    blade_transform_inverse, blade_transform_second_derivative, multiblade_input_matrix,
-    multiblade_state_sensitivity, multiblade_transform, state_transform, state_transform_inverse,
-    state_transform_rate,
+    MultibladeModel, MultibladeTransform, blade_azimuth, blade_transform,
+    blade_transform_derivative, blade_transform_inverse, blade_transform_second_derivative,
+    multiblade_input_matrix, multiblade_state_sensitivity, multiblade_transform, state_transform,
+    state_transform_inverse, state_transform_rate,
 };
 pub use pole_derivatives::{
     PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues, extrapolate_state_matrix,

@@ -97,8 +97,8 @@ pub fn blade_transform_inverse(psi: f64, n_blades: usize) -> Mat<f64> {
 }
 
 /// The small per-mode matrices of the transform at one azimuth (N_b×N_b, row-major).
+#[derive(Clone, Debug)]
 struct AzimuthBlocks {
-    nb: usize,
     /// T_b[b][c]
     t: Vec<f64>,
     /// Ṫ_b[b][c] = Ω dT/dψ
@@ -152,7 +152,6 @@ impl AzimuthBlocks {
             .map(|(a, b)| a + b)
             .collect();
         Self {
-            nb,
             t,
             t_dot,
             t_inv,
@@ -243,18 +242,15 @@ pub struct MultibladeModel {
 
 fn check_inputs(
     mats: &[Mat<f64>],
-    azimuths: &[f64],
+    n_azimuths: usize,
     rows: usize,
     cols: usize,
     what: &'static str,
 ) -> Result<(), LinearError> {
-    if azimuths.is_empty() {
-        return Err(LinearError::NoAzimuths);
-    }
-    if mats.len() != azimuths.len() {
+    if mats.len() != n_azimuths {
         return Err(LinearError::DimensionMismatch {
             what,
-            expected: format!("{} matrices (one per azimuth)", azimuths.len()),
+            expected: format!("{n_azimuths} matrices (one per azimuth)"),
             found: format!("{} matrices", mats.len()),
         });
     }
@@ -272,28 +268,59 @@ fn check_inputs(
             }
         }
     }
-    if azimuths.iter().any(|x| !x.is_finite()) {
-        return Err(LinearError::NonFinite("azimuths"));
-    }
     Ok(())
 }
 
+/// Index tables of the rotor block: `blade_pos[j·N_b + b]`, `mbc_pos[j·N_b + c]`, ….
+#[derive(Clone, Debug)]
+struct RotorIndex {
+    nb: usize,
+    nm: usize,
+    blade_pos: Vec<usize>,
+    blade_rate: Vec<usize>,
+    mbc_pos: Vec<usize>,
+    mbc_rate: Vec<usize>,
+}
+
+impl RotorIndex {
+    fn new(layout: &StateLayout) -> Self {
+        let (nb, nm) = (layout.n_blades(), layout.n_modes());
+        let mut idx = Self {
+            nb,
+            nm,
+            blade_pos: Vec::with_capacity(nb * nm),
+            blade_rate: Vec::with_capacity(nb * nm),
+            mbc_pos: Vec::with_capacity(nb * nm),
+            mbc_rate: Vec::with_capacity(nb * nm),
+        };
+        for j in 0..nm {
+            for b in 0..nb {
+                idx.blade_pos.push(layout.blade_position(b, j));
+                idx.blade_rate.push(layout.blade_rate(b, j));
+                idx.mbc_pos.push(layout.multiblade_position(j, b));
+                idx.mbc_rate.push(layout.multiblade_rate(j, b));
+            }
+        }
+        idx
+    }
+}
+
 /// M = A 𝒯 (A rotating-frame n×n, M's columns multiblade).
-fn right_multiply(a: &Mat<f64>, blk: &AzimuthBlocks, layout: &StateLayout, m: &mut Mat<f64>) {
-    let nb = blk.nb;
+fn right_multiply(a: &Mat<f64>, blk: &AzimuthBlocks, idx: &RotorIndex, m: &mut Mat<f64>) {
+    let nb = idx.nb;
     for col in 0..StateLayout::ROTOR_OFFSET {
         m.col_as_slice_mut(col).copy_from_slice(a.col_as_slice(col));
     }
-    for j in 0..layout.n_modes() {
+    for j in 0..idx.nm {
         for c in 0..nb {
-            let cp = layout.multiblade_position(j, c);
-            let cr = layout.multiblade_rate(j, c);
+            let cp = idx.mbc_pos[j * nb + c];
+            let cr = idx.mbc_rate[j * nb + c];
             m.col_as_slice_mut(cp).fill(0.0);
             m.col_as_slice_mut(cr).fill(0.0);
             for b in 0..nb {
                 let (t, td) = (blk.t[b * nb + c], blk.t_dot[b * nb + c]);
-                let ap = a.col_as_slice(layout.blade_position(b, j));
-                let ar = a.col_as_slice(layout.blade_rate(b, j));
+                let ap = a.col_as_slice(idx.blade_pos[j * nb + b]);
+                let ar = a.col_as_slice(idx.blade_rate[j * nb + b]);
                 for ((y, xp), xr) in m.col_as_slice_mut(cp).iter_mut().zip(ap).zip(ar) {
                     *y += t * xp + td * xr;
                 }
@@ -309,48 +336,46 @@ fn right_multiply(a: &Mat<f64>, blk: &AzimuthBlocks, layout: &StateLayout, m: &m
 fn left_multiply_accumulate(
     m: &Mat<f64>,
     blk: &AzimuthBlocks,
-    layout: &StateLayout,
+    idx: &RotorIndex,
     s: f64,
     out: &mut Mat<f64>,
 ) {
-    let nb = blk.nb;
+    let nb = idx.nb;
     for col in 0..m.ncols() {
         let mc = m.col_as_slice(col);
         let oc = out.col_as_slice_mut(col);
         for r in 0..StateLayout::ROTOR_OFFSET {
             oc[r] += s * mc[r];
         }
-        for j in 0..layout.n_modes() {
+        for j in 0..idx.nm {
+            let bp = &idx.blade_pos[j * nb..(j + 1) * nb];
+            let br = &idx.blade_rate[j * nb..(j + 1) * nb];
             for c in 0..nb {
+                let ti = &blk.t_inv[c * nb..(c + 1) * nb];
+                let il = &blk.inv_lower[c * nb..(c + 1) * nb];
                 let mut pos = 0.0;
                 let mut rate = 0.0;
                 for b in 0..nb {
-                    let xp = mc[layout.blade_position(b, j)];
-                    let xr = mc[layout.blade_rate(b, j)];
-                    pos += blk.t_inv[c * nb + b] * xp;
-                    rate += blk.t_inv[c * nb + b] * xr + blk.inv_lower[c * nb + b] * xp;
+                    let xp = mc[bp[b]];
+                    let xr = mc[br[b]];
+                    pos += ti[b] * xp;
+                    rate += ti[b] * xr + il[b] * xp;
                 }
-                oc[layout.multiblade_position(j, c)] += s * pos;
-                oc[layout.multiblade_rate(j, c)] += s * rate;
+                oc[idx.mbc_pos[j * nb + c]] += s * pos;
+                oc[idx.mbc_rate[j * nb + c]] += s * rate;
             }
         }
     }
 }
 
 /// out −= s·𝒯⁻¹𝒯̇ (the kinematic term of Eq. 13).
-fn subtract_kinematic(blk: &AzimuthBlocks, layout: &StateLayout, s: f64, out: &mut Mat<f64>) {
-    let nb = blk.nb;
-    for j in 0..layout.n_modes() {
+fn subtract_kinematic(blk: &AzimuthBlocks, idx: &RotorIndex, s: f64, out: &mut Mat<f64>) {
+    let nb = idx.nb;
+    for j in 0..idx.nm {
         for c in 0..nb {
             for c2 in 0..nb {
-                let (rp, rr) = (
-                    layout.multiblade_position(j, c),
-                    layout.multiblade_rate(j, c),
-                );
-                let (cp, cr) = (
-                    layout.multiblade_position(j, c2),
-                    layout.multiblade_rate(j, c2),
-                );
+                let (rp, rr) = (idx.mbc_pos[j * nb + c], idx.mbc_rate[j * nb + c]);
+                let (cp, cr) = (idx.mbc_pos[j * nb + c2], idx.mbc_rate[j * nb + c2]);
                 let k = blk.kin_diag[c * nb + c2];
                 out[(rp, cp)] -= s * k;
                 out[(rr, cr)] -= s * k;
@@ -360,34 +385,103 @@ fn subtract_kinematic(blk: &AzimuthBlocks, layout: &StateLayout, s: f64, out: &m
     }
 }
 
-/// Averaged similarity (1/N_ψ) Σ_i 𝒯⁻¹(ψ_i) A(ψ_i) 𝒯(ψ_i) without the kinematic term.
-fn averaged_similarity(
-    a_rot: &[Mat<f64>],
-    azimuths: &[f64],
-    omega: f64,
-    layout: &StateLayout,
-    kinematic: bool,
-) -> Mat<f64> {
-    let n = layout.n_states();
-    let s = 1.0 / azimuths.len() as f64;
-    let mut out = Mat::zeros(n, n);
-    let mut m = Mat::zeros(n, n);
-    for (a, &psi) in a_rot.iter().zip(azimuths) {
-        let blk = AzimuthBlocks::new(psi, omega, layout.n_blades());
-        right_multiply(a, &blk, layout, &mut m);
-        left_multiply_accumulate(&m, &blk, layout, s, &mut out);
-        if kinematic {
-            subtract_kinematic(&blk, layout, s, &mut out);
+/// A reusable multiblade transform for one set of azimuths and one rotor speed: the
+/// per-azimuth blocks, index tables and scratch are built once, so that transforming many
+/// ∂A/∂p (one per design parameter) costs only the sparse products.
+#[derive(Clone, Debug)]
+pub struct MultibladeTransform {
+    layout: StateLayout,
+    idx: RotorIndex,
+    blocks: Vec<AzimuthBlocks>,
+    scratch: Mat<f64>,
+}
+
+impl MultibladeTransform {
+    /// Prepares the transform at blade-1 azimuths `azimuths` (rad), rotor speed `omega` (rad/s).
+    pub fn new(azimuths: &[f64], omega: f64, layout: &StateLayout) -> Result<Self, LinearError> {
+        if azimuths.is_empty() {
+            return Err(LinearError::NoAzimuths);
         }
+        if azimuths.iter().any(|x| !x.is_finite()) {
+            return Err(LinearError::NonFinite("azimuths"));
+        }
+        if !omega.is_finite() {
+            return Err(LinearError::NonFinite("rotor speed"));
+        }
+        let nb = layout.n_blades();
+        let n = layout.n_states();
+        Ok(Self {
+            layout: layout.clone(),
+            idx: RotorIndex::new(layout),
+            blocks: azimuths
+                .iter()
+                .map(|&p| AzimuthBlocks::new(p, omega, nb))
+                .collect(),
+            scratch: Mat::zeros(n, n),
+        })
     }
-    out
+
+    /// Number of azimuth samples N_ψ.
+    pub fn n_azimuths(&self) -> usize {
+        self.blocks.len()
+    }
+
+    /// Eq. 13-14: A_nr = (1/N_ψ) Σ [𝒯⁻¹A𝒯 − 𝒯⁻¹𝒯̇], B_nr = (1/N_ψ) Σ 𝒯⁻¹B.
+    pub fn transform(
+        &mut self,
+        a_rot: &[Mat<f64>],
+        b_rot: &[Mat<f64>],
+    ) -> Result<MultibladeModel, LinearError> {
+        let a = self.state_matrix(a_rot, true)?;
+        let b = self.input_matrix(b_rot)?;
+        Ok(MultibladeModel { a, b })
+    }
+
+    /// ∂A_nr/∂p = (1/N_ψ) Σ 𝒯⁻¹ (∂A/∂p)(ψ_i) 𝒯 (no kinematic term: it does not depend on p).
+    pub fn state_sensitivity(&mut self, da_rot: &[Mat<f64>]) -> Result<Mat<f64>, LinearError> {
+        self.state_matrix(da_rot, false)
+    }
+
+    /// (1/N_ψ) Σ 𝒯⁻¹(ψ_i) B(ψ_i) (Eq. 14; also ∂B_nr/∂p from ∂B/∂p).
+    pub fn input_matrix(&mut self, b_rot: &[Mat<f64>]) -> Result<Mat<f64>, LinearError> {
+        let n = self.layout.n_states();
+        let m = b_rot
+            .first()
+            .map_or(self.layout.n_controls(), |b| b.ncols());
+        check_inputs(b_rot, self.blocks.len(), n, m, "rotating-frame B matrices")?;
+        let s = 1.0 / self.blocks.len() as f64;
+        let mut out = Mat::zeros(n, m);
+        for (b, blk) in b_rot.iter().zip(&self.blocks) {
+            left_multiply_accumulate(b, blk, &self.idx, s, &mut out);
+        }
+        Ok(out)
+    }
+
+    fn state_matrix(
+        &mut self,
+        a_rot: &[Mat<f64>],
+        kinematic: bool,
+    ) -> Result<Mat<f64>, LinearError> {
+        let n = self.layout.n_states();
+        check_inputs(a_rot, self.blocks.len(), n, n, "rotating-frame A matrices")?;
+        let s = 1.0 / self.blocks.len() as f64;
+        let mut out = Mat::zeros(n, n);
+        for (a, blk) in a_rot.iter().zip(&self.blocks) {
+            right_multiply(a, blk, &self.idx, &mut self.scratch);
+            left_multiply_accumulate(&self.scratch, blk, &self.idx, s, &mut out);
+            if kinematic {
+                subtract_kinematic(blk, &self.idx, s, &mut out);
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// Eq. 13-14: the averaged non-rotating model from the rotating-frame A(ψ_i), B(ψ_i).
 ///
 /// `azimuths` are blade 1's azimuths ψ_i (rad), one per matrix; `omega` the rotor speed
 /// (rad/s). A_nr = (1/N_ψ) Σ [𝒯⁻¹A𝒯 − 𝒯⁻¹𝒯̇], B_nr = (1/N_ψ) Σ 𝒯⁻¹B (average, not the
-/// paper's literal sum).
+/// paper's literal sum). One-shot form of [`MultibladeTransform::transform`].
 pub fn multiblade_transform(
     a_rot: &[Mat<f64>],
     b_rot: &[Mat<f64>],
@@ -395,16 +489,7 @@ pub fn multiblade_transform(
     omega: f64,
     layout: &StateLayout,
 ) -> Result<MultibladeModel, LinearError> {
-    let n = layout.n_states();
-    check_inputs(a_rot, azimuths, n, n, "rotating-frame A matrices")?;
-    let m = b_rot.first().map_or(layout.n_controls(), |b| b.ncols());
-    check_inputs(b_rot, azimuths, n, m, "rotating-frame B matrices")?;
-    if !omega.is_finite() {
-        return Err(LinearError::NonFinite("rotor speed"));
-    }
-    let a = averaged_similarity(a_rot, azimuths, omega, layout, true);
-    let b = input_average(b_rot, azimuths, omega, layout);
-    Ok(MultibladeModel { a, b })
+    MultibladeTransform::new(azimuths, omega, layout)?.transform(a_rot, b_rot)
 }
 
 /// Multiblade transform of a state-matrix *derivative*: ∂A_nr/∂p = (1/N_ψ) Σ 𝒯⁻¹ (∂A/∂p)(ψ_i) 𝒯.
@@ -415,9 +500,7 @@ pub fn multiblade_state_sensitivity(
     omega: f64,
     layout: &StateLayout,
 ) -> Result<Mat<f64>, LinearError> {
-    let n = layout.n_states();
-    check_inputs(da_rot, azimuths, n, n, "rotating-frame ∂A/∂p matrices")?;
-    Ok(averaged_similarity(da_rot, azimuths, omega, layout, false))
+    MultibladeTransform::new(azimuths, omega, layout)?.state_sensitivity(da_rot)
 }
 
 /// Averaged input matrix (1/N_ψ) Σ 𝒯⁻¹(ψ_i) B(ψ_i) (Eq. 14; also for ∂B/∂p).
@@ -427,27 +510,7 @@ pub fn multiblade_input_matrix(
     omega: f64,
     layout: &StateLayout,
 ) -> Result<Mat<f64>, LinearError> {
-    let n = layout.n_states();
-    let m = b_rot.first().map_or(layout.n_controls(), |b| b.ncols());
-    check_inputs(b_rot, azimuths, n, m, "rotating-frame B matrices")?;
-    Ok(input_average(b_rot, azimuths, omega, layout))
-}
-
-fn input_average(
-    b_rot: &[Mat<f64>],
-    azimuths: &[f64],
-    omega: f64,
-    layout: &StateLayout,
-) -> Mat<f64> {
-    let n = layout.n_states();
-    let m = b_rot.first().map_or(layout.n_controls(), |b| b.ncols());
-    let s = 1.0 / azimuths.len() as f64;
-    let mut out = Mat::zeros(n, m);
-    for (b, &psi) in b_rot.iter().zip(azimuths) {
-        let blk = AzimuthBlocks::new(psi, omega, layout.n_blades());
-        left_multiply_accumulate(b, &blk, layout, s, &mut out);
-    }
-    out
+    MultibladeTransform::new(azimuths, omega, layout)?.input_matrix(b_rot)
 }
 
 #[cfg(test)]
