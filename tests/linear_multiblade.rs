@@ -196,15 +196,52 @@ fn monodromy_multipliers(r: &SyntheticRotor, steps: usize) -> Vec<c64> {
     EigenAnalysis::new(phi.as_ref()).unwrap().values
 }
 
+/// Blade-shift monodromy: with Q the permutation taking blade k+1's states to blade k's,
+/// A(ψ + 2π/N_b) = Q A(ψ) Qᵀ for identical blades, so x ↦ Qᵀ x(T/N_b) is the
+/// solution operator of a period T/N_b and its eigenvalues are e^{λ T/N_b} — the
+/// exponents modulo i·N_b·Ω, which separates collective, cyclic and differential roots.
+/// The differential coordinate (−1)^(k−1) does not turn with ψ: one blade shift maps it
+/// to minus itself, so its blade-shift multiplier is −e^{λ T/N_b} (see `shift_signs`).
+fn blade_shift_multipliers(r: &SyntheticRotor, steps: usize) -> Vec<c64> {
+    let l = &r.layout;
+    let n = r.n();
+    let (nb, nm) = (l.n_blades(), l.n_modes());
+    let phi = r.propagate(&Mat::identity(n, n), 0.0, TAU / r.omega / nb as f64, steps);
+    let perm = |i: usize| -> usize {
+        if i < 12 {
+            return i;
+        }
+        let rate = i >= l.rate_offset();
+        let rr = if rate { i - l.rate_offset() } else { i - 12 };
+        let (k, j) = (rr / nm, rr % nm);
+        let k2 = (k + 1) % nb;
+        if rate {
+            l.blade_rate(k2, j)
+        } else {
+            l.blade_position(k2, j)
+        }
+    };
+    // (Qᵀ Φ)[i, :] = Φ[perm⁻¹(i), :]  ⇔  (Qᵀ Φ)[perm(i), :] = Φ[i, :]
+    let mut m = Mat::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            m[(perm(i), j)] = phi[(i, j)];
+        }
+    }
+    EigenAnalysis::new(m.as_ref()).unwrap().values
+}
+
 /// (b) Weakly periodic rotors (N_b = 3, 4): the eigenvalues of the azimuth-averaged
 /// multiblade model reproduce the Floquet characteristic exponents of the rotating-frame
 /// periodic ODE (RK4 monodromy over one revolution; compared as multipliers e^{λT}, i.e.
-/// modulo iΩ). Averaging keeps the mean of the periodic terms exactly, so the error is
+/// modulo iΩ, and over one blade passage with the blade-shift permutation, i.e. modulo
+/// i·N_b·Ω). Averaging keeps the mean of the periodic terms exactly, so the error is
 /// second order in the periodicity amplitude: halving ε divides it by ≈4.
 #[test]
 fn averaged_model_reproduces_floquet_exponents() {
     for nb in [3, 4] {
         let mut errs = Vec::new();
+        let mut errs_shift = Vec::new();
         for eps in [0.0, 0.08, 0.04] {
             let r = SyntheticRotor::new(nb, 2, 0.5, eps, 21 + nb as u64);
             let ps = azimuths(24);
@@ -214,24 +251,54 @@ fn averaged_model_reproduces_floquet_exponents() {
                 .a;
             let lam = EigenAnalysis::new(a.as_ref()).unwrap().values;
             let mu = monodromy_multipliers(&r, 3000);
-            let e = floquet_error(&lam, &mu, TAU / r.omega) / r.omega;
-            errs.push(e);
+            errs.push(floquet_error(&lam, &mu, TAU / r.omega) / r.omega);
+            let mu_shift = blade_shift_multipliers(&r, 3000 / nb);
+            // fold the −1 of differential-collective modes into the exponent: λ + iN_bΩ/2
+            let e = EigenAnalysis::new(a.as_ref()).unwrap();
+            let l = &r.layout;
+            let lam_shift: Vec<c64> = (0..lam.len())
+                .map(|i| {
+                    let d: f64 = if l.has_differential() {
+                        (0..l.n_modes())
+                            .flat_map(|j| {
+                                [
+                                    l.multiblade_position(j, nb - 1),
+                                    l.multiblade_rate(j, nb - 1),
+                                ]
+                            })
+                            .map(|k| e.right[(k, i)].norm_sqr())
+                            .sum()
+                    } else {
+                        0.0
+                    };
+                    if d > 0.5 {
+                        e.values[i] + c64::new(0.0, 0.5 * nb as f64 * r.omega)
+                    } else {
+                        e.values[i]
+                    }
+                })
+                .collect();
+            errs_shift
+                .push(floquet_error(&lam_shift, &mu_shift, TAU / r.omega / nb as f64) / r.omega);
         }
         eprintln!("nb={nb}: Floquet exponent errors (per rev) ε=0, 0.08, 0.04: {errs:?}");
-        assert!(
-            errs[0] < 1e-8,
-            "isotropic: averaged model must be exact, got {}",
-            errs[0]
-        );
+        eprintln!("nb={nb}: blade-shift exponent errors (per rev): {errs_shift:?}");
         // size of the second-order averaging error: (ε·ν₁)² per rev (the periodic
         // stiffness ε ν²Ω² cos ψ_k acts at rate ε ν Ω on a mode of frequency νΩ)
         let nu1 = SyntheticRotor::new(nb, 2, 0.5, 0.0, 0).nu[0];
-        assert!(errs[1] < (0.08 * nu1).powi(2), "ε=0.08: {}", errs[1]);
-        let ratio = errs[1] / errs[2];
-        assert!(
-            (3.0..5.5).contains(&ratio),
-            "error must shrink like ε²: ratio {ratio}"
-        );
+        for e in [&errs, &errs_shift] {
+            assert!(
+                e[0] < 1e-8,
+                "isotropic: averaged model must be exact, got {}",
+                e[0]
+            );
+            assert!(e[1] < (0.08 * nu1).powi(2), "ε=0.08: {}", e[1]);
+            let ratio = e[1] / e[2];
+            assert!(
+                (3.0..5.5).contains(&ratio),
+                "error must shrink like ε²: ratio {ratio}"
+            );
+        }
     }
 }
 

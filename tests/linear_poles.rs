@@ -340,16 +340,19 @@ fn matching_follows_branches_through_crossings() {
         let first = Poles::new(a0.as_ref(), &l, Frame::Multiblade, 1.0).unwrap();
         // identity[i] = analytic branch followed by the pole that started at index i
         let start_branch = branch_of(&first.eigen.values, &lam0);
+        let start_labels: Vec<String> = first.poles.iter().map(|q| q.label.clone()).collect();
         let mut current_index: Vec<usize> = (0..l.n_states()).collect();
         let mut prev = first;
         for &p in &ps[1..] {
             let (a, lam) = crossing_model(p);
-            let cur = Poles::new(a.as_ref(), &l, Frame::Multiblade, 1.0).unwrap();
+            let mut cur = Poles::new(a.as_ref(), &l, Frame::Multiblade, 1.0).unwrap();
             let perm = match_poles(&prev, &cur).unwrap();
+            cur.carry_labels(&prev, &perm);
             current_index = current_index.iter().map(|&i| perm[i]).collect();
             let br = branch_of(&cur.eigen.values, &lam);
             for (i, &ci) in current_index.iter().enumerate() {
                 assert_eq!(br[ci], start_branch[i], "steps={steps}, p={p}, pole {i}");
+                assert_eq!(cur.poles[ci].label, start_labels[i]);
             }
             prev = cur;
         }

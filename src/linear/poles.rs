@@ -332,6 +332,16 @@ impl Poles {
     pub fn is_empty(&self) -> bool {
         self.poles.is_empty()
     }
+
+    /// Along a sweep: gives pole `perm[i]` of `self` the label of `previous` pole i
+    /// (`perm` from [`match_poles`]), so a physical mode keeps its name through crossings.
+    #[track_caller]
+    pub fn carry_labels(&mut self, previous: &Poles, perm: &[usize]) {
+        assert_eq!(perm.len(), self.poles.len(), "permutation length");
+        for (i, &j) in perm.iter().enumerate() {
+            self.poles[j].label = previous.poles[i].label.clone();
+        }
+    }
 }
 
 /// Label from the dominant participation group; see the module documentation.
