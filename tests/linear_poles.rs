@@ -71,6 +71,23 @@ fn left_right_eigenvectors_are_normalised() {
     }
 }
 
+/// Eigenvalue condition numbers: 1 for a symmetric matrix (w = v, reference: normal
+/// matrices have orthonormal eigenvectors), > 1 for a non-normal one.
+#[test]
+fn condition_numbers() {
+    let a = random_stable(20, 4);
+    let sym = Mat::<f64>::from_fn(20, 20, |i, j| a[(i, j)] + a[(j, i)]);
+    let e = EigenAnalysis::new(sym.as_ref()).unwrap();
+    assert!(e.condition.iter().all(|k| (k - 1.0).abs() < 1e-10));
+    let e = EigenAnalysis::new(a.as_ref()).unwrap();
+    assert_eq!(e.condition.len(), 20);
+    assert!(e.condition.iter().all(|k| *k >= 1.0 - 1e-12));
+    assert!(e.condition.iter().any(|k| *k > 1.01));
+    let l = StateLayout::new(3, 1).unwrap();
+    let z = Mat::<f64>::zeros(l.n_states(), l.n_states());
+    assert!(Poles::new(z.as_ref(), &l, Frame::Multiblade, 0.0).is_err());
+}
+
 /// ω, ζ, per-rev from the definitions, real roots kept with ζ = ±1.
 #[test]
 fn pole_quantities_follow_definitions() {

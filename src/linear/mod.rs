@@ -2,6 +2,13 @@
 //! coordinate transform (Eq. 13-14), poles with left/right eigenvectors and mode
 //! labels, and pole sensitivities dλ = wᴴ(∂A/∂p)v / (wᴴv) with the linear
 //! extrapolation of Eq. 30-31 (DESIGN.md §5, §6.2).
+//!
+//! Typical flow for one baseline: [`StateLayout`] names the states; the linearizer gives
+//! A(ψ_i), B(ψ_i) in the rotating frame; [`MultibladeTransform`] (or
+//! [`multiblade_transform`]) averages them into A_nr, B_nr; [`Poles::new`] gives poles,
+//! labels and eigenvectors; [`PoleDerivativeKernel`] turns each ∂A_nr/∂p (from
+//! [`MultibladeTransform::state_sensitivity`] of the rotating-frame ∂A/∂p) into dλ/dp;
+//! [`match_poles`] + [`Poles::carry_labels`] follow modes along a sweep.
 pub mod layout;
 pub mod multiblade;
 pub mod pole_derivatives;
@@ -21,7 +28,7 @@ pub use pole_derivatives::{
     PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues, extrapolate_state_matrix,
     pole_derivative,
 };
-pub use poles::{EigenAnalysis, Participation, Pole, Poles, match_poles};
+pub use poles::{EigenAnalysis, Participation, Pole, Poles, match_poles, omega_zeta};
 
 /// Errors of the linear-model stage.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
@@ -43,6 +50,9 @@ pub enum LinearError {
         /// The size that was passed.
         found: String,
     },
+    /// The rotor speed must be finite and positive.
+    #[error("rotor speed must be finite and positive, got {0} rad/s")]
+    InvalidRotorSpeed(f64),
     /// No azimuth samples were given.
     #[error("the multiblade transform needs at least one azimuth sample")]
     NoAzimuths,

@@ -34,6 +34,9 @@ pub struct EigenAnalysis {
     pub left: Mat<c64>,
     /// Index of the complex-conjugate partner of each eigenvalue (None for real ones).
     pub conjugate: Vec<Option<usize>>,
+    /// Eigenvalue condition number κ_i = ‖w_i‖‖v_i‖/|w_iᴴv_i| (1 for a normal matrix;
+    /// large near a defective eigenvalue, where dλ/dp loses meaning).
+    pub condition: Vec<f64>,
 }
 
 /// A unit of faer's real packing: a real eigenvalue (one column) or a pair (re, im columns).
@@ -142,6 +145,7 @@ impl EigenAnalysis {
         let mut right = Mat::<c64>::zeros(n, n);
         let mut left = Mat::<c64>::zeros(n, n);
         let mut conjugate = Vec::with_capacity(n);
+        let mut condition = Vec::with_capacity(n);
         let mut v = vec![c64::new(0.0, 0.0); n];
         let mut w = vec![c64::new(0.0, 0.0); n];
         for u in &units {
@@ -163,15 +167,28 @@ impl EigenAnalysis {
             normalise_phase(&mut v);
             // scale w so that wᴴ v = 1
             let wv: c64 = w.iter().zip(&v).map(|(a, b)| a.conj() * b).sum();
+            let wnorm = w.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            let kappa = wnorm / wv.norm();
+            if !kappa.is_finite() {
+                return Err(LinearError::Eigen {
+                    n,
+                    message: format!(
+                        "eigenvalue {}{:+}i is defective (left and right eigenvectors orthogonal)",
+                        u.re, u.im
+                    ),
+                });
+            }
             let scale = c64::new(1.0, 0.0) / wv.conj();
             for r in 0..n {
                 right[(r, i)] = v[r];
                 left[(r, i)] = w[r] * scale;
             }
             values.push(c64::new(u.re, u.im));
+            condition.push(kappa);
             if u.im == 0.0 {
                 conjugate.push(None);
             } else {
+                condition.push(kappa);
                 conjugate.push(Some(i + 1));
                 conjugate.push(Some(i));
                 values.push(c64::new(u.re, -u.im));
@@ -186,6 +203,7 @@ impl EigenAnalysis {
             right,
             left,
             conjugate,
+            condition,
         })
     }
 
@@ -276,6 +294,9 @@ impl Poles {
         omega_rotor: f64,
     ) -> Result<Self, LinearError> {
         let n = layout.n_states();
+        if !(omega_rotor.is_finite() && omega_rotor > 0.0) {
+            return Err(LinearError::InvalidRotorSpeed(omega_rotor));
+        }
         if a.nrows() != n || a.ncols() != n {
             return Err(LinearError::DimensionMismatch {
                 what: "state matrix",
