@@ -28,7 +28,7 @@ fn trimmed(h: &Helicopter, speed_kt: f64, options: TrimOptions) -> TrimSolution 
 /// revolution with ALL blades (the model's own residual rows), sampled at n azimuths.
 fn fuselage_loads_over_revolution(h: &Helicopter, s: &TrimSolution, n: usize) -> Vec<[f64; 6]> {
     let mut ws = h.workspace();
-    let mut f = vec![0.0; h.layout.len()];
+    let mut f = vec![0.0; h.layout.n_states()];
     (0..n)
         .map(|i| {
             let psi = 2.0 * PI * i as f64 / n as f64;
@@ -77,7 +77,7 @@ fn hub_loads_contain_only_blade_passage_harmonics_and_balance_on_average() {
     let s = trimmed(&h, 80.0, TrimOptions::default());
     let n = 64;
     let loads = fuselage_loads_over_revolution(&h, &s, n);
-    let nb = h.layout.blades;
+    let nb = h.layout.n_blades();
     for k in 0..6 {
         let mean: f64 = loads.iter().map(|l| l[k]).sum::<f64>() / n as f64;
         let scale = if k < 3 {

@@ -31,55 +31,7 @@ use frames::{
     hub_to_body, mat_t_vec, mat_vec, precone_matrix,
 };
 
-/// Names of the fuselage states, in order.
-pub const FUSELAGE_STATES: [&str; 9] = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"];
-/// Names of the inflow states, in order.
-pub const INFLOW_STATES: [&str; 3] = ["lambda0", "lambda_s", "lambda_c"];
-/// Names of the controls, in order.
-pub const CONTROLS: [&str; 4] = ["theta0", "theta1c", "theta1s", "theta0_tr"];
-
-/// Layout of the coupled model's state vector: fuselage (9), inflow (3), blade
-/// modal positions (blade-major: blade k, mode j), blade modal rates (same order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StateLayout {
-    pub blades: usize,
-    pub modes: usize,
-}
-
-impl StateLayout {
-    pub fn len(&self) -> usize {
-        12 + 2 * self.blades * self.modes
-    }
-    pub fn is_empty(&self) -> bool {
-        false
-    }
-    pub fn inflow(&self, i: usize) -> usize {
-        9 + i
-    }
-    /// Blade k (0-based) mode j (0-based) position.
-    pub fn position(&self, k: usize, j: usize) -> usize {
-        12 + k * self.modes + j
-    }
-    pub fn rate(&self, k: usize, j: usize) -> usize {
-        12 + (self.blades + k) * self.modes + j
-    }
-    /// State names (INTERFACE.md): `u … psi`, `lambda0 …`, `blade{k}.mode{j}[.rate]`.
-    pub fn names(&self) -> Vec<String> {
-        let mut n: Vec<String> = FUSELAGE_STATES
-            .iter()
-            .chain(&INFLOW_STATES)
-            .map(|s| s.to_string())
-            .collect();
-        for suffix in ["", ".rate"] {
-            for k in 1..=self.blades {
-                for j in 1..=self.modes {
-                    n.push(format!("blade{k}.mode{j}{suffix}"));
-                }
-            }
-        }
-        n
-    }
-}
+pub use crate::linear::layout::{CONTROL_NAMES, FUSELAGE_STATE_NAMES, INFLOW_STATE_NAMES, StateLayout};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -88,6 +40,8 @@ pub enum ModelError {
     Blade(#[from] BladeError),
     #[error("{0}")]
     Unsupported(String),
+    #[error(transparent)]
+    Layout(#[from] crate::linear::LinearError),
     #[error("blade.airfoil: {0}")]
     Airfoil(#[from] crate::aero::airfoil::AirfoilError),
 }
@@ -173,10 +127,7 @@ impl Helicopter {
         let (density, speed_of_sound) = isa(config.flight.density_altitude_m);
         let precone = precone_matrix(config.rotor.precone_deg.to_radians());
         Ok(Helicopter {
-            layout: StateLayout {
-                blades: config.rotor.blades,
-                modes,
-            },
+            layout: StateLayout::new(config.rotor.blades, modes)?,
             modes: m.modes.iter().map(|x| x.shape.clone()).collect(),
             mode_frequencies_rad_s: m.modes.iter().map(|x| x.frequency_rad_s).collect(),
             airfoil,
@@ -207,7 +158,7 @@ impl Helicopter {
 
     /// Blade azimuth ψ_k of blade k (0-based) when blade 1 is at ψ.
     pub fn azimuth(&self, psi: f64, k: usize) -> f64 {
-        psi + 2.0 * std::f64::consts::PI * k as f64 / self.layout.blades as f64
+        psi + 2.0 * std::f64::consts::PI * k as f64 / self.layout.n_blades() as f64
     }
 
     /// One blade's modal residual and loads. `eta`, `eta_d`, `eta_dd` are its
@@ -390,8 +341,8 @@ impl Helicopter {
         ws: &mut ModelWorkspace,
         f: &mut [f64],
     ) {
-        let lay = self.layout;
-        let (nb, nm) = (lay.blades, lay.modes);
+        let lay = &self.layout;
+        let (nb, nm) = (lay.n_blades(), lay.n_modes());
         let velocity = [x[0], x[1], x[2]];
         let rates = [x[3], x[4], x[5]];
         let attitude = body_to_inertial(x[6], x[7], x[8]);
@@ -410,10 +361,10 @@ impl Helicopter {
         let mut eta_dd = vec![0.0; nm];
         for k in 0..nb {
             for j in 0..nm {
-                eta[j] = x[lay.position(k, j)];
-                eta_d[j] = x[lay.rate(k, j)];
-                eta_dd[j] = xdot[lay.rate(k, j)];
-                f[lay.position(k, j)] = xdot[lay.position(k, j)] - eta_d[j];
+                eta[j] = x[lay.blade_position(k, j)];
+                eta_d[j] = x[lay.blade_rate(k, j)];
+                eta_dd[j] = xdot[lay.blade_rate(k, j)];
+                f[lay.blade_position(k, j)] = xdot[lay.blade_position(k, j)] - eta_d[j];
             }
             let b = self.blade_contribution(
                 &body,
@@ -426,7 +377,7 @@ impl Helicopter {
                 ws,
             );
             for j in 0..nm {
-                f[lay.rate(k, j)] = b.modal[j];
+                f[lay.blade_rate(k, j)] = b.modal[j];
             }
             on_body.add(&b.on_body);
             aero_hub.add(&b.aero_hub);

@@ -216,7 +216,7 @@ impl TrimProblem<'_> {
         };
         r.iter_mut().for_each(|x| *x = 0.0);
         let n_psi = self.options.azimuths;
-        let nb = h.layout.blades as f64;
+        let nb = h.layout.n_blades() as f64;
         let om = h.omega;
         let (mut eta, mut eta_d, mut eta_dd) = (vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]);
         let mut on_body = Loads::default();
@@ -281,7 +281,7 @@ pub fn trim(
     condition: FlightCondition,
     options: TrimOptions,
 ) -> Result<TrimSolution, TrimError> {
-    let nm = heli.layout.modes;
+    let nm = heli.layout.n_modes();
     let unknowns = Unknowns {
         modes: nm,
         per_mode: 2 * options.harmonics + 1,
@@ -489,22 +489,22 @@ pub fn periodic_state(
     sol: &TrimSolution,
     psi: f64,
 ) -> (Vec<f64>, Vec<f64>, [f64; 4]) {
-    let lay = heli.layout;
-    let mut x = vec![0.0; lay.len()];
-    let mut xdot = vec![0.0; lay.len()];
+    let lay = &heli.layout;
+    let mut x = vec![0.0; lay.n_states()];
+    let mut xdot = vec![0.0; lay.n_states()];
     x[0..3].copy_from_slice(&sol.velocity);
     x[6] = sol.roll;
     x[7] = sol.pitch;
     x[9..12].copy_from_slice(&sol.inflow);
     let om = heli.omega;
-    for k in 0..lay.blades {
+    for k in 0..lay.n_blades() {
         let psi_k = heli.azimuth(psi, k);
-        for j in 0..lay.modes {
+        for j in 0..lay.n_modes() {
             let s = sol.modal(j, psi_k);
-            x[lay.position(k, j)] = s[0];
-            x[lay.rate(k, j)] = om * s[1];
-            xdot[lay.position(k, j)] = om * s[1];
-            xdot[lay.rate(k, j)] = om * om * s[2];
+            x[lay.blade_position(k, j)] = s[0];
+            x[lay.blade_rate(k, j)] = om * s[1];
+            xdot[lay.blade_position(k, j)] = om * s[1];
+            xdot[lay.blade_rate(k, j)] = om * om * s[2];
         }
     }
     (x, xdot, sol.controls)
