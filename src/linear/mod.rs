@@ -10,6 +10,7 @@
 //! [`MultibladeTransform::state_sensitivity`] of the rotating-frame ∂A/∂p) into dλ/dp;
 //! [`match_poles`] + [`Poles::carry_labels`] follow modes along a sweep.
 pub mod layout;
+pub mod linearize;
 pub mod multiblade;
 pub mod pole_derivatives;
 pub mod poles;

@@ -5,8 +5,9 @@
 //! U_T (along the chord, toward the leading edge) and U_P (normal, from below);
 //! α = atan2(U_P, U_T) from the chord line with no small-angle assumption,
 //! Mach from the U_T, U_P resultant, lift ⟂ and drag ∥ to that resultant, the
-//! pitching moment about the aerodynamic centre. Generalised forces by
-//! virtual work at the aerodynamic centre.
+//! pitching moment about the aerodynamic centre with thin-airfoil theory's
+//! quasi-steady pitch damping. Generalised forces by virtual work at the
+//! aerodynamic centre.
 
 use crate::blade::discretization::Element;
 use crate::blade::residual::AppliedSectionLoads;
@@ -104,6 +105,11 @@ impl AppliedSectionLoads for BladeAerodynamics<'_> {
             cl = 0.0;
         }
         let q = 0.5 * self.density * u2;
+        // quasi-steady pitch damping of thin-airfoil theory about the quarter
+        // chord (the non-circulatory term of Theodorsen's moment with C(k) = 1):
+        // Δc_m = −(π/4)·c·θ̇/U, θ̇ the section's nose-up rotation rate
+        let pitch_rate = dot(&m.velocity_eta, &m.e_zeta);
+        let cm = cm - std::f64::consts::FRAC_PI_4 * chord * pitch_rate / u;
         // lift ⟂ to the relative flow, drag along it, in (η, ζ)
         let f_eta = q * chord * (cl * up - cd * ut) / u;
         let f_zeta = q * chord * (cl * ut + cd * up) / u;

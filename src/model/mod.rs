@@ -31,7 +31,9 @@ use frames::{
     hub_to_body, mat_t_vec, mat_vec, precone_matrix,
 };
 
-pub use crate::linear::layout::{CONTROL_NAMES, FUSELAGE_STATE_NAMES, INFLOW_STATE_NAMES, StateLayout};
+pub use crate::linear::layout::{
+    CONTROL_NAMES, FUSELAGE_STATE_NAMES, INFLOW_STATE_NAMES, StateLayout,
+};
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -114,6 +116,11 @@ impl Helicopter {
             return Err(ModelError::Unsupported(format!(
                 "{}: rotor.rotation = \"clockwise\" is not supported yet by the coupled model",
                 config.name
+            )));
+        }
+        if modes == 0 || modes > 32 {
+            return Err(ModelError::Unsupported(format!(
+                "{modes} blade modes requested; the model takes 1 to 32"
             )));
         }
         let blade = Blade::from_config(config);
@@ -331,57 +338,91 @@ impl Helicopter {
         (total, tr.power)
     }
 
-    /// Residual f(x, ẋ, u; ψ) of the whole helicopter with blade 1 at azimuth ψ.
-    pub fn residual(
+    /// The body motion encoded in (x, ẋ).
+    pub fn body_motion(x: &[f64], xdot: &[f64]) -> BodyMotion {
+        BodyMotion {
+            attitude: body_to_inertial(x[6], x[7], x[8]),
+            velocity: [x[0], x[1], x[2]],
+            rates: [x[3], x[4], x[5]],
+            velocity_dot: [xdot[0], xdot[1], xdot[2]],
+            rates_dot: [xdot[3], xdot[4], xdot[5]],
+        }
+    }
+
+    /// Blade k's contribution at state (x, ẋ), controls u, blade 1 at ψ.
+    pub fn contribution_of(
+        &self,
+        x: &[f64],
+        xdot: &[f64],
+        u: &[f64; 4],
+        psi: f64,
+        k: usize,
+        ws: &mut ModelWorkspace,
+    ) -> BladeContribution {
+        let lay = &self.layout;
+        let nm = lay.n_modes();
+        let mut eta = [0.0; 32];
+        let mut eta_d = [0.0; 32];
+        let mut eta_dd = [0.0; 32];
+        for j in 0..nm {
+            eta[j] = x[lay.blade_position(k, j)];
+            eta_d[j] = x[lay.blade_rate(k, j)];
+            eta_dd[j] = xdot[lay.blade_rate(k, j)];
+        }
+        let body = Self::body_motion(x, xdot);
+        self.blade_contribution(
+            &body,
+            [x[9], x[10], x[11]],
+            u,
+            self.azimuth(psi, k),
+            &eta[..nm],
+            &eta_d[..nm],
+            &eta_dd[..nm],
+            ws,
+        )
+    }
+
+    /// Every blade's contribution.
+    pub fn contributions(
         &self,
         x: &[f64],
         xdot: &[f64],
         u: &[f64; 4],
         psi: f64,
         ws: &mut ModelWorkspace,
+    ) -> Vec<BladeContribution> {
+        (0..self.layout.n_blades())
+            .map(|k| self.contribution_of(x, xdot, u, psi, k, ws))
+            .collect()
+    }
+
+    /// The residual rows from the blades' contributions: blade kinematics and
+    /// dynamics, fuselage equilibrium and kinematics, inflow.
+    pub fn assemble(
+        &self,
+        x: &[f64],
+        xdot: &[f64],
+        u: &[f64; 4],
+        blades: &[BladeContribution],
         f: &mut [f64],
     ) {
         let lay = &self.layout;
-        let (nb, nm) = (lay.n_blades(), lay.n_modes());
-        let velocity = [x[0], x[1], x[2]];
-        let rates = [x[3], x[4], x[5]];
-        let attitude = body_to_inertial(x[6], x[7], x[8]);
-        let body = BodyMotion {
-            attitude,
-            velocity,
-            rates,
-            velocity_dot: [xdot[0], xdot[1], xdot[2]],
-            rates_dot: [xdot[3], xdot[4], xdot[5]],
-        };
-        let inflow = [x[9], x[10], x[11]];
+        let nm = lay.n_modes();
         let mut on_body = Loads::default();
         let mut aero_hub = Loads::default();
-        let mut eta = vec![0.0; nm];
-        let mut eta_d = vec![0.0; nm];
-        let mut eta_dd = vec![0.0; nm];
-        for k in 0..nb {
+        for (k, b) in blades.iter().enumerate() {
             for j in 0..nm {
-                eta[j] = x[lay.blade_position(k, j)];
-                eta_d[j] = x[lay.blade_rate(k, j)];
-                eta_dd[j] = xdot[lay.blade_rate(k, j)];
-                f[lay.blade_position(k, j)] = xdot[lay.blade_position(k, j)] - eta_d[j];
-            }
-            let b = self.blade_contribution(
-                &body,
-                inflow,
-                u,
-                self.azimuth(psi, k),
-                &eta,
-                &eta_d,
-                &eta_dd,
-                ws,
-            );
-            for j in 0..nm {
+                f[lay.blade_position(k, j)] =
+                    xdot[lay.blade_position(k, j)] - x[lay.blade_rate(k, j)];
                 f[lay.blade_rate(k, j)] = b.modal[j];
             }
             on_body.add(&b.on_body);
             aero_hub.add(&b.aero_hub);
         }
+        let velocity = [x[0], x[1], x[2]];
+        let rates = [x[3], x[4], x[5]];
+        let attitude = body_to_inertial(x[6], x[7], x[8]);
+        let inflow = [x[9], x[10], x[11]];
         let (airframe, _) = self.airframe_loads(&attitude, velocity, rates, u[3]);
         on_body.add(&airframe);
         let fus = &self.config.fuselage;
@@ -414,5 +455,19 @@ impl Helicopter {
                 + li[i][2] * inflow[2]
                 - rhs[i];
         }
+    }
+
+    /// Residual f(x, ẋ, u; ψ) of the whole helicopter with blade 1 at azimuth ψ.
+    pub fn residual(
+        &self,
+        x: &[f64],
+        xdot: &[f64],
+        u: &[f64; 4],
+        psi: f64,
+        ws: &mut ModelWorkspace,
+        f: &mut [f64],
+    ) {
+        let blades = self.contributions(x, xdot, u, psi, ws);
+        self.assemble(x, xdot, u, &blades, f);
     }
 }

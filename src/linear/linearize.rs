@@ -1,0 +1,249 @@
+//! Numerical linearization of the coupled model about the trimmed periodic
+//! solution (Eq. 7-9): at N_ψ azimuths of blade 1, ∂f/∂x and ∂f/∂u by central
+//! differences and ∂f/∂ẋ by one-sided differences (the residual is affine in
+//! ẋ, so these are exact), then A = −(∂f/∂ẋ)⁻¹∂f/∂x, B = −(∂f/∂ẋ)⁻¹∂f/∂u. A
+//! perturbation of blade k's states changes only blade k's loads and the sums
+//! they feed, so those columns re-evaluate one blade, not the rotor. The
+//! factorization of ∂f/∂ẋ and the Jacobians are kept for the sensitivities
+//! (Eq. 10-11). The multiblade transform and azimuth average (Eq. 13-14) then
+//! give A_nr, B_nr; the configuration's state-to-control feedback closes the
+//! loop in the non-rotating frame: A_nr ← A_nr + B_nr K.
+//!
+//! Perturbation steps (central differences, chosen for O(h²) truncation well
+//! below the 1e-6 relative accuracy the sensitivities need while staying far
+//! above rounding): body velocities 1e-3 m/s, rates 1e-4 rad/s, Euler angles
+//! 1e-4 rad, inflow 1e-5, modal positions 1e-4 (mass-normalised units), modal
+//! rates 1e-4·Ω, controls 1e-4 rad.
+
+use super::LinearError;
+use super::layout::StateLayout;
+use super::multiblade::multiblade_transform;
+use crate::model::{BladeContribution, Helicopter};
+use crate::trim::{TrimSolution, periodic_state};
+use faer::Mat;
+use faer::linalg::solvers::{PartialPivLu, Solve};
+
+/// Numerical settings of the linearization.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearizeOptions {
+    /// Azimuth samples N_ψ of blade 1 over one revolution (8: the paper's
+    /// averaged model is converged in N_ψ for a 4-blade rotor at 8).
+    pub azimuths: usize,
+}
+
+impl Default for LinearizeOptions {
+    fn default() -> Self {
+        LinearizeOptions { azimuths: 8 }
+    }
+}
+
+/// The rotating-frame linear models at each azimuth, with the pieces the
+/// sensitivities reuse.
+pub struct RotatingFrameLinearization {
+    /// Blade-1 azimuths ψ_i, rad.
+    pub azimuths: Vec<f64>,
+    pub a: Vec<Mat<f64>>,
+    pub b: Vec<Mat<f64>>,
+    pub df_dx: Vec<Mat<f64>>,
+    pub df_du: Vec<Mat<f64>>,
+    pub df_dxdot: Vec<PartialPivLu<f64>>,
+    /// Residual evaluations (blade contributions count as 1/N_b).
+    pub evaluations: f64,
+}
+
+/// The averaged non-rotating linear model (ẋ = A x + B u) and its origin.
+pub struct LinearModel {
+    pub layout: StateLayout,
+    pub omega: f64,
+    pub a: Mat<f64>,
+    pub b: Mat<f64>,
+    /// Feedback gain K (controls × states) already included in `a`.
+    pub feedback: Mat<f64>,
+    pub rotating: RotatingFrameLinearization,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LinearizeError {
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+    #[error(
+        "∂f/∂ẋ is singular at azimuth {azimuth_deg:.1}° (the mass matrix of the coupled model)"
+    )]
+    SingularMass { azimuth_deg: f64 },
+    #[error("the linear model has non-finite entries at azimuth {azimuth_deg:.1}°")]
+    NotFinite { azimuth_deg: f64 },
+}
+
+fn state_step(layout: &StateLayout, omega: f64, i: usize) -> f64 {
+    match i {
+        0..=2 => 1e-3,
+        3..=5 => 1e-4,
+        6..=8 => 1e-4,
+        9..=11 => 1e-5,
+        _ if i < layout.rate_offset() => 1e-4,
+        _ => 1e-4 * omega,
+    }
+}
+
+/// Which blade (if any) owns state i.
+fn owner(layout: &StateLayout, i: usize) -> Option<usize> {
+    let r = StateLayout::ROTOR_OFFSET;
+    if i < r {
+        return None;
+    }
+    let per = layout.n_blades() * layout.n_modes();
+    Some(((i - r) % per) / layout.n_modes())
+}
+
+/// Linearizes at the azimuths and returns the rotating-frame models.
+pub fn linearize_rotating(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    options: LinearizeOptions,
+) -> Result<RotatingFrameLinearization, LinearizeError> {
+    let lay = &heli.layout;
+    let n = lay.n_states();
+    let nb = lay.n_blades();
+    let mut ws = heli.workspace();
+    let mut out = RotatingFrameLinearization {
+        azimuths: Vec::new(),
+        a: Vec::new(),
+        b: Vec::new(),
+        df_dx: Vec::new(),
+        df_du: Vec::new(),
+        df_dxdot: Vec::new(),
+        evaluations: 0.0,
+    };
+    let mut fp = vec![0.0; n];
+    let mut fm = vec![0.0; n];
+    for i in 0..options.azimuths {
+        let psi = 2.0 * std::f64::consts::PI * i as f64 / options.azimuths as f64;
+        let (x0, xd0, u0) = periodic_state(heli, sol, psi);
+        let base = heli.contributions(&x0, &xd0, &u0, psi, &mut ws);
+        let mut f0 = vec![0.0; n];
+        heli.assemble(&x0, &xd0, &u0, &base, &mut f0);
+        out.evaluations += 1.0;
+        // f at a perturbed (x, ẋ, u): blade-owned perturbations re-evaluate that blade only
+        let mut evaluate = |x: &[f64],
+                            xd: &[f64],
+                            u: &[f64; 4],
+                            blade: Option<usize>,
+                            f: &mut [f64],
+                            evals: &mut f64| {
+            match blade {
+                Some(k) => {
+                    let mut blades: Vec<BladeContribution> = base.clone();
+                    blades[k] = heli.contribution_of(x, xd, u, psi, k, &mut ws);
+                    heli.assemble(x, xd, u, &blades, f);
+                    *evals += 1.0 / nb as f64;
+                }
+                None => {
+                    heli.residual(x, xd, u, psi, &mut ws, f);
+                    *evals += 1.0;
+                }
+            }
+        };
+        let mut dfdx = Mat::<f64>::zeros(n, n);
+        let mut dfdxd = Mat::<f64>::zeros(n, n);
+        let mut dfdu = Mat::<f64>::zeros(n, 4);
+        let mut x = x0.clone();
+        let mut xd = xd0.clone();
+        for c in 0..n {
+            let h = state_step(lay, heli.omega, c);
+            let blade = owner(lay, c);
+            x[c] = x0[c] + h;
+            evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
+            x[c] = x0[c] - h;
+            evaluate(&x, &xd, &u0, blade, &mut fm, &mut out.evaluations);
+            x[c] = x0[c];
+            for r in 0..n {
+                dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+            }
+            // affine in ẋ: one-sided with a unit step is exact
+            xd[c] = xd0[c] + 1.0;
+            evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
+            xd[c] = xd0[c];
+            for r in 0..n {
+                dfdxd[(r, c)] = fp[r] - f0[r];
+            }
+        }
+        for c in 0..4 {
+            let h = 1e-4;
+            let mut u = u0;
+            u[c] = u0[c] + h;
+            let blade = None;
+            evaluate(&x, &xd, &u, blade, &mut fp, &mut out.evaluations);
+            u[c] = u0[c] - h;
+            evaluate(&x, &xd, &u, blade, &mut fm, &mut out.evaluations);
+            for r in 0..n {
+                dfdu[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+            }
+        }
+        let azimuth_deg = psi.to_degrees();
+        let lu = dfdxd.partial_piv_lu();
+        let a = lu.solve(&dfdx) * -1.0;
+        let b = lu.solve(&dfdu) * -1.0;
+        let finite =
+            |m: &Mat<f64>| (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()));
+        if !finite(&a) || !finite(&b) {
+            return Err(if finite(&dfdx) {
+                LinearizeError::SingularMass { azimuth_deg }
+            } else {
+                LinearizeError::NotFinite { azimuth_deg }
+            });
+        }
+        out.azimuths.push(psi);
+        out.a.push(a);
+        out.b.push(b);
+        out.df_dx.push(dfdx);
+        out.df_du.push(dfdu);
+        out.df_dxdot.push(lu);
+    }
+    Ok(out)
+}
+
+/// The feedback gain matrix K (controls × states) of the configuration.
+pub fn feedback_matrix(heli: &Helicopter) -> Mat<f64> {
+    let n = heli.layout.n_states();
+    let mut k = Mat::<f64>::zeros(4, n);
+    for g in &heli.config.feedback {
+        let s = super::layout::FUSELAGE_STATE_NAMES
+            .iter()
+            .position(|x| *x == g.state);
+        let c = super::layout::CONTROL_NAMES
+            .iter()
+            .position(|x| *x == g.control);
+        if let (Some(s), Some(c)) = (s, c) {
+            k[(c, s)] += g.gain;
+        }
+    }
+    k
+}
+
+/// Linearizes, transforms to multiblade coordinates, averages and closes the
+/// feedback loop.
+pub fn linearize(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    options: LinearizeOptions,
+) -> Result<LinearModel, LinearizeError> {
+    let rotating = linearize_rotating(heli, sol, options)?;
+    let nr = multiblade_transform(
+        &rotating.a,
+        &rotating.b,
+        &rotating.azimuths,
+        heli.omega,
+        &heli.layout,
+    )?;
+    let feedback = feedback_matrix(heli);
+    let a = &nr.a + &nr.b * &feedback;
+    Ok(LinearModel {
+        layout: heli.layout.clone(),
+        omega: heli.omega,
+        a,
+        b: nr.b,
+        feedback,
+        rotating,
+    })
+}
