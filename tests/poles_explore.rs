@@ -34,3 +34,31 @@ fn explore() {
         }
     }
 }
+
+#[test]
+fn explore_hq() {
+    use faer::Mat;
+    use rotorsweep::hq::{Axis, EvaluationOptions, ResponseType, StateSpace, evaluate_channel};
+    for (name, v) in [("bo105", 0.0), ("bo105", 80.0), ("uh60", 0.0), ("uh60", 120.0)] {
+        let c = config::load(name, &[]).unwrap();
+        let h = Helicopter::from_config(&c, 6).unwrap();
+        let s = trim(&h, FlightCondition { speed_kt: v, climb_rate_m_s: 0.0 }, TrimOptions::default()).unwrap();
+        let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+        let n = lin.a.nrows();
+        let mut b = lin.b.clone();
+        for i in 0..n { b[(i, 1)] = -b[(i, 1)]; }
+        let ss = StateSpace::new(lin.a.clone(), b, Mat::identity(n, n), Mat::zeros(n, 4)).unwrap();
+        let regime = if v <= 45.0 { "hover_low_speed" } else { "forward_flight" };
+        let wmin: f64 = std::env::var("WMIN").ok().and_then(|x| x.parse().ok()).unwrap_or(0.01);
+        let mut opts = EvaluationOptions::default();
+        opts.metrics.omega_min = wmin;
+        for (axis, input, output) in [(Axis::Pitch, 2, 7), (Axis::Roll, 1, 6)] {
+            let t0 = std::time::Instant::now();
+            let e = evaluate_channel(&ss, input, output, ResponseType::Rate, axis, regime, Some("target_acquisition"), &opts).unwrap();
+            let dt = t0.elapsed().as_secs_f64() * 1e3;
+            for r in e.rows() {
+                println!("{name} {v} kt {:?}: bw {:?} (phase {:?} gain {:?}) {:?} w180 {:?} tau {:?} {:?} D {:?} L {:?} [{dt:.1} ms]", axis, r.omega_bw_rad_s, r.omega_bw_phase_rad_s, r.omega_bw_gain_rad_s, r.limited_by, r.omega_180_rad_s, r.tau_p_s, r.phase_fit, r.distance_level1, r.level);
+            }
+        }
+    }
+}
