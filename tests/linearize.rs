@@ -1,0 +1,113 @@
+//! The averaged linear model of the coupled helicopter against independent
+//! theory and its own convergence: the hover heave pole against quasi-steady
+//! blade-element/momentum theory's Z_w (Padfield, Helicopter Flight Dynamics,
+//! Eq. 4.123 form), and the poles' convergence with the azimuth count and the
+//! number of blade modes.
+
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+use rotorsweep::config;
+use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
+use rotorsweep::linear::{Frame, Poles};
+use rotorsweep::model::Helicopter;
+use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
+use std::f64::consts::PI;
+
+fn model(name: &str, speed_kt: f64, modes: usize, azimuths: usize) -> (Helicopter, LinearModel) {
+    let c = config::load(name, &[]).unwrap();
+    let h = Helicopter::from_config(&c, modes).unwrap();
+    let s = trim(
+        &h,
+        FlightCondition {
+            speed_kt,
+            climb_rate_m_s: 0.0,
+        },
+        TrimOptions::default(),
+    )
+    .unwrap();
+    let lin = linearize(&h, &s, LinearizeOptions { azimuths }).unwrap();
+    (h, lin)
+}
+
+fn poles(h: &Helicopter, lin: &LinearModel) -> Poles {
+    Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap()
+}
+
+#[test]
+fn hover_heave_damping_matches_momentum_theory() {
+    // Z_w = −(2ρAΩR/m)·aσλ₀/(16λ₀ + aσ): quasi-steady thrust change with
+    // uniform inflow, ∂C_T/∂μ_z from C_T = (aσ/2)(θ/3 − λ/2), λ = √(C_T/2).
+    // Against the model's derivative with rotor and inflow dynamics condensed
+    // (quasi-steady); blade flexibility, tip loss and the table's lift curve
+    // remain (the lift slope a = 5.9 is known to ±3 %): 5 %.
+    for name in ["bo105", "uh60"] {
+        let (h, lin) = model(name, 0.0, 6, 8);
+        let c = &h.config;
+        let mass = c.fuselage.mass_kg + c.rotor.blades as f64 * h.blade.mass();
+        let area = PI * h.radius * h.radius;
+        let chord = c.blade.station[0].chord_m;
+        let sigma = c.rotor.blades as f64 * chord / (PI * h.radius);
+        let a = 5.9; // the shipped airfoils' low-Mach lift slope, 6.0–6.3 /rad, less tip loss
+        let tip = h.omega * h.radius;
+        let weight = mass * h.gravity;
+        let l0 = (weight / (h.density * area * tip * tip) / 2.0).sqrt();
+        let zw = -(2.0 * h.density * area * tip / mass) * a * sigma * l0 / (16.0 * l0 + a * sigma);
+        // the model's quasi-steady heave derivative: rotor and inflow states
+        // condensed out of A_nr (A_bb − A_br A_rr⁻¹ A_rb), the ∂ẇ/∂w entry
+        let n = lin.a.nrows();
+        let arr = Mat::from_fn(n - 9, n - 9, |i, j| lin.a[(9 + i, 9 + j)]);
+        let arb = Mat::from_fn(n - 9, 1, |i, _| lin.a[(9 + i, 2)]);
+        let x = arr.partial_piv_lu().solve(&arb);
+        let condensed = lin.a[(2, 2)]
+            - (0..n - 9)
+                .map(|i| lin.a[(2, 9 + i)] * x[(i, 0)])
+                .sum::<f64>();
+        let rel = (condensed - zw).abs() / zw.abs();
+        println!("{name}: quasi-steady Z_w {condensed:.4} vs momentum theory {zw:.4} ({rel:.3})");
+        assert!(
+            rel < 0.05,
+            "{name}: quasi-steady Z_w {condensed} vs momentum theory {zw} ({rel:.2})"
+        );
+    }
+}
+
+/// The largest relative change of the poles below `limit` rad/s between two models.
+fn pole_change(a: &Poles, b: &Poles, limit: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for p in a
+        .poles
+        .iter()
+        .filter(|p| p.omega_rad_s < limit && p.omega_rad_s > 0.05)
+    {
+        let nearest = b
+            .poles
+            .iter()
+            .map(|q| (q.lambda - p.lambda).norm())
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(nearest / p.lambda.norm());
+    }
+    worst
+}
+
+#[test]
+fn poles_converge_with_azimuths_and_modes() {
+    for (name, speed) in [("bo105", 0.0), ("bo105", 80.0)] {
+        let (h, base) = model(name, speed, 6, 8);
+        let (_, more_psi) = model(name, speed, 6, 16);
+        let (h8, more_modes) = model(name, speed, 8, 8);
+        let pb = poles(&h, &base);
+        let d_psi = pole_change(&pb, &poles(&h, &more_psi), 4.0 * h.omega);
+        let d_modes = pole_change(&pb, &poles(&h8, &more_modes), 2.0 * h.omega);
+        println!(
+            "{name} {speed} kt: N_ψ 8 → 16 changes poles < 4/rev by {d_psi:.2e}; 6 → 8 modes changes poles < 2/rev by {d_modes:.2e}"
+        );
+        // hover is nearly azimuth-independent (only the gravity direction and
+        // the trim cyclic, tilted against the shaft, make it periodic)
+        if speed == 0.0 {
+            assert!(d_psi < 1e-4, "{d_psi}");
+        } else {
+            assert!(d_psi < 1e-2, "{d_psi}");
+        }
+        assert!(d_modes < 2e-2, "{d_modes}");
+    }
+}
