@@ -267,3 +267,247 @@ pub fn parse_values(text: &str, min: f64) -> Result<Vec<f64>, String> {
     }
     Ok(values)
 }
+
+/// ADS-33 axis on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxisArg {
+    Pitch,
+    Roll,
+}
+
+#[derive(Args, Debug)]
+pub struct HqArgs {
+    /// Linear model as JSON: {"a", "b", "c", "d", "input", "output", "response"}.
+    #[arg(long = "state-space")]
+    pub state_space: std::path::PathBuf,
+    /// Which boundary chart the metrics are placed on.
+    #[arg(long, value_enum, default_value = "pitch")]
+    pub axis: AxisArg,
+    /// Mission-task-element class (boundary set); all available when omitted.
+    #[arg(long)]
+    pub mte: Option<String>,
+    /// Flight regime of the boundaries (`hover_low_speed`, `forward_flight`); else the file's.
+    #[arg(long)]
+    pub regime: Option<String>,
+    /// A user's Level-boundary file (TOML, the format of data/ads33/) instead of the shipped ones.
+    #[arg(long)]
+    pub boundaries: Option<std::path::PathBuf>,
+    /// Lowest frequency of the phase tracking, rad/s.
+    #[arg(long = "omega-min", default_value_t = 0.01)]
+    pub omega_min: f64,
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
+}
+
+pub fn hq(args: &HqArgs) -> Result<i32, CliError> {
+    use rotorsweep::hq::{Axis, EvaluationOptions, evaluate_state_space_file};
+    let axis = match args.axis {
+        AxisArg::Pitch => Axis::Pitch,
+        AxisArg::Roll => Axis::Roll,
+    };
+    let mut options = EvaluationOptions {
+        boundary_file: args.boundaries.clone(),
+        regime: args.regime.clone(),
+        ..EvaluationOptions::default()
+    };
+    if !(args.omega_min.is_finite() && args.omega_min > 0.0) {
+        return Err(CliError::bad_input(format!(
+            "--omega-min must be positive, got {}",
+            args.omega_min
+        )));
+    }
+    options.metrics.omega_min = args.omega_min;
+    let rows = evaluate_state_space_file(&args.state_space, axis, args.mte.as_deref(), &options)
+        .map_err(CliError::bad_input)?;
+    write_rows(&rows, args.format).map_err(CliError::failed)?;
+    Ok(EXIT_OK)
+}
+
+#[derive(Args, Debug)]
+pub struct LinearizeArgs {
+    /// Shipped configuration name or path to a configuration file.
+    #[arg(long)]
+    pub config: String,
+    /// Level-flight speed, knots.
+    #[arg(long = "speed-kt")]
+    pub speed_kt: f64,
+    /// Parquet file to write (one row per matrix entry).
+    #[arg(long)]
+    pub out: std::path::PathBuf,
+    /// Also write the per-azimuth rotating-frame matrices `A_rot`, `B_rot`.
+    #[arg(long = "rotating-frame")]
+    pub rotating_frame: bool,
+    /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Blade modes in the model.
+    #[arg(long, default_value_t = 6)]
+    pub modes: usize,
+    /// Azimuth samples N_ψ of the linearization.
+    #[arg(long, default_value_t = 8)]
+    pub azimuths: usize,
+}
+
+pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
+    use rotorsweep::linear::Frame;
+    use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
+    use rotorsweep::model::Helicopter;
+    use rotorsweep::trim::{FlightCondition, TrimOptions};
+    let overrides = args
+        .set
+        .iter()
+        .map(|s| config::Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::bad_input)?;
+    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    if !(0.0..=250.0).contains(&args.speed_kt) {
+        return Err(CliError::bad_input(format!(
+            "--speed-kt must lie in [0, 250], got {}",
+            args.speed_kt
+        )));
+    }
+    if args.azimuths < 1 {
+        return Err(CliError::bad_input("--azimuths must be at least 1"));
+    }
+    let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
+    let condition = FlightCondition {
+        speed_kt: args.speed_kt,
+        climb_rate_m_s: cfg.flight.climb_rate_m_s,
+    };
+    let sol = rotorsweep::trim::trim(&heli, condition, TrimOptions::default())
+        .map_err(CliError::failed)?;
+    let lin = linearize(
+        &heli,
+        &sol,
+        LinearizeOptions {
+            azimuths: args.azimuths,
+        },
+    )
+    .map_err(CliError::failed)?;
+    let states_nr = heli.layout.state_names(Frame::Multiblade);
+    let states_rot = heli.layout.state_names(Frame::Rotating);
+    let controls = heli.layout.control_names();
+    let mut table = LongMatrixTable::default();
+    table.push("A", None, &lin.a, &states_nr, &states_nr);
+    table.push("B", None, &lin.b, &states_nr, &controls);
+    if args.rotating_frame {
+        for (i, psi) in lin.rotating.azimuths.iter().enumerate() {
+            let deg = Some(psi.to_degrees());
+            table.push("A_rot", deg, &lin.rotating.a[i], &states_rot, &states_rot);
+            table.push("B_rot", deg, &lin.rotating.b[i], &states_rot, &controls);
+        }
+    }
+    table
+        .write(&args.out)
+        .map_err(|e| CliError::failed(format!("{}: {e}", args.out.display())))?;
+    eprintln!(
+        "rotorsweep: wrote {} entries ({} states, {} controls) to {}",
+        table.value.len(),
+        states_nr.len(),
+        controls.len(),
+        args.out.display()
+    );
+    Ok(EXIT_OK)
+}
+
+/// The long (tidy) matrix table of `rotorsweep linearize` (INTERFACE.md).
+#[derive(Default)]
+struct LongMatrixTable {
+    matrix: Vec<&'static str>,
+    azimuth_deg: Vec<Option<f64>>,
+    row: Vec<i64>,
+    col: Vec<i64>,
+    row_name: Vec<String>,
+    col_name: Vec<String>,
+    value: Vec<f64>,
+}
+
+impl LongMatrixTable {
+    fn push(
+        &mut self,
+        name: &'static str,
+        azimuth: Option<f64>,
+        m: &faer::Mat<f64>,
+        rows: &[String],
+        cols: &[String],
+    ) {
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                self.matrix.push(name);
+                self.azimuth_deg.push(azimuth);
+                self.row.push(i as i64);
+                self.col.push(j as i64);
+                self.row_name.push(rows[i].clone());
+                self.col_name.push(cols[j].clone());
+                self.value.push(m[(i, j)]);
+            }
+        }
+    }
+
+    fn write(&self, path: &std::path::Path) -> Result<(), String> {
+        use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+        use arrow_schema::{DataType, Field, Schema};
+        use parquet::arrow::ArrowWriter;
+        use parquet::basic::{Compression, ZstdLevel};
+        use parquet::file::properties::WriterProperties;
+        use std::collections::HashMap;
+        use std::sync::Arc;
+        let described = |name: &str, t: DataType, nullable: bool, what: &str| {
+            Field::new(name, t, nullable).with_metadata(HashMap::from([(
+                "description".to_string(),
+                what.to_string(),
+            )]))
+        };
+        let schema = Arc::new(Schema::new(vec![
+            described(
+                "matrix",
+                DataType::Utf8,
+                false,
+                "A, B (averaged non-rotating model, multiblade states) or A_rot, B_rot (rotating frame at one azimuth)",
+            ),
+            described(
+                "azimuth_deg",
+                DataType::Float64,
+                true,
+                "blade-1 azimuth of A_rot/B_rot, deg; null for A, B",
+            ),
+            described("row", DataType::Int64, false, "row index (state), 0-based"),
+            described(
+                "col",
+                DataType::Int64,
+                false,
+                "column index (state or control), 0-based",
+            ),
+            described("row_name", DataType::Utf8, false, "state name"),
+            described("col_name", DataType::Utf8, false, "state or control name"),
+            described(
+                "value",
+                DataType::Float64,
+                false,
+                "matrix entry, SI units (1/s for A, state units per rad for B)",
+            ),
+        ]));
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(StringArray::from(self.matrix.clone())),
+            Arc::new(Float64Array::from(self.azimuth_deg.clone())),
+            Arc::new(Int64Array::from(self.row.clone())),
+            Arc::new(Int64Array::from(self.col.clone())),
+            Arc::new(StringArray::from(self.row_name.clone())),
+            Arc::new(StringArray::from(self.col_name.clone())),
+            Arc::new(Float64Array::from(self.value.clone())),
+        ];
+        let batch = RecordBatch::try_new(schema.clone(), columns).map_err(|e| e.to_string())?;
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(
+                ZstdLevel::try_new(3).map_err(|e| e.to_string())?,
+            ))
+            .build();
+        let tmp = path.with_extension("parquet.tmp");
+        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+        let mut writer =
+            ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| e.to_string())?;
+        writer.write(&batch).map_err(|e| e.to_string())?;
+        writer.close().map_err(|e| e.to_string())?;
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    }
+}

@@ -36,6 +36,10 @@ pub enum Command {
     Modes(analysis::ModesArgs),
     /// Trim the helicopter in level flight (harmonic balance) at one or more speeds.
     Trim(analysis::TrimArgs),
+    /// ADS-33 bandwidth, phase delay and Level of any linear model (JSON state space).
+    Hq(analysis::HqArgs),
+    /// Trim, linearize and write the averaged linear model (A, B) as Parquet.
+    Linearize(analysis::LinearizeArgs),
 }
 
 /// An error that reached the command line, with its exit code.
@@ -79,6 +83,8 @@ pub fn main() -> i32 {
         Command::Configs(a) => analysis::configs(a),
         Command::Modes(a) => analysis::modes(a),
         Command::Trim(a) => analysis::trim(a),
+        Command::Hq(a) => analysis::hq(a),
+        Command::Linearize(a) => analysis::linearize(a),
     };
     match result {
         Ok(code) => code,
