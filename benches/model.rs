@@ -1,0 +1,82 @@
+//! Benchmarks of the coupled model: one residual evaluation of the whole
+//! helicopter, one full trim of each shipped configuration at 0 and 80 kt,
+//! and the linear-model chain per phase (linearization, multiblade transform,
+//! eigen-analysis, ADS-33). `cargo bench --bench model`.
+use divan::{Bencher, black_box};
+use faer::Mat;
+use rotorsweep::config;
+use rotorsweep::hq::{Axis, EvaluationOptions, ResponseType, StateSpace, evaluate_channel};
+use rotorsweep::linear::linearize::{LinearizeOptions, linearize, linearize_rotating};
+use rotorsweep::linear::{Frame, Poles, multiblade_transform};
+use rotorsweep::model::Helicopter;
+use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, periodic_state, trim};
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    divan::main();
+}
+
+fn helicopter(name: &str) -> Helicopter {
+    Helicopter::from_config(&config::load(name, &[]).unwrap(), 6).unwrap()
+}
+
+fn trimmed(h: &Helicopter, v: f64) -> TrimSolution {
+    trim(h, FlightCondition { speed_kt: v, climb_rate_m_s: 0.0 }, TrimOptions::default()).unwrap()
+}
+
+#[divan::bench(args = ["bo105", "uh60"])]
+fn residual_evaluation(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let (x, xd, u) = periodic_state(&h, &s, 0.3);
+    let mut ws = h.workspace();
+    let mut f = vec![0.0; x.len()];
+    b.bench_local(|| h.residual(black_box(&x), &xd, &u, 0.3, &mut ws, &mut f));
+}
+
+#[divan::bench(args = [("bo105", 0.0), ("bo105", 80.0), ("uh60", 0.0), ("uh60", 80.0)], sample_count = 20)]
+fn full_trim(b: Bencher, (name, v): (&str, f64)) {
+    let h = helicopter(name);
+    let s = trimmed(&h, v);
+    eprintln!("{name} {v} kt: {} residual evaluations, {} iterations", s.evaluations, s.iterations);
+    b.bench(|| trimmed(black_box(&h), v));
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 20)]
+fn linearize_rotating_frame(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    b.bench(|| linearize_rotating(&h, &s, LinearizeOptions::default()).unwrap());
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 50)]
+fn multiblade_average(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let r = linearize_rotating(&h, &s, LinearizeOptions::default()).unwrap();
+    b.bench(|| multiblade_transform(&r.a, &r.b, &r.azimuths, h.omega, &h.layout).unwrap());
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 50)]
+fn eigen_analysis(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    b.bench(|| Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap());
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 50)]
+fn ads33_both_axes(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    let n = lin.a.nrows();
+    let ss = StateSpace::new(lin.a.clone(), lin.b.clone(), Mat::identity(n, n), Mat::zeros(n, 4)).unwrap();
+    let mut opts = EvaluationOptions::default();
+    opts.metrics.omega_min = 1.0;
+    b.bench(|| {
+        for (axis, input, output) in [(Axis::Pitch, 2, 7), (Axis::Roll, 1, 6)] {
+            black_box(evaluate_channel(&ss, input, output, ResponseType::Rate, axis, "forward_flight", Some("target_acquisition"), &opts).unwrap());
+        }
+    });
+}
