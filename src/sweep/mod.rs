@@ -1,1 +1,27 @@
-//! placeholder
+//! The sweep engine (DESIGN.md §1, INTERFACE.md): a spec ([`spec`]) is
+//! expanded by the planner ([`plan`]) into baselines; the executor
+//! ([`execute`]) runs a [`BaselineAnalysis`] on every baseline of a shard in
+//! parallel and the dataset writer ([`dataset`]) commits the rows of the
+//! registered tables ([`table`]) as Parquet part files that survive kills,
+//! resume and concurrent shards.
+//!
+//! Later analyses extend [`StandardAnalysis`] (or provide another
+//! [`BaselineAnalysis`]) and declare their tables as [`TableDef`]s; nothing
+//! else changes.
+pub mod analysis;
+pub mod dataset;
+pub mod execute;
+mod locate;
+pub mod plan;
+pub mod spec;
+pub mod table;
+
+pub use analysis::{
+    BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, BaselineRecord,
+    StandardAnalysis, Status,
+};
+pub use dataset::{Dataset, DatasetError, WriterSettings};
+pub use execute::{NoProgress, Progress, RunOptions, RunSummary, SweepError, run_sweep};
+pub use plan::{Baseline, Plan, Shard};
+pub use spec::{Spec, SpecError};
+pub use table::{Cell, ColumnDef, ColumnType, REGISTRY, Rows, TableDef};

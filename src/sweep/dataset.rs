@@ -1,0 +1,388 @@
+//! The output folder as one Parquet dataset that survives kills and is shared
+//! by concurrent shards.
+//!
+//! Layout of `OUT/NAME/`:
+//! - `TABLE/part-s{K}of{N}-r{RUN}-{CHUNK}.parquet`: one file per table per
+//!   chunk of baselines, written as a hidden `.part-….parquet.tmp` (ignored
+//!   by polars globs and pyarrow datasets) and renamed when complete;
+//! - `manifest.json`: spec, version, plan fingerprint, station blocks, counts;
+//! - `.lock`: an advisory file lock held while parts are renamed and while
+//!   the folder is inspected, so inspection never sees a chunk half-renamed.
+//!
+//! Commit protocol of a chunk: every table's part is written and synced,
+//! then, under the lock, renamed into place — `baselines` last. The
+//! `baselines` part is the completion record: a baseline is complete iff it
+//! has a row in a final `baselines` part. A final part of another table
+//! whose `baselines` part is missing (a kill between two renames) is an
+//! orphan and is removed by the next run before it reads the folder.
+use super::plan::{Plan, Shard};
+use super::table::{self, Rows, TableDef};
+use arrow_array::{Array, StringArray};
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+use std::collections::HashMap;
+use std::fs::{self, File};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Errors of the dataset folder.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DatasetError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: io::Error,
+    },
+    #[error("{path}: {source}")]
+    Parquet {
+        path: String,
+        #[source]
+        source: parquet::errors::ParquetError,
+    },
+    #[error("{path}: {message}")]
+    Corrupt { path: String, message: String },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> DatasetError + '_ {
+    move |source| DatasetError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+fn pq_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> DatasetError + '_ {
+    move |source| DatasetError::Parquet {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// The dataset folder `OUT/NAME`.
+#[derive(Debug)]
+pub struct Dataset {
+    root: PathBuf,
+    lock: File,
+}
+
+/// Rows of one final part file: (table, file name, rows).
+#[derive(Debug, Clone)]
+pub struct PartInfo {
+    pub table: String,
+    pub file: String,
+    pub rows: u64,
+}
+
+/// What is already complete in the folder.
+#[derive(Debug, Default, Clone)]
+pub struct Completed {
+    /// baseline_key → status.
+    pub status: HashMap<String, String>,
+}
+
+impl Completed {
+    pub fn ok(&self) -> usize {
+        self.status.values().filter(|s| *s == "ok").count()
+    }
+    pub fn failed(&self) -> usize {
+        self.status.len() - self.ok()
+    }
+}
+
+impl Dataset {
+    /// Opens (creating it if needed) the folder `root`.
+    pub fn open(root: &Path) -> Result<Dataset, DatasetError> {
+        fs::create_dir_all(root).map_err(io_err(root))?;
+        let lock_path = root.join(".lock");
+        let lock = File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(io_err(&lock_path))?;
+        Ok(Dataset {
+            root: root.to_path_buf(),
+            lock,
+        })
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    pub fn manifest_path(&self) -> PathBuf {
+        self.root.join("manifest.json")
+    }
+
+    /// Runs `f` holding the folder's exclusive lock.
+    pub fn locked<T>(&self, f: impl FnOnce() -> T) -> Result<T, DatasetError> {
+        let path = self.root.join(".lock");
+        self.lock.lock().map_err(io_err(&path))?;
+        let out = f();
+        self.lock.unlock().map_err(io_err(&path))?;
+        Ok(out)
+    }
+
+    fn table_dir(&self, table: &str) -> PathBuf {
+        self.root.join(table)
+    }
+
+    /// Final part files of `table`, sorted by name.
+    pub fn parts(&self, table: &str) -> Result<Vec<String>, DatasetError> {
+        let dir = self.table_dir(table);
+        let mut names = Vec::new();
+        match fs::read_dir(&dir) {
+            Ok(entries) => {
+                for e in entries {
+                    let e = e.map_err(io_err(&dir))?;
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    if name.starts_with("part-") && name.ends_with(".parquet") {
+                        names.push(name);
+                    }
+                }
+            }
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io_err(&dir)(e)),
+        }
+        names.sort();
+        Ok(names)
+    }
+
+    /// Removes orphan parts of every shard (hold the lock) and the
+    /// temporary files of shard `tag` (no live process of this shard writes
+    /// them: running the same shard twice at once is not supported).
+    /// Returns the number of files removed.
+    pub fn clean(&self, tables: &[&TableDef], tag: &str) -> Result<usize, DatasetError> {
+        let complete: std::collections::HashSet<String> =
+            self.parts(table::BASELINES.name)?.into_iter().collect();
+        let mut removed = 0;
+        let tmp_prefix = format!(".part-{tag}-");
+        for t in tables.iter().chain([&&table::BASELINES]) {
+            let dir = self.table_dir(t.name);
+            let Ok(entries) = fs::read_dir(&dir) else {
+                continue;
+            };
+            for e in entries {
+                let e = e.map_err(io_err(&dir))?;
+                let name = e.file_name().to_string_lossy().into_owned();
+                let orphan = t.name != table::BASELINES.name
+                    && name.starts_with("part-")
+                    && name.ends_with(".parquet")
+                    && !complete.contains(&name);
+                let stale_tmp = name.starts_with(&tmp_prefix) && name.ends_with(".tmp");
+                if orphan || stale_tmp {
+                    fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
+                    removed += 1;
+                }
+            }
+        }
+        Ok(removed)
+    }
+
+    /// The baselines complete in the folder (hold the lock).
+    pub fn completed(&self) -> Result<Completed, DatasetError> {
+        let mut done = Completed::default();
+        let dir = self.table_dir(table::BASELINES.name);
+        for name in self.parts(table::BASELINES.name)? {
+            let path = dir.join(&name);
+            let file = File::open(&path).map_err(io_err(&path))?;
+            let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq_err(&path))?;
+            let mask =
+                ProjectionMask::columns(builder.parquet_schema(), ["baseline_key", "status"]);
+            let reader = builder
+                .with_projection(mask)
+                .build()
+                .map_err(pq_err(&path))?;
+            for batch in reader {
+                let batch = batch.map_err(|e| DatasetError::Corrupt {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+                let column = |n: &str| {
+                    batch
+                        .column_by_name(n)
+                        .and_then(|c| c.as_any().downcast_ref::<StringArray>())
+                        .cloned()
+                        .ok_or_else(|| DatasetError::Corrupt {
+                            path: path.display().to_string(),
+                            message: format!("no string column `{n}`"),
+                        })
+                };
+                let (keys, status) = (column("baseline_key")?, column("status")?);
+                for i in 0..keys.len() {
+                    done.status
+                        .insert(keys.value(i).to_string(), status.value(i).to_string());
+                }
+            }
+        }
+        Ok(done)
+    }
+
+    /// The row count of every final part of `tables` (from the footers).
+    pub fn part_rows(&self, tables: &[&TableDef]) -> Result<Vec<PartInfo>, DatasetError> {
+        let mut out = Vec::new();
+        for t in tables {
+            let dir = self.table_dir(t.name);
+            for name in self.parts(t.name)? {
+                let path = dir.join(&name);
+                let file = File::open(&path).map_err(io_err(&path))?;
+                let builder =
+                    ParquetRecordBatchReaderBuilder::try_new(file).map_err(pq_err(&path))?;
+                let rows = builder.metadata().file_metadata().num_rows().max(0) as u64;
+                out.push(PartInfo {
+                    table: t.name.to_string(),
+                    file: name,
+                    rows,
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The next free run number of shard `tag`.
+    pub fn next_run(&self, tag: &str) -> Result<u32, DatasetError> {
+        let prefix = format!("part-{tag}-r");
+        let mut next = 1;
+        for name in self.parts(table::BASELINES.name)? {
+            if let Some(rest) = name.strip_prefix(&prefix)
+                && let Some(run) = rest.split('-').next().and_then(|r| r.parse::<u32>().ok())
+            {
+                next = next.max(run + 1);
+            }
+        }
+        Ok(next)
+    }
+
+    /// Writes `text` to `name` in the folder atomically (temporary + rename).
+    pub fn write_atomic(&self, name: &str, text: &str) -> Result<(), DatasetError> {
+        let tmp = self.root.join(format!(".{name}.tmp{}", std::process::id()));
+        fs::write(&tmp, text).map_err(io_err(&tmp))?;
+        let path = self.root.join(name);
+        fs::rename(&tmp, &path).map_err(io_err(&path))
+    }
+
+    /// Removes every table folder and the manifest (for `--overwrite`).
+    pub fn remove_all(&self, tables: &[&TableDef]) -> Result<(), DatasetError> {
+        for t in tables.iter().chain([&&table::BASELINES]) {
+            let dir = self.table_dir(t.name);
+            match fs::remove_dir_all(&dir) {
+                Ok(()) => {}
+                Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+                Err(e) => return Err(io_err(&dir)(e)),
+            }
+        }
+        match fs::remove_file(self.manifest_path()) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => Err(io_err(&self.manifest_path())(e)),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Settings of the part writer.
+#[derive(Debug, Clone, Copy)]
+pub struct WriterSettings {
+    /// Rows per Parquet row group within a part.
+    pub row_group_rows: usize,
+    /// zstd level.
+    pub zstd_level: i32,
+}
+
+impl Default for WriterSettings {
+    fn default() -> Self {
+        WriterSettings {
+            row_group_rows: 65_536,
+            zstd_level: 3,
+        }
+    }
+}
+
+/// Writes chunks of rows as committed part files of one shard run.
+pub struct PartWriter<'a> {
+    dataset: &'a Dataset,
+    plan: &'a Plan,
+    /// Tables in commit order, `baselines` last.
+    tables: Vec<&'static TableDef>,
+    schemas: Vec<std::sync::Arc<arrow_schema::Schema>>,
+    props: WriterProperties,
+    stem: String,
+    chunk: u32,
+}
+
+impl<'a> PartWriter<'a> {
+    /// A writer for run `run` of `shard`; `tables` are the analysis' tables
+    /// (without `baselines`).
+    pub fn new(
+        dataset: &'a Dataset,
+        plan: &'a Plan,
+        tables: &[&'static TableDef],
+        shard: Shard,
+        run: u32,
+        settings: WriterSettings,
+    ) -> Result<PartWriter<'a>, DatasetError> {
+        let mut all: Vec<&'static TableDef> = tables.to_vec();
+        all.push(&table::BASELINES);
+        for t in &all {
+            let dir = dataset.table_dir(t.name);
+            fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+        }
+        let level = ZstdLevel::try_new(settings.zstd_level).map_err(pq_err(dataset.root()))?;
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(level))
+            .set_max_row_group_row_count(Some(settings.row_group_rows.max(1)))
+            .build();
+        Ok(PartWriter {
+            dataset,
+            plan,
+            schemas: all.iter().map(|t| table::schema(t, plan)).collect(),
+            tables: all,
+            props,
+            stem: format!("part-{}-r{run:03}", shard.tag()),
+            chunk: 0,
+        })
+    }
+
+    /// The key of baseline `index` of the plan.
+    pub fn baseline_key(&self, index: usize) -> &str {
+        &self.plan.baselines[index].key
+    }
+
+    /// Writes one chunk: `rows[i]` holds the rows of `self.tables[i]`
+    /// (`baselines` last, non-empty). Returns when the chunk is committed.
+    pub fn commit(&mut self, rows: &mut [Rows]) -> Result<(), DatasetError> {
+        assert_eq!(rows.len(), self.tables.len());
+        self.chunk += 1;
+        let name = format!("{}-{:05}.parquet", self.stem, self.chunk);
+        let mut staged = Vec::new();
+        for ((t, r), schema) in self.tables.iter().zip(rows.iter_mut()).zip(&self.schemas) {
+            if r.is_empty() {
+                continue;
+            }
+            r.sort_by_baseline();
+            let dir = self.dataset.table_dir(t.name);
+            let tmp = dir.join(format!(".{name}.tmp"));
+            let batch = table::record_batch(r, self.plan, schema.clone()).map_err(|e| {
+                DatasetError::Corrupt {
+                    path: tmp.display().to_string(),
+                    message: e.to_string(),
+                }
+            })?;
+            let file = File::create(&tmp).map_err(io_err(&tmp))?;
+            let mut writer = ArrowWriter::try_new(file, schema.clone(), Some(self.props.clone()))
+                .map_err(pq_err(&tmp))?;
+            writer.write(&batch).map_err(pq_err(&tmp))?;
+            let file = writer.into_inner().map_err(pq_err(&tmp))?;
+            file.sync_all().map_err(io_err(&tmp))?;
+            staged.push((tmp, dir.join(&name)));
+        }
+        self.dataset.locked(|| {
+            for (tmp, path) in &staged {
+                fs::rename(tmp, path).map_err(io_err(path))?;
+            }
+            Ok(())
+        })?
+    }
+}

@@ -1,0 +1,429 @@
+//! The executor: the baselines of one shard run on a rayon pool (workers pull
+//! the next baseline from a shared counter, so work proceeds in plan order),
+//! each baseline sequential inside; results go through a bounded channel to
+//! one writer that commits them in chunks. A failing baseline (error, panic,
+//! NaN) becomes a `baselines` row with its status and message, and the sweep
+//! goes on.
+use super::analysis::{BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, Status};
+use super::dataset::{Dataset, DatasetError, PartWriter, WriterSettings};
+use super::plan::{Baseline, Plan, Shard, baseline_configuration};
+use super::spec::Spec;
+use super::table::{self, Rows, TableDef};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Errors that stop a sweep (a failing baseline does not).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    #[error(transparent)]
+    Dataset(#[from] DatasetError),
+    /// The output folder cannot take this run (bad input: exit code 2).
+    #[error("{folder}: {reason}")]
+    Conflict { folder: String, reason: String },
+    #[error("cannot start {threads} worker threads: {message}")]
+    Threads { threads: usize, message: String },
+}
+
+/// How a sweep runs.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Parent folder: the dataset is `out/NAME`.
+    pub out: PathBuf,
+    /// Worker threads; 0 = all cores.
+    pub threads: usize,
+    pub shard: Shard,
+    /// Skip baselines already complete in the folder.
+    pub resume: bool,
+    /// Remove the folder's tables and manifest first (unsharded runs only).
+    pub overwrite: bool,
+    /// Baselines per part file (a chunk is committed when it has this many).
+    pub chunk_baselines: usize,
+    /// A chunk is also committed when it is this old, so a kill loses little.
+    pub flush_seconds: f64,
+    pub writer: WriterSettings,
+}
+
+impl RunOptions {
+    /// Defaults of `rotorsweep run`: `out/`, all cores, whole plan.
+    pub fn new(out: impl Into<PathBuf>) -> RunOptions {
+        RunOptions {
+            out: out.into(),
+            threads: 0,
+            shard: Shard::ALL,
+            resume: false,
+            overwrite: false,
+            chunk_baselines: 1000,
+            flush_seconds: 10.0,
+            writer: WriterSettings::default(),
+        }
+    }
+}
+
+/// Progress reports from the writer (always on the calling thread).
+pub trait Progress {
+    /// `total` baselines will run in this process.
+    fn start(&self, _total: u64) {}
+    /// One baseline finished (`ok` false if it failed).
+    fn advance(&self, _ok: bool) {}
+    fn finish(&self) {}
+}
+
+/// No progress output.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub dataset: PathBuf,
+    pub threads: usize,
+    /// Baselines in the whole plan.
+    pub planned: usize,
+    /// Baselines of this shard.
+    pub in_shard: usize,
+    /// Of those, already complete before this run (resume).
+    pub skipped: usize,
+    pub ok: usize,
+    pub failed: usize,
+    pub wall_s: f64,
+    /// The first failure of this run: (baseline_key, status, message).
+    pub first_failure: Option<(String, &'static str, String)>,
+}
+
+impl RunSummary {
+    pub fn baselines_per_s(&self) -> f64 {
+        (self.ok + self.failed) as f64 / self.wall_s.max(1e-9)
+    }
+}
+
+/// The rows of one baseline on their way to the writer.
+struct Finished {
+    index: usize,
+    output: BaselineOutput,
+}
+
+/// Runs `analysis` over the baselines of `options.shard` not yet complete in
+/// `options.out/NAME`, writing the dataset.
+pub fn run_sweep(
+    spec: &Spec,
+    plan: &Plan,
+    analysis: &dyn BaselineAnalysis,
+    options: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, SweepError> {
+    let started = Instant::now();
+    let root = options.out.join(&spec.name);
+    let folder = root.display().to_string();
+    let dataset = Dataset::open(&root)?;
+    let tables = analysis.tables();
+    let tag = options.shard.tag();
+    let fingerprint = plan.fingerprint();
+
+    // Inspect and prepare the folder under its lock.
+    let (done, run) = dataset.locked(|| -> Result<_, SweepError> {
+        if options.overwrite {
+            if options.shard.count > 1 {
+                return Err(SweepError::Conflict {
+                    folder: folder.clone(),
+                    reason: "--overwrite cannot be combined with --shard (shards would remove each other's results)"
+                        .into(),
+                });
+            }
+            dataset.remove_all(&tables)?;
+        }
+        if let Ok(text) = std::fs::read_to_string(dataset.manifest_path()) {
+            let theirs = serde_json::from_str::<serde_json::Value>(&text)
+                .ok()
+                .and_then(|m| m.get("plan_fingerprint").and_then(|f| f.as_str()).map(str::to_string));
+            if theirs.as_deref() != Some(fingerprint.as_str()) {
+                return Err(SweepError::Conflict {
+                    folder: folder.clone(),
+                    reason: "holds the results of a different sweep (its plan differs from this spec's); \
+                             choose another --out or pass --overwrite"
+                        .into(),
+                });
+            }
+        }
+        dataset.clean(&tables, &tag)?;
+        let done = dataset.completed()?;
+        let mine = plan.shard(options.shard).filter(|b| done.status.contains_key(&b.key)).count();
+        if mine > 0 && !options.resume {
+            return Err(SweepError::Conflict {
+                folder: folder.clone(),
+                reason: format!(
+                    "already holds {mine} completed baselines of this {}; pass --resume to finish it, \
+                     or --overwrite to start again",
+                    if options.shard.count > 1 { "shard" } else { "sweep" }
+                ),
+            });
+        }
+        if !dataset.manifest_path().exists() {
+            write_manifest(&dataset, spec, plan, &tables)?;
+        }
+        let run = dataset.next_run(&tag)?;
+        Ok((done, run))
+    })??;
+
+    let todo: Vec<&Baseline> = plan
+        .shard(options.shard)
+        .filter(|b| !done.status.contains_key(&b.key))
+        .collect();
+    let in_shard = plan.shard(options.shard).count();
+    let threads = if options.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        options.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("rotorsweep-worker-{i}"))
+        .build()
+        .map_err(|e| SweepError::Threads {
+            threads,
+            message: e.to_string(),
+        })?;
+
+    let mut writer = PartWriter::new(&dataset, plan, &tables, options.shard, run, options.writer)?;
+    let mut summary = RunSummary {
+        dataset: root.clone(),
+        threads,
+        planned: plan.baselines.len(),
+        in_shard,
+        skipped: in_shard - todo.len(),
+        ok: 0,
+        failed: 0,
+        wall_s: 0.0,
+        first_failure: None,
+    };
+    progress.start(todo.len() as u64);
+
+    let next = AtomicUsize::new(0);
+    let abort = AtomicBool::new(false);
+    let (tx, rx) = mpsc::sync_channel::<Finished>(4 * threads + 16);
+    let write_result = std::thread::scope(|s| {
+        let todo = &todo;
+        let (next, abort, tables) = (&next, &abort, &tables);
+        s.spawn(move || {
+            pool.scope(|ps| {
+                for _ in 0..threads {
+                    let tx = tx.clone();
+                    ps.spawn(move |_| {
+                        while !abort.load(Ordering::Relaxed) {
+                            let i = next.fetch_add(1, Ordering::Relaxed);
+                            let Some(b) = todo.get(i) else { break };
+                            let output = analyse_baseline(spec, plan, analysis, tables, b);
+                            if tx
+                                .send(Finished {
+                                    index: b.index,
+                                    output,
+                                })
+                                .is_err()
+                            {
+                                break;
+                            }
+                        }
+                    });
+                }
+                drop(tx);
+            });
+        });
+        let result = write_all(&rx, &mut writer, tables, options, progress, &mut summary);
+        if result.is_err() {
+            abort.store(true, Ordering::Relaxed);
+        }
+        drop(rx);
+        result
+    });
+    progress.finish();
+    write_result?;
+
+    dataset.locked(|| write_manifest(&dataset, spec, plan, &tables))??;
+    summary.wall_s = started.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// Runs one baseline, turning errors, panics and non-finite results into a
+/// failed record.
+fn analyse_baseline(
+    spec: &Spec,
+    plan: &Plan,
+    analysis: &dyn BaselineAnalysis,
+    tables: &[&'static TableDef],
+    b: &Baseline,
+) -> BaselineOutput {
+    let mut out = BaselineOutput::new(tables);
+    let config = baseline_configuration(&spec.configurations[b.configuration].config, plan, b);
+    let job = BaselineJob {
+        baseline: b,
+        config: &config,
+        spec,
+    };
+    let result = catch_unwind(AssertUnwindSafe(|| analysis.analyse(&job, &mut out)));
+    let failure = match result {
+        Ok(Ok(())) => None,
+        Ok(Err(f)) => Some(f),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            for r in &mut out.tables {
+                r.clear();
+            }
+            Some(BaselineFailure::error(format!(
+                "internal error (panic): {what}"
+            )))
+        }
+    };
+    let non_finite = out.tables.iter().find_map(|r| {
+        r.first_non_finite().map(|(c, x)| {
+            BaselineFailure::error(format!("non-finite value {x} in {}.{c}", r.def().name))
+        })
+    });
+    if let Some(f) = failure.or(non_finite) {
+        if f.message.starts_with("non-finite") {
+            for r in &mut out.tables {
+                r.clear();
+            }
+        }
+        out.record.status = f.status;
+        out.record.message = Some(f.message);
+    }
+    if out.record.status == Status::Ok {
+        out.record.message = None;
+    }
+    out
+}
+
+/// The writer loop: collects finished baselines into chunks and commits
+/// them; returns when every worker is done.
+fn write_all(
+    rx: &mpsc::Receiver<Finished>,
+    writer: &mut PartWriter<'_>,
+    tables: &[&'static TableDef],
+    options: &RunOptions,
+    progress: &dyn Progress,
+    summary: &mut RunSummary,
+) -> Result<(), DatasetError> {
+    let mut chunk: Vec<Rows> = tables.iter().map(|t| Rows::new(t)).collect();
+    chunk.push(Rows::new(&table::BASELINES));
+    let baselines = tables.len();
+    let mut chunk_started = Instant::now();
+    let max_age = Duration::from_secs_f64(options.flush_seconds.max(0.0));
+    let max_rows = 4 * options.writer.row_group_rows.max(1);
+    for mut f in rx.iter() {
+        for (dst, src) in chunk.iter_mut().zip(f.output.tables.iter_mut()) {
+            dst.append(src);
+        }
+        f.output.record.push_row(f.index, &mut chunk[baselines]);
+        let ok = f.output.record.status == Status::Ok;
+        if ok {
+            summary.ok += 1;
+        } else {
+            summary.failed += 1;
+            if summary.first_failure.is_none() {
+                summary.first_failure = Some((
+                    summary_key(writer, f.index),
+                    f.output.record.status.as_str(),
+                    f.output.record.message.clone().unwrap_or_default(),
+                ));
+            }
+        }
+        progress.advance(ok);
+        let full = chunk[baselines].len() >= options.chunk_baselines.max(1)
+            || chunk.iter().any(|r| r.len() >= max_rows)
+            || chunk_started.elapsed() >= max_age;
+        if full {
+            writer.commit(&mut chunk)?;
+            chunk.iter_mut().for_each(Rows::clear);
+            chunk_started = Instant::now();
+        }
+    }
+    if !chunk[baselines].is_empty() {
+        writer.commit(&mut chunk)?;
+    }
+    Ok(())
+}
+
+fn summary_key(writer: &PartWriter<'_>, index: usize) -> String {
+    writer.baseline_key(index).to_string()
+}
+
+/// Writes `manifest.json`: the spec, the version, the plan, the schemas and
+/// the counts found in the folder (hold the lock).
+pub fn write_manifest(
+    dataset: &Dataset,
+    spec: &Spec,
+    plan: &Plan,
+    tables: &[&'static TableDef],
+) -> Result<(), DatasetError> {
+    use serde_json::json;
+    let done = dataset.completed()?;
+    let mut all: Vec<&'static TableDef> = tables.to_vec();
+    all.push(&table::BASELINES);
+    let parts = dataset.part_rows(&all)?;
+    let keys = table::key_fields(plan);
+    let mut table_docs = serde_json::Map::new();
+    for t in &all {
+        let columns: Vec<_> = keys
+            .iter()
+            .map(|(n, ty, unit, d)| json!({"name": n, "type": ty.name(), "unit": unit, "description": d, "nullable": false}))
+            .chain(t.columns.iter().map(|c| {
+                json!({"name": c.name, "type": c.ty.name(), "unit": c.unit, "description": c.description, "nullable": c.nullable})
+            }))
+            .collect();
+        let mine: Vec<_> = parts.iter().filter(|p| p.table == t.name).collect();
+        table_docs.insert(
+            t.name.to_string(),
+            json!({
+                "one_row_per": t.one_row_per,
+                "parts": mine.len(),
+                "rows": mine.iter().map(|p| p.rows).sum::<u64>(),
+                "columns": columns,
+            }),
+        );
+    }
+    let stations: Vec<_> = plan
+        .station_elements
+        .iter()
+        .enumerate()
+        .map(|(b, e)| {
+            json!({
+                "block": b + 1,
+                "elements": e,
+                "columns": [format!("station{}_gj_scale", b + 1), format!("station{}_ei_flap_scale", b + 1), format!("station{}_ei_lag_scale", b + 1)],
+            })
+        })
+        .collect();
+    let manifest = json!({
+        "format": "rotorsweep-dataset/1",
+        "rotorsweep_version": env!("CARGO_PKG_VERSION"),
+        "name": spec.name,
+        "spec_file": spec.file,
+        "spec_text": spec.text,
+        "spec": {
+            "configurations": spec.configurations.iter().map(|c| json!({"name": c.name, "source": c.source})).collect::<Vec<_>>(),
+            "speeds_kt": spec.speeds_kt,
+            "design": spec.design,
+            "analysis": spec.analysis,
+            "sensitivities": spec.sensitivities,
+            "hq": spec.hq,
+        },
+        "plan_fingerprint": plan.fingerprint(),
+        "station_blocks": stations,
+        "counts": {
+            "baselines_planned": plan.baselines.len(),
+            "baselines_complete": done.status.len(),
+            "baselines_ok": done.ok(),
+            "baselines_failed": done.failed(),
+        },
+        "tables": table_docs,
+    });
+    let text = serde_json::to_string_pretty(&manifest).unwrap_or_default();
+    dataset.write_atomic("manifest.json", &text)
+}

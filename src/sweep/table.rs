@@ -1,0 +1,536 @@
+//! The table registry: every output table declared once — name, what one row
+//! is, and its columns with arrow type, unit and description — and typed,
+//! column-major row buffers that analyses fill. The key columns every table
+//! carries (INTERFACE.md) are added by the writer from the plan, so an
+//! analysis only pushes its own columns.
+//!
+//! Adding a table (trim, poles, hq, …) = one `pub const NAME: TableDef` here
+//! (or in the analysis' module) and returning it from
+//! [`super::BaselineAnalysis::tables`].
+use super::plan::Plan;
+use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_schema::{DataType, Field, Schema};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Storage type of a column (f64 for every measured quantity, i64 for
+/// counts and indices, UTF-8 for labels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    Int64,
+    Float64,
+    Utf8,
+}
+
+impl ColumnType {
+    pub fn arrow(self) -> DataType {
+        match self {
+            ColumnType::Int64 => DataType::Int64,
+            ColumnType::Float64 => DataType::Float64,
+            ColumnType::Utf8 => DataType::Utf8,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ColumnType::Int64 => "int64",
+            ColumnType::Float64 => "float64",
+            ColumnType::Utf8 => "string",
+        }
+    }
+}
+
+/// One column of a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ColumnDef {
+    pub name: &'static str,
+    pub ty: ColumnType,
+    /// May hold nulls (e.g. a timing of a step that did not run).
+    pub nullable: bool,
+    /// Unit (`rad/s`, `1/rev`, `s`, `-` for dimensionless, `` for labels).
+    pub unit: &'static str,
+    pub description: &'static str,
+}
+
+/// A column that is never null.
+pub const fn col(
+    name: &'static str,
+    ty: ColumnType,
+    unit: &'static str,
+    description: &'static str,
+) -> ColumnDef {
+    ColumnDef {
+        name,
+        ty,
+        nullable: false,
+        unit,
+        description,
+    }
+}
+
+/// A column that may be null.
+pub const fn nullable(
+    name: &'static str,
+    ty: ColumnType,
+    unit: &'static str,
+    description: &'static str,
+) -> ColumnDef {
+    ColumnDef {
+        name,
+        ty,
+        nullable: true,
+        unit,
+        description,
+    }
+}
+
+/// An output table: its folder name, what one row is, its own columns
+/// (beyond the key columns).
+#[derive(Debug, PartialEq, Eq)]
+pub struct TableDef {
+    pub name: &'static str,
+    pub one_row_per: &'static str,
+    pub columns: &'static [ColumnDef],
+}
+
+use ColumnType::{Float64 as F, Int64 as I, Utf8 as S};
+
+/// `baselines`: one row per baseline, written by the engine from the
+/// [`super::BaselineRecord`] — the completion record of the baseline.
+pub const BASELINES: TableDef = TableDef {
+    name: "baselines",
+    one_row_per: "baseline",
+    columns: &[
+        col("status", S, "", "ok / trim_failed / error"),
+        nullable("message", S, "", "what went wrong (null when ok)"),
+        nullable(
+            "trim_iterations",
+            I,
+            "-",
+            "trim iterations (null until trim runs)",
+        ),
+        nullable(
+            "trim_evaluations",
+            I,
+            "-",
+            "model evaluations spent by the trim",
+        ),
+        nullable(
+            "trim_residual",
+            F,
+            "-",
+            "norm of the trim residual at the solution",
+        ),
+        nullable("t_modes_s", F, "s", "wall time of the blade modal analysis"),
+        nullable("t_trim_s", F, "s", "wall time of the trim"),
+        nullable("t_linearize_s", F, "s", "wall time of the linearization"),
+        nullable(
+            "t_hq_s",
+            F,
+            "s",
+            "wall time of the handling-qualities metrics",
+        ),
+        nullable(
+            "t_sensitivities_s",
+            F,
+            "s",
+            "wall time of the sensitivities",
+        ),
+    ],
+};
+
+/// `modes`: one row per baseline × rotating blade mode.
+pub const MODES: TableDef = TableDef {
+    name: "modes",
+    one_row_per: "baseline × blade mode",
+    columns: &[
+        col("mode", I, "-", "mode number, 1 = lowest frequency"),
+        col(
+            "frequency_per_rev",
+            F,
+            "1/rev",
+            "natural frequency over the nominal rotor speed",
+        ),
+        col("frequency_rad_s", F, "rad/s", "rotating natural frequency"),
+        col(
+            "kind",
+            S,
+            "",
+            "flap / lag / torsion / mixed, from the participation",
+        ),
+        col(
+            "participation_flap",
+            F,
+            "-",
+            "fraction of modal kinetic energy in flap DOFs",
+        ),
+        col(
+            "participation_lag",
+            F,
+            "-",
+            "fraction of modal kinetic energy in lag DOFs",
+        ),
+        col(
+            "participation_torsion",
+            F,
+            "-",
+            "fraction of modal kinetic energy in torsion DOFs",
+        ),
+    ],
+};
+
+/// Every table rotorsweep knows, in write order (`baselines` last: it is the
+/// completion record).
+pub const REGISTRY: &[&TableDef] = &[&MODES, &BASELINES];
+
+/// One cell pushed into a [`Rows`]; its variant must match the column type.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cell<'a> {
+    I64(i64),
+    F64(f64),
+    Str(&'a str),
+    Null,
+}
+
+#[derive(Debug, Clone)]
+enum Buffer {
+    I64(Vec<Option<i64>>),
+    F64(Vec<Option<f64>>),
+    Str(Vec<Option<String>>),
+}
+
+impl Buffer {
+    fn new(ty: ColumnType) -> Buffer {
+        match ty {
+            ColumnType::Int64 => Buffer::I64(Vec::new()),
+            ColumnType::Float64 => Buffer::F64(Vec::new()),
+            ColumnType::Utf8 => Buffer::Str(Vec::new()),
+        }
+    }
+}
+
+/// Column-major rows of one table for one or more baselines, with the plan
+/// index of the baseline each row belongs to.
+#[derive(Debug, Clone)]
+pub struct Rows {
+    def: &'static TableDef,
+    buffers: Vec<Buffer>,
+    baseline: Vec<u32>,
+}
+
+impl Rows {
+    pub fn new(def: &'static TableDef) -> Rows {
+        Rows {
+            def,
+            buffers: def.columns.iter().map(|c| Buffer::new(c.ty)).collect(),
+            baseline: Vec::new(),
+        }
+    }
+
+    pub fn def(&self) -> &'static TableDef {
+        self.def
+    }
+
+    pub fn len(&self) -> usize {
+        self.baseline.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.baseline.is_empty()
+    }
+
+    /// Appends one row of `baseline`, cells in the table's column order.
+    /// A wrong number or type of cells, or a null in a non-null column, is a
+    /// programming error and panics.
+    #[track_caller]
+    pub fn push(&mut self, baseline: usize, cells: &[Cell<'_>]) {
+        assert_eq!(
+            cells.len(),
+            self.def.columns.len(),
+            "table `{}` has {} columns",
+            self.def.name,
+            self.def.columns.len()
+        );
+        for ((buffer, cell), column) in self.buffers.iter_mut().zip(cells).zip(self.def.columns) {
+            assert!(
+                column.nullable || *cell != Cell::Null,
+                "column `{}.{}` is not nullable",
+                self.def.name,
+                column.name
+            );
+            match (buffer, *cell) {
+                (Buffer::I64(v), Cell::I64(x)) => v.push(Some(x)),
+                (Buffer::I64(v), Cell::Null) => v.push(None),
+                (Buffer::F64(v), Cell::F64(x)) => v.push(Some(x)),
+                (Buffer::F64(v), Cell::Null) => v.push(None),
+                (Buffer::Str(v), Cell::Str(s)) => v.push(Some(s.to_string())),
+                (Buffer::Str(v), Cell::Null) => v.push(None),
+                (_, cell) => panic!(
+                    "column `{}.{}` is {}, got {cell:?}",
+                    self.def.name,
+                    column.name,
+                    column.ty.name()
+                ),
+            }
+        }
+        self.baseline.push(baseline as u32);
+    }
+
+    /// Moves all rows of `other` (same table) to the end of `self`.
+    pub fn append(&mut self, other: &mut Rows) {
+        assert!(std::ptr::eq(self.def, other.def) || self.def == other.def);
+        for (a, b) in self.buffers.iter_mut().zip(other.buffers.iter_mut()) {
+            match (a, b) {
+                (Buffer::I64(a), Buffer::I64(b)) => a.append(b),
+                (Buffer::F64(a), Buffer::F64(b)) => a.append(b),
+                (Buffer::Str(a), Buffer::Str(b)) => a.append(b),
+                _ => unreachable!("same table, same column types"),
+            }
+        }
+        self.baseline.append(&mut other.baseline);
+    }
+
+    /// Removes every row.
+    pub fn clear(&mut self) {
+        for b in &mut self.buffers {
+            match b {
+                Buffer::I64(v) => v.clear(),
+                Buffer::F64(v) => v.clear(),
+                Buffer::Str(v) => v.clear(),
+            }
+        }
+        self.baseline.clear();
+    }
+
+    /// The first non-finite float (column name, value), if any: a NaN or an
+    /// infinity in results is a failed baseline.
+    pub fn first_non_finite(&self) -> Option<(&'static str, f64)> {
+        self.buffers
+            .iter()
+            .zip(self.def.columns)
+            .find_map(|(b, c)| match b {
+                Buffer::F64(v) => v
+                    .iter()
+                    .flatten()
+                    .find(|x| !x.is_finite())
+                    .map(|&x| (c.name, x)),
+                _ => None,
+            })
+    }
+
+    /// Reorders rows by baseline index (stable within a baseline).
+    pub fn sort_by_baseline(&mut self) {
+        if self.baseline.windows(2).all(|w| w[0] <= w[1]) {
+            return;
+        }
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by_key(|&i| self.baseline[i]);
+        fn gather<T: Clone>(v: &mut Vec<T>, order: &[usize]) {
+            *v = order.iter().map(|&i| v[i].clone()).collect();
+        }
+        for b in &mut self.buffers {
+            match b {
+                Buffer::I64(v) => gather(v, &order),
+                Buffer::F64(v) => gather(v, &order),
+                Buffer::Str(v) => gather(v, &order),
+            }
+        }
+        gather(&mut self.baseline, &order);
+    }
+}
+
+/// The key columns every table carries, for a plan with `station_blocks`
+/// station blocks: `baseline`, `baseline_key`, `configuration`, `speed_kt`,
+/// `gj_scale`, `ei_flap_scale`, `ei_lag_scale`, then per block b (from 1)
+/// `station{b}_gj_scale`, `station{b}_ei_flap_scale`, `station{b}_ei_lag_scale`.
+pub fn key_fields(plan: &Plan) -> Vec<(String, ColumnType, &'static str, String)> {
+    let mut f = vec![
+        (
+            "baseline".into(),
+            I,
+            "-",
+            "baseline number, plan order from 0".into(),
+        ),
+        (
+            "baseline_key".into(),
+            S,
+            "",
+            "stable key from configuration, speed and design values".into(),
+        ),
+        ("configuration".into(), S, "", "configuration name".into()),
+        ("speed_kt".into(), F, "kt", "forward speed".into()),
+        (
+            "gj_scale".into(),
+            F,
+            "-",
+            "multiplier of GJ of every element".into(),
+        ),
+        (
+            "ei_flap_scale".into(),
+            F,
+            "-",
+            "multiplier of flap EI of every element".into(),
+        ),
+        (
+            "ei_lag_scale".into(),
+            F,
+            "-",
+            "multiplier of lag EI of every element".into(),
+        ),
+    ];
+    for (b, elements) in plan.station_elements.iter().enumerate() {
+        let list: Vec<String> = elements.iter().map(|e| e.to_string()).collect();
+        let list = list.join(", ");
+        for (what, label) in [("gj", "GJ"), ("ei_flap", "flap EI"), ("ei_lag", "lag EI")] {
+            f.push((
+                format!("station{}_{what}_scale", b + 1),
+                F,
+                "-",
+                format!(
+                    "station block {}: multiplier of {label} of elements {list} (on top of the uniform scale)",
+                    b + 1
+                ),
+            ));
+        }
+    }
+    f
+}
+
+/// The arrow schema of `def` for `plan`: key columns then the table's own,
+/// units and descriptions in each field's metadata and, as JSON maps, in the
+/// schema metadata (`units`, `descriptions`) where polars/pandas users find
+/// them through pyarrow.
+pub fn schema(def: &TableDef, plan: &Plan) -> Arc<Schema> {
+    let mut fields = Vec::new();
+    let mut units = serde_json::Map::new();
+    let mut descriptions = serde_json::Map::new();
+    let mut add = |name: &str, ty: ColumnType, nullable: bool, unit: &str, description: &str| {
+        let meta = HashMap::from([
+            ("unit".to_string(), unit.to_string()),
+            ("description".to_string(), description.to_string()),
+        ]);
+        fields.push(Field::new(name, ty.arrow(), nullable).with_metadata(meta));
+        units.insert(name.into(), unit.into());
+        descriptions.insert(name.into(), description.into());
+    };
+    for (name, ty, unit, description) in key_fields(plan) {
+        add(&name, ty, false, unit, &description);
+    }
+    for c in def.columns {
+        add(c.name, c.ty, c.nullable, c.unit, c.description);
+    }
+    let station_elements = serde_json::to_string(&plan.station_elements).unwrap_or_default();
+    let metadata = HashMap::from([
+        ("rotorsweep.table".to_string(), def.name.to_string()),
+        (
+            "rotorsweep.one_row_per".to_string(),
+            def.one_row_per.to_string(),
+        ),
+        (
+            "rotorsweep.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        ("rotorsweep.station_elements".to_string(), station_elements),
+        (
+            "units".to_string(),
+            serde_json::Value::Object(units).to_string(),
+        ),
+        (
+            "descriptions".to_string(),
+            serde_json::Value::Object(descriptions).to_string(),
+        ),
+    ]);
+    Arc::new(Schema::new_with_metadata(fields, metadata))
+}
+
+/// The record batch of `rows`: key columns gathered from the plan, then the
+/// table's own columns.
+pub fn record_batch(
+    rows: &Rows,
+    plan: &Plan,
+    schema: Arc<Schema>,
+) -> Result<RecordBatch, arrow_schema::ArrowError> {
+    let bs: Vec<&super::plan::Baseline> = rows
+        .baseline
+        .iter()
+        .map(|&i| &plan.baselines[i as usize])
+        .collect();
+    let mut columns: Vec<ArrayRef> = vec![
+        Arc::new(Int64Array::from_iter_values(
+            bs.iter().map(|b| b.index as i64),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            bs.iter().map(|b| b.key.as_str()),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            bs.iter()
+                .map(|b| plan.configuration_names[b.configuration].as_str()),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            bs.iter().map(|b| b.speed_kt),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            bs.iter().map(|b| b.gj_scale),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            bs.iter().map(|b| b.ei_flap_scale),
+        )),
+        Arc::new(Float64Array::from_iter_values(
+            bs.iter().map(|b| b.ei_lag_scale),
+        )),
+    ];
+    for block in 0..plan.station_elements.len() {
+        for k in 0..3 {
+            columns.push(Arc::new(Float64Array::from_iter_values(
+                bs.iter().map(|b| b.stations[block][k]),
+            )));
+        }
+    }
+    for b in &rows.buffers {
+        columns.push(match b {
+            Buffer::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            Buffer::F64(v) => Arc::new(Float64Array::from(v.clone())),
+            Buffer::Str(v) => Arc::new(StringArray::from(v.clone())),
+        });
+    }
+    RecordBatch::try_new(schema, columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn registry_names_are_distinct_and_columns_do_not_clash_with_keys() {
+        let plan = Plan {
+            baselines: vec![],
+            configuration_names: vec![],
+            station_elements: vec![vec![1, 2]],
+        };
+        let keys: Vec<String> = key_fields(&plan).into_iter().map(|k| k.0).collect();
+        for (i, t) in REGISTRY.iter().enumerate() {
+            assert!(REGISTRY[..i].iter().all(|o| o.name != t.name));
+            for c in t.columns {
+                assert!(!keys.iter().any(|k| k == c.name), "{}.{}", t.name, c.name);
+            }
+        }
+        assert_eq!(REGISTRY.last().unwrap().name, "baselines");
+    }
+
+    #[test]
+    #[should_panic(expected = "is float64")]
+    fn a_cell_of_the_wrong_type_is_refused() {
+        let mut r = Rows::new(&MODES);
+        r.push(
+            0,
+            &[
+                Cell::I64(1),
+                Cell::Str("x"),
+                Cell::F64(1.0),
+                Cell::Str("flap"),
+                Cell::F64(0.0),
+                Cell::F64(0.0),
+                Cell::F64(0.0),
+            ],
+        );
+    }
+}
