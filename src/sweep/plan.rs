@@ -161,12 +161,16 @@ impl Plan {
 }
 
 /// `bo105/40kt/gj=0.75/eif=1/eil=1` plus `/s[3,4]:gj=0.9,eif=1,eil=1` per
-/// station block. Floats are written in Rust's shortest round-trip form, so
-/// the key of a design point does not depend on its position in the plan.
+/// station block. Numbers are written by [`key_number`], so the key of a
+/// design point does not depend on its position in the plan.
 pub fn baseline_key(configuration: &str, b: &Baseline, stations: &[StationBlock]) -> String {
+    let n = key_number;
     let mut key = format!(
         "{configuration}/{}kt/gj={}/eif={}/eil={}",
-        b.speed_kt, b.gj_scale, b.ei_flap_scale, b.ei_lag_scale
+        n(b.speed_kt),
+        n(b.gj_scale),
+        n(b.ei_flap_scale),
+        n(b.ei_lag_scale)
     );
     for (block, s) in stations.iter().zip(&b.stations) {
         let elements: Vec<String> = block.elements.iter().map(|e| e.to_string()).collect();
@@ -174,12 +178,22 @@ pub fn baseline_key(configuration: &str, b: &Baseline, stations: &[StationBlock]
             key,
             "/s[{}]:gj={},eif={},eil={}",
             elements.join(","),
-            s[0],
-            s[1],
-            s[2]
+            n(s[0]),
+            n(s[1]),
+            n(s[2])
         );
     }
     key
+}
+
+/// Shortest round-trip decimal form (`0.75`, `40`), in exponent form
+/// outside [1e-5, 1e15) (`1e308`, `2.5e-7`).
+pub fn key_number(x: f64) -> String {
+    if x != 0.0 && !(1e-5..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// The configuration of a baseline: the nominal configuration with the
@@ -257,6 +271,15 @@ gj_scale = [0.9, 1.1]
                 .iter()
                 .all(|b| keys.contains(b.key.as_str()))
         );
+    }
+
+    #[test]
+    fn key_numbers_round_trip() {
+        for x in [0.0, 0.75, 40.0, 1e308, 2.5e-7, 1.0 / 3.0, 123456.789] {
+            assert_eq!(key_number(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(key_number(40.0), "40");
+        assert_eq!(key_number(1e308), "1e308");
     }
 
     #[test]

@@ -640,7 +640,7 @@ fn deserialize_error(file: &str, text: &str, e: &toml::de::Error) -> SpecError {
     for (prefix, what) in [("unknown field `", "key"), ("unknown variant `", "value")] {
         if let Some(rest) = message.strip_prefix(prefix) {
             let unknown = rest.split('`').next().unwrap_or("");
-            let expected: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+            let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
             reason = format!("unknown {what} `{unknown}`");
             match config::closest(unknown, expected.iter().copied()) {
                 Some(s) => reason.push_str(&format!("; did you mean `{s}`?")),
