@@ -1,4 +1,210 @@
-//! Benchmarks: sweep (placeholder until the module lands).
+//! Benchmarks of the sweep engine (`cargo bench --bench sweep`), printing the
+//! three figures of issue 3:
+//! 1. per-baseline overhead of planner + executor + writer (an analysis that
+//!    pushes six constant mode rows and computes nothing), against the cost
+//!    of the cheapest analysis (blade modes);
+//! 2. throughput with 2 threads over 1 thread on a 200-baseline modes sweep —
+//!    with the blade-modes analysis as it is, and with a 60×60 eigenvalue
+//!    problem per baseline standing in for the finite-element modes;
+//! 3. peak resident memory of the release binary on a 20 000-baseline modes
+//!    sweep (`/usr/bin/time -v`, else polling `/proc/PID/status` VmHWM).
+use rotorsweep::blade::{ModeOptions, rotating_modes};
+use rotorsweep::sweep::table::{Cell, MODES, TableDef};
+use rotorsweep::sweep::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rotorsweep-bench-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `configurations × speeds × gj × eif` baselines.
+fn spec_text(name: &str, speeds: usize, gj: usize, eif: usize) -> String {
+    let list = |n: usize, step: f64| {
+        (0..n)
+            .map(|i| format!("{}", 0.5 + step * i as f64))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let speeds: Vec<String> = (0..speeds).map(|i| (10 * i).to_string()).collect();
+    format!(
+        "name = \"{name}\"\nconfigurations = [\"bo105\", \"uh60\"]\nspeeds_kt = [{}]\n[design]\ngj_scale = [{}]\nei_flap_scale = [{}]\n",
+        speeds.join(", "),
+        list(gj, 0.01),
+        list(eif, 0.05)
+    )
+}
+
+/// No physics: six constant mode rows, so only the engine is timed.
+struct NullModes;
+impl BaselineAnalysis for NullModes {
+    fn tables(&self) -> Vec<&'static TableDef> {
+        vec![&MODES]
+    }
+    fn analyse(
+        &self,
+        job: &BaselineJob<'_>,
+        out: &mut BaselineOutput,
+    ) -> Result<(), BaselineFailure> {
+        let rows = out.rows(&MODES);
+        for j in 0..6 {
+            let x = j as f64 + 0.5;
+            rows.push(
+                job.baseline.index,
+                &[
+                    Cell::I64(j + 1),
+                    Cell::F64(x),
+                    Cell::F64(44.4 * x),
+                    Cell::Str("mixed"),
+                    Cell::F64(0.3),
+                    Cell::F64(0.3),
+                    Cell::F64(0.4),
+                ],
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Blade modes plus the eigenvalues of a 60×60 matrix (≈ 1 ms, the size of
+/// the finite-element modal problem), standing in for the real analysis.
+struct ComputeModes;
+impl BaselineAnalysis for ComputeModes {
+    fn tables(&self) -> Vec<&'static TableDef> {
+        StandardAnalysis.tables()
+    }
+    fn analyse(
+        &self,
+        job: &BaselineJob<'_>,
+        out: &mut BaselineOutput,
+    ) -> Result<(), BaselineFailure> {
+        let s = job.baseline.gj_scale;
+        let a = faer::Mat::<f64>::from_fn(60, 60, |i, j| {
+            ((i * 7 + j * 13) % 17) as f64 * s + if i == j { 10.0 } else { 0.0 }
+        });
+        let ev = a
+            .eigenvalues()
+            .map_err(|e| BaselineFailure::error(format!("{e:?}")))?;
+        std::hint::black_box(ev);
+        StandardAnalysis.analyse(job, out)
+    }
+}
+
+fn sweep(spec: &Spec, analysis: &dyn BaselineAnalysis, threads: usize, out: &Path) -> f64 {
+    let _ = std::fs::remove_dir_all(out);
+    let plan = Plan::new(spec);
+    let mut options = RunOptions::new(out);
+    options.threads = threads;
+    let t0 = Instant::now();
+    let s = run_sweep(spec, &plan, analysis, &options, &NoProgress).unwrap();
+    assert_eq!(s.ok, plan.baselines.len());
+    t0.elapsed().as_secs_f64()
+}
+
+fn best_of(n: usize, mut f: impl FnMut() -> f64) -> f64 {
+    (0..n).map(|_| f()).fold(f64::INFINITY, f64::min)
+}
+
+fn peak_rss_kb(args: &[&str], dir: &Path) -> Option<u64> {
+    let bin = env!("CARGO_BIN_EXE_rotorsweep");
+    if Path::new("/usr/bin/time").exists() {
+        let o = Command::new("/usr/bin/time")
+            .arg("-v")
+            .arg(bin)
+            .args(args)
+            .current_dir(dir)
+            .output()
+            .ok()?;
+        let err = String::from_utf8_lossy(&o.stderr);
+        return err
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("Maximum resident set size (kbytes):"))
+            .and_then(|v| v.trim().parse().ok());
+    }
+    let mut child = Command::new(bin).args(args).current_dir(dir).spawn().ok()?;
+    let status = format!("/proc/{}/status", child.id());
+    let mut hwm = 0;
+    while child.try_wait().ok()?.is_none() {
+        if let Ok(s) = std::fs::read_to_string(&status)
+            && let Some(v) = s.lines().find_map(|l| l.strip_prefix("VmHWM:"))
+        {
+            hwm = hwm.max(v.trim().trim_end_matches("kB").trim().parse().unwrap_or(0));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Some(hwm)
+}
+
 fn main() {
-    divan::main();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let dir = temp_dir("sweep");
+
+    // 1. Overhead per baseline: 20 000 baselines, one thread, no physics.
+    let big = Spec::parse("big.toml", &spec_text("big", 10, 100, 10), None).unwrap();
+    let t_plan = best_of(3, || {
+        let t0 = Instant::now();
+        std::hint::black_box(Plan::new(&big));
+        t0.elapsed().as_secs_f64()
+    });
+    let n = 20_000.0;
+    let t_engine = best_of(3, || sweep(&big, &NullModes, 1, &dir.join("null")));
+    let config = &big.configurations[0].config;
+    let reps = 20_000;
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(
+            rotating_modes(std::hint::black_box(config), &ModeOptions::default()).unwrap(),
+        );
+    }
+    let t_modes = t0.elapsed().as_secs_f64() / reps as f64;
+    let overhead = (t_plan + t_engine) / n;
+    println!(
+        "overhead per baseline (planner + executor + writer, 6 mode rows, 1 thread, 20 000 baselines):"
+    );
+    println!(
+        "  planner {:.2} µs, planner+executor+writer {:.2} µs/baseline",
+        t_plan / n * 1e6,
+        overhead * 1e6
+    );
+    println!(
+        "  blade modes (current analysis) {:.3} µs/call → overhead = {:.1} % of it; 1 % needs an analysis ≥ {:.2} ms",
+        t_modes * 1e6,
+        100.0 * overhead / t_modes,
+        overhead * 100.0 * 1e3
+    );
+
+    // 2. Thread scaling on 200 baselines.
+    let small = Spec::parse("s.toml", &spec_text("s", 5, 10, 2), None).unwrap();
+    for (label, analysis) in [
+        (
+            "blade modes as they are",
+            &StandardAnalysis as &dyn BaselineAnalysis,
+        ),
+        ("blade modes + 60×60 eigenvalues", &ComputeModes),
+    ] {
+        let t1 = best_of(5, || sweep(&small, analysis, 1, &dir.join("t1")));
+        let t2 = best_of(5, || sweep(&small, analysis, 2, &dir.join("t2")));
+        println!(
+            "200 baselines, {label}: 1 thread {:.1} ms, 2 threads {:.1} ms → speed-up {:.2}×",
+            t1 * 1e3,
+            t2 * 1e3,
+            t1 / t2
+        );
+    }
+
+    // 3. Peak memory of the binary on 20 000 baselines.
+    std::fs::write(dir.join("big.toml"), spec_text("big", 10, 100, 10)).unwrap();
+    let _ = std::fs::remove_dir_all(dir.join("mem"));
+    match peak_rss_kb(&["run", "big.toml", "--out", "mem", "--quiet"], &dir) {
+        Some(kb) => println!(
+            "20 000-baseline modes sweep (release binary): peak RSS {:.1} MB",
+            kb as f64 / 1024.0
+        ),
+        None => println!("20 000-baseline modes sweep: peak RSS not measurable here"),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -76,8 +76,8 @@ impl Progress for Bar {
         self.0.set_length(total);
         self.0.reset_eta();
     }
-    fn advance(&self, _ok: bool) {
-        self.0.inc(1);
+    fn advance(&self, ok: u64, failed: u64) {
+        self.0.inc(ok + failed);
     }
     fn finish(&self) {
         self.0.finish_and_clear();

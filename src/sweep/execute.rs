@@ -4,7 +4,9 @@
 //! one writer that commits them in chunks. A failing baseline (error, panic,
 //! NaN) becomes a `baselines` row with its status and message, and the sweep
 //! goes on.
-use super::analysis::{BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, Status};
+use super::analysis::{
+    BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, BaselineRecord, Status,
+};
 use super::dataset::{Dataset, DatasetError, PartWriter, WriterSettings};
 use super::plan::{Baseline, Plan, Shard, baseline_configuration};
 use super::spec::Spec;
@@ -67,8 +69,8 @@ impl RunOptions {
 pub trait Progress {
     /// `total` baselines will run in this process.
     fn start(&self, _total: u64) {}
-    /// One baseline finished (`ok` false if it failed).
-    fn advance(&self, _ok: bool) {}
+    /// More baselines finished: `ok` of them ok, `failed` failed.
+    fn advance(&self, _ok: u64, _failed: u64) {}
     fn finish(&self) {}
 }
 
@@ -100,11 +102,58 @@ impl RunSummary {
     }
 }
 
-/// The rows of one baseline on their way to the writer.
-struct Finished {
-    index: usize,
-    output: BaselineOutput,
+/// The rows of a few baselines of one worker on their way to the writer
+/// (batched so that the channel and the allocator are not paid per baseline).
+struct Batch {
+    /// One [`Rows`] per analysis table, then `baselines`.
+    rows: Vec<Rows>,
+    ok: usize,
+    failed: usize,
+    /// The first failure in the batch: (plan index, status, message).
+    first_failure: Option<(usize, &'static str, String)>,
 }
+
+impl Batch {
+    fn new(tables: &[&'static TableDef]) -> Batch {
+        let mut rows: Vec<Rows> = tables.iter().map(|t| Rows::new(t)).collect();
+        rows.push(Rows::new(&table::BASELINES));
+        Batch {
+            rows,
+            ok: 0,
+            failed: 0,
+            first_failure: None,
+        }
+    }
+
+    /// Moves the rows of one finished baseline into the batch.
+    fn add(&mut self, index: usize, out: &mut BaselineOutput) {
+        for (dst, src) in self.rows.iter_mut().zip(out.tables.iter_mut()) {
+            dst.append(src);
+        }
+        let last = self.rows.len() - 1;
+        out.record.push_row(index, &mut self.rows[last]);
+        if out.record.status == Status::Ok {
+            self.ok += 1;
+        } else {
+            self.failed += 1;
+            if self.first_failure.is_none() {
+                self.first_failure = Some((
+                    index,
+                    out.record.status.as_str(),
+                    out.record.message.clone().unwrap_or_default(),
+                ));
+            }
+        }
+    }
+
+    fn baselines(&self) -> usize {
+        self.ok + self.failed
+    }
+}
+
+/// Baselines per batch, and the longest a batch waits.
+const BATCH_BASELINES: usize = 32;
+const BATCH_AGE: Duration = Duration::from_millis(50);
 
 /// Runs `analysis` over the baselines of `options.shard` not yet complete in
 /// `options.out/NAME`, writing the dataset.
@@ -203,7 +252,7 @@ pub fn run_sweep(
 
     let next = AtomicUsize::new(0);
     let abort = AtomicBool::new(false);
-    let (tx, rx) = mpsc::sync_channel::<Finished>(4 * threads + 16);
+    let (tx, rx) = mpsc::sync_channel::<Batch>(2 * threads + 4);
     let write_result = std::thread::scope(|s| {
         let todo = &todo;
         let (next, abort, tables) = (&next, &abort, &tables);
@@ -212,19 +261,29 @@ pub fn run_sweep(
                 for _ in 0..threads {
                     let tx = tx.clone();
                     ps.spawn(move |_| {
+                        // Per-worker buffers, reused from baseline to baseline.
+                        let mut scratch = BaselineOutput::new(tables);
+                        let mut batch = Batch::new(tables);
+                        let mut batch_started = Instant::now();
                         while !abort.load(Ordering::Relaxed) {
                             let i = next.fetch_add(1, Ordering::Relaxed);
                             let Some(b) = todo.get(i) else { break };
-                            let output = analyse_baseline(spec, plan, analysis, tables, b);
-                            if tx
-                                .send(Finished {
-                                    index: b.index,
-                                    output,
-                                })
-                                .is_err()
-                            {
-                                break;
+                            analyse_baseline(spec, plan, analysis, b, &mut scratch);
+                            if batch.baselines() == 0 {
+                                batch_started = Instant::now();
                             }
+                            batch.add(b.index, &mut scratch);
+                            if batch.baselines() >= BATCH_BASELINES
+                                || batch_started.elapsed() >= BATCH_AGE
+                            {
+                                let full = std::mem::replace(&mut batch, Batch::new(tables));
+                                if tx.send(full).is_err() {
+                                    return;
+                                }
+                            }
+                        }
+                        if batch.baselines() > 0 {
+                            let _ = tx.send(batch);
                         }
                     });
                 }
@@ -246,23 +305,24 @@ pub fn run_sweep(
     Ok(summary)
 }
 
-/// Runs one baseline, turning errors, panics and non-finite results into a
-/// failed record.
+/// Runs one baseline into `out` (cleared first), turning errors, panics and
+/// non-finite results into a failed record.
 fn analyse_baseline(
     spec: &Spec,
     plan: &Plan,
     analysis: &dyn BaselineAnalysis,
-    tables: &[&'static TableDef],
     b: &Baseline,
-) -> BaselineOutput {
-    let mut out = BaselineOutput::new(tables);
+    out: &mut BaselineOutput,
+) {
+    out.tables.iter_mut().for_each(Rows::clear);
+    out.record = BaselineRecord::default();
     let config = baseline_configuration(&spec.configurations[b.configuration].config, plan, b);
     let job = BaselineJob {
         baseline: b,
         config: &config,
         spec,
     };
-    let result = catch_unwind(AssertUnwindSafe(|| analysis.analyse(&job, &mut out)));
+    let result = catch_unwind(AssertUnwindSafe(|| analysis.analyse(&job, out)));
     let failure = match result {
         Ok(Ok(())) => None,
         Ok(Err(f)) => Some(f),
@@ -272,9 +332,7 @@ fn analyse_baseline(
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            for r in &mut out.tables {
-                r.clear();
-            }
+            out.tables.iter_mut().for_each(Rows::clear);
             Some(BaselineFailure::error(format!(
                 "internal error (panic): {what}"
             )))
@@ -285,73 +343,58 @@ fn analyse_baseline(
             BaselineFailure::error(format!("non-finite value {x} in {}.{c}", r.def().name))
         })
     });
+    if non_finite.is_some() {
+        out.tables.iter_mut().for_each(Rows::clear);
+    }
     if let Some(f) = failure.or(non_finite) {
-        if f.message.starts_with("non-finite") {
-            for r in &mut out.tables {
-                r.clear();
-            }
-        }
         out.record.status = f.status;
         out.record.message = Some(f.message);
     }
     if out.record.status == Status::Ok {
         out.record.message = None;
     }
-    out
 }
 
-/// The writer loop: collects finished baselines into chunks and commits
-/// them; returns when every worker is done.
+/// The writer loop: collects batches into chunks and commits them;
+/// returns when every worker is done.
 fn write_all(
-    rx: &mpsc::Receiver<Finished>,
+    rx: &mpsc::Receiver<Batch>,
     writer: &mut PartWriter<'_>,
     tables: &[&'static TableDef],
     options: &RunOptions,
     progress: &dyn Progress,
     summary: &mut RunSummary,
 ) -> Result<(), DatasetError> {
-    let mut chunk: Vec<Rows> = tables.iter().map(|t| Rows::new(t)).collect();
-    chunk.push(Rows::new(&table::BASELINES));
+    let mut chunk = Batch::new(tables);
     let baselines = tables.len();
     let mut chunk_started = Instant::now();
     let max_age = Duration::from_secs_f64(options.flush_seconds.max(0.0));
     let max_rows = 4 * options.writer.row_group_rows.max(1);
-    for mut f in rx.iter() {
-        for (dst, src) in chunk.iter_mut().zip(f.output.tables.iter_mut()) {
+    for mut batch in rx.iter() {
+        for (dst, src) in chunk.rows.iter_mut().zip(batch.rows.iter_mut()) {
             dst.append(src);
         }
-        f.output.record.push_row(f.index, &mut chunk[baselines]);
-        let ok = f.output.record.status == Status::Ok;
-        if ok {
-            summary.ok += 1;
-        } else {
-            summary.failed += 1;
-            if summary.first_failure.is_none() {
-                summary.first_failure = Some((
-                    summary_key(writer, f.index),
-                    f.output.record.status.as_str(),
-                    f.output.record.message.clone().unwrap_or_default(),
-                ));
-            }
+        summary.ok += batch.ok;
+        summary.failed += batch.failed;
+        if summary.first_failure.is_none()
+            && let Some((index, status, message)) = batch.first_failure
+        {
+            summary.first_failure = Some((writer.baseline_key(index).to_string(), status, message));
         }
-        progress.advance(ok);
-        let full = chunk[baselines].len() >= options.chunk_baselines.max(1)
-            || chunk.iter().any(|r| r.len() >= max_rows)
+        progress.advance(batch.ok as u64, batch.failed as u64);
+        let full = chunk.rows[baselines].len() >= options.chunk_baselines.max(1)
+            || chunk.rows.iter().any(|r| r.len() >= max_rows)
             || chunk_started.elapsed() >= max_age;
         if full {
-            writer.commit(&mut chunk)?;
-            chunk.iter_mut().for_each(Rows::clear);
+            writer.commit(&mut chunk.rows)?;
+            chunk.rows.iter_mut().for_each(Rows::clear);
             chunk_started = Instant::now();
         }
     }
-    if !chunk[baselines].is_empty() {
-        writer.commit(&mut chunk)?;
+    if !chunk.rows[baselines].is_empty() {
+        writer.commit(&mut chunk.rows)?;
     }
     Ok(())
-}
-
-fn summary_key(writer: &PartWriter<'_>, index: usize) -> String {
-    writer.baseline_key(index).to_string()
 }
 
 /// Writes `manifest.json`: the spec, the version, the plan, the schemas and
