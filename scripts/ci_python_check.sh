@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# CI step: the Parquet dataset as its Python users read it. Creates a virtual
+# environment, installs polars, pandas, pyarrow and matplotlib
+# (scripts/requirements.txt), writes fresh datasets with the release binary
+# — the paper's study and the nightly spec run as three concurrent shards —
+# and checks schema and values with scripts/check_dataset.py, then draws the
+# example plots with polars and with pandas.
+#
+#   bash scripts/ci_python_check.sh
+# Environment: ROTORSWEEP_BIN (use this binary instead of building),
+# ROTORSWEEP_VENV (virtual environment folder, default .venv),
+# CARGO_TARGET_DIR (as cargo).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+bin="${ROTORSWEEP_BIN:-}"
+if [ -z "$bin" ]; then
+  (cd "$root" && cargo build --release --quiet --bin rotorsweep)
+  bin="${CARGO_TARGET_DIR:-$root/target}/release/rotorsweep"
+fi
+venv="${ROTORSWEEP_VENV:-$root/.venv}"
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/scripts/requirements.txt"
+py="$venv/bin/python"
+
+echo "== bo105-gj (the README's main job)"
+"$bin" run "$root/sweeps/bo105-gj.toml" --out "$work/out" --quiet
+"$py" "$root/scripts/check_dataset.py" "$work/out/bo105-gj" --binary "$bin"
+"$py" "$root/scripts/torsion_vs_gj_polars.py" "$work/out/bo105-gj" "$work/torsion_polars.png" > /dev/null
+"$py" "$root/scripts/torsion_vs_gj_pandas.py" "$work/out/bo105-gj" "$work/torsion_pandas.png" > /dev/null
+test -s "$work/torsion_polars.png" && test -s "$work/torsion_pandas.png"
+
+echo "== nightly, three concurrent shards into one folder"
+pids=()
+for k in 0 1 2; do
+  "$bin" run "$root/sweeps/nightly.toml" --out "$work/out" --shard "$k/3" --quiet &
+  pids+=("$!")
+done
+for p in "${pids[@]}"; do wait "$p"; done
+"$py" "$root/scripts/check_dataset.py" "$work/out/nightly" --binary "$bin"
+echo "ci_python_check: ok"
