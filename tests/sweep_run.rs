@@ -289,6 +289,19 @@ fn existing_results_need_resume_or_overwrite_and_other_sweeps_are_refused() {
         stderr(&other)
     );
     assert_eq!(read_table(&dir.join("out/t"), "baselines").rows.len(), 8);
+    // Same grid, other analysis settings (5 modes instead of 4): refused too.
+    std::fs::write(
+        dir.join("s3.toml"),
+        spec_text("t", 1, 2, 1).replace("modes = 4", "modes = 5"),
+    )
+    .unwrap();
+    let other = run(&dir, &["run", "s3.toml", "--resume", "--quiet"]);
+    assert_eq!(other.status.code(), Some(2));
+    assert!(
+        stderr(&other).contains("different sweep"),
+        "{}",
+        stderr(&other)
+    );
 }
 
 #[test]
@@ -362,7 +375,10 @@ fn schema_carries_key_columns_float64_units_and_a_manifest() {
         assert_eq!(units["speed_kt"], "kt");
         // zstd compression.
         let rg = builder.metadata().row_group(0);
-        assert!(matches!(rg.column(0).compression(), parquet::basic::Compression::ZSTD(_)));
+        assert!(matches!(
+            rg.column(0).compression(),
+            parquet::basic::Compression::ZSTD(_)
+        ));
     }
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("manifest.json")).unwrap())

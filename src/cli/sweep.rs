@@ -86,7 +86,7 @@ impl Progress for Bar {
 
 pub fn run(args: &RunArgs) -> Result<i32, CliError> {
     let shard = parse_shard(&args.shard)?;
-    if !(args.flush_seconds >= 0.0) {
+    if args.flush_seconds.is_nan() || args.flush_seconds < 0.0 {
         return Err(CliError::bad_input("--flush-seconds must be ≥ 0"));
     }
     let (spec, plan) = load(&args.spec)?;
@@ -319,7 +319,7 @@ fn write_plan(
                         .collect::<Vec<_>>()
                         .join("  ")
                 };
-                writeln!(out, "{}", line(&header)).map_err(io)?;
+                writeln!(out, "{}", line(header)).map_err(io)?;
                 for r in &cells {
                     writeln!(out, "{}", line(r)).map_err(io)?;
                 }

@@ -170,7 +170,7 @@ pub fn run_sweep(
     let dataset = Dataset::open(&root)?;
     let tables = analysis.tables();
     let tag = options.shard.tag();
-    let fingerprint = plan.fingerprint();
+    let fingerprint = sweep_fingerprint(spec, plan, &tables);
 
     // Inspect and prepare the folder under its lock.
     let (done, run) = dataset.locked(|| -> Result<_, SweepError> {
@@ -191,7 +191,7 @@ pub fn run_sweep(
             if theirs.as_deref() != Some(fingerprint.as_str()) {
                 return Err(SweepError::Conflict {
                     folder: folder.clone(),
-                    reason: "holds the results of a different sweep (its plan differs from this spec's); \
+                    reason: "holds the results of a different sweep (its plan, settings, configurations or tables differ from this spec's); \
                              choose another --out or pass --overwrite"
                         .into(),
                 });
@@ -397,6 +397,23 @@ fn write_all(
     Ok(())
 }
 
+/// What must agree for two runs to share a folder: the plan, the analysis
+/// settings, every configuration's content and the tables written.
+fn sweep_fingerprint(spec: &Spec, plan: &Plan, tables: &[&'static TableDef]) -> String {
+    let mut extra = vec![
+        serde_json::to_string(&spec.analysis).unwrap_or_default(),
+        serde_json::to_string(&spec.sensitivities).unwrap_or_default(),
+        serde_json::to_string(&spec.hq).unwrap_or_default(),
+    ];
+    extra.extend(
+        spec.configurations
+            .iter()
+            .map(|c| serde_json::to_string(&c.config).unwrap_or_default()),
+    );
+    extra.extend(tables.iter().map(|t| t.name.to_string()));
+    plan.fingerprint(&extra.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
 /// Writes `manifest.json`: the spec, the version, the plan, the schemas and
 /// the counts found in the folder (hold the lock).
 pub fn write_manifest(
@@ -457,7 +474,7 @@ pub fn write_manifest(
             "sensitivities": spec.sensitivities,
             "hq": spec.hq,
         },
-        "plan_fingerprint": plan.fingerprint(),
+        "plan_fingerprint": sweep_fingerprint(spec, plan, tables),
         "station_blocks": stations,
         "counts": {
             "baselines_planned": plan.baselines.len(),

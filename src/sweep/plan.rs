@@ -146,12 +146,14 @@ impl Plan {
             .filter(move |b| shard.contains(b.index))
     }
 
-    /// A 64-bit FNV-1a fingerprint of the baseline keys, in order: two runs
-    /// write into one folder only when their plans are the same.
-    pub fn fingerprint(&self) -> String {
+    /// A 64-bit FNV-1a fingerprint of the baseline keys in order, and of
+    /// `extra` (settings, configurations, table names): two runs write into
+    /// one folder only when their fingerprints agree.
+    pub fn fingerprint(&self, extra: &[&str]) -> String {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in &self.baselines {
-            for byte in b.key.bytes().chain([0u8]) {
+        let keys = self.baselines.iter().map(|b| b.key.as_str());
+        for text in keys.chain(extra.iter().copied()) {
+            for byte in text.bytes().chain([0u8]) {
                 h ^= byte as u64;
                 h = h.wrapping_mul(0x0000_0100_0000_01b3);
             }

@@ -52,7 +52,7 @@ pub enum SpecError {
     Configuration {
         location: SpecLocation,
         #[source]
-        source: config::ConfigError,
+        source: Box<config::ConfigError>,
     },
 }
 
@@ -467,7 +467,7 @@ impl Validator<'_> {
                 }
                 source => SpecError::Configuration {
                     location: self.location(&key),
-                    source,
+                    source: Box::new(source),
                 },
             })?;
             if let Some(other) = configurations.iter().position(|o| o.name == config.name) {
