@@ -70,8 +70,9 @@ impl BaselineAnalysis for NullModes {
     }
 }
 
-/// Blade modes plus the eigenvalues of a 60×60 matrix (≈ 1 ms, the size of
-/// the finite-element modal problem), standing in for the real analysis.
+/// Blade modes plus the eigenvalues and eigenvectors of a 60×60 matrix (≈ 1 ms,
+/// the size of the finite-element modal problem), standing in for the real
+/// analysis.
 struct ComputeModes;
 impl BaselineAnalysis for ComputeModes {
     fn tables(&self) -> Vec<&'static TableDef> {
@@ -141,6 +142,9 @@ fn peak_rss_kb(args: &[&str], dir: &Path) -> Option<u64> {
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
+    // Figures are only meaningful on an otherwise idle machine.
+    let load = || std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load average before: {}", load().trim());
     let dir = temp_dir("sweep");
 
     // 1. Overhead per baseline: 20 000 baselines, one thread, no physics.
@@ -162,6 +166,23 @@ fn main() {
     }
     let t_modes = t0.elapsed().as_secs_f64() / reps as f64;
     let overhead = (t_plan + t_engine) / n;
+    let standin = best_of(3, || {
+        let one = Spec::parse("one.toml", &spec_text("one", 1, 1, 1), None).unwrap();
+        let plan = Plan::new(&one);
+        let config = &one.configurations[0].config;
+        let job = BaselineJob {
+            baseline: &plan.baselines[0],
+            config,
+            spec: &one,
+        };
+        let mut out = BaselineOutput::new(&ComputeModes.tables());
+        let t0 = Instant::now();
+        for _ in 0..200 {
+            ComputeModes.analyse(&job, &mut out).unwrap();
+            out.tables.iter_mut().for_each(|r| r.clear());
+        }
+        t0.elapsed().as_secs_f64() / 200.0
+    });
     println!(
         "overhead per baseline (planner + executor + writer, 6 mode rows, 1 thread, 20 000 baselines):"
     );
@@ -176,6 +197,11 @@ fn main() {
         100.0 * overhead / t_modes,
         overhead * 100.0 * 1e3
     );
+    println!(
+        "  stand-in modal analysis (60×60 eigen with vectors) {:.3} ms/baseline → overhead = {:.2} % of it",
+        standin * 1e3,
+        100.0 * overhead / standin
+    );
 
     // 2. Thread scaling on 200 baselines.
     let small = Spec::parse("s.toml", &spec_text("s", 5, 10, 2), None).unwrap();
@@ -184,7 +210,7 @@ fn main() {
             "blade modes as they are",
             &StandardAnalysis as &dyn BaselineAnalysis,
         ),
-        ("blade modes + 60×60 eigenvalues", &ComputeModes),
+        ("blade modes + 60×60 eigen stand-in", &ComputeModes),
     ] {
         let t1 = best_of(5, || sweep(&small, analysis, 1, &dir.join("t1")));
         let t2 = best_of(5, || sweep(&small, analysis, 2, &dir.join("t2")));
@@ -206,5 +232,6 @@ fn main() {
         ),
         None => println!("20 000-baseline modes sweep: peak RSS not measurable here"),
     }
+    println!("load average after: {}", load().trim());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -333,6 +333,8 @@ impl<'a> PartWriter<'a> {
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(level))
             .set_max_row_group_row_count(Some(settings.row_group_rows.max(1)))
+            .set_dictionary_enabled(false)
+            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
             .build();
         Ok(PartWriter {
             dataset,
