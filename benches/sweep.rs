@@ -83,12 +83,16 @@ impl BaselineAnalysis for ComputeModes {
         job: &BaselineJob<'_>,
         out: &mut BaselineOutput,
     ) -> Result<(), BaselineFailure> {
-        let s = job.baseline.gj_scale;
-        let a = faer::Mat::<f64>::from_fn(60, 60, |i, j| {
-            ((i * 7 + j * 13) % 17) as f64 * s + if i == j { 10.0 } else { 0.0 }
+        // A seeded pseudo-random dense matrix (no structure to exploit).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64 ^ job.baseline.index as u64;
+        let a = faer::Mat::<f64>::from_fn(60, 60, |_, _| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         });
         let ev = a
-            .eigenvalues()
+            .eigen()
             .map_err(|e| BaselineFailure::error(format!("{e:?}")))?;
         std::hint::black_box(ev);
         StandardAnalysis.analyse(job, out)
