@@ -265,3 +265,29 @@ fn shipped_specs_plan() {
         assert_eq!(doc["count"], count, "{spec}");
     }
 }
+
+#[test]
+fn plan_runs_nothing_and_bad_shards_are_bad_input() {
+    let dir = temp_dir("plan-nothing");
+    std::fs::write(dir.join("spec.toml"), HEAD).unwrap();
+    let o = Command::new(bin())
+        .args(["plan", "spec.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!dir.join("out").exists(), "plan must not write anything");
+    for shard in ["3/3", "1", "a/2", "0/0"] {
+        let o = Command::new(bin())
+            .args(["run", "spec.toml", "--quiet", "--shard", shard])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "--shard {shard}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--shard"),
+            "--shard {shard}"
+        );
+    }
+    assert!(!dir.join("out").exists());
+}
