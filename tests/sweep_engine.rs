@@ -53,7 +53,7 @@ fn errors_panics_and_nans_become_rows_and_the_sweep_goes_on() {
     )
     .unwrap();
     let plan = Plan::new(&spec);
-    let mut options = RunOptions::new(&dir);
+    let mut options = RunOptions::new(dir.to_path_buf());
     options.threads = 2;
     let summary = run_sweep(&spec, &plan, &Faulty, &options, &NoProgress).unwrap();
     assert_eq!((summary.ok, summary.failed), (7, 3));

@@ -24,13 +24,15 @@ fn temp_dir(name: &str) -> PathBuf {
 fn plan(name: &str, text: &str, extra: &[&str]) -> Output {
     let dir = temp_dir(name);
     std::fs::write(dir.join("spec.toml"), text).unwrap();
-    Command::new(bin())
+    let out = Command::new(bin())
         .arg("plan")
         .arg("spec.toml")
         .args(extra)
         .current_dir(&dir)
         .output()
-        .unwrap()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    out
 }
 
 /// Asserts exit code 2 and a one-line message naming file, line:column and key.
@@ -290,4 +292,5 @@ fn plan_runs_nothing_and_bad_shards_are_bad_input() {
         );
     }
     assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }
