@@ -245,9 +245,9 @@ fn plan_prints_the_count_and_every_baseline() {
 
 #[test]
 fn shipped_specs_plan() {
-    // Counts from the specs' lists: 1×3×7, 1×3×7, 2×4×(3·2)×3×3×3.
+    // Counts from the specs' lists: 1×3×7, 1×3×7, 2×4×(3·2)×3×(3·2)×3.
     let root = env!("CARGO_MANIFEST_DIR");
-    for (spec, count) in [("bo105-gj", 21), ("uh60-gj", 21), ("nightly", 1296)] {
+    for (spec, count) in [("bo105-gj", 21), ("uh60-gj", 21), ("nightly", 2592)] {
         let out = Command::new(bin())
             .args([
                 "plan",
