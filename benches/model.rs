@@ -21,7 +21,15 @@ fn helicopter(name: &str) -> Helicopter {
 }
 
 fn trimmed(h: &Helicopter, v: f64) -> TrimSolution {
-    trim(h, FlightCondition { speed_kt: v, climb_rate_m_s: 0.0 }, TrimOptions::default()).unwrap()
+    trim(
+        h,
+        FlightCondition {
+            speed_kt: v,
+            climb_rate_m_s: 0.0,
+        },
+        TrimOptions::default(),
+    )
+    .unwrap()
 }
 
 #[divan::bench(args = ["bo105", "uh60"])]
@@ -38,7 +46,10 @@ fn residual_evaluation(b: Bencher, name: &str) {
 fn full_trim(b: Bencher, (name, v): (&str, f64)) {
     let h = helicopter(name);
     let s = trimmed(&h, v);
-    eprintln!("{name} {v} kt: {} residual evaluations, {} iterations", s.evaluations, s.iterations);
+    eprintln!(
+        "{name} {v} kt: {} residual evaluations, {} iterations",
+        s.evaluations, s.iterations
+    );
     b.bench(|| trimmed(black_box(&h), v));
 }
 
@@ -71,12 +82,30 @@ fn ads33_both_axes(b: Bencher, name: &str) {
     let s = trimmed(&h, 80.0);
     let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
     let n = lin.a.nrows();
-    let ss = StateSpace::new(lin.a.clone(), lin.b.clone(), Mat::identity(n, n), Mat::zeros(n, 4)).unwrap();
+    let ss = StateSpace::new(
+        lin.a.clone(),
+        lin.b.clone(),
+        Mat::identity(n, n),
+        Mat::zeros(n, 4),
+    )
+    .unwrap();
     let mut opts = EvaluationOptions::default();
     opts.metrics.omega_min = 1.0;
     b.bench(|| {
         for (axis, input, output) in [(Axis::Pitch, 2, 7), (Axis::Roll, 1, 6)] {
-            black_box(evaluate_channel(&ss, input, output, ResponseType::Rate, axis, "forward_flight", Some("target_acquisition"), &opts).unwrap());
+            black_box(
+                evaluate_channel(
+                    &ss,
+                    input,
+                    output,
+                    ResponseType::Rate,
+                    axis,
+                    "forward_flight",
+                    Some("target_acquisition"),
+                    &opts,
+                )
+                .unwrap(),
+            );
         }
     });
 }

@@ -60,6 +60,50 @@ fn one_and_two_threads_write_identical_tables() {
 }
 
 #[test]
+fn full_analysis_is_identical_with_one_and_two_threads() {
+    // trim, linearization, poles and ADS-33 for 2 configurations × 2 speeds ×
+    // 2 GJ scales: the physics is sequential inside a baseline, so the thread
+    // count cannot change a single bit of any table
+    let dir = temp_dir("sweep-full-threads");
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"full\"\nconfigurations = [\"bo105\", \"uh60\"]\nspeeds_kt = [0, 80]\n[design]\ngj_scale = [0.9, 1.1]\n",
+    )
+    .unwrap();
+    for (out, threads) in [("one", "1"), ("two", "2")] {
+        let o = run(
+            &dir,
+            &[
+                "run",
+                "s.toml",
+                "--out",
+                out,
+                "--threads",
+                threads,
+                "--quiet",
+            ],
+        );
+        assert_ok(&o);
+    }
+    for (table, per_baseline) in [
+        ("baselines", 1),
+        ("modes", 6),
+        ("trim", 1),
+        ("poles", 60),
+        ("hq", 2),
+    ] {
+        let a = read_table(&dir.join("one/full"), table);
+        let b = read_table(&dir.join("two/full"), table);
+        assert_eq!(a.columns, b.columns, "{table}");
+        assert_eq!(a.content(), b.content(), "{table}");
+        assert_eq!(a.rows.len(), 8 * per_baseline, "{table}");
+    }
+    let b = read_table(&dir.join("one/full"), "baselines");
+    let status = b.column("status");
+    assert!(b.rows.iter().all(|r| r[status] == "ok"), "{:?}", b.rows);
+}
+
+#[test]
 fn concurrent_shards_form_the_unsharded_dataset() {
     let dir = temp_dir("sweep-shards");
     std::fs::write(dir.join("s.toml"), spec_text("t", 4, 5, 3)).unwrap(); // 240 baselines

@@ -71,6 +71,9 @@ pub fn hodges_dowell_rotation(vp: f64, wp: f64, theta1: f64) -> [[f64; 3]; 3] {
     ]
 }
 
+/// ∂(vector)/∂s for the five section variables s = (v, v′, w, w′, φ).
+pub type VirtualDisplacements = [[f64; 3]; 5];
+
 /// Kinematics of one section: deformed axes, position and the absolute
 /// acceleration split affinely in (η, ζ), in the blade frame; and the inertial
 /// velocity of the elastic-axis point and of the chord direction, for the
@@ -96,7 +99,13 @@ pub struct SectionMotion {
 impl SectionMotion {
     /// ∂r/∂s of the section point at (η, ζ) = (0,0), and ∂e_η/∂s, ∂e_ζ/∂s, for
     /// s = (v, v′, w, w′, φ).
-    pub fn virtual_displacements(&self) -> ([[f64; 3]; 5], [[f64; 3]; 5], [[f64; 3]; 5]) {
+    pub fn virtual_displacements(
+        &self,
+    ) -> (
+        VirtualDisplacements,
+        VirtualDisplacements,
+        VirtualDisplacements,
+    ) {
         let (vp, wp) = (self.vp, self.wp);
         let (sn, cs) = self.theta1.sin_cos();
         let (eta, zeta) = (self.e_eta, self.e_zeta);

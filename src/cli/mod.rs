@@ -65,6 +65,9 @@ impl CliError {
 }
 
 pub fn main() -> i32 {
+    // parallelism lives in the sweep layer (rayon over baselines): faer's
+    // kernels run sequentially inside each baseline
+    faer::set_global_parallelism(faer::Par::Seq);
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

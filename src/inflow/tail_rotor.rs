@@ -53,7 +53,7 @@ impl TailRotorModel {
             l - lambda_c - ct / (2.0 * (mu * mu + l * l).sqrt().max(1e-9))
         };
         let ct0 = self.thrust_coefficient(theta75, mu, lambda_c);
-        let mut lambda = lambda_c + (ct0.abs() / 2.0).sqrt().copysign(ct0).max(-0.2).min(0.2);
+        let mut lambda = lambda_c + (ct0.abs() / 2.0).sqrt().copysign(ct0).clamp(-0.2, 0.2);
         if lambda.abs() < 1e-6 {
             lambda = 1e-3;
         }

@@ -14,11 +14,11 @@ pub mod aero;
 pub mod airframe;
 pub mod frames;
 
-use crate::blade::BladeError;
 use crate::blade::discretization::Blade;
 use crate::blade::jet::Jet;
 use crate::blade::modes::blade_modes;
 use crate::blade::residual::{BladeState, ResidualWorkspace, blade_residual};
+use crate::blade::{BladeError, BladeModes};
 use crate::config::Configuration;
 use crate::inflow::pitt_peters::{APPARENT_MASS, DiscFlow, inverse_l};
 use crate::inflow::tail_rotor::TailRotorModel;
@@ -106,10 +106,34 @@ impl Helicopter {
         Helicopter::new(config, modes, Box::new(table))
     }
 
-    /// The helicopter of a configuration with a given airfoil.
+    /// The helicopter of a configuration with a given airfoil; computes the
+    /// blade modes at the reference collective.
     pub fn new(
         config: &Configuration,
         modes: usize,
+        airfoil: Box<dyn Airfoil>,
+    ) -> Result<Helicopter, ModelError> {
+        if modes == 0 || modes > 32 {
+            return Err(ModelError::Unsupported(format!(
+                "{modes} blade modes requested; the model takes 1 to 32"
+            )));
+        }
+        let blade = Blade::from_config(config);
+        let m = blade_modes(
+            &blade,
+            config.rotor.omega_rad_s,
+            config.rotor.reference_collective_deg.to_radians(),
+            modes,
+        )?;
+        Helicopter::with_modes(config, blade, &m, airfoil)
+    }
+
+    /// The helicopter of a configuration from its already computed blade
+    /// modes (`blade` and `modes` from the same configuration).
+    pub fn with_modes(
+        config: &Configuration,
+        blade: Blade,
+        modes: &BladeModes,
         airfoil: Box<dyn Airfoil>,
     ) -> Result<Helicopter, ModelError> {
         if config.rotor.rotation == crate::config::RotationSense::Clockwise {
@@ -118,25 +142,19 @@ impl Helicopter {
                 config.name
             )));
         }
-        if modes == 0 || modes > 32 {
+        let n = modes.modes.len();
+        if n == 0 || n > 32 {
             return Err(ModelError::Unsupported(format!(
-                "{modes} blade modes requested; the model takes 1 to 32"
+                "{n} blade modes; the model takes 1 to 32"
             )));
         }
-        let blade = Blade::from_config(config);
         let omega = config.rotor.omega_rad_s;
-        let m = blade_modes(
-            &blade,
-            omega,
-            config.rotor.reference_collective_deg.to_radians(),
-            modes,
-        )?;
         let (density, speed_of_sound) = isa(config.flight.density_altitude_m);
         let precone = precone_matrix(config.rotor.precone_deg.to_radians());
         Ok(Helicopter {
-            layout: StateLayout::new(config.rotor.blades, modes)?,
-            modes: m.modes.iter().map(|x| x.shape.clone()).collect(),
-            mode_frequencies_rad_s: m.modes.iter().map(|x| x.frequency_rad_s).collect(),
+            layout: StateLayout::new(config.rotor.blades, n)?,
+            modes: modes.modes.iter().map(|x| x.shape.clone()).collect(),
+            mode_frequencies_rad_s: modes.modes.iter().map(|x| x.frequency_rad_s).collect(),
             airfoil,
             density,
             speed_of_sound,

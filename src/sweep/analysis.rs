@@ -4,9 +4,9 @@
 //! timings) that the engine writes as the `baselines` row. The physics inside
 //! one baseline stays sequential; the engine runs baselines in parallel.
 use super::plan::Baseline;
-use super::spec::Spec;
+use super::spec::{HqAxis, Spec, Step};
 use super::table::{self, Cell, Rows, TableDef};
-use crate::blade::{self, ModeOptions};
+use crate::blade;
 use crate::config::Configuration;
 use std::time::Instant;
 
@@ -155,15 +155,56 @@ pub trait BaselineAnalysis: Sync {
     ) -> Result<(), BaselineFailure>;
 }
 
-/// The analysis of every baseline as far as the model exists today: the
-/// rotating blade modes (`modes` table). Trim, linearization, poles, HQ and
-/// sensitivities are added here as further steps, each writing its tables.
+/// The analysis of every baseline, step by step up to `analysis.through`:
+/// rotating blade modes (`modes`), harmonic-balance trim (`trim`),
+/// linearization, multiblade transform and poles (`poles`), ADS-33 metrics
+/// (`hq`). Each step's wall time goes into the `baselines` row.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StandardAnalysis;
 
+/// Blade-mode names by kind and order (`flap1`, `lag1`, `torsion1`, …): pole
+/// labels use them instead of the frequency index, so a label keeps its
+/// meaning when blade modes cross along a sweep.
+pub fn blade_mode_names(modes: &blade::BladeModes) -> Vec<String> {
+    let mut count = std::collections::HashMap::new();
+    modes
+        .modes
+        .iter()
+        .map(|m| {
+            let c = count.entry(m.kind.as_str()).or_insert(0);
+            *c += 1;
+            format!("{}{}", m.kind.as_str(), c)
+        })
+        .collect()
+}
+
+/// Replaces `rotor.mode{j}` in a pole label by the blade mode's name.
+fn physical_label(label: &str, names: &[String]) -> String {
+    if let Some(rest) = label.strip_prefix("rotor.mode") {
+        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+        if let Some(name) = digits
+            .parse::<usize>()
+            .ok()
+            .and_then(|j| names.get(j.wrapping_sub(1)))
+        {
+            return format!("rotor.{name}{}", &rest[digits.len()..]);
+        }
+    }
+    label.to_string()
+}
+
+/// ADS-33 flight regime of a speed: hover and low speed up to 45 kt.
+pub fn regime_of(speed_kt: f64) -> &'static str {
+    if speed_kt <= 45.0 {
+        "hover_low_speed"
+    } else {
+        "forward_flight"
+    }
+}
+
 impl BaselineAnalysis for StandardAnalysis {
     fn tables(&self) -> Vec<&'static TableDef> {
-        vec![&table::MODES]
+        vec![&table::MODES, &table::TRIM, &table::POLES, &table::HQ]
     }
 
     fn analyse(
@@ -171,18 +212,30 @@ impl BaselineAnalysis for StandardAnalysis {
         job: &BaselineJob<'_>,
         out: &mut BaselineOutput,
     ) -> Result<(), BaselineFailure> {
+        use crate::linear::linearize::{LinearizeOptions, linearize};
+        use crate::linear::{Frame, Poles};
+        use crate::model::Helicopter;
+        use crate::trim::{FlightCondition, TrimOptions, trim};
+        let settings = &job.spec.analysis;
+        let cfg = job.config;
+        let b = job.baseline.index;
+
+        // blade modes
         let t0 = Instant::now();
-        let options = ModeOptions {
-            modes: job.spec.analysis.modes,
-            rotor_speed_fraction: 1.0,
-        };
-        let result = blade::rotating_modes(job.config, &options);
+        let blade_model = blade::Blade::from_config(cfg);
+        let theta_ref = cfg.rotor.reference_collective_deg.to_radians();
+        let result = blade::modes::blade_modes(
+            &blade_model,
+            cfg.rotor.omega_rad_s,
+            theta_ref,
+            settings.modes,
+        );
         out.record.t_modes_s = Some(t0.elapsed().as_secs_f64());
         let modes = result.map_err(BaselineFailure::error)?;
         let rows = out.rows(&table::MODES);
         for (j, m) in modes.modes.iter().enumerate() {
             rows.push(
-                job.baseline.index,
+                b,
                 &[
                     Cell::I64(j as i64 + 1),
                     Cell::F64(m.frequency_per_rev),
@@ -194,6 +247,187 @@ impl BaselineAnalysis for StandardAnalysis {
                 ],
             );
         }
+        if settings.through < Step::Trim {
+            return Ok(());
+        }
+
+        // trim
+        let t0 = Instant::now();
+        let airfoil =
+            crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref())
+                .map_err(BaselineFailure::error)?;
+        let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil))
+            .map_err(BaselineFailure::error)?;
+        let condition = FlightCondition {
+            speed_kt: cfg.flight.speed_kt,
+            climb_rate_m_s: cfg.flight.climb_rate_m_s,
+        };
+        let options = TrimOptions {
+            harmonics: settings.harmonics,
+            ..TrimOptions::default()
+        };
+        let trimmed = trim(&heli, condition, options);
+        out.record.t_trim_s = Some(t0.elapsed().as_secs_f64());
+        let sol = match trimmed {
+            Ok(s) => s,
+            Err(e) => {
+                if let crate::trim::TrimError::NotConverged {
+                    iterations,
+                    evaluations,
+                    residual,
+                } = &e
+                {
+                    out.record.trim_iterations = Some(*iterations as i64);
+                    out.record.trim_evaluations = Some(*evaluations as i64);
+                    out.record.trim_residual = Some(*residual);
+                }
+                return Err(BaselineFailure {
+                    status: Status::TrimFailed,
+                    message: e.to_string(),
+                });
+            }
+        };
+        out.record.trim_iterations = Some(sol.iterations as i64);
+        out.record.trim_evaluations = Some(sol.evaluations as i64);
+        out.record.trim_residual = Some(sol.residual_norm);
+        let t = sol.row();
+        out.rows(&table::TRIM).push(
+            b,
+            &[
+                Cell::F64(t.collective_deg),
+                Cell::F64(t.lateral_cyclic_deg),
+                Cell::F64(t.longitudinal_cyclic_deg),
+                Cell::F64(t.tail_rotor_collective_deg),
+                Cell::F64(t.pitch_deg),
+                Cell::F64(t.roll_deg),
+                Cell::F64(t.lambda0),
+                Cell::F64(t.lambda_s),
+                Cell::F64(t.lambda_c),
+                Cell::F64(t.thrust_n),
+                Cell::F64(t.power_kw),
+            ],
+        );
+        if settings.through < Step::Poles {
+            return Ok(());
+        }
+
+        // linearization, multiblade transform, poles
+        let t0 = Instant::now();
+        let lin = linearize(
+            &heli,
+            &sol,
+            LinearizeOptions {
+                azimuths: settings.azimuths,
+            },
+        )
+        .map_err(BaselineFailure::error)?;
+        let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)
+            .map_err(BaselineFailure::error)?;
+        out.record.t_linearize_s = Some(t0.elapsed().as_secs_f64());
+        let names = blade_mode_names(&modes);
+        let rows = out.rows(&table::POLES);
+        for (i, p) in poles.poles.iter().enumerate() {
+            let label = physical_label(&p.label, &names);
+            rows.push(
+                b,
+                &[
+                    Cell::I64(i as i64 + 1),
+                    Cell::F64(p.lambda.re),
+                    Cell::F64(p.lambda.im),
+                    Cell::F64(p.omega_rad_s),
+                    Cell::F64(p.omega_per_rev),
+                    Cell::F64(p.zeta),
+                    Cell::Str(&label),
+                ],
+            );
+        }
+        if settings.through < Step::Hq {
+            return Ok(());
+        }
+
+        // ADS-33: θ/θ1s and φ/(−θ1c) of the averaged model, bare airframe (rate response)
+        let t0 = Instant::now();
+        let hq = &job.spec.hq;
+        let n = lin.a.nrows();
+        let mut bm = lin.b.clone();
+        for i in 0..n {
+            bm[(i, 1)] = -bm[(i, 1)];
+        }
+        let ss = crate::hq::StateSpace::new(
+            lin.a.clone(),
+            bm,
+            faer::Mat::identity(n, n),
+            faer::Mat::zeros(n, 4),
+        )
+        .map_err(BaselineFailure::error)?;
+        let mut options = crate::hq::EvaluationOptions::default();
+        options.metrics.omega_min = hq.omega_min_rad_s;
+        let regime = regime_of(cfg.flight.speed_kt);
+        for axis in &hq.axes {
+            let (hq_axis, input, output) = match axis {
+                HqAxis::Pitch => (crate::hq::Axis::Pitch, 2, 7),
+                HqAxis::Roll => (crate::hq::Axis::Roll, 1, 6),
+            };
+            let eval = crate::hq::evaluate_channel(
+                &ss,
+                input,
+                output,
+                crate::hq::ResponseType::Rate,
+                hq_axis,
+                regime,
+                Some(&hq.mte),
+                &options,
+            );
+            let row = match eval {
+                Ok(e) => e.rows().into_iter().next(),
+                Err(crate::hq::HqError::NoBoundary { .. }) => {
+                    // metrics without a Level: no boundary set of this class for the regime
+                    let mut o = options.clone();
+                    o.metrics.omega_min = hq.omega_min_rad_s;
+                    crate::hq::evaluate_channel(
+                        &ss,
+                        input,
+                        output,
+                        crate::hq::ResponseType::Rate,
+                        hq_axis,
+                        regime,
+                        Some("target_acquisition"),
+                        &o,
+                    )
+                    .ok()
+                    .and_then(|e| e.rows().into_iter().next())
+                    .map(|mut r| {
+                        r.mte = hq.mte.clone();
+                        r.distance_level1 = None;
+                        r.level = None;
+                        r.status = format!("no {} boundary for {regime}", hq.mte);
+                        r
+                    })
+                }
+                Err(e) => return Err(BaselineFailure::error(e)),
+            };
+            let Some(r) = row else { continue };
+            let opt_f = |x: Option<f64>| x.map_or(Cell::Null, Cell::F64);
+            out.rows(&table::HQ).push(
+                b,
+                &[
+                    Cell::Str(axis.as_str()),
+                    Cell::Str(&r.mte),
+                    Cell::Str(regime),
+                    opt_f(r.omega_bw_rad_s),
+                    opt_f(r.omega_bw_phase_rad_s),
+                    opt_f(r.omega_bw_gain_rad_s),
+                    r.limited_by.as_deref().map_or(Cell::Null, Cell::Str),
+                    opt_f(r.omega_180_rad_s),
+                    opt_f(r.tau_p_s),
+                    r.phase_fit.as_deref().map_or(Cell::Null, Cell::Str),
+                    opt_f(r.distance_level1),
+                    opt_f(r.level.map(|l| l as f64)),
+                    Cell::Str(&r.status),
+                ],
+            );
+        }
+        out.record.t_hq_s = Some(t0.elapsed().as_secs_f64());
         Ok(())
     }
 }

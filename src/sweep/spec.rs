@@ -150,6 +150,21 @@ pub struct AnalysisSettings {
     /// Azimuths of the periodic linearization, N_ψ (default 8).
     #[serde(default = "default_azimuths")]
     pub azimuths: usize,
+    /// Last step run for every baseline (default `hq`): `modes` (blade modes
+    /// only), `trim`, `poles` (linearization and poles) or `hq`.
+    #[serde(default)]
+    pub through: Step,
+}
+
+/// The steps of a baseline's analysis, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Step {
+    Modes,
+    Trim,
+    Poles,
+    #[default]
+    Hq,
 }
 
 fn default_modes() -> usize {
@@ -168,6 +183,7 @@ impl Default for AnalysisSettings {
             modes: default_modes(),
             harmonics: default_harmonics(),
             azimuths: default_azimuths(),
+            through: Step::default(),
         }
     }
 }
@@ -274,7 +290,13 @@ impl HqAxis {
 }
 
 /// ADS-33 boundary sets a spec may name in `hq.mte`.
-pub const MTE_NAMES: &[&str] = &["target_acquisition", "all_other"];
+/// ADS-33 boundary sets a spec may name in `hq.mte` (the shipped sets of
+/// data/ads33; forward flight has `target_acquisition` only).
+pub const MTE_NAMES: &[&str] = &[
+    "target_acquisition",
+    "all_other_uce1_attended",
+    "all_other_divided_attention",
+];
 
 fn default_axes() -> Vec<HqAxis> {
     vec![HqAxis::Pitch, HqAxis::Roll]
@@ -293,6 +315,15 @@ pub struct HqSettings {
     /// Boundary set (default `target_acquisition`; see [`MTE_NAMES`]).
     #[serde(default = "default_mte")]
     pub mte: String,
+    /// Lowest frequency of the phase tracking, rad/s (default 1.0: the
+    /// short-term attitude response, above the phugoid-type modes whose phase
+    /// would otherwise set the branch of the unwrapped phase).
+    #[serde(default = "default_omega_min")]
+    pub omega_min_rad_s: f64,
+}
+
+fn default_omega_min() -> f64 {
+    1.0
 }
 
 impl Default for HqSettings {
@@ -300,6 +331,7 @@ impl Default for HqSettings {
         HqSettings {
             axes: default_axes(),
             mte: default_mte(),
+            omega_min_rad_s: default_omega_min(),
         }
     }
 }
@@ -572,6 +604,13 @@ impl Validator<'_> {
             }
             return Err(self.invalid("hq.mte", reason));
         }
+        if !(h.omega_min_rad_s.is_finite() && h.omega_min_rad_s > 0.0 && h.omega_min_rad_s < 100.0)
+        {
+            return Err(self.invalid(
+                "hq.omega_min_rad_s",
+                format!("must lie in (0, 100) rad/s, got {}", h.omega_min_rad_s),
+            ));
+        }
 
         Ok(Spec {
             name: name.to_string(),
@@ -676,7 +715,8 @@ mod tests {
             AnalysisSettings {
                 modes: 6,
                 harmonics: 4,
-                azimuths: 8
+                azimuths: 8,
+                through: Step::Hq,
             }
         );
         assert_eq!(

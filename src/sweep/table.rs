@@ -178,9 +178,179 @@ pub const MODES: TableDef = TableDef {
     ],
 };
 
+/// `trim`: one row per baseline, the harmonic-balance trim.
+pub const TRIM: TableDef = TableDef {
+    name: "trim",
+    one_row_per: "baseline",
+    columns: &[
+        col(
+            "collective_deg",
+            F,
+            "deg",
+            "main-rotor collective θ0 (pitch at zero twist, i.e. at the station where twist is 0)",
+        ),
+        col(
+            "lateral_cyclic_deg",
+            F,
+            "deg",
+            "lateral cyclic θ1c (pitch ∝ cos ψ, ψ = 0 over the tail)",
+        ),
+        col(
+            "longitudinal_cyclic_deg",
+            F,
+            "deg",
+            "longitudinal cyclic θ1s (pitch ∝ sin ψ, ψ = 90° on the advancing side)",
+        ),
+        col(
+            "tail_rotor_collective_deg",
+            F,
+            "deg",
+            "tail-rotor collective at 0.75 R",
+        ),
+        col(
+            "pitch_deg",
+            F,
+            "deg",
+            "fuselage pitch attitude θ (nose up +)",
+        ),
+        col(
+            "roll_deg",
+            F,
+            "deg",
+            "fuselage roll attitude φ (right side down +)",
+        ),
+        col("lambda0", F, "-", "Pitt–Peters uniform inflow ν0 over ΩR"),
+        col("lambda_s", F, "-", "Pitt–Peters lateral inflow ν_s (sin ψ)"),
+        col(
+            "lambda_c",
+            F,
+            "-",
+            "Pitt–Peters longitudinal inflow ν_c (cos ψ)",
+        ),
+        col(
+            "thrust_n",
+            F,
+            "N",
+            "main-rotor aerodynamic thrust along the shaft",
+        ),
+        col(
+            "power_kw",
+            F,
+            "kW",
+            "main-rotor plus tail-rotor shaft power",
+        ),
+    ],
+};
+
+/// `poles`: one row per baseline × eigenvalue of the averaged linear model.
+pub const POLES: TableDef = TableDef {
+    name: "poles",
+    one_row_per: "baseline × pole (each eigenvalue; a complex pair is two rows)",
+    columns: &[
+        col(
+            "pole",
+            I,
+            "-",
+            "pole number, ascending ω (a label, not an identity: use `label`)",
+        ),
+        col("real_rad_s", F, "rad/s", "real part of the eigenvalue"),
+        col("imag_rad_s", F, "rad/s", "imaginary part of the eigenvalue"),
+        col("omega_rad_s", F, "rad/s", "natural frequency |λ|"),
+        col(
+            "omega_per_rev",
+            F,
+            "1/rev",
+            "natural frequency over the rotor speed",
+        ),
+        col(
+            "zeta",
+            F,
+            "-",
+            "damping ratio −Re λ/|λ| (±1 for real poles)",
+        ),
+        col(
+            "label",
+            S,
+            "",
+            "mode from the eigenvector's participation: body.<states>, inflow.<state>, rotor.<blade mode>.<multiblade component>",
+        ),
+    ],
+};
+
+/// `hq`: one row per baseline × ADS-33 axis.
+pub const HQ: TableDef = TableDef {
+    name: "hq",
+    one_row_per: "baseline × axis",
+    columns: &[
+        col("axis", S, "", "pitch (θ/θ1s) or roll (φ/−θ1c)"),
+        col(
+            "mte",
+            S,
+            "",
+            "mission-task-element class of the Level boundaries",
+        ),
+        col(
+            "regime",
+            S,
+            "",
+            "hover_low_speed (≤ 45 kt) or forward_flight",
+        ),
+        nullable(
+            "omega_bw_rad_s",
+            F,
+            "rad/s",
+            "ADS-33 bandwidth: the lesser of phase and gain bandwidth (rate response)",
+        ),
+        nullable(
+            "omega_bw_phase_rad_s",
+            F,
+            "rad/s",
+            "phase bandwidth (phase = −135°)",
+        ),
+        nullable(
+            "omega_bw_gain_rad_s",
+            F,
+            "rad/s",
+            "gain bandwidth (gain = gain(ω180) + 6 dB)",
+        ),
+        nullable("limited_by", S, "", "phase / gain: which bandwidth is ω_BW"),
+        nullable("omega_180_rad_s", F, "rad/s", "frequency of −180° phase"),
+        nullable(
+            "tau_p_s",
+            F,
+            "s",
+            "phase delay (negative values kept, as in the paper)",
+        ),
+        nullable(
+            "phase_fit",
+            S,
+            "",
+            "linear (two-point rule) or least_squares (nonlinear phase)",
+        ),
+        nullable(
+            "distance_level1",
+            F,
+            "-",
+            "signed distance D from the Level 1 boundary, scaled axes, positive inside",
+        ),
+        nullable(
+            "level",
+            F,
+            "-",
+            "ADS-33 Level 1, 2 or 3 on the shipped (unverified) boundaries",
+        ),
+        col(
+            "status",
+            S,
+            "",
+            "ok, or what is missing (no_omega_180, boundaries_unverified, …)",
+        ),
+    ],
+};
+
 /// Every table rotorsweep knows, in write order (`baselines` last: it is the
 /// completion record).
-pub const REGISTRY: &[&TableDef] = &[&MODES, &BASELINES];
+pub const REGISTRY: &[&TableDef] = &[&MODES, &TRIM, &POLES, &HQ, &BASELINES];
 
 /// One cell pushed into a [`Rows`]; its variant must match the column type.
 #[derive(Debug, Clone, Copy, PartialEq)]

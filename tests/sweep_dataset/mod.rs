@@ -167,7 +167,9 @@ pub fn read_table(root: &Path, table: &str) -> Table {
     all
 }
 
-/// A spec of `configurations × speeds × gj × ei_flap` baselines.
+/// A spec of `configurations × speeds × gj × ei_flap` baselines, run through
+/// the blade modes only (`through = "modes"`): these tests are about the
+/// engine, and the modal analysis keeps 200-baseline runs to seconds.
 pub fn spec_text(name: &str, speeds: usize, gj: usize, eif: usize) -> String {
     let list = |n: usize, step: f64| {
         (0..n)
@@ -179,7 +181,7 @@ pub fn spec_text(name: &str, speeds: usize, gj: usize, eif: usize) -> String {
     format!(
         "name = \"{name}\"\nconfigurations = [\"bo105\", \"uh60\"]\nspeeds_kt = [{}]\n\
          [design]\ngj_scale = [{}]\nei_flap_scale = [{}]\n[[design.station]]\nelements = [2, 3]\n\
-         gj_scale = [0.9, 1.1]\n[analysis]\nmodes = 4\n",
+         gj_scale = [0.9, 1.1]\n[analysis]\nmodes = 4\nthrough = \"modes\"\n",
         speeds.join(", "),
         list(gj, 0.125),
         list(eif, 0.25)
