@@ -111,3 +111,30 @@ fn poles_converge_with_azimuths_and_modes() {
         assert!(d_modes < 2e-2, "{d_modes}");
     }
 }
+
+#[test]
+fn quasi_steady_control_derivatives_have_textbook_signs() {
+    // Rotor and inflow condensed out of (A, B) as for Z_w: the body's
+    // quasi-steady response to the controls. Flapping lags pitch by ≈ 90°:
+    // θ1s > 0 (more pitch on the advancing side) tilts the disc aft (nose-up
+    // M, aft X); θ1c > 0 (more pitch over the tail) tilts it left (roll-left L,
+    // side force Y to the left); collective pushes the helicopter up (Z < 0);
+    // tail-rotor pitch pushes the tail right (Y > 0, nose-left N < 0).
+    for name in ["bo105", "uh60"] {
+        let (_, lin) = model(name, 0.0, 6, 8);
+        let n = lin.a.nrows();
+        let arr = Mat::from_fn(n - 9, n - 9, |i, j| lin.a[(9 + i, 9 + j)]);
+        let br = Mat::from_fn(n - 9, 4, |i, j| lin.b[(9 + i, j)]);
+        let x = arr.partial_piv_lu().solve(&br);
+        let d = |state: usize, control: usize| lin.b[(state, control)] - (0..n - 9).map(|i| lin.a[(state, 9 + i)] * x[(i, control)]).sum::<f64>();
+        // rows: u̇ v̇ ẇ ṗ q̇ ṙ (per unit mass / inertia)
+        assert!(d(2, 0) < 0.0, "{name}: Z_θ0 = {}", d(2, 0));
+        assert!(d(4, 2) > 0.0, "{name}: M_θ1s = {}", d(4, 2));
+        assert!(d(0, 2) < 0.0, "{name}: X_θ1s = {}", d(0, 2));
+        assert!(d(3, 1) < 0.0, "{name}: L_θ1c = {}", d(3, 1));
+        assert!(d(1, 1) < 0.0, "{name}: Y_θ1c = {}", d(1, 1));
+        assert!(d(1, 3) > 0.0, "{name}: Y_θTR = {}", d(1, 3));
+        assert!(d(5, 3) < 0.0, "{name}: N_θTR = {}", d(5, 3));
+        println!("{name}: Z_θ0 {:.2} M_θ1s {:.2} X_θ1s {:.2} L_θ1c {:.2} Y_θ1c {:.2} Y_θTR {:.2} N_θTR {:.2}", d(2, 0), d(4, 2), d(0, 2), d(3, 1), d(1, 1), d(1, 3), d(5, 3));
+    }
+}
