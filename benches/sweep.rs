@@ -32,7 +32,7 @@ fn spec_text(name: &str, speeds: usize, gj: usize, eif: usize) -> String {
     };
     let speeds: Vec<String> = (0..speeds).map(|i| (10 * i).to_string()).collect();
     format!(
-        "name = \"{name}\"\nconfigurations = [\"bo105\", \"uh60\"]\nspeeds_kt = [{}]\n[design]\ngj_scale = [{}]\nei_flap_scale = [{}]\n",
+        "name = \"{name}\"\nconfigurations = [\"bo105\", \"uh60\"]\nspeeds_kt = [{}]\n[design]\ngj_scale = [{}]\nei_flap_scale = [{}]\n[analysis]\nthrough = \"modes\"\n",
         speeds.join(", "),
         list(gj, 0.01),
         list(eif, 0.05)
@@ -161,7 +161,7 @@ fn main() {
     let n = 20_000.0;
     let t_engine = best_of(3, || sweep(&big, &NullModes, 1, &dir.join("null")));
     let config = &big.configurations[0].config;
-    let reps = 20_000;
+    let reps = 1_000;
     let t0 = Instant::now();
     for _ in 0..reps {
         std::hint::black_box(

@@ -126,7 +126,12 @@ fn quasi_steady_control_derivatives_have_textbook_signs() {
         let arr = Mat::from_fn(n - 9, n - 9, |i, j| lin.a[(9 + i, 9 + j)]);
         let br = Mat::from_fn(n - 9, 4, |i, j| lin.b[(9 + i, j)]);
         let x = arr.partial_piv_lu().solve(&br);
-        let d = |state: usize, control: usize| lin.b[(state, control)] - (0..n - 9).map(|i| lin.a[(state, 9 + i)] * x[(i, control)]).sum::<f64>();
+        let d = |state: usize, control: usize| {
+            lin.b[(state, control)]
+                - (0..n - 9)
+                    .map(|i| lin.a[(state, 9 + i)] * x[(i, control)])
+                    .sum::<f64>()
+        };
         // rows: u̇ v̇ ẇ ṗ q̇ ṙ (per unit mass / inertia)
         assert!(d(2, 0) < 0.0, "{name}: Z_θ0 = {}", d(2, 0));
         assert!(d(4, 2) > 0.0, "{name}: M_θ1s = {}", d(4, 2));
@@ -135,6 +140,60 @@ fn quasi_steady_control_derivatives_have_textbook_signs() {
         assert!(d(1, 1) < 0.0, "{name}: Y_θ1c = {}", d(1, 1));
         assert!(d(1, 3) > 0.0, "{name}: Y_θTR = {}", d(1, 3));
         assert!(d(5, 3) < 0.0, "{name}: N_θTR = {}", d(5, 3));
-        println!("{name}: Z_θ0 {:.2} M_θ1s {:.2} X_θ1s {:.2} L_θ1c {:.2} Y_θ1c {:.2} Y_θTR {:.2} N_θTR {:.2}", d(2, 0), d(4, 2), d(0, 2), d(3, 1), d(1, 1), d(1, 3), d(5, 3));
+        println!(
+            "{name}: Z_θ0 {:.2} M_θ1s {:.2} X_θ1s {:.2} L_θ1c {:.2} Y_θ1c {:.2} Y_θTR {:.2} N_θTR {:.2}",
+            d(2, 0),
+            d(4, 2),
+            d(0, 2),
+            d(3, 1),
+            d(1, 1),
+            d(1, 3),
+            d(5, 3)
+        );
+    }
+}
+
+#[test]
+fn analytic_mass_matrix_columns_equal_the_residual_differences() {
+    // ∂f/∂ẋ for the Euler angles, inflow and blade positions is written down
+    // (identity, M/Ω); compare with a one-sided difference of the full residual
+    use rotorsweep::inflow::pitt_peters::APPARENT_MASS;
+    use rotorsweep::trim::periodic_state;
+    let c = config::load("bo105", &[]).unwrap();
+    let h = Helicopter::from_config(&c, 6).unwrap();
+    let s = trim(
+        &h,
+        FlightCondition {
+            speed_kt: 80.0,
+            climb_rate_m_s: 0.0,
+        },
+        TrimOptions::default(),
+    )
+    .unwrap();
+    let (x, xd, u) = periodic_state(&h, &s, 0.7);
+    let mut ws = h.workspace();
+    let n = x.len();
+    let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+    h.residual(&x, &xd, &u, 0.7, &mut ws, &mut f0);
+    for col in (6..12).chain(12..12 + h.layout.n_blades() * h.layout.n_modes()) {
+        let mut xd1 = xd.clone();
+        xd1[col] += 1.0;
+        h.residual(&x, &xd1, &u, 0.7, &mut ws, &mut f1);
+        for r in 0..n {
+            let want = if r == col {
+                if (9..12).contains(&col) {
+                    APPARENT_MASS[col - 9] / h.omega
+                } else {
+                    1.0
+                }
+            } else {
+                0.0
+            };
+            assert!(
+                (f1[r] - f0[r] - want).abs() < 1e-9,
+                "row {r} col {col}: {} vs {want}",
+                f1[r] - f0[r]
+            );
+        }
     }
 }

@@ -18,6 +18,7 @@
 use super::LinearError;
 use super::layout::StateLayout;
 use super::multiblade::multiblade_transform;
+use crate::inflow::pitt_peters::APPARENT_MASS;
 use crate::model::{BladeContribution, Helicopter};
 use crate::trim::{TrimSolution, periodic_state};
 use faer::Mat;
@@ -160,12 +161,20 @@ pub fn linearize_rotating(
             for r in 0..n {
                 dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
             }
-            // affine in ẋ: one-sided with a unit step is exact
-            xd[c] = xd0[c] + 1.0;
-            evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
-            xd[c] = xd0[c];
-            for r in 0..n {
-                dfdxd[(r, c)] = fp[r] - f0[r];
+            // affine in ẋ: one-sided with a unit step is exact. The Euler
+            // angles, inflow and blade positions enter only their own
+            // kinematic / inflow rows, with known coefficients.
+            if (6..9).contains(&c) || (StateLayout::ROTOR_OFFSET..lay.rate_offset()).contains(&c) {
+                dfdxd[(c, c)] = 1.0;
+            } else if (9..12).contains(&c) {
+                dfdxd[(c, c)] = APPARENT_MASS[c - 9] / heli.omega;
+            } else {
+                xd[c] = xd0[c] + 1.0;
+                evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
+                xd[c] = xd0[c];
+                for r in 0..n {
+                    dfdxd[(r, c)] = fp[r] - f0[r];
+                }
             }
         }
         for c in 0..4 {
