@@ -39,6 +39,16 @@ pub fn configs(args: &ConfigsArgs) -> Result<i32, CliError> {
     Ok(EXIT_OK)
 }
 
+/// A configuration by name or path with `--set KEY=VALUE` overrides applied.
+fn load_config(name_or_path: &str, set: &[String]) -> Result<config::Configuration, CliError> {
+    let overrides = set
+        .iter()
+        .map(|s| config::Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(CliError::bad_input)?;
+    config::load(name_or_path, &overrides).map_err(CliError::bad_input)
+}
+
 #[derive(Args, Debug)]
 pub struct ModesArgs {
     /// Shipped configuration name or path to a configuration file.
@@ -77,13 +87,7 @@ struct ModeRow {
 }
 
 pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
-    let overrides = args
-        .set
-        .iter()
-        .map(|s| config::Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError::bad_input)?;
-    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    let cfg = load_config(&args.config, &args.set)?;
     let speeds = parse_list(&args.rotor_speed)
         .map_err(|e| CliError::bad_input(format!("--rotor-speed: {e}")))?;
     let mut rows = Vec::new();
@@ -184,13 +188,7 @@ struct TrimOutput {
 pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
     use rotorsweep::model::Helicopter;
     use rotorsweep::trim::{FlightCondition, TrimOptions};
-    let overrides = args
-        .set
-        .iter()
-        .map(|s| config::Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError::bad_input)?;
-    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    let cfg = load_config(&args.config, &args.set)?;
     let speeds = parse_values(&args.speed_kt, 0.0)
         .map_err(|e| CliError::bad_input(format!("--speed-kt: {e}")))?;
     let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
@@ -353,13 +351,7 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
     use rotorsweep::model::Helicopter;
     use rotorsweep::trim::{FlightCondition, TrimOptions};
-    let overrides = args
-        .set
-        .iter()
-        .map(|s| config::Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError::bad_input)?;
-    let cfg = config::load(&args.config, &overrides).map_err(CliError::bad_input)?;
+    let cfg = load_config(&args.config, &args.set)?;
     if !(0.0..=250.0).contains(&args.speed_kt) {
         return Err(CliError::bad_input(format!(
             "--speed-kt must lie in [0, 250], got {}",

@@ -5,7 +5,7 @@
 //! file, the key with its line and column, and the reason.
 
 mod error;
-mod locate;
+pub mod locate;
 mod schema;
 mod validate;
 
@@ -167,7 +167,10 @@ fn deserialize_error(
     } else {
         e.span().map(|s| locate::line_column(text, s.start))
     };
-    let key = e.span().map(|s| key_at(text, s.start)).unwrap_or_default();
+    let key = e
+        .span()
+        .map(|s| locate::key_at(text, s.start))
+        .unwrap_or_default();
     let mut reason = message.clone();
     if let Some(rest) = message.strip_prefix("unknown field `") {
         let unknown = rest.split('`').next().unwrap_or("");
@@ -189,33 +192,6 @@ fn deserialize_error(
             from_override,
         },
         reason,
-    }
-}
-
-/// The dotted path of the key written at byte `pos`, from the table headers
-/// above it (best effort, for messages).
-fn key_at(text: &str, pos: usize) -> String {
-    let pos = pos.min(text.len());
-    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
-    let line_end = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
-    let line = text[line_start..line_end].trim();
-    let header = text[..line_start]
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    if line.starts_with('[') {
-        return line
-            .trim_matches(|c| c == '[' || c == ']')
-            .trim()
-            .to_string();
-    }
-    let key = line.split('=').next().unwrap_or("").trim().to_string();
-    match header {
-        Some(h) if !key.is_empty() => format!("{h}.{key}"),
-        Some(h) => h,
-        None => key,
     }
 }
 

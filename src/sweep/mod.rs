@@ -11,7 +11,6 @@
 pub mod analysis;
 pub mod dataset;
 pub mod execute;
-mod locate;
 pub mod plan;
 pub mod spec;
 pub mod table;

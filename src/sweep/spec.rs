@@ -3,7 +3,7 @@
 //! errors, with the closest valid key suggested), then a validated [`Spec`]
 //! whose every error names the file, the key with its line and column, and
 //! what is wrong.
-use super::locate;
+use crate::config::locate;
 use crate::config::{self, Configuration};
 use serde::{Deserialize, Serialize};
 use std::fmt;
