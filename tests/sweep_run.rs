@@ -241,6 +241,16 @@ fn killed_run_resumes_to_the_complete_dataset() {
     assert_no_duplicates(&before);
     let first_run_parts = parts(&baselines_dir);
 
+    // a partial dataset is not resumed (or overwritten) without being asked
+    let refused = run(&dir, &["run", "s.toml", "--out", "killed", "--quiet"]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("--resume"),
+        "{}",
+        stderr(&refused)
+    );
+    assert_eq!(parts(&baselines_dir), first_run_parts);
+
     let o = run(&dir, &["run", "s.toml", "--out", "killed", "--resume"]);
     assert_ok(&o);
     let summary = String::from_utf8_lossy(&o.stdout);
@@ -318,9 +328,10 @@ fn existing_results_need_resume_or_overwrite_and_other_sweeps_are_refused() {
     let dir = temp_dir("sweep-conflict");
     std::fs::write(dir.join("s.toml"), spec_text("t", 1, 2, 1)).unwrap();
     assert_ok(&run(&dir, &["run", "s.toml", "--quiet"]));
-    let again = run(&dir, &["run", "s.toml", "--quiet"]);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+    // a complete sweep run again has nothing to do
+    let again = run(&dir, &["run", "s.toml"]);
+    assert_ok(&again);
+    assert_eq!(read_table(&dir.join("out/t"), "baselines").rows.len(), 8);
     assert_ok(&run(&dir, &["run", "s.toml", "--overwrite", "--quiet"]));
     assert_eq!(read_table(&dir.join("out/t"), "baselines").rows.len(), 8);
     // Same name, different plan: refused, nothing touched.

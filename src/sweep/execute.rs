@@ -200,7 +200,10 @@ pub fn run_sweep(
         dataset.clean(&tables, &tag)?;
         let done = dataset.completed()?;
         let mine = plan.shard(options.shard).filter(|b| done.status.contains_key(&b.key)).count();
-        if mine > 0 && !options.resume {
+        // a complete sweep run again has nothing to do (not an error); a
+        // partial one needs --resume or --overwrite to say what is meant
+        let complete = mine == plan.shard(options.shard).count();
+        if mine > 0 && !complete && !options.resume {
             return Err(SweepError::Conflict {
                 folder: folder.clone(),
                 reason: format!(
