@@ -197,3 +197,52 @@ fn analytic_mass_matrix_columns_equal_the_residual_differences() {
         }
     }
 }
+
+/// Pitch-axis ADS-33 metrics (ω_BW, τp) of the averaged model, from 1 rad/s.
+fn pitch_metrics(h: &Helicopter, lin: &LinearModel) -> (f64, f64) {
+    use rotorsweep::hq::{Axis, EvaluationOptions, ResponseType, StateSpace, evaluate_channel};
+    let n = lin.a.nrows();
+    let ss = StateSpace::new(
+        lin.a.clone(),
+        lin.b.clone(),
+        Mat::identity(n, n),
+        Mat::zeros(n, 4),
+    )
+    .unwrap();
+    let mut options = EvaluationOptions::default();
+    options.metrics.omega_min = 1.0;
+    let regime = if h.config.flight.speed_kt <= 45.0 {
+        "hover_low_speed"
+    } else {
+        "forward_flight"
+    };
+    let e = evaluate_channel(
+        &ss,
+        2,
+        7,
+        ResponseType::Rate,
+        Axis::Pitch,
+        regime,
+        Some("target_acquisition"),
+        &options,
+    )
+    .unwrap();
+    (e.metrics.omega_bw.unwrap(), e.metrics.tau_p.unwrap())
+}
+
+#[test]
+fn ads33_metrics_converge_with_azimuths_and_modes() {
+    for speed in [0.0, 80.0] {
+        let (h, base) = model("bo105", speed, 6, 8);
+        let (_, more_psi) = model("bo105", speed, 6, 16);
+        let (h8, more_modes) = model("bo105", speed, 8, 8);
+        let (bw, tau) = pitch_metrics(&h, &base);
+        let (bw_psi, tau_psi) = pitch_metrics(&h, &more_psi);
+        let (bw_m, tau_m) = pitch_metrics(&h8, &more_modes);
+        println!(
+            "bo105 {speed} kt pitch: ω_BW {bw:.4} (N_ψ 16: {bw_psi:.4}, 8 modes: {bw_m:.4}), τp {tau:.5} (N_ψ 16: {tau_psi:.5}, 8 modes: {tau_m:.5})"
+        );
+        assert!((bw_psi - bw).abs() / bw < 1e-3 && (tau_psi - tau).abs() / tau.abs() < 1e-2);
+        assert!((bw_m - bw).abs() / bw < 2e-2 && (tau_m - tau).abs() / tau.abs() < 5e-2);
+    }
+}
