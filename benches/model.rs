@@ -3,9 +3,10 @@
 //! and the linear-model chain per phase (linearization, multiblade transform,
 //! eigen-analysis, ADS-33). `cargo bench --bench model`.
 use divan::{Bencher, black_box};
-use faer::Mat;
 use rotorsweep::config;
-use rotorsweep::hq::{Axis, EvaluationOptions, ResponseType, StateSpace, evaluate_channel};
+use rotorsweep::hq::{
+    Axis, EvaluationOptions, ResponseType, attitude_channel, attitude_model, evaluate_channel,
+};
 use rotorsweep::linear::linearize::{LinearizeOptions, linearize, linearize_rotating};
 use rotorsweep::linear::{Frame, Poles, multiblade_transform};
 use rotorsweep::model::Helicopter;
@@ -81,18 +82,12 @@ fn ads33_both_axes(b: Bencher, name: &str) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
     let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
-    let n = lin.a.nrows();
-    let ss = StateSpace::new(
-        lin.a.clone(),
-        lin.b.clone(),
-        Mat::identity(n, n),
-        Mat::zeros(n, 4),
-    )
-    .unwrap();
+    let ss = attitude_model(&lin.a, &lin.b).unwrap();
     let mut opts = EvaluationOptions::default();
     opts.metrics.omega_min = 1.0;
     b.bench(|| {
-        for (axis, input, output) in [(Axis::Pitch, 2, 7), (Axis::Roll, 1, 6)] {
+        for axis in [Axis::Pitch, Axis::Roll] {
+            let (input, output) = attitude_channel(axis);
             black_box(
                 evaluate_channel(
                     &ss,

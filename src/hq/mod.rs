@@ -202,6 +202,33 @@ pub fn load_boundaries(options: &EvaluationOptions) -> Result<Vec<BoundarySet>, 
     }
 }
 
+/// The attitude-response model of a helicopter's averaged linear model
+/// ẋ = Ax + Bu (states of `linear::StateLayout`, controls θ0, θ1c, θ1s,
+/// θ0_TR): outputs are all states; the lateral-cyclic column is negated so
+/// that a positive input rolls right, as a pilot's right stick does
+/// (θ1c > 0 raises the pitch over the tail and rolls the helicopter left).
+pub fn attitude_model(a: &faer::Mat<f64>, b: &faer::Mat<f64>) -> Result<StateSpace, HqError> {
+    let n = a.nrows();
+    let mut inputs = b.clone();
+    for i in 0..n {
+        inputs[(i, 1)] = -inputs[(i, 1)];
+    }
+    StateSpace::new(
+        a.clone(),
+        inputs,
+        faer::Mat::identity(n, n),
+        faer::Mat::zeros(n, b.ncols()),
+    )
+}
+
+/// (input, output) of an axis in [`attitude_model`]: pitch θ/θ1s, roll φ/(−θ1c).
+pub fn attitude_channel(axis: Axis) -> (usize, usize) {
+    match axis {
+        Axis::Pitch => (2, 7),
+        Axis::Roll => (1, 6),
+    }
+}
+
 /// Metrics and Level assessment of channel (input, output) of `model`; `mte` None = every
 /// MTE class available for (axis, regime).
 #[allow(clippy::too_many_arguments)]

@@ -348,26 +348,16 @@ impl BaselineAnalysis for StandardAnalysis {
         // ADS-33: θ/θ1s and φ/(−θ1c) of the averaged model, bare airframe (rate response)
         let t0 = Instant::now();
         let hq = &job.spec.hq;
-        let n = lin.a.nrows();
-        let mut bm = lin.b.clone();
-        for i in 0..n {
-            bm[(i, 1)] = -bm[(i, 1)];
-        }
-        let ss = crate::hq::StateSpace::new(
-            lin.a.clone(),
-            bm,
-            faer::Mat::identity(n, n),
-            faer::Mat::zeros(n, 4),
-        )
-        .map_err(BaselineFailure::error)?;
+        let ss = crate::hq::attitude_model(&lin.a, &lin.b).map_err(BaselineFailure::error)?;
         let mut options = crate::hq::EvaluationOptions::default();
         options.metrics.omega_min = hq.omega_min_rad_s;
         let regime = regime_of(cfg.flight.speed_kt);
         for axis in &hq.axes {
-            let (hq_axis, input, output) = match axis {
-                HqAxis::Pitch => (crate::hq::Axis::Pitch, 2, 7),
-                HqAxis::Roll => (crate::hq::Axis::Roll, 1, 6),
+            let hq_axis = match axis {
+                HqAxis::Pitch => crate::hq::Axis::Pitch,
+                HqAxis::Roll => crate::hq::Axis::Roll,
             };
+            let (input, output) = crate::hq::attitude_channel(hq_axis);
             let eval = crate::hq::evaluate_channel(
                 &ss,
                 input,
