@@ -167,6 +167,9 @@ pub struct TrimArgs {
     /// Azimuth samples per revolution.
     #[arg(long, default_value_t = 24)]
     pub azimuths: usize,
+    /// Print the solver's iterations (evaluations, residual, step) to stderr.
+    #[arg(long)]
+    pub trace: bool,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
 }
@@ -208,6 +211,17 @@ pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
             },
             options,
         );
+        if let (true, Ok(s)) = (args.trace, &result) {
+            for (i, it) in s.history.iter().enumerate() {
+                eprintln!(
+                    "{speed_kt} kt: iteration {} evaluations {} residual {:.3e} step {:.3e}",
+                    i + 1,
+                    it.evaluations,
+                    it.residual,
+                    it.step
+                );
+            }
+        }
         let (status, trim, message) = match result {
             Ok(s) => ("ok", Some(s.row()), String::new()),
             Err(e) => {

@@ -12,7 +12,7 @@
 
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
-use crate::model::frames::{BodyMotion, body_to_inertial, cross, mat_t_vec};
+use crate::model::frames::{BodyMotion, body_to_inertial, mat_t_vec};
 use crate::model::{Helicopter, ModelWorkspace};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -70,10 +70,23 @@ pub struct TrimSolution {
     pub iterations: usize,
     pub evaluations: usize,
     pub residual_norm: f64,
+    /// Newton/Broyden iterations: evaluations so far, residual, step.
+    pub history: Vec<TrimIteration>,
     /// Main-rotor thrust (along the shaft) and total power (main + tail).
     pub thrust_n: f64,
     pub power_w: f64,
     pub options: TrimOptions,
+}
+
+/// One iteration of the trim solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrimIteration {
+    /// Residual evaluations spent so far.
+    pub evaluations: usize,
+    /// Largest scaled residual after the iteration.
+    pub residual: f64,
+    /// Largest update of an unknown.
+    pub step: f64,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -267,7 +280,6 @@ impl TrimProblem<'_> {
             r[uk.controls() + k] = on_body.force[k] / weight;
             r[uk.controls() + 3 + k] = on_body.moment[k] / (weight * h.radius);
         }
-        let _ = cross;
         Averages {
             aero_hub,
             power: torque * om + tail_power,
@@ -322,6 +334,7 @@ pub fn trim(
         };
     let mut jac = jacobian(&z, &r, &mut ws, &mut evaluations);
     let mut iterations = 0;
+    let mut history = Vec::new();
     let mut last_norm = norm(&r);
     let mut fresh = true;
     while iterations < options.max_iterations {
@@ -347,11 +360,11 @@ pub fn trim(
         }
         let step = scale * biggest;
         let new_norm = norm(&r_new);
-        if std::env::var_os("ROTORSWEEP_TRIM_TRACE").is_some() {
-            eprintln!(
-                "iter {iterations} evals {evaluations} norm {new_norm:.3e} step {step:.3e} scale {scale:.2} fresh {fresh}"
-            );
-        }
+        history.push(TrimIteration {
+            evaluations,
+            residual: new_norm,
+            step,
+        });
         if new_norm > last_norm && !fresh {
             // Broyden lost its way: a fresh Jacobian at the current point
             jac = jacobian(&z, &r, &mut ws, &mut evaluations);
@@ -375,14 +388,9 @@ pub fn trim(
         r = r_new;
         last_norm = new_norm;
         if step < options.tolerance {
-            return Ok(solution(
-                &problem,
-                &z,
-                iterations,
-                evaluations,
-                last_norm,
-                &mut ws,
-            ));
+            let mut sol = solution(&problem, &z, iterations, evaluations, last_norm, &mut ws);
+            sol.history = history;
+            return Ok(sol);
         }
         // slow (linear) convergence: Broyden's Jacobian is stale, refresh it
         fresh = false;
@@ -427,6 +435,7 @@ fn solution(
         iterations,
         evaluations,
         residual_norm,
+        history: Vec::new(),
         thrust_n: avg.aero_hub.force[2],
         power_w: avg.power,
         options: p.options,
