@@ -9,28 +9,9 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// Where in a spec a problem is: file, dotted key, line and column.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SpecLocation {
-    pub file: String,
-    /// Dotted key path, e.g. `design.station[0].elements[1]`.
-    pub key: String,
-    /// 1-based line and column of the key or value, when known.
-    pub line_column: Option<(usize, usize)>,
-}
-
-impl fmt::Display for SpecLocation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some((l, c)) = self.line_column {
-            write!(f, ":{l}:{c}")?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": key `{}`", self.key)?;
-        }
-        Ok(())
-    }
-}
+/// Where in a spec a problem is: file, dotted key, line and column (the
+/// configuration's location type; `from_override` is always false here).
+pub type SpecLocation = config::Location;
 
 /// Errors reading or validating a sweep spec.
 #[derive(Debug, thiserror::Error)]
@@ -414,6 +395,7 @@ impl Validator<'_> {
             file: self.file.to_string(),
             key: key.to_string(),
             line_column: locate::locate(self.text, key),
+            from_override: false,
         }
     }
 
@@ -695,6 +677,7 @@ fn deserialize_error(file: &str, text: &str, e: &toml::de::Error) -> SpecError {
             file: file.to_string(),
             key,
             line_column,
+            from_override: false,
         },
         reason,
     }
