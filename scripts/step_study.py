@@ -13,14 +13,15 @@ from the semi-analytical value:
 
 Metrics: ADS-33 ω_BW, τp and D of every axis in `hq_sensitivities`, and the
 frequency (1/rev) and damping ratio of the poles whose `label` matches
-`--poles` (a regular expression; default: the first torsion modes).
+`--poles` (a regular expression; default: first torsion collective and
+regressing, first lag regressing).
 
 Values are per unit relative change of the parameter (the `_rel` columns,
 p·∂/∂p: the metric's own unit per 100 % change) unless `--absolute`, which
-plots ∂/∂p in SI (per N·m²) as the paper does. FD values more than
-`--clip` times |semi-analytical| away from it are drawn at the panel edge as
-open triangles so that truncation and cancellation errors do not flatten the
-rest.
+plots ∂/∂p in SI (per N·m²) as the paper does. The y range covers the
+semi-analytical value and the FD values within `--clip`·|semi-analytical| of
+it; FD values farther away are drawn at the panel edge as open triangles, so
+that truncation and cancellation errors do not flatten the rest.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import polars as pl  # noqa: E402
+import polars.selectors as cs  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from rotorsweep_dataset import markdown_table, read_table  # noqa: E402
@@ -42,6 +44,7 @@ HQ_METRICS = [("omega_bw", "ω_BW", "rad/s"), ("tau_p", "τp", "s"), ("distance"
 POLE_METRICS = [("omega_per_rev", "ω", "1/rev"), ("zeta", "ζ", "-")]
 FD_STYLE = {"fd_no_retrim": dict(marker="o", ls="-"), "fd_retrim": dict(marker="s", ls="--")}
 FD_METHODS = list(FD_STYLE)
+DEFAULT_POLES = r"torsion1\.(0|regressing)$|lag1\.regressing$"
 
 
 def hq_derivatives(dataset: Path, parameter: str, element: int, rel: bool) -> pl.DataFrame:
@@ -55,7 +58,7 @@ def hq_derivatives(dataset: Path, parameter: str, element: int, rel: bool) -> pl
         src = f"d_{col}_rel" if rel else f"d_{col}"
         frames.append(
             hs.select(
-                "baseline", "configuration", "speed_kt", "method", "step",
+                "baseline", "configuration", "speed_kt", "method", "step", cs.ends_with("_scale"),
                 metric=pl.lit(name + " ") + pl.col("axis"),
                 unit=pl.lit(unit),
                 value=pl.col(src),
@@ -78,9 +81,8 @@ def pole_derivatives(dataset: Path, parameter: str, element: int, rel: bool, pat
         src = f"d_{col}_rel" if rel else f"d_{col}"
         frames.append(
             ps.select(
-                "baseline", "configuration", "speed_kt", "method", "step",
-                metric=pl.lit(name + " ") + pl.col("label")
-                + pl.format(" ({}/rev)", pl.col("omega_per_rev").round(3)),
+                "baseline", "configuration", "speed_kt", "method", "step", cs.ends_with("_scale"),
+                metric=pl.lit(name + " ") + pl.col("label"),
                 unit=pl.lit(unit),
                 value=pl.col(src),
             )
@@ -101,7 +103,9 @@ def relative_differences(d: pl.DataFrame) -> pl.DataFrame:
     t = wide.join(semi, on=keys, how="left")
     for m in FD_METHODS:
         t = t.with_columns(((pl.col(m) - pl.col("semi")) / pl.col("semi").abs() * 100).alias(f"{m}_diff_%"))
-    return t.select(keys + ["step", "semi"] + [c for m in FD_METHODS for c in (m, f"{m}_diff_%")]).sort(keys + ["step"])
+    t = t.join(d.select("metric", "order").unique(), on="metric", how="left")
+    cols = keys + ["step", "semi"] + [c for m in FD_METHODS for c in (m, f"{m}_diff_%")]
+    return t.sort(["configuration", "speed_kt", "order", "step"]).select(cols)
 
 
 def draw_step_panel(ax, d: pl.DataFrame, clip: float) -> None:
@@ -111,25 +115,25 @@ def draw_step_panel(ax, d: pl.DataFrame, clip: float) -> None:
     s = float(semi[0]) if len(semi) else None
     if s is not None:
         ax.axhline(s, color="k", lw=1.2, ls=":", label="semi-analytical")
-    lo = hi = None
-    if s is not None and clip > 0 and s != 0:
-        lo, hi = s - clip * abs(s), s + clip * abs(s)
+    # y range: the semi-analytical value and every FD value within
+    # semi ± clip·|semi|; values outside go to the panel edge as open triangles
+    window = (s - clip * abs(s), s + clip * abs(s)) if (s is not None and clip > 0 and s != 0) else None
+    fd = d.filter(pl.col("method").is_in(FD_METHODS) & pl.col("value").is_not_null())["value"].to_list()
+    inside = [v for v in fd if window is None or window[0] <= v <= window[1]] + ([s] if s is not None else [])
+    lo, hi = (min(inside), max(inside)) if inside else (-1.0, 1.0)
+    pad = max(0.1 * (hi - lo), 1e-3 * max(abs(lo), abs(hi)), 1e-300)
+    lo, hi = lo - pad, hi + pad
     for m in FD_METHODS:
         g = d.filter((pl.col("method") == m) & pl.col("value").is_not_null()).sort("step")
         if g.is_empty():
             continue
         x, y = g["step"].to_list(), g["value"].to_list()
-        if lo is not None:
-            yc = [min(max(v, lo), hi) for v in y]
-            line = ax.plot(x, yc, label=m.replace("_", " "), **FD_STYLE[m])[0]
-            out = [(xi, yi) for xi, yi, v in zip(x, yc, y) if v != yi]
-            if out:
-                ax.plot(*zip(*out), ls="none", marker="^", mfc="none", ms=9, color=line.get_color())
-        else:
-            ax.plot(x, y, label=m.replace("_", " "), **FD_STYLE[m])
-    if lo is not None:
-        pad = 0.05 * (hi - lo)
-        ax.set_ylim(lo - pad, hi + pad)
+        yc = [min(max(v, lo), hi) for v in y]
+        line = ax.plot(x, yc, label=m.replace("_", " "), **FD_STYLE[m])[0]
+        out = [(xi, yi) for xi, yi, v in zip(x, yc, y) if v != yi]
+        if out:
+            ax.plot(*zip(*out), ls="none", marker="^", mfc="none", ms=9, color=line.get_color())
+    ax.set_ylim(lo, hi)
     ax.set_xscale("log")
     ax.grid(True, which="both", alpha=0.3)
 
@@ -137,7 +141,7 @@ def draw_step_panel(ax, d: pl.DataFrame, clip: float) -> None:
 def step_study_figure(d: pl.DataFrame, png: Path, clip: float, rel: bool, parameter: str) -> None:
     """Rows: metrics; columns: (configuration, speed)."""
     conds = d.select("configuration", "speed_kt").unique().sort(["configuration", "speed_kt"]).rows()
-    metrics = d.select("metric", "unit").unique(maintain_order=True).rows()
+    metrics = d.select("metric", "unit", "order").unique().sort("order").select("metric", "unit").rows()
     fig, axes = plt.subplots(len(metrics), len(conds), figsize=(5 * len(conds), 2.3 * len(metrics)),
                              squeeze=False, sharex=True)
     per = f"{parameter}/{parameter}" if rel else f"{parameter} [N·m²]"
@@ -158,10 +162,27 @@ def step_study_figure(d: pl.DataFrame, png: Path, clip: float, rel: bool, parame
     plt.close(fig)
 
 
+def nominal_design(df: pl.DataFrame) -> pl.DataFrame:
+    """Rows of baselines whose every design value (uniform and station-wise
+    scales) is 1."""
+    cond = pl.lit(True)
+    for c in df.columns:
+        if c.endswith("_scale"):
+            cond = cond & ((pl.col(c) - 1.0).abs() < 1e-12)
+    return df.filter(cond)
+
+
 def load(dataset: Path, parameter: str, element: int, rel: bool, poles: str) -> pl.DataFrame:
-    d = pl.concat([hq_derivatives(dataset, parameter, element, rel),
-                   pole_derivatives(dataset, parameter, element, rel, poles)], how="vertical_relaxed")
-    return d
+    """Long frame of every chosen metric's derivative at the nominal design."""
+    hq = nominal_design(hq_derivatives(dataset, parameter, element, rel))
+    pd = nominal_design(pole_derivatives(dataset, parameter, element, rel, poles))
+    d = pl.concat([hq, pd], how="vertical_relaxed")
+    # metrics in a fixed order: ADS-33 ones by axis, then poles by label
+    names = d.select("metric").unique()["metric"].to_list()
+    rank = {n: i for i, (_, n, _) in enumerate(HQ_METRICS + POLE_METRICS)}
+    order = sorted(names, key=lambda m: (rank[m.split(" ", 1)[0]] >= len(HQ_METRICS), m.split(" ", 1)[1],
+                                         rank[m.split(" ", 1)[0]]))
+    return d.with_columns(order=pl.col("metric").replace_strict({m: i for i, m in enumerate(order)}))
 
 
 def main() -> int:
@@ -170,14 +191,14 @@ def main() -> int:
     ap.add_argument("png", type=Path)
     ap.add_argument("--parameter", default="GJ", choices=["GJ", "EI_flap", "EI_lag"])
     ap.add_argument("--element", type=int, default=0, help="0 = spanwise-uniform change (default)")
-    ap.add_argument("--poles", default=r"torsion1", help="regex on pole labels (default: %(default)s)")
+    ap.add_argument("--poles", default=DEFAULT_POLES, help="regex on pole labels (default: %(default)s)")
     ap.add_argument("--absolute", action="store_true", help="plot ∂/∂p in SI instead of p·∂/∂p")
     ap.add_argument("--clip", type=float, default=3.0,
                     help="clip FD values to semi ± CLIP·|semi| (0: no clipping; default %(default)s)")
     a = ap.parse_args()
     d = load(a.dataset, a.parameter, a.element, not a.absolute, a.poles)
     if d.is_empty():
-        sys.exit(f"{a.dataset}: no {a.parameter} element-{a.element} sensitivities")
+        sys.exit(f"{a.dataset}: no {a.parameter} element-{a.element} sensitivities at the nominal design")
     step_study_figure(d, a.png, a.clip, not a.absolute, a.parameter)
     t = relative_differences(d)
     kind = "∂/∂p (SI)" if a.absolute else "p·∂/∂p"
