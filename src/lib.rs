@@ -12,5 +12,6 @@ pub mod hq;
 pub mod inflow;
 pub mod linear;
 pub mod model;
+pub mod sensitivity;
 pub mod sweep;
 pub mod trim;

@@ -26,6 +26,13 @@ impl Airfoil for crate::aero::airfoil::AirfoilTable {
     }
 }
 
+/// A shared table (one parsed C81 file serving a baseline and its perturbed re-analyses).
+impl<T: Airfoil + ?Sized> Airfoil for std::sync::Arc<T> {
+    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3] {
+        (**self).coefficients(alpha, mach)
+    }
+}
+
 /// Thin-airfoil section: linear lift c_l = aα, constant drag and moment (for
 /// analytic tests; configurations use C81 tables).
 #[derive(Debug, Clone, Copy, PartialEq)]
