@@ -204,7 +204,14 @@ pub fn regime_of(speed_kt: f64) -> &'static str {
 
 impl BaselineAnalysis for StandardAnalysis {
     fn tables(&self) -> Vec<&'static TableDef> {
-        vec![&table::MODES, &table::TRIM, &table::POLES, &table::HQ]
+        vec![
+            &table::MODES,
+            &table::TRIM,
+            &table::POLES,
+            &table::HQ,
+            &table::POLE_SENSITIVITIES,
+            &table::HQ_SENSITIVITIES,
+        ]
     }
 
     fn analyse(
@@ -253,10 +260,11 @@ impl BaselineAnalysis for StandardAnalysis {
 
         // trim
         let t0 = Instant::now();
-        let airfoil =
+        let airfoil: std::sync::Arc<dyn crate::model::aero::Airfoil> = std::sync::Arc::new(
             crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref())
-                .map_err(BaselineFailure::error)?;
-        let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil))
+                .map_err(BaselineFailure::error)?,
+        );
+        let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil.clone()))
             .map_err(BaselineFailure::error)?;
         let condition = FlightCondition {
             speed_kt: cfg.flight.speed_kt,
@@ -266,6 +274,7 @@ impl BaselineAnalysis for StandardAnalysis {
             harmonics: settings.harmonics,
             ..TrimOptions::default()
         };
+        let options_trim = options;
         let trimmed = trim(&heli, condition, options);
         out.record.t_trim_s = Some(t0.elapsed().as_secs_f64());
         let sol = match trimmed {
@@ -418,6 +427,53 @@ impl BaselineAnalysis for StandardAnalysis {
             );
         }
         out.record.t_hq_s = Some(t0.elapsed().as_secs_f64());
+        if settings.through < Step::Sensitivities {
+            return Ok(());
+        }
+
+        // sensitivities: semi-analytical for every property × element, and the comparators
+        let t0 = Instant::now();
+        let setup = crate::sensitivity::outputs::HqSetup {
+            axes: hq
+                .axes
+                .iter()
+                .map(|a| match a {
+                    HqAxis::Pitch => crate::hq::Axis::Pitch,
+                    HqAxis::Roll => crate::hq::Axis::Roll,
+                })
+                .collect(),
+            regime: regime.to_string(),
+            mte: hq.mte.clone(),
+            options: options.clone(),
+        };
+        let evaluated = crate::sensitivity::outputs::evaluate_outputs(&heli, &lin, &setup)
+            .map_err(BaselineFailure::error)?;
+        let labels: Vec<String> = evaluated
+            .outputs
+            .poles
+            .poles
+            .iter()
+            .map(|p| physical_label(&p.label, &names))
+            .collect();
+        let inputs = super::sensitivities::SensitivityInputs {
+            heli: &heli,
+            modes: &modes,
+            sol: &sol,
+            lin: &lin,
+            evaluated: &evaluated,
+            labels: &labels,
+            airfoil: airfoil.clone(),
+            setup: &setup,
+            trim_options: options_trim,
+            linearize_options: LinearizeOptions {
+                azimuths: settings.azimuths,
+            },
+        };
+        let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
+        out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
+        if !failures.is_empty() {
+            out.record.message = Some(format!("comparators failed: {}", failures.join("; ")));
+        }
         Ok(())
     }
 }

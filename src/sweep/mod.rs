@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod dataset;
 pub mod execute;
 pub mod plan;
+pub mod sensitivities;
 pub mod spec;
 pub mod table;
 

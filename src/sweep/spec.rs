@@ -131,8 +131,9 @@ pub struct AnalysisSettings {
     /// Azimuths of the periodic linearization, N_ψ (default 8).
     #[serde(default = "default_azimuths")]
     pub azimuths: usize,
-    /// Last step run for every baseline (default `hq`): `modes` (blade modes
-    /// only), `trim`, `poles` (linearization and poles) or `hq`.
+    /// Last step run for every baseline (default `sensitivities`): `modes`
+    /// (blade modes only), `trim`, `poles` (linearization and poles), `hq` or
+    /// `sensitivities` (the `[sensitivities]` section).
     #[serde(default)]
     pub through: Step,
 }
@@ -144,8 +145,10 @@ pub enum Step {
     Modes,
     Trim,
     Poles,
-    #[default]
     Hq,
+    /// Semi-analytical sensitivities and the requested comparators (default).
+    #[default]
+    Sensitivities,
 }
 
 fn default_modes() -> usize {
@@ -241,6 +244,25 @@ pub struct SensitivitySettings {
     /// Relative steps of the finite-difference methods (default `[1e-4]`).
     #[serde(default = "default_steps")]
     pub fd_steps: Vec<f64>,
+    /// Elements of the semi-analytical sensitivities (1-based; 0 = the
+    /// spanwise-uniform change). Default: 0 and every element.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elements: Option<Vec<usize>>,
+    /// Elements of the finite-difference comparators (default `[0]`: each
+    /// costs two re-analyses per step).
+    #[serde(default = "default_fd_elements")]
+    pub fd_elements: Vec<usize>,
+}
+
+fn default_fd_elements() -> Vec<usize> {
+    vec![0]
+}
+
+impl SensitivitySettings {
+    /// The semi-analytical elements for a blade of `n` elements.
+    pub fn semi_analytical_elements(&self, n: usize) -> Vec<usize> {
+        self.elements.clone().unwrap_or_else(|| (0..=n).collect())
+    }
 }
 
 impl Default for SensitivitySettings {
@@ -249,6 +271,8 @@ impl Default for SensitivitySettings {
             parameters: all_parameters(),
             methods: default_methods(),
             fd_steps: default_steps(),
+            elements: None,
+            fd_elements: default_fd_elements(),
         }
     }
 }
@@ -573,6 +597,31 @@ impl Validator<'_> {
             )?;
         }
 
+        for (key, list) in [
+            ("sensitivities.elements", s.elements.as_deref()),
+            ("sensitivities.fd_elements", Some(s.fd_elements.as_slice())),
+        ] {
+            let Some(list) = list else { continue };
+            if list.is_empty() {
+                return Err(self.invalid(key, "must list at least one element (0 = uniform)"));
+            }
+            distinct(self, key, list)?;
+            for (j, &e) in list.iter().enumerate() {
+                for c in &configurations {
+                    let n = config::element_count(&c.config);
+                    if e > n {
+                        return Err(self.invalid(
+                            &format!("{key}[{j}]"),
+                            format!(
+                                "element {e} is outside the blade of `{}` (elements are 1…{n}, 1 at the root; 0 = the uniform change)",
+                                c.name
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+
         let h = &raw.hq;
         distinct(self, "hq.axes", &h.axes)?;
         if !MTE_NAMES.contains(&h.mte.as_str()) {
@@ -699,7 +748,7 @@ mod tests {
                 modes: 6,
                 harmonics: 4,
                 azimuths: 8,
-                through: Step::Hq,
+                through: Step::Sensitivities,
             }
         );
         assert_eq!(

@@ -348,9 +348,135 @@ pub const HQ: TableDef = TableDef {
     ],
 };
 
+/// `pole_sensitivities`: derivatives of every pole (paper Eq. 10-11, 30).
+pub const POLE_SENSITIVITIES: TableDef = TableDef {
+    name: "pole_sensitivities",
+    one_row_per: "baseline × pole × parameter × element × method × step",
+    columns: &[
+        col("pole", I, "-", "pole number of the `poles` table"),
+        col("label", S, "", "the pole's label in the `poles` table"),
+        col("parameter", S, "", "GJ, EI_flap or EI_lag"),
+        col(
+            "element",
+            I,
+            "-",
+            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "method",
+            S,
+            "",
+            "semi_analytical, fd_no_retrim or fd_retrim",
+        ),
+        nullable(
+            "step",
+            F,
+            "-",
+            "relative step of the finite difference (null for semi_analytical)",
+        ),
+        col(
+            "parameter_value",
+            F,
+            "N·m²",
+            "p: the element's value, or for element 0 the value at 75 % radius",
+        ),
+        col("d_real", F, "rad/s/(N·m²)", "∂Re λ/∂p"),
+        col("d_imag", F, "rad/s/(N·m²)", "∂Im λ/∂p"),
+        col("d_omega_per_rev", F, "1/rev/(N·m²)", "∂(ω/Ω)/∂p"),
+        col("d_zeta", F, "1/(N·m²)", "∂ζ/∂p"),
+        col(
+            "d_real_rel",
+            F,
+            "rad/s",
+            "p·∂Re λ/∂p (per unit relative change)",
+        ),
+        col("d_imag_rel", F, "rad/s", "p·∂Im λ/∂p"),
+        col("d_omega_per_rev_rel", F, "1/rev", "p·∂(ω/Ω)/∂p"),
+        col("d_zeta_rel", F, "-", "p·∂ζ/∂p"),
+    ],
+};
+
+/// `hq_sensitivities`: derivatives of the ADS-33 metrics (paper Eq. 3-6).
+pub const HQ_SENSITIVITIES: TableDef = TableDef {
+    name: "hq_sensitivities",
+    one_row_per: "baseline × axis × parameter × element × method × step",
+    columns: &[
+        col("axis", S, "", "pitch or roll"),
+        col("parameter", S, "", "GJ, EI_flap or EI_lag"),
+        col(
+            "element",
+            I,
+            "-",
+            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "method",
+            S,
+            "",
+            "semi_analytical, fd_no_retrim or fd_retrim",
+        ),
+        nullable(
+            "step",
+            F,
+            "-",
+            "relative step of the finite difference (null for semi_analytical)",
+        ),
+        col(
+            "parameter_value",
+            F,
+            "N·m²",
+            "p: the element's value, or for element 0 the value at 75 % radius",
+        ),
+        nullable(
+            "d_omega_bw",
+            F,
+            "rad/s/(N·m²)",
+            "∂ω_BW/∂p (limiting bandwidth)",
+        ),
+        nullable("d_omega_bw_phase", F, "rad/s/(N·m²)", "∂ω_BW,phase/∂p"),
+        nullable("d_omega_bw_gain", F, "rad/s/(N·m²)", "∂ω_BW,gain/∂p"),
+        nullable("d_omega_180", F, "rad/s/(N·m²)", "∂ω180/∂p"),
+        nullable(
+            "d_tau_p",
+            F,
+            "s/(N·m²)",
+            "∂τp/∂p of the phase-fit branch in use",
+        ),
+        nullable("d_tau_p_two_point", F, "s/(N·m²)", "∂τp/∂p, two-point rule"),
+        nullable(
+            "d_tau_p_least_squares",
+            F,
+            "s/(N·m²)",
+            "∂τp/∂p, least-squares branch",
+        ),
+        nullable("d_distance", F, "1/(N·m²)", "∂D/∂p (Eq. 6)"),
+        nullable("d_omega_bw_rel", F, "rad/s", "p·∂ω_BW/∂p"),
+        nullable("d_omega_bw_phase_rel", F, "rad/s", "p·∂ω_BW,phase/∂p"),
+        nullable("d_omega_bw_gain_rel", F, "rad/s", "p·∂ω_BW,gain/∂p"),
+        nullable("d_omega_180_rel", F, "rad/s", "p·∂ω180/∂p"),
+        nullable("d_tau_p_rel", F, "s", "p·∂τp/∂p"),
+        nullable("d_tau_p_two_point_rel", F, "s", "p·∂τp/∂p, two-point rule"),
+        nullable(
+            "d_tau_p_least_squares_rel",
+            F,
+            "s",
+            "p·∂τp/∂p, least-squares branch",
+        ),
+        nullable("d_distance_rel", F, "-", "p·∂D/∂p"),
+    ],
+};
+
 /// Every table rotorsweep knows, in write order (`baselines` last: it is the
 /// completion record).
-pub const REGISTRY: &[&TableDef] = &[&MODES, &TRIM, &POLES, &HQ, &BASELINES];
+pub const REGISTRY: &[&TableDef] = &[
+    &MODES,
+    &TRIM,
+    &POLES,
+    &HQ,
+    &POLE_SENSITIVITIES,
+    &HQ_SENSITIVITIES,
+    &BASELINES,
+];
 
 /// One cell pushed into a [`Rows`]; its variant must match the column type.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,328 @@
+//! The sensitivity step of a baseline (DESIGN.md §6.2): the semi-analytical
+//! derivatives of every pole and ADS-33 metric for every requested property ×
+//! element (`[sensitivities] elements`, default 0 and all), and the
+//! requested finite-difference comparators (`fd_elements` × `fd_steps`), as
+//! rows of `pole_sensitivities` and `hq_sensitivities`. A comparator that
+//! fails for one parameter (e.g. a perturbed trim that does not converge)
+//! leaves its rows out and is reported in the baseline's message; the
+//! semi-analytical rows are still written.
+use super::analysis::{BaselineFailure, BaselineJob, BaselineOutput};
+use super::spec::{SensitivityMethod, SensitivityParameter};
+use super::table::{self, Cell};
+use crate::blade::modes::BladeModes;
+use crate::blade::structure::StiffnessProperty;
+use crate::hq::LeastSquaresReading;
+use crate::linear::linearize::{LinearModel, LinearizeOptions};
+use crate::linear::{PoleDerivativeKernel, Poles, pole_derivative};
+use crate::model::Helicopter;
+use crate::model::aero::Airfoil;
+use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
+use crate::sensitivity::outputs::{Evaluated, HqSetup, hq_context};
+use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
+use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
+use faer::c64;
+use std::sync::Arc;
+
+fn property(p: SensitivityParameter) -> StiffnessProperty {
+    match p {
+        SensitivityParameter::Gj => StiffnessProperty::Gj,
+        SensitivityParameter::EiFlap => StiffnessProperty::EiFlap,
+        SensitivityParameter::EiLag => StiffnessProperty::EiLag,
+    }
+}
+
+/// Everything of the baseline the sensitivity step reuses.
+pub struct SensitivityInputs<'a> {
+    pub heli: &'a Helicopter,
+    pub modes: &'a BladeModes,
+    pub sol: &'a TrimSolution,
+    pub lin: &'a LinearModel,
+    pub evaluated: &'a Evaluated,
+    pub labels: &'a [String],
+    pub airfoil: Arc<dyn Airfoil>,
+    pub setup: &'a HqSetup,
+    pub trim_options: TrimOptions,
+    pub linearize_options: LinearizeOptions,
+}
+
+/// Pushes the sensitivity rows of one baseline; returns the comparator
+/// failures (empty if none).
+pub fn push_sensitivity_rows(
+    job: &BaselineJob<'_>,
+    inputs: &SensitivityInputs<'_>,
+    out: &mut BaselineOutput,
+) -> Result<Vec<String>, BaselineFailure> {
+    let settings = &job.spec.sensitivities;
+    let b = job.baseline.index;
+    let heli = inputs.heli;
+    let poles = &inputs.evaluated.outputs.poles;
+    let n_el = heli.blade.elements.len();
+    let axes: Vec<&str> = inputs.setup.axes.iter().map(|a| a.as_str()).collect();
+
+    // semi-analytical: every property × element
+    if settings
+        .methods
+        .contains(&SensitivityMethod::SemiAnalytical)
+    {
+        let params: Vec<DesignParameter> = settings
+            .parameters
+            .iter()
+            .flat_map(|p| {
+                settings
+                    .semi_analytical_elements(n_el)
+                    .into_iter()
+                    .map(move |e| DesignParameter::new(property(*p), e))
+            })
+            .collect();
+        let mut sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
+        let mut kernel = PoleDerivativeKernel::new(&poles.eigen);
+        let contexts: Vec<_> = inputs
+            .evaluated
+            .evaluations
+            .iter()
+            .map(|e| e.as_ref().map(hq_context))
+            .collect();
+        let all = sa
+            .all_derivatives(&params, &mut kernel, &contexts)
+            .map_err(BaselineFailure::error)?;
+        let readings: Vec<_> = inputs
+            .evaluated
+            .evaluations
+            .iter()
+            .map(|e| e.as_ref().map(|e| e.metrics.least_squares_reading))
+            .collect();
+        for s in &all {
+            push_semi(b, s, poles, inputs.labels, &axes, &readings, out);
+        }
+    }
+
+    // comparators
+    let mut failures = Vec::new();
+    let comparators: Vec<Comparator> = settings
+        .methods
+        .iter()
+        .filter_map(|m| match m {
+            SensitivityMethod::FdNoRetrim => Some(Comparator::NoRetrim),
+            SensitivityMethod::FdRetrim => Some(Comparator::Retrim),
+            SensitivityMethod::SemiAnalytical => None,
+        })
+        .collect();
+    if comparators.is_empty() {
+        return Ok(failures);
+    }
+    let cfg = job.config;
+    let base = Baseline {
+        config: cfg,
+        heli,
+        modes: inputs.modes,
+        trim: inputs.sol,
+        poles,
+        airfoil: inputs.airfoil.clone(),
+        condition: FlightCondition {
+            speed_kt: cfg.flight.speed_kt,
+            climb_rate_m_s: cfg.flight.climb_rate_m_s,
+        },
+        trim_options: inputs.trim_options,
+        linearize_options: inputs.linearize_options,
+        hq: inputs.setup,
+    };
+    for comparator in comparators {
+        for p in &settings.parameters {
+            for &e in &settings.fd_elements {
+                let param = DesignParameter::new(property(*p), e);
+                for &h in &settings.fd_steps {
+                    match fd_derivatives(&base, comparator, param, h) {
+                        Ok(fd) => push_fd(
+                            b,
+                            comparator,
+                            param,
+                            h,
+                            param.value(&heli.blade),
+                            &fd,
+                            poles,
+                            inputs.labels,
+                            &axes,
+                            out,
+                        ),
+                        Err(err) => failures.push(format!(
+                            "{} {} element {e} step {h:e}: {err}",
+                            comparator.name(),
+                            param.property.name()
+                        )),
+                    }
+                }
+            }
+        }
+    }
+    Ok(failures)
+}
+
+fn opt(x: Option<f64>) -> Cell<'static> {
+    x.map_or(Cell::Null, Cell::F64)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_pole_rows(
+    b: usize,
+    method: &str,
+    step: Option<f64>,
+    param: DesignParameter,
+    value: f64,
+    d_lambda: &[c64],
+    poles: &Poles,
+    labels: &[String],
+    out: &mut BaselineOutput,
+) {
+    let rows = out.rows(&table::POLE_SENSITIVITIES);
+    for (i, (pole, dl)) in poles.poles.iter().zip(d_lambda).enumerate() {
+        let d = pole_derivative(pole.lambda, *dl, poles.omega_rotor);
+        rows.push(
+            b,
+            &[
+                Cell::I64(i as i64 + 1),
+                Cell::Str(&labels[i]),
+                Cell::Str(param.property.name()),
+                Cell::I64(param.element as i64),
+                Cell::Str(method),
+                opt(step),
+                Cell::F64(value),
+                Cell::F64(dl.re),
+                Cell::F64(dl.im),
+                Cell::F64(d.d_omega_per_rev),
+                Cell::F64(d.d_zeta),
+                Cell::F64(value * dl.re),
+                Cell::F64(value * dl.im),
+                Cell::F64(value * d.d_omega_per_rev),
+                Cell::F64(value * d.d_zeta),
+            ],
+        );
+    }
+}
+
+/// The metric derivatives of one axis in table order.
+struct MetricDerivatives {
+    omega_bw: Option<f64>,
+    omega_bw_phase: Option<f64>,
+    omega_bw_gain: Option<f64>,
+    omega_180: Option<f64>,
+    tau_p: Option<f64>,
+    tau_p_two_point: Option<f64>,
+    tau_p_least_squares: Option<f64>,
+    distance: Option<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_hq_row(
+    b: usize,
+    axis: &str,
+    method: &str,
+    step: Option<f64>,
+    param: DesignParameter,
+    value: f64,
+    m: &MetricDerivatives,
+    out: &mut BaselineOutput,
+) {
+    let v = [
+        m.omega_bw,
+        m.omega_bw_phase,
+        m.omega_bw_gain,
+        m.omega_180,
+        m.tau_p,
+        m.tau_p_two_point,
+        m.tau_p_least_squares,
+        m.distance,
+    ];
+    let mut cells = vec![
+        Cell::Str(axis),
+        Cell::Str(param.property.name()),
+        Cell::I64(param.element as i64),
+        Cell::Str(method),
+        opt(step),
+        Cell::F64(value),
+    ];
+    cells.extend(v.iter().map(|x| opt(*x)));
+    cells.extend(v.iter().map(|x| opt(x.map(|x| x * value))));
+    out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
+}
+
+fn push_semi(
+    b: usize,
+    s: &ParameterSensitivities,
+    poles: &Poles,
+    labels: &[String],
+    axes: &[&str],
+    readings: &[Option<LeastSquaresReading>],
+    out: &mut BaselineOutput,
+) {
+    let method = "semi_analytical";
+    push_pole_rows(
+        b,
+        method,
+        None,
+        s.parameter,
+        s.value,
+        &s.d_lambda,
+        poles,
+        labels,
+        out,
+    );
+    for ((axis, d), reading) in axes.iter().zip(&s.hq).zip(readings) {
+        let Some(d) = d else { continue };
+        let ls = match reading {
+            Some(LeastSquaresReading::HalfSlope) => d.d_tau_p_ls_half_slope,
+            _ => d.d_tau_p_ls_fit_at_2w180,
+        };
+        let m = MetricDerivatives {
+            omega_bw: d.d_omega_bw,
+            omega_bw_phase: d.d_omega_bw_phase,
+            omega_bw_gain: d.d_omega_bw_gain,
+            omega_180: d.d_omega_180,
+            tau_p: d.d_tau_p,
+            tau_p_two_point: d.d_tau_p_two_point,
+            tau_p_least_squares: ls,
+            distance: d.d_distance,
+        };
+        push_hq_row(b, axis, method, None, s.parameter, s.value, &m, out);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_fd(
+    b: usize,
+    comparator: Comparator,
+    param: DesignParameter,
+    step: f64,
+    value: f64,
+    fd: &FdDerivatives,
+    poles: &Poles,
+    labels: &[String],
+    axes: &[&str],
+    out: &mut BaselineOutput,
+) {
+    let method = comparator.name();
+    push_pole_rows(
+        b,
+        method,
+        Some(step),
+        param,
+        value,
+        &fd.d_lambda,
+        poles,
+        labels,
+        out,
+    );
+    for (axis, d) in axes.iter().zip(&fd.hq) {
+        let Some(d) = d else { continue };
+        let m = MetricDerivatives {
+            omega_bw: d.omega_bw,
+            omega_bw_phase: d.omega_bw_phase,
+            omega_bw_gain: d.omega_bw_gain,
+            omega_180: d.omega_180,
+            tau_p: d.tau_p,
+            tau_p_two_point: d.tau_p_two_point,
+            tau_p_least_squares: d.tau_p_least_squares,
+            distance: d.distance,
+        };
+        push_hq_row(b, axis, method, Some(step), param, value, &m, out);
+    }
+}
