@@ -24,9 +24,10 @@
 //! S_{ψk} = Φ_iᵀ (∂²p_Si/∂p∂q) Φ_i,  s_{ψk} = Φ_iᵀ ∂²p_Si/∂p∂θ_G  (per parameter)
 //! ```
 //!
-//! E_k selecting blade k's modal-equation rows. Per parameter this is one
-//! (n × N_ψN_bN_m)·(N_ψN_bN_m × N_bN_m) product: no residual evaluation, no
-//! factorization. The closed loop A + BK gives ∂A_cl = ∂A + ∂B K. Pole
+//! E_k selecting blade k's modal-equation rows, c_{ψk} = (1, cos ψ_k, sin ψ_k, 0).
+//! Per parameter this is N_b small products (n × N_ψN_m)·(N_ψN_m × N_m) (the
+//! pairs grouped by blade azimuth, see [`SemiAnalytical`]): no residual
+//! evaluation, no factorization. The closed loop A + BK gives ∂A_cl = ∂A + ∂B K. Pole
 //! derivatives follow from the left and right eigenvectors
 //! ([`crate::linear::PoleDerivativeKernel`]), metric derivatives from Eq. 3-6
 //! ([`crate::hq::HqSensitivityContext`]).
@@ -51,7 +52,7 @@ use crate::blade::shape::ELEMENT_DOFS;
 use crate::blade::structure::{StiffnessProperty, structural_parts, structural_tangent_parts};
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::LinearModel;
-use crate::linear::multiblade::{state_transform, state_transform_inverse};
+use crate::linear::multiblade::{blade_transform, state_transform_inverse};
 use crate::model::Helicopter;
 use crate::trim::{TrimSolution, periodic_state};
 use faer::linalg::matmul::matmul;
@@ -153,26 +154,36 @@ pub enum LoadJacobian {
 }
 
 /// The baseline data every semi-analytical sensitivity reuses (module header).
+///
+/// The blade-k quantities S, s depend on blade k's azimuth ψ_k only (every
+/// blade follows the same periodic trim), so the (ψ, k) pairs are grouped by
+/// blade azimuth β: with N_ψ a multiple of N_b there are N_ψ distinct β, not
+/// N_ψ·N_b. Per β the pairs' G ⊗ T_b rows are pre-summed:
+/// H_c = Σ_{pairs at β} G_{ψk} T_b(ψ)[k, c] (n × N_m per β and component c),
+/// Ĝ = Σ_{pairs at β} G_{ψk}, so that per parameter
+/// ∂A_nr[:, (l, c)] = Σ_β (H_c S_β)[:, l] and ∂B_nr = Σ_β Ĝ_β s_β w_βᵀ with
+/// w_β = (1, cos β, sin β, 0).
 pub struct SemiAnalytical {
     layout: StateLayout,
     n_elements: usize,
-    /// (ψ, k) pairs in order a·N_b + k.
-    n_pairs: usize,
-    /// G = [G_{ψk}] (n × n_pairs·N_m), the 1/N_ψ average included.
-    g: Mat<f64>,
-    /// R = [R_{ψk}] stacked (n_pairs·N_m × N_b·N_m): multiblade-position columns.
-    r: Mat<f64>,
-    /// cos ψ_k, sin ψ_k per pair.
+    /// Distinct blade azimuths β.
+    n_beta: usize,
+    /// H_c for every component c: n × (n_beta·N_m).
+    h: Vec<Mat<f64>>,
+    /// Ĝ: n × (n_beta·N_m).
+    g_sum: Mat<f64>,
+    /// cos β, sin β.
     trig: Vec<(f64, f64)>,
-    /// projected[pair][element].
+    /// projected[β][element].
     projected: Vec<Vec<ProjectedElement>>,
     /// Feedback K (controls × states).
     feedback: Mat<f64>,
     /// Property values per element (for `_rel`).
     blade: Blade,
-    // scratch
-    y: Mat<f64>,
-    u: Mat<f64>,
+    // scratch: stacked S_β (n_beta·N_m × N_m) and s_β w_βᵀ (n_beta·N_m × 4)
+    s_stack: Mat<f64>,
+    u_stack: Mat<f64>,
+    z: Mat<f64>,
 }
 
 /// Position of property p in `StiffnessProperty::ALL`.
@@ -203,14 +214,63 @@ impl SemiAnalytical {
         let nm = lay.n_modes();
         let rot = &lin.rotating;
         let n_az = rot.azimuths.len();
-        let n_pairs = n_az * nb;
-        let np = lay.n_rotor_positions();
-        let p0 = StateLayout::ROTOR_OFFSET;
         let n_el = heli.blade.elements.len();
-        let mut g = Mat::<f64>::zeros(n, n_pairs * nm);
-        let mut r = Mat::<f64>::zeros(n_pairs * nm, np);
-        let mut trig = Vec::with_capacity(n_pairs);
-        let mut projected = Vec::with_capacity(n_pairs);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        // distinct blade azimuths
+        let mut betas: Vec<f64> = Vec::new();
+        let mut beta_of = vec![0usize; n_az * nb];
+        for (a, &psi) in rot.azimuths.iter().enumerate() {
+            for k in 0..nb {
+                let b = heli.azimuth(psi, k).rem_euclid(two_pi);
+                let found = betas.iter().position(|x| {
+                    let d = (x - b).abs();
+                    d < 1e-9 || (two_pi - d) < 1e-9
+                });
+                beta_of[a * nb + k] = found.unwrap_or_else(|| {
+                    betas.push(b);
+                    betas.len() - 1
+                });
+            }
+        }
+        let n_beta = betas.len();
+        let mut h: Vec<Mat<f64>> = (0..nb).map(|_| Mat::zeros(n, n_beta * nm)).collect();
+        let mut g_sum = Mat::<f64>::zeros(n, n_beta * nm);
+        // blade-modal rows of the residual as right-hand sides
+        let mut e = Mat::<f64>::zeros(n, nb * nm);
+        for k in 0..nb {
+            for j in 0..nm {
+                e[(lay.blade_rate(k, j), k * nm + j)] = 1.0;
+            }
+        }
+        let mut blade_state: Vec<Option<(Vec<f64>, f64)>> = vec![None; n_beta];
+        for (a, &psi) in rot.azimuths.iter().enumerate() {
+            // G_{ψk} = −(1/N_ψ) 𝒯⁻¹ (∂f/∂ẋ)⁻¹ E_k, all blades at once
+            let solved = rot.df_dxdot[a].solve(&e);
+            let t_inv = state_transform_inverse(psi, heli.omega, lay);
+            let left = &t_inv * &solved * (-1.0 / n_az as f64);
+            let t_b = blade_transform(psi, nb);
+            let (x0, _, u0) = periodic_state(heli, sol, psi);
+            for k in 0..nb {
+                let beta = beta_of[a * nb + k];
+                for j in 0..nm {
+                    let col = beta * nm + j;
+                    for i in 0..n {
+                        let gij = left[(i, k * nm + j)];
+                        g_sum[(i, col)] += gij;
+                        for (c, hc) in h.iter_mut().enumerate() {
+                            hc[(i, col)] += gij * t_b[(k, c)];
+                        }
+                    }
+                }
+                if blade_state[beta].is_none() {
+                    let psi_k = heli.azimuth(psi, k);
+                    let (sn, cs) = psi_k.sin_cos();
+                    let theta = u0[0] + u0[1] * cs + u0[2] * sn;
+                    let eta: Vec<f64> = (0..nm).map(|j| x0[lay.blade_position(k, j)]).collect();
+                    blade_state[beta] = Some((eta, theta));
+                }
+            }
+        }
         // element restrictions of the mode shapes: phi_el[e][d][j]
         let phi_el: Vec<[Vec<f64>; ELEMENT_DOFS]> = (0..n_el)
             .map(|e| {
@@ -218,58 +278,33 @@ impl SemiAnalytical {
                 std::array::from_fn(|d| heli.modes.iter().map(|m| m[dofs[d]]).collect())
             })
             .collect();
-        for (a, &psi) in rot.azimuths.iter().enumerate() {
-            // −(∂f/∂ẋ)⁻¹ E (all blades' modal rows at once), then 𝒯⁻¹ on the left
-            let mut e = Mat::<f64>::zeros(n, nb * nm);
-            for k in 0..nb {
-                for j in 0..nm {
-                    e[(lay.blade_rate(k, j), k * nm + j)] = 1.0;
-                }
-            }
-            let solved = rot.df_dxdot[a].solve(&e);
-            let t_inv = state_transform_inverse(psi, heli.omega, lay);
-            let left = &t_inv * &solved * (-1.0 / n_az as f64);
-            let t = state_transform(psi, heli.omega, lay);
-            let (x0, _, u0) = periodic_state(heli, sol, psi);
-            for k in 0..nb {
-                let pair = a * nb + k;
-                for j in 0..nm {
-                    for i in 0..n {
-                        g[(i, pair * nm + j)] = left[(i, k * nm + j)];
-                    }
-                    for c in 0..np {
-                        r[(pair * nm + j, c)] = t[(lay.blade_position(k, j), p0 + c)];
-                    }
-                }
-                let psi_k = heli.azimuth(psi, k);
-                let (s, c) = psi_k.sin_cos();
-                trig.push((c, s));
-                let theta = u0[0] + u0[1] * c + u0[2] * s;
-                // blade k's deflection q = Φ η
-                let eta: Vec<f64> = (0..nm).map(|j| x0[lay.blade_position(k, j)]).collect();
-                let per_element = (0..n_el)
+        let projected = blade_state
+            .iter()
+            .map(|st| {
+                let (eta, theta) = st.as_ref().expect("every blade azimuth visited");
+                (0..n_el)
                     .map(|el| {
                         let q: [f64; ELEMENT_DOFS] = std::array::from_fn(|d| {
-                            phi_el[el][d].iter().zip(&eta).map(|(p, x)| p * x).sum()
+                            phi_el[el][d].iter().zip(eta).map(|(p, x)| p * x).sum()
                         });
-                        project_element(heli, el, &q, theta, &phi_el[el], jacobian)
+                        project_element(heli, el, &q, *theta, &phi_el[el], jacobian)
                     })
-                    .collect();
-                projected.push(per_element);
-            }
-        }
+                    .collect()
+            })
+            .collect();
         SemiAnalytical {
             layout: lay.clone(),
             n_elements: n_el,
-            n_pairs,
-            g,
-            r,
-            trig,
+            n_beta,
+            h,
+            g_sum,
+            trig: betas.iter().map(|b| (b.cos(), b.sin())).collect(),
             projected,
             feedback: lin.feedback.clone(),
             blade: heli.blade.clone(),
-            y: Mat::zeros(n_pairs * nm, np),
-            u: Mat::zeros(n_pairs * nm, lay.n_controls()),
+            s_stack: Mat::zeros(n_beta * nm, nm),
+            u_stack: Mat::zeros(n_beta * nm, lay.n_controls()),
+            z: Mat::zeros(n, nm),
         }
     }
 
@@ -288,56 +323,48 @@ impl SemiAnalytical {
         let lay = &self.layout;
         let n = lay.n_states();
         let nm = lay.n_modes();
-        let np = lay.n_rotor_positions();
+        let nb = lay.n_blades();
         let pi = property_index(param.property);
         let weights = param.weights(&self.blade);
-        let mut s = vec![0.0; nm * nm];
-        let mut st = vec![0.0; nm];
-        for pair in 0..self.n_pairs {
-            s.iter_mut().for_each(|x| *x = 0.0);
-            st.iter_mut().for_each(|x| *x = 0.0);
+        self.s_stack.fill(0.0);
+        self.u_stack.fill(0.0);
+        for beta in 0..self.n_beta {
+            let (c, sn) = self.trig[beta];
             for &(e, w) in &weights {
-                let pe = &self.projected[pair][e];
-                for (x, y) in s.iter_mut().zip(&pe.s[pi]) {
-                    *x += w * y;
-                }
-                for (x, y) in st.iter_mut().zip(&pe.s_theta[pi]) {
-                    *x += w * y;
-                }
-            }
-            // Y block = S R_{ψk};  U block = s (1, cos ψ_k, sin ψ_k, 0)
-            let (c, sn) = self.trig[pair];
-            for j in 0..nm {
-                let row = pair * nm + j;
-                for col in 0..np {
-                    let mut acc = 0.0;
+                let pe = &self.projected[beta][e];
+                for j in 0..nm {
+                    let row = beta * nm + j;
                     for l in 0..nm {
-                        acc += s[j * nm + l] * self.r[(pair * nm + l, col)];
+                        self.s_stack[(row, l)] += w * pe.s[pi][j * nm + l];
                     }
-                    self.y[(row, col)] = acc;
+                    let st = w * pe.s_theta[pi][j];
+                    self.u_stack[(row, 0)] += st;
+                    self.u_stack[(row, 1)] += st * c;
+                    self.u_stack[(row, 2)] += st * sn;
                 }
-                self.u[(row, 0)] = st[j];
-                self.u[(row, 1)] = st[j] * c;
-                self.u[(row, 2)] = st[j] * sn;
-                self.u[(row, 3)] = 0.0;
             }
         }
         let mut d_a = Mat::<f64>::zeros(n, n);
-        let p0 = StateLayout::ROTOR_OFFSET;
-        matmul(
-            d_a.as_mut().subcols_mut(p0, np),
-            Accum::Replace,
-            self.g.as_ref(),
-            self.y.as_ref(),
-            1.0,
-            Par::Seq,
-        );
+        for comp in 0..nb {
+            matmul(
+                self.z.as_mut(),
+                Accum::Replace,
+                self.h[comp].as_ref(),
+                self.s_stack.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            for l in 0..nm {
+                let col = lay.multiblade_position(l, comp);
+                d_a.col_mut(col).copy_from(self.z.col(l));
+            }
+        }
         let mut d_b = Mat::<f64>::zeros(n, lay.n_controls());
         matmul(
             d_b.as_mut(),
             Accum::Replace,
-            self.g.as_ref(),
-            self.u.as_ref(),
+            self.g_sum.as_ref(),
+            self.u_stack.as_ref(),
             1.0,
             Par::Seq,
         );

@@ -1,0 +1,171 @@
+//! The cost of the sensitivities as a ratio, measured in one run (issue 6):
+//! all semi-analytical sensitivities (3 properties × every element plus the
+//! uniform change, all poles, both ADS-33 axes) against the baseline's
+//! linearization + multiblade transform + eigen-analysis + ADS-33, and
+//! `fd_no_retrim` for the same parameter set. The phases are interleaved
+//! repetition by repetition so machine noise hits them alike; medians are
+//! reported. `cargo bench --bench sensitivity [-- CONFIG SPEED_KT]`.
+use rotorsweep::aero::airfoil::load_airfoil;
+use rotorsweep::blade::Blade;
+use rotorsweep::blade::modes::blade_modes;
+use rotorsweep::blade::structure::StiffnessProperty;
+use rotorsweep::config;
+use rotorsweep::hq::Axis;
+use rotorsweep::linear::PoleDerivativeKernel;
+use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
+use rotorsweep::model::Helicopter;
+use rotorsweep::model::aero::Airfoil;
+use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
+use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
+use rotorsweep::sensitivity::{DesignParameter, SemiAnalytical};
+use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Instant;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let name = args.first().map_or("bo105", |s| s.as_str());
+    let speed: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(80.0);
+    let mut cfg = config::load(name, &[]).unwrap();
+    cfg.flight.speed_kt = speed;
+    let blade = Blade::from_config(&cfg);
+    let modes = blade_modes(
+        &blade,
+        cfg.rotor.omega_rad_s,
+        cfg.rotor.reference_collective_deg.to_radians(),
+        6,
+    )
+    .unwrap();
+    let airfoil: Arc<dyn Airfoil> =
+        Arc::new(load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).unwrap());
+    let heli = Helicopter::with_modes(&cfg, blade, &modes, Box::new(airfoil.clone())).unwrap();
+    let condition = FlightCondition {
+        speed_kt: speed,
+        climb_rate_m_s: 0.0,
+    };
+    let sol = trim(&heli, condition, TrimOptions::default()).unwrap();
+    let setup = HqSetup {
+        axes: vec![Axis::Pitch, Axis::Roll],
+        regime: if speed <= 45.0 {
+            "hover_low_speed".into()
+        } else {
+            "forward_flight".into()
+        },
+        mte: "target_acquisition".into(),
+        options: Default::default(),
+    };
+    let n_el = heli.blade.elements.len();
+    let params: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let opts = LinearizeOptions::default();
+    let reps = 15;
+    let fd_reps = std::env::var("FD_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let (mut t_lin, mut t_out, mut t_semi) = (Vec::new(), Vec::new(), Vec::new());
+    let mut t_fd = Vec::new();
+    for r in 0..reps {
+        let t0 = Instant::now();
+        let lin = linearize(&heli, &sol, opts).unwrap();
+        let t1 = Instant::now();
+        let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
+        let t2 = Instant::now();
+        let mut sa = SemiAnalytical::new(&heli, &sol, &lin);
+        let t_sa = t2.elapsed().as_secs_f64();
+        let mut kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+        let contexts: Vec<_> = eval
+            .evaluations
+            .iter()
+            .map(|e| e.as_ref().map(hq_context))
+            .collect();
+        let ta = Instant::now();
+        let all = sa.all_derivatives(&params, &mut kernel, &contexts).unwrap();
+        black_box(&all);
+        let t3 = Instant::now();
+        let tb = Instant::now();
+        for p in &params {
+            black_box(sa.state_space_derivative(*p));
+        }
+        if r == 0 {
+            eprintln!(
+                "  (setup {:.2} ms of which SemiAnalytical::new {:.2} ms, all_derivatives {:.2} ms, of which ∂A,∂B alone {:.2} ms)",
+                1e3 * (ta - t2).as_secs_f64(),
+                1e3 * t_sa,
+                1e3 * (t3 - ta).as_secs_f64(),
+                1e3 * tb.elapsed().as_secs_f64()
+            );
+        }
+        t_lin.push((t1 - t0).as_secs_f64());
+        t_out.push((t2 - t1).as_secs_f64());
+        t_semi.push((t3 - t2).as_secs_f64());
+        if r < fd_reps {
+            let base = Baseline {
+                config: &cfg,
+                heli: &heli,
+                modes: &modes,
+                trim: &sol,
+                poles: &eval.outputs.poles,
+                airfoil: airfoil.clone(),
+                condition,
+                trim_options: TrimOptions::default(),
+                linearize_options: opts,
+                hq: &setup,
+            };
+            let t4 = Instant::now();
+            for p in &params {
+                black_box(fd_derivatives(&base, Comparator::NoRetrim, *p, 1e-4).unwrap());
+            }
+            t_fd.push(t4.elapsed().as_secs_f64());
+        }
+    }
+    let lin = median(&mut t_lin);
+    let out = median(&mut t_out);
+    let semi = median(&mut t_semi);
+    let fd = if t_fd.is_empty() {
+        f64::NAN
+    } else {
+        median(&mut t_fd)
+    };
+    let baseline = lin + out;
+    println!(
+        "{name} {speed} kt, {} parameters (3 properties × {n_el} elements + 3 uniform), {} poles, 2 axes; medians of {reps} (fd: {fd_reps}) interleaved repetitions",
+        params.len(),
+        heli.layout.n_states()
+    );
+    println!(
+        "  linearization + multiblade transform  {:8.2} ms",
+        1e3 * lin
+    );
+    println!(
+        "  eigen-analysis + ADS-33 (both axes)   {:8.2} ms",
+        1e3 * out
+    );
+    println!(
+        "  baseline total                        {:8.2} ms",
+        1e3 * baseline
+    );
+    println!(
+        "  semi-analytical, all parameters       {:8.2} ms  = {:.1} % of the baseline ({:.3} ms per parameter)",
+        1e3 * semi,
+        100.0 * semi / baseline,
+        1e3 * semi / params.len() as f64
+    );
+    println!(
+        "  fd_no_retrim, all parameters          {:8.2} ms  = {:.1} × the baseline",
+        1e3 * fd,
+        fd / baseline
+    );
+}
