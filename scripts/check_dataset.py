@@ -12,7 +12,17 @@ References used (none is the program's own output format alone):
   `rotorsweep configs show NAME` with Python's own TOML parser:
   frequency_rad_s / frequency_per_rev = Ω for every mode;
 - participations are energy fractions: each in [0, 1], summing to 1;
-- modes are sorted by frequency within a baseline.
+- modes are sorted by frequency within a baseline;
+- sensitivity tables (`pole_sensitivities`, `hq_sensitivities`, when
+  present): parameters, methods, steps and elements as the spec asks (its
+  documented defaults where a key is absent; N_E from the configuration),
+  one row per item × parameter × element × method × step, labels as in
+  `poles`, semi-analytical derivatives present wherever the metric exists
+  (and null where it does not), `_rel` = p·d with p = `parameter_value`, and
+  p itself from the configuration's stations (element midpoints; element 0:
+  r = 0.75) times the design scales; identities: conjugate poles have
+  conjugate derivatives, ∂ω_BW is ∂ of the limiting bandwidth, ∂τp that of
+  the phase-fit branch in use.
 Exits 1 if any check fails; the last line is `N passed, N failed`.
 """
 from __future__ import annotations
@@ -49,6 +59,229 @@ def check(ok: bool, what: str) -> None:
 
 def read(dataset: Path, table: str) -> pa.Table:
     return pq.read_table(dataset / table)
+
+
+SENSITIVITY_TABLES = ["pole_sensitivities", "hq_sensitivities"]
+PARAMETERS = ["GJ", "EI_flap", "EI_lag"]
+PROPERTY = {"GJ": "gj", "EI_flap": "ei_flap", "EI_lag": "ei_lag"}
+POLE_D = ["real", "imag", "omega_per_rev", "zeta"]
+# hq_sensitivities d_X ↔ the hq column it differentiates
+HQ_D = {
+    "omega_bw": "omega_bw_rad_s",
+    "omega_bw_phase": "omega_bw_phase_rad_s",
+    "omega_bw_gain": "omega_bw_gain_rad_s",
+    "omega_180": "omega_180_rad_s",
+    "tau_p": "tau_p_s",
+    "distance": "distance_level1",
+}
+SENS_COLUMNS = {
+    "pole_sensitivities": {"pole": pa.int64(), "label": pa.string(), "parameter": pa.string(),
+                           "element": pa.int64(), "method": pa.string(), "step": pa.float64(),
+                           **{f"d_{d}{r}": pa.float64() for d in POLE_D for r in ("", "_rel")}},
+    "hq_sensitivities": {"axis": pa.string(), "parameter": pa.string(), "element": pa.int64(),
+                         "method": pa.string(), "step": pa.float64(),
+                         **{f"d_{d}{r}": pa.float64() for d in HQ_D for r in ("", "_rel")}},
+}
+
+
+def element_midpoints(config: dict) -> list[float]:
+    """Element midpoints r/R from `blade.elements` (equal, from `root.offset`
+    to the tip) or `blade.element_boundaries`."""
+    blade = config["blade"]
+    if "element_boundaries" in blade:
+        e = list(blade["element_boundaries"])
+    else:
+        r0, n = config["root"]["offset"], blade["elements"]
+        e = [r0 + (1 - r0) * k / n for k in range(n + 1)]
+    return [(a + b) / 2 for a, b in zip(e[:-1], e[1:])]
+
+
+def station_value(config: dict, prop: str, r: float) -> float:
+    """The stations' `{prop}_nm2`, linearly interpolated at r."""
+    st = config["blade"]["station"]
+    rs, vs = [x["r"] for x in st], [x[f"{prop}_nm2"] for x in st]
+    for (r1, v1), (r2, v2) in zip(zip(rs, vs), zip(rs[1:], vs[1:])):
+        if r1 <= r <= r2:
+            return v1 + (v2 - v1) * (r - r1) / (r2 - r1)
+    return vs[0] if r < rs[0] else vs[-1]
+
+
+def expected_p(config: dict, blocks: list[dict], row: dict, parameter: str, element: int) -> float | None:
+    """p of one (baseline, parameter, element) from the configuration and the
+    design scales; None where the definition is ambiguous (element 0 of a
+    station-wise design)."""
+    prop = PROPERTY[parameter]
+    scale = row[f"{prop}_scale"]
+    if element == 0:
+        station_scales = [row.get(f"station{b['block']}_{prop}_scale", 1.0) for b in blocks]
+        if any(abs(x - 1.0) > 1e-12 for x in station_scales):
+            return None
+        return station_value(config, prop, 0.75) * scale
+    mids = element_midpoints(config)
+    if not 1 <= element <= len(mids):
+        return None
+    for b in blocks:
+        if element in b["elements"]:
+            scale *= row.get(f"station{b['block']}_{prop}_scale", 1.0)
+    return station_value(config, prop, mids[element - 1]) * scale
+
+
+def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present: list[str]) -> None:
+    """The sensitivity tables against the spec, the configuration, the
+    `poles` / `hq` tables and their own identities."""
+    spec = m["spec"]
+    sens = spec.get("sensitivities", {})
+    parameters = sens.get("parameters", PARAMETERS)
+    methods = sens.get("methods", ["semi_analytical"])
+    fd_methods = [x for x in methods if x != "semi_analytical"]
+    steps = sorted(sens.get("fd_steps", [1e-4]))
+    fd_elements = sorted(sens.get("fd_elements", [0]))
+    blocks = m.get("station_blocks", [])
+    b = pl.from_arrow(tables["baselines"])
+    ok = b.filter(pl.col("status") == "ok")
+    ok_keys = ok.select("baseline_key")
+    n_elements = {c: len(element_midpoints(cfg)) for c, cfg in configs.items()}
+
+    for name in present:
+        t = tables[name]
+        want = SENS_COLUMNS[name]
+        for c, ty in want.items():
+            check(c in t.schema.names and t.schema.field(c).type == ty,
+                  f"{name}.{c}: present with type {ty}")
+        if not all(c in t.schema.names for c in want):
+            continue
+        df = pl.from_arrow(t)
+        has_p = "parameter_value" in df.columns
+        check(set(df["parameter"].unique()) == set(parameters), f"{name}: parameters = spec's {parameters}")
+        check(set(df["method"].unique()) == set(methods), f"{name}: methods = spec's {methods}")
+        semi = df.filter(pl.col("method") == "semi_analytical")
+        fd = df.filter(pl.col("method") != "semi_analytical")
+        check(semi["step"].null_count() == semi.height, f"{name}: step null for semi_analytical")
+        check(fd["step"].null_count() == 0, f"{name}: step set for the FD methods")
+        for meth in fd_methods:
+            got = sorted(fd.filter(pl.col("method") == meth)["step"].unique().to_list())
+            check(len(got) == len(steps) and all(math.isclose(x, y, rel_tol=1e-12) for x, y in zip(got, steps)),
+                  f"{name}: {meth} steps {got} = spec's {steps}")
+        check(b.filter(pl.col("status") != "ok").join(df.select("baseline_key"), on="baseline_key",
+                                                        how="semi").is_empty(),
+              f"{name}: no rows for failed baselines")
+        # elements per configuration
+        for config, ne in n_elements.items():
+            want_semi = sorted(sens["elements"]) if sens.get("elements") is not None else list(range(ne + 1))
+            got = sorted(semi.filter(pl.col("configuration") == config)["element"].unique().to_list())
+            if "semi_analytical" in methods:
+                check(got == want_semi, f"{name}: {config} semi-analytical elements {got} = {want_semi}")
+            got = sorted(fd.filter(pl.col("configuration") == config)["element"].unique().to_list())
+            if fd_methods:
+                check(got == fd_elements, f"{name}: {config} FD elements {got} = {fd_elements}")
+        # one row per item × parameter × element × method × step
+        item = "pole" if name == "pole_sensitivities" else "axis"
+        keys = ["baseline", item, "parameter", "element", "method", "step"]
+        check(df.select(keys).is_unique().all(), f"{name}: one row per {' × '.join(keys)}")
+        if item == "pole":
+            items = pl.from_arrow(tables["poles"]).group_by("baseline").agg(n=pl.len())
+        else:
+            items = pl.from_arrow(tables["hq"]).group_by("baseline").agg(n=pl.len())
+        per_param = {
+            config: (len(sens["elements"]) if sens.get("elements") is not None else ne + 1)
+            * ("semi_analytical" in methods) + len(fd_methods) * len(steps) * len(fd_elements)
+            for config, ne in n_elements.items()
+        }
+        rows = df.group_by("baseline").agg(rows=pl.len(), configuration=pl.col("configuration").first())
+        exp = ok.select("baseline", "configuration").join(items, on="baseline", how="left").with_columns(
+            expected=pl.col("n").fill_null(0) * len(parameters)
+            * pl.col("configuration").replace_strict(per_param, default=0))
+        cmp = exp.join(rows.select("baseline", "rows"), on="baseline", how="left").with_columns(
+            pl.col("rows").fill_null(0))
+        bad = cmp.filter(pl.col("rows") != pl.col("expected"))
+        check(bad.is_empty(), f"{name}: row count per ok baseline ({bad.height} baselines differ, "
+                              f"e.g. {bad.head(3).rows()})")
+        # _rel = p·d, p from the configuration
+        dcols = POLE_D if item == "pole" else list(HQ_D)
+        extra = [c[2:-4] for c in df.columns if c.startswith("d_") and c.endswith("_rel")]
+        for d in sorted(set(dcols) | set(extra)):
+            a, r = f"d_{d}", f"d_{d}_rel"
+            if a not in df.columns or r not in df.columns:
+                continue
+            check((df[a].is_null() == df[r].is_null()).all(), f"{name}: {a} and {r} null together")
+            if has_p:
+                v = df.filter(pl.col(a).is_not_null())
+                err = (v[r] - v["parameter_value"] * v[a]).abs()
+                tol = 1e-9 * v[r].abs() + 1e-300
+                check(bool((err <= tol).all()), f"{name}: {r} = parameter_value·{a} "
+                                                f"({int((err > tol).sum())} rows differ)")
+        if has_p and configs:
+            groups = df.select("baseline_key", "configuration", "parameter", "element", "parameter_value", *cs_scales(df)) \
+                .unique(subset=["baseline_key", "parameter", "element", "parameter_value"])
+            check(groups.select("baseline_key", "parameter", "element").is_unique().all(),
+                  f"{name}: one parameter_value per baseline × parameter × element")
+            worst, skipped, n = 0.0, 0, 0
+            for row in groups.iter_rows(named=True):
+                cfg = configs.get(row["configuration"])
+                p = expected_p(cfg, blocks, row, row["parameter"], row["element"]) if cfg else None
+                if p is None:
+                    skipped += 1
+                    continue
+                n += 1
+                worst = max(worst, abs(row["parameter_value"] - p) / abs(p))
+            check(worst <= 1e-9, f"{name}: parameter_value = configuration value × design scales "
+                                 f"(worst relative difference {worst:.3g} over {n}; {skipped} not checkable)")
+        # semi-analytical derivatives exist for every ok baseline where the metric does
+        s_ok = semi.join(ok_keys, on="baseline_key", how="semi")
+        if item == "pole":
+            for d in POLE_D:
+                col = s_ok[f"d_{d}"]
+                check(col.null_count() == 0 and bool(col.is_finite().all()),
+                      f"{name}: semi-analytical d_{d} finite for ok baselines")
+            poles = pl.from_arrow(tables["poles"]).select("baseline", "pole", "label", "real_rad_s", "imag_rad_s")
+            j = df.select("baseline", "pole", "label").unique().join(poles, on=["baseline", "pole"], how="left")
+            check(j["label_right"].null_count() == 0 and bool((j["label"] == j["label_right"]).all()),
+                  f"{name}: (baseline, pole, label) as in poles")
+            # conjugate poles have conjugate derivatives
+            pj = s_ok.join(poles.drop("label"), on=["baseline", "pole"])
+            up = pj.filter(pl.col("imag_rad_s") > 0)
+            dn = pj.filter(pl.col("imag_rad_s") < 0).with_columns(imag_rad_s=-pl.col("imag_rad_s"))
+            on = ["baseline", "parameter", "element", "real_rad_s", "imag_rad_s"]
+            pair = up.join(dn, on=on, suffix="_c", how="inner")
+            scale = pair["d_real_rel"].abs() + pair["d_imag_rel"].abs() + 1e-12
+            e1 = ((pair["d_real_rel"] - pair["d_real_rel_c"]).abs() / scale).max() or 0.0
+            e2 = ((pair["d_imag_rel"] + pair["d_imag_rel_c"]).abs() / scale).max() or 0.0
+            check(pair.height > 0 and max(e1, e2) <= 1e-6,
+                  f"{name}: conjugate poles have conjugate semi-analytical derivatives "
+                  f"({pair.height} pairs, worst {max(e1, e2):.3g})")
+        else:
+            hq = pl.from_arrow(tables["hq"])
+            j = s_ok.join(hq.select("baseline", "axis", "limited_by", "phase_fit", *HQ_D.values()),
+                          on=["baseline", "axis"], how="left")
+            for d, src in HQ_D.items():
+                exists = j[src].is_not_null()
+                check(bool((j[f"d_{d}"].is_not_null() == exists).all()),
+                      f"{name}: semi-analytical d_{d} present exactly where hq.{src} is")
+            # ∂ω_BW is the derivative of the limiting bandwidth; ∂τp that of the phase-fit branch in use
+            for lim in ("phase", "gain"):
+                v = j.filter((pl.col("limited_by") == lim) & pl.col("d_omega_bw").is_not_null())
+                check(bool(((v["d_omega_bw"] - v[f"d_omega_bw_{lim}"]).abs()
+                            <= 1e-12 * v["d_omega_bw"].abs() + 1e-300).all()),
+                      f"{name}: d_omega_bw = d_omega_bw_{lim} where {lim}-limited ({v.height} rows)")
+            for fit, col in (("linear", "d_tau_p_two_point"), ("least_squares", "d_tau_p_least_squares")):
+                if col in j.columns:
+                    v = j.filter((pl.col("phase_fit") == fit) & pl.col("d_tau_p").is_not_null())
+                    check(bool(((v["d_tau_p"] - v[col]).abs() <= 1e-12 * v["d_tau_p"].abs() + 1e-300).all()),
+                          f"{name}: d_tau_p = {col} where phase_fit = {fit} ({v.height} rows)")
+        # information only: FD no-retrim against semi-analytical (the paper's check of the method)
+        if "fd_no_retrim" in methods and "semi_analytical" in methods:
+            first = dcols[0] if item == "pole" else "omega_bw"
+            k = ["baseline", item, "parameter", "element"]
+            a = semi.select(*k, s=pl.col(f"d_{first}_rel")).join(
+                fd.filter(pl.col("method") == "fd_no_retrim").select(*k, "step", f=pl.col(f"d_{first}_rel")), on=k)
+            a = a.filter(pl.col("s").abs() > 1e-12).with_columns(rel=((pl.col("f") - pl.col("s")) / pl.col("s")).abs())
+            if a.height:
+                print(f"info: {name} d_{first}: |fd_no_retrim − semi|/|semi| median {a['rel'].median():.2g}, "
+                      f"90th percentile {a['rel'].quantile(0.9):.2g} over {a.height} rows")
+
+
+def cs_scales(df: pl.DataFrame) -> list[str]:
+    return [c for c in df.columns if c.endswith("_scale")]
 
 
 def main() -> int:
@@ -116,10 +349,12 @@ def main() -> int:
     )
     check(bool(asc.all()), "modes: sorted by frequency")
     omega = {}
+    configs = {}
     for c in spec["configurations"]:
         text = subprocess.run([args.binary, "configs", "show", c["source"]], capture_output=True, text=True)
         if text.returncode == 0:
-            omega[c["name"]] = tomllib.loads(text.stdout)["rotor"]["omega_rad_s"]
+            configs[c["name"]] = tomllib.loads(text.stdout)
+            omega[c["name"]] = configs[c["name"]]["rotor"]["omega_rad_s"]
     for name, om in omega.items():
         sel = modes[modes.configuration == name]
         ratio = sel.frequency_rad_s / sel.frequency_per_rev
@@ -138,6 +373,10 @@ def main() -> int:
         "polars and pandas values agree",
     )
     check(lp.schema["speed_kt"] == pl.Float64 and lp.schema["baseline"] == pl.Int64, "polars dtypes")
+
+    sensitivity_tables = [t for t in SENSITIVITY_TABLES if t in tables]
+    if sensitivity_tables:
+        check_sensitivities(ds, m, tables, configs, sensitivity_tables)
 
     print(f"check_dataset {ds}: {passed} passed, {failed} failed")
     return 1 if failed else 0
