@@ -15,7 +15,8 @@ For each pole of the nominal baseline (one row per complex-conjugate pair,
 the member with positive imaginary part), sorted by frequency as in the paper:
 ω (1/rev) and ζ at the baseline; "exact" at the perturbed baseline (the pole
 with the same `label`, the nearest to the extrapolated one if several share
-it, else the one nearest in ω); extrapolated to first order,
+it, else the one nearest in ω among those no label claimed; the `match`
+column says which); extrapolated to first order,
 λ + (∂λ/∂p)·Δp with Δp = Δ·p, i.e. λ + Δ·(d_real_rel + i·d_imag_rel), and ω, ζ
 of that λ; and the relative errors 100·(extrapolated − exact)/|exact| in %.
 Then the largest |error| of ω and of ζ.
@@ -74,21 +75,24 @@ def omega_zeta(lam: complex, omega_rotor: float) -> tuple[float, float]:
     return w / omega_rotor, (-lam.real / w if w > 0 else 1.0)
 
 
-def match_pole(target: complex, label: str, perturbed: pl.DataFrame, omega_rotor: float) -> tuple[dict, str]:
+def match_pole(target: complex, label: str, perturbed: pl.DataFrame, omega_rotor: float,
+               used: set[int]) -> tuple[dict, str] | None:
     """The perturbed baseline's pole that continues the nominal one: same
-    label (nearest to `target` if several), else nearest in ω."""
-    same = perturbed.filter(pl.col("label") == label)
-    how = "label"
-    if same.is_empty():
-        same = perturbed
-        how = "nearest_omega"
-        key = [abs(abs(target) / omega_rotor - w) for w in same["omega_per_rev"]]
-    else:
+    label (nearest to `target` if several), else — `label` None — the one
+    nearest in ω among the poles not `used` by another match."""
+    if label is not None:
+        same = perturbed.filter(pl.col("label") == label)
+        if same.is_empty():
+            return None
         key = [abs(complex(r, i) - target) for r, i in zip(same["real_rad_s"], same["imag_rad_s"])]
-        if same.height > 1:
-            how = "label+nearest"
-    row = same.row(min(range(len(key)), key=key.__getitem__), named=True)
-    return row, how
+        how = "label+nearest" if same.height > 1 else "label"
+    else:
+        same = perturbed.filter(~pl.col("pole").is_in(list(used)))
+        if same.is_empty():
+            same = perturbed
+        key = [abs(abs(target) / omega_rotor - w) for w in same["omega_per_rev"]]
+        how = "nearest_omega"
+    return same.row(min(range(len(key)), key=key.__getitem__), named=True), how
 
 
 def rel_err(extrapolated: float, exact: float, small: bool) -> float | None:
@@ -104,7 +108,7 @@ def extrapolation_rows(nominal: pl.DataFrame, perturbed: pl.DataFrame, sens: pl.
     omega_rotor = rotor_speed(nominal)
     half = perturbed.filter(pl.col("imag_rad_s") >= 0)
     d = {r["pole"]: r for r in sens.iter_rows(named=True)}
-    rows = []
+    todo = []
     for p in nominal.filter(pl.col("imag_rad_s") >= 0).iter_rows(named=True):
         lam0 = complex(p["real_rad_s"], p["imag_rad_s"])
         s = d.get(p["pole"])
@@ -112,7 +116,21 @@ def extrapolation_rows(nominal: pl.DataFrame, perturbed: pl.DataFrame, sens: pl.
             lam_x = None
         else:
             lam_x = lam0 + delta * complex(s["d_real_rel"], s["d_imag_rel"])
-        exact, how = match_pole(lam_x if lam_x is not None else lam0, p["label"], half, omega_rotor)
+        todo.append((p, lam0, lam_x))
+    # label matches first, then the rest by ω among the poles left over
+    matched = {}
+    for p, lam0, lam_x in todo:
+        m = match_pole(lam_x if lam_x is not None else lam0, p["label"], half, omega_rotor, set())
+        if m is not None:
+            matched[p["pole"]] = m
+    used = {m[0]["pole"] for m in matched.values()}
+    for p, lam0, lam_x in todo:
+        if p["pole"] not in matched:
+            matched[p["pole"]] = match_pole(lam_x if lam_x is not None else lam0, None, half, omega_rotor, used)
+            used.add(matched[p["pole"]][0]["pole"])
+    rows = []
+    for p, lam0, lam_x in todo:
+        exact, how = matched[p["pole"]]
         w_e, z_e = exact["omega_per_rev"], exact["zeta"]
         w_x, z_x = omega_zeta(lam_x, omega_rotor) if lam_x is not None else (None, None)
         small = abs(lam0) / omega_rotor < ZERO_POLE_PER_REV
@@ -149,6 +167,12 @@ def max_errors(t: pl.DataFrame) -> str:
             continue
         r = v.sort(pl.col(col).abs(), descending=True).row(0, named=True)
         out.append(f"max |error| {name}: {abs(r[col]):.3f} % (N {r['N']}, {r['label']})")
+    # relative ζ errors explode for lightly damped poles: the absolute one too
+    v = t.filter(pl.col("zeta_extrapolated").is_not_null() & pl.col("zeta_err_pct").is_not_null()) \
+        .with_columns(dz=(pl.col("zeta_extrapolated") - pl.col("zeta_exact")).abs())
+    if v.height:
+        r = v.sort("dz", descending=True).row(0, named=True)
+        out.append(f"max |Δζ| {r['dz']:.2g} (N {r['N']}, {r['label']})")
     return "; ".join(out)
 
 
