@@ -2,9 +2,10 @@
 # CI step: the Parquet dataset as its Python users read it. Creates a virtual
 # environment, installs polars, pandas, pyarrow and matplotlib
 # (scripts/requirements.txt), writes fresh datasets with the release binary
-# — the paper's study and the nightly spec run as three concurrent shards —
-# and checks schema and values with scripts/check_dataset.py, then draws the
-# example plots with polars and with pandas.
+# — the paper's study, the FD step study and the nightly spec run as three
+# concurrent shards — and checks schema and values with
+# scripts/check_dataset.py, then draws the example plots with polars and with
+# pandas, the paper's figures, the step study and an extrapolation table.
 #
 #   bash scripts/ci_python_check.sh
 # Environment: ROTORSWEEP_BIN (use this binary instead of building),
@@ -31,6 +32,17 @@ echo "== bo105-gj (the README's main job)"
 "$py" "$root/scripts/torsion_vs_gj_polars.py" "$work/out/bo105-gj" "$work/torsion_polars.png" > /dev/null
 "$py" "$root/scripts/torsion_vs_gj_pandas.py" "$work/out/bo105-gj" "$work/torsion_pandas.png" > /dev/null
 test -s "$work/torsion_polars.png" && test -s "$work/torsion_pandas.png"
+# the paper's figures and a Table 3-style extrapolation (±25 %: the spec's 0.75 and 1.25)
+"$py" "$root/scripts/paper_figures.py" "$work/out/bo105-gj" --out "$work/fig" > /dev/null
+test -s "$work/fig/bo105_bandwidth_vs_gj.png" && test -s "$work/fig/bo105_ads33_chart.png" \
+  && test -s "$work/fig/bo105_0kt_pole_loci.png" && test -s "$work/fig/bo105_gj_sensitivities.png"
+"$py" "$root/scripts/extrapolation_table.py" "$work/out/bo105-gj" --speed 0 --delta 0.25 > /dev/null
+
+echo "== step-study (FD comparators at eleven steps)"
+"$bin" run "$root/sweeps/step-study.toml" --out "$work/out" --quiet
+"$py" "$root/scripts/check_dataset.py" "$work/out/step-study" --binary "$bin"
+"$py" "$root/scripts/step_study.py" "$work/out/step-study" "$work/step_study.png" > /dev/null
+test -s "$work/step_study.png"
 
 echo "== nightly, three concurrent shards into one folder"
 pids=()
