@@ -193,7 +193,12 @@ def main() -> int:
                           how="diagonal_relaxed")
     poles = pl.concat([read_table(d, "poles") for d in a.datasets], how="diagonal_relaxed")
     ps = pl.concat([read_table(d, "pole_sensitivities") for d in a.datasets], how="diagonal_relaxed")
-    # baseline numbers are per dataset: key everything on baseline_key
+    # baseline numbers are per dataset: key everything on baseline_key (a
+    # baseline in several datasets counts once)
+    baselines = baselines.unique(subset=["baseline_key"], keep="first", maintain_order=True)
+    poles = poles.unique(subset=["baseline_key", "pole"], keep="first", maintain_order=True)
+    ps = ps.unique(subset=["baseline_key", "pole", "parameter", "element", "method", "step"], keep="first",
+                   maintain_order=True)
     num = {k: i for i, k in enumerate(baselines["baseline_key"].to_list())}
     fix = lambda df: df.with_columns(baseline=pl.col("baseline_key").replace_strict(num, default=-1))  # noqa: E731
     baselines, poles, ps = fix(baselines), fix(poles), fix(ps)

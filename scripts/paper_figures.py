@@ -61,10 +61,23 @@ METHOD_STYLE = {
 # ----------------------------------------------------------------- data
 
 
+ROW_KEYS = {
+    "hq": ["axis"],
+    "poles": ["pole"],
+    "hq_sensitivities": ["axis", "parameter", "element", "method", "step"],
+    "pole_sensitivities": ["pole", "parameter", "element", "method", "step"],
+}
+
+
 def load(datasets: list[Path], table: str) -> pl.DataFrame | None:
-    """One table over several datasets (rows of ok baselines), or None."""
+    """One table over several datasets (rows of ok baselines), or None. A
+    baseline in several datasets counts once (by `baseline_key`; `baseline`
+    numbers are per dataset, so nothing below groups by them)."""
     frames = [read_table(d, table) for d in datasets if has_table(d, table)]
-    return pl.concat(frames, how="diagonal_relaxed") if frames else None
+    if not frames:
+        return None
+    df = pl.concat(frames, how="diagonal_relaxed")
+    return df.unique(subset=["baseline_key"] + ROW_KEYS.get(table, []), keep="first", maintain_order=True)
 
 
 def gj_only(df: pl.DataFrame) -> pl.DataFrame:
@@ -251,8 +264,9 @@ def ads33_chart(hq: pl.DataFrame, bounds: list[dict], config: str, out: Path) ->
 def pole_tracks(p: pl.DataFrame) -> pl.DataFrame:
     """A `track` per physical pole: the label, plus the rank by imaginary
     part where several poles of a baseline share a label."""
-    p = p.filter(pl.col("imag_rad_s") >= 0).sort(["baseline", "label", "imag_rad_s"], descending=[False, False, True])
-    p = p.with_columns(rank=pl.col("pole").cum_count().over(["baseline", "label"]))
+    p = p.filter(pl.col("imag_rad_s") >= 0).sort(["baseline_key", "label", "imag_rad_s"],
+                                                  descending=[False, False, True])
+    p = p.with_columns(rank=pl.col("pole").cum_count().over(["baseline_key", "label"]))
     return p.with_columns(track=pl.col("label") + pl.when(pl.col("rank") > 1)
                           .then(pl.format("#{}", pl.col("rank"))).otherwise(pl.lit("")))
 
@@ -290,7 +304,7 @@ def gj_sensitivities(hs: pl.DataFrame, config: str, out: Path) -> Path:
     d = hs.filter((pl.col("configuration") == config) & (pl.col("parameter") == "GJ") & (pl.col("element") == 0))
     # one FD step per method: the one closest to 1e-4
     d = d.with_columns(dist=(pl.col("step").log10() + 4).abs())
-    d = d.filter(pl.col("step").is_null() | (pl.col("dist") == pl.col("dist").min().over(["baseline", "method"])))
+    d = d.filter(pl.col("step").is_null() | (pl.col("dist") == pl.col("dist").min().over(["baseline_key", "method"])))
     speeds = sorted(d["speed_kt"].unique())
     metrics = [("d_omega_bw_rel", "∂ω_BW (rad/s)"), ("d_tau_p_rel", "∂τp (s)"), ("d_distance_rel", "∂D")]
     fig, axes = panel_grid(len(AXES) * len(metrics), len(speeds), w=4.0, h=2.4)
