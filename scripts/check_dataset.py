@@ -20,8 +20,8 @@ References used (none is the program's own output format alone):
   `poles`, semi-analytical derivatives present wherever the metric exists
   (and null where it does not), `_rel` = p·d with p = `parameter_value`, and
   p itself from the configuration's stations (element midpoints; element 0:
-  r = 0.75) times the design scales; identities: conjugate poles have
-  conjugate derivatives, ∂ω_BW is ∂ of the limiting bandwidth, ∂τp that of
+  r = 0.75) times the design scales; identities: ∂(ω/Ω) and ∂ζ follow from
+  ∂Re λ, ∂Im λ and Ω, conjugate poles have conjugate derivatives, ∂ω_BW is ∂ of the limiting bandwidth, ∂τp that of
   the phase-fit branch in use.
 Exits 1 if any check fails; the last line is `N passed, N failed`.
 """
@@ -129,6 +129,7 @@ def expected_p(config: dict, blocks: list[dict], row: dict, parameter: str, elem
 def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present: list[str]) -> None:
     """The sensitivity tables against the spec, the configuration, the
     `poles` / `hq` tables and their own identities."""
+    omegas = {c: cfg["rotor"]["omega_rad_s"] for c, cfg in configs.items()}
     spec = m["spec"]
     sens = spec.get("sensitivities", {})
     parameters = sens.get("parameters", PARAMETERS)
@@ -237,6 +238,23 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
             j = df.select("baseline", "pole", "label").unique().join(poles, on=["baseline", "pole"], how="left")
             check(j["label_right"].null_count() == 0 and bool((j["label"] == j["label_right"]).all()),
                   f"{name}: (baseline, pole, label) as in poles")
+            # ω/Ω = |λ|/Ω and ζ = −Re λ/|λ|: their derivatives follow from ∂λ
+            if omegas:
+                pw = s_ok.join(poles.drop("label"), on=["baseline", "pole"]).with_columns(
+                    om=pl.col("configuration").replace_strict(omegas, default=None),
+                    mag=(pl.col("real_rad_s") ** 2 + pl.col("imag_rad_s") ** 2).sqrt())
+                pw = pw.filter(pl.col("om").is_not_null() & (pl.col("mag") > 1e-6 * pl.col("om")))
+                dmag = (pl.col("real_rad_s") * pl.col("d_real") + pl.col("imag_rad_s") * pl.col("d_imag")) / pl.col("mag")
+                scale = (pl.col("d_real").abs() + pl.col("d_imag").abs()) / pl.col("mag") + 1e-300
+                e = pw.select(
+                    ew=((pl.col("d_omega_per_rev") - dmag / pl.col("om")).abs() * pl.col("om") / pl.col("mag")
+                        / scale).max(),
+                    ez=((pl.col("d_zeta") - (-pl.col("d_real") / pl.col("mag")
+                                             + pl.col("real_rad_s") * dmag / pl.col("mag") ** 2)).abs()
+                        / scale).max())
+                ew, ez = (e["ew"][0] or 0.0), (e["ez"][0] or 0.0)
+                check(max(ew, ez) <= 1e-7, f"{name}: semi-analytical d_omega_per_rev, d_zeta consistent with "
+                                           f"d_real, d_imag (worst {max(ew, ez):.3g} over {pw.height} rows)")
             # conjugate poles have conjugate derivatives
             pj = s_ok.join(poles.drop("label"), on=["baseline", "pole"])
             up = pj.filter(pl.col("imag_rad_s") > 0)
