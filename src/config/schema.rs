@@ -118,6 +118,13 @@ pub struct BladeSpec {
     /// Aerodynamic centre ahead of the elastic axis, fraction of chord.
     #[serde(default)]
     pub aero_center_offset_chord: f64,
+    /// Structural damping ratio ζ_s of every blade mode, a fraction of
+    /// critical: modal viscous damping 2ζ_s·ω_j·η̇_j in the equation of blade
+    /// mode j, ω_j its rotating vacuum frequency. Default 0.01 (1 %): a
+    /// modelling choice (no cited source) inside the 0.5–2 % commonly assumed
+    /// for hingeless and articulated blades; 0 = undamped structure.
+    #[serde(default = "default_structural_damping_ratio")]
+    pub structural_damping_ratio: f64,
     /// Spanwise property stations, strictly increasing in `r`, covering the
     /// structural span; properties are linearly interpolated between stations.
     pub station: Vec<Station>,
@@ -125,6 +132,10 @@ pub struct BladeSpec {
 
 fn default_tip_loss() -> f64 {
     0.97
+}
+
+fn default_structural_damping_ratio() -> f64 {
+    0.01
 }
 
 /// Sectional properties at one spanwise station.

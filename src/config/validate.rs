@@ -170,6 +170,13 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         -0.5,
         0.5,
     );
+    let zs = b.structural_damping_ratio;
+    if k.finite("blade.structural_damping_ratio", zs) && !(0.0..1.0).contains(&zs) {
+        k.fail(
+            "blade.structural_damping_ratio",
+            format!("must lie in [0, 1) (a fraction of critical damping), got {zs}"),
+        );
+    }
     if b.station.len() < 2 {
         k.fail(
             "blade.station",

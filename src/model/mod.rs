@@ -4,8 +4,10 @@
 //! fuselage states, with hub loads by force summation.
 //!
 //! Residual rows match the state layout: blade modal positions
-//! (η̇ − s = 0), blade modal rates (Φᵀ F(q, q̇, q̈) = 0, F the blade residual of
-//! `blade::residual` with the aerodynamics of `aero`), fuselage
+//! (η̇ − s = 0), blade modal rates (Φᵀ F(q, q̇, q̈) + 2ζ_s ω_j η̇_j = 0, F the
+//! blade residual of `blade::residual` with the aerodynamics of `aero`, and
+//! modal viscous structural damping ζ_s = `blade.structural_damping_ratio` on
+//! every mode j of rotating vacuum frequency ω_j), fuselage
 //! (m(V̇ + ω×V) − ΣF = 0, Iω̇ + ω×Iω − ΣM = 0, Euler kinematics), inflow
 //! (Pitt–Peters). Controls u = [θ0, θ1c, θ1s, θ0_TR]; blade pitch
 //! θ_k = θ0 + θ1c cos ψ_k + θ1s sin ψ_k.
@@ -57,6 +59,9 @@ pub struct Helicopter {
     /// Mode shapes over the blade's global DOFs (Φ of Eq. 17), one per mode.
     pub modes: Vec<Vec<f64>>,
     pub mode_frequencies_rad_s: Vec<f64>,
+    /// Modal structural damping coefficients c_j = 2ζ_s ω_j (1/s) of the
+    /// mass-normalised blade modal equations (all zero for ζ_s = 0).
+    pub modal_damping: Vec<f64>,
     pub airfoil: Box<dyn Airfoil>,
     pub density: f64,
     pub speed_of_sound: f64,
@@ -155,6 +160,11 @@ impl Helicopter {
             layout: StateLayout::new(config.rotor.blades, n)?,
             modes: modes.modes.iter().map(|x| x.shape.clone()).collect(),
             mode_frequencies_rad_s: modes.modes.iter().map(|x| x.frequency_rad_s).collect(),
+            modal_damping: modes
+                .modes
+                .iter()
+                .map(|x| 2.0 * config.blade.structural_damping_ratio * x.frequency_rad_s)
+                .collect(),
             airfoil,
             density,
             speed_of_sound,
@@ -187,7 +197,9 @@ impl Helicopter {
     }
 
     /// One blade's modal residual and loads. `eta`, `eta_d`, `eta_dd` are its
-    /// modal coordinates and their time derivatives.
+    /// modal coordinates and their time derivatives. The modal residual is
+    /// Φᵀ F + 2ζ_s ω_j η̇_j: the structural damping acts on the modal
+    /// equations only (it is internal to the blade, so it adds no hub load).
     #[allow(clippy::too_many_arguments)]
     pub fn blade_contribution(
         &self,
@@ -258,7 +270,17 @@ impl Helicopter {
         let modal = self
             .modes
             .iter()
-            .map(|phi| phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum())
+            .zip(&self.modal_damping)
+            .zip(eta_d)
+            .map(|((phi, &c), &rate)| {
+                let projected: f64 = phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum();
+                // skipped at ζ_s = 0 so that the undamped model is reproduced bit for bit
+                if c == 0.0 {
+                    projected
+                } else {
+                    projected + c * rate
+                }
+            })
             .collect();
         let to_body = blade_to_body(&self.hub_to_body, psi_k, &self.precone);
         let hub = self.config.rotor.hub_position_m;
