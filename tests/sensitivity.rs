@@ -326,19 +326,13 @@ fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
                 100.0 * worst_w,
                 100.0 * worst_z
             );
-            // The paper's Tables 3-4 bound (< 1.5 %) holds for every frequency
-            // at ±10 % and for the BO-105's damping at +10 %. Measured misses
-            // (reported, not hidden by a wider tolerance): BO-105 −10 % ζ of
-            // the second-flap poles 1.9 % (curved in GJ as the first torsion
-            // falls toward them); UH-60 ±10 % ζ of the first-torsion poles
-            // ~2 % (the mode-shape update the frozen-mode derivative leaves
-            // out). Those are asserted at the level measured.
+            // The paper's Tables 3-4 bound (< 1.5 %) holds for every ω and ζ
+            // at ±10 % except one measured miss, reported rather than hidden
+            // by a wider tolerance: the BO-105's second-flap poles at −10 %
+            // (ζ 1.66 %; their damping is curved in GJ as the falling first
+            // torsion approaches them). That case is held at 2 %.
             assert!(worst_w < 0.015, "{name} {sign}: ω error {worst_w}");
-            let bound = if name == "bo105" && sign > 0.0 {
-                0.015
-            } else {
-                0.025
-            };
+            let bound = if name == "bo105" && sign < 0.0 { 0.02 } else { 0.015 };
             assert!(worst_z < bound, "{name} {sign}: ζ error {worst_z}");
         }
     }
