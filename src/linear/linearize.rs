@@ -9,6 +9,28 @@
 //! give A_nr, B_nr; the configuration's state-to-control feedback closes the
 //! loop in the non-rotating frame: A_nr ← A_nr + B_nr K.
 //!
+//! Work saved without changing the result beyond round-off:
+//! - **Blade symmetry across azimuths.** The blades are identical and the trim
+//!   is periodic with every blade on the reference blade's motion at its own
+//!   azimuth (fuselage and inflow steady, `trim::periodic_state`), and the
+//!   residual depends on ψ only through the blade azimuths ψ_k = ψ + 2πk/N_b.
+//!   So the model at blade-1 azimuth ψ + 2πs/N_b is the model at ψ with the
+//!   blades relabelled (blade k ← blade k+s): J(ψ + 2πs/N_b) = P_s J(ψ) P_sᵀ for
+//!   ∂f/∂x, ∂f/∂ẋ, A (and P_s ∂f/∂u, P_s B). Of the N_ψ azimuths ψ_i = 2πi/N_ψ
+//!   only the first N_ψ/gcd(N_ψ, N_b) are differenced (8 azimuths, 4 blades:
+//!   2); the others are these permutations (∂f/∂ẋ re-factored). The
+//!   permuted columns equal direct differences at those azimuths to
+//!   finite-difference round-off (the same points, with blade azimuths rounded
+//!   differently); [`linearize_rotating_reference`] differences every column
+//!   at every azimuth and is the reference the tests compare with.
+//! - **Heading ψ (state 8).** Nothing depends on ψ (gravity in body axes and
+//!   the Euler-rate kinematics do not), so ∂f/∂ψ = 0 is set, not differenced
+//!   (a test checks the central difference is zero to round-off).
+//! - **Tail-rotor collective (control 3).** Only the tail-rotor loads in
+//!   `Helicopter::assemble` read θ0_TR; the blade contributions do not, so its
+//!   column re-assembles the baseline blade contributions (bit-identical to a
+//!   full evaluation).
+//!
 //! Perturbation steps (central differences, chosen for O(h²) truncation well
 //! below the 1e-6 relative accuracy the sensitivities need while staying far
 //! above rounding): body velocities 1e-3 m/s, rates 1e-4 rad/s, Euler angles
@@ -48,7 +70,8 @@ pub struct RotatingFrameLinearization {
     pub df_dx: Vec<Mat<f64>>,
     pub df_du: Vec<Mat<f64>>,
     pub df_dxdot: Vec<PartialPivLu<f64>>,
-    /// Residual evaluations (blade contributions count as 1/N_b).
+    /// Residual evaluations actually made (blade contributions count as 1/N_b;
+    /// azimuths obtained by blade relabelling and θ0_TR re-assemblies count 0).
     pub evaluations: f64,
 }
 
@@ -97,11 +120,71 @@ fn owner(layout: &StateLayout, i: usize) -> Option<usize> {
     Some(((i - r) % per) / layout.n_modes())
 }
 
-/// Linearizes at the azimuths and returns the rotating-frame models.
+/// Index of the heading state ψ, on which the residual does not depend.
+const HEADING: usize = 8;
+/// Index of the tail-rotor collective, read only by the tail-rotor loads.
+const TAIL_ROTOR_COLLECTIVE: usize = 3;
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// σ with J(ψ + 2πs/N_b)[r, c] = J(ψ)[σ(r), σ(c)]: blade k's states at the
+/// shifted azimuth are blade (k + s) mod N_b's at ψ; fuselage and inflow stay.
+fn blade_shift(layout: &StateLayout, s: usize) -> Vec<usize> {
+    let (nb, nm) = (layout.n_blades(), layout.n_modes());
+    (0..layout.n_states())
+        .map(|i| match owner(layout, i) {
+            None => i,
+            Some(k) => {
+                let j = (i - StateLayout::ROTOR_OFFSET) % nm;
+                let base = if i >= layout.rate_offset() {
+                    layout.blade_rate((k + s) % nb, j)
+                } else {
+                    layout.blade_position((k + s) % nb, j)
+                };
+                debug_assert_eq!(owner(layout, base), Some((k + s) % nb));
+                base
+            }
+        })
+        .collect()
+}
+
+/// The azimuth-i model from the one at a representative azimuth whose blades
+/// are relabelled by `sigma` (see [`blade_shift`]).
+fn permuted(m: &Mat<f64>, sigma: &[usize], columns_too: bool) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |r, c| {
+        m[(sigma[r], if columns_too { sigma[c] } else { c })]
+    })
+}
+
+/// Linearizes at the azimuths and returns the rotating-frame models, using
+/// the blade symmetry between azimuths (module documentation).
 pub fn linearize_rotating(
     heli: &Helicopter,
     sol: &TrimSolution,
     options: LinearizeOptions,
+) -> Result<RotatingFrameLinearization, LinearizeError> {
+    linearize_rotating_with(heli, sol, options, true)
+}
+
+/// The reference for [`linearize_rotating`]'s shortcuts: every column
+/// differenced with full evaluations at every azimuth (no blade relabelling
+/// between azimuths, ψ and θ0_TR differenced too); about 4× the residual
+/// evaluations for 4 blades and 8 azimuths. For tests and checks.
+pub fn linearize_rotating_reference(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    options: LinearizeOptions,
+) -> Result<RotatingFrameLinearization, LinearizeError> {
+    linearize_rotating_with(heli, sol, options, false)
+}
+
+fn linearize_rotating_with(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    options: LinearizeOptions,
+    shortcuts: bool,
 ) -> Result<RotatingFrameLinearization, LinearizeError> {
     let lay = &heli.layout;
     let n = lay.n_states();
@@ -118,8 +201,29 @@ pub fn linearize_rotating(
     };
     let mut fp = vec![0.0; n];
     let mut fm = vec![0.0; n];
+    // ∂f/∂ẋ of the representative azimuths (their factorizations are kept)
+    let mut mass: Vec<Mat<f64>> = Vec::new();
+    // azimuth i = r + q·period is representative r shifted by 2πq/g = 2π·q(N_b/g)/N_b
+    let g = gcd(options.azimuths, nb).max(1);
+    let period = if shortcuts {
+        options.azimuths / g
+    } else {
+        options.azimuths
+    };
     for i in 0..options.azimuths {
         let psi = 2.0 * std::f64::consts::PI * i as f64 / options.azimuths as f64;
+        if i >= period {
+            let (r, q) = (i % period, i / period);
+            let sigma = blade_shift(lay, (q * (nb / g)) % nb);
+            let dfdxd = permuted(&mass[r], &sigma, true);
+            out.azimuths.push(psi);
+            out.a.push(permuted(&out.a[r], &sigma, true));
+            out.b.push(permuted(&out.b[r], &sigma, false));
+            out.df_dx.push(permuted(&out.df_dx[r], &sigma, true));
+            out.df_du.push(permuted(&out.df_du[r], &sigma, false));
+            out.df_dxdot.push(dfdxd.partial_piv_lu());
+            continue;
+        }
         let (x0, xd0, u0) = periodic_state(heli, sol, psi);
         let base = heli.contributions(&x0, &xd0, &u0, psi, &mut ws);
         let mut f0 = vec![0.0; n];
@@ -153,13 +257,15 @@ pub fn linearize_rotating(
         for c in 0..n {
             let h = state_step(lay, heli.omega, c);
             let blade = owner(lay, c);
-            x[c] = x0[c] + h;
-            evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
-            x[c] = x0[c] - h;
-            evaluate(&x, &xd, &u0, blade, &mut fm, &mut out.evaluations);
-            x[c] = x0[c];
-            for r in 0..n {
-                dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+            if !(shortcuts && c == HEADING) {
+                x[c] = x0[c] + h;
+                evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
+                x[c] = x0[c] - h;
+                evaluate(&x, &xd, &u0, blade, &mut fm, &mut out.evaluations);
+                x[c] = x0[c];
+                for r in 0..n {
+                    dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+                }
             }
             // affine in ẋ: one-sided with a unit step is exact. The Euler
             // angles, inflow and blade positions enter only their own
@@ -180,11 +286,18 @@ pub fn linearize_rotating(
         for c in 0..4 {
             let h = 1e-4;
             let mut u = u0;
-            u[c] = u0[c] + h;
-            let blade = None;
-            evaluate(&x, &xd, &u, blade, &mut fp, &mut out.evaluations);
-            u[c] = u0[c] - h;
-            evaluate(&x, &xd, &u, blade, &mut fm, &mut out.evaluations);
+            if shortcuts && c == TAIL_ROTOR_COLLECTIVE {
+                // the blades do not read θ0_TR: reuse their baseline contributions
+                u[c] = u0[c] + h;
+                heli.assemble(&x, &xd, &u, &base, &mut fp);
+                u[c] = u0[c] - h;
+                heli.assemble(&x, &xd, &u, &base, &mut fm);
+            } else {
+                u[c] = u0[c] + h;
+                evaluate(&x, &xd, &u, None, &mut fp, &mut out.evaluations);
+                u[c] = u0[c] - h;
+                evaluate(&x, &xd, &u, None, &mut fm, &mut out.evaluations);
+            }
             for r in 0..n {
                 dfdu[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
             }
@@ -208,6 +321,7 @@ pub fn linearize_rotating(
         out.df_dx.push(dfdx);
         out.df_du.push(dfdu);
         out.df_dxdot.push(lu);
+        mass.push(dfdxd);
     }
     Ok(out)
 }
