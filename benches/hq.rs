@@ -76,6 +76,17 @@ fn metrics_60_states(bencher: Bencher) {
     });
 }
 
+/// One channel of a model decomposed once (`ModalStateSpace`): the per-channel cost when
+/// several channels share A.
+#[divan::bench(sample_count = 30)]
+fn metrics_60_states_shared_decomposition(bencher: Bencher) {
+    let model = ModalStateSpace::new(model60(), &ModalOptions::default()).unwrap();
+    bencher.bench(|| {
+        let ch = model.channel(0, 0).unwrap();
+        hq_metrics(&ch, ResponseType::Rate, &HqOptions::default())
+    });
+}
+
 #[divan::bench(sample_count = 30)]
 fn metrics_60_states_direct_lu(bencher: Bencher) {
     let model = model60();

@@ -15,6 +15,7 @@
 //!   |D| is Eq. 5 in these coordinates; the sign is + inside Level 1, − outside.
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
 
@@ -131,12 +132,22 @@ impl BoundarySet {
         Self::from_toml(&text, &file)
     }
 
-    /// All shipped sets.
+    /// All shipped sets (parsed on every call; see [`Self::shipped_cached`]).
     pub fn shipped() -> Result<Vec<Self>, HqError> {
         SHIPPED_BOUNDARY_FILES
             .iter()
             .map(|(name, text)| Self::from_toml(text, name))
             .collect()
+    }
+
+    /// All shipped sets, parsed once per process (they are embedded in the binary).
+    pub fn shipped_cached() -> Result<&'static [Self], HqError> {
+        static SHIPPED: OnceLock<Option<Vec<BoundarySet>>> = OnceLock::new();
+        match SHIPPED.get_or_init(|| Self::shipped().ok()) {
+            Some(sets) => Ok(sets),
+            // not cached: parse again for the error (a broken build, caught by the tests)
+            None => Self::shipped().map(|_| &[][..]),
+        }
     }
 
     fn validate(&self, file: &str) -> Result<(), HqError> {

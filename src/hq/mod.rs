@@ -6,6 +6,21 @@
 //! Submodules: [`state_space`] (model + JSON reader), [`response`] (G(iω), Eq. 2-3),
 //! [`metrics`] (bandwidth, τp), [`boundary`] (Level boundaries, D, Eq. 5-6),
 //! [`sensitivity`] (metric derivatives).
+//!
+//! Entry points:
+//! - [`evaluate_channel`]: one channel of a [`StateSpace`] (decomposes A itself); used by
+//!   `rotorsweep hq --state-space FILE` through [`evaluate_state_space_file`].
+//! - Several channels of one model share one decomposition of A: build a [`ModalStateSpace`]
+//!   once — from an existing `linear::EigenAnalysis` of A (e.g. `linear::Poles::eigen`, so the
+//!   poles and ADS-33 use one eigen-decomposition) with [`ModalStateSpace::from_eigen`] or
+//!   [`attitude_modal_model`] — and call [`evaluate_modal_channel`] per channel (channels are
+//!   cheap views: O(n²) set-up and a few spot-check solves). [`evaluate_axes`] does this for
+//!   the attitude axes of a helicopter's averaged model.
+//! - The shipped boundary sets are parsed once per process
+//!   ([`BoundarySet::shipped_cached`]); a user boundary file is read on every evaluation.
+//!
+//! Results of the shared path equal those of [`evaluate_channel`] to round-off (the
+//! eigenvectors come from the same Schur form; V⁻¹ = Wᴴ instead of an LU inverse).
 
 pub mod boundary;
 pub mod metrics;
@@ -13,9 +28,12 @@ pub mod response;
 pub mod sensitivity;
 pub mod state_space;
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+
+use crate::linear::EigenAnalysis;
 
 pub use boundary::{
     Axis, BoundaryDistance, BoundaryPoint, BoundarySet, ClosestFeature, DistanceScaling,
@@ -26,7 +44,8 @@ pub use metrics::{
     hq_metrics,
 };
 pub use response::{
-    ChannelModel, FnResponse, FrequencyResponse, ModalOptions, RationalDelay, ResponseMethod,
+    ChannelModel, FnResponse, FrequencyResponse, ModalOptions, ModalStateSpace, RationalDelay,
+    ResponseMethod,
 };
 pub use sensitivity::{
     HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,
@@ -196,9 +215,14 @@ impl HqChannelEvaluation {
 
 /// Loads the boundary sets: the user file if given, else the shipped ones.
 pub fn load_boundaries(options: &EvaluationOptions) -> Result<Vec<BoundarySet>, HqError> {
+    boundary_sets(options).map(Cow::into_owned)
+}
+
+/// The boundary sets without copying the cached shipped ones.
+fn boundary_sets(options: &EvaluationOptions) -> Result<Cow<'static, [BoundarySet]>, HqError> {
     match &options.boundary_file {
-        Some(p) => Ok(vec![BoundarySet::from_path(p)?]),
-        None => BoundarySet::shipped(),
+        Some(p) => Ok(Cow::Owned(vec![BoundarySet::from_path(p)?])),
+        None => BoundarySet::shipped_cached().map(Cow::Borrowed),
     }
 }
 
@@ -221,6 +245,17 @@ pub fn attitude_model(a: &faer::Mat<f64>, b: &faer::Mat<f64>) -> Result<StateSpa
     )
 }
 
+/// [`attitude_model`] with the decomposition of A taken from `eigen` (an
+/// [`EigenAnalysis`] of `a`, e.g. the poles'), shared by all its channels.
+pub fn attitude_modal_model(
+    a: &faer::Mat<f64>,
+    b: &faer::Mat<f64>,
+    eigen: &EigenAnalysis,
+    options: &ModalOptions,
+) -> Result<ModalStateSpace, HqError> {
+    ModalStateSpace::from_eigen(attitude_model(a, b)?, eigen, options)
+}
+
 /// (input, output) of an axis in [`attitude_model`]: pitch θ/θ1s, roll φ/(−θ1c).
 pub fn attitude_channel(axis: Axis) -> (usize, usize) {
     match axis {
@@ -230,7 +265,8 @@ pub fn attitude_channel(axis: Axis) -> (usize, usize) {
 }
 
 /// Metrics and Level assessment of channel (input, output) of `model`; `mte` None = every
-/// MTE class available for (axis, regime).
+/// MTE class available for (axis, regime). Decomposes A for this one channel; for several
+/// channels of one model see [`evaluate_modal_channel`].
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_channel(
     model: &StateSpace,
@@ -242,9 +278,64 @@ pub fn evaluate_channel(
     mte: Option<&str>,
     options: &EvaluationOptions,
 ) -> Result<HqChannelEvaluation, HqError> {
-    let sets = load_boundaries(options)?;
+    let sets = boundary_sets(options)?;
     let channel = ChannelModel::new(model, input, output, &options.modal)?;
-    let metrics = hq_metrics(&channel, response, &options.metrics);
+    evaluate_prepared(channel, &sets, response, axis, regime, mte, options)
+}
+
+/// [`evaluate_channel`] on a channel of a model whose decomposition is already made (the
+/// modal options are those `model` was built with; `options.modal` is not used).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_modal_channel(
+    model: &ModalStateSpace,
+    input: usize,
+    output: usize,
+    response: ResponseType,
+    axis: Axis,
+    regime: &str,
+    mte: Option<&str>,
+    options: &EvaluationOptions,
+) -> Result<HqChannelEvaluation, HqError> {
+    let sets = boundary_sets(options)?;
+    let channel = model.channel(input, output)?;
+    evaluate_prepared(channel, &sets, response, axis, regime, mte, options)
+}
+
+/// ADS-33 evaluation of the attitude `axes` ([`attitude_channel`]) of a helicopter's averaged
+/// linear model (A, B) whose eigen-decomposition `eigen` (of `a`, e.g. `linear::Poles::eigen`)
+/// is reused: one shared decomposition, one evaluation per axis, in the order given. The
+/// first error (e.g. no boundary for an axis) is returned; to handle errors per axis, build
+/// [`attitude_modal_model`] and call [`evaluate_modal_channel`] per axis.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_axes(
+    eigen: &EigenAnalysis,
+    a: &faer::Mat<f64>,
+    b: &faer::Mat<f64>,
+    axes: &[Axis],
+    response: ResponseType,
+    regime: &str,
+    mte: Option<&str>,
+    options: &EvaluationOptions,
+) -> Result<Vec<HqChannelEvaluation>, HqError> {
+    let model = attitude_modal_model(a, b, eigen, &options.modal)?;
+    axes.iter()
+        .map(|&axis| {
+            let (input, output) = attitude_channel(axis);
+            evaluate_modal_channel(&model, input, output, response, axis, regime, mte, options)
+        })
+        .collect()
+}
+
+/// Boundary look-up first (a missing one costs no metrics), then metrics and assessments.
+fn evaluate_prepared(
+    channel: ChannelModel,
+    sets: &[BoundarySet],
+    response: ResponseType,
+    axis: Axis,
+    regime: &str,
+    mte: Option<&str>,
+    options: &EvaluationOptions,
+) -> Result<HqChannelEvaluation, HqError> {
     let available: Vec<String> = {
         let mut v: Vec<String> = sets
             .iter()
@@ -266,13 +357,12 @@ pub fn evaluate_channel(
             available: "none".into(),
         });
     }
-    let mut assessments = Vec::new();
-    let mut verified = true;
+    let mut found = Vec::with_capacity(wanted.len());
     for name in wanted {
-        let found = sets
+        let hit = sets
             .iter()
             .find_map(|s| s.find(axis, regime, &name).map(|f| (s, f)));
-        let Some((set, (l1, l2))) = found else {
+        let Some((set, (l1, l2))) = hit else {
             return Err(HqError::NoBoundary {
                 axis: axis.as_str().into(),
                 regime: regime.into(),
@@ -280,6 +370,12 @@ pub fn evaluate_channel(
                 available: available.join(", "),
             });
         };
+        found.push((name, set, l1, l2));
+    }
+    let metrics = hq_metrics(&channel, response, &options.metrics);
+    let mut assessments = Vec::with_capacity(found.len());
+    let mut verified = true;
+    for (name, set, l1, l2) in found {
         verified &= set.verified;
         let a = match (metrics.omega_bw, metrics.tau_p) {
             (Some(w), Some(t)) => Some(assess_level(w, t, l1, l2, set.distance_scaling)),

@@ -5,16 +5,32 @@
 //! Fast path: modal form A = VΛV⁻¹, G(iω) = d + Σ_k α_k β_k / (iω − λ_k) with α = cV,
 //! β = V⁻¹b (eigenvectors once, O(n) per frequency). It is used only when the eigenvector
 //! matrix (columns scaled to unit norm) has a 1-norm condition number below
-//! [`ModalOptions::max_condition`] AND agrees with a direct complex LU solve at a few spot
-//! frequencies; otherwise every frequency is a dense complex LU solve of (iωI − A)x = b.
+//! [`ModalOptions::max_condition`] AND agrees with a direct LU solve at a few spot
+//! frequencies; otherwise every frequency is a direct LU solve of (iωI − A)x = b.
 //! Even on the modal path, a frequency whose modal sum is dominated by cancellation (round-off
 //! estimate above [`ModalOptions::tolerance`]) is evaluated by the direct solve.
+//!
+//! Direct solves: D⁻¹AD = QHQᵀ (exact power-of-2 balancing D, then Householder reduction to
+//! upper Hessenberg H, once per A), then per frequency an LU with partial pivoting of
+//! iωI − H, O(n²) instead of a dense O(n³) LU of iωI − A; both are backward stable, so the
+//! results agree with the dense LU to round-off (Laub, IEEE TAC 1981, for this use of the
+//! Hessenberg form; the balancing as LAPACK's `gebal`).
+//!
+//! Sharing: the eigen-decomposition and the Hessenberg form belong to A, not to a channel.
+//! [`ModalStateSpace`] holds them once for a model (optionally from an existing
+//! `linear::EigenAnalysis`, V⁻¹ = Wᴴ from its left eigenvectors) and hands out
+//! [`ChannelModel`]s that share them (`Arc`); each channel still makes its own modal spot
+//! checks and round-off decisions, exactly as a stand-alone [`ChannelModel::new`].
 
-use faer::linalg::solvers::{DenseSolveCore, Solve};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use faer::linalg::solvers::DenseSolveCore;
 use faer::{Mat, MatRef, c64};
 
 use super::HqError;
 use super::state_space::StateSpace;
+use crate::linear::EigenAnalysis;
 
 /// A scalar frequency response evaluated exactly at any ω > 0 [rad/s].
 pub trait FrequencyResponse {
@@ -133,42 +149,584 @@ impl Default for ModalOptions {
 pub enum ResponseMethod {
     /// Modal form, O(n) per frequency.
     Modal,
-    /// Dense complex LU per frequency.
+    /// Direct solve per frequency: LU with partial pivoting of the shifted Hessenberg form
+    /// iωI − H (A = QHQᵀ), O(n²).
     DirectLu,
 }
 
+/// D⁻¹AD = QHQᵀ: D diagonal (powers of 2, exact) balancing the rows and columns of A, H upper
+/// Hessenberg and Q orthogonal (Householder reduction), for the direct solves:
+/// (iωI − A)⁻¹ = DQ(iωI − H)⁻¹QᵀD⁻¹. Balancing first (as LAPACK's `gebal` before `gehrd`)
+/// keeps the reduction's normwise round-off relative to the balanced matrix, so badly scaled
+/// states (m/s next to mass-normalised modal coordinates) keep their small entries' accuracy.
+#[derive(Debug)]
+struct Hessenberg {
+    n: usize,
+    /// D.
+    d: Vec<f64>,
+    /// H, row-major (entries below the subdiagonal are zero).
+    h: Vec<f64>,
+    /// Q, column-major.
+    q: Vec<f64>,
+}
+
+/// Parlett–Reinsch balancing (radix 2, 1-norms of the off-diagonal parts): scales the
+/// column-major n×n `w` in place to D⁻¹WD and returns D.
+fn balance(w: &mut [f64], n: usize) -> Vec<f64> {
+    let mut d = vec![1.0; n];
+    for _sweep in 0..100 {
+        let mut done = true;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in (0..n).filter(|j| *j != i) {
+                c += w[i * n + j].abs();
+                r += w[j * n + i].abs();
+            }
+            if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            while c < r / 2.0 && f < 1e150 {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            while c >= r * 2.0 && f > 1e-150 {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if (c + r) / f < 0.95 * s {
+                done = false;
+                d[i] *= f;
+                for j in 0..n {
+                    w[j * n + i] /= f; // row i
+                }
+                for x in &mut w[i * n..(i + 1) * n] {
+                    *x *= f; // column i
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    d
+}
+
+impl Hessenberg {
+    fn new(a: MatRef<'_, f64>) -> Self {
+        let n = a.nrows();
+        // column-major working copy of A, balanced
+        let mut w: Vec<f64> = (0..n * n).map(|k| a[(k % n, k / n)]).collect();
+        let d = balance(&mut w, n);
+        let mut q: Vec<f64> = (0..n * n)
+            .map(|k| if k % n == k / n { 1.0 } else { 0.0 })
+            .collect();
+        let mut v = vec![0.0; n];
+        let mut t = vec![0.0; n];
+        for k in 0..n.saturating_sub(2) {
+            // reflector P = I − τvvᵀ on rows/columns k+1..n taking w[k+1.., k] to (α, 0, …)
+            let m = n - k - 1;
+            let col = &w[k * n + k + 1..k * n + n];
+            let norm = col.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm == 0.0 {
+                continue;
+            }
+            let alpha = if col[0] > 0.0 { -norm } else { norm };
+            v[..m].copy_from_slice(col);
+            v[0] -= alpha;
+            let vv: f64 = v[..m].iter().map(|x| x * x).sum();
+            if vv == 0.0 {
+                continue;
+            }
+            let tau = 2.0 / vv;
+            let v = &v[..m];
+            // W ← P W (columns k+1..n; column k becomes (α, 0, …) exactly)
+            for j in k + 1..n {
+                let c = &mut w[j * n + k + 1..j * n + n];
+                let s = tau * c.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+                c.iter_mut().zip(v).for_each(|(x, y)| *x -= s * y);
+            }
+            w[k * n + k + 1] = alpha;
+            w[k * n + k + 2..k * n + n]
+                .iter_mut()
+                .for_each(|x| *x = 0.0);
+            // W ← W P and Q ← Q P (all rows, columns k+1..n)
+            for mat in [&mut w, &mut q] {
+                t.iter_mut().for_each(|x| *x = 0.0);
+                for (jj, vj) in v.iter().enumerate() {
+                    let c = &mat[(k + 1 + jj) * n..(k + 2 + jj) * n];
+                    t.iter_mut().zip(c).for_each(|(x, y)| *x += y * vj);
+                }
+                for (jj, vj) in v.iter().enumerate() {
+                    let c = &mut mat[(k + 1 + jj) * n..(k + 2 + jj) * n];
+                    let f = tau * vj;
+                    c.iter_mut().zip(&t).for_each(|(x, y)| *x -= f * y);
+                }
+            }
+        }
+        let mut h = vec![0.0; n * n];
+        for i in 0..n {
+            for j in i.saturating_sub(1)..n {
+                h[i * n + j] = w[j * n + i];
+            }
+        }
+        Hessenberg { n, d, h, q }
+    }
+
+    /// QᵀD⁻¹b for a real column b.
+    fn input(&self, b: &[f64]) -> Vec<f64> {
+        let scaled: Vec<f64> = b.iter().zip(&self.d).map(|(x, d)| x / d).collect();
+        self.qt(&scaled)
+    }
+
+    /// QᵀDcᵀ for a real row c, so that c(iωI − A)⁻¹ = (QᵀDcᵀ)ᵀ(iωI − H)⁻¹QᵀD⁻¹.
+    fn output(&self, c: &[f64]) -> Vec<f64> {
+        let scaled: Vec<f64> = c.iter().zip(&self.d).map(|(x, d)| x * d).collect();
+        self.qt(&scaled)
+    }
+
+    fn qt(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        (0..n)
+            .map(|j| {
+                self.q[j * n..(j + 1) * n]
+                    .iter()
+                    .zip(x)
+                    .map(|(a, b)| a * b)
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// DQŷ (right) or D⁻¹Qẑ (left, `inverse_scaling`) for a complex vector.
+    fn back(&self, y: &[c64], inverse_scaling: bool) -> Vec<c64> {
+        let n = self.n;
+        let mut x = vec![c64::new(0.0, 0.0); n];
+        for (j, yj) in y.iter().enumerate() {
+            for (xi, qij) in x.iter_mut().zip(&self.q[j * n..(j + 1) * n]) {
+                *xi += yj * *qij;
+            }
+        }
+        for (xi, d) in x.iter_mut().zip(&self.d) {
+            *xi = if inverse_scaling { *xi / *d } else { *xi * *d };
+        }
+        x
+    }
+
+    /// Runs `f` on the LU with partial pivoting of iωI − H (rows k, k+1 are the only
+    /// candidates at step k), factored in a per-thread scratch buffer.
+    fn with_factor<R>(&self, omega: f64, f: impl FnOnce(&HessenbergLu<'_>) -> R) -> R {
+        thread_local! {
+            static SCRATCH: RefCell<LuScratch> = const { RefCell::new(LuScratch::new()) };
+        }
+        SCRATCH.with(|cell| {
+            let mut guard = cell.borrow_mut();
+            let LuScratch { m, swap, l } = &mut *guard;
+            let n = self.n;
+            // Only the upper Hessenberg band of m is written and ever read.
+            m.resize(n * n, c64::new(0.0, 0.0));
+            swap.clear();
+            swap.resize(n.saturating_sub(1), false);
+            l.clear();
+            l.resize(n.saturating_sub(1), c64::new(0.0, 0.0));
+            for i in 0..n {
+                let j0 = i.saturating_sub(1);
+                let (src, dst) = (
+                    &self.h[i * n + j0..(i + 1) * n],
+                    &mut m[i * n + j0..(i + 1) * n],
+                );
+                for (d, h) in dst.iter_mut().zip(src) {
+                    *d = c64::new(-h, 0.0);
+                }
+                m[i * n + i].im = omega;
+            }
+            let abs1 = |z: c64| z.re.abs() + z.im.abs();
+            for k in 0..n.saturating_sub(1) {
+                let (upper, lower) = m.split_at_mut((k + 1) * n);
+                let (rk, rk1) = (&mut upper[k * n..], &mut lower[..n]);
+                if abs1(rk1[k]) > abs1(rk[k]) {
+                    rk[k..].swap_with_slice(&mut rk1[k..]);
+                    swap[k] = true;
+                }
+                if rk1[k] == c64::new(0.0, 0.0) {
+                    continue;
+                }
+                let lk = rk1[k] / rk[k];
+                l[k] = lk;
+                rk1[k] = c64::new(0.0, 0.0);
+                for (x, y) in rk1[k + 1..].iter_mut().zip(&rk[k + 1..]) {
+                    *x -= lk * y;
+                }
+            }
+            f(&HessenbergLu { n, m, swap, l })
+        })
+    }
+}
+
+/// Reused storage of [`Hessenberg::with_factor`].
+struct LuScratch {
+    m: Vec<c64>,
+    swap: Vec<bool>,
+    l: Vec<c64>,
+}
+
+impl LuScratch {
+    const fn new() -> Self {
+        LuScratch {
+            m: Vec::new(),
+            swap: Vec::new(),
+            l: Vec::new(),
+        }
+    }
+}
+
+/// The factors of [`Hessenberg::with_factor`]: U in the upper triangle of `m` (row-major),
+/// the row interchange and multiplier of each elimination step.
+struct HessenbergLu<'s> {
+    n: usize,
+    m: &'s [c64],
+    swap: &'s [bool],
+    l: &'s [c64],
+}
+
+impl HessenbergLu<'_> {
+    /// Solves (iωI − H) y = r in place.
+    fn solve(&self, r: &mut [c64]) {
+        let n = self.n;
+        for k in 0..n.saturating_sub(1) {
+            if self.swap[k] {
+                r.swap(k, k + 1);
+            }
+            let t = r[k];
+            r[k + 1] -= self.l[k] * t;
+        }
+        for i in (0..n).rev() {
+            let row = &self.m[i * n..(i + 1) * n];
+            let mut s = r[i];
+            for (u, y) in row[i + 1..].iter().zip(&r[i + 1..]) {
+                s -= u * y;
+            }
+            r[i] = s / row[i];
+        }
+    }
+
+    /// Solves (iωI − H)ᵀ z = r in place (plain transpose).
+    fn solve_transpose(&self, r: &mut [c64]) {
+        let n = self.n;
+        // Uᵀ t = r
+        for i in 0..n {
+            let mut s = r[i];
+            for (j, t) in r[..i].iter().enumerate() {
+                s -= self.m[j * n + i] * t;
+            }
+            r[i] = s / self.m[i * n + i];
+        }
+        // then the transposed eliminations in reverse order
+        for k in (0..n.saturating_sub(1)).rev() {
+            let t = r[k + 1];
+            r[k] -= self.l[k] * t;
+            if self.swap[k] {
+                r.swap(k, k + 1);
+            }
+        }
+    }
+}
+
+/// Eigenvalues, unit-column right eigenvectors V and V⁻¹ of A.
+#[derive(Debug)]
+struct ModalBasis {
+    lambda: Vec<c64>,
+    v: Mat<c64>,
+    v_inv: Mat<c64>,
+}
+
+/// What every channel of one A shares: the Hessenberg form, the modal basis (when accepted
+/// by the condition test), phase hints, options.
+#[derive(Debug)]
+struct SharedDecomposition {
+    hessenberg: Hessenberg,
+    modal: Option<ModalBasis>,
+    eigenvector_condition: f64,
+    hints: Vec<f64>,
+    options: ModalOptions,
+}
+
+impl SharedDecomposition {
+    /// From eigenvalues and (possibly unnormalised) right eigenvectors; `v_inv` None: V⁻¹ by
+    /// LU after normalising the columns of V, else the given inverse of the unit-column V.
+    fn new(
+        a: MatRef<'_, f64>,
+        lambda: Vec<c64>,
+        right: Mat<c64>,
+        v_inv: Option<Mat<c64>>,
+        options: &ModalOptions,
+    ) -> Self {
+        let n = a.nrows();
+        // Phase hints: |Im λ| and |Im λ| ± |Re λ|, ±2|Re λ| (the band where a pole turns the phase).
+        let mut hints = Vec::with_capacity(6 * n);
+        for l in &lambda {
+            let (wd, sig) = (l.im.abs(), l.re.abs());
+            let wn = l.norm();
+            for w in [wd, wd - sig, wd + sig, wd - 2.0 * sig, wd + 2.0 * sig, wn] {
+                if w > 0.0 && w.is_finite() {
+                    hints.push(w);
+                }
+            }
+        }
+        let mut shared = SharedDecomposition {
+            hessenberg: Hessenberg::new(a),
+            modal: None,
+            eigenvector_condition: f64::INFINITY,
+            hints,
+            options: *options,
+        };
+        if options.force_direct {
+            return shared;
+        }
+        let (v, v_inv) = match v_inv {
+            Some(v_inv) => (right, v_inv),
+            None => {
+                let mut v = right;
+                for k in 0..n {
+                    let norm = v.col(k).norm_l2();
+                    if norm > 0.0 {
+                        for i in 0..n {
+                            v[(i, k)] /= norm;
+                        }
+                    }
+                }
+                let v_inv = v.partial_piv_lu().inverse();
+                (v, v_inv)
+            }
+        };
+        let cond = col_norm_1(v.as_ref()) * col_norm_1(v_inv.as_ref());
+        shared.eigenvector_condition = cond;
+        if cond.is_finite() && cond <= options.max_condition {
+            shared.modal = Some(ModalBasis { lambda, v, v_inv });
+        }
+        shared
+    }
+}
+
+/// A [`StateSpace`] model with the decomposition of A that all its channels share: the
+/// eigen-decomposition (modal fast path) and the Hessenberg form (direct solves), computed
+/// once; [`Self::channel`] is then O(n²) plus a few spot-check solves. Build it from an
+/// existing [`EigenAnalysis`] of A (e.g. the poles' `linear::Poles::eigen`) with
+/// [`Self::from_eigen`] to skip the eigen-decomposition altogether.
+#[derive(Debug, Clone)]
+pub struct ModalStateSpace {
+    model: StateSpace,
+    shared: Arc<SharedDecomposition>,
+}
+
+impl ModalStateSpace {
+    /// Decomposes A (eigenvalues and right eigenvectors, V⁻¹ by LU) — what
+    /// [`ChannelModel::new`] does for one channel.
+    pub fn new(model: StateSpace, options: &ModalOptions) -> Result<Self, HqError> {
+        let n = model.n_states();
+        let evd = model
+            .a
+            .eigen()
+            .map_err(|e| HqError::Numerical(format!("eigen-decomposition of A failed: {e:?}")))?;
+        let lambda: Vec<c64> = (0..n).map(|k| evd.S()[k]).collect();
+        let right = evd.U().to_owned();
+        let shared = SharedDecomposition::new(model.a.as_ref(), lambda, right, None, options);
+        Ok(ModalStateSpace {
+            model,
+            shared: Arc::new(shared),
+        })
+    }
+
+    /// Reuses an eigen-decomposition of A with left and right eigenvectors: V = the unit
+    /// right eigenvectors, V⁻¹ = Wᴴ (rows w_kᴴ, scaled to w_kᴴv_k = 1). Checked in O(n²) on a
+    /// probe vector r: AVr = VΛr to 1e-8·‖A‖_F‖V‖_F‖r‖ (else an input error: `eigen` is not
+    /// of `model.a`), and WᴴVr = r to 16nε·cond(V)‖r‖ (else V⁻¹ is computed by LU, as in
+    /// [`Self::new`]).
+    pub fn from_eigen(
+        model: StateSpace,
+        eigen: &EigenAnalysis,
+        options: &ModalOptions,
+    ) -> Result<Self, HqError> {
+        let n = model.n_states();
+        if eigen.len() != n || eigen.right.nrows() != n || eigen.left.nrows() != n {
+            return Err(HqError::Input {
+                file: "<in memory>".into(),
+                key: "eigen".into(),
+                reason: format!(
+                    "eigen-decomposition of a {}-state matrix for a {n}-state model",
+                    eigen.len()
+                ),
+            });
+        }
+        let v = &eigen.right;
+        let w_h = Mat::<c64>::from_fn(n, n, |k, j| eigen.left[(j, k)].conj());
+        let probe: Vec<f64> = (0..n).map(|k| 1.0 + 0.5 * (1.7 * k as f64).sin()).collect();
+        let vr = mat_vec(v.as_ref(), probe.iter().map(|x| c64::new(*x, 0.0)));
+        let v_lr = mat_vec(
+            v.as_ref(),
+            probe.iter().zip(&eigen.values).map(|(x, l)| l * *x),
+        );
+        let r_norm = probe.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut residual = 0.0;
+        for (i, target) in v_lr.iter().enumerate() {
+            let avr: c64 = (0..n).map(|j| vr[j] * model.a[(i, j)]).sum();
+            residual += (avr - target).norm_sqr();
+        }
+        let a_norm = model.a.norm_l2();
+        let v_norm = v.norm_l2();
+        let accepted = residual.sqrt() <= 1e-8 * a_norm * v_norm * r_norm; // false for NaN
+        if !accepted {
+            return Err(HqError::Input {
+                file: "<in memory>".into(),
+                key: "eigen".into(),
+                reason: format!(
+                    "not an eigen-decomposition of A: ‖AVr − VΛr‖ = {:.3e} for ‖A‖‖V‖‖r‖ = {:.3e}",
+                    residual.sqrt(),
+                    a_norm * v_norm * r_norm
+                ),
+            });
+        }
+        let back = mat_vec(w_h.as_ref(), vr.iter().copied());
+        let inverse_error = back
+            .iter()
+            .zip(&probe)
+            .map(|(x, r)| (x - r).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        let cond = col_norm_1(v.as_ref()) * col_norm_1(w_h.as_ref());
+        let v_inv = (inverse_error <= 16.0 * n as f64 * f64::EPSILON * cond.max(1.0) * r_norm)
+            .then_some(w_h);
+        let shared = SharedDecomposition::new(
+            model.a.as_ref(),
+            eigen.values.clone(),
+            eigen.right.clone(),
+            v_inv,
+            options,
+        );
+        Ok(ModalStateSpace {
+            model,
+            shared: Arc::new(shared),
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &StateSpace {
+        &self.model
+    }
+
+    /// 1-norm condition number of the unit-column eigenvector matrix (∞ if not computed).
+    pub fn eigenvector_condition(&self) -> f64 {
+        self.shared.eigenvector_condition
+    }
+
+    /// Channel (input, output), sharing the decomposition (modal path subject to the
+    /// channel's own spot checks, as in [`ChannelModel::new`]).
+    pub fn channel(&self, input: usize, output: usize) -> Result<ChannelModel, HqError> {
+        let model = &self.model;
+        if input >= model.n_inputs() || output >= model.n_outputs() {
+            return Err(HqError::Input {
+                file: "<in memory>".into(),
+                key: "input/output".into(),
+                reason: format!(
+                    "channel ({input}, {output}) out of range for {} inputs, {} outputs",
+                    model.n_inputs(),
+                    model.n_outputs()
+                ),
+            });
+        }
+        let n = model.n_states();
+        let b_col: Vec<f64> = (0..n).map(|i| model.b[(i, input)]).collect();
+        let c_row: Vec<f64> = (0..n).map(|j| model.c[(output, j)]).collect();
+        let hess = &self.shared.hessenberg;
+        let mut ch = ChannelModel {
+            shared: self.shared.clone(),
+            b_hess: hess.input(&b_col),
+            c_hess: hess.output(&c_row),
+            b_col,
+            c_row,
+            d: model.d[(output, input)],
+            input,
+            modal: None,
+        };
+        let Some(basis) = &self.shared.modal else {
+            return Ok(ch);
+        };
+        let (v, v_inv) = (basis.v.as_ref(), basis.v_inv.as_ref());
+        let alpha: Vec<c64> = (0..n)
+            .map(|k| {
+                let col = v.col(k);
+                (0..n).map(|i| col[i] * ch.c_row[i]).sum()
+            })
+            .collect();
+        let mut beta = vec![c64::new(0.0, 0.0); n];
+        for (j, bj) in ch.b_col.iter().enumerate() {
+            let col = v_inv.col(j);
+            for (k, x) in beta.iter_mut().enumerate() {
+                *x += col[k] * *bj;
+            }
+        }
+        let options = &self.shared.options;
+        let residue: Vec<c64> = alpha.iter().zip(&beta).map(|(a, b)| a * b).collect();
+        let modal = ModalForm {
+            alpha,
+            beta,
+            residue,
+            err_factor: 16.0 * f64::EPSILON * self.shared.eigenvector_condition.max(n as f64),
+            tolerance: options.tolerance,
+        };
+        // Spot check against the direct solve at frequencies spread over the modes.
+        let mut spots: Vec<f64> = vec![0.1, 1.0, 10.0];
+        spots.extend(basis.lambda.iter().map(|l| l.norm() * 1.1 + 1e-3).take(3));
+        for w in spots {
+            let Some(gm) = modal_response(&basis.lambda, &modal, ch.d, w, modal.tolerance) else {
+                continue;
+            };
+            let gd = ch.direct_response(w);
+            let err = (gm - gd).norm();
+            if err.is_nan() || err > 10.0 * options.tolerance * gd.norm().max(1e-300) {
+                return Ok(ch);
+            }
+        }
+        ch.modal = Some(modal);
+        Ok(ch)
+    }
+}
+
+/// The channel's modal data: α = cV, β = V⁻¹b, the residues α_kβ_k and the round-off guard.
 #[derive(Debug, Clone)]
 struct ModalForm {
-    lambda: Vec<c64>,
-    /// Unit-column right eigenvectors V.
-    v: Mat<c64>,
-    /// V⁻¹.
-    v_inv: Mat<c64>,
     /// α = cV.
     alpha: Vec<c64>,
     /// β = V⁻¹b.
     beta: Vec<c64>,
+    /// α_k β_k.
+    residue: Vec<c64>,
     /// 16·ε·max(cond(V), n): round-off factor of the modal sums.
     err_factor: f64,
     /// Accepted relative error.
     tolerance: f64,
 }
 
-/// One input–output channel of a [`StateSpace`] model, prepared for exact evaluation.
+/// One input–output channel of a [`StateSpace`] model, prepared for exact evaluation. Cheap to
+/// clone: the decomposition of A is shared (see [`ModalStateSpace`]).
 #[derive(Debug, Clone)]
 pub struct ChannelModel {
-    a: Mat<f64>,
+    shared: Arc<SharedDecomposition>,
     b_col: Vec<f64>,
     c_row: Vec<f64>,
+    /// QᵀD⁻¹b and QᵀDcᵀ in the Hessenberg coordinates.
+    b_hess: Vec<f64>,
+    c_hess: Vec<f64>,
     d: f64,
     input: usize,
+    /// Some when the modal path is in use (then `shared.modal` is Some too).
     modal: Option<ModalForm>,
-    eigenvector_condition: f64,
-    hints: Vec<f64>,
 }
 
 impl ChannelModel {
-    /// Prepares channel (input, output); computes the eigen-decomposition once.
+    /// Prepares channel (input, output); computes the eigen-decomposition once (for several
+    /// channels of one model, build a [`ModalStateSpace`] and take its channels instead).
     pub fn new(
         model: &StateSpace,
         input: usize,
@@ -186,82 +744,7 @@ impl ChannelModel {
                 ),
             });
         }
-        let n = model.n_states();
-        let b_col: Vec<f64> = (0..n).map(|i| model.b[(i, input)]).collect();
-        let c_row: Vec<f64> = (0..n).map(|j| model.c[(output, j)]).collect();
-        let mut ch = ChannelModel {
-            a: model.a.clone(),
-            b_col,
-            c_row,
-            d: model.d[(output, input)],
-            input,
-            modal: None,
-            eigenvector_condition: f64::INFINITY,
-            hints: Vec::new(),
-        };
-        let evd = model
-            .a
-            .eigen()
-            .map_err(|e| HqError::Numerical(format!("eigen-decomposition of A failed: {e:?}")))?;
-        let lambda: Vec<c64> = (0..n).map(|k| evd.S()[k]).collect();
-        // Phase hints: |Im λ| and |Im λ| ± |Re λ|, ±2|Re λ| (the band where a pole turns the phase).
-        for l in &lambda {
-            let (wd, sig) = (l.im.abs(), l.re.abs());
-            let wn = l.norm();
-            for w in [wd, wd - sig, wd + sig, wd - 2.0 * sig, wd + 2.0 * sig, wn] {
-                if w > 0.0 && w.is_finite() {
-                    ch.hints.push(w);
-                }
-            }
-        }
-        if options.force_direct {
-            return Ok(ch);
-        }
-        let mut v = evd.U().to_owned();
-        for k in 0..n {
-            let norm = v.col(k).norm_l2();
-            if norm > 0.0 {
-                for i in 0..n {
-                    v[(i, k)] /= norm;
-                }
-            }
-        }
-        let v_inv = v.partial_piv_lu().inverse();
-        let cond = col_norm_1(v.as_ref()) * col_norm_1(v_inv.as_ref());
-        ch.eigenvector_condition = cond;
-        if !(cond.is_finite() && cond <= options.max_condition) {
-            return Ok(ch);
-        }
-        let alpha: Vec<c64> = (0..n)
-            .map(|k| (0..n).map(|i| v[(i, k)] * ch.c_row[i]).sum())
-            .collect();
-        let beta: Vec<c64> = (0..n)
-            .map(|k| (0..n).map(|j| v_inv[(k, j)] * ch.b_col[j]).sum())
-            .collect();
-        let modal = ModalForm {
-            lambda,
-            v,
-            v_inv,
-            alpha,
-            beta,
-            err_factor: 16.0 * f64::EPSILON * cond.max(n as f64),
-            tolerance: options.tolerance,
-        };
-        // Spot check against the direct solve at frequencies spread over the modes.
-        let mut spots: Vec<f64> = vec![0.1, 1.0, 10.0];
-        spots.extend(modal.lambda.iter().map(|l| l.norm() * 1.1 + 1e-3).take(3));
-        for w in spots {
-            let Some(gm) = modal_response(&modal, ch.d, w, modal.tolerance) else {
-                continue;
-            };
-            let gd = ch.direct_response(w);
-            let err = (gm - gd).norm();
-            if err.is_nan() || err > 10.0 * options.tolerance * gd.norm().max(1e-300) {
-                return Ok(ch);
-            }
-        }
-        ch.modal = Some(modal);
-        Ok(ch)
+        ModalStateSpace::new(model.clone(), options)?.channel(input, output)
     }
 
     /// Which evaluation path is in use.
@@ -275,7 +758,7 @@ impl ChannelModel {
 
     /// 1-norm condition number of the unit-column eigenvector matrix (∞ if not computed).
     pub fn eigenvector_condition(&self) -> f64 {
-        self.eigenvector_condition
+        self.shared.eigenvector_condition
     }
 
     /// Number of states n.
@@ -288,27 +771,32 @@ impl ChannelModel {
         self.input
     }
 
-    /// Direct evaluation: solve (iωI − A)x = b by complex LU, G = c·x + d.
-    pub fn direct_response(&self, omega: f64) -> c64 {
-        let (x, _) = self.direct_solves(omega, false);
-        dot_real(&self.c_row, x.as_ref()) + self.d
+    /// Eigenvalues and the channel's modal data, when the modal path is in use.
+    fn modal_parts(&self) -> Option<(&ModalBasis, &ModalForm)> {
+        match (&self.shared.modal, &self.modal) {
+            (Some(b), Some(m)) => Some((b, m)),
+            _ => None,
+        }
     }
 
-    /// x = (iωI − A)⁻¹b and (if wanted) y = (iωI − A)⁻ᵀcᵀ by complex LU.
-    fn direct_solves(&self, omega: f64, want_left: bool) -> (Mat<c64>, Option<Mat<c64>>) {
-        let n = self.n_states();
-        let m = Mat::<c64>::from_fn(n, n, |i, j| {
-            let diag = if i == j { omega } else { 0.0 };
-            c64::new(-self.a[(i, j)], diag)
-        });
-        let lu = m.partial_piv_lu();
-        let x = lu.solve(Mat::<c64>::from_fn(n, 1, |i, _| {
-            c64::new(self.b_col[i], 0.0)
-        }));
-        let y = want_left.then(|| {
-            lu.solve_transpose(Mat::<c64>::from_fn(n, 1, |i, _| {
-                c64::new(self.c_row[i], 0.0)
-            }))
+    /// Direct evaluation: solve (iωI − A)x = b by LU with partial pivoting of the shifted
+    /// Hessenberg form (x = DQy, (iωI − H)y = QᵀD⁻¹b), G = c·x + d.
+    pub fn direct_response(&self, omega: f64) -> c64 {
+        let mut y: Vec<c64> = self.b_hess.iter().map(|b| c64::new(*b, 0.0)).collect();
+        self.shared
+            .hessenberg
+            .with_factor(omega, |lu| lu.solve(&mut y));
+        y.iter().zip(&self.c_hess).map(|(y, c)| y * *c).sum::<c64>() + self.d
+    }
+
+    /// Hessenberg-coordinate resolvent vectors ŷ = (iωI − H)⁻¹QᵀD⁻¹b,
+    /// ẑ = (iωI − H)⁻ᵀQᵀDcᵀ (x = DQŷ, y = D⁻¹Qẑ, and yᵀx = ẑᵀŷ).
+    fn direct_hessenberg_vectors(&self, omega: f64) -> (Vec<c64>, Vec<c64>) {
+        let mut x: Vec<c64> = self.b_hess.iter().map(|b| c64::new(*b, 0.0)).collect();
+        let mut y: Vec<c64> = self.c_hess.iter().map(|c| c64::new(*c, 0.0)).collect();
+        self.shared.hessenberg.with_factor(omega, |lu| {
+            lu.solve(&mut x);
+            lu.solve_transpose(&mut y);
         });
         (x, y)
     }
@@ -317,17 +805,19 @@ impl ChannelModel {
     /// G = cx + d, dG/dω = −i yᵀx and (Eq. 3) ∂G/∂p = yᵀ(∂A/∂p)x + yᵀ(∂B/∂p)_col.
     pub fn resolvent_vectors(&self, omega: f64) -> (Vec<c64>, Vec<c64>) {
         let n = self.n_states();
-        match &self.modal {
-            Some(m) if modal_response(m, self.d, omega, m.tolerance).is_some() => {
+        match self.modal_parts() {
+            Some((basis, m))
+                if modal_response(&basis.lambda, m, self.d, omega, m.tolerance).is_some() =>
+            {
                 let s = c64::new(0.0, omega);
-                let r: Vec<c64> = m.lambda.iter().map(|l| (s - l).inv()).collect();
+                let r: Vec<c64> = basis.lambda.iter().map(|l| (s - l).inv()).collect();
                 let mut x = vec![c64::new(0.0, 0.0); n];
                 let mut y = vec![c64::new(0.0, 0.0); n];
                 for (k, rk) in r.iter().enumerate() {
                     let xb = m.beta[k] * rk;
                     let ya = m.alpha[k] * rk;
-                    let vk = m.v.col(k);
-                    let wk = m.v_inv.row(k);
+                    let vk = basis.v.col(k);
+                    let wk = basis.v_inv.row(k);
                     for (i, (xi, yi)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
                         *xi += vk[i] * xb;
                         *yi += wk[i] * ya;
@@ -339,15 +829,17 @@ impl ChannelModel {
         }
     }
 
-    /// x, y of [`Self::resolvent_vectors`] by complex LU.
+    /// x, y of [`Self::resolvent_vectors`] by the direct solves.
     fn direct_vectors(&self, omega: f64) -> (Vec<c64>, Vec<c64>) {
-        let n = self.n_states();
-        let (x, y) = self.direct_solves(omega, true);
-        let y = y.expect("left solve requested");
-        (
-            (0..n).map(|i| x[(i, 0)]).collect(),
-            (0..n).map(|i| y[(i, 0)]).collect(),
-        )
+        let (x, y) = self.direct_hessenberg_vectors(omega);
+        let hess = &self.shared.hessenberg;
+        (hess.back(&x, false), hess.back(&y, true))
+    }
+
+    /// −i yᵀx = dG/dω by the direct solves.
+    fn direct_slope(&self, omega: f64) -> c64 {
+        let (x, y) = self.direct_hessenberg_vectors(omega);
+        c64::new(0.0, -1.0) * x.iter().zip(&y).map(|(a, b)| a * b).sum::<c64>()
     }
 
     /// ∂G(iω)/∂p by Eq. 3 for one parameter, C and D independent of p.
@@ -376,33 +868,62 @@ impl ChannelModel {
 }
 
 /// Modal G(iω), or None when its round-off estimate exceeds the tolerance.
-fn modal_response(m: &ModalForm, d: f64, omega: f64, tolerance: f64) -> Option<c64> {
-    let s = c64::new(0.0, omega);
+fn modal_response(
+    lambda: &[c64],
+    m: &ModalForm,
+    d: f64,
+    omega: f64,
+    tolerance: f64,
+) -> Option<c64> {
     let mut g = c64::new(d, 0.0);
     let mut size = d.abs();
-    for k in 0..m.lambda.len() {
-        let t = m.alpha[k] * m.beta[k] / (s - m.lambda[k]);
+    for (r, l) in m.residue.iter().zip(lambda) {
+        let t = div(*r, c64::new(-l.re, omega - l.im));
         g += t;
-        size += t.norm();
+        size += abs(t);
     }
     (m.err_factor * size <= tolerance * g.norm()).then_some(g)
 }
 
-fn dot_real(c: &[f64], x: MatRef<'_, c64>) -> c64 {
-    c.iter().enumerate().map(|(i, ci)| x[(i, 0)] * *ci).sum()
+/// x/y as `c64`'s division computes it (inlined).
+#[inline(always)]
+fn div(x: c64, y: c64) -> c64 {
+    let ns = y.re * y.re + y.im * y.im;
+    c64::new(
+        (x.re * y.re + x.im * y.im) / ns,
+        (x.im * y.re - x.re * y.im) / ns,
+    )
+}
+
+/// |z| without `hypot`'s overflow care (the round-off estimates only; values far from
+/// 1e±150).
+#[inline(always)]
+fn abs(z: c64) -> f64 {
+    (z.re * z.re + z.im * z.im).sqrt()
+}
+
+/// M·x for a complex matrix and vector.
+fn mat_vec(m: MatRef<'_, c64>, x: impl Iterator<Item = c64>) -> Vec<c64> {
+    let mut y = vec![c64::new(0.0, 0.0); m.nrows()];
+    for (j, xj) in x.enumerate() {
+        for (yi, mij) in y.iter_mut().zip(m.col(j).iter()) {
+            *yi += mij * xj;
+        }
+    }
+    y
 }
 
 /// Operator 1-norm (largest column sum of |entries|).
 fn col_norm_1(m: MatRef<'_, c64>) -> f64 {
     (0..m.ncols())
-        .map(|j| (0..m.nrows()).map(|i| m[(i, j)].norm()).sum::<f64>())
+        .map(|j| m.col(j).iter().map(|x| abs(*x)).sum::<f64>())
         .fold(0.0, f64::max)
 }
 
 impl FrequencyResponse for ChannelModel {
     fn response(&self, omega: f64) -> c64 {
-        match &self.modal {
-            Some(m) => modal_response(m, self.d, omega, m.tolerance)
+        match self.modal_parts() {
+            Some((basis, m)) => modal_response(&basis.lambda, m, self.d, omega, m.tolerance)
                 .unwrap_or_else(|| self.direct_response(omega)),
             None => self.direct_response(omega),
         }
@@ -410,38 +931,34 @@ impl FrequencyResponse for ChannelModel {
     /// Exact: dG/dω = −i c(iωI − A)⁻²b (modal: −i Σ α_k β_k/(iω − λ_k)²).
     fn response_slope(&self, omega: f64) -> c64 {
         let mi = c64::new(0.0, -1.0);
-        match &self.modal {
-            Some(m) => {
+        match self.modal_parts() {
+            Some((basis, m)) => {
                 let s = c64::new(0.0, omega);
                 let mut acc = c64::new(0.0, 0.0);
                 let mut size = 0.0;
-                for k in 0..m.lambda.len() {
-                    let r = (s - m.lambda[k]).inv();
-                    let t = m.alpha[k] * m.beta[k] * r * r;
+                for (res, l) in m.residue.iter().zip(&basis.lambda) {
+                    let r = (s - l).inv();
+                    let t = res * r * r;
                     acc += t;
-                    size += t.norm();
+                    size += abs(t);
                 }
                 if m.err_factor * size <= m.tolerance * acc.norm() {
                     return mi * acc;
                 }
-                let (x, y) = self.direct_vectors(omega);
-                mi * x.iter().zip(&y).map(|(a, b)| a * b).sum::<c64>()
+                self.direct_slope(omega)
             }
-            None => {
-                let (x, y) = self.direct_vectors(omega);
-                mi * x.iter().zip(&y).map(|(a, b)| a * b).sum::<c64>()
-            }
+            None => self.direct_slope(omega),
         }
     }
     /// Modal sum accepted to 1e-7 relative round-off estimate (direct solve beyond).
     fn response_coarse(&self, omega: f64) -> c64 {
-        match &self.modal {
-            Some(m) => modal_response(m, self.d, omega, 1e-7)
+        match self.modal_parts() {
+            Some((basis, m)) => modal_response(&basis.lambda, m, self.d, omega, 1e-7)
                 .unwrap_or_else(|| self.direct_response(omega)),
             None => self.direct_response(omega),
         }
     }
     fn phase_hints(&self) -> Vec<f64> {
-        self.hints.clone()
+        self.shared.hints.clone()
     }
 }
