@@ -1,13 +1,29 @@
 //! Benchmarks of the coupled model: one residual evaluation of the whole
 //! helicopter, one full trim of each shipped configuration at 0 and 80 kt,
-//! and the linear-model chain per phase (linearization, multiblade transform,
-//! eigen-analysis, ADS-33). `cargo bench --bench model`.
+//! and the linear-model chain of `bo105` at 80 kt, per phase and whole:
+//! - `linearize_rotating_frame` (rotating-frame Jacobians at N_ψ = 8, with the
+//!   blade-relabelling / heading / tail-rotor shortcuts) and
+//!   `linearize_rotating_reference` (every column at every azimuth, the
+//!   former method, for comparison);
+//! - `multiblade_average` (Eq. 13-14 average of the 8 rotating-frame models);
+//! - `eigen_analysis` (`Poles::new`: left/right eigenvectors, labels);
+//! - `ads33_both_axes` (pitch and roll by `hq::evaluate_channel`, each
+//!   decomposing A itself) and `ads33_shared` (`hq::evaluate_axes` on the
+//!   poles' eigen-decomposition, as the sweep does);
+//! - `chain`: linearize (with the multiblade transform) + `Poles::new` +
+//!   `hq::evaluate_axes`, the per-baseline linear-model cost of a sweep.
+//!
+//! `cargo bench --bench model` (all), `cargo bench --bench model -- chain`,
+//! or e.g. `-- linearize multiblade eigen ads33 chain` for the chain phases.
 use divan::{Bencher, black_box};
 use rotorsweep::config;
 use rotorsweep::hq::{
-    Axis, EvaluationOptions, ResponseType, attitude_channel, attitude_model, evaluate_channel,
+    Axis, EvaluationOptions, ResponseType, attitude_channel, attitude_model, evaluate_axes,
+    evaluate_channel,
 };
-use rotorsweep::linear::linearize::{LinearizeOptions, linearize, linearize_rotating};
+use rotorsweep::linear::linearize::{
+    LinearizeOptions, linearize, linearize_rotating, linearize_rotating_reference,
+};
 use rotorsweep::linear::{Frame, Poles, multiblade_transform};
 use rotorsweep::model::Helicopter;
 use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, periodic_state, trim};
@@ -61,6 +77,13 @@ fn linearize_rotating_frame(b: Bencher, name: &str) {
     b.bench(|| linearize_rotating(&h, &s, LinearizeOptions::default()).unwrap());
 }
 
+#[divan::bench(args = ["bo105"], sample_count = 10)]
+fn linearize_rotating_reference_frame(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    b.bench(|| linearize_rotating_reference(&h, &s, LinearizeOptions::default()).unwrap());
+}
+
 #[divan::bench(args = ["bo105"], sample_count = 50)]
 fn multiblade_average(b: Bencher, name: &str) {
     let h = helicopter(name);
@@ -83,8 +106,7 @@ fn ads33_both_axes(b: Bencher, name: &str) {
     let s = trimmed(&h, 80.0);
     let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
     let ss = attitude_model(&lin.a, &lin.b).unwrap();
-    let mut opts = EvaluationOptions::default();
-    opts.metrics.omega_min = 1.0;
+    let opts = ads33_options();
     b.bench(|| {
         for axis in [Axis::Pitch, Axis::Roll] {
             let (input, output) = attitude_channel(axis);
@@ -102,5 +124,57 @@ fn ads33_both_axes(b: Bencher, name: &str) {
                 .unwrap(),
             );
         }
+    });
+}
+
+/// The ADS-33 options of these benches (the sweep's default search from 1 rad/s).
+fn ads33_options() -> EvaluationOptions {
+    let mut opts = EvaluationOptions::default();
+    opts.metrics.omega_min = 1.0;
+    opts
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 50)]
+fn ads33_shared(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    let poles = Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap();
+    let opts = ads33_options();
+    b.bench(|| {
+        evaluate_axes(
+            &poles.eigen,
+            &lin.a,
+            &lin.b,
+            &[Axis::Pitch, Axis::Roll],
+            ResponseType::Rate,
+            "forward_flight",
+            Some("target_acquisition"),
+            &opts,
+        )
+        .unwrap()
+    });
+}
+
+#[divan::bench(args = ["bo105"], sample_count = 30)]
+fn chain(b: Bencher, name: &str) {
+    let h = helicopter(name);
+    let s = trimmed(&h, 80.0);
+    let opts = ads33_options();
+    b.bench(|| {
+        let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+        let poles = Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap();
+        let hq = evaluate_axes(
+            &poles.eigen,
+            &lin.a,
+            &lin.b,
+            &[Axis::Pitch, Axis::Roll],
+            ResponseType::Rate,
+            "forward_flight",
+            Some("target_acquisition"),
+            &opts,
+        )
+        .unwrap();
+        (poles, hq)
     });
 }
