@@ -348,9 +348,11 @@ impl BaselineAnalysis for StandardAnalysis {
         // ADS-33: θ/θ1s and φ/(−θ1c) of the averaged model, bare airframe (rate response)
         let t0 = Instant::now();
         let hq = &job.spec.hq;
-        let ss = crate::hq::attitude_model(&lin.a, &lin.b).map_err(BaselineFailure::error)?;
         let mut options = crate::hq::EvaluationOptions::default();
         options.metrics.omega_min = hq.omega_min_rad_s;
+        // one decomposition of A for both axes: the poles' eigen-analysis
+        let ss = crate::hq::attitude_modal_model(&lin.a, &lin.b, &poles.eigen, &options.modal)
+            .map_err(BaselineFailure::error)?;
         let regime = regime_of(cfg.flight.speed_kt);
         for axis in &hq.axes {
             let hq_axis = match axis {
@@ -358,7 +360,7 @@ impl BaselineAnalysis for StandardAnalysis {
                 HqAxis::Roll => crate::hq::Axis::Roll,
             };
             let (input, output) = crate::hq::attitude_channel(hq_axis);
-            let eval = crate::hq::evaluate_channel(
+            let eval = crate::hq::evaluate_modal_channel(
                 &ss,
                 input,
                 output,
@@ -374,7 +376,7 @@ impl BaselineAnalysis for StandardAnalysis {
                     // metrics without a Level: no boundary set of this class for the regime
                     let mut o = options.clone();
                     o.metrics.omega_min = hq.omega_min_rad_s;
-                    crate::hq::evaluate_channel(
+                    crate::hq::evaluate_modal_channel(
                         &ss,
                         input,
                         output,
