@@ -332,7 +332,11 @@ fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
             // (ζ 1.66 %; their damping is curved in GJ as the falling first
             // torsion approaches them). That case is held at 2 %.
             assert!(worst_w < 0.015, "{name} {sign}: ω error {worst_w}");
-            let bound = if name == "bo105" && sign < 0.0 { 0.02 } else { 0.015 };
+            let bound = if name == "bo105" && sign < 0.0 {
+                0.02
+            } else {
+                0.015
+            };
             assert!(worst_z < bound, "{name} {sign}: ζ error {worst_z}");
         }
     }

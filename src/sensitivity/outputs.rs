@@ -6,10 +6,10 @@
 use super::finite_difference::{AnalysisOutputs, HqValues};
 use crate::hq::{
     Axis, EvaluationOptions, HqChannelEvaluation, HqError, HqSensitivityContext, ResponseType,
-    attitude_channel, attitude_model, evaluate_channel,
+    attitude_channel, attitude_modal_model, evaluate_modal_channel,
 };
 use crate::linear::linearize::LinearModel;
-use crate::linear::{Frame, LinearError, Poles};
+use crate::linear::{EigenAnalysis, Frame, LinearError, Poles};
 use crate::model::Helicopter;
 use faer::Mat;
 
@@ -22,11 +22,19 @@ pub struct HqSetup {
     pub options: EvaluationOptions,
 }
 
-/// The baseline evaluation of every axis (None for an axis whose metrics or
-/// Level boundary could not be evaluated).
+/// One axis evaluated: the metrics and, when the boundary set of the
+/// requested MTE class exists for the regime, the Level assessment.
+pub struct AxisEvaluation {
+    pub evaluation: HqChannelEvaluation,
+    /// False: no `mte` boundary for the regime; metrics only (no D, no Level).
+    pub boundary_found: bool,
+}
+
+/// The baseline evaluation of every axis (None for an axis whose metrics
+/// could not be evaluated).
 pub struct Evaluated {
     pub outputs: AnalysisOutputs,
-    pub evaluations: Vec<Option<HqChannelEvaluation>>,
+    pub evaluations: Vec<Option<AxisEvaluation>>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -38,36 +46,61 @@ pub enum OutputsError {
     Hq(#[from] HqError),
 }
 
-/// Poles and per-axis ADS-33 metrics (rate response, bare airframe) of a linear model.
+/// ADS-33 metrics (rate response, bare airframe) of every axis of `setup`,
+/// sharing the eigen-decomposition of A with the poles.
+pub fn evaluate_axes(
+    lin: &LinearModel,
+    eigen: &EigenAnalysis,
+    setup: &HqSetup,
+) -> Result<Vec<Option<AxisEvaluation>>, OutputsError> {
+    let ss = attitude_modal_model(&lin.a, &lin.b, eigen, &setup.options.modal)?;
+    let mut out = Vec::new();
+    for &axis in &setup.axes {
+        let (input, output) = attitude_channel(axis);
+        let eval = |mte: &str| {
+            evaluate_modal_channel(
+                &ss,
+                input,
+                output,
+                ResponseType::Rate,
+                axis,
+                &setup.regime,
+                Some(mte),
+                &setup.options,
+            )
+        };
+        out.push(match eval(&setup.mte) {
+            Ok(e) => Some(AxisEvaluation {
+                evaluation: e,
+                boundary_found: true,
+            }),
+            Err(HqError::NoBoundary { .. }) => {
+                // metrics without a Level: no boundary of this class for the regime
+                eval("target_acquisition").ok().map(|mut e| {
+                    e.assessments = vec![(setup.mte.clone(), None)];
+                    AxisEvaluation {
+                        evaluation: e,
+                        boundary_found: false,
+                    }
+                })
+            }
+            Err(e) => return Err(e.into()),
+        });
+    }
+    Ok(out)
+}
+
+/// Poles and per-axis ADS-33 metrics of a linear model.
 pub fn evaluate_outputs(
     heli: &Helicopter,
     lin: &LinearModel,
     setup: &HqSetup,
 ) -> Result<Evaluated, OutputsError> {
     let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)?;
-    let ss = attitude_model(&lin.a, &lin.b)?;
-    let mut evaluations = Vec::new();
-    for &axis in &setup.axes {
-        let (input, output) = attitude_channel(axis);
-        let eval = evaluate_channel(
-            &ss,
-            input,
-            output,
-            ResponseType::Rate,
-            axis,
-            &setup.regime,
-            Some(&setup.mte),
-            &setup.options,
-        );
-        evaluations.push(match eval {
-            Ok(e) => Some(e),
-            Err(HqError::NoBoundary { .. }) => None,
-            Err(e) => return Err(e.into()),
-        });
-    }
+    let evaluations = evaluate_axes(lin, &poles.eigen, setup)?;
     let hq = evaluations
         .iter()
-        .map(|e| e.as_ref().map(hq_values))
+        .map(|e| e.as_ref().map(|e| hq_values(&e.evaluation)))
         .collect();
     Ok(Evaluated {
         outputs: AnalysisOutputs { poles, hq },
@@ -98,12 +131,12 @@ pub fn hq_values(e: &HqChannelEvaluation) -> HqValues {
 }
 
 /// The sensitivity context of an axis evaluation (D against its Level 1 boundary).
-pub fn hq_context(e: &HqChannelEvaluation) -> HqSensitivityContext {
-    e.sensitivity_context(0)
+pub fn hq_context(e: &AxisEvaluation) -> HqSensitivityContext {
+    e.evaluation.sensitivity_context(0)
 }
 
 /// ∂B of the attitude model from ∂B of the helicopter model: the lateral
-/// cyclic column is negated as in [`attitude_model`].
+/// cyclic column is negated as in [`crate::hq::attitude_model`].
 pub fn attitude_input_derivative(d_b: &Mat<f64>) -> Mat<f64> {
     let mut out = d_b.clone();
     for i in 0..out.nrows() {

@@ -359,55 +359,33 @@ impl BaselineAnalysis for StandardAnalysis {
         let hq = &job.spec.hq;
         let mut options = crate::hq::EvaluationOptions::default();
         options.metrics.omega_min = hq.omega_min_rad_s;
-        // one decomposition of A for both axes: the poles' eigen-analysis
-        let ss = crate::hq::attitude_modal_model(&lin.a, &lin.b, &poles.eigen, &options.modal)
-            .map_err(BaselineFailure::error)?;
         let regime = regime_of(cfg.flight.speed_kt);
-        for axis in &hq.axes {
-            let hq_axis = match axis {
-                HqAxis::Pitch => crate::hq::Axis::Pitch,
-                HqAxis::Roll => crate::hq::Axis::Roll,
+        let setup = crate::sensitivity::outputs::HqSetup {
+            axes: hq
+                .axes
+                .iter()
+                .map(|a| match a {
+                    HqAxis::Pitch => crate::hq::Axis::Pitch,
+                    HqAxis::Roll => crate::hq::Axis::Roll,
+                })
+                .collect(),
+            regime: regime.to_string(),
+            mte: hq.mte.clone(),
+            options,
+        };
+        // one decomposition of A for both axes: the poles' eigen-analysis
+        let evaluations = crate::sensitivity::outputs::evaluate_axes(&lin, &poles.eigen, &setup)
+            .map_err(BaselineFailure::error)?;
+        for (axis, e) in hq.axes.iter().zip(&evaluations) {
+            let Some(e) = e else { continue };
+            let Some(mut r) = e.evaluation.rows().into_iter().next() else {
+                continue;
             };
-            let (input, output) = crate::hq::attitude_channel(hq_axis);
-            let eval = crate::hq::evaluate_modal_channel(
-                &ss,
-                input,
-                output,
-                crate::hq::ResponseType::Rate,
-                hq_axis,
-                regime,
-                Some(&hq.mte),
-                &options,
-            );
-            let row = match eval {
-                Ok(e) => e.rows().into_iter().next(),
-                Err(crate::hq::HqError::NoBoundary { .. }) => {
-                    // metrics without a Level: no boundary set of this class for the regime
-                    let mut o = options.clone();
-                    o.metrics.omega_min = hq.omega_min_rad_s;
-                    crate::hq::evaluate_modal_channel(
-                        &ss,
-                        input,
-                        output,
-                        crate::hq::ResponseType::Rate,
-                        hq_axis,
-                        regime,
-                        Some("target_acquisition"),
-                        &o,
-                    )
-                    .ok()
-                    .and_then(|e| e.rows().into_iter().next())
-                    .map(|mut r| {
-                        r.mte = hq.mte.clone();
-                        r.distance_level1 = None;
-                        r.level = None;
-                        r.status = format!("no {} boundary for {regime}", hq.mte);
-                        r
-                    })
-                }
-                Err(e) => return Err(BaselineFailure::error(e)),
-            };
-            let Some(r) = row else { continue };
+            if !e.boundary_found {
+                r.distance_level1 = None;
+                r.level = None;
+                r.status = format!("no {} boundary for {regime}", hq.mte);
+            }
             let opt_f = |x: Option<f64>| x.map_or(Cell::Null, Cell::F64);
             out.rows(&table::HQ).push(
                 b,
@@ -435,24 +413,7 @@ impl BaselineAnalysis for StandardAnalysis {
 
         // sensitivities: semi-analytical for every property × element, and the comparators
         let t0 = Instant::now();
-        let setup = crate::sensitivity::outputs::HqSetup {
-            axes: hq
-                .axes
-                .iter()
-                .map(|a| match a {
-                    HqAxis::Pitch => crate::hq::Axis::Pitch,
-                    HqAxis::Roll => crate::hq::Axis::Roll,
-                })
-                .collect(),
-            regime: regime.to_string(),
-            mte: hq.mte.clone(),
-            options: options.clone(),
-        };
-        let evaluated = crate::sensitivity::outputs::evaluate_outputs(&heli, &lin, &setup)
-            .map_err(BaselineFailure::error)?;
-        let labels: Vec<String> = evaluated
-            .outputs
-            .poles
+        let labels: Vec<String> = poles
             .poles
             .iter()
             .map(|p| physical_label(&p.label, &names))
@@ -462,7 +423,8 @@ impl BaselineAnalysis for StandardAnalysis {
             modes: &modes,
             sol: &sol,
             lin: &lin,
-            evaluated: &evaluated,
+            poles: &poles,
+            evaluations: &evaluations,
             labels: &labels,
             airfoil: airfoil.clone(),
             setup: &setup,

@@ -17,7 +17,7 @@ use crate::linear::{PoleDerivativeKernel, Poles, pole_derivative};
 use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
-use crate::sensitivity::outputs::{Evaluated, HqSetup, hq_context};
+use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::c64;
@@ -37,7 +37,8 @@ pub struct SensitivityInputs<'a> {
     pub modes: &'a BladeModes,
     pub sol: &'a TrimSolution,
     pub lin: &'a LinearModel,
-    pub evaluated: &'a Evaluated,
+    pub poles: &'a Poles,
+    pub evaluations: &'a [Option<AxisEvaluation>],
     pub labels: &'a [String],
     pub airfoil: Arc<dyn Airfoil>,
     pub setup: &'a HqSetup,
@@ -55,7 +56,7 @@ pub fn push_sensitivity_rows(
     let settings = &job.spec.sensitivities;
     let b = job.baseline.index;
     let heli = inputs.heli;
-    let poles = &inputs.evaluated.outputs.poles;
+    let poles = inputs.poles;
     let n_el = heli.blade.elements.len();
     let axes: Vec<&str> = inputs.setup.axes.iter().map(|a| a.as_str()).collect();
 
@@ -77,7 +78,6 @@ pub fn push_sensitivity_rows(
         let mut sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
         let mut kernel = PoleDerivativeKernel::new(&poles.eigen);
         let contexts: Vec<_> = inputs
-            .evaluated
             .evaluations
             .iter()
             .map(|e| e.as_ref().map(hq_context))
@@ -86,10 +86,12 @@ pub fn push_sensitivity_rows(
             .all_derivatives(&params, &mut kernel, &contexts)
             .map_err(BaselineFailure::error)?;
         let readings: Vec<_> = inputs
-            .evaluated
             .evaluations
             .iter()
-            .map(|e| e.as_ref().map(|e| e.metrics.least_squares_reading))
+            .map(|e| {
+                e.as_ref()
+                    .map(|e| e.evaluation.metrics.least_squares_reading)
+            })
             .collect();
         for s in &all {
             push_semi(b, s, poles, inputs.labels, &axes, &readings, out);
