@@ -70,6 +70,22 @@ fn main() {
         .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
         .collect();
     let opts = LinearizeOptions::default();
+    if let Some(n) = std::env::var("SEMI_ONLY").ok().and_then(|v| v.parse::<usize>().ok()) {
+        // profiling aid: the semi-analytical step alone, n times
+        let lin = linearize(&heli, &sol, opts).unwrap();
+        let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
+        for _ in 0..n {
+            let mut sa = SemiAnalytical::new(&heli, &sol, &lin);
+            let mut kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+            let contexts: Vec<_> = eval
+                .evaluations
+                .iter()
+                .map(|e| e.as_ref().map(hq_context))
+                .collect();
+            black_box(sa.all_derivatives(&params, &mut kernel, &contexts).unwrap());
+        }
+        return;
+    }
     let reps = 15;
     let fd_reps = std::env::var("FD_REPS")
         .ok()
@@ -86,6 +102,7 @@ fn main() {
         let mut sa = SemiAnalytical::new(&heli, &sol, &lin);
         let t_sa = t2.elapsed().as_secs_f64();
         let mut kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+        let t_k = t2.elapsed().as_secs_f64();
         let contexts: Vec<_> = eval
             .evaluations
             .iter()
@@ -101,9 +118,11 @@ fn main() {
         }
         if r == 0 {
             eprintln!(
-                "  (setup {:.2} ms of which SemiAnalytical::new {:.2} ms, all_derivatives {:.2} ms, of which ∂A,∂B alone {:.2} ms)",
+                "  (setup {:.2} ms: SemiAnalytical::new {:.2} ms, pole kernel {:.2} ms, HQ contexts {:.2} ms; all_derivatives {:.2} ms, of which ∂A,∂B alone {:.2} ms)",
                 1e3 * (ta - t2).as_secs_f64(),
                 1e3 * t_sa,
+                1e3 * (t_k - t_sa),
+                1e3 * ((ta - t2).as_secs_f64() - t_k),
                 1e3 * (t3 - ta).as_secs_f64(),
                 1e3 * tb.elapsed().as_secs_f64()
             );

@@ -269,6 +269,53 @@ impl HqSensitivityContext {
             .collect()
     }
 
+    /// The input (column of B) of the channel.
+    pub fn input(&self) -> usize {
+        self.input
+    }
+
+    /// Re and Im of the resolvent columns x = (iωI − A)⁻¹b at the plan
+    /// frequencies (n × K), for callers that pre-multiply them.
+    pub fn resolvent_columns(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
+        (self.xr.as_ref(), self.xi.as_ref())
+    }
+
+    /// Metric derivatives when ∂A/∂p = U Z is given in factored form: `u`
+    /// (n × r) per parameter and `zxr`, `zxi` = Z·Re x, Z·Im x (r × K) once
+    /// per baseline; `d_b_input` is the input column of ∂B/∂p.
+    pub fn derivatives_factored(
+        &self,
+        u: MatRef<'_, f64>,
+        zxr: MatRef<'_, f64>,
+        zxi: MatRef<'_, f64>,
+        d_b_input: &[f64],
+    ) -> HqMetricDerivatives {
+        let tr = u * zxr;
+        let ti = u * zxi;
+        let n = self.xr.nrows();
+        let dg: Vec<c64> = (0..self.plan.frequencies.len())
+            .map(|j| {
+                let (yr, yi) = (self.yr.col(j), self.yi.col(j));
+                let (tr, ti) = (tr.col(j), ti.col(j));
+                let (mut re, mut im) = (0.0, 0.0);
+                for i in 0..n {
+                    let (ar, ai) = (tr[i] + d_b_input[i], ti[i]);
+                    re += yr[i] * ar - yi[i] * ai;
+                    im += yr[i] * ai + yi[i] * ar;
+                }
+                c64::new(re, im)
+            })
+            .collect();
+        metric_derivatives_from_samples(
+            &self.metrics,
+            &self.plan,
+            &self.g,
+            &self.g_omega,
+            &dg,
+            self.distance.as_ref(),
+        )
+    }
+
     /// Metric derivatives for one parameter with ∂A/∂p (n × n) and ∂B/∂p (n × m).
     pub fn derivatives(&self, d_a: MatRef<'_, f64>, d_b: MatRef<'_, f64>) -> HqMetricDerivatives {
         let dg = self.response_derivatives(d_a, d_b);

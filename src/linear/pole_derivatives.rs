@@ -144,6 +144,13 @@ impl PoleDerivativeKernel {
             1.0,
             Par::Seq,
         );
+        self.diagonal_into(out);
+        Ok(())
+    }
+
+    /// wᴴ X v of every pole from the scratch X = (∂A/∂p) V_packed.
+    fn diagonal_into(&self, out: &mut [c64]) {
+        let n = self.n;
         for i in 0..n {
             if self.pair_second[i] {
                 out[i] = out[i - 1].conj();
@@ -166,6 +173,32 @@ impl PoleDerivativeKernel {
                 out[i] = c64::new(re, 0.0);
             }
         }
+    }
+
+    /// The packed right eigenvectors (n × n real: a complex pair as its real
+    /// and imaginary columns), for callers that pre-multiply them.
+    pub fn packed_right(&self) -> MatRef<'_, f64> {
+        self.v.as_ref()
+    }
+
+    /// dλ_i/dp when ∂A/∂p = U Z is factored: `u` (n × r) per parameter and
+    /// `zv` = Z·V_packed (r × n, from [`Self::packed_right`]) once per baseline.
+    pub fn eigenvalue_derivatives_factored(
+        &mut self,
+        u: MatRef<'_, f64>,
+        zv: MatRef<'_, f64>,
+        out: &mut [c64],
+    ) -> Result<(), LinearError> {
+        let n = self.n;
+        if u.nrows() != n || zv.ncols() != n || u.ncols() != zv.nrows() || out.len() != n {
+            return Err(LinearError::DimensionMismatch {
+                what: "factored ∂A/∂p",
+                expected: format!("{n}×r · r×{n}"),
+                found: format!("{}×{} · {}×{}", u.nrows(), u.ncols(), zv.nrows(), zv.ncols()),
+            });
+        }
+        matmul(self.x.as_mut(), Accum::Replace, u, zv, 1.0, Par::Seq);
+        self.diagonal_into(out);
         Ok(())
     }
 

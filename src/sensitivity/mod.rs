@@ -10,8 +10,10 @@
 //! [`crate::blade::structure::structural_parts`]) at the trimmed deflection of
 //! blade k; ∂Δ/∂x is Φ_iᵀ (∂²p_Si/∂p∂q) Φ_i in blade k's position columns
 //! ([`crate::blade::structure::structural_tangent_parts`], analytic) and ∂Δ/∂u
-//! the derivative of ∂p_Si/∂p in the control pitch θ_G (a central difference
-//! of element i's loads only), times (1, cos ψ_k, sin ψ_k) for θ0, θ1c, θ1s.
+//! the derivative of ∂p_Si/∂p in the control pitch θ_G, times
+//! (1, cos ψ_k, sin ψ_k) for θ0, θ1c, θ1s. Since θ_G enters the strain energy
+//! only through θ₁ = θ_G + φ and the element's φ shape functions sum to one,
+//! ∂/∂θ_G = the sum of the Jacobian's φ columns: exact, no extra evaluation.
 //! ∂(∂f/∂ẋ)/∂p = 0 (stiffness does not enter the mass matrix), so Eq. 10-11
 //! reduce to ∂A/∂p = −(∂f/∂ẋ)⁻¹ ∂Δ/∂x, ∂B/∂p = −(∂f/∂ẋ)⁻¹ ∂Δ/∂u at each
 //! azimuth, reusing the baseline's factorization of ∂f/∂ẋ. The multiblade
@@ -57,11 +59,7 @@ use crate::model::Helicopter;
 use crate::trim::{TrimSolution, periodic_state};
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
-use faer::{Accum, Mat, Par};
-
-/// Step of the central difference of the sensitivity load vector in θ_G, rad.
-/// The load vector is smooth (sin/cos of θ_G); truncation ~h²/6 ≈ 2e-11 relative.
-const THETA_STEP: f64 = 1e-5;
+use faer::{Accum, Mat, MatRef, Par};
 
 /// One design parameter: a stiffness property of one element (`element` ≥ 1,
 /// 1-based from the root) or of the whole blade (`element` = 0, uniform
@@ -184,6 +182,8 @@ pub struct SemiAnalytical {
     s_stack: Mat<f64>,
     u_stack: Mat<f64>,
     z: Mat<f64>,
+    /// U of the factored form (n × (N_bN_m + 4)).
+    factor: Mat<f64>,
 }
 
 /// Position of property p in `StiffnessProperty::ALL`.
@@ -305,6 +305,7 @@ impl SemiAnalytical {
             s_stack: Mat::zeros(n_beta * nm, nm),
             u_stack: Mat::zeros(n_beta * nm, lay.n_controls()),
             z: Mat::zeros(n, nm),
+            factor: Mat::zeros(n, lay.n_rotor_positions() + lay.n_controls()),
         }
     }
 
@@ -320,10 +321,37 @@ impl SemiAnalytical {
 
     /// ∂A_nr/∂p and ∂B_nr/∂p (closed loop) of one parameter.
     pub fn state_space_derivative(&mut self, param: DesignParameter) -> StateSpaceDerivative {
-        let lay = &self.layout;
+        let lay = self.layout.clone();
         let n = lay.n_states();
+        let np = lay.n_rotor_positions();
+        let m = lay.n_controls();
+        let p0 = StateLayout::ROTOR_OFFSET;
+        let u = self.factored_derivative(param);
+        let mut d_a = Mat::<f64>::zeros(n, n);
+        d_a.as_mut().subcols_mut(p0, np).copy_from(u.subcols(0, np));
+        let d_b = u.subcols(np, m).to_owned();
+        // closed loop: ∂(A + BK) = ∂A + ∂B K
+        matmul(
+            d_a.as_mut(),
+            Accum::Add,
+            d_b.as_ref(),
+            self.feedback.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        StateSpaceDerivative { d_a, d_b }
+    }
+
+    /// The factored form ∂A_cl/∂p = U Z with U = [∂A_nr/∂p restricted to
+    /// the multiblade-position columns | ∂B_nr/∂p] (n × (N_bN_m + 4)) and the
+    /// constant Z = [E_Pᵀ; K] ([`Self::factor_z`]); the closed-loop term
+    /// ∂B K is the last block. Per parameter only U is computed.
+    pub fn factored_derivative(&mut self, param: DesignParameter) -> MatRef<'_, f64> {
+        let lay = &self.layout;
         let nm = lay.n_modes();
         let nb = lay.n_blades();
+        let np = lay.n_rotor_positions();
+        let p0 = StateLayout::ROTOR_OFFSET;
         let pi = property_index(param.property);
         let weights = param.weights(&self.blade);
         self.s_stack.fill(0.0);
@@ -344,7 +372,6 @@ impl SemiAnalytical {
                 }
             }
         }
-        let mut d_a = Mat::<f64>::zeros(n, n);
         for comp in 0..nb {
             matmul(
                 self.z.as_mut(),
@@ -355,29 +382,34 @@ impl SemiAnalytical {
                 Par::Seq,
             );
             for l in 0..nm {
-                let col = lay.multiblade_position(l, comp);
-                d_a.col_mut(col).copy_from(self.z.col(l));
+                let col = lay.multiblade_position(l, comp) - p0;
+                self.factor.col_mut(col).copy_from(self.z.col(l));
             }
         }
-        let mut d_b = Mat::<f64>::zeros(n, lay.n_controls());
         matmul(
-            d_b.as_mut(),
+            self.factor.as_mut().subcols_mut(np, lay.n_controls()),
             Accum::Replace,
             self.g_sum.as_ref(),
             self.u_stack.as_ref(),
             1.0,
             Par::Seq,
         );
-        // closed loop: ∂(A + BK) = ∂A + ∂B K
-        matmul(
-            d_a.as_mut(),
-            Accum::Add,
-            d_b.as_ref(),
-            self.feedback.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        StateSpaceDerivative { d_a, d_b }
+        self.factor.as_ref()
+    }
+
+    /// Z of the factored form: rows 0..N_bN_m select the multiblade
+    /// positions, the last rows are the feedback gain K.
+    pub fn factor_z(&self) -> Mat<f64> {
+        let lay = &self.layout;
+        let n = lay.n_states();
+        let np = lay.n_rotor_positions();
+        let m = lay.n_controls();
+        let mut z = Mat::<f64>::zeros(np + m, n);
+        for i in 0..np {
+            z[(i, StateLayout::ROTOR_OFFSET + i)] = 1.0;
+        }
+        z.as_mut().subrows_mut(np, m).copy_from(self.feedback.as_ref());
+        z
     }
 }
 
@@ -415,11 +447,9 @@ fn project_element(
             k
         }
     };
-    let plus = structural_parts(element, q, theta + THETA_STEP);
-    let minus = structural_parts(element, q, theta - THETA_STEP);
     let mut s: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; nm * nm]);
     let mut s_theta: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; nm]);
-    for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
+    for pi in 0..StiffnessProperty::ALL.len() {
         let k = &tangents[pi];
         // K Φ (11 × N_m), then Φᵀ (K Φ)
         let mut kphi = [[0.0; 32]; ELEMENT_DOFS];
@@ -438,10 +468,11 @@ fn project_element(
                 s[pi][j * nm + l] = (0..ELEMENT_DOFS).map(|a| phi[a][j] * kphi[a][l]).sum();
             }
         }
-        let (pp, pm) = (plus.part(*prop), minus.part(*prop));
+        // θ_G enters only through θ₁ = θ_G + φ, and the element's φ shape
+        // functions sum to one: ∂p/∂θ_G = K·1_φ (the φ DOFs 8, 9, 10), exactly.
         for j in 0..nm {
             s_theta[pi][j] = (0..ELEMENT_DOFS)
-                .map(|a| phi[a][j] * (pp[a] - pm[a]) / (2.0 * THETA_STEP))
+                .map(|a| phi[a][j] * (k[a][8] + k[a][9] + k[a][10]))
                 .sum();
         }
     }
@@ -468,22 +499,46 @@ impl SemiAnalytical {
         kernel: &mut crate::linear::PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
     ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
+        let n = self.layout.n_states();
+        let np = self.layout.n_rotor_positions();
+        // Z-products once per baseline: Z V for the poles, Z x for each axis
+        let z = self.factor_z();
+        let zv = &z * kernel.packed_right();
+        let zx: Vec<Option<(Mat<f64>, Mat<f64>)>> = contexts
+            .iter()
+            .map(|c| {
+                c.as_ref().map(|c| {
+                    let (xr, xi) = c.resolvent_columns();
+                    (&z * xr, &z * xi)
+                })
+            })
+            .collect();
         let mut out = Vec::with_capacity(params.len());
-        let mut d_lambda = vec![faer::c64::new(0.0, 0.0); self.layout.n_states()];
+        let mut d_lambda = vec![faer::c64::new(0.0, 0.0); n];
+        let mut d_b_input = vec![0.0; n];
         for &p in params {
-            let d = self.state_space_derivative(p);
-            kernel.eigenvalue_derivatives_into(d.d_a.as_ref(), &mut d_lambda)?;
-            let d_b_att = outputs::attitude_input_derivative(&d.d_b);
+            let value = p.value(&self.blade);
+            let u = self.factored_derivative(p);
+            kernel.eigenvalue_derivatives_factored(u, zv.as_ref(), &mut d_lambda)?;
             let hq = contexts
                 .iter()
-                .map(|c| {
-                    c.as_ref()
-                        .map(|c| c.derivatives(d.d_a.as_ref(), d_b_att.as_ref()))
+                .zip(&zx)
+                .map(|(c, zx)| match (c, zx) {
+                    (Some(c), Some((zxr, zxi))) => {
+                        // the attitude model's input column of ∂B (lateral cyclic negated)
+                        let input = c.input();
+                        let sign = if input == 1 { -1.0 } else { 1.0 };
+                        for (i, d) in d_b_input.iter_mut().enumerate() {
+                            *d = sign * u[(i, np + input)];
+                        }
+                        Some(c.derivatives_factored(u, zxr.as_ref(), zxi.as_ref(), &d_b_input))
+                    }
+                    _ => None,
                 })
                 .collect();
             out.push(ParameterSensitivities {
                 parameter: p,
-                value: p.value(&self.blade),
+                value,
                 d_lambda: d_lambda.clone(),
                 hq,
             });
