@@ -73,10 +73,11 @@ impl BaselineAnalysis for NullModes {
 /// Blade modes plus the eigenvalues and eigenvectors of a 60×60 matrix (≈ 1 ms,
 /// the size of the finite-element modal problem), standing in for the real
 /// analysis.
-struct ComputeModes;
+#[derive(Default)]
+struct ComputeModes(StandardAnalysis);
 impl BaselineAnalysis for ComputeModes {
     fn tables(&self) -> Vec<&'static TableDef> {
-        StandardAnalysis.tables()
+        self.0.tables()
     }
     fn analyse(
         &self,
@@ -95,7 +96,7 @@ impl BaselineAnalysis for ComputeModes {
             .eigen()
             .map_err(|e| BaselineFailure::error(format!("{e:?}")))?;
         std::hint::black_box(ev);
-        StandardAnalysis.analyse(job, out)
+        self.0.analyse(job, out)
     }
 }
 
@@ -179,10 +180,11 @@ fn main() {
             config,
             spec: &one,
         };
-        let mut out = BaselineOutput::new(&ComputeModes.tables());
+        let compute_modes = ComputeModes::default();
+        let mut out = BaselineOutput::new(&compute_modes.tables());
         let t0 = Instant::now();
         for _ in 0..200 {
-            ComputeModes.analyse(&job, &mut out).unwrap();
+            compute_modes.analyse(&job, &mut out).unwrap();
             out.tables.iter_mut().for_each(|r| r.clear());
         }
         t0.elapsed().as_secs_f64() / 200.0
@@ -209,12 +211,13 @@ fn main() {
 
     // 2. Thread scaling on 200 baselines.
     let small = Spec::parse("s.toml", &spec_text("s", 5, 10, 2), None).unwrap();
+    let (standard, compute_modes) = (StandardAnalysis::new(), ComputeModes::default());
     for (label, analysis) in [
         (
             "blade modes as they are",
-            &StandardAnalysis as &dyn BaselineAnalysis,
+            &standard as &dyn BaselineAnalysis,
         ),
-        ("blade modes + 60×60 eigen stand-in", &ComputeModes),
+        ("blade modes + 60×60 eigen stand-in", &compute_modes),
     ] {
         let t1 = best_of(5, || sweep(&small, analysis, 1, &dir.join("t1")));
         let t2 = best_of(5, || sweep(&small, analysis, 2, &dir.join("t2")));

@@ -172,10 +172,10 @@ fn child_slow_sweep_for_the_kill_test() {
     let Ok(spec_path) = std::env::var("ROTORSWEEP_TEST_SLOW_SPEC") else {
         return;
     };
-    struct Slow;
+    struct Slow(StandardAnalysis);
     impl BaselineAnalysis for Slow {
         fn tables(&self) -> Vec<&'static TableDef> {
-            StandardAnalysis.tables()
+            self.0.tables()
         }
         fn analyse(
             &self,
@@ -183,7 +183,7 @@ fn child_slow_sweep_for_the_kill_test() {
             out: &mut BaselineOutput,
         ) -> Result<(), BaselineFailure> {
             std::thread::sleep(Duration::from_millis(3));
-            StandardAnalysis.analyse(job, out)
+            self.0.analyse(job, out)
         }
     }
     let spec = Spec::load(Path::new(&spec_path)).unwrap();
@@ -191,7 +191,14 @@ fn child_slow_sweep_for_the_kill_test() {
     let mut options = RunOptions::new(std::env::var("ROTORSWEEP_TEST_SLOW_OUT").unwrap());
     options.threads = 2;
     options.chunk_baselines = 20;
-    run_sweep(&spec, &plan, &Slow, &options, &NoProgress).unwrap();
+    run_sweep(
+        &spec,
+        &plan,
+        &Slow(StandardAnalysis::new()),
+        &options,
+        &NoProgress,
+    )
+    .unwrap();
 }
 
 #[test]

@@ -115,12 +115,11 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
         );
     }
     let progress: &dyn Progress = if show_bar { &bar } else { &NoProgress };
-    let summary = sweep::run_sweep(&spec, &plan, &StandardAnalysis, &options, progress).map_err(
-        |e| match e {
+    let summary = sweep::run_sweep(&spec, &plan, &StandardAnalysis::new(), &options, progress)
+        .map_err(|e| match e {
             SweepError::Conflict { .. } => CliError::bad_input(e),
             e => CliError::failed(e),
-        },
-    )?;
+        })?;
     if !args.quiet {
         let shard_note = if shard.count > 1 {
             format!(" (shard {}/{})", shard.index, shard.count)

@@ -8,11 +8,14 @@
 //! [`multiblade_transform`]) averages them into A_nr, B_nr; [`Poles::new`] gives poles,
 //! labels and eigenvectors; [`PoleDerivativeKernel`] turns each ∂A_nr/∂p (from
 //! [`MultibladeTransform::state_sensitivity`] of the rotating-frame ∂A/∂p) into dλ/dp;
-//! [`match_poles`] + [`Poles::carry_labels`] follow modes along a sweep.
+//! [`match_poles`] + [`Poles::carry_labels`] follow modes between designs with the same
+//! blade modes; [`PoleReference`] labels the poles of designs whose blade modes differ,
+//! by correlation in a common physical basis (`pole_tracking`).
 pub mod layout;
 pub mod linearize;
 pub mod multiblade;
 pub mod pole_derivatives;
+pub mod pole_tracking;
 pub mod poles;
 
 pub use layout::{
@@ -28,6 +31,10 @@ pub use multiblade::{
 pub use pole_derivatives::{
     PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues, extrapolate_state_matrix,
     pole_derivative,
+};
+pub use pole_tracking::{
+    BladeMetric, CarriedLabel, LABEL_AGREEMENT_BONUS, LABEL_CORRELATION_THRESHOLD, ModalExpansion,
+    PhysicalEigenvectors, PoleReference, assign, correlate, unique_labels,
 };
 pub use poles::{EigenAnalysis, Participation, Pole, Poles, match_poles, omega_zeta};
 
@@ -60,6 +67,9 @@ pub enum LinearError {
     /// A matrix contains NaN or infinity.
     #[error("{0} contains a non-finite entry")]
     NonFinite(&'static str),
+    /// A matrix that must be symmetric positive definite is not.
+    #[error("the {0} is not positive definite")]
+    NotPositiveDefinite(&'static str),
     /// The eigen-decomposition did not converge.
     #[error("eigen-decomposition of the {n}×{n} state matrix failed: {message}")]
     Eigen {

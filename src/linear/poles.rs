@@ -474,6 +474,9 @@ fn label(
 /// conjugate partner is never taken for its twin), minus 0.01·|λ_a − λ_b|/(|λ_a|+|λ_b|)
 /// as a tie-break inside degenerate eigenspaces. The assignment maximising the total score
 /// is found exactly (Hungarian algorithm, O(n³)). Eigenvalue sort order plays no part.
+/// (This is [`correlate`](super::pole_tracking::correlate) in the state basis: right for
+/// designs with the same blade modes; designs whose modes differ are compared in the
+/// physical basis of [`PoleReference`](super::pole_tracking::PoleReference).)
 pub fn match_poles(previous: &Poles, current: &Poles) -> Result<Vec<usize>, LinearError> {
     let n = previous.len();
     if current.len() != n {
@@ -483,43 +486,20 @@ pub fn match_poles(previous: &Poles, current: &Poles) -> Result<Vec<usize>, Line
             found: format!("{} poles", current.len()),
         });
     }
-    let va = previous.eigen.right.as_ref();
-    let vb = current.eigen.right.as_ref();
-    let sign = |x: f64| {
-        if x > 0.0 {
-            1
-        } else if x < 0.0 {
-            -1
-        } else {
-            0
-        }
-    };
-    let mut cost = vec![0.0; n * n];
-    for a in 0..n {
-        let la = previous.eigen.values[a];
-        for b in 0..n {
-            let lb = current.eigen.values[b];
-            let mut dot = c64::new(0.0, 0.0);
-            for k in 0..n {
-                dot += va[(k, a)].conj() * vb[(k, b)];
-            }
-            let mut score = dot.norm_sqr();
-            if sign(la.im) * sign(lb.im) < 0 {
-                score -= 1.0;
-            }
-            let scale = la.norm() + lb.norm();
-            if scale > 0.0 {
-                score -= 0.01 * (la - lb).norm() / scale;
-            }
-            cost[a * n + b] = 2.0 - score;
-        }
-    }
-    Ok(hungarian(&cost, n))
+    Ok(super::pole_tracking::correlate(
+        previous.eigen.right.as_ref(),
+        &previous.eigen.values,
+        current.eigen.right.as_ref(),
+        &current.eigen.values,
+    )?
+    .into_iter()
+    .map(|(b, _)| b)
+    .collect())
 }
 
 /// Minimum-cost perfect assignment of an n×n cost matrix (row-major); returns the column
 /// assigned to each row. Kuhn–Munkres with potentials, O(n³).
-fn hungarian(cost: &[f64], n: usize) -> Vec<usize> {
+pub(crate) fn hungarian(cost: &[f64], n: usize) -> Vec<usize> {
     let inf = f64::INFINITY;
     let mut u = vec![0.0; n + 1];
     let mut v = vec![0.0; n + 1];

@@ -4,6 +4,7 @@
 //! timings) that the engine writes as the `baselines` row. The physics inside
 //! one baseline stays sequential; the engine runs baselines in parallel.
 use super::plan::Baseline;
+use super::pole_references::PoleReferences;
 use super::spec::{HqAxis, Spec, Step};
 use super::table::{self, Cell, Rows, TableDef};
 use crate::blade;
@@ -159,8 +160,22 @@ pub trait BaselineAnalysis: Sync {
 /// rotating blade modes (`modes`), harmonic-balance trim (`trim`),
 /// linearization, multiblade transform and poles (`poles`), ADS-33 metrics
 /// (`hq`). Each step's wall time goes into the `baselines` row.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StandardAnalysis;
+///
+/// Pole labels are carried from the nominal design of each configuration and
+/// speed ([`PoleReferences`]), which the analysis computes on first use and
+/// keeps (keyed by the nominal configuration and the analysis settings, so one
+/// `StandardAnalysis` may serve several runs).
+#[derive(Debug, Default)]
+pub struct StandardAnalysis {
+    references: PoleReferences,
+}
+
+impl StandardAnalysis {
+    /// A standard analysis with an empty reference cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
 
 /// Blade-mode names by kind and order (`flap1`, `lag1`, `torsion1`, …): pole
 /// labels use them instead of the frequency index, so a label keeps its
@@ -179,7 +194,7 @@ pub fn blade_mode_names(modes: &blade::BladeModes) -> Vec<String> {
 }
 
 /// Replaces `rotor.mode{j}` in a pole label by the blade mode's name.
-fn physical_label(label: &str, names: &[String]) -> String {
+pub(crate) fn physical_label(label: &str, names: &[String]) -> String {
     if let Some(rest) = label.strip_prefix("rotor.mode") {
         let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
         if let Some(name) = digits
@@ -324,10 +339,10 @@ impl BaselineAnalysis for StandardAnalysis {
         let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)
             .map_err(BaselineFailure::error)?;
         out.record.t_linearize_s = Some(t0.elapsed().as_secs_f64());
-        let names = blade_mode_names(&modes);
+        // labels carried from the nominal design by eigenvector correlation
+        let labels = self.references.labels(cfg, settings, &modes, &poles);
         let rows = out.rows(&table::POLES);
-        for (i, p) in poles.poles.iter().enumerate() {
-            let label = physical_label(&p.label, &names);
+        for (i, (p, label)) in poles.poles.iter().zip(&labels).enumerate() {
             rows.push(
                 b,
                 &[
@@ -337,7 +352,7 @@ impl BaselineAnalysis for StandardAnalysis {
                     Cell::F64(p.omega_rad_s),
                     Cell::F64(p.omega_per_rev),
                     Cell::F64(p.zeta),
-                    Cell::Str(&label),
+                    Cell::Str(label),
                 ],
             );
         }

@@ -12,6 +12,7 @@ pub mod analysis;
 pub mod dataset;
 pub mod execute;
 pub mod plan;
+pub mod pole_references;
 pub mod spec;
 pub mod table;
 
@@ -22,5 +23,6 @@ pub use analysis::{
 pub use dataset::{Dataset, DatasetError, WriterSettings};
 pub use execute::{NoProgress, Progress, RunOptions, RunSummary, SweepError, run_sweep};
 pub use plan::{Baseline, Plan, Shard};
+pub use pole_references::PoleReferences;
 pub use spec::{Spec, SpecError};
 pub use table::{Cell, ColumnDef, ColumnType, REGISTRY, Rows, TableDef};

@@ -272,7 +272,7 @@ pub const POLES: TableDef = TableDef {
             "label",
             S,
             "",
-            "mode from the eigenvector's participation: body.<states>, inflow.<state>, rotor.<blade mode>.<multiblade component>",
+            "mode name, the same physical mode at every design point: carried from the nominal design of the configuration and speed by eigenvector correlation, else from the participation; body.<states>, inflow.<state>, rotor.<blade mode>.<multiblade component>, #k for repeats",
         ),
     ],
 };
