@@ -70,7 +70,10 @@ fn main() {
         .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
         .collect();
     let opts = LinearizeOptions::default();
-    if let Some(n) = std::env::var("SEMI_ONLY").ok().and_then(|v| v.parse::<usize>().ok()) {
+    if let Some(n) = std::env::var("SEMI_ONLY")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
         // profiling aid: the semi-analytical step alone, n times
         let lin = linearize(&heli, &sol, opts).unwrap();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();

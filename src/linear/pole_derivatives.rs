@@ -194,7 +194,13 @@ impl PoleDerivativeKernel {
             return Err(LinearError::DimensionMismatch {
                 what: "factored ∂A/∂p",
                 expected: format!("{n}×r · r×{n}"),
-                found: format!("{}×{} · {}×{}", u.nrows(), u.ncols(), zv.nrows(), zv.ncols()),
+                found: format!(
+                    "{}×{} · {}×{}",
+                    u.nrows(),
+                    u.ncols(),
+                    zv.nrows(),
+                    zv.ncols()
+                ),
             });
         }
         matmul(self.x.as_mut(), Accum::Replace, u, zv, 1.0, Par::Seq);

@@ -408,7 +408,9 @@ impl SemiAnalytical {
         for i in 0..np {
             z[(i, StateLayout::ROTOR_OFFSET + i)] = 1.0;
         }
-        z.as_mut().subrows_mut(np, m).copy_from(self.feedback.as_ref());
+        z.as_mut()
+            .subrows_mut(np, m)
+            .copy_from(self.feedback.as_ref());
         z
     }
 }
