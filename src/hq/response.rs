@@ -725,6 +725,14 @@ pub struct ChannelModel {
 }
 
 impl ChannelModel {
+    /// G = c·x + d from a resolvent column x = (iωI − A)⁻¹b.
+    pub fn output_of(&self, x: &[c64]) -> c64 {
+        self.c_row
+            .iter()
+            .zip(x)
+            .fold(c64::new(self.d, 0.0), |acc, (c, xi)| acc + xi * *c)
+    }
+
     /// Prepares channel (input, output); computes the eigen-decomposition once (for several
     /// channels of one model, build a [`ModalStateSpace`] and take its channels instead).
     pub fn new(

@@ -226,7 +226,8 @@ impl HqSensitivityContext {
                 yi[(i, j)] = y[i].im;
                 gw += x[i] * y[i];
             }
-            g.push(model.response(*w));
+            // G = c·x: the resolvent column already holds it (no third solve)
+            g.push(model.output_of(&x));
             g_omega.push(c64::new(0.0, -1.0) * gw);
         }
         HqSensitivityContext {
