@@ -142,8 +142,8 @@ def pole_table(ds: Path, config: str, paper_csv: str) -> tuple[str, str, dict]:
 
 
 # ---------------------------------------------------------------- Fig. 3, 5
-def metrics_vs_gj(ds: Path, config: str) -> tuple[str, dict]:
-    hq = read_table(ds, "hq").filter(pl.col("axis") == "pitch")
+def metrics_vs_gj(ds: Path, config: str, axis: str = "pitch") -> tuple[str, dict]:
+    hq = read_table(ds, "hq").filter(pl.col("axis") == axis)
     modes = read_table(ds, "modes")
     tors = (
         modes.filter(pl.col("kind") == "torsion")
@@ -172,6 +172,7 @@ def metrics_vs_gj(ds: Path, config: str) -> tuple[str, dict]:
             "bw_range_pct": 100.0 * (bw.max() - bw.min()) / s.filter(pl.col("gj_scale") == 1.0)["omega_bw_rad_s"][0],
             "tau": s["tau_p_s"].to_list(),
             "gj": s["gj_scale"].to_list(),
+            "torsion": (s["torsion1_per_rev"].min(), s["torsion1_per_rev"].max()),
         }
     return markdown_table(out), facts
 
@@ -254,6 +255,7 @@ def main() -> int:
     p4, q4, f4 = pole_table(a.uh60, "uh60", "table4_uh60.csv")
     m3, g3 = metrics_vs_gj(a.bo105, "bo105")
     m5, g5 = metrics_vs_gj(a.uh60, "uh60")
+    _, g3r = metrics_vs_gj(a.bo105, "bo105", "roll")
     steps = step_summary(a.step)
     version = manifest(a.bo105).get("rotorsweep_version", "?")
     figs = sorted(p.name for p in a.figures.glob("*.png")) if a.figures.exists() else []
@@ -274,6 +276,30 @@ bash scripts/reproduce_paper.sh          # specs → out/, figures → docs/figu
 ```
 
 Median wall time per baseline (BO-105 spec, 2 threads): {timing(a.bo105)}.
+
+## The paper's qualitative findings
+
+1. *Semi-analytical = FD without retrim*: reproduced — at most {semi_nr:.3f} %
+   apart over Tables 1-2 (and every pole and metric of every element in
+   `tests/sensitivity.rs`).
+2. *Retrim differences of the order the paper reports*: reproduced — median
+   {median(f1['retrim_vs_semi'] + f2['retrim_vs_semi']):.0f} % here, {median(f1['paper_retrim_vs_semi'] + f2['paper_retrim_vs_semi']):.0f} % in the paper.
+3. *Gain- versus phase-limited switch of the BO-105-like rotor at low GJ in
+   hover (pitch)*: **not reproduced** — pitch in hover is {switch_sentence(g3, 0)}.
+   A switch does appear, in roll: {switch_sentence(g3r, 0)}. Why: whether
+   ω_BW,gain (gain at ω180 + 6 dB) falls below ω_BW,phase depends on how fast the
+   gain drops above ω180, which the lightly damped rotor modes and the
+   fuselage data shape; neither the blade damping nor the fuselage tables of
+   the paper are public (ours: a 1 % modal default and representative
+   tables), so this finding hinges on data we had to choose.
+4. *Phase delay mildly nonlinear in GJ*: reproduced — hover pitch τp {curvature(g3, 0)}.
+5. *The UH-60-like rotor far less sensitive to GJ*: reproduced — the largest
+   pitch ω_BW change over GJ = 0.5…2 GJ₀ is {bw_uh:.1f} % of nominal for the UH-60-like
+   rotor against {bw_bo:.1f} % for the BO-105-like one (its soft control system
+   dominates the torsion frequency: {g5[0]['torsion'][0]:.2f}–{g5[0]['torsion'][1]:.2f}/rev against
+   {g3[0]['torsion'][0]:.2f}–{g3[0]['torsion'][1]:.2f}/rev).
+   The UH-60-like hover pitch axis is {switch_sentence(g5, 0)} where the paper
+   finds it phase-limited: same reason as item 3.
 
 ## What is compared, and why numbers differ
 
