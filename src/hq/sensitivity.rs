@@ -253,8 +253,13 @@ impl HqSensitivityContext {
     pub fn response_derivatives(&self, d_a: MatRef<'_, f64>, d_b: MatRef<'_, f64>) -> Vec<c64> {
         let tr = d_a * &self.xr;
         let ti = d_a * &self.xi;
+        let dbc: Vec<f64> = d_b.col(self.input).iter().copied().collect();
+        self.response_derivatives_from(&tr, &ti, &dbc)
+    }
+
+    /// yᵀ(t + db) at every plan frequency from t = (∂A/∂p)x (Re, Im columns).
+    fn response_derivatives_from(&self, tr: &Mat<f64>, ti: &Mat<f64>, dbc: &[f64]) -> Vec<c64> {
         let n = self.xr.nrows();
-        let dbc = d_b.col(self.input);
         (0..self.plan.frequencies.len())
             .map(|j| {
                 let (yr, yi) = (self.yr.col(j), self.yi.col(j));
@@ -293,20 +298,7 @@ impl HqSensitivityContext {
     ) -> HqMetricDerivatives {
         let tr = u * zxr;
         let ti = u * zxi;
-        let n = self.xr.nrows();
-        let dg: Vec<c64> = (0..self.plan.frequencies.len())
-            .map(|j| {
-                let (yr, yi) = (self.yr.col(j), self.yi.col(j));
-                let (tr, ti) = (tr.col(j), ti.col(j));
-                let (mut re, mut im) = (0.0, 0.0);
-                for i in 0..n {
-                    let (ar, ai) = (tr[i] + d_b_input[i], ti[i]);
-                    re += yr[i] * ar - yi[i] * ai;
-                    im += yr[i] * ai + yi[i] * ar;
-                }
-                c64::new(re, im)
-            })
-            .collect();
+        let dg = self.response_derivatives_from(&tr, &ti, d_b_input);
         metric_derivatives_from_samples(
             &self.metrics,
             &self.plan,
