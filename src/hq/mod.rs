@@ -19,8 +19,10 @@
 //! - The shipped boundary sets are parsed once per process
 //!   ([`BoundarySet::shipped_cached`]); a user boundary file is read on every evaluation.
 //!
-//! Results of the shared path equal those of [`evaluate_channel`] to round-off (the
-//! eigenvectors come from the same Schur form; V⁻¹ = Wᴴ instead of an LU inverse).
+//! Results of the shared path equal those of [`evaluate_channel`] to round-off: the modal
+//! basis differs only in V⁻¹ = Wᴴ instead of an LU inverse of V, and the values every
+//! metric is solved on come from the same direct solves (tests/hq_shared.rs; ω_BW, τp and D
+//! of the shipped helicopters agree to ~1e-12 relative, the crossings' root tolerance).
 
 pub mod boundary;
 pub mod metrics;
