@@ -236,8 +236,11 @@ fn boundary_sets(options: &EvaluationOptions) -> Result<Cow<'static, [BoundarySe
 pub fn attitude_model(a: &faer::Mat<f64>, b: &faer::Mat<f64>) -> Result<StateSpace, HqError> {
     let n = a.nrows();
     let mut inputs = b.clone();
-    for i in 0..n {
-        inputs[(i, 1)] = -inputs[(i, 1)];
+    for c in 0..b.ncols() {
+        let sign = attitude_input_sign(c);
+        for i in 0..n {
+            inputs[(i, c)] *= sign;
+        }
     }
     StateSpace::new(
         a.clone(),
@@ -245,6 +248,13 @@ pub fn attitude_model(a: &faer::Mat<f64>, b: &faer::Mat<f64>) -> Result<StateSpa
         faer::Mat::identity(n, n),
         faer::Mat::zeros(n, b.ncols()),
     )
+}
+
+/// Sign of control column `c` in [`attitude_model`]: −1 for the lateral
+/// cyclic (a positive input rolls right), +1 otherwise. Derivatives of B
+/// map to the attitude model with the same sign.
+pub fn attitude_input_sign(c: usize) -> f64 {
+    if c == 1 { -1.0 } else { 1.0 }
 }
 
 /// [`attitude_model`] with the decomposition of A taken from `eigen` (an

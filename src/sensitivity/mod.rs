@@ -527,9 +527,9 @@ impl SemiAnalytical {
                 .zip(&zx)
                 .map(|(c, zx)| match (c, zx) {
                     (Some(c), Some((zxr, zxi))) => {
-                        // the attitude model's input column of ∂B (lateral cyclic negated)
+                        // the attitude model's input column of ∂B
                         let input = c.input();
-                        let sign = if input == 1 { -1.0 } else { 1.0 };
+                        let sign = crate::hq::attitude_input_sign(input);
                         for (i, d) in d_b_input.iter_mut().enumerate() {
                             *d = sign * u[(i, np + input)];
                         }

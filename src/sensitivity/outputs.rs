@@ -11,7 +11,6 @@ use crate::hq::{
 use crate::linear::linearize::LinearModel;
 use crate::linear::{EigenAnalysis, Frame, LinearError, Poles};
 use crate::model::Helicopter;
-use faer::Mat;
 
 /// Which metrics to evaluate: axes, flight regime, MTE class and options.
 #[derive(Debug, Clone)]
@@ -133,14 +132,4 @@ pub fn hq_values(e: &HqChannelEvaluation) -> HqValues {
 /// The sensitivity context of an axis evaluation (D against its Level 1 boundary).
 pub fn hq_context(e: &AxisEvaluation) -> HqSensitivityContext {
     e.evaluation.sensitivity_context(0)
-}
-
-/// ∂B of the attitude model from ∂B of the helicopter model: the lateral
-/// cyclic column is negated as in [`crate::hq::attitude_model`].
-pub fn attitude_input_derivative(d_b: &Mat<f64>) -> Mat<f64> {
-    let mut out = d_b.clone();
-    for i in 0..out.nrows() {
-        out[(i, 1)] = -out[(i, 1)];
-    }
-    out
 }
