@@ -5,7 +5,9 @@ use divan::{Bencher, black_box};
 use rotorsweep::blade::discretization::Blade;
 use rotorsweep::blade::modes::spinning_frame;
 use rotorsweep::blade::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
-use rotorsweep::blade::structure::{structural_load_vector, structural_tangent};
+use rotorsweep::blade::structure::{
+    projected_tangent_parts, structural_load_vector, structural_tangent, structural_tangent_parts,
+};
 use rotorsweep::blade::{ModeOptions, jet::Jet, rotating_modes};
 use rotorsweep::config;
 
@@ -33,6 +35,40 @@ fn element_jacobian(b: Bencher) {
     let el = blade.elements[4].clone();
     let q = deformed();
     b.bench(|| structural_tangent(black_box(&el), black_box(&q), 0.14));
+}
+
+/// The sensitivity-load Jacobians projected on 6 modes: directly per Gauss
+/// point, and through the 11 × 11 per-property parts.
+#[divan::bench(args = [true, false])]
+fn element_projected_jacobians(b: Bencher, direct: bool) {
+    let blade = Blade::from_config(&config::load("bo105", &[]).unwrap());
+    let el = blade.elements[4].clone();
+    let q = deformed();
+    let phi: [Vec<f64>; 11] =
+        std::array::from_fn(|d| (0..6).map(|j| ((d * 7 + j * 3) as f64).sin()).collect());
+    let mut out: [Vec<f64>; 3] = Default::default();
+    b.bench_local(|| {
+        if direct {
+            projected_tangent_parts(black_box(&el), black_box(&q), 0.14, &phi, &mut out);
+        } else {
+            let k = structural_tangent_parts(black_box(&el), black_box(&q), 0.14);
+            for (o, k) in out.iter_mut().zip(&k) {
+                o.clear();
+                for j in 0..6 {
+                    for l in 0..6 {
+                        o.push(
+                            (0..11)
+                                .map(|a| {
+                                    phi[a][j] * (0..11).map(|c| k[a][c] * phi[c][l]).sum::<f64>()
+                                })
+                                .sum(),
+                        );
+                    }
+                }
+            }
+        }
+        black_box(&out);
+    });
 }
 
 #[divan::bench]

@@ -78,23 +78,28 @@ fn main() {
         let lin = linearize(&heli, &sol, opts).unwrap();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
         for _ in 0..n {
-            let mut sa = SemiAnalytical::new(&heli, &sol, &lin);
-            let mut kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+            let sa = SemiAnalytical::new(&heli, &sol, &lin);
+            let kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
             let contexts: Vec<_> = eval
                 .evaluations
                 .iter()
                 .map(|e| e.as_ref().map(hq_context))
                 .collect();
-            black_box(sa.all_derivatives(&params, &mut kernel, &contexts).unwrap());
+            black_box(sa.all_derivatives(&params, &kernel, &contexts).unwrap());
         }
         return;
     }
-    let reps = 15;
+    let reps: usize = std::env::var("REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(21);
     let fd_reps = std::env::var("FD_REPS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(3);
     let (mut t_lin, mut t_out, mut t_semi) = (Vec::new(), Vec::new(), Vec::new());
+    // the semi-analytical phases: SemiAnalytical::new, pole kernel, HQ contexts, all_derivatives
+    let mut t_phase: [Vec<f64>; 4] = Default::default();
     let mut t_fd = Vec::new();
     for r in 0..reps {
         let t0 = Instant::now();
@@ -102,31 +107,39 @@ fn main() {
         let t1 = Instant::now();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
         let t2 = Instant::now();
-        let mut sa = SemiAnalytical::new(&heli, &sol, &lin);
-        let t_sa = t2.elapsed().as_secs_f64();
-        let mut kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
-        let t_k = t2.elapsed().as_secs_f64();
+        let sa = SemiAnalytical::new(&heli, &sol, &lin);
+        let ts = Instant::now();
+        let kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+        let tk = Instant::now();
         let contexts: Vec<_> = eval
             .evaluations
             .iter()
             .map(|e| e.as_ref().map(hq_context))
             .collect();
         let ta = Instant::now();
-        let all = sa.all_derivatives(&params, &mut kernel, &contexts).unwrap();
+        let all = sa.all_derivatives(&params, &kernel, &contexts).unwrap();
         black_box(&all);
         let t3 = Instant::now();
-        let tb = Instant::now();
-        for p in &params {
-            black_box(sa.state_space_derivative(*p));
+        for (v, (a, b)) in t_phase
+            .iter_mut()
+            .zip([(t2, ts), (ts, tk), (tk, ta), (ta, t3)])
+        {
+            v.push((b - a).as_secs_f64());
         }
         if r == 0 {
+            for e in eval.evaluations.iter().flatten() {
+                eprintln!(
+                    "  channel: {:?}, cond(V) {:.3e}",
+                    e.evaluation.model.method(),
+                    e.evaluation.model.eigenvector_condition()
+                );
+            }
+            let tb = Instant::now();
+            for p in &params {
+                black_box(sa.state_space_derivative(*p));
+            }
             eprintln!(
-                "  (setup {:.2} ms: SemiAnalytical::new {:.2} ms, pole kernel {:.2} ms, HQ contexts {:.2} ms; all_derivatives {:.2} ms, of which ∂A,∂B alone {:.2} ms)",
-                1e3 * (ta - t2).as_secs_f64(),
-                1e3 * t_sa,
-                1e3 * (t_k - t_sa),
-                1e3 * ((ta - t2).as_secs_f64() - t_k),
-                1e3 * (t3 - ta).as_secs_f64(),
+                "  (for comparison: the explicit ∂A, ∂B of all parameters take {:.2} ms, not needed by all_derivatives)",
                 1e3 * tb.elapsed().as_secs_f64()
             );
         }
@@ -162,6 +175,7 @@ fn main() {
         median(&mut t_fd)
     };
     let baseline = lin + out;
+    let phase: Vec<f64> = t_phase.iter_mut().map(|v| 1e3 * median(v)).collect();
     println!(
         "{name} {speed} kt, {} parameters (3 properties × {n_el} elements + 3 uniform), {} poles, 2 axes; medians of {reps} (fd: {fd_reps}) interleaved repetitions",
         params.len(),
@@ -184,6 +198,10 @@ fn main() {
         1e3 * semi,
         100.0 * semi / baseline,
         1e3 * semi / params.len() as f64
+    );
+    println!(
+        "    of which SemiAnalytical::new {:.3} ms, pole kernel {:.3} ms, HQ contexts {:.3} ms, all_derivatives {:.3} ms (medians)",
+        phase[0], phase[1], phase[2], phase[3]
     );
     println!(
         "  fd_no_retrim, all parameters          {:8.2} ms  = {:.1} × the baseline",

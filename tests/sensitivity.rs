@@ -76,15 +76,15 @@ fn case(name: &str, speed_kt: f64) -> Case {
 
 impl Case {
     fn semi(&self, params: &[DesignParameter]) -> Vec<ParameterSensitivities> {
-        let mut sa = SemiAnalytical::new(&self.heli, &self.sol, &self.lin);
-        let mut kernel = PoleDerivativeKernel::new(&self.eval.outputs.poles.eigen);
+        let sa = SemiAnalytical::new(&self.heli, &self.sol, &self.lin);
+        let kernel = PoleDerivativeKernel::new(&self.eval.outputs.poles.eigen);
         let contexts: Vec<_> = self
             .eval
             .evaluations
             .iter()
             .map(|e| e.as_ref().map(hq_context))
             .collect();
-        sa.all_derivatives(params, &mut kernel, &contexts).unwrap()
+        sa.all_derivatives(params, &kernel, &contexts).unwrap()
     }
 
     fn baseline(&self) -> Baseline<'_> {
@@ -245,14 +245,14 @@ fn semi_analytical_does_not_depend_on_the_element_load_step() {
         .map(|e| e.as_ref().map(hq_context))
         .collect();
     for step in [1e-7, 1e-6, 1e-5, 1e-4, 1e-3] {
-        let mut sa = SemiAnalytical::with_load_jacobian(
+        let sa = SemiAnalytical::with_load_jacobian(
             &c.heli,
             &c.sol,
             &c.lin,
             LoadJacobian::CentralDifference { step },
         );
-        let mut kernel = PoleDerivativeKernel::new(&c.eval.outputs.poles.eigen);
-        let fd = sa.all_derivatives(&ps, &mut kernel, &contexts).unwrap();
+        let kernel = PoleDerivativeKernel::new(&c.eval.outputs.poles.eigen);
+        let fd = sa.all_derivatives(&ps, &kernel, &contexts).unwrap();
         let mut worst: f64 = 0.0;
         for (a, b) in analytic.iter().zip(&fd) {
             for (x, y) in a.d_lambda.iter().zip(&b.d_lambda) {
@@ -339,5 +339,77 @@ fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
             };
             assert!(worst_z < bound, "{name} {sign}: ζ error {worst_z}");
         }
+    }
+}
+
+/// The fast path (every output as a bilinear form in the element data, modal
+/// resolvent vectors) against the explicit one: ∂A, ∂B formed as matrices,
+/// dλ = wᴴ ∂A v by the dense kernel and ∂G = yᵀ∂A x + yᵀ∂B e_in with
+/// resolvent vectors from direct Hessenberg solves (no modal path).
+#[test]
+fn bilinear_outputs_match_the_explicit_derivatives() {
+    for (name, v) in [("bo105", 80.0), ("uh60", 0.0)] {
+        let c = case(name, v);
+        let fast = c.semi(&params());
+        let sa = SemiAnalytical::new(&c.heli, &c.sol, &c.lin);
+        let mut kernel = PoleDerivativeKernel::new(&c.eval.outputs.poles.eigen);
+        let mut direct_setup = c.setup.clone();
+        direct_setup.options.modal.force_direct = true;
+        let direct = rotorsweep::sensitivity::outputs::evaluate_axes(
+            &c.lin,
+            &c.eval.outputs.poles.eigen,
+            &direct_setup,
+        )
+        .unwrap();
+        let contexts: Vec<_> = direct.iter().map(|e| e.as_ref().map(hq_context)).collect();
+        let (mut worst_pole, mut worst_metric) = (0.0_f64, 0.0_f64);
+        for s in &fast {
+            let d = sa.state_space_derivative(s.parameter);
+            let dl = kernel.eigenvalue_derivatives(d.d_a.as_ref()).unwrap();
+            let scale = dl.iter().fold(0.0_f64, |m, x| m.max(x.norm()));
+            for (a, b) in s.d_lambda.iter().zip(&dl) {
+                let e = (a - b).norm() / scale;
+                worst_pole = worst_pole.max(e);
+                assert!(e <= 1e-10, "{name} {:?}: dλ {a} vs {b}", s.parameter);
+            }
+            for (axis, ctx) in contexts.iter().enumerate() {
+                let ctx = ctx.as_ref().unwrap();
+                // the attitude model's input column carries its sign
+                let mut d_b = d.d_b.clone();
+                let g = rotorsweep::hq::attitude_input_sign(ctx.input());
+                for i in 0..d_b.nrows() {
+                    d_b[(i, ctx.input())] *= g;
+                }
+                let explicit = ctx.derivatives(d.d_a.as_ref(), d_b.as_ref());
+                let got = s.hq[axis].unwrap();
+                let pairs = [
+                    (got.d_omega_bw_phase, explicit.d_omega_bw_phase),
+                    (got.d_omega_bw_gain, explicit.d_omega_bw_gain),
+                    (got.d_omega_180, explicit.d_omega_180),
+                    (got.d_tau_p_two_point, explicit.d_tau_p_two_point),
+                    (
+                        got.d_tau_p_ls_fit_at_2w180,
+                        explicit.d_tau_p_ls_fit_at_2w180,
+                    ),
+                    (got.d_tau_p_ls_half_slope, explicit.d_tau_p_ls_half_slope),
+                    (got.d_distance, explicit.d_distance),
+                ];
+                for (a, b) in pairs {
+                    assert_eq!(a.is_some(), b.is_some());
+                    if let (Some(a), Some(b)) = (a, b) {
+                        let e = (a - b).abs() / b.abs().max(1e-300);
+                        worst_metric = worst_metric.max(e);
+                        assert!(
+                            e <= 1e-7,
+                            "{name} {:?} axis {axis}: {a} vs {b}",
+                            s.parameter
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "{name} {v} kt: fast vs explicit, poles {worst_pole:.1e} (of the largest), metrics {worst_metric:.1e} (relative)"
+        );
     }
 }

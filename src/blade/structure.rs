@@ -244,6 +244,95 @@ pub fn structural_tangent_parts(
     [parts[GJ], parts[EI_FLAP], parts[EI_LAG]]
 }
 
+/// The per-property tangent parts of [`structural_tangent_parts`] projected on
+/// the element's restriction Φ of the blade modes (`phi[d][j]`: DOF d, mode j):
+/// for each property (order of `StiffnessProperty::ALL`) it writes
+/// ΦᵀK_pΦ (N_m × N_m, row-major) into `out[p][..N_m²]` and ΦᵀK_p1_φ into
+/// `out[p][N_m²..]`, with 1_φ the element's three torsion DOFs (the direction
+/// of a control-pitch change). Formed per Gauss point as w(BΦ)ᵀH_p(BΦ) without
+/// the 11 × 11 matrices.
+pub fn projected_tangent_parts(
+    el: &Element,
+    q: &ElementVector,
+    theta_control: f64,
+    phi: &[Vec<f64>; ELEMENT_DOFS],
+    out: &mut [Vec<f64>; 3],
+) {
+    let nm = phi[0].len();
+    for o in out.iter_mut() {
+        o.clear();
+        o.resize(nm * nm + nm, 0.0);
+    }
+    let order = [GJ, EI_FLAP, EI_LAG];
+    // Φ by mode for each DOF, the modes padded to a multiple of 4
+    const LANES: usize = 4;
+    let width = nm.div_ceil(LANES) * LANES;
+    let mut b_phi = vec![0.0; 5 * width];
+    let mut h_b_phi = vec![0.0; 5 * width];
+    let mut s_full = vec![0.0; nm * width];
+    for g in 0..GAUSS_POINTS {
+        let st = strains(el, GAUSS_XI[g], q);
+        let d = energy_derivatives(&st.e, theta_control + el.twist[g], true);
+        let w = GAUSS_W[g] * el.length;
+        // BΦ (5 × N_m) and B1_φ
+        b_phi.iter_mut().for_each(|x| *x = 0.0);
+        let mut b_one = [0.0; 5];
+        for i in 0..5 {
+            let row = &mut b_phi[i * width..i * width + nm];
+            for (a, pa) in phi.iter().enumerate() {
+                let bia = st.b[i][a];
+                if bia != 0.0 {
+                    row.iter_mut().zip(pa).for_each(|(x, p)| *x += bia * p);
+                }
+            }
+            b_one[i] = st.b[i][8] + st.b[i][9] + st.b[i][10];
+        }
+        for (o, &k) in out.iter_mut().zip(&order) {
+            let h = &d.hess[k];
+            // only the strain rows the property's energy depends on (κ for EI, τ for GJ)
+            let live: [bool; 5] = std::array::from_fn(|i| h[i].iter().any(|x| *x != 0.0));
+            // H BΦ and H B1_φ on those rows
+            let mut h_b_one = [0.0; 5];
+            for i in (0..5).filter(|i| live[*i]) {
+                let (hb, rest) = (i * width, &b_phi);
+                h_b_phi[hb..hb + width].iter_mut().for_each(|x| *x = 0.0);
+                for m in (0..5).filter(|m| live[*m]) {
+                    let him = h[i][m];
+                    if him != 0.0 {
+                        let src = &rest[m * width..(m + 1) * width];
+                        h_b_phi[hb..hb + width]
+                            .iter_mut()
+                            .zip(src)
+                            .for_each(|(x, y)| *x += him * y);
+                        h_b_one[i] += him * b_one[m];
+                    }
+                }
+            }
+            // w (BΦ)ᵀ (H BΦ) and w (BΦ)ᵀ (H B1_φ)
+            s_full.iter_mut().for_each(|x| *x = 0.0);
+            let s_theta = &mut o[nm * nm..];
+            for i in (0..5).filter(|i| live[*i]) {
+                let bp = &b_phi[i * width..i * width + nm];
+                let hp = &h_b_phi[i * width..(i + 1) * width];
+                for (j, bj) in bp.iter().enumerate() {
+                    let wb = w * bj;
+                    s_full[j * width..(j + 1) * width]
+                        .iter_mut()
+                        .zip(hp)
+                        .for_each(|(x, y)| *x += wb * y);
+                    s_theta[j] += wb * h_b_one[i];
+                }
+            }
+            for j in 0..nm {
+                o[j * nm..(j + 1) * nm]
+                    .iter_mut()
+                    .zip(&s_full[j * width..])
+                    .for_each(|(x, y)| *x += y);
+            }
+        }
+    }
+}
+
 /// Element tangent stiffness ∂p_Si/∂q.
 pub fn structural_tangent(el: &Element, q: &ElementVector, theta_control: f64) -> ElementMatrix {
     let [gj, ef, el_] = structural_tangent_parts(el, q, theta_control);
@@ -319,6 +408,47 @@ mod tests {
                 "dof {j}: fd {fd} vs {}",
                 p[j]
             );
+        }
+    }
+
+    /// The projected parts equal Φᵀ K_p Φ and Φᵀ K_p 1_φ formed from the full
+    /// 11 × 11 tangent parts (an independent assembly of the same quantity).
+    #[test]
+    fn projected_tangent_parts_match_the_full_projection() {
+        let (el, q, th) = (test_element(), deformed(), 0.14);
+        let nm = 5;
+        let phi: [Vec<f64>; ELEMENT_DOFS] = std::array::from_fn(|d| {
+            (0..nm)
+                .map(|j| ((d * 7 + j * 3) as f64 * 0.37).sin())
+                .collect()
+        });
+        let mut out: [Vec<f64>; 3] = Default::default();
+        projected_tangent_parts(&el, &q, th, &phi, &mut out);
+        let full = structural_tangent_parts(&el, &q, th);
+        for (pi, k) in full.iter().enumerate() {
+            let scale = out[pi].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            assert!(scale > 0.0);
+            for j in 0..nm {
+                for l in 0..nm {
+                    let r: f64 = (0..ELEMENT_DOFS)
+                        .flat_map(|a| (0..ELEMENT_DOFS).map(move |b| (a, b)))
+                        .map(|(a, b)| phi[a][j] * k[a][b] * phi[b][l])
+                        .sum();
+                    let got = out[pi][j * nm + l];
+                    assert!(
+                        (r - got).abs() <= 1e-12 * scale,
+                        "S[{pi}][{j},{l}] {got} vs {r}"
+                    );
+                }
+                let r: f64 = (0..ELEMENT_DOFS)
+                    .map(|a| phi[a][j] * (k[a][8] + k[a][9] + k[a][10]))
+                    .sum();
+                let got = out[pi][nm * nm + j];
+                assert!(
+                    (r - got).abs() <= 1e-12 * scale,
+                    "s[{pi}][{j}] {got} vs {r}"
+                );
+            }
         }
     }
 

@@ -130,6 +130,12 @@ pub struct ModalOptions {
     /// frequency is evaluated by the direct LU solve instead. The spot checks against LU must
     /// agree to 10× this tolerance or the modal path is dropped entirely.
     pub tolerance: f64,
+    /// Relative accuracy demanded from modal resolvent vectors x = (iωI − A)⁻¹b,
+    /// y = (iωI − A)⁻ᵀcᵀ ([`ChannelModel::resolvent_matrices`], the inputs of the metric
+    /// derivatives): the round-off estimate 16·ε·max(cond(V), n)·Σ_k|β_k/(iω − λ_k)|/‖x‖
+    /// (and the same for y). Derivatives need fewer digits than the metrics themselves; a
+    /// frequency above it is solved directly.
+    pub sensitivity_tolerance: f64,
     /// Disable the modal path (always LU), e.g. for testing the fallback.
     pub force_direct: bool,
 }
@@ -139,6 +145,7 @@ impl Default for ModalOptions {
         ModalOptions {
             max_condition: 1e8,
             tolerance: 1e-11,
+            sensitivity_tolerance: 1e-8,
             force_direct: false,
         }
     }
@@ -315,58 +322,68 @@ impl Hessenberg {
     }
 
     /// Runs `f` on the LU with partial pivoting of iωI − H (rows k, k+1 are the only
-    /// candidates at step k), factored in a per-thread scratch buffer.
+    /// candidates at step k), factored in a per-thread scratch buffer. The factors are kept
+    /// as separate real and imaginary parts so that the row operations vectorize.
     fn with_factor<R>(&self, omega: f64, f: impl FnOnce(&HessenbergLu<'_>) -> R) -> R {
         thread_local! {
             static SCRATCH: RefCell<LuScratch> = const { RefCell::new(LuScratch::new()) };
         }
         SCRATCH.with(|cell| {
             let mut guard = cell.borrow_mut();
-            let LuScratch { m, swap, l } = &mut *guard;
+            let LuScratch { re, im, swap, l } = &mut *guard;
             let n = self.n;
-            // Only the upper Hessenberg band of m is written and ever read.
-            m.resize(n * n, c64::new(0.0, 0.0));
+            // Only the upper Hessenberg band of (re, im) is written and ever read.
+            re.resize(n * n, 0.0);
+            im.resize(n * n, 0.0);
             swap.clear();
             swap.resize(n.saturating_sub(1), false);
             l.clear();
             l.resize(n.saturating_sub(1), c64::new(0.0, 0.0));
             for i in 0..n {
                 let j0 = i.saturating_sub(1);
-                let (src, dst) = (
-                    &self.h[i * n + j0..(i + 1) * n],
-                    &mut m[i * n + j0..(i + 1) * n],
-                );
-                for (d, h) in dst.iter_mut().zip(src) {
-                    *d = c64::new(-h, 0.0);
+                let row = i * n + j0..(i + 1) * n;
+                for (d, h) in re[row.clone()].iter_mut().zip(&self.h[row.clone()]) {
+                    *d = -h;
                 }
-                m[i * n + i].im = omega;
+                im[row].iter_mut().for_each(|x| *x = 0.0);
+                im[i * n + i] = omega;
             }
-            let abs1 = |z: c64| z.re.abs() + z.im.abs();
+            let abs1 = |r: f64, i: f64| r.abs() + i.abs();
             for k in 0..n.saturating_sub(1) {
-                let (upper, lower) = m.split_at_mut((k + 1) * n);
-                let (rk, rk1) = (&mut upper[k * n..], &mut lower[..n]);
-                if abs1(rk1[k]) > abs1(rk[k]) {
-                    rk[k..].swap_with_slice(&mut rk1[k..]);
+                let (kk, k1k) = (k * n + k, (k + 1) * n + k);
+                if abs1(re[k1k], im[k1k]) > abs1(re[kk], im[kk]) {
+                    for part in [&mut *re, &mut *im] {
+                        let (upper, lower) = part.split_at_mut((k + 1) * n);
+                        upper[kk..(k + 1) * n].swap_with_slice(&mut lower[k..n]);
+                    }
                     swap[k] = true;
                 }
-                if rk1[k] == c64::new(0.0, 0.0) {
+                if re[k1k] == 0.0 && im[k1k] == 0.0 {
                     continue;
                 }
-                let lk = rk1[k] / rk[k];
+                let lk = c64::new(re[k1k], im[k1k]) / c64::new(re[kk], im[kk]);
                 l[k] = lk;
-                rk1[k] = c64::new(0.0, 0.0);
-                for (x, y) in rk1[k + 1..].iter_mut().zip(&rk[k + 1..]) {
-                    *x -= lk * y;
+                re[k1k] = 0.0;
+                im[k1k] = 0.0;
+                // row k+1 −= l_k · row k (columns k+1..n)
+                let (ur, lr) = re.split_at_mut((k + 1) * n);
+                let (ui, li) = im.split_at_mut((k + 1) * n);
+                let (yr, yi) = (&ur[kk + 1..(k + 1) * n], &ui[kk + 1..(k + 1) * n]);
+                let (xr, xi) = (&mut lr[k + 1..n], &mut li[k + 1..n]);
+                for (((xr, xi), yr), yi) in xr.iter_mut().zip(xi.iter_mut()).zip(yr).zip(yi) {
+                    *xr -= lk.re * yr - lk.im * yi;
+                    *xi -= lk.re * yi + lk.im * yr;
                 }
             }
-            f(&HessenbergLu { n, m, swap, l })
+            f(&HessenbergLu { n, re, im, swap, l })
         })
     }
 }
 
 /// Reused storage of [`Hessenberg::with_factor`].
 struct LuScratch {
-    m: Vec<c64>,
+    re: Vec<f64>,
+    im: Vec<f64>,
     swap: Vec<bool>,
     l: Vec<c64>,
 }
@@ -374,23 +391,30 @@ struct LuScratch {
 impl LuScratch {
     const fn new() -> Self {
         LuScratch {
-            m: Vec::new(),
+            re: Vec::new(),
+            im: Vec::new(),
             swap: Vec::new(),
             l: Vec::new(),
         }
     }
 }
 
-/// The factors of [`Hessenberg::with_factor`]: U in the upper triangle of `m` (row-major),
-/// the row interchange and multiplier of each elimination step.
+/// The factors of [`Hessenberg::with_factor`]: U in the upper triangle of (`re`, `im`)
+/// (row-major), the row interchange and multiplier of each elimination step.
 struct HessenbergLu<'s> {
     n: usize,
-    m: &'s [c64],
+    re: &'s [f64],
+    im: &'s [f64],
     swap: &'s [bool],
     l: &'s [c64],
 }
 
 impl HessenbergLu<'_> {
+    /// U[i, i].
+    fn pivot(&self, i: usize) -> c64 {
+        c64::new(self.re[i * self.n + i], self.im[i * self.n + i])
+    }
+
     /// Solves (iωI − H) y = r in place.
     fn solve(&self, r: &mut [c64]) {
         let n = self.n;
@@ -401,26 +425,44 @@ impl HessenbergLu<'_> {
             let t = r[k];
             r[k + 1] -= self.l[k] * t;
         }
+        // back substitution on split parts: s = r_i − Σ_{j>i} U[i, j] y_j
+        let (mut yr, mut yi): (Vec<f64>, Vec<f64>) = r.iter().map(|z| (z.re, z.im)).unzip();
         for i in (0..n).rev() {
-            let row = &self.m[i * n..(i + 1) * n];
-            let mut s = r[i];
-            for (u, y) in row[i + 1..].iter().zip(&r[i + 1..]) {
-                s -= u * y;
+            let row = i * n + i + 1..(i + 1) * n;
+            let (ur, ui) = (&self.re[row.clone()], &self.im[row]);
+            let (mut sr, mut si) = (yr[i], yi[i]);
+            for (((ur, ui), yr), yi) in ur.iter().zip(ui).zip(&yr[i + 1..]).zip(&yi[i + 1..]) {
+                sr -= ur * yr - ui * yi;
+                si -= ur * yi + ui * yr;
             }
-            r[i] = s / row[i];
+            let y = c64::new(sr, si) / self.pivot(i);
+            yr[i] = y.re;
+            yi[i] = y.im;
+        }
+        for ((z, re), im) in r.iter_mut().zip(yr).zip(yi) {
+            *z = c64::new(re, im);
         }
     }
 
     /// Solves (iωI − H)ᵀ z = r in place (plain transpose).
     fn solve_transpose(&self, r: &mut [c64]) {
         let n = self.n;
-        // Uᵀ t = r
+        // Uᵀ t = r, column-oriented: t_i = r_i / U[i, i], then r_j −= U[i, j] t_i (j > i)
+        let (mut tr, mut ti): (Vec<f64>, Vec<f64>) = r.iter().map(|z| (z.re, z.im)).unzip();
         for i in 0..n {
-            let mut s = r[i];
-            for (j, t) in r[..i].iter().enumerate() {
-                s -= self.m[j * n + i] * t;
+            let t = c64::new(tr[i], ti[i]) / self.pivot(i);
+            tr[i] = t.re;
+            ti[i] = t.im;
+            let row = i * n + i + 1..(i + 1) * n;
+            let (ur, ui) = (&self.re[row.clone()], &self.im[row]);
+            let (rr, ri) = (&mut tr[i + 1..], &mut ti[i + 1..]);
+            for (((rr, ri), ur), ui) in rr.iter_mut().zip(ri.iter_mut()).zip(ur).zip(ui) {
+                *rr -= ur * t.re - ui * t.im;
+                *ri -= ur * t.im + ui * t.re;
             }
-            r[i] = s / self.m[i * n + i];
+        }
+        for ((z, re), im) in r.iter_mut().zip(tr).zip(ti) {
+            *z = c64::new(re, im);
         }
         // then the transposed eliminations in reverse order
         for k in (0..n.saturating_sub(1)).rev() {
@@ -835,6 +877,96 @@ impl ChannelModel {
             }
             _ => self.direct_vectors(omega),
         }
+    }
+
+    /// [`Self::resolvent_vectors`] at every ω of `omegas`, as Re x, Im x, Re y, Im y
+    /// (n × K each, column j for omegas[j]). The direct solves' back-transforms x = DQŷ,
+    /// y = D⁻¹Qẑ are done for all frequencies at once as one product with Q.
+    pub fn resolvent_matrices(&self, omegas: &[f64]) -> [Mat<f64>; 4] {
+        let n = self.n_states();
+        let k = omegas.len();
+        let mut out: [Mat<f64>; 4] = std::array::from_fn(|_| Mat::zeros(n, k));
+        // modal vectors for every frequency at once, X = V(β ⊙ R), Y = V⁻ᵀ(α ⊙ R), kept where
+        // their round-off estimate meets the sensitivity tolerance
+        let mut direct: Vec<usize> = Vec::new();
+        match self.modal_parts() {
+            Some((basis, m)) => {
+                let tol = self.shared.options.sensitivity_tolerance;
+                // plain 2-norms (the values are far from overflow; only a bound is needed)
+                let abs = |z: c64| (z.re * z.re + z.im * z.im).sqrt();
+                let mut w_norm = vec![0.0; n];
+                for i in 0..n {
+                    for (q, wq) in w_norm.iter_mut().enumerate() {
+                        let z = basis.v_inv[(q, i)];
+                        *wq += z.re * z.re + z.im * z.im;
+                    }
+                }
+                w_norm.iter_mut().for_each(|x| *x = x.sqrt());
+                let mut cx = Mat::<c64>::zeros(n, k);
+                let mut cy = Mat::<c64>::zeros(n, k);
+                let mut bound = vec![(0.0, 0.0); k];
+                for (j, &w) in omegas.iter().enumerate() {
+                    let s = c64::new(0.0, w);
+                    for q in 0..n {
+                        let r = (s - basis.lambda[q]).inv();
+                        cx[(q, j)] = m.beta[q] * r;
+                        cy[(q, j)] = m.alpha[q] * r;
+                        bound[j].0 += abs(cx[(q, j)]);
+                        bound[j].1 += abs(cy[(q, j)]) * w_norm[q];
+                    }
+                }
+                let x = &basis.v * &cx;
+                let y = basis.v_inv.transpose() * &cy;
+                for j in 0..k {
+                    let norm =
+                        |m: &Mat<c64>| (0..n).map(|i| abs(m[(i, j)]).powi(2)).sum::<f64>().sqrt();
+                    let (nx, ny) = (norm(&x), norm(&y));
+                    let ok = m.err_factor * bound[j].0 <= tol * nx
+                        && m.err_factor * bound[j].1 <= tol * ny;
+                    if !ok {
+                        direct.push(j);
+                        continue;
+                    }
+                    for i in 0..n {
+                        out[0][(i, j)] = x[(i, j)].re;
+                        out[1][(i, j)] = x[(i, j)].im;
+                        out[2][(i, j)] = y[(i, j)].re;
+                        out[3][(i, j)] = y[(i, j)].im;
+                    }
+                }
+            }
+            None => direct.extend(0..k),
+        }
+        if direct.is_empty() {
+            return out;
+        }
+        // direct frequencies: Hessenberg-coordinate ŷ (columns 2c, 2c+1) and ẑ, then the
+        // back-transforms x = DQŷ, y = D⁻¹Qẑ as one product with Q
+        let mut hat_x = Mat::<f64>::zeros(n, 2 * direct.len());
+        let mut hat_y = Mat::<f64>::zeros(n, 2 * direct.len());
+        for (c, &j) in direct.iter().enumerate() {
+            let (x, y) = self.direct_hessenberg_vectors(omegas[j]);
+            for i in 0..n {
+                hat_x[(i, 2 * c)] = x[i].re;
+                hat_x[(i, 2 * c + 1)] = x[i].im;
+                hat_y[(i, 2 * c)] = y[i].re;
+                hat_y[(i, 2 * c + 1)] = y[i].im;
+            }
+        }
+        let hess = &self.shared.hessenberg;
+        let q = MatRef::from_column_major_slice(&hess.q, n, n);
+        let qx = q * &hat_x;
+        let qy = q * &hat_y;
+        for (c, &j) in direct.iter().enumerate() {
+            for i in 0..n {
+                let d = hess.d[i];
+                out[0][(i, j)] = qx[(i, 2 * c)] * d;
+                out[1][(i, j)] = qx[(i, 2 * c + 1)] * d;
+                out[2][(i, j)] = qy[(i, 2 * c)] / d;
+                out[3][(i, j)] = qy[(i, 2 * c + 1)] / d;
+            }
+        }
+        out
     }
 
     /// x, y of [`Self::resolvent_vectors`] by the direct solves.

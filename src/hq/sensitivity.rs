@@ -208,27 +208,20 @@ impl HqSensitivityContext {
         distance: Option<&BoundaryDistance>,
     ) -> Self {
         let plan = SensitivityPlan::new(metrics);
-        let n = model.n_states();
-        let k = plan.frequencies.len();
-        let mut xr = Mat::zeros(n, k);
-        let mut xi = Mat::zeros(n, k);
-        let mut yr = Mat::zeros(n, k);
-        let mut yi = Mat::zeros(n, k);
-        let mut g = Vec::with_capacity(k);
-        let mut g_omega = Vec::with_capacity(k);
-        for (j, w) in plan.frequencies.iter().enumerate() {
-            let (x, y) = model.resolvent_vectors(*w);
-            let mut gw = c64::new(0.0, 0.0);
-            for i in 0..n {
-                xr[(i, j)] = x[i].re;
-                xi[(i, j)] = x[i].im;
-                yr[(i, j)] = y[i].re;
-                yi[(i, j)] = y[i].im;
-                gw += x[i] * y[i];
+        let [xr, xi, yr, yi] = model.resolvent_matrices(&plan.frequencies);
+        let mut g = Vec::with_capacity(plan.frequencies.len());
+        let mut g_omega = Vec::with_capacity(plan.frequencies.len());
+        let mut x = vec![c64::new(0.0, 0.0); model.n_states()];
+        for j in 0..plan.frequencies.len() {
+            let mut xy = c64::new(0.0, 0.0);
+            for (i, xi_) in x.iter_mut().enumerate() {
+                *xi_ = c64::new(xr[(i, j)], xi[(i, j)]);
+                xy += *xi_ * c64::new(yr[(i, j)], yi[(i, j)]);
             }
             // G = c·x: the resolvent column already holds it (no third solve)
             g.push(model.output_of(&x));
-            g_omega.push(c64::new(0.0, -1.0) * gw);
+            // dG/dω = −i yᵀx
+            g_omega.push(c64::new(0.0, -1.0) * xy);
         }
         HqSensitivityContext {
             metrics: metrics.clone(),
@@ -280,46 +273,28 @@ impl HqSensitivityContext {
         self.input
     }
 
-    /// Re and Im of the resolvent columns x = (iωI − A)⁻¹b at the plan
-    /// frequencies (n × K), for callers that pre-multiply them.
-    pub fn resolvent_columns(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
-        (self.xr.as_ref(), self.xi.as_ref())
+    /// Re x, Im x, Re y, Im y of the resolvent vectors x = (iωI − A)⁻¹b,
+    /// y = (iωI − A)⁻ᵀcᵀ at the plan frequencies (n × K each), for callers
+    /// that form ∂G/∂p = yᵀ(∂A/∂p)x + yᵀ(∂B/∂p)e_input themselves.
+    pub fn resolvent_vectors(&self) -> [&Mat<f64>; 4] {
+        [&self.xr, &self.xi, &self.yr, &self.yi]
     }
 
-    /// Metric derivatives when ∂A/∂p = U Z is given in factored form: `u`
-    /// (n × r) per parameter and `zxr`, `zxi` = Z·Re x, Z·Im x (r × K) once
-    /// per baseline; `d_b_input` is the input column of ∂B/∂p.
-    pub fn derivatives_factored(
-        &self,
-        u: MatRef<'_, f64>,
-        zxr: MatRef<'_, f64>,
-        zxi: MatRef<'_, f64>,
-        d_b_input: &[f64],
-    ) -> HqMetricDerivatives {
-        let tr = u * zxr;
-        let ti = u * zxi;
-        let dg = self.response_derivatives_from(&tr, &ti, d_b_input);
+    /// Metric derivatives from ∂G/∂p at the plan frequencies.
+    pub fn derivatives_from_response(&self, dg: &[c64]) -> HqMetricDerivatives {
         metric_derivatives_from_samples(
             &self.metrics,
             &self.plan,
             &self.g,
             &self.g_omega,
-            &dg,
+            dg,
             self.distance.as_ref(),
         )
     }
 
     /// Metric derivatives for one parameter with ∂A/∂p (n × n) and ∂B/∂p (n × m).
     pub fn derivatives(&self, d_a: MatRef<'_, f64>, d_b: MatRef<'_, f64>) -> HqMetricDerivatives {
-        let dg = self.response_derivatives(d_a, d_b);
-        metric_derivatives_from_samples(
-            &self.metrics,
-            &self.plan,
-            &self.g,
-            &self.g_omega,
-            &dg,
-            self.distance.as_ref(),
-        )
+        self.derivatives_from_response(&self.response_derivatives(d_a, d_b))
     }
 }
 

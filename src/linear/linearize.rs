@@ -70,6 +70,10 @@ pub struct RotatingFrameLinearization {
     pub df_dx: Vec<Mat<f64>>,
     pub df_du: Vec<Mat<f64>>,
     pub df_dxdot: Vec<PartialPivLu<f64>>,
+    /// Some((r, σ)) for an azimuth whose model is azimuth r's with the blades
+    /// relabelled: J_i[a, b] = J_r[σ(a), σ(b)] for ∂f/∂x, ∂f/∂ẋ, A (rows only
+    /// for ∂f/∂u, B); None for a differenced azimuth (module documentation).
+    pub relabelled: Vec<Option<(usize, Vec<usize>)>>,
     /// Residual evaluations actually made (blade contributions count as 1/N_b;
     /// azimuths obtained by blade relabelling and θ0_TR re-assemblies count 0).
     pub evaluations: f64,
@@ -197,6 +201,7 @@ fn linearize_rotating_with(
         df_dx: Vec::new(),
         df_du: Vec::new(),
         df_dxdot: Vec::new(),
+        relabelled: Vec::new(),
         evaluations: 0.0,
     };
     let mut fp = vec![0.0; n];
@@ -222,6 +227,7 @@ fn linearize_rotating_with(
             out.df_dx.push(permuted(&out.df_dx[r], &sigma, true));
             out.df_du.push(permuted(&out.df_du[r], &sigma, false));
             out.df_dxdot.push(dfdxd.partial_piv_lu());
+            out.relabelled.push(Some((r, sigma)));
             continue;
         }
         let (x0, xd0, u0) = periodic_state(heli, sol, psi);
@@ -321,6 +327,7 @@ fn linearize_rotating_with(
         out.df_dx.push(dfdx);
         out.df_du.push(dfdu);
         out.df_dxdot.push(lu);
+        out.relabelled.push(None);
         mass.push(dfdxd);
     }
     Ok(out)

@@ -29,8 +29,8 @@ pub use multiblade::{
     state_transform_inverse, state_transform_rate,
 };
 pub use pole_derivatives::{
-    PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues, extrapolate_state_matrix,
-    pole_derivative,
+    EigenvectorPair, PoleDerivative, PoleDerivativeKernel, extrapolate_eigenvalues,
+    extrapolate_state_matrix, pole_derivative,
 };
 pub use pole_tracking::{
     BladeMetric, CarriedLabel, LABEL_AGREEMENT_BONUS, LABEL_CORRELATION_THRESHOLD, ModalExpansion,

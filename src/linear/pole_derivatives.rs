@@ -48,6 +48,17 @@ pub fn pole_derivative(lambda: c64, d_lambda: c64, omega_rotor: f64) -> PoleDeri
     }
 }
 
+/// The left and right eigenvectors of one pole, real and imaginary parts.
+#[derive(Clone, Copy, Debug)]
+pub struct EigenvectorPair<'a> {
+    /// Index of the pole.
+    pub index: usize,
+    pub w_re: &'a [f64],
+    pub w_im: Option<&'a [f64]>,
+    pub v_re: &'a [f64],
+    pub v_im: Option<&'a [f64]>,
+}
+
 /// Precomputed eigenvector data for many dλ/dp evaluations against one baseline.
 #[derive(Clone, Debug)]
 pub struct PoleDerivativeKernel {
@@ -175,37 +186,34 @@ impl PoleDerivativeKernel {
         }
     }
 
-    /// The packed right eigenvectors (n × n real: a complex pair as its real
-    /// and imaginary columns), for callers that pre-multiply them.
-    pub fn packed_right(&self) -> MatRef<'_, f64> {
-        self.v.as_ref()
+    /// The poles whose derivative is formed: every real pole and the first
+    /// of each conjugate pair (the second's is its conjugate, see
+    /// [`Self::complete_conjugates`]), with w (wᴴv = 1) and v as real and
+    /// imaginary parts (None for a real pole).
+    pub fn representatives(&self) -> Vec<EigenvectorPair<'_>> {
+        (0..self.n)
+            .filter(|&i| !self.pair_second[i])
+            .map(|i| {
+                let pair = self.pair_first[i];
+                EigenvectorPair {
+                    index: i,
+                    w_re: self.w.col_as_slice(i),
+                    w_im: pair.then(|| self.w.col_as_slice(i + 1)),
+                    v_re: self.v.col_as_slice(i),
+                    v_im: pair.then(|| self.v.col_as_slice(i + 1)),
+                }
+            })
+            .collect()
     }
 
-    /// dλ_i/dp when ∂A/∂p = U Z is factored: `u` (n × r) per parameter and
-    /// `zv` = Z·V_packed (r × n, from [`Self::packed_right`]) once per baseline.
-    pub fn eigenvalue_derivatives_factored(
-        &mut self,
-        u: MatRef<'_, f64>,
-        zv: MatRef<'_, f64>,
-        out: &mut [c64],
-    ) -> Result<(), LinearError> {
-        let n = self.n;
-        if u.nrows() != n || zv.ncols() != n || u.ncols() != zv.nrows() || out.len() != n {
-            return Err(LinearError::DimensionMismatch {
-                what: "factored ∂A/∂p",
-                expected: format!("{n}×r · r×{n}"),
-                found: format!(
-                    "{}×{} · {}×{}",
-                    u.nrows(),
-                    u.ncols(),
-                    zv.nrows(),
-                    zv.ncols()
-                ),
-            });
+    /// Sets the derivative of the second pole of every conjugate pair to the
+    /// conjugate of the first's.
+    pub fn complete_conjugates(&self, d_lambda: &mut [c64]) {
+        for i in 1..self.n.min(d_lambda.len()) {
+            if self.pair_second[i] {
+                d_lambda[i] = d_lambda[i - 1].conj();
+            }
         }
-        matmul(self.x.as_mut(), Accum::Replace, u, zv, 1.0, Par::Seq);
-        self.diagonal_into(out);
-        Ok(())
     }
 
     /// dλ/dp for one ∂A/∂p (allocating convenience form).

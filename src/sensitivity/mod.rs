@@ -51,7 +51,7 @@ pub mod outputs;
 
 use crate::blade::Blade;
 use crate::blade::shape::ELEMENT_DOFS;
-use crate::blade::structure::{StiffnessProperty, structural_parts, structural_tangent_parts};
+use crate::blade::structure::{StiffnessProperty, projected_tangent_parts, structural_parts};
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::LinearModel;
 use crate::linear::multiblade::{blade_transform, state_transform_inverse};
@@ -59,7 +59,7 @@ use crate::model::Helicopter;
 use crate::trim::{TrimSolution, periodic_state};
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
-use faer::{Accum, Mat, MatRef, Par};
+use faer::{Accum, Mat, Par};
 
 /// One design parameter: a stiffness property of one element (`element` ≥ 1,
 /// 1-based from the root) or of the whole blade (`element` = 0, uniform
@@ -132,14 +132,6 @@ pub struct StateSpaceDerivative {
     pub d_b: Mat<f64>,
 }
 
-/// The per-property blade-k quantities of one element at one azimuth:
-/// S = Φ_iᵀ ∂²p_Si/∂p∂q Φ_i (row-major N_m × N_m) and s = Φ_iᵀ ∂²p_Si/∂p∂θ_G.
-#[derive(Debug, Clone)]
-struct ProjectedElement {
-    s: [Vec<f64>; 3],
-    s_theta: [Vec<f64>; 3],
-}
-
 /// How ∂Δ/∂x (the Jacobian of the sensitivity load vector) is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LoadJacobian {
@@ -158,33 +150,48 @@ pub enum LoadJacobian {
 /// blade azimuth β: with N_ψ a multiple of N_b there are N_ψ distinct β, not
 /// N_ψ·N_b. Per β the pairs' G ⊗ T_b rows are pre-summed:
 /// H_c = Σ_{pairs at β} G_{ψk} T_b(ψ)[k, c] (n × N_m per β and component c),
-/// Ĝ = Σ_{pairs at β} G_{ψk}, so that per parameter
-/// ∂A_nr[:, (l, c)] = Σ_β (H_c S_β)[:, l] and ∂B_nr = Σ_β Ĝ_β s_β w_βᵀ with
-/// w_β = (1, cos β, sin β, 0).
+/// so that per parameter ∂A_nr[:, (l, c)] = Σ_β (H_c S_β)[:, l] and
+/// ∂B_nr = Σ_β Ĝ_β s_β w_βᵀ with Ĝ = Σ_{pairs at β} G_{ψk} = H_0 (the
+/// collective row of T_b is 1) and w_β = (1, cos β, sin β, 0).
+///
+/// **Every output is bilinear in the element data.** A pole derivative
+/// dλ = wᴴ ∂A_cl v and a frequency-response derivative
+/// ∂G = yᵀ ∂A_cl x + g·yᵀ ∂B e_in (Eq. 3) are both of the form
+/// d = aᵀ ∂A_cl b + g·aᵀ ∂B e_in, and by the sums above
+///
+/// ```text
+/// d = Σ_β [ Σ_{j,l} M_β[j, l] S_β[j, l] + Σ_j m_β[j] s_β[j] ]
+/// M_β[j, l] = Σ_c (aᵀH_c)[β j] b_(l, c)
+/// m_β[j]    = (aᵀH_0)[β j] (w_β·K b + g w_β[in])
+/// ```
+///
+/// with b_(l, c) the multiblade position (l, c) of b. So each output is one
+/// weight vector (M, m) per baseline, and the derivatives of every output for
+/// every parameter are one product of the stacked weights with the
+/// parameters' stacked element data L_p = Σ_e (∂p_e/∂p)(S_β, s_β)_e
+/// ([`Self::all_derivatives`]): per parameter and output a few hundred
+/// multiply-adds, no n × n work.
 pub struct SemiAnalytical {
     layout: StateLayout,
     n_elements: usize,
     /// Distinct blade azimuths β.
     n_beta: usize,
-    /// H_c for every component c: n × (n_beta·N_m).
-    h: Vec<Mat<f64>>,
-    /// Ĝ: n × (n_beta·N_m).
-    g_sum: Mat<f64>,
+    /// [H_0 | … | H_{N_b−1}]: n × (N_b·n_beta·N_m), H_c in columns c·n_beta·N_m + β·N_m + j.
+    propagators: Mat<f64>,
     /// cos β, sin β.
     trig: Vec<(f64, f64)>,
-    /// projected[β][element].
-    projected: Vec<Vec<ProjectedElement>>,
+    /// L: column (property index)·N_E + element holds, for every β, S_β
+    /// (N_m × N_m, row-major) then s_β (N_m).
+    loads: Mat<f64>,
     /// Feedback K (controls × states).
     feedback: Mat<f64>,
     /// Property values per element (for `_rel`).
     blade: Blade,
-    // scratch: stacked S_β (n_beta·N_m × N_m) and s_β w_βᵀ (n_beta·N_m × 4)
-    s_stack: Mat<f64>,
-    u_stack: Mat<f64>,
-    z: Mat<f64>,
-    /// U of the factored form (n × (N_bN_m + 4)).
-    factor: Mat<f64>,
 }
+
+/// Outputs whose weights are formed together in [`SemiAnalytical::all_derivatives`]
+/// (small working matrices: fresh large allocations cost page faults).
+const OUTPUT_CHUNK: usize = 16;
 
 /// Position of property p in `StiffnessProperty::ALL`.
 fn property_index(p: StiffnessProperty) -> usize {
@@ -192,6 +199,29 @@ fn property_index(p: StiffnessProperty) -> usize {
         .iter()
         .position(|x| *x == p)
         .expect("property in ALL")
+}
+
+/// w_β[ctrl] = (1, cos β, sin β, 0): how a blade pitch change at blade
+/// azimuth β enters the multiblade controls (θ0, θ1c, θ1s, θ0_TR).
+fn control_weight(ctrl: usize, (cos_beta, sin_beta): (f64, f64)) -> f64 {
+    match ctrl {
+        0 => 1.0,
+        1 => cos_beta,
+        2 => sin_beta,
+        _ => 0.0,
+    }
+}
+
+/// One output d = aᵀ ∂A_cl b + g·aᵀ ∂B e_in (see [`SemiAnalytical`]): real
+/// and imaginary parts of a and b (None: zero) and the direct input term.
+struct BilinearOutput<'a> {
+    a_re: &'a [f64],
+    /// Im a, negated when `conjugate_a` (a = conj(w) for a pole).
+    a_im: Option<&'a [f64]>,
+    conjugate_a: bool,
+    b_re: &'a [f64],
+    b_im: Option<&'a [f64]>,
+    input: Option<(usize, f64)>,
 }
 
 impl SemiAnalytical {
@@ -233,8 +263,8 @@ impl SemiAnalytical {
             }
         }
         let n_beta = betas.len();
-        let mut h: Vec<Mat<f64>> = (0..nb).map(|_| Mat::zeros(n, n_beta * nm)).collect();
-        let mut g_sum = Mat::<f64>::zeros(n, n_beta * nm);
+        let width = n_beta * nm;
+        let mut propagators = Mat::<f64>::zeros(n, nb * width);
         // blade-modal rows of the residual as right-hand sides
         let mut e = Mat::<f64>::zeros(n, nb * nm);
         for k in 0..nb {
@@ -243,23 +273,52 @@ impl SemiAnalytical {
             }
         }
         let mut blade_state: Vec<Option<(Vec<f64>, f64)>> = vec![None; n_beta];
+        let mut left = Mat::<f64>::zeros(n, nb * nm);
+        let mut solved_at: Vec<Option<Mat<f64>>> = (0..n_az).map(|_| None).collect();
         for (a, &psi) in rot.azimuths.iter().enumerate() {
+            // (∂f/∂ẋ)⁻¹ E: solved at the differenced azimuths; at a relabelled
+            // one J_i = P J_r Pᵀ gives J_i⁻¹E[:, (k, j)] = P (J_r⁻¹E)[:, (k + s, j)]
+            let solved = match rot.relabelled.get(a).and_then(|r| r.as_ref()) {
+                Some((r, sigma)) if solved_at[*r].is_some() => {
+                    let base = solved_at[*r].as_ref().expect("checked");
+                    let col_of = |c: usize| {
+                        let (k, j) = (c / nm, c % nm);
+                        let shifted = lay.blade_rate(k, j);
+                        // σ maps blade k's rate to blade (k + s)'s
+                        let target = sigma[shifted] - lay.blade_rate(0, 0);
+                        let (k2, j2) = (target / nm, target % nm);
+                        debug_assert_eq!(j2, j);
+                        k2 * nm + j2
+                    };
+                    Mat::from_fn(n, nb * nm, |row, c| base[(sigma[row], col_of(c))])
+                }
+                _ => rot.df_dxdot[a].solve(&e),
+            };
             // G_{ψk} = −(1/N_ψ) 𝒯⁻¹ (∂f/∂ẋ)⁻¹ E_k, all blades at once
-            let solved = rot.df_dxdot[a].solve(&e);
             let t_inv = state_transform_inverse(psi, heli.omega, lay);
-            let left = &t_inv * &solved * (-1.0 / n_az as f64);
+            matmul(
+                left.as_mut(),
+                Accum::Replace,
+                t_inv.as_ref(),
+                solved.as_ref(),
+                -1.0 / n_az as f64,
+                Par::Seq,
+            );
+            if rot.relabelled.get(a).is_none_or(|r| r.is_none()) {
+                solved_at[a] = Some(solved);
+            }
             let t_b = blade_transform(psi, nb);
             let (x0, _, u0) = periodic_state(heli, sol, psi);
             for k in 0..nb {
                 let beta = beta_of[a * nb + k];
+                debug_assert_eq!(t_b[(k, 0)], 1.0, "collective row of T_b");
                 for j in 0..nm {
                     let col = beta * nm + j;
-                    for i in 0..n {
-                        let gij = left[(i, k * nm + j)];
-                        g_sum[(i, col)] += gij;
-                        for (c, hc) in h.iter_mut().enumerate() {
-                            hc[(i, col)] += gij * t_b[(k, c)];
-                        }
+                    let g = left.col_as_slice(k * nm + j);
+                    for c in 0..nb {
+                        let f = t_b[(k, c)];
+                        let h = propagators.col_as_slice_mut(c * width + col);
+                        h.iter_mut().zip(g).for_each(|(h, g)| *h += f * g);
                     }
                 }
                 if blade_state[beta].is_none() {
@@ -278,34 +337,38 @@ impl SemiAnalytical {
                 std::array::from_fn(|d| heli.modes.iter().map(|m| m[dofs[d]]).collect())
             })
             .collect();
-        let projected = blade_state
-            .iter()
-            .map(|st| {
-                let (eta, theta) = st.as_ref().expect("every blade azimuth visited");
-                (0..n_el)
-                    .map(|el| {
-                        let q: [f64; ELEMENT_DOFS] = std::array::from_fn(|d| {
-                            phi_el[el][d].iter().zip(eta).map(|(p, x)| p * x).sum()
-                        });
-                        project_element(heli, el, &q, *theta, &phi_el[el], jacobian)
-                    })
-                    .collect()
-            })
-            .collect();
+        let stride = nm * nm + nm;
+        let mut loads = Mat::<f64>::zeros(n_beta * stride, 3 * n_el);
+        let mut data: [Vec<f64>; 3] = Default::default();
+        for (beta, st) in blade_state.iter().enumerate() {
+            let (eta, theta) = st.as_ref().expect("every blade azimuth visited");
+            for (el, phi) in phi_el.iter().enumerate() {
+                let q: [f64; ELEMENT_DOFS] =
+                    std::array::from_fn(|d| phi[d].iter().zip(eta).map(|(p, x)| p * x).sum());
+                let element = &heli.blade.elements[el];
+                match jacobian {
+                    LoadJacobian::Analytic => {
+                        projected_tangent_parts(element, &q, *theta, phi, &mut data)
+                    }
+                    LoadJacobian::CentralDifference { step } => {
+                        data = project_central_difference(element, &q, *theta, phi, step)
+                    }
+                }
+                for (pi, d) in data.iter().enumerate() {
+                    loads.col_as_slice_mut(pi * n_el + el)[beta * stride..(beta + 1) * stride]
+                        .copy_from_slice(d);
+                }
+            }
+        }
         SemiAnalytical {
             layout: lay.clone(),
             n_elements: n_el,
             n_beta,
-            h,
-            g_sum,
+            propagators,
             trig: betas.iter().map(|b| (b.cos(), b.sin())).collect(),
-            projected,
+            loads,
             feedback: lin.feedback.clone(),
             blade: heli.blade.clone(),
-            s_stack: Mat::zeros(n_beta * nm, nm),
-            u_stack: Mat::zeros(n_beta * nm, lay.n_controls()),
-            z: Mat::zeros(n, nm),
-            factor: Mat::zeros(n, lay.n_rotor_positions() + lay.n_controls()),
         }
     }
 
@@ -319,17 +382,55 @@ impl SemiAnalytical {
         &self.blade
     }
 
-    /// ∂A_nr/∂p and ∂B_nr/∂p (closed loop) of one parameter.
-    pub fn state_space_derivative(&mut self, param: DesignParameter) -> StateSpaceDerivative {
-        let lay = self.layout.clone();
+    /// L_p = Σ_e (∂p_e/∂p) L_e: the stacked element data of a parameter.
+    fn parameter_loads(&self, param: &DesignParameter) -> Vec<f64> {
+        let pi = property_index(param.property);
+        let mut out = vec![0.0; self.loads.nrows()];
+        for (e, w) in param.weights(&self.blade) {
+            let col = self.loads.col_as_slice(pi * self.n_elements + e);
+            out.iter_mut().zip(col).for_each(|(o, x)| *o += w * x);
+        }
+        out
+    }
+
+    /// ∂A_nr/∂p and ∂B_nr/∂p (closed loop) of one parameter, explicitly
+    /// (n × n and n × controls). The derivatives of the poles and metrics do
+    /// not form them ([`Self::all_derivatives`]); this is the direct form of
+    /// the same sums, for tests, extrapolated models and users.
+    pub fn state_space_derivative(&self, param: DesignParameter) -> StateSpaceDerivative {
+        let lay = &self.layout;
         let n = lay.n_states();
-        let np = lay.n_rotor_positions();
+        let nm = lay.n_modes();
+        let nb = lay.n_blades();
         let m = lay.n_controls();
-        let p0 = StateLayout::ROTOR_OFFSET;
-        let u = self.factored_derivative(param);
+        let width = self.n_beta * nm;
+        let stride = nm * nm + nm;
+        let data = self.parameter_loads(&param);
+        // stacked S_β (n_beta·N_m × N_m) and s_β w_βᵀ (n_beta·N_m × controls)
+        let mut s_stack = Mat::<f64>::zeros(width, nm);
+        let mut u_stack = Mat::<f64>::zeros(width, m);
+        for beta in 0..self.n_beta {
+            let d = &data[beta * stride..(beta + 1) * stride];
+            for j in 0..nm {
+                let row = beta * nm + j;
+                for l in 0..nm {
+                    s_stack[(row, l)] = d[j * nm + l];
+                }
+                for ctrl in 0..m {
+                    u_stack[(row, ctrl)] = d[nm * nm + j] * control_weight(ctrl, self.trig[beta]);
+                }
+            }
+        }
         let mut d_a = Mat::<f64>::zeros(n, n);
-        d_a.as_mut().subcols_mut(p0, np).copy_from(u.subcols(0, np));
-        let d_b = u.subcols(np, m).to_owned();
+        for comp in 0..nb {
+            let h_c = self.propagators.subcols(comp * width, width);
+            let z = h_c * &s_stack;
+            for l in 0..nm {
+                d_a.col_mut(lay.multiblade_position(l, comp))
+                    .copy_from(z.col(l));
+            }
+        }
+        let d_b = self.propagators.subcols(0, width) * &u_stack;
         // closed loop: ∂(A + BK) = ∂A + ∂B K
         matmul(
             d_a.as_mut(),
@@ -342,143 +443,154 @@ impl SemiAnalytical {
         StateSpaceDerivative { d_a, d_b }
     }
 
-    /// The factored form ∂A_cl/∂p = U Z with U = [∂A_nr/∂p restricted to
-    /// the multiblade-position columns | ∂B_nr/∂p] (n × (N_bN_m + 4)) and the
-    /// constant Z = [E_Pᵀ; K] ([`Self::factor_z`]); the closed-loop term
-    /// ∂B K is the last block. Per parameter only U is computed.
-    pub fn factored_derivative(&mut self, param: DesignParameter) -> MatRef<'_, f64> {
+    /// The weights (M_β, m_β) of a chunk of outputs (struct docs) as a
+    /// 2·len × (rows of L) matrix: Re in row r, Im in row len + r. The outputs
+    /// run along the contiguous dimension, so every step below is a vector
+    /// operation over the chunk.
+    fn output_weights(&self, outputs: &[BilinearOutput<'_>]) -> Mat<f64> {
         let lay = &self.layout;
+        let n = lay.n_states();
         let nm = lay.n_modes();
         let nb = lay.n_blades();
-        let np = lay.n_rotor_positions();
-        let p0 = StateLayout::ROTOR_OFFSET;
-        let pi = property_index(param.property);
-        let weights = param.weights(&self.blade);
-        self.s_stack.fill(0.0);
-        self.u_stack.fill(0.0);
-        for beta in 0..self.n_beta {
-            let (c, sn) = self.trig[beta];
-            for &(e, w) in &weights {
-                let pe = &self.projected[beta][e];
-                for j in 0..nm {
-                    let row = beta * nm + j;
-                    for l in 0..nm {
-                        self.s_stack[(row, l)] += w * pe.s[pi][j * nm + l];
-                    }
-                    let st = w * pe.s_theta[pi][j];
-                    self.u_stack[(row, 0)] += st;
-                    self.u_stack[(row, 1)] += st * c;
-                    self.u_stack[(row, 2)] += st * sn;
+        let m = lay.n_controls();
+        let width = self.n_beta * nm;
+        let stride = nm * nm + nm;
+        let len = outputs.len();
+        // a and b (n × 2·len: Re | Im)
+        let mut a = Mat::<f64>::zeros(n, 2 * len);
+        let mut b = Mat::<f64>::zeros(n, 2 * len);
+        for (r, o) in outputs.iter().enumerate() {
+            a.col_as_slice_mut(r).copy_from_slice(o.a_re);
+            b.col_as_slice_mut(r).copy_from_slice(o.b_re);
+            if let Some(im) = o.a_im {
+                let sign = if o.conjugate_a { -1.0 } else { 1.0 };
+                a.col_as_slice_mut(len + r)
+                    .iter_mut()
+                    .zip(im)
+                    .for_each(|(x, y)| *x = sign * y);
+            }
+            if let Some(im) = o.b_im {
+                b.col_as_slice_mut(len + r).copy_from_slice(im);
+            }
+        }
+        // aᵀ[H_0 … H_{N_b−1}] (2·len × N_b·width), b at the multiblade positions
+        // (2·len × N_m·N_b) and (K b)ᵀ (2·len × controls)
+        let ah = a.transpose() * &self.propagators;
+        let mut b_pos = Mat::<f64>::zeros(2 * len, nm * nb);
+        for l in 0..nm {
+            for c in 0..nb {
+                let i = lay.multiblade_position(l, c);
+                let col = b_pos.col_as_slice_mut(l * nb + c);
+                for (r, x) in col.iter_mut().enumerate() {
+                    *x = b[(i, r)];
                 }
             }
         }
-        for comp in 0..nb {
-            matmul(
-                self.z.as_mut(),
-                Accum::Replace,
-                self.h[comp].as_ref(),
-                self.s_stack.as_ref(),
-                1.0,
-                Par::Seq,
-            );
-            for l in 0..nm {
-                let col = lay.multiblade_position(l, comp) - p0;
-                self.factor.col_mut(col).copy_from(self.z.col(l));
+        let kb = b.transpose() * self.feedback.transpose();
+        let mut out = Mat::<f64>::zeros(2 * len, self.loads.nrows());
+        let mut coupling = (vec![0.0; len], vec![0.0; len]);
+        for (beta, &trig) in self.trig.iter().enumerate() {
+            // w_β·K b + g w_β[in]
+            coupling.0.iter_mut().for_each(|x| *x = 0.0);
+            coupling.1.iter_mut().for_each(|x| *x = 0.0);
+            for ctrl in 0..m {
+                let wc = control_weight(ctrl, trig);
+                if wc == 0.0 {
+                    continue;
+                }
+                let (re, im) = kb.col_as_slice(ctrl).split_at(len);
+                coupling
+                    .0
+                    .iter_mut()
+                    .zip(re)
+                    .for_each(|(x, y)| *x += wc * y);
+                coupling
+                    .1
+                    .iter_mut()
+                    .zip(im)
+                    .for_each(|(x, y)| *x += wc * y);
+            }
+            for (r, o) in outputs.iter().enumerate() {
+                if let Some((i, g)) = o.input {
+                    coupling.0[r] += g * control_weight(i, trig);
+                }
+            }
+            let base = beta * stride;
+            for j in 0..nm {
+                let col = beta * nm + j;
+                // M_β[j, l] = Σ_c (aᵀH_c)[β j] b_(l, c)
+                for l in 0..nm {
+                    let (w_re, w_im) = out.col_as_slice_mut(base + j * nm + l).split_at_mut(len);
+                    for c in 0..nb {
+                        let (hr, hi) = ah.col_as_slice(c * width + col).split_at(len);
+                        let (br, bi) = b_pos.col_as_slice(l * nb + c).split_at(len);
+                        for r in 0..len {
+                            w_re[r] += hr[r] * br[r] - hi[r] * bi[r];
+                            w_im[r] += hr[r] * bi[r] + hi[r] * br[r];
+                        }
+                    }
+                }
+                // m_β[j] = (aᵀH_0)[β j] (w_β·K b + g w_β[in])  (Ĝ = H_0)
+                let (hr, hi) = ah.col_as_slice(col).split_at(len);
+                let dst = out.col_as_slice_mut(base + nm * nm + j);
+                for r in 0..len {
+                    let (cr, ci) = (coupling.0[r], coupling.1[r]);
+                    dst[r] = hr[r] * cr - hi[r] * ci;
+                    dst[len + r] = hr[r] * ci + hi[r] * cr;
+                }
             }
         }
-        matmul(
-            self.factor.as_mut().subcols_mut(np, lay.n_controls()),
-            Accum::Replace,
-            self.g_sum.as_ref(),
-            self.u_stack.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        self.factor.as_ref()
-    }
-
-    /// Z of the factored form: rows 0..N_bN_m select the multiblade
-    /// positions, the last rows are the feedback gain K.
-    pub fn factor_z(&self) -> Mat<f64> {
-        let lay = &self.layout;
-        let n = lay.n_states();
-        let np = lay.n_rotor_positions();
-        let m = lay.n_controls();
-        let mut z = Mat::<f64>::zeros(np + m, n);
-        for i in 0..np {
-            z[(i, StateLayout::ROTOR_OFFSET + i)] = 1.0;
-        }
-        z.as_mut()
-            .subrows_mut(np, m)
-            .copy_from(self.feedback.as_ref());
-        z
+        out
     }
 }
 
-/// S and s of element `el` at element DOFs `q` and control pitch `theta`.
-fn project_element(
-    heli: &Helicopter,
-    el: usize,
+/// S and s of element `el` with ∂Δ/∂x by central differences of element
+/// `el`'s sensitivity load vectors (step `step` in each element DOF), per
+/// property: S (N_m × N_m, row-major) then s (N_m).
+fn project_central_difference(
+    element: &crate::blade::Element,
     q: &[f64; ELEMENT_DOFS],
     theta: f64,
     phi: &[Vec<f64>; ELEMENT_DOFS],
-    jacobian: LoadJacobian,
-) -> ProjectedElement {
-    let element = &heli.blade.elements[el];
-    let nm = heli.modes.len();
-    let tangents = match jacobian {
-        LoadJacobian::Analytic => structural_tangent_parts(element, q, theta),
-        LoadJacobian::CentralDifference { step } => {
-            // columns along the element DOFs: K[:, b] = (p(q + h e_b) − p(q − h e_b)) / 2h
-            let mut k = [[[0.0; ELEMENT_DOFS]; ELEMENT_DOFS]; 3];
-            for b in 0..ELEMENT_DOFS {
-                let (mut qp, mut qm) = (*q, *q);
-                qp[b] += step;
-                qm[b] -= step;
-                let (pp, pm) = (
-                    structural_parts(element, &qp, theta),
-                    structural_parts(element, &qm, theta),
-                );
-                for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
-                    let (a, c) = (pp.part(*prop), pm.part(*prop));
-                    for r in 0..ELEMENT_DOFS {
-                        k[pi][r][b] = (a[r] - c[r]) / (2.0 * step);
-                    }
-                }
+    step: f64,
+) -> [Vec<f64>; 3] {
+    let nm = phi[0].len();
+    // columns along the element DOFs: K[:, b] = (p(q + h e_b) − p(q − h e_b)) / 2h
+    let mut tangents = [[[0.0; ELEMENT_DOFS]; ELEMENT_DOFS]; 3];
+    for b in 0..ELEMENT_DOFS {
+        let (mut qp, mut qm) = (*q, *q);
+        qp[b] += step;
+        qm[b] -= step;
+        let (pp, pm) = (
+            structural_parts(element, &qp, theta),
+            structural_parts(element, &qm, theta),
+        );
+        for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
+            let (a, c) = (pp.part(*prop), pm.part(*prop));
+            for r in 0..ELEMENT_DOFS {
+                tangents[pi][r][b] = (a[r] - c[r]) / (2.0 * step);
             }
-            k
         }
-    };
-    let mut s: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; nm * nm]);
-    let mut s_theta: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; nm]);
-    for pi in 0..StiffnessProperty::ALL.len() {
+    }
+    std::array::from_fn(|pi| {
         let k = &tangents[pi];
-        // K Φ (11 × N_m), then Φᵀ (K Φ)
-        let mut kphi = [[0.0; 32]; ELEMENT_DOFS];
-        for a in 0..ELEMENT_DOFS {
-            for b in 0..ELEMENT_DOFS {
-                let kab = k[a][b];
-                if kab != 0.0 {
-                    for l in 0..nm {
-                        kphi[a][l] += kab * phi[b][l];
-                    }
-                }
-            }
-        }
+        let mut out = vec![0.0; nm * nm + nm];
+        let (s, s_theta) = out.split_at_mut(nm * nm);
         for j in 0..nm {
             for l in 0..nm {
-                s[pi][j * nm + l] = (0..ELEMENT_DOFS).map(|a| phi[a][j] * kphi[a][l]).sum();
+                s[j * nm + l] = (0..ELEMENT_DOFS)
+                    .flat_map(|a| (0..ELEMENT_DOFS).map(move |b| (a, b)))
+                    .map(|(a, b)| phi[a][j] * k[a][b] * phi[b][l])
+                    .sum();
             }
-        }
-        // θ_G enters only through θ₁ = θ_G + φ, and the element's φ shape
-        // functions sum to one: ∂p/∂θ_G = K·1_φ (the φ DOFs 8, 9, 10), exactly.
-        for j in 0..nm {
-            s_theta[pi][j] = (0..ELEMENT_DOFS)
+            // θ_G enters only through θ₁ = θ_G + φ, and the element's φ shape
+            // functions sum to one: ∂p/∂θ_G = K·1_φ (the φ DOFs 8, 9, 10), exactly.
+            s_theta[j] = (0..ELEMENT_DOFS)
                 .map(|a| phi[a][j] * (k[a][8] + k[a][9] + k[a][10]))
                 .sum();
         }
-    }
-    ProjectedElement { s, s_theta }
+        out
+    })
 }
 
 /// The semi-analytical derivatives of one parameter: poles (order of the
@@ -495,53 +607,106 @@ pub struct ParameterSensitivities {
 impl SemiAnalytical {
     /// Pole and metric derivatives of every parameter in `params`; `kernel`
     /// and `contexts` (one per axis) come from the baseline.
+    ///
+    /// The outputs are the poles (one per conjugate pair) and ∂G at every
+    /// plan frequency of every axis. Their weights against the element data
+    /// are formed once per baseline ([`Self::output_weights`]); one product
+    /// with the parameters' stacked element data then gives every output of
+    /// every parameter.
     pub fn all_derivatives(
-        &mut self,
+        &self,
         params: &[DesignParameter],
-        kernel: &mut crate::linear::PoleDerivativeKernel,
+        kernel: &crate::linear::PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
     ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
         let n = self.layout.n_states();
-        let np = self.layout.n_rotor_positions();
-        // Z-products once per baseline: Z V for the poles, Z x for each axis
-        let z = self.factor_z();
-        let zv = &z * kernel.packed_right();
-        let zx: Vec<Option<(Mat<f64>, Mat<f64>)>> = contexts
+        if kernel.len() != n {
+            return Err(crate::linear::LinearError::DimensionMismatch {
+                what: "pole derivative kernel",
+                expected: format!("{n} poles"),
+                found: format!("{} poles", kernel.len()),
+            });
+        }
+        // the outputs: representative poles (dλ = wᴴ ∂A v, a = conj(w)), then
+        // ∂G = yᵀ ∂A x + g yᵀ ∂B e_in at every axis' plan frequencies (g the
+        // attitude model's input sign)
+        let poles = kernel.representatives();
+        let mut outputs: Vec<BilinearOutput<'_>> = poles
             .iter()
-            .map(|c| {
-                c.as_ref().map(|c| {
-                    let (xr, xi) = c.resolvent_columns();
-                    (&z * xr, &z * xi)
-                })
+            .map(|p| BilinearOutput {
+                a_re: p.w_re,
+                a_im: p.w_im,
+                conjugate_a: true,
+                b_re: p.v_re,
+                b_im: p.v_im,
+                input: None,
             })
             .collect();
+        let mut axis_counts = Vec::with_capacity(contexts.len());
+        for c in contexts {
+            let Some(c) = c else {
+                axis_counts.push(0);
+                continue;
+            };
+            let [xr, xi, yr, yi] = c.resolvent_vectors();
+            let g = crate::hq::attitude_input_sign(c.input());
+            axis_counts.push(xr.ncols());
+            outputs.extend((0..xr.ncols()).map(|k| BilinearOutput {
+                a_re: yr.col_as_slice(k),
+                a_im: Some(yi.col_as_slice(k)),
+                conjugate_a: false,
+                b_re: xr.col_as_slice(k),
+                b_im: Some(xi.col_as_slice(k)),
+                input: Some((c.input(), g)),
+            }));
+        }
+        // L of every parameter (rows of L × n_params)
+        let mut param_loads = Mat::<f64>::zeros(self.loads.nrows(), params.len());
+        for (k, p) in params.iter().enumerate() {
+            param_loads
+                .col_as_slice_mut(k)
+                .copy_from_slice(&self.parameter_loads(p));
+        }
+        // every output × every parameter, a chunk of outputs at a time:
+        // rows 0..count Re, count..2·count Im
+        let count = outputs.len();
+        let mut values = Mat::<f64>::zeros(2 * count, params.len());
+        for r0 in (0..count).step_by(OUTPUT_CHUNK) {
+            let len = OUTPUT_CHUNK.min(count - r0);
+            let weights = self.output_weights(&outputs[r0..r0 + len]);
+            let d = &weights * &param_loads;
+            values
+                .as_mut()
+                .subrows_mut(r0, len)
+                .copy_from(d.subrows(0, len));
+            values
+                .as_mut()
+                .subrows_mut(count + r0, len)
+                .copy_from(d.subrows(len, len));
+        }
+        let value = |k: usize, r: usize| faer::c64::new(values[(r, k)], values[(count + r, k)]);
         let mut out = Vec::with_capacity(params.len());
-        let mut d_lambda = vec![faer::c64::new(0.0, 0.0); n];
-        let mut d_b_input = vec![0.0; n];
-        for &p in params {
-            let value = p.value(&self.blade);
-            let u = self.factored_derivative(p);
-            kernel.eigenvalue_derivatives_factored(u, zv.as_ref(), &mut d_lambda)?;
+        for (k, p) in params.iter().enumerate() {
+            let mut d_lambda = vec![faer::c64::new(0.0, 0.0); n];
+            for (r, pole) in poles.iter().enumerate() {
+                d_lambda[pole.index] = value(k, r);
+            }
+            kernel.complete_conjugates(&mut d_lambda);
+            let mut r = poles.len();
             let hq = contexts
                 .iter()
-                .zip(&zx)
-                .map(|(c, zx)| match (c, zx) {
-                    (Some(c), Some((zxr, zxi))) => {
-                        // the attitude model's input column of ∂B
-                        let input = c.input();
-                        let sign = crate::hq::attitude_input_sign(input);
-                        for (i, d) in d_b_input.iter_mut().enumerate() {
-                            *d = sign * u[(i, np + input)];
-                        }
-                        Some(c.derivatives_factored(u, zxr.as_ref(), zxi.as_ref(), &d_b_input))
-                    }
-                    _ => None,
+                .zip(&axis_counts)
+                .map(|(c, &len)| {
+                    let c = c.as_ref()?;
+                    let dg: Vec<faer::c64> = (r..r + len).map(|row| value(k, row)).collect();
+                    r += len;
+                    Some(c.derivatives_from_response(&dg))
                 })
                 .collect();
             out.push(ParameterSensitivities {
-                parameter: p,
-                value,
-                d_lambda: d_lambda.clone(),
+                parameter: *p,
+                value: p.value(&self.blade),
+                d_lambda,
                 hq,
             });
         }

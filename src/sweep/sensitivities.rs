@@ -75,15 +75,15 @@ pub fn push_sensitivity_rows(
                     .map(move |e| DesignParameter::new(property(*p), e))
             })
             .collect();
-        let mut sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
-        let mut kernel = PoleDerivativeKernel::new(&poles.eigen);
+        let sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
+        let kernel = PoleDerivativeKernel::new(&poles.eigen);
         let contexts: Vec<_> = inputs
             .evaluations
             .iter()
             .map(|e| e.as_ref().map(hq_context))
             .collect();
         let all = sa
-            .all_derivatives(&params, &mut kernel, &contexts)
+            .all_derivatives(&params, &kernel, &contexts)
             .map_err(BaselineFailure::error)?;
         let readings: Vec<_> = inputs
             .evaluations
