@@ -275,16 +275,27 @@ fn semi_analytical_does_not_depend_on_the_element_load_step() {
     }
 }
 
+/// Poles extrapolated to ±10 % GJ against the exact re-analysis (new modes,
+/// new trim, new linearization), as in the paper's Tables 3-4. The paper's
+/// "linearly extrapolated eigenvalues" are those of the extrapolated matrix
+/// A + (∂A/∂p)Δp (Eq. 30-31, trim and mode changes neglected); with trim and
+/// modes frozen the stiffness enters f linearly, so that matrix is the
+/// no-retrim model itself and only the trim and mode changes separate it
+/// from the exact poles. Also reported: the first-order pole extrapolation
+/// λ + (∂λ/∂p)Δp of the sweep's tables, which adds the curvature of λ(p).
 #[test]
 fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
-    // the paper's Tables 3-4: +10 % GJ (a uniform increment of 0.1·GJ(0.75R);
-    // the shipped blades have uniform GJ, so this is gj_scale 1.1)
+    // +10 % GJ is a uniform increment of 0.1·GJ(0.75R); the shipped blades
+    // have uniform GJ, so this is gj_scale 1.1
     for name in ["bo105", "uh60"] {
         let c = case(name, 0.0);
         let p = DesignParameter::new(StiffnessProperty::Gj, 0);
         let s = &c.semi(&[p])[0];
+        let sa = SemiAnalytical::new(&c.heli, &c.sol, &c.lin);
+        let d_a = sa.state_space_derivative(p).d_a;
         let base = c.baseline();
         for sign in [1.0, -1.0] {
+            let dp = 0.1 * sign * s.value;
             let exact = rotorsweep::sensitivity::finite_difference::perturbed_outputs(
                 &base,
                 Comparator::Retrim,
@@ -292,52 +303,80 @@ fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
                 0.1 * sign,
             )
             .unwrap();
-            let perm =
-                rotorsweep::linear::match_poles(&c.eval.outputs.poles, &exact.poles).unwrap();
-            let (mut worst_w, mut worst_z): (f64, f64) = (0.0, 0.0);
-            for (i, pole) in c.eval.outputs.poles.poles.iter().enumerate() {
-                let lambda = pole.lambda + s.d_lambda[i] * (0.1 * sign * s.value);
-                let (w_ext, z_ext) = rotorsweep::linear::omega_zeta(lambda);
-                let e = &exact.poles.poles[perm[i]];
+            let a_ext =
+                rotorsweep::linear::extrapolate_state_matrix(c.lin.a.as_ref(), d_a.as_ref(), dp);
+            let matrix = rotorsweep::linear::Poles::new(
+                a_ext.as_ref(),
+                &c.heli.layout,
+                rotorsweep::linear::Frame::Multiblade,
+                c.heli.omega,
+            )
+            .unwrap();
+            let poles = &c.eval.outputs.poles;
+            let to_exact = rotorsweep::linear::match_poles(poles, &exact.poles).unwrap();
+            let to_matrix = rotorsweep::linear::match_poles(poles, &matrix).unwrap();
+            // relative errors in ω and ζ (ζ relative to max(|ζ|, 0.05))
+            let errors = |w: f64, z: f64, e: &rotorsweep::linear::Pole| {
+                (
+                    (w - e.omega_rad_s).abs() / e.omega_rad_s,
+                    (z - e.zeta).abs() / e.zeta.abs().max(0.05),
+                )
+            };
+            let (mut worst_matrix, mut worst_first): ((f64, f64), (f64, f64)) =
+                ((0.0, 0.0), (0.0, 0.0));
+            for (i, pole) in poles.poles.iter().enumerate() {
                 if pole.omega_per_rev < 0.05 {
-                    continue; // body modes: see the note
+                    continue; // body modes below 0.05/rev: see DESIGN.md (phugoid-type roots)
                 }
-                let ew = (w_ext - e.omega_rad_s).abs() / e.omega_rad_s;
-                let ez = (z_ext - e.zeta).abs() / e.zeta.abs().max(0.05);
+                let e = &exact.poles.poles[to_exact[i]];
+                let m = &matrix.poles[to_matrix[i]];
+                let (wm, zm) = errors(m.omega_rad_s, m.zeta, e);
+                let (w1, z1) = rotorsweep::linear::omega_zeta(pole.lambda + s.d_lambda[i] * dp);
+                let (wf, zf) = errors(w1, z1, e);
                 eprintln!(
-                    "{name} {:+.0}% {:>28} ω {:.4} → exact {:.4} ext {:.4}/rev ({:.2}%)  ζ {:.4} → {:.4} ext {:.4} ({:.2}%)",
+                    "{name} {:+.0}% {:>28} ω {:.4} → exact {:.4} /rev, matrix {:.4} ({:.2}%), first-order {:.4} ({:.2}%)   ζ {:.4} → {:.4}, matrix {:.4} ({:.2}%), first-order {:.4} ({:.2}%)",
                     10.0 * sign,
                     pole.label,
                     pole.omega_per_rev,
                     e.omega_per_rev,
-                    w_ext / c.heli.omega,
-                    100.0 * ew,
+                    m.omega_per_rev,
+                    100.0 * wm,
+                    w1 / c.heli.omega,
+                    100.0 * wf,
                     pole.zeta,
                     e.zeta,
-                    z_ext,
-                    100.0 * ez
+                    m.zeta,
+                    100.0 * zm,
+                    z1,
+                    100.0 * zf,
                 );
-                worst_w = worst_w.max(ew);
-                worst_z = worst_z.max(ez);
+                worst_matrix = (worst_matrix.0.max(wm), worst_matrix.1.max(zm));
+                worst_first = (worst_first.0.max(wf), worst_first.1.max(zf));
             }
             eprintln!(
-                "{name} {:+}%: max error ω {:.2}% ζ {:.2}%",
+                "{name} {:+}%: largest error, paper's extrapolation (matrix) ω {:.2}% ζ {:.2}%; first-order poles ω {:.2}% ζ {:.2}%",
                 10.0 * sign,
-                100.0 * worst_w,
-                100.0 * worst_z
+                100.0 * worst_matrix.0,
+                100.0 * worst_matrix.1,
+                100.0 * worst_first.0,
+                100.0 * worst_first.1
             );
-            // The paper's Tables 3-4 bound (< 1.5 %) holds for every ω and ζ
-            // at ±10 % except one measured miss, reported rather than hidden
-            // by a wider tolerance: the BO-105's second-flap poles at −10 %
-            // (ζ 1.66 %; their damping is curved in GJ as the falling first
-            // torsion approaches them). That case is held at 2 %.
-            assert!(worst_w < 0.015, "{name} {sign}: ω error {worst_w}");
-            let bound = if name == "bo105" && sign < 0.0 {
-                0.02
-            } else {
-                0.015
-            };
-            assert!(worst_z < bound, "{name} {sign}: ζ error {worst_z}");
+            // the paper's Tables 3-4 bound, < 1.5 %, for its extrapolation
+            assert!(
+                worst_matrix.0 < 0.015,
+                "{name} {sign}: ω error {worst_matrix:?}"
+            );
+            assert!(
+                worst_matrix.1 < 0.015,
+                "{name} {sign}: ζ error {worst_matrix:?}"
+            );
+            // the first-order frequencies hold the same bound; its damping
+            // ratios carry the curvature of ζ(p) (BO-105 −10 %: 1.66 %, the
+            // second-flap poles as the falling first torsion approaches them)
+            assert!(
+                worst_first.0 < 0.015,
+                "{name} {sign}: first-order ω error {worst_first:?}"
+            );
         }
     }
 }

@@ -26,13 +26,20 @@
 //! S_{ψk} = Φ_iᵀ (∂²p_Si/∂p∂q) Φ_i,  s_{ψk} = Φ_iᵀ ∂²p_Si/∂p∂θ_G  (per parameter)
 //! ```
 //!
-//! E_k selecting blade k's modal-equation rows, c_{ψk} = (1, cos ψ_k, sin ψ_k, 0).
-//! Per parameter this is N_b small products (n × N_ψN_m)·(N_ψN_m × N_m) (the
-//! pairs grouped by blade azimuth, see [`SemiAnalytical`]): no residual
-//! evaluation, no factorization. The closed loop A + BK gives ∂A_cl = ∂A + ∂B K. Pole
-//! derivatives follow from the left and right eigenvectors
-//! ([`crate::linear::PoleDerivativeKernel`]), metric derivatives from Eq. 3-6
-//! ([`crate::hq::HqSensitivityContext`]).
+//! E_k selecting blade k's modal-equation rows, c_{ψk} = (1, cos ψ_k, sin ψ_k, 0);
+//! the closed loop A + BK gives ∂A_cl = ∂A + ∂B K. No residual evaluation and
+//! no factorization per parameter.
+//!
+//! **Outputs, not matrices.** A pole derivative dλ = wᴴ ∂A_cl v (left and
+//! right eigenvectors) and a frequency-response derivative
+//! ∂G = yᵀ ∂A_cl x + yᵀ ∂B e_in (Eq. 3, resolvent vectors x, y at the few
+//! frequencies the metrics depend on) are bilinear forms in these sums, so
+//! each is a fixed weight vector against the stacked element data (S, s) of a
+//! parameter ([`SemiAnalytical`]): the weights are formed once per baseline,
+//! and every output of every parameter is one matrix product; ∂A_nr/∂p
+//! itself is never formed (it is available, [`SemiAnalytical::state_space_derivative`],
+//! and a test checks the two paths agree). Metric derivatives then follow
+//! from the ∂G samples (Eq. 3-6, [`crate::hq::HqSensitivityContext`]).
 //!
 //! **Parameters** ([`DesignParameter`]): element e (1-based) changes that
 //! element's property; element 0 is the paper's spanwise-uniform change, a
