@@ -42,7 +42,7 @@ fn spec_text(name: &str, speeds: usize, gj: usize, eif: usize) -> String {
 /// No physics: six constant mode rows, so only the engine is timed.
 struct NullModes;
 impl BaselineAnalysis for NullModes {
-    fn tables(&self) -> Vec<&'static TableDef> {
+    fn tables(&self, _spec: &Spec) -> Vec<&'static TableDef> {
         vec![&MODES]
     }
     fn analyse(
@@ -76,8 +76,8 @@ impl BaselineAnalysis for NullModes {
 #[derive(Default)]
 struct ComputeModes(StandardAnalysis);
 impl BaselineAnalysis for ComputeModes {
-    fn tables(&self) -> Vec<&'static TableDef> {
-        self.0.tables()
+    fn tables(&self, spec: &Spec) -> Vec<&'static TableDef> {
+        self.0.tables(spec)
     }
     fn analyse(
         &self,
@@ -181,7 +181,7 @@ fn main() {
             spec: &one,
         };
         let compute_modes = ComputeModes::default();
-        let mut out = BaselineOutput::new(&compute_modes.tables());
+        let mut out = BaselineOutput::new(&compute_modes.tables(&one));
         let t0 = Instant::now();
         for _ in 0..200 {
             compute_modes.analyse(&job, &mut out).unwrap();

@@ -396,8 +396,46 @@ def main() -> int:
     if sensitivity_tables:
         check_sensitivities(ds, m, tables, configs, sensitivity_tables)
 
+    if "extrapolated_poles" in tables:
+        check_extrapolated_poles(m, tables)
+
     print(f"check_dataset {ds}: {passed} passed, {failed} failed")
     return 1 if failed else 0
+
+
+def check_extrapolated_poles(m: dict, tables: dict) -> None:
+    """`extrapolated_poles` against the spec's extrapolation_steps, the
+    `poles` table (one row per pole, labels) and its own identities."""
+    sens = m["spec"].get("sensitivities", {})
+    steps = sorted(sens.get("extrapolation_steps", []))
+    parameters = sens.get("parameters", PARAMETERS)
+    x = pl.from_arrow(tables["extrapolated_poles"])
+    b = pl.from_arrow(tables["baselines"])
+    if not steps or m["spec"].get("analysis", {}).get("through", "sensitivities") != "sensitivities":
+        check(x.is_empty(), "extrapolated_poles: empty without extrapolation_steps")
+        return
+    got = sorted(x["relative_step"].unique().to_list())
+    check(len(got) == len(steps) and all(math.isclose(a, c, rel_tol=1e-12) for a, c in zip(got, steps)),
+          f"extrapolated_poles: steps {got} = spec's {steps}")
+    check(sorted(x["parameter"].unique().to_list()) == sorted(parameters), "extrapolated_poles: parameters")
+    check((x["element"] == 0).all(), "extrapolated_poles: the uniform change (element 0)")
+    # every pole of every ok baseline, once per parameter and step, with its label
+    poles = pl.from_arrow(tables["poles"]).select("baseline", "pole", "label")
+    ok = b.filter(pl.col("status") == "ok").select("baseline")
+    want = poles.join(ok, on="baseline", how="semi")
+    keys = ["baseline", "parameter", "relative_step", "pole"]
+    check(x.select(keys).is_unique().all(), "extrapolated_poles: one row per baseline × parameter × step × pole")
+    check(x.height == want.height * len(parameters) * len(steps),
+          f"extrapolated_poles: {x.height} rows = poles × parameters × steps "
+          f"({want.height} × {len(parameters)} × {len(steps)})")
+    j = x.join(want, on=["baseline", "pole"], how="left", suffix="_poles")
+    check((j["label"] == j["label_poles"]).all(), "extrapolated_poles: labels of the baseline poles")
+    # ω = |λ|, ζ = −Re λ/|λ|, and Δp = Δ·p with p the 75 %-radius value > 0
+    w = (x["real"] ** 2 + x["imag"] ** 2).sqrt()
+    check(((w - x["omega_rad_s"]).abs() <= 1e-12 * w.max()).all(), "extrapolated_poles: omega = |λ|")
+    nz = x.filter(pl.col("omega_rad_s") > 1e-9)
+    check(((-nz["real"] / nz["omega_rad_s"] - nz["zeta"]).abs() <= 1e-12).all(), "extrapolated_poles: ζ = −Re λ/|λ|")
+    check((x["parameter_value"] > 0).all(), "extrapolated_poles: parameter_value > 0")
 
 
 if __name__ == "__main__":

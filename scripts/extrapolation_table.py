@@ -25,10 +25,13 @@ For a spanwise-uniform GJ (both shipped configurations) gj_scale = 1.1 is
 exactly the paper's "+10 %" (a constant increment 0.1·GJ(0.75 R) along the
 span), and element 0's p is GJ(0.75 R).
 
-Note: the paper extrapolates the *matrix*, A + (dA/dp)·Δp, and takes its
-eigenvalues; this script extrapolates the eigenvalues themselves, which agrees
-with it to first order in Δp. Both neglect trim and mode-shape changes, which
-the "exact" poles include.
+"Extrapolated" is, as in the paper, the eigenvalues of the extrapolated
+matrix A + (dA/dp)·Δp (Eq. 30-31) when the dataset has them (table
+`extrapolated_poles`, spec key `[sensitivities] extrapolation_steps`, as in
+the paper specs); otherwise, or with `--first-order`, the first-order poles
+λ + (∂λ/∂p)·Δp of `pole_sensitivities`, which agree with it to first order in
+Δp and add the curvature of λ(p). Both neglect trim and mode-shape changes,
+which the "exact" poles include.
 """
 from __future__ import annotations
 
@@ -101,22 +104,33 @@ def rel_err(extrapolated: float, exact: float, small: bool) -> float | None:
     return 100.0 * (extrapolated - exact) / abs(exact)
 
 
-def extrapolation_rows(nominal: pl.DataFrame, perturbed: pl.DataFrame, sens: pl.DataFrame,
-                       delta: float) -> pl.DataFrame:
+def first_order_poles(nominal: pl.DataFrame, sens: pl.DataFrame, delta: float) -> dict[int, complex | None]:
+    """λ + Δ·(d_real_rel + i·d_imag_rel) of every nominal pole."""
+    d = {r["pole"]: r for r in sens.iter_rows(named=True)}
+    out = {}
+    for p in nominal.iter_rows(named=True):
+        s = d.get(p["pole"])
+        lam0 = complex(p["real_rad_s"], p["imag_rad_s"])
+        ok = s is not None and s["d_real_rel"] is not None and s["d_imag_rel"] is not None
+        out[p["pole"]] = lam0 + delta * complex(s["d_real_rel"], s["d_imag_rel"]) if ok else None
+    return out
+
+
+def matrix_poles(xp: pl.DataFrame) -> dict[int, complex]:
+    """The eigenvalues of A + (dA/dp)·Δp, by the nominal pole they continue."""
+    return {r["pole"]: complex(r["real"], r["imag"]) for r in xp.iter_rows(named=True)}
+
+
+def extrapolation_rows(nominal: pl.DataFrame, perturbed: pl.DataFrame,
+                       extrapolated: dict[int, complex | None]) -> pl.DataFrame:
     """One row per nominal pole (imag ≥ 0): baseline, exact and extrapolated
     ω and ζ with relative errors."""
     omega_rotor = rotor_speed(nominal)
     half = perturbed.filter(pl.col("imag_rad_s") >= 0)
-    d = {r["pole"]: r for r in sens.iter_rows(named=True)}
     todo = []
     for p in nominal.filter(pl.col("imag_rad_s") >= 0).iter_rows(named=True):
         lam0 = complex(p["real_rad_s"], p["imag_rad_s"])
-        s = d.get(p["pole"])
-        if s is None or s["d_real_rel"] is None or s["d_imag_rel"] is None:
-            lam_x = None
-        else:
-            lam_x = lam0 + delta * complex(s["d_real_rel"], s["d_imag_rel"])
-        todo.append((p, lam0, lam_x))
+        todo.append((p, lam0, extrapolated.get(p["pole"])))
     # label matches first, then the rest by ω among the poles left over
     matched = {}
     for p, lam0, lam_x in todo:
@@ -186,6 +200,8 @@ def main() -> int:
     ap.add_argument("--element", type=int, default=0, help="sensitivity element (default 0 = uniform)")
     ap.add_argument("--method", default="semi_analytical",
                     choices=["semi_analytical", "fd_no_retrim", "fd_retrim"])
+    ap.add_argument("--first-order", action="store_true",
+                    help="extrapolate the poles to first order even when the dataset has the matrix extrapolation")
     ap.add_argument("--markdown", type=Path, help="also write the tables to this file")
     a = ap.parse_args()
 
@@ -193,6 +209,8 @@ def main() -> int:
                           how="diagonal_relaxed")
     poles = pl.concat([read_table(d, "poles") for d in a.datasets], how="diagonal_relaxed")
     ps = pl.concat([read_table(d, "pole_sensitivities") for d in a.datasets], how="diagonal_relaxed")
+    xps = [read_table(d, "extrapolated_poles") for d in a.datasets if (d / "extrapolated_poles").is_dir()]
+    xp = pl.concat(xps, how="diagonal_relaxed") if xps else None
     # baseline numbers are per dataset: key everything on baseline_key (a
     # baseline in several datasets counts once)
     baselines = baselines.unique(subset=["baseline_key"], keep="first", maintain_order=True)
@@ -202,6 +220,9 @@ def main() -> int:
     num = {k: i for i, k in enumerate(baselines["baseline_key"].to_list())}
     fix = lambda df: df.with_columns(baseline=pl.col("baseline_key").replace_strict(num, default=-1))  # noqa: E731
     baselines, poles, ps = fix(baselines), fix(poles), fix(ps)
+    if xp is not None:
+        xp = fix(xp.unique(subset=["baseline_key", "pole", "parameter", "element", "relative_step"],
+                           keep="first", maintain_order=True))
     col = SCALE_COLUMN[a.parameter]
 
     conds = baselines.select("configuration", "speed_kt").unique().sort(["configuration", "speed_kt"])
@@ -223,12 +244,21 @@ def main() -> int:
             if b1 is None:
                 continue
             found += 1
-            t = extrapolation_rows(poles.filter(pl.col("baseline") == b0), poles.filter(pl.col("baseline") == b1),
-                                   sens, sign * a.delta)
+            nominal = poles.filter(pl.col("baseline") == b0)
+            how = "first-order poles λ + (∂λ/∂p)Δp"
+            extrapolated = first_order_poles(nominal, sens, sign * a.delta)
+            if xp is not None and not a.first_order and a.method == "semi_analytical" and a.element == 0:
+                rows = xp.filter((pl.col("baseline") == b0) & (pl.col("parameter") == a.parameter)
+                                 & (pl.col("element") == 0)
+                                 & ((pl.col("relative_step") - sign * a.delta).abs() < 1e-12))
+                if rows.height:
+                    extrapolated = matrix_poles(rows)
+                    how = "eigenvalues of A + (dA/dp)Δp"
+            t = extrapolation_rows(nominal, poles.filter(pl.col("baseline") == b1), extrapolated)
             fmt = {c: "{:.4f}" for c in t.columns}
             fmt.update(omega_err_pct="{:+.2f}", zeta_err_pct="{:+.2f}")
             text.append(f"## {config} {speed:g} kt: Δ{a.parameter} = {sign * a.delta * 100:+g} % "
-                        f"({col} {1 + sign * a.delta:g}; {a.method}, element {a.element})\n")
+                        f"({col} {1 + sign * a.delta:g}; {a.method}, element {a.element}; {how})\n")
             text.append(markdown_table(t.drop("pole"), fmt) + "\n")
             text.append(max_errors(t) + "\n")
     if not found:

@@ -19,7 +19,9 @@ from pathlib import Path
 import polars as pl
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from extrapolation_table import extrapolation_rows, pick_baseline, sensitivities_of  # noqa: E402
+from extrapolation_table import (  # noqa: E402
+    extrapolation_rows, first_order_poles, matrix_poles, pick_baseline, sensitivities_of,
+)
 from rotorsweep_dataset import has_table, manifest, markdown_table, read_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
@@ -114,7 +116,13 @@ def pole_table(ds: Path, config: str, paper_csv: str) -> tuple[str, str, dict]:
     nom = poles.filter(pl.col("baseline") == i0)
     per = poles.filter(pl.col("baseline") == i1)
     sens = sensitivities_of(ps, i0, "GJ", 0, "semi_analytical")
-    t = extrapolation_rows(nom, per, sens, 0.1)
+    first = extrapolation_rows(nom, per, first_order_poles(nom, sens, 0.1))
+    # the paper's extrapolation: eigenvalues of A + (dA/dp)Δp (Eq. 30-31)
+    xp = read_table(ds, "extrapolated_poles").filter(
+        (pl.col("baseline") == i0) & (pl.col("parameter") == "GJ") & (pl.col("element") == 0)
+        & ((pl.col("relative_step") - 0.1).abs() < 1e-12)
+    )
+    t = extrapolation_rows(nom, per, matrix_poles(xp))
     ours = t.select(
         "N",
         "label",
@@ -133,6 +141,8 @@ def pole_table(ds: Path, config: str, paper_csv: str) -> tuple[str, str, dict]:
     facts = {
         "ours_w": ours["omega_err_pct"].abs().max(),
         "ours_z": big["zeta_err_pct"].abs().max(),
+        "first_w": first["omega_err_pct"].abs().max(),
+        "first_z": first.filter(pl.col("zeta_exact").abs() >= 0.05)["zeta_err_pct"].abs().max(),
         "ours_z_small_abs": (small["zeta_extrapolated"] - small["zeta_exact"]).abs().max(),
         "paper_w": paper["omega_error_pct"].abs().max(),
         "paper_z": paper["zeta_error_pct"].abs().max(),
@@ -341,8 +351,12 @@ boundary segment differs).
 
 "Exact" = a full re-analysis at gj_scale 1.1 (new modes, new trim, new
 linearization; for the shipped spanwise-uniform GJ this is the paper's
-+0.1·GJ(0.75R)); "extrapolated" = λ + 0.1·p·∂λ/∂p with the semi-analytical
-derivative (frozen trim and modes). rotorsweep keeps 6 blade modes and lists
++0.1·GJ(0.75R)); "extrapolated", as in the paper (Eq. 30-31), = the
+eigenvalues of A + 0.1·p·∂A/∂p with the semi-analytical ∂A/∂p (frozen trim
+and modes; table `extrapolated_poles`). The first-order poles
+λ + 0.1·p·∂λ/∂p of `pole_sensitivities` give largest errors ω
+{f3['first_w']:.2f} %, ζ {f3['first_z']:.2f} % (BO-105) and ω {f4['first_w']:.2f} %,
+ζ {f4['first_z']:.2f} % (UH-60): they add the curvature of λ(GJ). rotorsweep keeps 6 blade modes and lists
 one row per complex pair ({f3['n_ours']} rows); the paper lists 28 poles of its own
 model, so rows are not one-to-one: compare the ranges and the errors.
 

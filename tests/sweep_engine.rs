@@ -10,7 +10,7 @@ use sweep_dataset::*;
 struct Faulty;
 
 impl BaselineAnalysis for Faulty {
-    fn tables(&self) -> Vec<&'static TableDef> {
+    fn tables(&self, _spec: &Spec) -> Vec<&'static TableDef> {
         vec![&MODES]
     }
     fn analyse(

@@ -174,8 +174,8 @@ fn child_slow_sweep_for_the_kill_test() {
     };
     struct Slow(StandardAnalysis);
     impl BaselineAnalysis for Slow {
-        fn tables(&self) -> Vec<&'static TableDef> {
-            self.0.tables()
+        fn tables(&self, spec: &rotorsweep::sweep::Spec) -> Vec<&'static TableDef> {
+            self.0.tables(spec)
         }
         fn analyse(
             &self,

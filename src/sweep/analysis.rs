@@ -141,9 +141,9 @@ impl BaselineOutput {
 /// What runs for every baseline. Implementations are `Sync`: all mutable
 /// state lives in the call.
 pub trait BaselineAnalysis: Sync {
-    /// The tables this analysis fills, besides `baselines` (written by the
-    /// engine from the record).
-    fn tables(&self) -> Vec<&'static TableDef>;
+    /// The tables this analysis fills for `spec`, besides `baselines`
+    /// (written by the engine from the record).
+    fn tables(&self, spec: &super::spec::Spec) -> Vec<&'static TableDef>;
 
     /// Analyses one baseline: pushes rows into `out.tables` and fills
     /// `out.record` (timings, trim counters). An `Err` becomes the
@@ -218,15 +218,22 @@ pub fn regime_of(speed_kt: f64) -> &'static str {
 }
 
 impl BaselineAnalysis for StandardAnalysis {
-    fn tables(&self) -> Vec<&'static TableDef> {
-        vec![
+    fn tables(&self, spec: &super::spec::Spec) -> Vec<&'static TableDef> {
+        let mut tables = vec![
             &table::MODES,
             &table::TRIM,
             &table::POLES,
             &table::HQ,
             &table::POLE_SENSITIVITIES,
             &table::HQ_SENSITIVITIES,
-        ]
+        ];
+        // only where it is asked for (an empty table is an empty folder)
+        if spec.analysis.through == super::spec::Step::Sensitivities
+            && !spec.sensitivities.extrapolation_steps.is_empty()
+        {
+            tables.push(&table::EXTRAPOLATED_POLES);
+        }
+        tables
     }
 
     fn analyse(

@@ -168,7 +168,7 @@ pub fn run_sweep(
     let root = options.out.join(&spec.name);
     let folder = root.display().to_string();
     let dataset = Dataset::open(&root)?;
-    let tables = analysis.tables();
+    let tables = analysis.tables(spec);
     let tag = options.shard.tag();
     let fingerprint = sweep_fingerprint(spec, plan, &tables);
 

@@ -13,7 +13,9 @@ use crate::blade::modes::BladeModes;
 use crate::blade::structure::StiffnessProperty;
 use crate::hq::LeastSquaresReading;
 use crate::linear::linearize::{LinearModel, LinearizeOptions};
-use crate::linear::{PoleDerivativeKernel, Poles, pole_derivative};
+use crate::linear::{
+    Frame, PoleDerivativeKernel, Poles, extrapolate_state_matrix, match_poles, pole_derivative,
+};
 use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
@@ -96,6 +98,13 @@ pub fn push_sensitivity_rows(
         for s in &all {
             push_semi(b, s, poles, inputs.labels, &axes, &readings, out);
         }
+        if !settings.extrapolation_steps.is_empty() {
+            for p in &settings.parameters {
+                let param = DesignParameter::new(property(*p), 0);
+                push_extrapolated_poles(b, &sa, param, inputs, &settings.extrapolation_steps, out)
+                    .map_err(BaselineFailure::error)?;
+            }
+        }
     }
 
     // comparators
@@ -157,6 +166,47 @@ pub fn push_sensitivity_rows(
         }
     }
     Ok(failures)
+}
+
+/// The poles of A + (∂A/∂p)Δ·p for every Δ of `steps` (Eq. 30-31), each
+/// matched to the baseline pole it continues.
+fn push_extrapolated_poles(
+    b: usize,
+    sa: &SemiAnalytical,
+    param: DesignParameter,
+    inputs: &SensitivityInputs<'_>,
+    steps: &[f64],
+    out: &mut BaselineOutput,
+) -> Result<(), crate::linear::LinearError> {
+    let heli = inputs.heli;
+    let value = param.value(&heli.blade);
+    let d_a = sa.state_space_derivative(param).d_a;
+    for &step in steps {
+        let a = extrapolate_state_matrix(inputs.lin.a.as_ref(), d_a.as_ref(), step * value);
+        let moved = Poles::new(a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)?;
+        let to_moved = match_poles(inputs.poles, &moved)?;
+        let rows = out.rows(&table::EXTRAPOLATED_POLES);
+        for (i, &k) in to_moved.iter().enumerate() {
+            let pole = &moved.poles[k];
+            rows.push(
+                b,
+                &[
+                    Cell::I64(i as i64 + 1),
+                    Cell::Str(&inputs.labels[i]),
+                    Cell::Str(param.property.name()),
+                    Cell::I64(0),
+                    Cell::F64(step),
+                    Cell::F64(value),
+                    Cell::F64(pole.lambda.re),
+                    Cell::F64(pole.lambda.im),
+                    Cell::F64(pole.omega_rad_s),
+                    Cell::F64(pole.omega_per_rev),
+                    Cell::F64(pole.zeta),
+                ],
+            );
+        }
+    }
+    Ok(())
 }
 
 fn opt(x: Option<f64>) -> Cell<'static> {

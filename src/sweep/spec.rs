@@ -252,6 +252,12 @@ pub struct SensitivitySettings {
     /// costs two re-analyses per step).
     #[serde(default = "default_fd_elements")]
     pub fd_elements: Vec<usize>,
+    /// Relative changes Δ of the uniform change (element 0) of every
+    /// parameter at which the poles are linearly extrapolated the paper's way,
+    /// as the eigenvalues of A + (∂A/∂p)·Δ·p (Eq. 30-31; table
+    /// `extrapolated_poles`). Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extrapolation_steps: Vec<f64>,
 }
 
 fn default_fd_elements() -> Vec<usize> {
@@ -273,6 +279,7 @@ impl Default for SensitivitySettings {
             fd_steps: default_steps(),
             elements: None,
             fd_elements: default_fd_elements(),
+            extrapolation_steps: Vec::new(),
         }
     }
 }
@@ -594,6 +601,21 @@ impl Validator<'_> {
                 &s.fd_steps,
                 |x| x > 0.0 && x < 1.0,
                 "a relative step in (0, 1)",
+            )?;
+        }
+
+        if !s.extrapolation_steps.is_empty() {
+            if !s.methods.contains(&SensitivityMethod::SemiAnalytical) {
+                return Err(self.invalid(
+                    "sensitivities.extrapolation_steps",
+                    "needs the semi_analytical method in sensitivities.methods",
+                ));
+            }
+            self.values(
+                "sensitivities.extrapolation_steps",
+                &s.extrapolation_steps,
+                |x| x != 0.0 && x.abs() < 1.0,
+                "a nonzero relative change in (−1, 1)",
             )?;
         }
 

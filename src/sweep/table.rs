@@ -466,6 +466,52 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
     ],
 };
 
+/// Poles linearly extrapolated to p + Δp the paper's way (Eq. 30-31): the
+/// eigenvalues of A + (∂A/∂p)Δp with trim and modes frozen, for the uniform
+/// change (element 0) of each parameter and each `extrapolation_steps` Δ.
+pub const EXTRAPOLATED_POLES: TableDef = TableDef {
+    name: "extrapolated_poles",
+    one_row_per: "baseline × parameter × relative step × pole",
+    columns: &[
+        col(
+            "pole",
+            I,
+            "-",
+            "the baseline pole it continues (pole number of the `poles` table)",
+        ),
+        col(
+            "label",
+            S,
+            "",
+            "the baseline pole's label in the `poles` table",
+        ),
+        col("parameter", S, "", "GJ, EI_flap or EI_lag"),
+        col(
+            "element",
+            I,
+            "-",
+            "0: the uniform increment of the property along the span",
+        ),
+        col(
+            "relative_step",
+            F,
+            "-",
+            "Δ: the change is Δp = Δ·p (p = parameter_value)",
+        ),
+        col(
+            "parameter_value",
+            F,
+            "N·m²",
+            "p: the property's value at 75 % radius",
+        ),
+        col("real", F, "rad/s", "Re λ of A + (∂A/∂p)Δp"),
+        col("imag", F, "rad/s", "Im λ of A + (∂A/∂p)Δp"),
+        col("omega_rad_s", F, "rad/s", "|λ|"),
+        col("omega_per_rev", F, "1/rev", "|λ|/Ω"),
+        col("zeta", F, "-", "−Re λ/|λ|"),
+    ],
+};
+
 /// Every table rotorsweep knows, in write order (`baselines` last: it is the
 /// completion record).
 pub const REGISTRY: &[&TableDef] = &[
@@ -475,6 +521,7 @@ pub const REGISTRY: &[&TableDef] = &[
     &HQ,
     &POLE_SENSITIVITIES,
     &HQ_SENSITIVITIES,
+    &EXTRAPOLATED_POLES,
     &BASELINES,
 ];
 
