@@ -783,17 +783,7 @@ impl ChannelModel {
         output: usize,
         options: &ModalOptions,
     ) -> Result<Self, HqError> {
-        if input >= model.n_inputs() || output >= model.n_outputs() {
-            return Err(HqError::Input {
-                file: "<in memory>".into(),
-                key: "input/output".into(),
-                reason: format!(
-                    "channel ({input}, {output}) out of range for {} inputs, {} outputs",
-                    model.n_inputs(),
-                    model.n_outputs()
-                ),
-            });
-        }
+        // `channel` checks the indices
         ModalStateSpace::new(model.clone(), options)?.channel(input, output)
     }
 
