@@ -315,7 +315,7 @@ Median wall time per baseline (BO-105 spec, 2 threads): {timing(a.bo105)}.
 
 The helicopters are *like* the paper's, not the same: blade mass and stiffness
 distributions are not public and were tuned to the published frequencies
-(README, "Shipped configurations"); fuselage and empennage tables are
+(docs/data-provenance.md §2); fuselage and empennage tables are
 representative; blade structural damping is a documented 1 % modal default;
 the ADS-33 Level boundaries are labelled recollections, not ADS-33E-PRF
 (`data/ads33/`, `verified = false`), so D and Level are illustrative. The

@@ -2,7 +2,7 @@
 """Quasi-static rigid-body stability derivatives from `rotorsweep linearize`:
 the rotor and inflow states of the averaged model are condensed statically,
 A_q = A_bb − A_br A_rr⁻¹ A_rb, and the classic derivatives read off A_q (SI,
-mass-normalised; compare reference/configurations.md §3).
+mass-normalised; compare the published derivatives in docs/data-provenance.md §8).
 
     rotorsweep linearize --config bo105 --speed-kt 0 --out lin.parquet
     python scripts/quasi_static_derivatives.py lin.parquet

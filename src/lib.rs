@@ -1,6 +1,6 @@
 //! rotorsweep — design-oriented helicopter analysis as a parallel batch sweep engine.
 //!
-//! The modules follow the pipeline (DESIGN.md §1):
+//! The modules follow the pipeline (docs/model.md §1):
 //! configuration → blade → aero/inflow → model → trim → linear → hq → sensitivity → sweep.
 // Index loops mirror the mathematics (sums over DOFs, Gauss points, states).
 #![allow(clippy::needless_range_loop)]

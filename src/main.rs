@@ -1,5 +1,5 @@
 //! The `rotorsweep` command line: a thin layer over the library that maps
-//! every outcome to a documented exit code (INTERFACE.md).
+//! every outcome to a documented exit code (docs/interface.md).
 mod cli;
 
 fn main() {

@@ -1,5 +1,5 @@
-//! C81 reader and writer: the parsing quirks of the public NACA 0012 table (reference
-//! inflow-and-airfoils.md §6.2), error messages, and writer → reader round trips.
+//! C81 reader and writer: the parsing quirks of the public NACA 0012 table
+//! (docs/data-provenance.md §3.2), error messages, and writer → reader round trips.
 
 use std::path::PathBuf;
 
@@ -29,12 +29,12 @@ fn node(grid: &CoefficientGrid, alpha_deg: f64, mach: f64) -> f64 {
     grid.value(alpha_deg, mach)
 }
 
-/// The fixture is built from the NACA 0012 values of reference §6.2 with the three listed
-/// quirks: continuation lines merged into long blank-padded lines (with irregular padding,
-/// as in the public file), `-1.161-1.161` without a separating blank, a dummy "0." in the 7X
+/// The fixture is built from the NACA 0012 values of docs/data-provenance.md §3.2 with the
+/// three listed quirks: continuation lines merged into long blank-padded lines (with
+/// irregular padding, as in the public file), `-1.161-1.161` without a separating blank, a dummy "0." in the 7X
 /// field of every Mach row (so CM has its own Mach list .2 … .9). It also has trailing
 /// blanks and one row written with a standard continuation line.
-/// Reference: the values tabulated in §6.2 (strict fixed-width reading).
+/// Reference: the values tabulated in docs/data-provenance.md §3.2 (strict fixed-width reading).
 #[test]
 fn quirks_fixture_reads_the_reference_values() {
     let t = fixture();
@@ -47,7 +47,7 @@ fn quirks_fixture_reads_the_reference_values() {
         [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.9]
     );
 
-    // CL at M = 0, .3, .5, .7, .8 (reference §6.2 table).
+    // CL at M = 0, .3, .5, .7, .8 (docs/data-provenance.md §3.2 table).
     let cl_ref: [(f64, [f64; 5]); 10] = [
         (0.0, [0.0, 0.0, 0.0, 0.0, 0.0]),
         (2.0, [0.211, 0.22, 0.247, 0.313, 0.395]),
@@ -74,7 +74,8 @@ fn quirks_fixture_reads_the_reference_values() {
     assert_eq!(node(t.cl(), 2.0, 0.9), 0.2);
     assert_eq!(node(t.cl(), 2.0, 1.0), 0.2);
 
-    // CD at M = 0, .5, .8 (reference §6.2 table), CD0 .078 (M .9), .095 (M 1.0), 2.022 at 90°.
+    // CD at M = 0, .5, .8 (docs/data-provenance.md §3.2 table), CD0 .078 (M .9), .095
+    // (M 1.0), 2.022 at 90°.
     let cd_ref: [(f64, [f64; 3]); 10] = [
         (0.0, [0.008, 0.008, 0.0137]),
         (2.0, [0.0085, 0.0085, 0.024]),
@@ -96,7 +97,7 @@ fn quirks_fixture_reads_the_reference_values() {
     assert_eq!(node(t.cd(), 0.0, 1.0), 0.095);
     assert_eq!(node(t.cd(), 90.0, 0.5), 2.022);
 
-    // CM rows at 4° and 6° on the CM Mach list .2 … .9 (reference §6.2).
+    // CM rows at 4° and 6° on the CM Mach list .2 … .9 (docs/data-provenance.md §3.2).
     let cm_mach = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.9];
     let cm4 = [0.0, 0.0, 0.0, 0.0, 0.0, -0.005, -0.04, -0.076, -0.102];
     let cm6 = [0.0, 0.0, 0.0, 0.0, 0.003, -0.016, -0.0625, -0.1, -0.125];
@@ -113,8 +114,9 @@ fn quirks_fixture_reads_the_reference_values() {
     assert!((cm - -0.054).abs() < 1e-12);
 }
 
-/// Reference: §6.2's pitfalls — whitespace splitting yields 11 instead of 12 fields on the
-/// α = −11° line and 10 instead of 9 Mach values in the CM Mach row.
+/// Reference: the pitfalls of the public table's layout (docs/data-provenance.md §3.2) —
+/// whitespace splitting yields 11 instead of 12 fields on the α = −11° line and 10 instead
+/// of 9 Mach values in the CM Mach row.
 #[test]
 fn whitespace_splitting_would_have_been_wrong() {
     let text = fixture_text();

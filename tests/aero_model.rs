@@ -147,7 +147,7 @@ fn symmetric_section_is_odd_and_even() {
 
 /// Reference: flat plate normal to the flow: CL = 0, CD = CD90, and the normal force at
 /// mid-chord, CM(c/4) = ∓CD90/4 at α = ±90° (Hoerner flat plate; the reference NACA 0012
-/// table has CD 2.022 and CM ∓0.5 there, reference §6.2).
+/// table has CD 2.022 and CM ∓0.5 there, docs/data-provenance.md §3.2).
 #[test]
 fn flat_plate_values_at_ninety_degrees() {
     for model in shipped_models() {
@@ -212,7 +212,7 @@ fn drag_rises_steeply_past_divergence() {
 /// Reference: the stall-model definitions: CL reaches CL_max(M) at the stall angle and the
 /// stall angle falls with Mach up to the Prandtl–Glauert limit (above it the lift slope
 /// collapses faster than CL_max and the stall angle may rise again — documented); plus the
-/// brief's targets for the cambered sections.
+/// planning ranges of the cambered sections (docs/data-provenance.md §3.1).
 #[test]
 fn stall_peak_and_targets() {
     for model in shipped_models() {

@@ -1,5 +1,5 @@
 //! Rotating uniform beams against published and analytic references
-//! (shared/reference/beams.md): clamped–free and pinned–free roots at rest,
+//! (docs/data-provenance.md §7): clamped–free and pinned–free roots at rest,
 //! the centrifugally stiffened cantilever of Wright et al. (1982) and Hodges &
 //! Rutkowski (1981), the exact lag identity ω̄_lag² = ω̄_flap² − λ², the hinged
 //! 1/rev flap mode, torsion with the propeller moment and the articulated
@@ -92,7 +92,7 @@ fn assert_rel(got: f64, want: f64, tol: f64, what: &str) {
 
 #[test]
 fn nonrotating_roots_match_the_analytic_values() {
-    // beams.md: (β_n L)² clamped–free and pinned–free
+    // docs/data-provenance.md §7: (β_n L)² clamped–free and pinned–free
     let clamped = of_kind(&Beam::default().modes(0.0), ModeKind::Flap, 3);
     for (got, want) in clamped.iter().zip([3.51602, 22.03449, 61.69721]) {
         assert_rel(*got, want, 1e-3, "clamped–free");
@@ -118,7 +118,7 @@ fn nonrotating_roots_match_the_analytic_values() {
 
 #[test]
 fn rotating_cantilever_matches_wright_and_hodges() {
-    // beams.md: Wright et al. 1982 / Hodges & Rutkowski 1981, ω̄ at λ = 1 and 12
+    // docs/data-provenance.md §7: Wright et al. 1982 / Hodges & Rutkowski 1981, ω̄ at λ = 1 and 12
     for (lambda, want) in [
         (1.0, [3.6816, 22.1810, 61.8418]),
         (12.0, [13.1702, 37.6031, 79.6145]),
@@ -132,7 +132,7 @@ fn rotating_cantilever_matches_wright_and_hodges() {
 
 #[test]
 fn hinged_beam_first_flap_mode_is_one_per_rev() {
-    // beams.md: zero offset ⇒ ω̄₁ = λ exactly at every λ
+    // docs/data-provenance.md §7: zero offset ⇒ ω̄₁ = λ exactly at every λ
     for lambda in [0.5, 1.0, 3.0, 6.0, 12.0] {
         let got = of_kind(
             &Beam {
@@ -154,7 +154,7 @@ fn hinged_beam_first_flap_mode_is_one_per_rev() {
 
 #[test]
 fn lag_frequencies_follow_the_flap_ones_minus_one_per_rev_squared() {
-    // uniform beam, zero offset: ω̄_lag² = ω̄_flap² − λ² exactly (beams.md)
+    // uniform beam, zero offset: ω̄_lag² = ω̄_flap² − λ² exactly (docs/data-provenance.md §7)
     for lambda in [0.0, 1.0, 4.0, 12.0] {
         let flap = of_kind(&Beam::default().modes(lambda), ModeKind::Flap, 3);
         // Euler–Bernoulli reference: no section rotary inertia (k_m2 → 0)
@@ -202,7 +202,8 @@ fn flap_frequencies_converge_with_element_count() {
 
 #[test]
 fn torsion_frequency_includes_the_propeller_moment() {
-    // beams.md: ω_n0 = (2n−1)(π/2) sqrt(GJ/(I_p L²)), ω_n² = ω_n0² + Ω²(k_m2² − k_m1²)/k_m²
+    // docs/data-provenance.md §7: ω_n0 = (2n−1)(π/2) sqrt(GJ/(I_p L²)),
+    // ω_n² = ω_n0² + Ω²(k_m2² − k_m1²)/k_m²
     for (k1, k2) in [(1e-3, 5e-2), (2e-2, 4e-2)] {
         let gj = 0.05;
         let beam = Beam {

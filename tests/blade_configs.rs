@@ -1,5 +1,5 @@
 //! The shipped configurations' blade frequencies against the published values
-//! (shared/reference/paper-targets.md, configurations.md §2.3, §2.6) and the
+//! (docs/data-provenance.md §2 and §5) and the
 //! section-inertia mass matrix against a hand-derived kinetic energy.
 
 use rotorsweep::blade::discretization::{Blade, Element, RootModel};
@@ -69,7 +69,8 @@ fn bo105_flap_and_lag_frequencies_are_in_the_published_bands() {
 
 #[test]
 fn uh60_frequencies_match_the_public_values() {
-    // configurations.md §2.6: ν_β = 1.035/rev, ν_ζ ≈ 0.27/rev; torsion ≈ 4.3/rev (recollection)
+    // docs/data-provenance.md §2.2: ν_β = 1.035/rev, ν_ζ ≈ 0.27/rev; torsion ≈ 4.3/rev
+    // (recollection)
     within(first("uh60", &[], ModeKind::Flap), 1.035, 0.01, "uh60 flap");
     within(first("uh60", &[], ModeKind::Lag), 0.27, 0.01, "uh60 lag");
     within(

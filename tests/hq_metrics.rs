@@ -1,5 +1,5 @@
-//! ADS-33 metrics against analytic plants (ads33.md §4.2 table and closed forms), the
-//! least-squares branch against an independent dense least-squares fit, and state-space
+//! ADS-33 metrics against analytic plants (docs/data-provenance.md §4.1 table and closed
+//! forms), the least-squares branch against an independent dense least-squares fit, and state-space
 //! realisations against their analytic transfer functions.
 
 use faer::{Mat, c64};
@@ -49,8 +49,9 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-/// ads33.md §4.2 table (DERIVED there): printed values to their printed precision, and the
-/// same quantities from the closed-form phase/gain solved by bisection to 1e-6 relative.
+/// docs/data-provenance.md §4.1 table (derived there): printed values to their printed
+/// precision, and the same quantities from the closed-form phase/gain solved by bisection to
+/// 1e-6 relative.
 #[test]
 fn ads33_analytic_table() {
     type Row = (f64, f64, Option<(f64, f64)>, [f64; 4]);
@@ -111,7 +112,8 @@ fn ads33_analytic_table() {
     }
 }
 
-/// Integrator + pure delay: τp = τ/2 exactly (ads33.md §4.2 identity), ω180 = π/(2τ).
+/// Integrator + pure delay: τp = τ/2 exactly (docs/data-provenance.md §4.1 identity),
+/// ω180 = π/(2τ).
 #[test]
 fn integrator_delay_half_delay() {
     for tau in [0.01, 0.07, 0.2, 0.5] {

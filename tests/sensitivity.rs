@@ -326,7 +326,8 @@ fn extrapolated_poles_match_the_reanalysis_for_ten_percent_gj() {
                 ((0.0, 0.0), (0.0, 0.0));
             for (i, pole) in poles.poles.iter().enumerate() {
                 if pole.omega_per_rev < 0.05 {
-                    continue; // body modes below 0.05/rev: see DESIGN.md (phugoid-type roots)
+                    // body modes below 0.05/rev (phugoid-type roots near the origin) are left out
+                    continue;
                 }
                 let e = &exact.poles.poles[to_exact[i]];
                 let m = &matrix.poles[to_matrix[i]];

@@ -41,7 +41,7 @@ fn fuselage_loads_over_revolution(h: &Helicopter, s: &TrimSolution, n: usize) ->
 
 #[test]
 fn hover_inflow_is_the_momentum_value_for_the_weight() {
-    // λ₀ = √(C_T/2) (shared/reference/inflow-and-airfoils.md §5.2): uniform
+    // λ₀ = √(C_T/2) (docs/data-provenance.md §7): uniform
     // Pitt–Peters inflow, with C_T from the blade-element thrust; tip loss and
     // the non-uniform lift distribution do not enter the 3-state model's ν₀.
     for name in ["bo105", "uh60"] {

@@ -1,5 +1,5 @@
 //! Airfoil section coefficients c_l, c_d, c_m(α, M) from tables: bilinear interpolation in
-//! angle of attack and Mach number, evaluated at every blade Gauss point (DESIGN.md §3.4; the
+//! angle of attack and Mach number, evaluated at every blade Gauss point (docs/model.md §3.4; the
 //! section coefficients of the paper's blade-element aerodynamics).
 //!
 //! Each coefficient has its own grid (C81 files give CL, CD and CM separate α and Mach axes).

@@ -1,4 +1,4 @@
-//! Airfoil tables generated from documented section models (DESIGN.md §3.4): compressible
+//! Airfoil tables generated from documented section models (docs/model.md §3.4): compressible
 //! thin-airfoil lift slope, stall, flat plate beyond stall, drag polar with drag divergence,
 //! quarter-chord moment. The shipped C81 files `data/airfoils/*.c81` are exactly what
 //! [`write_shipped_tables`] produces from the parameter sets below (a test checks this).
@@ -6,8 +6,8 @@
 //! # Model (α in degrees, α_e = wrap(α − α₀), s = lift slope per degree at Mach M)
 //! * Lift slope: Prandtl–Glauert s(M) = a₀/√(1−M²) up to `pg_mach_limit` (0.8, where the
 //!   factor is 1/0.6); above it the slope falls linearly to a₀ at M = 1 (transonic lift loss;
-//!   the reference NACA 0012 table has about a₀ at M 0.9–1.0, reference §6.2). This keeps the
-//!   table finite at M = 1.
+//!   the reference NACA 0012 table has about a₀ at M 0.9–1.0, docs/data-provenance.md
+//!   §3.2). This keeps the table finite at M = 1.
 //! * Attached lift with a rounded peak: with c = CL_max(M), r = `linear_fraction`,
 //!   x₁ = r c/s and x_p = (2 − r) c/s,
 //!   CL_att = s α_e for |α_e| ≤ x₁; c − (1−r) c ((x_p − |α_e|)/(x_p − x₁))² (sign of α_e) up to
@@ -27,7 +27,7 @@
 //!   dCD/dM = 0.1 at M_dd (the drag-divergence definition), Korn's M_dd = κ_A − t/c − |CL_att|/10
 //!   (two-dimensional, unswept). The quartic is a fit near divergence only: M_w = min(M,
 //!   M_dd + `wave_drag_mach_span`) freezes the wave drag beyond (the NACA 0012 table's CD(0°)
-//!   grows only from .078 to .095 between M .9 and 1.0, reference §6.2).
+//!   grows only from .078 to .095 between M .9 and 1.0, docs/data-provenance.md §3.2).
 //! * Attached moment: constant CM₀ (no Mach tuck — an approximation above M_dd).
 //! * Stall is symmetric about α₀ (same CL_max magnitude for negative lift), α₀ and CM₀ do not
 //!   vary with Mach, the flat plate does not vary with Mach: approximations.
@@ -80,7 +80,8 @@ pub struct AirfoilModel {
 }
 
 /// Common values, with sources:
-/// * r = 0.9: the NACA 0012 table (reference §6.2) is linear to CL ≈ 1.25 of CL_max 1.334.
+/// * r = 0.9: the NACA 0012 table (docs/data-provenance.md §3.2) is linear to CL ≈ 1.25 of
+///   CL_max 1.334.
 /// * Δ = 8° at M ≤ 0.3: that table falls from its peak at 13–14° to 0.8 at 21° (≈ the flat
 ///   plate); Δ = 20° at M ≥ 0.8: at M 0.8 it falls only from .82 (12°) to .68 (21°).
 /// * PG limit 0.8: slope factor capped at 1/0.6 (the table's CL(2°) slope at M 0.8 is ≈ 1.9 a₀,
@@ -100,7 +101,8 @@ const CD90: f64 = 2.0;
 const CD_EDGEWISE: f64 = 0.02;
 
 /// NACA 0012-like symmetric section.
-/// * a₀ = 6.05/rad: the reference NACA 0012 table's CL(2°) = .211 at M ≤ 0.2 (reference §6.2).
+/// * a₀ = 6.05/rad: the reference NACA 0012 table's CL(2°) = .211 at M ≤ 0.2
+///   (docs/data-provenance.md §3.2).
 /// * α₀ = 0, CM₀ = 0: symmetric section.
 /// * CL_max(M): maxima of that table's columns (1.334 at M 0–0.2, 1.28 at 0.3, 1.13 at 0.4,
 ///   1.0 at 0.5, ≈ .97 at 0.6–0.7, .85 at 0.75, .82 at 0.8, .74 at 0.9–1.0).
@@ -139,12 +141,12 @@ pub const NACA0012: AirfoilModel = AirfoilModel {
 };
 
 /// NACA 23012-like cambered section (BO-105-like rotor; the HART II / BO-105 blade uses the
-/// NACA 23012, reference/configurations.md).
+/// NACA 23012, docs/data-provenance.md §2.1).
 /// * a₀ = 6.0/rad, α₀ = −1.2°, CM₀ = −0.01: NACA 23012 low-speed values (Abbott & von
 ///   Doenhoff, *Theory of Wing Sections*, 1959: ≈ 0.105/deg, −1.2°, ≈ −0.01;
-///   UNVERIFIED-RECOLLECTION), inside the project brief's ranges (a₀ 5.73–6.1, α₀ ≈ −1.2°,
-///   CM₀ ≈ −0.01).
-/// * CL_max(M): 1.45 at M 0.3 (brief: 1.4–1.5); the Mach trend is the NACA 0012 table's,
+///   UNVERIFIED-RECOLLECTION), inside the planning ranges of docs/data-provenance.md §3.1
+///   (a₀ 5.73–6.1, α₀ ≈ −1.2°, CM₀ ≈ −0.01).
+/// * CL_max(M): 1.45 at M 0.3 (planning range 1.4–1.5); the Mach trend is the NACA 0012 table's,
 ///   raised by a camber increment of 0.15 at low Mach tapering to 0.04 at M 0.9.
 /// * CD₀ = 0.008, κ_A = 0.90, t/c = 0.12 (as the NACA 0012-like set; same thickness).
 pub const NACA23012: AirfoilModel = AirfoilModel {
@@ -177,10 +179,10 @@ pub const NACA23012: AirfoilModel = AirfoilModel {
 };
 
 /// SC1095-like section (UH-60-like rotor; the UH-60A blade uses SC1095 / SC1094R8,
-/// reference/configurations.md, UNVERIFIED-RECOLLECTION).
-/// * a₀ = 6.3/rad, α₀ = −1.5°: mid-points of the project brief's ranges (5.9–6.5/rad,
-///   −1…−2°); J-GenHel's simple UH-60 model codes 6.5/rad and −2° (reference/configurations.md).
-/// * CD₀ = 0.008: brief and J-GenHel.
+/// docs/data-provenance.md §2.2, UNVERIFIED-RECOLLECTION).
+/// * a₀ = 6.3/rad, α₀ = −1.5°: mid-points of the planning ranges of docs/data-provenance.md
+///   §3.1 (5.9–6.5/rad, −1…−2°); J-GenHel's simple UH-60 model codes 6.5/rad and −2°.
+/// * CD₀ = 0.008: the planning range and J-GenHel.
 /// * CM₀ = −0.01: chosen (a low-moment rotor section with trailing-edge tab; not sourced).
 /// * CL_max(M): 1.45 at M 0.3 (SC1095 static CL_max ≈ 1.4–1.5 at M 0.3, e.g. Bousman, NASA
 ///   TM-2000-209601; UNVERIFIED-RECOLLECTION); Mach trend as the NACA 23012-like set, slightly

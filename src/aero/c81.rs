@@ -1,5 +1,5 @@
-//! Reader and writer of the rotorcraft industry's C81 airfoil-table format (DESIGN.md §3.4;
-//! format as described in reference/inflow-and-airfoils.md §6.1).
+//! Reader and writer of the rotorcraft industry's C81 airfoil-table format (docs/model.md §3.4;
+//! the format as MBDyn documents it, docs/data-provenance.md §3.2).
 //!
 //! # Format
 //! ```text
@@ -10,8 +10,9 @@
 //! ```
 //!
 //! # What the reader accepts (beyond the strict format)
-//! * **Merged continuation lines** (reference §6.2 quirk 1): text beyond column 70 of a row
-//!   line is the row's continuation. Its alignment is not reliable in such files (the padding
+//! * **Merged continuation lines** (quirk 1 of the public NACA 0012 table,
+//!   docs/data-provenance.md §3.2): text beyond column 70 of a row line is the row's
+//!   continuation. Its alignment is not reliable in such files (the padding
 //!   varies from line to line), so it is read as free-format numbers: blanks separate numbers,
 //!   and numbers written without a separating blank (`-1.161-1.161`) are split where a new
 //!   sign or a second decimal point starts a number. If merged text starts before column 70

@@ -1,6 +1,6 @@
 //! Second-order Taylor jets in a dummy time τ: f(τ) = f + f′τ + ½f″τ².
 //! Carrying positions as jets gives absolute accelerations without hand-derived
-//! inertial terms (DESIGN.md §3.3, recipe step 3): the acceleration of a point
+//! inertial terms (docs/model.md §3.3, step 3): the acceleration of a point
 //! is the second τ-derivative of its inertial position.
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};

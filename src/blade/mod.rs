@@ -1,4 +1,4 @@
-//! The elastic blade (DESIGN.md §3.1-3.3): finite elements, structural loads
+//! The elastic blade (docs/model.md §3.1, §3.2, §3.3): finite elements, structural loads
 //! (Eq. 17-29), section inertia and the rotating natural modes.
 pub mod discretization;
 pub mod jet;

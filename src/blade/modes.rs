@@ -1,4 +1,4 @@
-//! Rotating blade modes in vacuum (DESIGN.md §3.2): the blade residual
+//! Rotating blade modes in vacuum (docs/model.md §3.2): the blade residual
 //! (structure + inertia, the same code the coupled model uses) linearized
 //! about the undeformed blade at the reference collective, K = ∂F/∂q (central
 //! differences) and M = ∂F/∂q̈, and the generalized symmetric eigenproblem

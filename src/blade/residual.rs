@@ -6,7 +6,7 @@
 //! of the axial section load on δu_f is −∫N(ξ)(v′δv′ + w′δw′)dξ with
 //! N(ξ) = ∫_ξ^R f_x dx the outboard integral of the section's axial residual
 //! load (for a spinning blade N = −T, the centrifugal tension): the tension is
-//! counted once, through the kinematics (DESIGN.md §3.1).
+//! counted once, through the kinematics (docs/model.md §3.1).
 //!
 //! Also returns the blade's summed section loads (force and moment about the
 //! blade-frame origin), the inertial part of the hub loads (force summation).

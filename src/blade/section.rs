@@ -1,4 +1,4 @@
-//! Section inertia (DESIGN.md §3.3): each blade section is a rigid body whose
+//! Section inertia (docs/model.md §3.3): each blade section is a rigid body whose
 //! points are r = (x + u_f)e_x + v e_y + w e_z + Tᵀ(η e_y + ζ e_z) in the blade
 //! frame, T the Hodges–Dowell moderate-deflection rotation (slopes v′, w′,
 //! pitch θ₁ = θ_G + φ). Positions are carried as second-order jets in a dummy

@@ -1,4 +1,4 @@
-//! Shape functions of the 11-DOF blade element (DESIGN.md §3.1) and the Gauss
+//! Shape functions of the 11-DOF blade element (docs/model.md §3.1) and the Gauss
 //! rule used along the span: cubic Hermite polynomials for the bending
 //! displacements v, w (nodal value and slope at both ends), quadratic Lagrange
 //! polynomials for the elastic twist φ (both ends and mid-element); the H of

@@ -1,5 +1,5 @@
 //! Structural load vector of one blade element and its sensitivities
-//! (paper Eq. 19-29; DESIGN.md §3.1).
+//! (paper Eq. 19-29; docs/model.md §3.1).
 //!
 //! The element loads are the gradient of the moderate-deflection strain energy
 //! per unit length, integrated by Gauss quadrature (Eq. 19):
@@ -16,7 +16,7 @@
 //! (Eq. 25 without the tension term). Eq. 21, 22 and 24 are the first-order
 //! expansions in φ of these exact-in-θ₁ forms. The tension T is NOT here: the
 //! blade is inextensible with the foreshortening in the inertial kinematics
-//! (DESIGN.md §3.1, "count the tension once"). The GJ kinematic coupling of the
+//! (docs/model.md §3.1, "the tension is counted once"). The GJ kinematic coupling of the
 //! lag equation sits on v″ (weak form of Eq. 25's GJφ′w″ after integration by
 //! parts).
 //!

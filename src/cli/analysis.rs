@@ -416,7 +416,8 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     Ok(EXIT_OK)
 }
 
-/// The long (tidy) matrix table of `rotorsweep linearize` (INTERFACE.md).
+/// The long (tidy) matrix table of `rotorsweep linearize` (docs/interface.md, "The
+/// linearize file").
 #[derive(Default)]
 struct LongMatrixTable {
     matrix: Vec<&'static str>,

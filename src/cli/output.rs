@@ -1,5 +1,5 @@
 //! Row output for commands: an aligned table for people, CSV and JSON
-//! (`{"rows": [...]}`) for scripts (INTERFACE.md).
+//! (`{"rows": [...]}`) for scripts (docs/interface.md, "Output formats").
 use serde::Serialize;
 use std::io::Write;
 

@@ -1,5 +1,5 @@
 //! Configuration: reading, overriding and validating the TOML description of a
-//! helicopter (DESIGN.md §3.7). Two stages, as a user would expect: the file
+//! helicopter (docs/model.md §3.7). Two stages, as a user would expect: the file
 //! is deserialized (unknown keys are errors, with the closest valid key
 //! suggested) and then validated (physical sense), every error naming the
 //! file, the key with its line and column, and the reason.

@@ -1,8 +1,8 @@
 //! The configuration file format: one TOML document describing a helicopter
 //! (rotor, blade, root, fuselage, empennage, tail rotor, flight condition,
-//! feedback and design variables). DESIGN.md §3.7; the README documents every key.
+//! feedback and design variables). docs/model.md §3.7; docs/interface.md documents every key.
 //!
-//! Conventions (DESIGN.md §2): SI units, the unit is in the key name; spanwise
+//! Conventions (docs/model.md §2): SI units, the unit is in the key name; spanwise
 //! positions are fractions of the rotor radius `r = x/R`; body axes x forward,
 //! y right, z down, positions measured from the centre of gravity.
 
@@ -61,7 +61,7 @@ pub struct Rotor {
     pub shaft_tilt_deg: f64,
     /// Hub centre relative to the CG, body axes (x fwd, y right, z down).
     pub hub_position_m: [f64; 3],
-    /// Collective pitch at which the blade modes are computed (DESIGN.md §3.2).
+    /// Collective pitch at which the blade modes are computed (docs/model.md §3.2).
     #[serde(default)]
     pub reference_collective_deg: f64,
 }
@@ -168,7 +168,7 @@ pub struct Station {
 #[serde(deny_unknown_fields)]
 pub struct Fuselage {
     /// Mass of the helicopter without the main-rotor blades (they act through
-    /// the hub loads, DESIGN.md §3.3).
+    /// the hub loads, docs/model.md §3.3).
     pub mass_kg: f64,
     pub ixx_kgm2: f64,
     pub iyy_kgm2: f64,

@@ -1,7 +1,7 @@
 //! ADS-33 handling-qualities metrics of a linear model and their sensitivities (paper Eq. 2-6):
 //! exact single-channel frequency response, ω180 / phase and gain bandwidth / phase delay τp,
 //! Level boundaries as data with the distance D from Level 1, and the derivatives of all of them
-//! with respect to a design parameter from ∂A/∂p, ∂B/∂p (DESIGN.md §6).
+//! with respect to a design parameter from ∂A/∂p, ∂B/∂p (docs/model.md §6).
 //!
 //! Submodules: [`state_space`] (model + JSON reader), [`response`] (G(iω), Eq. 2-3),
 //! [`metrics`] (bandwidth, τp), [`boundary`] (Level boundaries, D, Eq. 5-6),
@@ -98,7 +98,7 @@ pub enum HqError {
     Numerical(String),
 }
 
-/// One row of the `hq` table (INTERFACE.md), plus `regime` and `status`.
+/// One row of the `hq` table (docs/interface.md), plus `regime` and `status`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HqRow {
     /// `pitch` | `roll`.
@@ -405,8 +405,8 @@ fn evaluate_prepared(
     })
 }
 
-/// `rotorsweep hq --state-space FILE`: reads the INTERFACE.md state-space JSON and returns the
-/// `hq` rows (one per MTE class when `mte` is None).
+/// `rotorsweep hq --state-space FILE`: reads the state-space JSON of docs/interface.md and
+/// returns the `hq` rows (one per MTE class when `mte` is None).
 pub fn evaluate_state_space_file(
     path: &Path,
     axis: Axis,

@@ -1,5 +1,6 @@
 //! Linear state-space model ẋ = Ax + Bu, y = Cx + Du (paper Eq. 1) and the reader of the
-//! INTERFACE.md state-space JSON file used by `rotorsweep hq --state-space FILE`.
+//! state-space JSON file used by `rotorsweep hq --state-space FILE` (docs/interface.md,
+//! "The hq state-space file").
 
 use std::path::Path;
 
@@ -121,7 +122,7 @@ pub enum ResponseType {
     Attitude,
 }
 
-/// Contents of a state-space JSON file (INTERFACE.md "State-space file for `hq`").
+/// Contents of a state-space JSON file (docs/interface.md, "The hq state-space file").
 #[derive(Debug, Clone)]
 pub struct StateSpaceFile {
     /// The model.
@@ -133,7 +134,7 @@ pub struct StateSpaceFile {
     /// Response type deciding the bandwidth rule.
     pub response: ResponseType,
     /// Optional flight regime (`hover_low_speed` | `forward_flight`); an extension of the
-    /// INTERFACE.md format, default `hover_low_speed`.
+    /// original format, default `hover_low_speed`.
     pub regime: Option<String>,
 }
 

@@ -1,4 +1,4 @@
-//! Inflow models (DESIGN.md §3.5): the main rotor's 3-state Pitt–Peters
+//! Inflow models (docs/model.md §3.5): the main rotor's 3-state Pitt–Peters
 //! dynamic inflow and the tail rotor's uniform-inflow blade-element/momentum
 //! model.
 pub mod pitt_peters;

@@ -1,5 +1,5 @@
 //! Pitt–Peters 3-state dynamic inflow (Pitt & Peters 1981; Peters & HaQuang
-//! 1988; the form of shared/reference/inflow-and-airfoils.md §5.1):
+//! 1988; docs/model.md §3.5):
 //!
 //! ```text
 //! M ν′ + L⁻¹ ν = {C_T, −C_L, −C_M}_aero,      ′ = d/dψ = (1/Ω) d/dt
@@ -128,7 +128,7 @@ pub fn steady_inflow(forcing: [f64; 3], flow: DiscFlow) -> [f64; 3] {
 mod tests {
     use super::*;
 
-    /// Hover: momentum theory ν₀ = √(C_T/2) (reference §5.2) for the BO-105
+    /// Hover: momentum theory ν₀ = √(C_T/2) (docs/data-provenance.md §7) for the BO-105
     /// and UH-60 thrust coefficients.
     #[test]
     fn hover_inflow_is_momentum_theory() {
@@ -176,7 +176,7 @@ mod tests {
     }
 
     /// The perturbation derivative in hover is 2V_m = 4ν₀, so the quasi-steady
-    /// ∂ν₀/∂C_T = 1/(4ν₀) (reference §5.2), by central differences.
+    /// ∂ν₀/∂C_T = 1/(4ν₀) (docs/data-provenance.md §7), by central differences.
     #[test]
     fn hover_inflow_derivative_is_one_over_four_lambda() {
         let ct: f64 = 0.005;

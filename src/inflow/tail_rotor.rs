@@ -1,6 +1,6 @@
 //! Tail rotor: blade-element thrust with uniform inflow solved with momentum
 //! theory (the Bailey-type rotor-coefficient model of Padfield, Ch. 3;
-//! DESIGN.md §3.5). Azimuth-averaged strip theory with linear twist and tip
+//! docs/model.md §3.5). Azimuth-averaged strip theory with linear twist and tip
 //! loss B:
 //!
 //! ```text

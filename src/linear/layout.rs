@@ -1,6 +1,6 @@
-//! State and control layout of the coupled rotor–fuselage linear model (DESIGN.md §2, §5):
+//! State and control layout of the coupled rotor–fuselage linear model (docs/model.md §3.8, §5.2):
 //! which index holds which state, in the rotating and in the multiblade frame, and the
-//! names INTERFACE.md fixes for Parquet tables and pole labels.
+//! names docs/interface.md fixes for Parquet tables and pole labels.
 //!
 //! State vector (both frames have the same size n = 12 + 2·N_b·N_m):
 //! - `0..9`: fuselage `u v w p q r phi theta psi`;
@@ -14,7 +14,7 @@
 //!   components ordered `0, 1c, 1s, 2c, 2s, …, d` (see [`MultibladeComponent`]).
 //!
 //! Index arguments (`blade`, `mode`, `component`) are 0-based Rust indices; the *names*
-//! are 1-based as INTERFACE.md says (`blade1.mode1`, `mode1.1c`).
+//! are 1-based as docs/interface.md says (`blade1.mode1`, `mode1.1c`).
 use super::LinearError;
 
 /// Fuselage state names, in layout order.
@@ -262,7 +262,7 @@ impl StateLayout {
         }
     }
 
-    /// Name of state `index` in `frame` (INTERFACE.md).
+    /// Name of state `index` in `frame` (docs/interface.md).
     pub fn state_name(&self, index: usize, frame: Frame) -> String {
         match self.kind(index, frame) {
             StateKind::Fuselage(i) => FUSELAGE_STATE_NAMES[i].to_string(),

@@ -1,7 +1,7 @@
 //! Linear model of the coupled rotor–fuselage system: state layout, multiblade
 //! coordinate transform (Eq. 13-14), poles with left/right eigenvectors and mode
 //! labels, and pole sensitivities dλ = wᴴ(∂A/∂p)v / (wᴴv) with the linear
-//! extrapolation of Eq. 30-31 (DESIGN.md §5, §6.2).
+//! extrapolation of Eq. 30-31 (docs/model.md §5, §6.3).
 //!
 //! Typical flow for one baseline: [`StateLayout`] names the states; the linearizer gives
 //! A(ψ_i), B(ψ_i) in the rotating frame; [`MultibladeTransform`] (or

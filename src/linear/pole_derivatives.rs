@@ -1,5 +1,5 @@
 //! Pole sensitivities from left and right eigenvectors, dλ = wᴴ(∂A/∂p)v / (wᴴv), the
-//! derived dω, dζ, d(ω/Ω), and the linear extrapolation of Eq. 30-31 (DESIGN.md §6.2).
+//! derived dω, dζ, d(ω/Ω), and the linear extrapolation of Eq. 30-31 (docs/model.md §6.3).
 //!
 //! With wᴴv = 1 (see [`EigenAnalysis`]) the derivative of all n eigenvalues for one dense
 //! real ∂A/∂p is one real n×n product X = (∂A/∂p)·V_packed, V_packed holding one real

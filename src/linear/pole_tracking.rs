@@ -1,4 +1,4 @@
-//! Pole identity across designs (DESIGN.md §5: "poles are matched across perturbed or
+//! Pole identity across designs (docs/model.md §5.3: "poles are matched across perturbed or
 //! neighbouring designs by eigenvector correlation, not by sort order").
 //!
 //! Two designs of a sweep have different blade modes, so their rotor states (modal or

@@ -1,6 +1,6 @@
 //! Poles of the non-rotating linear model: eigenvalues of A_nr with right and left
 //! eigenvectors, ω, ζ, ω/Ω, participation and mode labels, and matching of poles across
-//! neighbouring designs by eigenvector correlation (DESIGN.md §5).
+//! neighbouring designs by eigenvector correlation (docs/model.md §5.3).
 //!
 //! Conventions:
 //! - **one pole per eigenvalue**: every eigenvalue is kept (real ones included); a complex

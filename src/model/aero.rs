@@ -1,4 +1,4 @@
-//! Quasi-steady blade-element aerodynamics of a main-rotor section (DESIGN.md
+//! Quasi-steady blade-element aerodynamics of a main-rotor section (docs/model.md
 //! §3.4). The velocity of the three-quarter-chord point relative to the air
 //! (hub motion, rotation, elastic motion, free stream and induced inflow, all
 //! from the section's jets) is resolved in the deformed section frame into

@@ -1,4 +1,4 @@
-//! Fuselage, empennage and tail-rotor loads (DESIGN.md §3.6): fuselage forces
+//! Fuselage, empennage and tail-rotor loads (docs/model.md §3.6): fuselage forces
 //! and moments from tables versus angle of attack and sideslip, horizontal
 //! tail and vertical fin as lifting surfaces at their own position and
 //! incidence, the tail rotor's thrust and torque from its uniform-inflow

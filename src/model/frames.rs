@@ -1,4 +1,4 @@
-//! Frames of the coupled model (DESIGN.md §2, §3.3 recipe steps 1 and 3):
+//! Frames of the coupled model (docs/model.md §2, §3.3 steps 1 and 3):
 //! inertial NED, body (x fwd, y right, z down, Euler 3-2-1), hub H (x aft,
 //! y right, z up along the shaft, tilted forward by i_s), blade k's rotating
 //! frame (rotation of H by ψ_k about z, then precone). Body motion as

@@ -1,4 +1,4 @@
-//! The coupled rotor–fuselage model (paper, "Mathematical Model"; DESIGN.md
+//! The coupled rotor–fuselage model (paper, "Mathematical Model"; docs/model.md
 //! §3): implicit equations f(x, ẋ, u; t) = 0 for N_b elastic blades in modal
 //! coordinates (Eq. 15, 17), the 3-state main-rotor inflow and the nine
 //! fuselage states, with hub loads by force summation.

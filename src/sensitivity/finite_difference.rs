@@ -1,5 +1,5 @@
 //! The finite-difference comparators of the semi-analytical sensitivities
-//! (DESIGN.md §6.2; the paper's Fig. 2 and 4, Tables 1-2):
+//! (docs/model.md §6.4; the paper's Fig. 2 and 4, Tables 1-2):
 //!
 //! * `fd_no_retrim`: the baseline's trim and blade modes, the blade's stiffness
 //!   changed, the model re-linearized — the same frozen-trim derivative the

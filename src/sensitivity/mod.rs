@@ -1,6 +1,6 @@
 //! Design sensitivities of the linear model, its poles and its ADS-33 metrics
 //! with respect to the torsion, flap and lag stiffness of every blade element
-//! (paper Eq. 10-12, 16-18, 26-29; DESIGN.md §6.2).
+//! (paper Eq. 10-12, 16-18, 26-29; docs/model.md §6.3).
 //!
 //! **Semi-analytical** ([`SemiAnalytical`]). With trim and modes frozen, only
 //! the blade structural loads depend on a stiffness p (Eq. 16), and for the

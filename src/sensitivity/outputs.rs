@@ -1,5 +1,5 @@
 //! What the sensitivities are taken of: the poles of the averaged model and,
-//! per ADS-33 axis, the attitude-response metrics (DESIGN.md §6.1), with the
+//! per ADS-33 axis, the attitude-response metrics (docs/model.md §6.1), with the
 //! per-baseline contexts that turn ∂A/∂p, ∂B/∂p into metric derivatives
 //! (Eq. 3-6). The same evaluation serves the baseline, the finite-difference
 //! comparators' perturbed models and the tests.

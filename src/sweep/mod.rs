@@ -1,4 +1,4 @@
-//! The sweep engine (DESIGN.md §1, INTERFACE.md): a spec ([`spec`]) is
+//! The sweep engine (docs/model.md §1, docs/interface.md): a spec ([`spec`]) is
 //! expanded by the planner ([`plan`]) into baselines; the executor
 //! ([`execute`]) runs a [`BaselineAnalysis`] on every baseline of a shard in
 //! parallel and the dataset writer ([`dataset`]) commits the rows of the

@@ -1,4 +1,4 @@
-//! The pole labels of the `poles` table (DESIGN.md §5): every baseline's poles are named
+//! The pole labels of the `poles` table (docs/model.md §5.3): every baseline's poles are named
 //! after the poles of a **reference** — the nominal design (every design scale 1.0) of
 //! the same configuration at the same speed — matched by eigenvector correlation in the
 //! common physical basis of [`crate::linear::pole_tracking`], so that a label names the

@@ -1,4 +1,4 @@
-//! The sensitivity step of a baseline (DESIGN.md §6.2): the semi-analytical
+//! The sensitivity step of a baseline (docs/model.md §6.3): the semi-analytical
 //! derivatives of every pole and ADS-33 metric for every requested property ×
 //! element (`[sensitivities] elements`, default 0 and all), and the
 //! requested finite-difference comparators (`fd_elements` × `fd_steps`), as

@@ -1,4 +1,4 @@
-//! Sweep specs (INTERFACE.md, "Sweep spec"): the TOML a user writes, read in
+//! Sweep specs (docs/interface.md, "Sweep spec"): the TOML a user writes, read in
 //! two stages — a raw serde record of what was written (unknown keys are
 //! errors, with the closest valid key suggested), then a validated [`Spec`]
 //! whose every error names the file, the key with its line and column, and

@@ -1,7 +1,7 @@
 //! The table registry: every output table declared once — name, what one row
 //! is, and its columns with arrow type, unit and description — and typed,
 //! column-major row buffers that analyses fill. The key columns every table
-//! carries (INTERFACE.md) are added by the writer from the plan, so an
+//! carries (docs/interface.md, "Key columns") are added by the writer from the plan, so an
 //! analysis only pushes its own columns.
 //!
 //! Adding a table (trim, poles, hq, …) = one `pub const NAME: TableDef` here

@@ -1,5 +1,5 @@
 //! Harmonic-balance trim of the coupled model for steady level (or climbing)
-//! flight (paper, "Mathematical Model"; DESIGN.md §4). Unknowns: harmonics
+//! flight (paper, "Mathematical Model"; docs/model.md §4). Unknowns: harmonics
 //! 0…H of every modal coordinate of one reference blade (steady flight makes
 //! the blades identical up to phase), the three main-rotor inflow states, the
 //! four controls, pitch and roll attitude; the tail-rotor inflow is solved
@@ -104,7 +104,7 @@ pub enum TrimError {
     NotFinite { evaluations: usize },
 }
 
-/// One row of the `trim` table (INTERFACE.md).
+/// One row of the `trim` table (docs/interface.md).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct TrimRow {
     pub collective_deg: f64,
