@@ -74,6 +74,15 @@ fn text_files(files: &[String]) -> Vec<(String, String)> {
         .collect()
 }
 
+/// The text files whose citations are checked: every tracked text file but
+/// this one, whose scanner tests hold made-up citations.
+fn citing_files() -> Vec<(String, String)> {
+    text_files(&tracked_files())
+        .into_iter()
+        .filter(|(f, _)| f != "tests/repository.rs")
+        .collect()
+}
+
 fn line_of(text: &str, byte: usize) -> usize {
     text[..byte].matches('\n').count() + 1
 }
@@ -126,8 +135,7 @@ fn cited_docs(text: &str) -> Vec<(usize, String)> {
 fn every_cited_document_exists() {
     let root = root();
     let mut missing = Vec::new();
-    let files = tracked_files();
-    for (file, text) in text_files(&files) {
+    for (file, text) in citing_files() {
         for (at, doc) in cited_docs(&text) {
             if !root.join(&doc).is_file() {
                 missing.push(format!("{file}:{}: {doc}", line_of(&text, at)));
@@ -194,8 +202,7 @@ fn every_cited_section_is_a_heading() {
         root.join("docs/model.md").is_file(),
         "docs/model.md exists (the model and method)"
     );
-    let files = tracked_files();
-    let texts = text_files(&files);
+    let texts = citing_files();
     let docs: BTreeSet<String> = texts
         .iter()
         .flat_map(|(_, t)| cited_docs(t).into_iter().map(|d| d.1))
@@ -265,7 +272,7 @@ fn every_cited_markdown_file_exists() {
         .map(|f| f.rsplit('/').next().unwrap_or(f))
         .collect();
     let mut missing = Vec::new();
-    for (file, text) in text_files(&files) {
+    for (file, text) in citing_files() {
         let dir = Path::new(&file).parent().unwrap_or(Path::new(""));
         for (at, name) in cited_markdown(&text) {
             if NOT_CITATIONS.iter().any(|n| name.starts_with(n)) {
