@@ -25,14 +25,14 @@ fn tracked_files() -> Vec<String> {
             .args(["ls-files", "-z"])
             .current_dir(&root)
             .output();
-        if let Ok(out) = out {
-            if out.status.success() {
-                return String::from_utf8_lossy(&out.stdout)
-                    .split('\0')
-                    .filter(|s| !s.is_empty())
-                    .map(str::to_string)
-                    .collect();
-            }
+        if let Ok(out) = out
+            && out.status.success()
+        {
+            return String::from_utf8_lossy(&out.stdout)
+                .split('\0')
+                .filter(|s| !s.is_empty())
+                .map(str::to_string)
+                .collect();
         }
     }
     let mut files = Vec::new();
@@ -122,10 +122,10 @@ fn cited_docs(text: &str) -> Vec<(usize, String)> {
     let mut out = Vec::new();
     for (at, _) in text.match_indices("docs/") {
         let run: String = text[at..].chars().take_while(|&c| allowed(c)).collect();
-        if let Some(end) = run.rfind(".md") {
-            if end > "docs/".len() {
-                out.push((at, run[..end + 3].to_string()));
-            }
+        if let Some(end) = run.rfind(".md")
+            && end > "docs/".len()
+        {
+            out.push((at, run[..end + 3].to_string()));
         }
     }
     out
