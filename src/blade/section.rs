@@ -129,7 +129,7 @@ impl SectionMotion {
     }
 }
 
-/// Section kinematics from the jets and the frame motion (recipe steps 2-3).
+/// Section kinematics from the jets and the frame motion (docs/model.md §3.3, steps 2-3).
 pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
     let theta1 = s.theta_g + s.phi;
     let (e_eta, e_zeta) = section_axes(s.vp, s.wp, theta1);
@@ -183,7 +183,8 @@ pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Inertial (and gravity) residual loads ∫ρ(a − g)·∂r/∂s of a section (recipe step 4).
+/// Inertial (and gravity) residual loads ∫ρ(a − g)·∂r/∂s of a section (docs/model.md §3.3,
+/// step 4).
 pub fn section_inertia(s: &SectionJets, mass: &SectionMass, frame: &FrameMotion) -> SectionInertia {
     inertia_of_motion(&section_motion(s, frame), mass)
 }
