@@ -1,7 +1,8 @@
 //! rotorsweep — design-oriented helicopter analysis as a parallel batch sweep engine.
 //!
 //! The modules follow the pipeline (DESIGN.md §1):
-//! configuration → blade → aero/inflow → model → trim → linear → hq → sensitivity → sweep.
+//! configuration → blade → aero/inflow → model → trim → linear → hq → pipeline (the
+//! stages of one baseline analysis) → sensitivity → sweep.
 // Index loops mirror the mathematics (sums over DOFs, Gauss points, states).
 #![allow(clippy::needless_range_loop)]
 
@@ -12,6 +13,7 @@ pub mod hq;
 pub mod inflow;
 pub mod linear;
 pub mod model;
+pub mod pipeline;
 pub mod sensitivity;
 pub mod sweep;
 pub mod trim;

@@ -1,10 +1,15 @@
-//! `rotorsweep configs` and the single-point analysis commands (`modes`).
+//! `rotorsweep configs` and the single-point analysis commands (`modes`, `trim`,
+//! `linearize`, `hq`): the stages of `rotorsweep::pipeline`, as the sweep runs them.
 use super::output::{Format, write_rows};
 use super::{CliError, EXIT_OK};
 use clap::{Args, Subcommand};
+use rotorsweep::blade::BladeMode;
 use rotorsweep::blade::modes::track_modes;
-use rotorsweep::blade::{BladeMode, ModeOptions, rotating_modes};
 use rotorsweep::config;
+use rotorsweep::pipeline::{
+    BaselinePipeline, PipelineOptions, Stage, flight_condition, load_airfoil, model_stage,
+    modes_stage, modes_stage_at, trim_stage,
+};
 
 #[derive(Args, Debug)]
 pub struct ConfigsArgs {
@@ -93,11 +98,10 @@ pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
     let mut rows = Vec::new();
     let mut previous: Option<(Vec<BladeMode>, Vec<usize>)> = None;
     for fraction in speeds {
-        let options = ModeOptions {
-            modes: args.modes,
-            rotor_speed_fraction: fraction,
-        };
-        let result = rotating_modes(&cfg, &options).map_err(CliError::failed)?;
+        let omega = cfg.rotor.omega_rad_s * fraction;
+        let result = modes_stage_at(&cfg, omega, args.modes)
+            .map_err(CliError::failed)?
+            .modes;
         // follow each physical mode across speeds by shape correlation
         let branches: Vec<usize> = match &previous {
             None => (1..=result.modes.len()).collect(),
@@ -189,12 +193,15 @@ struct TrimOutput {
 }
 
 pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
-    use rotorsweep::model::Helicopter;
-    use rotorsweep::trim::{FlightCondition, TrimOptions};
+    use rotorsweep::trim::TrimOptions;
     let cfg = load_config(&args.config, &args.set)?;
     let speeds = parse_values(&args.speed_kt, 0.0)
         .map_err(|e| CliError::bad_input(format!("--speed-kt: {e}")))?;
-    let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
+    // the modes and model stages once: neither depends on the flight speed
+    let modes = modes_stage(&cfg, args.modes).map_err(CliError::bad_input)?;
+    let airfoil = load_airfoil(&cfg).map_err(CliError::bad_input)?;
+    let heli =
+        model_stage(&cfg, modes.blade, &modes.modes, &airfoil).map_err(CliError::bad_input)?;
     let options = TrimOptions {
         harmonics: args.harmonics,
         azimuths: args.azimuths,
@@ -203,14 +210,7 @@ pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
     let mut rows = Vec::new();
     let mut failed = false;
     for speed_kt in speeds {
-        let result = rotorsweep::trim::trim(
-            &heli,
-            FlightCondition {
-                speed_kt,
-                climb_rate_m_s: cfg.flight.climb_rate_m_s,
-            },
-            options,
-        );
+        let result = trim_stage(&heli, flight_condition(&at_speed(&cfg, speed_kt)), options);
         if let (true, Ok(s)) = (args.trace, &result) {
             for (i, it) in s.history.iter().enumerate() {
                 eprintln!(
@@ -287,16 +287,59 @@ pub enum AxisArg {
     Roll,
 }
 
+/// `rotorsweep hq --help`: the state-space file's keys.
+const STATE_SPACE_HELP: &str = "\
+Linear model as a JSON object (what `rotorsweep linearize --state-space-out DIR` writes):
+  a, b, c, d  matrices as arrays of rows: A (n x n, 1/s), B (n x m), C (p x n), D (p x m)
+              of dx/dt = Ax + Bu, y = Cx + Du
+  input       the channel's input: column of B and D, 0-based (m inputs)
+  output      the channel's output: row of C and D, 0-based (p outputs); the metrics are
+              those of the attitude response y_output / u_input in rad/rad
+  response    \"rate\" (omega_BW = the lesser of the gain and phase bandwidths) or
+              \"attitude\" (attitude command / hold: omega_BW = the phase bandwidth)
+Optional:
+  regime      \"hover_low_speed\" (default) or \"forward_flight\": which Level boundaries
+              (overridden by --regime)
+Other keys are errors.";
+
+/// `rotorsweep hq --help`: the shipped MTE classes and their regimes.
+fn mte_help() -> String {
+    let mut text = String::from(
+        "Mission-task-element class (boundary set); every class of the regime when omitted. \
+         Shipped classes:",
+    );
+    let sets = rotorsweep::hq::BoundarySet::shipped_cached().unwrap_or(&[]);
+    let mut names: Vec<(String, Vec<&str>)> = Vec::new();
+    for regime in ["hover_low_speed", "forward_flight"] {
+        for set in sets {
+            for axis in [rotorsweep::hq::Axis::Pitch, rotorsweep::hq::Axis::Roll] {
+                for mte in set.mte_names(axis, regime) {
+                    match names.iter_mut().find(|(n, _)| *n == mte) {
+                        Some((_, r)) if !r.contains(&regime) => r.push(regime),
+                        Some(_) => {}
+                        None => names.push((mte, vec![regime])),
+                    }
+                }
+            }
+        }
+    }
+    for (mte, regimes) in names {
+        text.push_str(&format!("\n  {mte} ({})", regimes.join(", ")));
+    }
+    text.push_str("\n(--boundaries FILE replaces the shipped sets and their classes.)");
+    text
+}
+
 #[derive(Args, Debug)]
 pub struct HqArgs {
-    /// Linear model as JSON: {"a", "b", "c", "d", "input", "output", "response"}.
-    #[arg(long = "state-space")]
+    /// Linear model as JSON: {"a", "b", "c", "d", "input", "output", "response"[, "regime"]}.
+    #[arg(long = "state-space", long_help = STATE_SPACE_HELP)]
     pub state_space: std::path::PathBuf,
     /// Which boundary chart the metrics are placed on.
     #[arg(long, value_enum, default_value = "pitch")]
     pub axis: AxisArg,
     /// Mission-task-element class (boundary set); all available when omitted.
-    #[arg(long)]
+    #[arg(long, long_help = mte_help())]
     pub mte: Option<String>,
     /// Flight regime of the boundaries (`hover_low_speed`, `forward_flight`); else the file's.
     #[arg(long)]
@@ -304,8 +347,9 @@ pub struct HqArgs {
     /// A user's Level-boundary file (TOML, the format of data/ads33/) instead of the shipped ones.
     #[arg(long)]
     pub boundaries: Option<std::path::PathBuf>,
-    /// Lowest frequency of the phase tracking, rad/s.
-    #[arg(long = "omega-min", default_value_t = 0.01)]
+    /// Lowest frequency of the phase tracking, rad/s (the sweep's `[hq] omega_min_rad_s`
+    /// has the same default).
+    #[arg(long = "omega-min", default_value_t = rotorsweep::hq::DEFAULT_OMEGA_MIN_RAD_S)]
     pub omega_min: f64,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
@@ -340,67 +384,127 @@ pub struct LinearizeArgs {
     /// Shipped configuration name or path to a configuration file.
     #[arg(long)]
     pub config: String,
-    /// Level-flight speed, knots.
+    /// Level-flight speed(s), knots: `80`, `60,80` or `0:120:10` (each in [0, 250]).
     #[arg(long = "speed-kt")]
-    pub speed_kt: f64,
-    /// Parquet file to write (one row per matrix entry).
+    pub speed_kt: String,
+    /// Parquet file to write (one row per matrix entry and speed).
     #[arg(long)]
     pub out: std::path::PathBuf,
     /// Also write the per-azimuth rotating-frame matrices `A_rot`, `B_rot`.
     #[arg(long = "rotating-frame")]
     pub rotating_frame: bool,
+    /// Also write, into folder DIR, the state-space JSON of each attitude axis at each
+    /// speed, `CONFIG-SPEEDkt-AXIS.json`, the file `rotorsweep hq --state-space` reads:
+    /// A, B of the averaged model (lateral cyclic negated, so that a positive input
+    /// rolls right), C = I, D = 0, the axis' channel (pitch θ/θ1s, roll φ/(−θ1c)),
+    /// `"response": "rate"` and the speed's regime. `hq` with default options on it
+    /// gives the sweep's `hq` row.
+    #[arg(long = "state-space-out", value_name = "DIR")]
+    pub state_space_out: Option<std::path::PathBuf>,
     /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Blade modes in the model.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = rotorsweep::pipeline::DEFAULT_MODES)]
     pub modes: usize,
+    /// Harmonics of the blade motion in the trim.
+    #[arg(long, default_value_t = 4)]
+    pub harmonics: usize,
     /// Azimuth samples N_ψ of the linearization.
     #[arg(long, default_value_t = 8)]
     pub azimuths: usize,
 }
 
+/// The configuration at another level-flight speed.
+fn at_speed(cfg: &config::Configuration, speed_kt: f64) -> config::Configuration {
+    let mut c = cfg.clone();
+    c.flight.speed_kt = speed_kt;
+    c
+}
+
 pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     use rotorsweep::linear::Frame;
-    use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
-    use rotorsweep::model::Helicopter;
-    use rotorsweep::trim::{FlightCondition, TrimOptions};
+    use rotorsweep::linear::linearize::LinearizeOptions;
+    use rotorsweep::trim::TrimOptions;
     let cfg = load_config(&args.config, &args.set)?;
-    if !(0.0..=250.0).contains(&args.speed_kt) {
+    let speeds = parse_values(&args.speed_kt, 0.0)
+        .map_err(|e| CliError::bad_input(format!("--speed-kt: {e}")))?;
+    if let Some(bad) = speeds.iter().find(|v| **v > 250.0) {
         return Err(CliError::bad_input(format!(
-            "--speed-kt must lie in [0, 250], got {}",
-            args.speed_kt
+            "--speed-kt must lie in [0, 250], got {bad}"
         )));
     }
     if args.azimuths < 1 {
         return Err(CliError::bad_input("--azimuths must be at least 1"));
     }
-    let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
-    let condition = FlightCondition {
-        speed_kt: args.speed_kt,
-        climb_rate_m_s: cfg.flight.climb_rate_m_s,
-    };
-    let sol = rotorsweep::trim::trim(&heli, condition, TrimOptions::default())
-        .map_err(CliError::failed)?;
-    let lin = linearize(
-        &heli,
-        &sol,
-        LinearizeOptions {
+    let pipeline = BaselinePipeline::new(PipelineOptions {
+        modes: args.modes,
+        trim: TrimOptions {
+            harmonics: args.harmonics,
+            ..TrimOptions::default()
+        },
+        linearize: LinearizeOptions {
             azimuths: args.azimuths,
         },
-    )
-    .map_err(CliError::failed)?;
-    let states_nr = heli.layout.state_names(Frame::Multiblade);
-    let states_rot = heli.layout.state_names(Frame::Rotating);
-    let controls = heli.layout.control_names();
+        ..PipelineOptions::default()
+    });
+    if let Some(dir) = &args.state_space_out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::failed(format!("{}: {e}", dir.display())))?;
+    }
     let mut table = LongMatrixTable::default();
-    table.push("A", None, &lin.a, &states_nr, &states_nr);
-    table.push("B", None, &lin.b, &states_nr, &controls);
-    if args.rotating_frame {
-        for (i, psi) in lin.rotating.azimuths.iter().enumerate() {
-            let deg = Some(psi.to_degrees());
-            table.push("A_rot", deg, &lin.rotating.a[i], &states_rot, &states_rot);
-            table.push("B_rot", deg, &lin.rotating.b[i], &states_rot, &controls);
+    let mut written = Vec::new();
+    let mut shape = (0, 0);
+    for speed_kt in speeds {
+        let cfg = at_speed(&cfg, speed_kt);
+        let run = pipeline.run(&cfg, Stage::Linear).map_err(|e| match e {
+            rotorsweep::pipeline::PipelineError::Modes(_)
+            | rotorsweep::pipeline::PipelineError::Airfoil(_)
+            | rotorsweep::pipeline::PipelineError::Model(_) => CliError::bad_input(e),
+            e => CliError::failed(format!("{speed_kt} kt: {e}")),
+        })?;
+        let heli = run.heli();
+        let lin = &run
+            .linear
+            .as_ref()
+            .expect("ran through the linear stage")
+            .lin;
+        let states_nr = heli.layout.state_names(Frame::Multiblade);
+        let states_rot = heli.layout.state_names(Frame::Rotating);
+        let controls = heli.layout.control_names();
+        shape = (states_nr.len(), controls.len());
+        table.push(speed_kt, "A", None, &lin.a, &states_nr, &states_nr);
+        table.push(speed_kt, "B", None, &lin.b, &states_nr, &controls);
+        if args.rotating_frame {
+            for (i, psi) in lin.rotating.azimuths.iter().enumerate() {
+                let deg = Some(psi.to_degrees());
+                table.push(
+                    speed_kt,
+                    "A_rot",
+                    deg,
+                    &lin.rotating.a[i],
+                    &states_rot,
+                    &states_rot,
+                );
+                table.push(
+                    speed_kt,
+                    "B_rot",
+                    deg,
+                    &lin.rotating.b[i],
+                    &states_rot,
+                    &controls,
+                );
+            }
+        }
+        if let Some(dir) = &args.state_space_out {
+            for axis in [rotorsweep::hq::Axis::Pitch, rotorsweep::hq::Axis::Roll] {
+                let path = dir.join(format!("{}-{speed_kt}kt-{}.json", cfg.name, axis.as_str()));
+                let text = attitude_state_space_json(lin, axis, speed_kt)
+                    .map_err(|e| CliError::failed(format!("{}: {e}", path.display())))?;
+                std::fs::write(&path, text)
+                    .map_err(|e| CliError::failed(format!("{}: {e}", path.display())))?;
+                written.push(path);
+            }
         }
     }
     table
@@ -409,16 +513,50 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     eprintln!(
         "rotorsweep: wrote {} entries ({} states, {} controls) to {}",
         table.value.len(),
-        states_nr.len(),
-        controls.len(),
+        shape.0,
+        shape.1,
         args.out.display()
     );
+    for p in written {
+        eprintln!("rotorsweep: wrote {}", p.display());
+    }
     Ok(EXIT_OK)
+}
+
+/// The state-space JSON of one attitude axis of an averaged model (the format of
+/// `rotorsweep::hq::parse_state_space_json`): the model the sweep's hq stage evaluates.
+fn attitude_state_space_json(
+    lin: &rotorsweep::linear::linearize::LinearModel,
+    axis: rotorsweep::hq::Axis,
+    speed_kt: f64,
+) -> Result<String, String> {
+    use serde_json::{Value, json};
+    let model = rotorsweep::hq::attitude_model(&lin.a, &lin.b).map_err(|e| e.to_string())?;
+    let rows = |m: &faer::Mat<f64>| -> Value {
+        Value::Array(
+            (0..m.nrows())
+                .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+                .collect(),
+        )
+    };
+    let (input, output) = rotorsweep::hq::attitude_channel(axis);
+    let doc = json!({
+        "a": rows(&model.a),
+        "b": rows(&model.b),
+        "c": rows(&model.c),
+        "d": rows(&model.d),
+        "input": input,
+        "output": output,
+        "response": "rate",
+        "regime": rotorsweep::pipeline::regime_of(speed_kt),
+    });
+    serde_json::to_string(&doc).map_err(|e| e.to_string())
 }
 
 /// The long (tidy) matrix table of `rotorsweep linearize` (INTERFACE.md).
 #[derive(Default)]
 struct LongMatrixTable {
+    speed_kt: Vec<f64>,
     matrix: Vec<&'static str>,
     azimuth_deg: Vec<Option<f64>>,
     row: Vec<i64>,
@@ -431,6 +569,7 @@ struct LongMatrixTable {
 impl LongMatrixTable {
     fn push(
         &mut self,
+        speed_kt: f64,
         name: &'static str,
         azimuth: Option<f64>,
         m: &faer::Mat<f64>,
@@ -439,6 +578,7 @@ impl LongMatrixTable {
     ) {
         for j in 0..m.ncols() {
             for i in 0..m.nrows() {
+                self.speed_kt.push(speed_kt);
                 self.matrix.push(name);
                 self.azimuth_deg.push(azimuth);
                 self.row.push(i as i64);
@@ -465,6 +605,12 @@ impl LongMatrixTable {
             )]))
         };
         let schema = Arc::new(Schema::new(vec![
+            described(
+                "speed_kt",
+                DataType::Float64,
+                false,
+                "level-flight speed of the linear model, kt",
+            ),
             described(
                 "matrix",
                 DataType::Utf8,
@@ -494,6 +640,7 @@ impl LongMatrixTable {
             ),
         ]));
         let columns: Vec<ArrayRef> = vec![
+            Arc::new(Float64Array::from(self.speed_kt.clone())),
             Arc::new(StringArray::from(self.matrix.clone())),
             Arc::new(Float64Array::from(self.azimuth_deg.clone())),
             Arc::new(Int64Array::from(self.row.clone())),

@@ -76,10 +76,19 @@ pub enum BandwidthLimit {
     Gain,
 }
 
+/// Lowest frequency of the phase tracking by default [rad/s]: the short-term attitude
+/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response);
+/// starting lower lets phugoid-type modes below the short-term range turn the unwrapped phase by
+/// ±180° before the short-term range and change the branch ω_BW and τp are read on
+/// (for the BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s from 1 rad/s against
+/// 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of `rotorsweep hq`, the sweep
+/// spec's `[hq] omega_min_rad_s` and [`HqOptions::default`].
+pub const DEFAULT_OMEGA_MIN_RAD_S: f64 = 1.0;
+
 /// Tuning of the metric computation; `Default` gives the documented defaults.
 #[derive(Debug, Clone, Copy)]
 pub struct HqOptions {
-    /// Lowest frequency of the search [rad/s] (default 0.01).
+    /// Lowest frequency of the search [rad/s] (default [`DEFAULT_OMEGA_MIN_RAD_S`]).
     pub omega_min: f64,
     /// Highest frequency of the search [rad/s] (default 1000; extended to 2ω180 for τp).
     pub omega_max: f64,
@@ -104,7 +113,7 @@ pub struct HqOptions {
 impl Default for HqOptions {
     fn default() -> Self {
         HqOptions {
-            omega_min: 0.01,
+            omega_min: DEFAULT_OMEGA_MIN_RAD_S,
             omega_max: 1000.0,
             points_per_decade: 40,
             max_phase_step_deg: 10.0,

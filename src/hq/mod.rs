@@ -8,8 +8,9 @@
 //! [`sensitivity`] (metric derivatives).
 //!
 //! Entry points:
-//! - [`evaluate_channel`]: one channel of a [`StateSpace`] (decomposes A itself); used by
-//!   `rotorsweep hq --state-space FILE` through [`evaluate_state_space_file`].
+//! - [`evaluate_channel`]: one channel of a [`StateSpace`] (decomposes A itself).
+//! - [`evaluate_state_space_file`]: `rotorsweep hq --state-space FILE`; decomposes A as the
+//!   poles do, so it gives the sweep's numbers for the model `rotorsweep linearize` writes.
 //! - Several channels of one model share one decomposition of A: build a [`ModalStateSpace`]
 //!   once — from an existing `linear::EigenAnalysis` of A (e.g. `linear::Poles::eigen`, so the
 //!   poles and ADS-33 use one eigen-decomposition) with [`ModalStateSpace::from_eigen`] or
@@ -42,8 +43,8 @@ pub use boundary::{
     LevelAssessment, LevelBoundary, assess_level,
 };
 pub use metrics::{
-    BandwidthLimit, HqMetrics, HqNote, HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule,
-    hq_metrics,
+    BandwidthLimit, DEFAULT_OMEGA_MIN_RAD_S, HqMetrics, HqNote, HqOptions, LeastSquaresReading,
+    PhaseFit, PhaseFitRule, hq_metrics,
 };
 pub use response::{
     ChannelModel, FnResponse, FrequencyResponse, ModalOptions, ModalStateSpace, RationalDelay,
@@ -406,7 +407,8 @@ fn evaluate_prepared(
 }
 
 /// `rotorsweep hq --state-space FILE`: reads the INTERFACE.md state-space JSON and returns the
-/// `hq` rows (one per MTE class when `mte` is None).
+/// `hq` rows (one per MTE class when `mte` is None). A is decomposed as the poles decompose
+/// it ([`EigenAnalysis`]), so the result equals the sweep's for the same model.
 pub fn evaluate_state_space_file(
     path: &Path,
     axis: Axis,
@@ -419,8 +421,13 @@ pub fn evaluate_state_space_file(
         .clone()
         .or(file.regime.clone())
         .unwrap_or_else(|| "hover_low_speed".into());
-    let eval = evaluate_channel(
-        &file.model,
+    // the decomposition the poles use (left and right eigenvectors, V⁻¹ = Wᴴ), so that a
+    // model written by `rotorsweep linearize` gives the sweep's `hq` row bit for bit
+    let eigen = EigenAnalysis::new(file.model.a.as_ref())
+        .map_err(|e| HqError::Numerical(format!("eigen-decomposition of A failed: {e}")))?;
+    let model = ModalStateSpace::from_eigen(file.model, &eigen, &options.modal)?;
+    let eval = evaluate_modal_channel(
+        &model,
         file.input,
         file.output,
         file.response,

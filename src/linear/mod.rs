@@ -11,17 +11,23 @@
 //! [`match_poles`] + [`Poles::carry_labels`] follow modes between designs with the same
 //! blade modes; [`PoleReference`] labels the poles of designs whose blade modes differ,
 //! by correlation in a common physical basis (`pole_tracking`).
-pub mod layout;
+/// The state layout, owned by the model ([`crate::model::layout`]); re-exported here
+/// under its old path.
+pub mod layout {
+    pub use crate::model::layout::*;
+}
+pub mod labels;
 pub mod linearize;
 pub mod multiblade;
 pub mod pole_derivatives;
 pub mod pole_tracking;
 pub mod poles;
 
-pub use layout::{
-    CONTROL_NAMES, FUSELAGE_STATE_NAMES, Frame, INFLOW_STATE_NAMES, MultibladeComponent, StateKind,
-    StateLayout,
+pub use crate::model::layout::{
+    CONTROL_NAMES, FUSELAGE_STATE_NAMES, Frame, INFLOW_STATE_NAMES, LayoutError,
+    MultibladeComponent, StateKind, StateLayout,
 };
+pub use labels::{blade_mode_names, physical_label};
 pub use multiblade::{
     MultibladeModel, MultibladeTransform, blade_azimuth, blade_transform,
     blade_transform_derivative, blade_transform_inverse, blade_transform_second_derivative,
@@ -78,4 +84,13 @@ pub enum LinearError {
         /// faer's error, formatted.
         message: String,
     },
+}
+
+impl From<LayoutError> for LinearError {
+    fn from(e: LayoutError) -> Self {
+        match e {
+            LayoutError::TooFewBlades(n) => LinearError::TooFewBlades(n),
+            LayoutError::NoModes(n) => LinearError::NoModes(n),
+        }
+    }
 }

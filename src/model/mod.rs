@@ -15,6 +15,7 @@
 pub mod aero;
 pub mod airframe;
 pub mod frames;
+pub mod layout;
 
 use crate::blade::discretization::Blade;
 use crate::blade::jet::Jet;
@@ -33,8 +34,8 @@ use frames::{
     hub_to_body, mat_t_vec, mat_vec, precone_matrix,
 };
 
-pub use crate::linear::layout::{
-    CONTROL_NAMES, FUSELAGE_STATE_NAMES, INFLOW_STATE_NAMES, StateLayout,
+pub use layout::{
+    CONTROL_NAMES, FUSELAGE_STATE_NAMES, Frame, INFLOW_STATE_NAMES, LayoutError, StateLayout,
 };
 
 #[derive(Debug, thiserror::Error)]
@@ -45,7 +46,7 @@ pub enum ModelError {
     #[error("{0}")]
     Unsupported(String),
     #[error(transparent)]
-    Layout(#[from] crate::linear::LinearError),
+    Layout(#[from] LayoutError),
     #[error("blade.airfoil: {0}")]
     Airfoil(#[from] crate::aero::airfoil::AirfoilError),
 }

@@ -17,11 +17,16 @@ use super::outputs::{HqSetup, OutputsError, evaluate_outputs};
 use crate::blade::modes::{BladeModes, blade_modes};
 use crate::blade::{Blade, BladeError};
 use crate::config::Configuration;
-use crate::linear::linearize::{LinearizeError, LinearizeOptions, linearize};
+use crate::linear::linearize::{LinearizeError, LinearizeOptions};
 use crate::linear::{LinearError, Poles, match_poles};
 use crate::model::aero::Airfoil;
 use crate::model::{Helicopter, ModelError};
-use crate::trim::{FlightCondition, TrimError, TrimOptions, TrimSolution, trim};
+use crate::pipeline::{linearize_stage, model_stage, reference_collective, trim_stage};
+use crate::trim::{FlightCondition, TrimError, TrimOptions, TrimSolution};
+
+/// The comparators' outputs, owned by [`super::outputs`]; re-exported here under their
+/// old paths.
+pub use super::outputs::{AnalysisOutputs, HqValues};
 use faer::c64;
 use std::sync::Arc;
 
@@ -56,7 +61,10 @@ pub enum FdError {
     Linear(#[from] LinearError),
 }
 
-/// The outputs of the baseline with `param` changed by a relative step `h`.
+/// The outputs of the baseline with `param` changed by a relative step `h`: the
+/// pipeline's stages ([`crate::pipeline`]) on the changed blade — model, (trim,) linear
+/// and hq — with the baseline's modes and trim (`fd_no_retrim`) or with the changed
+/// blade's own modes and trim (`fd_retrim`).
 pub fn perturbed_outputs(
     base: &Baseline<'_>,
     comparator: Comparator,
@@ -64,22 +72,21 @@ pub fn perturbed_outputs(
     h: f64,
 ) -> Result<AnalysisOutputs, FdError> {
     let blade = param.perturbed(&base.heli.blade, h);
-    let airfoil: Box<dyn Airfoil> = Box::new(base.airfoil.clone());
     let (heli, own_trim) = match comparator {
         Comparator::NoRetrim => (
-            Helicopter::with_modes(base.config, blade, base.modes, airfoil)?,
+            model_stage(base.config, blade, base.modes, &base.airfoil)?,
             None,
         ),
         Comparator::Retrim => {
-            let theta = base.config.rotor.reference_collective_deg.to_radians();
+            let theta = reference_collective(base.config);
             let modes = aligned_modes(&blade, base.heli.omega, theta, base.modes)?;
-            let heli = Helicopter::with_modes(base.config, blade, &modes, airfoil)?;
-            let sol = trim(&heli, base.condition, base.trim_options)?;
+            let heli = model_stage(base.config, blade, &modes, &base.airfoil)?;
+            let sol = trim_stage(&heli, base.condition, base.trim_options)?;
             (heli, Some(sol))
         }
     };
     let sol = own_trim.as_ref().unwrap_or(base.trim);
-    let lin = linearize(&heli, sol, base.linearize_options)?;
+    let lin = linearize_stage(&heli, sol, base.linearize_options)?;
     Ok(evaluate_outputs(&heli, &lin, base.hq)?.outputs)
 }
 
@@ -110,27 +117,6 @@ impl Comparator {
             Comparator::Retrim => "fd_retrim",
         }
     }
-}
-
-/// The handling-qualities values of one axis that are differenced.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct HqValues {
-    pub omega_bw: Option<f64>,
-    pub omega_bw_phase: Option<f64>,
-    pub omega_bw_gain: Option<f64>,
-    pub omega_180: Option<f64>,
-    /// τp of the branch the metrics use.
-    pub tau_p: Option<f64>,
-    pub tau_p_two_point: Option<f64>,
-    /// τp of the least-squares branch (the reading in use).
-    pub tau_p_least_squares: Option<f64>,
-    pub distance: Option<f64>,
-}
-
-/// What one analysis gives the comparators: its poles and, per axis, its metrics.
-pub struct AnalysisOutputs {
-    pub poles: Poles,
-    pub hq: Vec<Option<HqValues>>,
 }
 
 /// Central-difference derivatives against the baseline.

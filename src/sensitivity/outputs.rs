@@ -3,30 +3,38 @@
 //! per-baseline contexts that turn ∂A/∂p, ∂B/∂p into metric derivatives
 //! (Eq. 3-6). The same evaluation serves the baseline, the finite-difference
 //! comparators' perturbed models and the tests.
-use super::finite_difference::{AnalysisOutputs, HqValues};
-use crate::hq::{
-    Axis, EvaluationOptions, HqChannelEvaluation, HqError, HqSensitivityContext, ResponseType,
-    attitude_channel, attitude_modal_model, evaluate_modal_channel,
-};
+use crate::hq::{HqChannelEvaluation, HqSensitivityContext};
+use crate::linear::Poles;
 use crate::linear::linearize::LinearModel;
-use crate::linear::{EigenAnalysis, Frame, LinearError, Poles};
 use crate::model::Helicopter;
+use crate::pipeline::{hq_stage, poles_stage};
 
-/// Which metrics to evaluate: axes, flight regime, MTE class and options.
-#[derive(Debug, Clone)]
-pub struct HqSetup {
-    pub axes: Vec<Axis>,
-    pub regime: String,
-    pub mte: String,
-    pub options: EvaluationOptions,
+/// The hq stage's types, owned by [`crate::pipeline`]; re-exported here under their old
+/// paths.
+pub use crate::pipeline::{AxisEvaluation, HqSetup, OutputsError};
+
+/// [`crate::pipeline::hq_stage`] under its old name.
+pub use crate::pipeline::hq_stage as evaluate_axes;
+
+/// The handling-qualities values of one axis that are differenced.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HqValues {
+    pub omega_bw: Option<f64>,
+    pub omega_bw_phase: Option<f64>,
+    pub omega_bw_gain: Option<f64>,
+    pub omega_180: Option<f64>,
+    /// τp of the branch the metrics use.
+    pub tau_p: Option<f64>,
+    pub tau_p_two_point: Option<f64>,
+    /// τp of the least-squares branch (the reading in use).
+    pub tau_p_least_squares: Option<f64>,
+    pub distance: Option<f64>,
 }
 
-/// One axis evaluated: the metrics and, when the boundary set of the
-/// requested MTE class exists for the regime, the Level assessment.
-pub struct AxisEvaluation {
-    pub evaluation: HqChannelEvaluation,
-    /// False: no `mte` boundary for the regime; metrics only (no D, no Level).
-    pub boundary_found: bool,
+/// What one analysis gives the comparators: its poles and, per axis, its metrics.
+pub struct AnalysisOutputs {
+    pub poles: Poles,
+    pub hq: Vec<Option<HqValues>>,
 }
 
 /// The baseline evaluation of every axis (None for an axis whose metrics
@@ -36,67 +44,15 @@ pub struct Evaluated {
     pub evaluations: Vec<Option<AxisEvaluation>>,
 }
 
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum OutputsError {
-    #[error(transparent)]
-    Linear(#[from] LinearError),
-    #[error(transparent)]
-    Hq(#[from] HqError),
-}
-
-/// ADS-33 metrics (rate response, bare airframe) of every axis of `setup`,
-/// sharing the eigen-decomposition of A with the poles.
-pub fn evaluate_axes(
-    lin: &LinearModel,
-    eigen: &EigenAnalysis,
-    setup: &HqSetup,
-) -> Result<Vec<Option<AxisEvaluation>>, OutputsError> {
-    let ss = attitude_modal_model(&lin.a, &lin.b, eigen, &setup.options.modal)?;
-    let mut out = Vec::new();
-    for &axis in &setup.axes {
-        let (input, output) = attitude_channel(axis);
-        let eval = |mte: &str| {
-            evaluate_modal_channel(
-                &ss,
-                input,
-                output,
-                ResponseType::Rate,
-                axis,
-                &setup.regime,
-                Some(mte),
-                &setup.options,
-            )
-        };
-        out.push(match eval(&setup.mte) {
-            Ok(e) => Some(AxisEvaluation {
-                evaluation: e,
-                boundary_found: true,
-            }),
-            Err(HqError::NoBoundary { .. }) => {
-                // metrics without a Level: no boundary of this class for the regime
-                eval("target_acquisition").ok().map(|mut e| {
-                    e.assessments = vec![(setup.mte.clone(), None)];
-                    AxisEvaluation {
-                        evaluation: e,
-                        boundary_found: false,
-                    }
-                })
-            }
-            Err(e) => return Err(e.into()),
-        });
-    }
-    Ok(out)
-}
-
-/// Poles and per-axis ADS-33 metrics of a linear model.
+/// Poles and per-axis ADS-33 metrics of a linear model: the pipeline's
+/// [`poles_stage`] and [`hq_stage`].
 pub fn evaluate_outputs(
     heli: &Helicopter,
     lin: &LinearModel,
     setup: &HqSetup,
 ) -> Result<Evaluated, OutputsError> {
-    let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)?;
-    let evaluations = evaluate_axes(lin, &poles.eigen, setup)?;
+    let poles = poles_stage(heli, lin)?;
+    let evaluations = hq_stage(lin, &poles.eigen, setup)?;
     let hq = evaluations
         .iter()
         .map(|e| e.as_ref().map(|e| hq_values(&e.evaluation)))

@@ -5,10 +5,16 @@
 //! one baseline stays sequential; the engine runs baselines in parallel.
 use super::plan::Baseline;
 use super::pole_references::PoleReferences;
-use super::spec::{HqAxis, Spec, Step};
+use super::spec::{AnalysisSettings, HqAxis, Spec, Step};
 use super::table::{self, Cell, Rows, TableDef};
 use crate::blade;
 use crate::config::Configuration;
+use crate::linear::linearize::LinearizeOptions;
+use crate::pipeline::{
+    AxisEvaluation, BaselinePipeline, BaselineRun, HqSetup, HqStageOptions, PipelineError,
+    PipelineOptions, Stage,
+};
+use crate::trim::TrimOptions;
 use std::time::Instant;
 
 /// Outcome of a baseline (the `status` column).
@@ -159,7 +165,8 @@ pub trait BaselineAnalysis: Sync {
 /// The analysis of every baseline, step by step up to `analysis.through`:
 /// rotating blade modes (`modes`), harmonic-balance trim (`trim`),
 /// linearization, multiblade transform and poles (`poles`), ADS-33 metrics
-/// (`hq`). Each step's wall time goes into the `baselines` row.
+/// (`hq`) — the stages of [`crate::pipeline::BaselinePipeline`] — then the
+/// sensitivities. Each step's wall time goes into the `baselines` row.
 ///
 /// Pole labels are carried from the nominal design of each configuration and
 /// speed ([`PoleReferences`]), which the analysis computes on first use and
@@ -177,43 +184,58 @@ impl StandardAnalysis {
     }
 }
 
-/// Blade-mode names by kind and order (`flap1`, `lag1`, `torsion1`, …): pole
-/// labels use them instead of the frequency index, so a label keeps its
-/// meaning when blade modes cross along a sweep.
-pub fn blade_mode_names(modes: &blade::BladeModes) -> Vec<String> {
-    let mut count = std::collections::HashMap::new();
-    modes
-        .modes
-        .iter()
-        .map(|m| {
-            let c = count.entry(m.kind.as_str()).or_insert(0);
-            *c += 1;
-            format!("{}{}", m.kind.as_str(), c)
-        })
-        .collect()
-}
+/// The pole-label helpers, owned by [`crate::linear::labels`]; re-exported here under
+/// their old paths.
+pub use crate::linear::labels::{blade_mode_names, physical_label};
 
-/// Replaces `rotor.mode{j}` in a pole label by the blade mode's name.
-pub(crate) fn physical_label(label: &str, names: &[String]) -> String {
-    if let Some(rest) = label.strip_prefix("rotor.mode") {
-        let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
-        if let Some(name) = digits
-            .parse::<usize>()
-            .ok()
-            .and_then(|j| names.get(j.wrapping_sub(1)))
-        {
-            return format!("rotor.{name}{}", &rest[digits.len()..]);
-        }
+/// [`crate::pipeline::regime_of`] under its old path.
+pub use crate::pipeline::regime_of;
+
+/// The pipeline options of `[analysis] modes, harmonics, azimuths` (the trim's other
+/// options and the hq stage at their defaults).
+pub fn analysis_options(settings: &AnalysisSettings) -> PipelineOptions {
+    PipelineOptions {
+        modes: settings.modes,
+        trim: TrimOptions {
+            harmonics: settings.harmonics,
+            ..TrimOptions::default()
+        },
+        linearize: LinearizeOptions {
+            azimuths: settings.azimuths,
+        },
+        hq: HqStageOptions::default(),
     }
-    label.to_string()
 }
 
-/// ADS-33 flight regime of a speed: hover and low speed up to 45 kt.
-pub fn regime_of(speed_kt: f64) -> &'static str {
-    if speed_kt <= 45.0 {
-        "hover_low_speed"
-    } else {
-        "forward_flight"
+/// The pipeline options of a spec: [`analysis_options`] and the `[hq]` settings.
+pub fn pipeline_options(spec: &Spec) -> PipelineOptions {
+    let hq = &spec.hq;
+    let mut evaluation = crate::hq::EvaluationOptions::default();
+    evaluation.metrics.omega_min = hq.omega_min_rad_s;
+    PipelineOptions {
+        hq: HqStageOptions {
+            axes: hq
+                .axes
+                .iter()
+                .map(|a| match a {
+                    HqAxis::Pitch => crate::hq::Axis::Pitch,
+                    HqAxis::Roll => crate::hq::Axis::Roll,
+                })
+                .collect(),
+            mte: hq.mte.clone(),
+            evaluation,
+        },
+        ..analysis_options(&spec.analysis)
+    }
+}
+
+/// The last pipeline stage of a step (`sensitivities` builds on the hq stage).
+pub fn last_stage(step: Step) -> Stage {
+    match step {
+        Step::Modes => Stage::Modes,
+        Step::Trim => Stage::Trim,
+        Step::Poles => Stage::Linear,
+        Step::Hq | Step::Sensitivities => Stage::Hq,
     }
 }
 
@@ -241,214 +263,82 @@ impl BaselineAnalysis for StandardAnalysis {
         job: &BaselineJob<'_>,
         out: &mut BaselineOutput,
     ) -> Result<(), BaselineFailure> {
-        use crate::linear::linearize::{LinearizeOptions, linearize};
-        use crate::linear::{Frame, Poles};
-        use crate::model::Helicopter;
-        use crate::trim::{FlightCondition, TrimOptions, trim};
         let settings = &job.spec.analysis;
         let cfg = job.config;
         let b = job.baseline.index;
-
-        // blade modes
-        let t0 = Instant::now();
-        let blade_model = blade::Blade::from_config(cfg);
-        let theta_ref = cfg.rotor.reference_collective_deg.to_radians();
-        let result = blade::modes::blade_modes(
-            &blade_model,
-            cfg.rotor.omega_rad_s,
-            theta_ref,
-            settings.modes,
-        );
-        out.record.t_modes_s = Some(t0.elapsed().as_secs_f64());
-        let modes = result.map_err(BaselineFailure::error)?;
-        let rows = out.rows(&table::MODES);
-        for (j, m) in modes.modes.iter().enumerate() {
-            rows.push(
-                b,
-                &[
-                    Cell::I64(j as i64 + 1),
-                    Cell::F64(m.frequency_per_rev),
-                    Cell::F64(m.frequency_rad_s),
-                    Cell::Str(m.kind.as_str()),
-                    Cell::F64(m.participation_flap),
-                    Cell::F64(m.participation_lag),
-                    Cell::F64(m.participation_torsion),
-                ],
-            );
+        let pipeline = BaselinePipeline::new(pipeline_options(job.spec));
+        let mut run = BaselineRun::default();
+        let result = pipeline.run_into(cfg, last_stage(settings.through), &mut run);
+        let t = run.timings;
+        out.record.t_modes_s = t.modes_s;
+        out.record.t_trim_s = t.trim_s.map(|s| s + t.model_s.unwrap_or(0.0));
+        out.record.t_linearize_s = t.linear_s;
+        out.record.t_hq_s = t.hq_s;
+        if let Some(m) = &run.modes {
+            push_modes(b, &m.modes, out);
         }
-        if settings.through < Step::Trim {
-            return Ok(());
+        if let Some(sol) = &run.trim {
+            out.record.trim_iterations = Some(sol.iterations as i64);
+            out.record.trim_evaluations = Some(sol.evaluations as i64);
+            out.record.trim_residual = Some(sol.residual_norm);
+            push_trim(b, sol, out);
         }
-
-        // trim
-        let t0 = Instant::now();
-        let airfoil: std::sync::Arc<dyn crate::model::aero::Airfoil> = std::sync::Arc::new(
-            crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref())
-                .map_err(BaselineFailure::error)?,
-        );
-        let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil.clone()))
-            .map_err(BaselineFailure::error)?;
-        let condition = FlightCondition {
-            speed_kt: cfg.flight.speed_kt,
-            climb_rate_m_s: cfg.flight.climb_rate_m_s,
-        };
-        let options = TrimOptions {
-            harmonics: settings.harmonics,
-            ..TrimOptions::default()
-        };
-        let options_trim = options;
-        let trimmed = trim(&heli, condition, options);
-        out.record.t_trim_s = Some(t0.elapsed().as_secs_f64());
-        let sol = match trimmed {
-            Ok(s) => s,
-            Err(e) => {
-                if let crate::trim::TrimError::NotConverged {
-                    iterations,
-                    evaluations,
-                    residual,
-                } = &e
-                {
-                    out.record.trim_iterations = Some(*iterations as i64);
-                    out.record.trim_evaluations = Some(*evaluations as i64);
-                    out.record.trim_residual = Some(*residual);
-                }
-                return Err(BaselineFailure {
-                    status: Status::TrimFailed,
-                    message: e.to_string(),
-                });
-            }
-        };
-        out.record.trim_iterations = Some(sol.iterations as i64);
-        out.record.trim_evaluations = Some(sol.evaluations as i64);
-        out.record.trim_residual = Some(sol.residual_norm);
-        let t = sol.row();
-        out.rows(&table::TRIM).push(
-            b,
-            &[
-                Cell::F64(t.collective_deg),
-                Cell::F64(t.lateral_cyclic_deg),
-                Cell::F64(t.longitudinal_cyclic_deg),
-                Cell::F64(t.tail_rotor_collective_deg),
-                Cell::F64(t.pitch_deg),
-                Cell::F64(t.roll_deg),
-                Cell::F64(t.lambda0),
-                Cell::F64(t.lambda_s),
-                Cell::F64(t.lambda_c),
-                Cell::F64(t.thrust_n),
-                Cell::F64(t.power_kw),
-            ],
-        );
-        if settings.through < Step::Poles {
-            return Ok(());
-        }
-
-        // linearization, multiblade transform, poles
-        let t0 = Instant::now();
-        let lin = linearize(
-            &heli,
-            &sol,
-            LinearizeOptions {
-                azimuths: settings.azimuths,
-            },
-        )
-        .map_err(BaselineFailure::error)?;
-        let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)
-            .map_err(BaselineFailure::error)?;
-        out.record.t_linearize_s = Some(t0.elapsed().as_secs_f64());
         // labels carried from the nominal design by eigenvector correlation
-        let labels = self.references.labels(cfg, settings, &modes, &poles);
-        let rows = out.rows(&table::POLES);
-        for (i, (p, label)) in poles.poles.iter().zip(&labels).enumerate() {
-            rows.push(
-                b,
-                &[
-                    Cell::I64(i as i64 + 1),
-                    Cell::F64(p.lambda.re),
-                    Cell::F64(p.lambda.im),
-                    Cell::F64(p.omega_rad_s),
-                    Cell::F64(p.omega_per_rev),
-                    Cell::F64(p.zeta),
-                    Cell::Str(label),
-                ],
-            );
-        }
-        if settings.through < Step::Hq {
-            return Ok(());
-        }
-
-        // ADS-33: θ/θ1s and φ/(−θ1c) of the averaged model, bare airframe (rate response)
-        let t0 = Instant::now();
-        let hq = &job.spec.hq;
-        let mut options = crate::hq::EvaluationOptions::default();
-        options.metrics.omega_min = hq.omega_min_rad_s;
-        let regime = regime_of(cfg.flight.speed_kt);
-        let setup = crate::sensitivity::outputs::HqSetup {
-            axes: hq
-                .axes
-                .iter()
-                .map(|a| match a {
-                    HqAxis::Pitch => crate::hq::Axis::Pitch,
-                    HqAxis::Roll => crate::hq::Axis::Roll,
-                })
-                .collect(),
-            regime: regime.to_string(),
-            mte: hq.mte.clone(),
-            options,
-        };
-        // one decomposition of A for both axes: the poles' eigen-analysis
-        let evaluations = crate::sensitivity::outputs::evaluate_axes(&lin, &poles.eigen, &setup)
-            .map_err(BaselineFailure::error)?;
-        for (axis, e) in hq.axes.iter().zip(&evaluations) {
-            let Some(e) = e else { continue };
-            let Some(mut r) = e.evaluation.rows().into_iter().next() else {
-                continue;
-            };
-            if !e.boundary_found {
-                r.distance_level1 = None;
-                r.level = None;
-                r.status = format!("no {} boundary for {regime}", hq.mte);
+        let labels = match (&run.modes, &run.linear) {
+            (Some(m), Some(l)) => {
+                let labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
+                push_poles(b, &l.poles, &labels, out);
+                labels
             }
-            let opt_f = |x: Option<f64>| x.map_or(Cell::Null, Cell::F64);
-            out.rows(&table::HQ).push(
-                b,
-                &[
-                    Cell::Str(axis.as_str()),
-                    Cell::Str(&r.mte),
-                    Cell::Str(regime),
-                    opt_f(r.omega_bw_rad_s),
-                    opt_f(r.omega_bw_phase_rad_s),
-                    opt_f(r.omega_bw_gain_rad_s),
-                    r.limited_by.as_deref().map_or(Cell::Null, Cell::Str),
-                    opt_f(r.omega_180_rad_s),
-                    opt_f(r.tau_p_s),
-                    r.phase_fit.as_deref().map_or(Cell::Null, Cell::Str),
-                    opt_f(r.distance_level1),
-                    opt_f(r.level.map(|l| l as f64)),
-                    Cell::Str(&r.status),
-                ],
-            );
+            _ => Vec::new(),
+        };
+        if let Some((setup, evaluations)) = &run.hq {
+            push_hq(b, &job.spec.hq, setup, evaluations, out);
         }
-        out.record.t_hq_s = Some(t0.elapsed().as_secs_f64());
+        if let Err(e) = result {
+            return Err(match e {
+                PipelineError::Trim(e) => {
+                    if let crate::trim::TrimError::NotConverged {
+                        iterations,
+                        evaluations,
+                        residual,
+                    } = &e
+                    {
+                        out.record.trim_iterations = Some(*iterations as i64);
+                        out.record.trim_evaluations = Some(*evaluations as i64);
+                        out.record.trim_residual = Some(*residual);
+                    }
+                    BaselineFailure {
+                        status: Status::TrimFailed,
+                        message: e.to_string(),
+                    }
+                }
+                e => BaselineFailure::error(e),
+            });
+        }
         if settings.through < Step::Sensitivities {
             return Ok(());
         }
 
         // sensitivities: semi-analytical for every property × element, and the comparators
+        let (Some(modes), Some(model), Some(sol), Some(linear), Some((setup, evaluations))) =
+            (&run.modes, &run.model, &run.trim, &run.linear, &run.hq)
+        else {
+            unreachable!("the pipeline ran through the hq stage");
+        };
         let t0 = Instant::now();
         let inputs = super::sensitivities::SensitivityInputs {
-            heli: &heli,
-            modes: &modes,
-            sol: &sol,
-            lin: &lin,
-            poles: &poles,
-            evaluations: &evaluations,
+            heli: &model.heli,
+            modes: &modes.modes,
+            sol,
+            lin: &linear.lin,
+            poles: &linear.poles,
+            evaluations,
             labels: &labels,
-            airfoil: airfoil.clone(),
-            setup: &setup,
-            trim_options: options_trim,
-            linearize_options: LinearizeOptions {
-                azimuths: settings.azimuths,
-            },
+            airfoil: model.airfoil.clone(),
+            setup,
+            trim_options: pipeline.options.trim,
+            linearize_options: pipeline.options.linearize,
         };
         let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
         out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
@@ -456,5 +346,106 @@ impl BaselineAnalysis for StandardAnalysis {
             out.record.message = Some(format!("comparators failed: {}", failures.join("; ")));
         }
         Ok(())
+    }
+}
+
+/// The `modes` rows of a baseline.
+fn push_modes(b: usize, modes: &blade::BladeModes, out: &mut BaselineOutput) {
+    let rows = out.rows(&table::MODES);
+    for (j, m) in modes.modes.iter().enumerate() {
+        rows.push(
+            b,
+            &[
+                Cell::I64(j as i64 + 1),
+                Cell::F64(m.frequency_per_rev),
+                Cell::F64(m.frequency_rad_s),
+                Cell::Str(m.kind.as_str()),
+                Cell::F64(m.participation_flap),
+                Cell::F64(m.participation_lag),
+                Cell::F64(m.participation_torsion),
+            ],
+        );
+    }
+}
+
+/// The `trim` row of a baseline.
+fn push_trim(b: usize, sol: &crate::trim::TrimSolution, out: &mut BaselineOutput) {
+    let t = sol.row();
+    out.rows(&table::TRIM).push(
+        b,
+        &[
+            Cell::F64(t.collective_deg),
+            Cell::F64(t.lateral_cyclic_deg),
+            Cell::F64(t.longitudinal_cyclic_deg),
+            Cell::F64(t.tail_rotor_collective_deg),
+            Cell::F64(t.pitch_deg),
+            Cell::F64(t.roll_deg),
+            Cell::F64(t.lambda0),
+            Cell::F64(t.lambda_s),
+            Cell::F64(t.lambda_c),
+            Cell::F64(t.thrust_n),
+            Cell::F64(t.power_kw),
+        ],
+    );
+}
+
+/// The `poles` rows of a baseline.
+fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &mut BaselineOutput) {
+    let rows = out.rows(&table::POLES);
+    for (i, (p, label)) in poles.poles.iter().zip(labels).enumerate() {
+        rows.push(
+            b,
+            &[
+                Cell::I64(i as i64 + 1),
+                Cell::F64(p.lambda.re),
+                Cell::F64(p.lambda.im),
+                Cell::F64(p.omega_rad_s),
+                Cell::F64(p.omega_per_rev),
+                Cell::F64(p.zeta),
+                Cell::Str(label),
+            ],
+        );
+    }
+}
+
+/// The `hq` rows of a baseline: one per axis with metrics; without D and Level where
+/// the regime has no boundary of the spec's class.
+fn push_hq(
+    b: usize,
+    hq: &super::spec::HqSettings,
+    setup: &HqSetup,
+    evaluations: &[Option<AxisEvaluation>],
+    out: &mut BaselineOutput,
+) {
+    let regime = setup.regime.as_str();
+    for (axis, e) in hq.axes.iter().zip(evaluations) {
+        let Some(e) = e else { continue };
+        let Some(mut r) = e.evaluation.rows().into_iter().next() else {
+            continue;
+        };
+        if !e.boundary_found {
+            r.distance_level1 = None;
+            r.level = None;
+            r.status = format!("no {} boundary for {regime}", hq.mte);
+        }
+        let opt_f = |x: Option<f64>| x.map_or(Cell::Null, Cell::F64);
+        out.rows(&table::HQ).push(
+            b,
+            &[
+                Cell::Str(axis.as_str()),
+                Cell::Str(&r.mte),
+                Cell::Str(regime),
+                opt_f(r.omega_bw_rad_s),
+                opt_f(r.omega_bw_phase_rad_s),
+                opt_f(r.omega_bw_gain_rad_s),
+                r.limited_by.as_deref().map_or(Cell::Null, Cell::Str),
+                opt_f(r.omega_180_rad_s),
+                opt_f(r.tau_p_s),
+                r.phase_fit.as_deref().map_or(Cell::Null, Cell::Str),
+                opt_f(r.distance_level1),
+                opt_f(r.level.map(|l| l as f64)),
+                Cell::Str(&r.status),
+            ],
+        );
     }
 }

@@ -11,11 +11,14 @@
 //! `--threads` and `--shard` cannot change a label. A reference that cannot be computed
 //! (its trim fails, …) leaves every baseline of that (configuration, speed) with its own
 //! participation labels, made unique.
-use super::analysis::{blade_mode_names, physical_label};
+use super::analysis::analysis_options;
 use super::spec::AnalysisSettings;
-use crate::blade::{self, BladeModes};
+use crate::blade::BladeModes;
 use crate::config::Configuration;
-use crate::linear::{BladeMetric, Frame, PoleReference, Poles, unique_labels};
+use crate::linear::{
+    BladeMetric, PoleReference, Poles, blade_mode_names, physical_label, unique_labels,
+};
+use crate::pipeline::{BaselinePipeline, Stage, reference_collective};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -122,37 +125,15 @@ fn shapes(modes: &BladeModes) -> Vec<Vec<f64>> {
     modes.modes.iter().map(|m| m.shape.clone()).collect()
 }
 
-/// The steps of [`super::StandardAnalysis`] up to the poles, for the nominal design.
+/// The pipeline's stages up to the poles ([`Stage::Linear`]) for the nominal design, with
+/// the baseline's `[analysis]` settings.
 fn compute_reference(cfg: &Configuration, settings: &AnalysisSettings) -> Option<PoleReference> {
-    use crate::linear::linearize::{LinearizeOptions, linearize};
-    use crate::model::Helicopter;
-    use crate::trim::{FlightCondition, TrimOptions, trim};
-    let blade_model = blade::Blade::from_config(cfg);
-    let theta_ref = cfg.rotor.reference_collective_deg.to_radians();
-    let omega = cfg.rotor.omega_rad_s;
-    let modes = blade::modes::blade_modes(&blade_model, omega, theta_ref, settings.modes).ok()?;
-    let metric = BladeMetric::new(&blade_model, omega, theta_ref).ok()?;
-    let airfoil =
-        crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).ok()?;
-    let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil)).ok()?;
-    let condition = FlightCondition {
-        speed_kt: cfg.flight.speed_kt,
-        climb_rate_m_s: cfg.flight.climb_rate_m_s,
-    };
-    let options = TrimOptions {
-        harmonics: settings.harmonics,
-        ..TrimOptions::default()
-    };
-    let sol = trim(&heli, condition, options).ok()?;
-    let lin = linearize(
-        &heli,
-        &sol,
-        LinearizeOptions {
-            azimuths: settings.azimuths,
-        },
-    )
-    .ok()?;
-    let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega).ok()?;
-    let own = own_labels(&modes, &poles);
-    PoleReference::new(metric, &shapes(&modes), &poles, &own).ok()
+    let run = BaselinePipeline::new(analysis_options(settings))
+        .run(cfg, Stage::Linear)
+        .ok()?;
+    let (modes, linear) = (&run.modes.as_ref()?.modes, run.linear.as_ref()?);
+    let heli = run.heli();
+    let metric = BladeMetric::new(&heli.blade, heli.omega, reference_collective(cfg)).ok()?;
+    let own = own_labels(modes, &linear.poles);
+    PoleReference::new(metric, &shapes(modes), &linear.poles, &own).ok()
 }

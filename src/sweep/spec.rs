@@ -335,7 +335,7 @@ pub struct HqSettings {
 }
 
 fn default_omega_min() -> f64 {
-    1.0
+    crate::hq::DEFAULT_OMEGA_MIN_RAD_S
 }
 
 impl Default for HqSettings {

@@ -1,6 +1,7 @@
-//! State and control layout of the coupled rotor–fuselage linear model (DESIGN.md §2, §5):
+//! State and control layout of the coupled rotor–fuselage model (DESIGN.md §2, §5):
 //! which index holds which state, in the rotating and in the multiblade frame, and the
-//! names INTERFACE.md fixes for Parquet tables and pole labels.
+//! names INTERFACE.md fixes for Parquet tables and pole labels. The model owns it (its
+//! residual rows follow it); `linear` re-exports it as `linear::layout`.
 //!
 //! State vector (both frames have the same size n = 12 + 2·N_b·N_m):
 //! - `0..9`: fuselage `u v w p q r phi theta psi`;
@@ -15,7 +16,17 @@
 //!
 //! Index arguments (`blade`, `mode`, `component`) are 0-based Rust indices; the *names*
 //! are 1-based as INTERFACE.md says (`blade1.mode1`, `mode1.1c`).
-use super::LinearError;
+/// A layout that cannot exist.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum LayoutError {
+    /// The multiblade transform needs at least three blades.
+    #[error("multiblade coordinates need at least 3 blades, got {0}")]
+    TooFewBlades(usize),
+    /// A model needs at least one blade mode.
+    #[error("the state layout needs at least one blade mode, got {0}")]
+    NoModes(usize),
+}
 
 /// Fuselage state names, in layout order.
 pub const FUSELAGE_STATE_NAMES: [&str; 9] = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"];
@@ -129,12 +140,12 @@ impl StateLayout {
     pub const ROTOR_OFFSET: usize = 12;
 
     /// A layout for `n_blades ≥ 3` blades with `n_modes ≥ 1` modes each.
-    pub fn new(n_blades: usize, n_modes: usize) -> Result<Self, LinearError> {
+    pub fn new(n_blades: usize, n_modes: usize) -> Result<Self, LayoutError> {
         if n_blades < 3 {
-            return Err(LinearError::TooFewBlades(n_blades));
+            return Err(LayoutError::TooFewBlades(n_blades));
         }
         if n_modes == 0 {
-            return Err(LinearError::NoModes(n_modes));
+            return Err(LayoutError::NoModes(n_modes));
         }
         Ok(Self { n_blades, n_modes })
     }
