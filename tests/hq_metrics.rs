@@ -211,8 +211,13 @@ fn nonlinear_phase_takes_least_squares() {
 fn response_type_rule() {
     let (wn, z) = (5.0, 0.1);
     let g = plant(0.0, 0.0, Some((wn, z)));
-    let rate = hq_metrics(&g, ResponseType::Rate, &HqOptions::default());
-    let att = hq_metrics(&g, ResponseType::Attitude, &HqOptions::default());
+    // the gain bandwidth of this plant lies below the default ω_min (1 rad/s): search from 0.01
+    let opts = HqOptions {
+        omega_min: 0.01,
+        ..HqOptions::default()
+    };
+    let rate = hq_metrics(&g, ResponseType::Rate, &opts);
+    let att = hq_metrics(&g, ResponseType::Attitude, &opts);
     let wp_ref = -z * wn + ((z * wn).powi(2) + wn * wn).sqrt();
     assert!(rel(rate.omega_bw_phase.unwrap(), wp_ref) < 1e-9);
     assert!(rel(rate.omega_180.unwrap(), wn) < 1e-9);

@@ -270,12 +270,17 @@ fn derivatives_match_central_differences_random_model() {
 fn derivatives_gain_limited() {
     let core = vec![integrator(), second_order(5.0, 0.1, 0.0, 25.0, 0.0)];
     let model = test_model(&core, 2, 5);
-    let m = metrics_of(&model, ResponseType::Rate, &HqOptions::default());
+    // the gain bandwidth of this plant lies below the default ω_min (1 rad/s): search from 0.01
+    let opts = HqOptions {
+        omega_min: 0.01,
+        ..HqOptions::default()
+    };
+    let m = metrics_of(&model, ResponseType::Rate, &opts);
     assert_eq!(m.limited_by, Some(BandwidthLimit::Gain));
     check_fd(
         &model,
         ResponseType::Rate,
-        &HqOptions::default(),
+        &opts,
         11,
         None,
         1e-5,
