@@ -10,8 +10,8 @@
 //! - `ads33_both_axes` (pitch and roll by `hq::evaluate_channel`, each
 //!   decomposing A itself) and `ads33_shared` (`hq::evaluate_axes` on the
 //!   poles' eigen-decomposition, as the sweep does);
-//! - `chain`: linearize (with the multiblade transform) + `Poles::new` +
-//!   `hq::evaluate_axes`, the per-baseline linear-model cost of a sweep.
+//! - `chain`: the pipeline's linear stage (linearize with the multiblade transform,
+//!   `Poles::new`) and hq stage, the per-baseline linear-model cost of a sweep.
 //!
 //! `cargo bench --bench model` (all), `cargo bench --bench model -- chain`,
 //! or e.g. `-- linearize multiblade eigen ads33 chain` for the chain phases.
@@ -22,31 +22,35 @@ use rotorsweep::hq::{
     evaluate_channel,
 };
 use rotorsweep::linear::linearize::{
-    LinearizeOptions, linearize, linearize_rotating, linearize_rotating_reference,
+    LinearizeOptions, linearize_rotating, linearize_rotating_reference,
 };
 use rotorsweep::linear::{Frame, Poles, multiblade_transform};
 use rotorsweep::model::Helicopter;
-use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, periodic_state, trim};
+use rotorsweep::pipeline::{
+    PipelineOptions, hq_stage, linear_stage, linearize_stage, load_airfoil, model_stage,
+    modes_stage, trim_stage,
+};
+use rotorsweep::trim::{FlightCondition, TrimSolution, periodic_state};
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     divan::main();
 }
 
+/// The pipeline's modes and model stages with its default options.
 fn helicopter(name: &str) -> Helicopter {
-    Helicopter::from_config(&config::load(name, &[]).unwrap(), 6).unwrap()
+    let cfg = config::load(name, &[]).unwrap();
+    let m = modes_stage(&cfg, PipelineOptions::default().modes).unwrap();
+    model_stage(&cfg, m.blade, &m.modes, &load_airfoil(&cfg).unwrap()).unwrap()
 }
 
+/// The pipeline's trim stage in level flight at `v` kt.
 fn trimmed(h: &Helicopter, v: f64) -> TrimSolution {
-    trim(
-        h,
-        FlightCondition {
-            speed_kt: v,
-            climb_rate_m_s: 0.0,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap()
+    let condition = FlightCondition {
+        speed_kt: v,
+        climb_rate_m_s: 0.0,
+    };
+    trim_stage(h, condition, PipelineOptions::default().trim).unwrap()
 }
 
 #[divan::bench(args = ["bo105", "uh60"])]
@@ -96,7 +100,7 @@ fn multiblade_average(b: Bencher, name: &str) {
 fn eigen_analysis(b: Bencher, name: &str) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
-    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    let lin = linearize_stage(&h, &s, LinearizeOptions::default()).unwrap();
     b.bench(|| Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap());
 }
 
@@ -104,7 +108,7 @@ fn eigen_analysis(b: Bencher, name: &str) {
 fn ads33_both_axes(b: Bencher, name: &str) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
-    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    let lin = linearize_stage(&h, &s, LinearizeOptions::default()).unwrap();
     let ss = attitude_model(&lin.a, &lin.b).unwrap();
     let opts = ads33_options();
     b.bench(|| {
@@ -127,18 +131,16 @@ fn ads33_both_axes(b: Bencher, name: &str) {
     });
 }
 
-/// The ADS-33 options of these benches (the sweep's default search from 1 rad/s).
+/// The ADS-33 options of these benches (the sweep's defaults).
 fn ads33_options() -> EvaluationOptions {
-    let mut opts = EvaluationOptions::default();
-    opts.metrics.omega_min = 1.0;
-    opts
+    EvaluationOptions::default()
 }
 
 #[divan::bench(args = ["bo105"], sample_count = 50)]
 fn ads33_shared(b: Bencher, name: &str) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
-    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
+    let lin = linearize_stage(&h, &s, LinearizeOptions::default()).unwrap();
     let poles = Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap();
     let opts = ads33_options();
     b.bench(|| {
@@ -160,21 +162,11 @@ fn ads33_shared(b: Bencher, name: &str) {
 fn chain(b: Bencher, name: &str) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
-    let opts = ads33_options();
+    let options = PipelineOptions::default();
+    let setup = options.hq.setup(80.0);
     b.bench(|| {
-        let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
-        let poles = Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap();
-        let hq = evaluate_axes(
-            &poles.eigen,
-            &lin.a,
-            &lin.b,
-            &[Axis::Pitch, Axis::Roll],
-            ResponseType::Rate,
-            "forward_flight",
-            Some("target_acquisition"),
-            &opts,
-        )
-        .unwrap();
-        (poles, hq)
+        let linear = linear_stage(&h, &s, options.linearize).unwrap();
+        let hq = hq_stage(&linear.lin, &linear.poles.eigen, &setup).unwrap();
+        (linear, hq)
     });
 }

@@ -5,22 +5,16 @@
 //! `fd_no_retrim` for the same parameter set. The phases are interleaved
 //! repetition by repetition so machine noise hits them alike; medians are
 //! reported. `cargo bench --bench sensitivity [-- CONFIG SPEED_KT]`.
-use rotorsweep::aero::airfoil::load_airfoil;
-use rotorsweep::blade::Blade;
-use rotorsweep::blade::modes::blade_modes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config;
-use rotorsweep::hq::Axis;
 use rotorsweep::linear::PoleDerivativeKernel;
-use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
-use rotorsweep::model::Helicopter;
-use rotorsweep::model::aero::Airfoil;
+use rotorsweep::pipeline::{
+    BaselinePipeline, ModelStage, PipelineOptions, Stage, flight_condition, linearize_stage,
+};
 use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
-use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
+use rotorsweep::sensitivity::outputs::{evaluate_outputs, hq_context};
 use rotorsweep::sensitivity::{DesignParameter, SemiAnalytical};
-use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
 use std::hint::black_box;
-use std::sync::Arc;
 use std::time::Instant;
 
 fn median(v: &mut [f64]) -> f64 {
@@ -38,44 +32,28 @@ fn main() {
     let speed: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(80.0);
     let mut cfg = config::load(name, &[]).unwrap();
     cfg.flight.speed_kt = speed;
-    let blade = Blade::from_config(&cfg);
-    let modes = blade_modes(
-        &blade,
-        cfg.rotor.omega_rad_s,
-        cfg.rotor.reference_collective_deg.to_radians(),
-        6,
-    )
-    .unwrap();
-    let airfoil: Arc<dyn Airfoil> =
-        Arc::new(load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).unwrap());
-    let heli = Helicopter::with_modes(&cfg, blade, &modes, Box::new(airfoil.clone())).unwrap();
-    let condition = FlightCondition {
-        speed_kt: speed,
-        climb_rate_m_s: 0.0,
-    };
-    let sol = trim(&heli, condition, TrimOptions::default()).unwrap();
-    let setup = HqSetup {
-        axes: vec![Axis::Pitch, Axis::Roll],
-        regime: if speed <= 45.0 {
-            "hover_low_speed".into()
-        } else {
-            "forward_flight".into()
-        },
-        mte: "target_acquisition".into(),
-        options: Default::default(),
-    };
+    // the sweep's baseline: the pipeline's stages with its default options
+    let options = PipelineOptions::default();
+    let mut run = BaselinePipeline::new(options.clone())
+        .run(&cfg, Stage::Trim)
+        .unwrap();
+    let ModelStage { heli, airfoil } = run.model.take().unwrap();
+    let modes = run.modes.take().unwrap().modes;
+    let sol = run.trim.take().unwrap();
+    let condition = flight_condition(&cfg);
+    let setup = options.hq.setup(speed);
     let n_el = heli.blade.elements.len();
     let params: Vec<DesignParameter> = StiffnessProperty::ALL
         .iter()
         .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
         .collect();
-    let opts = LinearizeOptions::default();
+    let opts = options.linearize;
     if let Some(n) = std::env::var("SEMI_ONLY")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
     {
         // profiling aid: the semi-analytical step alone, n times
-        let lin = linearize(&heli, &sol, opts).unwrap();
+        let lin = linearize_stage(&heli, &sol, opts).unwrap();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
         for _ in 0..n {
             let sa = SemiAnalytical::new(&heli, &sol, &lin);
@@ -103,7 +81,7 @@ fn main() {
     let mut t_fd = Vec::new();
     for r in 0..reps {
         let t0 = Instant::now();
-        let lin = linearize(&heli, &sol, opts).unwrap();
+        let lin = linearize_stage(&heli, &sol, opts).unwrap();
         let t1 = Instant::now();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
         let t2 = Instant::now();
@@ -155,7 +133,7 @@ fn main() {
                 poles: &eval.outputs.poles,
                 airfoil: airfoil.clone(),
                 condition,
-                trim_options: TrimOptions::default(),
+                trim_options: options.trim,
                 linearize_options: opts,
                 hq: &setup,
             };

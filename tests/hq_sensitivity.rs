@@ -277,14 +277,7 @@ fn derivatives_gain_limited() {
     };
     let m = metrics_of(&model, ResponseType::Rate, &opts);
     assert_eq!(m.limited_by, Some(BandwidthLimit::Gain));
-    check_fd(
-        &model,
-        ResponseType::Rate,
-        &opts,
-        11,
-        None,
-        1e-5,
-    );
+    check_fd(&model, ResponseType::Rate, &opts, 11, None, 1e-5);
 }
 
 /// Least-squares branch (dipole between ω180 and 2ω180), both readings.

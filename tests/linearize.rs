@@ -7,26 +7,23 @@
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use rotorsweep::config;
-use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
+use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions};
 use rotorsweep::linear::{Frame, Poles};
 use rotorsweep::model::Helicopter;
-use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
+use rotorsweep::pipeline::{BaselinePipeline, PipelineOptions, Stage};
 use std::f64::consts::PI;
 
+/// The pipeline's modes, model, trim and linear stages (default trim options).
 fn model(name: &str, speed_kt: f64, modes: usize, azimuths: usize) -> (Helicopter, LinearModel) {
-    let c = config::load(name, &[]).unwrap();
-    let h = Helicopter::from_config(&c, modes).unwrap();
-    let s = trim(
-        &h,
-        FlightCondition {
-            speed_kt,
-            climb_rate_m_s: 0.0,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap();
-    let lin = linearize(&h, &s, LinearizeOptions { azimuths }).unwrap();
-    (h, lin)
+    let mut c = config::load(name, &[]).unwrap();
+    c.flight.speed_kt = speed_kt;
+    let pipeline = BaselinePipeline::new(PipelineOptions {
+        modes,
+        linearize: LinearizeOptions { azimuths },
+        ..PipelineOptions::default()
+    });
+    let run = pipeline.run(&c, Stage::Linear).unwrap();
+    (run.model.unwrap().heli, run.linear.unwrap().lin)
 }
 
 fn poles(h: &Helicopter, lin: &LinearModel) -> Poles {
@@ -159,18 +156,11 @@ fn analytic_mass_matrix_columns_equal_the_residual_differences() {
     // (identity, M/Ω); compare with a one-sided difference of the full residual
     use rotorsweep::inflow::pitt_peters::APPARENT_MASS;
     use rotorsweep::trim::periodic_state;
-    let c = config::load("bo105", &[]).unwrap();
-    let h = Helicopter::from_config(&c, 6).unwrap();
-    let s = trim(
-        &h,
-        FlightCondition {
-            speed_kt: 80.0,
-            climb_rate_m_s: 0.0,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap();
-    let (x, xd, u) = periodic_state(&h, &s, 0.7);
+    let mut c = config::load("bo105", &[]).unwrap();
+    c.flight.speed_kt = 80.0;
+    let run = BaselinePipeline::default().run(&c, Stage::Trim).unwrap();
+    let (h, s) = (run.heli(), run.trim.as_ref().unwrap());
+    let (x, xd, u) = periodic_state(h, s, 0.7);
     let mut ws = h.workspace();
     let n = x.len();
     let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);

@@ -4,10 +4,9 @@
 mod sweep_dataset;
 use faer::Mat;
 use rotorsweep::config;
-use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
 use rotorsweep::linear::{BladeMetric, Frame, PoleReference, Poles, StateLayout};
 use rotorsweep::model::Helicopter;
-use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
+use rotorsweep::pipeline::{BaselinePipeline, Stage};
 use std::collections::{BTreeMap, BTreeSet, HashSet};
 use sweep_dataset::*;
 
@@ -160,20 +159,11 @@ fn torsion_poles_keep_their_labels_along_a_gj_sweep() {
 }
 
 fn nominal_poles(name: &str) -> (Helicopter, Mat<f64>, Poles) {
-    let c = config::load(name, &[]).unwrap();
-    let h = Helicopter::from_config(&c, 6).unwrap();
-    let s = trim(
-        &h,
-        FlightCondition {
-            speed_kt: 0.0,
-            climb_rate_m_s: 0.0,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap();
-    let lin = linearize(&h, &s, LinearizeOptions::default()).unwrap();
-    let poles = Poles::new(lin.a.as_ref(), &h.layout, Frame::Multiblade, h.omega).unwrap();
-    (h, lin.a, poles)
+    let mut c = config::load(name, &[]).unwrap();
+    c.flight.speed_kt = 0.0;
+    let run = BaselinePipeline::default().run(&c, Stage::Linear).unwrap();
+    let linear = run.linear.unwrap();
+    (run.model.unwrap().heli, linear.lin.a, linear.poles)
 }
 
 #[test]

@@ -2,20 +2,20 @@
 //! independent comparators: central differences of re-linearized models with
 //! the same trim and modes (`fd_no_retrim`), the chain rule of the uniform
 //! change, and step independence.
-use rotorsweep::aero::airfoil::load_airfoil;
-use rotorsweep::blade::Blade;
-use rotorsweep::blade::modes::{BladeModes, blade_modes};
+use rotorsweep::blade::modes::BladeModes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Configuration};
-use rotorsweep::hq::Axis;
 use rotorsweep::linear::PoleDerivativeKernel;
-use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
+use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions};
 use rotorsweep::model::Helicopter;
 use rotorsweep::model::aero::Airfoil;
+use rotorsweep::pipeline::{
+    BaselinePipeline, ModelStage, PipelineOptions, Stage, flight_condition,
+};
 use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
 use rotorsweep::sensitivity::outputs::{Evaluated, HqSetup, evaluate_outputs, hq_context};
 use rotorsweep::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
-use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, trim};
+use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution};
 use std::sync::Arc;
 
 struct Case {
@@ -30,38 +30,22 @@ struct Case {
     setup: HqSetup,
 }
 
+/// The baseline of the sweep (the pipeline's stages with its default options).
 fn case(name: &str, speed_kt: f64) -> Case {
     let mut config = config::load(name, &[]).unwrap();
     config.flight.speed_kt = speed_kt;
-    let blade = Blade::from_config(&config);
-    let modes = blade_modes(
-        &blade,
-        config.rotor.omega_rad_s,
-        config.rotor.reference_collective_deg.to_radians(),
-        6,
-    )
-    .unwrap();
-    let airfoil: Arc<dyn Airfoil> =
-        Arc::new(load_airfoil(&config.blade.airfoil, config.source_dir.as_deref()).unwrap());
-    let heli = Helicopter::with_modes(&config, blade, &modes, Box::new(airfoil.clone())).unwrap();
-    let condition = FlightCondition {
-        speed_kt,
-        climb_rate_m_s: 0.0,
-    };
-    let sol = trim(&heli, condition, TrimOptions::default()).unwrap();
-    let lin = linearize(&heli, &sol, LinearizeOptions::default()).unwrap();
-    let setup = HqSetup {
-        axes: vec![Axis::Pitch, Axis::Roll],
-        regime: if speed_kt <= 45.0 {
-            "hover_low_speed".into()
-        } else {
-            "forward_flight".into()
-        },
-        mte: "target_acquisition".into(),
-        options: Default::default(),
-    };
+    let options = PipelineOptions::default();
+    let mut run = BaselinePipeline::new(options.clone())
+        .run(&config, Stage::Linear)
+        .unwrap();
+    let ModelStage { heli, airfoil } = run.model.take().unwrap();
+    let modes = run.modes.take().unwrap().modes;
+    let sol = run.trim.take().unwrap();
+    let lin = run.linear.take().unwrap().lin;
+    let setup = options.hq.setup(speed_kt);
     let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
     Case {
+        condition: flight_condition(&config),
         config,
         heli,
         modes,
@@ -69,7 +53,6 @@ fn case(name: &str, speed_kt: f64) -> Case {
         lin,
         eval,
         airfoil,
-        condition,
         setup,
     }
 }
