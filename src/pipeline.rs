@@ -1,5 +1,6 @@
 //! The baseline pipeline: the one analysis of one design point, as named stages with
-//! explicit inputs and outputs (DESIGN.md §1):
+//! explicit inputs and outputs — the paper's model up to its poles (Eq. 13-17) and
+//! ADS-33 metrics (Eq. 2-6):
 //!
 //! 1. **modes** ([`modes_stage`]): the blade of the configuration and its rotating modes
 //!    at the nominal rotor speed and the reference collective (the Φ of Eq. 17);

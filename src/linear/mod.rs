@@ -1,4 +1,5 @@
-//! Linear model of the coupled rotor–fuselage system: state layout, multiblade
+//! Linear model of the coupled rotor–fuselage system: state layout (the model's,
+//! re-exported), pole labels with the blade modes' names, multiblade
 //! coordinate transform (Eq. 13-14), poles with left/right eigenvectors and mode
 //! labels, and pole sensitivities dλ = wᴴ(∂A/∂p)v / (wᴴv) with the linear
 //! extrapolation of Eq. 30-31 (DESIGN.md §5, §6.2).
