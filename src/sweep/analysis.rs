@@ -12,7 +12,7 @@ use crate::config::Configuration;
 use crate::linear::linearize::LinearizeOptions;
 use crate::pipeline::{
     AxisEvaluation, BaselinePipeline, BaselineRun, HqSetup, HqStageOptions, PipelineError,
-    PipelineOptions, Stage,
+    PipelineOptions, Stage, StageTimings,
 };
 use crate::trim::TrimOptions;
 use std::time::Instant;
@@ -71,6 +71,21 @@ impl Default for BaselineRecord {
 }
 
 impl BaselineRecord {
+    /// The step timings of a pipeline run (`t_trim_s` is the model and trim stages).
+    pub fn set_timings(&mut self, t: &StageTimings) {
+        self.t_modes_s = t.modes_s;
+        self.t_trim_s = t.trim_s.map(|s| s + t.model_s.unwrap_or(0.0));
+        self.t_linearize_s = t.linear_s;
+        self.t_hq_s = t.hq_s;
+    }
+
+    /// The trim counters (of a converged trim, or of one that did not converge).
+    pub fn set_trim_counters(&mut self, iterations: usize, evaluations: usize, residual: f64) {
+        self.trim_iterations = Some(iterations as i64);
+        self.trim_evaluations = Some(evaluations as i64);
+        self.trim_residual = Some(residual);
+    }
+
     /// Appends this record as the `baselines` row of `baseline`.
     pub fn push_row(&self, baseline: usize, rows: &mut Rows) {
         let f = |x: Option<f64>| x.map_or(Cell::Null, Cell::F64);
@@ -264,88 +279,67 @@ impl BaselineAnalysis for StandardAnalysis {
         out: &mut BaselineOutput,
     ) -> Result<(), BaselineFailure> {
         let settings = &job.spec.analysis;
-        let cfg = job.config;
-        let b = job.baseline.index;
+        let (cfg, b) = (job.config, job.baseline.index);
         let pipeline = BaselinePipeline::new(pipeline_options(job.spec));
         let mut run = BaselineRun::default();
         let result = pipeline.run_into(cfg, last_stage(settings.through), &mut run);
-        let t = run.timings;
-        out.record.t_modes_s = t.modes_s;
-        out.record.t_trim_s = t.trim_s.map(|s| s + t.model_s.unwrap_or(0.0));
-        out.record.t_linearize_s = t.linear_s;
-        out.record.t_hq_s = t.hq_s;
+        // rows of every stage that completed, also when a later one failed
+        out.record.set_timings(&run.timings);
         if let Some(m) = &run.modes {
             push_modes(b, &m.modes, out);
         }
         if let Some(sol) = &run.trim {
-            out.record.trim_iterations = Some(sol.iterations as i64);
-            out.record.trim_evaluations = Some(sol.evaluations as i64);
-            out.record.trim_residual = Some(sol.residual_norm);
+            out.record
+                .set_trim_counters(sol.iterations, sol.evaluations, sol.residual_norm);
             push_trim(b, sol, out);
         }
-        // labels carried from the nominal design by eigenvector correlation
-        let labels = match (&run.modes, &run.linear) {
-            (Some(m), Some(l)) => {
-                let labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
-                push_poles(b, &l.poles, &labels, out);
-                labels
-            }
-            _ => Vec::new(),
-        };
+        let mut labels = Vec::new();
+        if let (Some(m), Some(l)) = (&run.modes, &run.linear) {
+            // carried from the nominal design by eigenvector correlation
+            labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
+            push_poles(b, &l.poles, &labels, out);
+        }
         if let Some((setup, evaluations)) = &run.hq {
             push_hq(b, &job.spec.hq, setup, evaluations, out);
         }
-        if let Err(e) = result {
-            return Err(match e {
-                PipelineError::Trim(e) => {
-                    if let crate::trim::TrimError::NotConverged {
-                        iterations,
-                        evaluations,
-                        residual,
-                    } = &e
-                    {
-                        out.record.trim_iterations = Some(*iterations as i64);
-                        out.record.trim_evaluations = Some(*evaluations as i64);
-                        out.record.trim_residual = Some(*residual);
-                    }
-                    BaselineFailure {
-                        status: Status::TrimFailed,
-                        message: e.to_string(),
-                    }
-                }
-                e => BaselineFailure::error(e),
-            });
-        }
+        result.map_err(|e| failure(e, &mut out.record))?;
         if settings.through < Step::Sensitivities {
             return Ok(());
         }
 
         // sensitivities: semi-analytical for every property × element, and the comparators
-        let (Some(modes), Some(model), Some(sol), Some(linear), Some((setup, evaluations))) =
-            (&run.modes, &run.model, &run.trim, &run.linear, &run.hq)
-        else {
-            unreachable!("the pipeline ran through the hq stage");
-        };
         let t0 = Instant::now();
-        let inputs = super::sensitivities::SensitivityInputs {
-            heli: &model.heli,
-            modes: &modes.modes,
-            sol,
-            lin: &linear.lin,
-            poles: &linear.poles,
-            evaluations,
-            labels: &labels,
-            airfoil: model.airfoil.clone(),
-            setup,
-            trim_options: pipeline.options.trim,
-            linearize_options: pipeline.options.linearize,
-        };
+        let inputs =
+            super::sensitivities::SensitivityInputs::of_run(&run, &labels, &pipeline.options)
+                .expect("the pipeline ran through the hq stage");
         let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
         out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
         if !failures.is_empty() {
             out.record.message = Some(format!("comparators failed: {}", failures.join("; ")));
         }
         Ok(())
+    }
+}
+
+/// The baseline's status and message for a failed stage (a trim that did not converge
+/// keeps its counters).
+fn failure(e: PipelineError, record: &mut BaselineRecord) -> BaselineFailure {
+    match e {
+        PipelineError::Trim(e) => {
+            if let crate::trim::TrimError::NotConverged {
+                iterations,
+                evaluations,
+                residual,
+            } = &e
+            {
+                record.set_trim_counters(*iterations, *evaluations, *residual);
+            }
+            BaselineFailure {
+                status: Status::TrimFailed,
+                message: e.to_string(),
+            }
+        }
+        e => BaselineFailure::error(e),
     }
 }
 

@@ -18,6 +18,7 @@ use crate::linear::{
 };
 use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
+use crate::pipeline::{BaselineRun, PipelineOptions};
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
@@ -46,6 +47,33 @@ pub struct SensitivityInputs<'a> {
     pub setup: &'a HqSetup,
     pub trim_options: TrimOptions,
     pub linearize_options: LinearizeOptions,
+}
+
+impl<'a> SensitivityInputs<'a> {
+    /// The inputs from a pipeline run through the hq stage (`None` if it stopped earlier)
+    /// with the baseline's pole labels.
+    pub fn of_run(
+        run: &'a BaselineRun,
+        labels: &'a [String],
+        options: &PipelineOptions,
+    ) -> Option<SensitivityInputs<'a>> {
+        let model = run.model.as_ref()?;
+        let linear = run.linear.as_ref()?;
+        let (setup, evaluations) = run.hq.as_ref()?;
+        Some(SensitivityInputs {
+            heli: &model.heli,
+            modes: &run.modes.as_ref()?.modes,
+            sol: run.trim.as_ref()?,
+            lin: &linear.lin,
+            poles: &linear.poles,
+            evaluations,
+            labels,
+            airfoil: model.airfoil.clone(),
+            setup,
+            trim_options: options.trim,
+            linearize_options: options.linearize,
+        })
+    }
 }
 
 /// Pushes the sensitivity rows of one baseline; returns the comparator
