@@ -294,7 +294,7 @@ Linear model as a JSON object (what `rotorsweep linearize --state-space-out DIR`
               of dx/dt = Ax + Bu, y = Cx + Du
   input       the channel's input: column of B and D, 0-based (m inputs)
   output      the channel's output: row of C and D, 0-based (p outputs); the metrics are
-              those of the attitude response y_output / u_input in rad/rad
+              those of y_output / u_input (an attitude per control angle for ADS-33)
   response    \"rate\" (omega_BW = the lesser of the gain and phase bandwidths) or
               \"attitude\" (attitude command / hold: omega_BW = the phase bandwidth)
 Optional:
@@ -347,8 +347,9 @@ pub struct HqArgs {
     /// A user's Level-boundary file (TOML, the format of data/ads33/) instead of the shipped ones.
     #[arg(long)]
     pub boundaries: Option<std::path::PathBuf>,
-    /// Lowest frequency of the phase tracking, rad/s (the sweep's `[hq] omega_min_rad_s`
-    /// has the same default).
+    /// Lowest frequency of the phase tracking, rad/s: the phase branch is chosen there, so
+    /// modes below it (phugoid-type) do not choose it. The sweep's `[hq] omega_min_rad_s`
+    /// has the same default.
     #[arg(long = "omega-min", default_value_t = rotorsweep::hq::DEFAULT_OMEGA_MIN_RAD_S)]
     pub omega_min: f64,
     #[arg(long, value_enum, default_value = "table")]

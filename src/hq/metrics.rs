@@ -77,12 +77,13 @@ pub enum BandwidthLimit {
 }
 
 /// Lowest frequency of the phase tracking by default [rad/s]: the short-term attitude
-/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response);
-/// starting lower lets phugoid-type modes below the short-term range turn the unwrapped phase by
-/// ±180° before the short-term range and change the branch ω_BW and τp are read on
-/// (for the BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s from 1 rad/s against
-/// 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of `rotorsweep hq`, the sweep
-/// spec's `[hq] omega_min_rad_s` and [`HqOptions::default`].
+/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response)
+/// and followed continuously from there; from lower frequencies, phugoid-type modes below
+/// the short-term range can turn the unwrapped phase by ±180° first and so change the
+/// branch ω_BW and τp are read on (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s
+/// from 1 rad/s; 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of
+/// [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
+/// --omega-min`.
 pub const DEFAULT_OMEGA_MIN_RAD_S: f64 = 1.0;
 
 /// Tuning of the metric computation; `Default` gives the documented defaults.
