@@ -431,3 +431,56 @@ impl BaselinePipeline {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bo105_at(speed_kt: f64) -> Configuration {
+        let mut cfg = crate::config::load("bo105", &[]).unwrap();
+        cfg.flight.speed_kt = speed_kt;
+        cfg
+    }
+
+    #[test]
+    fn the_run_stops_after_the_stage_asked_for() {
+        let cfg = bo105_at(0.0);
+        let run = BaselinePipeline::default().run(&cfg, Stage::Model).unwrap();
+        assert!(run.modes.is_some() && run.model.is_some());
+        assert!(run.trim.is_none() && run.linear.is_none() && run.hq.is_none());
+        let t = run.timings;
+        assert!(t.modes_s.is_some() && t.model_s.is_some() && t.trim_s.is_none());
+        // the modes stage is the configuration's rotating modes at nominal speed
+        let alone = crate::blade::rotating_modes(
+            &cfg,
+            &crate::blade::ModeOptions {
+                modes: DEFAULT_MODES,
+                rotor_speed_fraction: 1.0,
+            },
+        )
+        .unwrap();
+        let modes = &run.modes.unwrap().modes;
+        for (a, b) in modes.modes.iter().zip(&alone.modes) {
+            assert_eq!(a.frequency_rad_s, b.frequency_rad_s);
+        }
+    }
+
+    #[test]
+    fn a_failed_trim_keeps_the_stages_before_it() {
+        let options = PipelineOptions {
+            trim: TrimOptions {
+                max_iterations: 1,
+                ..TrimOptions::default()
+            },
+            ..PipelineOptions::default()
+        };
+        let mut run = BaselineRun::default();
+        let result = BaselinePipeline::new(options).run_into(&bo105_at(80.0), Stage::Hq, &mut run);
+        assert!(matches!(result, Err(PipelineError::Trim(_))), "{result:?}");
+        assert!(run.modes.is_some() && run.model.is_some());
+        assert!(run.trim.is_none() && run.linear.is_none() && run.hq.is_none());
+        // a failed trim keeps its time (the sweep reports it), later stages have none
+        let t = run.timings;
+        assert!(t.trim_s.is_some() && t.linear_s.is_none() && t.hq_s.is_none());
+    }
+}
