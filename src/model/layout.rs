@@ -1,6 +1,6 @@
-//! State and control layout of the coupled rotor–fuselage model (DESIGN.md §2, §5):
+//! State and control layout of the coupled rotor–fuselage model:
 //! which index holds which state, in the rotating and in the multiblade frame, and the
-//! names INTERFACE.md fixes for Parquet tables and pole labels. The model owns it (its
+//! names the interface contract fixes for Parquet tables and pole labels. The model owns it (its
 //! residual rows follow it); `linear` re-exports it as `linear::layout`.
 //!
 //! State vector (both frames have the same size n = 12 + 2·N_b·N_m):
