@@ -76,10 +76,20 @@ pub enum BandwidthLimit {
     Gain,
 }
 
+/// Lowest frequency of the phase tracking by default [rad/s]: the short-term attitude
+/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response)
+/// and followed continuously from there; from lower frequencies, phugoid-type modes below
+/// the short-term range can turn the unwrapped phase by ±180° first and so change the
+/// branch ω_BW and τp are read on (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s
+/// from 1 rad/s; 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of
+/// [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
+/// --omega-min`.
+pub const DEFAULT_OMEGA_MIN_RAD_S: f64 = 1.0;
+
 /// Tuning of the metric computation; `Default` gives the documented defaults.
 #[derive(Debug, Clone, Copy)]
 pub struct HqOptions {
-    /// Lowest frequency of the search [rad/s] (default 0.01).
+    /// Lowest frequency of the search [rad/s] (default [`DEFAULT_OMEGA_MIN_RAD_S`]).
     pub omega_min: f64,
     /// Highest frequency of the search [rad/s] (default 1000; extended to 2ω180 for τp).
     pub omega_max: f64,
@@ -104,7 +114,7 @@ pub struct HqOptions {
 impl Default for HqOptions {
     fn default() -> Self {
         HqOptions {
-            omega_min: 0.01,
+            omega_min: DEFAULT_OMEGA_MIN_RAD_S,
             omega_max: 1000.0,
             points_per_decade: 40,
             max_phase_step_deg: 10.0,
