@@ -335,9 +335,26 @@ fn existing_results_need_resume_or_overwrite_and_other_sweeps_are_refused() {
     let dir = temp_dir("sweep-conflict");
     std::fs::write(dir.join("s.toml"), spec_text("t", 1, 2, 1)).unwrap();
     assert_ok(&run(&dir, &["run", "s.toml", "--quiet"]));
-    // a complete sweep run again has nothing to do
+    // a complete sweep run again without --resume is refused (docs/cluster.md),
+    // touching nothing; with --resume it has nothing to do
+    let before = parts(&dir.join("out/t/baselines"));
     let again = run(&dir, &["run", "s.toml"]);
-    assert_ok(&again);
+    assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("complete") && stderr(&again).contains("--resume"),
+        "{}",
+        stderr(&again)
+    );
+    assert_eq!(parts(&dir.join("out/t/baselines")), before);
+    let resumed = run(&dir, &["run", "s.toml", "--resume"]);
+    assert_ok(&resumed);
+    assert!(
+        String::from_utf8_lossy(&resumed.stdout)
+            .contains("0 ok, 0 failed of 8 baselines, 8 already complete"),
+        "{}",
+        String::from_utf8_lossy(&resumed.stdout)
+    );
+    assert_eq!(parts(&dir.join("out/t/baselines")), before);
     assert_eq!(read_table(&dir.join("out/t"), "baselines").rows.len(), 8);
     assert_ok(&run(&dir, &["run", "s.toml", "--overwrite", "--quiet"]));
     assert_eq!(read_table(&dir.join("out/t"), "baselines").rows.len(), 8);
@@ -461,13 +478,14 @@ fn schema_carries_key_columns_float64_units_and_a_manifest() {
 
 #[test]
 fn a_failing_baseline_is_a_row_and_the_exit_code_is_1() {
-    // GJ ×1e308 overflows the blade stiffness (any blade analysis, the
-    // placeholder or the finite elements, gives non-finite results or an
-    // error); the other baselines must still complete.
+    // At 250 kt (the top of the accepted speeds) the BO-105's trim does not
+    // converge: a valid input whose analysis fails; the other baselines must
+    // still complete. (Absurd inputs such as GJ ×1e308 are refused before
+    // anything runs: tests/input_errors.rs.)
     let dir = temp_dir("sweep-fail");
     std::fs::write(
         dir.join("s.toml"),
-        "name = \"f\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [0]\n[design]\ngj_scale = [1.0, 1e308, 2.0]\n",
+        "name = \"f\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [0, 250, 40]\n[analysis]\nthrough = \"trim\"\n",
     )
     .unwrap();
     let o = run(&dir, &["run", "s.toml", "--quiet"]);
@@ -485,7 +503,10 @@ fn a_failing_baseline_is_a_row_and_the_exit_code_is_1() {
     );
     assert_eq!(b.rows.len(), 3);
     for r in &b.rows {
-        let failed = r[k].contains("gj=1e308");
+        let failed = r[k].contains("/250kt/");
+        if failed {
+            assert_eq!(r[s], "trim_failed", "{r:?}");
+        }
         assert_eq!(r[s] != "ok", failed, "{r:?}");
         assert_eq!(r[msg] != "null", failed, "{r:?}");
     }

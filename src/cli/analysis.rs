@@ -57,11 +57,11 @@ pub struct ModesArgs {
     /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Rotor speeds as fractions of nominal: `1.0`, `0.8,1.0`, or `0.2:1.2:0.05`.
-    #[arg(long, default_value = "1.0")]
+    /// Rotor speeds as fractions of nominal, in (0, 2]: `1.0`, `0.8,1.0`, or `0.2:1.2:0.05`.
+    #[arg(long, default_value = "1.0", allow_hyphen_values = true, value_parser = super::args::rotor_speed_list)]
     pub rotor_speed: String,
-    /// Number of modes to report.
-    #[arg(long, default_value_t = 6)]
+    /// Number of modes to report (1 to 32, at most the blade's free degrees of freedom).
+    #[arg(long, default_value_t = 6, allow_negative_numbers = true, value_parser = super::args::modes)]
     pub modes: usize,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
@@ -88,6 +88,7 @@ struct ModeRow {
 
 pub fn modes(args: &ModesArgs) -> Result<i32, CliError> {
     let cfg = load_config(&args.config, &args.set)?;
+    super::args::check_modes(&cfg, args.modes)?;
     let speeds = parse_list(&args.rotor_speed)
         .map_err(|e| CliError::bad_input(format!("--rotor-speed: {e}")))?;
     let mut rows = Vec::new();
@@ -152,20 +153,20 @@ pub struct TrimArgs {
     /// Shipped configuration name or path to a configuration file.
     #[arg(long)]
     pub config: String,
-    /// Level-flight speed(s), knots: `80`, `0,40,80` or `0:120:10`.
-    #[arg(long = "speed-kt")]
+    /// Level-flight speed(s), knots, in [0, 250]: `80`, `0,40,80` or `0:120:10`.
+    #[arg(long = "speed-kt", allow_hyphen_values = true, value_parser = super::args::speed_list)]
     pub speed_kt: String,
     /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Blade modes in the model.
-    #[arg(long, default_value_t = 6)]
+    /// Blade modes in the model (1 to 32, at most the blade's free degrees of freedom).
+    #[arg(long, default_value_t = 6, allow_negative_numbers = true, value_parser = super::args::modes)]
     pub modes: usize,
-    /// Harmonics of the blade motion in the trim.
-    #[arg(long, default_value_t = 4)]
+    /// Harmonics H of the blade motion in the trim (--azimuths must exceed 5·H).
+    #[arg(long, default_value_t = 4, allow_negative_numbers = true, value_parser = super::args::harmonics)]
     pub harmonics: usize,
-    /// Azimuth samples per revolution.
-    #[arg(long, default_value_t = 24)]
+    /// Azimuth samples N_ψ per revolution (more than 5 × --harmonics, at most 360).
+    #[arg(long, default_value_t = 24, allow_negative_numbers = true, value_parser = super::args::trim_azimuths)]
     pub azimuths: usize,
     /// Print the solver's iterations (evaluations, residual, step) to stderr.
     #[arg(long)]
@@ -192,6 +193,8 @@ pub fn trim(args: &TrimArgs) -> Result<i32, CliError> {
     use rotorsweep::model::Helicopter;
     use rotorsweep::trim::{FlightCondition, TrimOptions};
     let cfg = load_config(&args.config, &args.set)?;
+    super::args::check_modes(&cfg, args.modes)?;
+    super::args::check_trim_resolution(args.harmonics, args.azimuths)?;
     let speeds = parse_values(&args.speed_kt, 0.0)
         .map_err(|e| CliError::bad_input(format!("--speed-kt: {e}")))?;
     let heli = Helicopter::from_config(&cfg, args.modes).map_err(CliError::bad_input)?;
@@ -304,8 +307,8 @@ pub struct HqArgs {
     /// A user's Level-boundary file (TOML, the format of data/ads33/) instead of the shipped ones.
     #[arg(long)]
     pub boundaries: Option<std::path::PathBuf>,
-    /// Lowest frequency of the phase tracking, rad/s.
-    #[arg(long = "omega-min", default_value_t = 0.01)]
+    /// Lowest frequency of the phase tracking, rad/s, in (0, 100).
+    #[arg(long = "omega-min", default_value_t = 0.01, allow_negative_numbers = true, value_parser = super::args::omega_min)]
     pub omega_min: f64,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
@@ -340,8 +343,8 @@ pub struct LinearizeArgs {
     /// Shipped configuration name or path to a configuration file.
     #[arg(long)]
     pub config: String,
-    /// Level-flight speed, knots.
-    #[arg(long = "speed-kt")]
+    /// Level-flight speed, knots, in [0, 250].
+    #[arg(long = "speed-kt", allow_negative_numbers = true, value_parser = super::args::speed_kt)]
     pub speed_kt: f64,
     /// Parquet file to write (one row per matrix entry).
     #[arg(long)]
@@ -352,11 +355,11 @@ pub struct LinearizeArgs {
     /// Override a configuration or design value, e.g. `design.gj_scale=1.1`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Blade modes in the model.
-    #[arg(long, default_value_t = 6)]
+    /// Blade modes in the model (1 to 32, at most the blade's free degrees of freedom).
+    #[arg(long, default_value_t = 6, allow_negative_numbers = true, value_parser = super::args::modes)]
     pub modes: usize,
-    /// Azimuth samples N_ψ of the linearization.
-    #[arg(long, default_value_t = 8)]
+    /// Azimuth samples N_ψ of the linearization (1 to 360).
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = super::args::linearization_azimuths)]
     pub azimuths: usize,
 }
 
@@ -366,6 +369,7 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     use rotorsweep::model::Helicopter;
     use rotorsweep::trim::{FlightCondition, TrimOptions};
     let cfg = load_config(&args.config, &args.set)?;
+    super::args::check_modes(&cfg, args.modes)?;
     if !(0.0..=250.0).contains(&args.speed_kt) {
         return Err(CliError::bad_input(format!(
             "--speed-kt must lie in [0, 250], got {}",

@@ -2,6 +2,7 @@
 //! analysis (some baseline or the requested analysis failed), 2 bad input.
 
 mod analysis;
+mod args;
 mod output;
 mod sweep;
 
@@ -71,13 +72,16 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
-            let code = if e.use_stderr() {
-                EXIT_BAD_INPUT
-            } else {
-                EXIT_OK
-            };
-            let _ = e.print();
-            return code;
+            if !e.use_stderr() {
+                // --help, --version
+                let _ = e.print();
+                return EXIT_OK;
+            }
+            eprintln!(
+                "rotorsweep: error: {}",
+                args::one_line(&e.render().to_string())
+            );
+            return EXIT_BAD_INPUT;
         }
     };
     let result = match &cli.command {

@@ -28,10 +28,10 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
             writeln!(out, "{doc}")
         }
         Format::Csv => {
-            let Some(first) = values.first() else {
+            if values.is_empty() {
                 return Ok(());
-            };
-            let header: Vec<&String> = first.keys().collect();
+            }
+            let header = header_of(&values);
             writeln!(
                 out,
                 "{}",
@@ -42,20 +42,19 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
                     .join(",")
             )?;
             for v in &values {
-                let cells: Vec<String> =
-                    header.iter().map(|k| cell(&v[k.as_str()], true)).collect();
+                let cells: Vec<String> = header.iter().map(|k| cell(field(v, k), true)).collect();
                 writeln!(out, "{}", cells.join(","))?;
             }
             Ok(())
         }
         Format::Table => {
-            let Some(first) = values.first() else {
+            if values.is_empty() {
                 return writeln!(out, "(no rows)");
-            };
-            let header: Vec<&String> = first.keys().collect();
+            }
+            let header = header_of(&values);
             let cells: Vec<Vec<String>> = values
                 .iter()
-                .map(|v| header.iter().map(|k| cell(&v[k.as_str()], false)).collect())
+                .map(|v| header.iter().map(|k| cell(field(v, k), false)).collect())
                 .collect();
             let widths: Vec<usize> = header
                 .iter()
@@ -99,4 +98,24 @@ fn cell(v: &serde_json::Value, csv: bool) -> String {
         },
         other => other.to_string(),
     }
+}
+
+/// Every column of the rows in order of first appearance (a failed trim's
+/// row lacks the trim columns that an ok row has, whichever comes first).
+fn header_of(values: &[serde_json::Map<String, serde_json::Value>]) -> Vec<&String> {
+    let mut header: Vec<&String> = Vec::new();
+    for v in values {
+        for k in v.keys() {
+            if !header.contains(&k) {
+                header.push(k);
+            }
+        }
+    }
+    header
+}
+
+/// A row's value of column `k` (null where the row has none).
+fn field<'a>(v: &'a serde_json::Map<String, serde_json::Value>, k: &str) -> &'a serde_json::Value {
+    static NULL: serde_json::Value = serde_json::Value::Null;
+    v.get(k).unwrap_or(&NULL)
 }

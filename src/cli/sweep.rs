@@ -19,13 +19,13 @@ pub struct RunArgs {
     /// Parent folder of the dataset: results go to OUT/NAME (NAME from the spec).
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0 = all cores; at most 4 × the cores).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::threads)]
     pub threads: usize,
     /// Run the K-th of N deterministic slices of the plan (K = 0…N−1), e.g.
     /// `--shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`. Shards write
     /// disjoint part files into one dataset.
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Skip baselines already complete in the output folder (after a kill,
     /// a failed node, or to finish a folder that shards started).
@@ -37,11 +37,11 @@ pub struct RunArgs {
     /// No progress bar and no summary line.
     #[arg(long)]
     pub quiet: bool,
-    /// Baselines per Parquet part file.
-    #[arg(long, default_value_t = 1000, value_name = "N")]
+    /// Baselines per Parquet part file (1 to 1 000 000).
+    #[arg(long, default_value_t = 1000, value_name = "N", allow_negative_numbers = true, value_parser = super::args::chunk_baselines)]
     pub chunk_baselines: usize,
-    /// Commit a part at least this often (seconds), bounding the work a kill loses.
-    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    /// Commit a part at least this often (seconds, 0 to 86400), bounding the work a kill loses.
+    #[arg(long, default_value_t = 10.0, value_name = "S", allow_negative_numbers = true, value_parser = super::args::flush_seconds)]
     pub flush_seconds: f64,
 }
 
@@ -50,7 +50,7 @@ pub struct PlanArgs {
     /// Sweep spec (TOML).
     pub spec: PathBuf,
     /// Only the baselines of shard K/N.
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,

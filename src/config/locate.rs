@@ -136,6 +136,79 @@ pub fn key_at(text: &str, pos: usize) -> String {
     }
 }
 
+/// Where a TOML syntax error at byte `pos` belongs: the parser notices an
+/// unterminated value (an array missing its `]` or a comma) only at the next
+/// table header; the error is then the key whose value was left open, the
+/// last `key = …` line above the header. Any other position is kept.
+pub fn syntax_error_position(text: &str, pos: usize, message: &str) -> usize {
+    let pos = pos.min(text.len());
+    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim_start();
+    let about_header = message.contains("table") || message.contains("header");
+    if !line.starts_with('[') || about_header {
+        return pos;
+    }
+    let mut offset = line_start;
+    for l in text[..line_start].lines().rev() {
+        offset -= l.len() + 1;
+        let t = l.trim_start();
+        if t.starts_with('[') {
+            break;
+        }
+        let is_key = t.split_once('=').is_some_and(|(k, _)| {
+            !k.trim().is_empty()
+                && k.trim()
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_-.\"' ".contains(c))
+        });
+        if is_key && !t.starts_with('#') {
+            return offset + (l.len() - t.len());
+        }
+    }
+    pos
+}
+
+/// The field of a serde "missing field `X`" message.
+pub fn missing_field(message: &str) -> Option<&str> {
+    message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.split('`').next())
+}
+
+/// The dotted path of a missing `field` of the table whose span starts at
+/// `pos`: `[table]` and `[[array]]` headers give `table.field` and
+/// `array[i].field`, an inline table its key, the document start the field.
+pub fn missing_key(text: &str, pos: usize, field: &str) -> String {
+    let pos = pos.min(text.len());
+    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
+    let line = text[line_start..line_end].trim();
+    let table = if let Some(h) = line.strip_prefix("[[") {
+        let name = h.split("]]").next().unwrap_or("").trim().to_string();
+        let index = text[..line_start]
+            .lines()
+            .filter(|l| {
+                l.trim()
+                    .strip_prefix("[[")
+                    .and_then(|h| h.split("]]").next())
+                    .is_some_and(|n| n.trim() == name)
+            })
+            .count();
+        format!("{name}[{index}]")
+    } else if let Some(h) = line.strip_prefix('[') {
+        h.split(']').next().unwrap_or("").trim().to_string()
+    } else if pos > 0 && line.contains('=') {
+        key_at(text, pos)
+    } else {
+        String::new()
+    };
+    if table.is_empty() {
+        field.to_string()
+    } else {
+        format!("{table}.{field}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

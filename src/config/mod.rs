@@ -12,7 +12,9 @@ mod validate;
 pub use error::{ConfigError, Location};
 pub use locate::closest;
 pub use schema::*;
-pub use validate::element_count;
+pub use validate::{
+    MAX_BLADES, STIFFNESS_RATIO, TIP_SPEED_M_S, element_count, element_stiffness_ratios,
+};
 
 use std::path::Path;
 
@@ -90,12 +92,10 @@ impl Override {
                 reason: "expected KEY=VALUE".into(),
             })?;
         let key = key.trim();
-        if key.is_empty() {
-            return Err(ConfigError::BadOverride {
-                assignment: assignment.to_string(),
-                reason: "empty key".into(),
-            });
-        }
+        check_key_path(key).map_err(|reason| ConfigError::BadOverride {
+            assignment: assignment.to_string(),
+            reason,
+        })?;
         let raw = raw.trim();
         let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
             .ok()
@@ -106,6 +106,42 @@ impl Override {
             value,
         })
     }
+}
+
+/// Checks the grammar of a `--set` key: dot-separated names of letters,
+/// digits and `_`, each optionally followed by `[index]`s (e.g.
+/// `blade.station[2].gj_nm2`).
+fn check_key_path(key: &str) -> Result<(), String> {
+    if key.is_empty() {
+        return Err("empty key (expected a dotted path such as `design.gj_scale`)".into());
+    }
+    for segment in key.split('.') {
+        let (name, mut rest) = segment.split_at(segment.find('[').unwrap_or(segment.len()));
+        if name.is_empty() {
+            return Err(format!(
+                "key `{key}` has an empty part (expected a dotted path such as `blade.station[0].gj_nm2`)"
+            ));
+        }
+        if let Some(c) = name
+            .chars()
+            .find(|c| !(c.is_ascii_alphanumeric() || *c == '_'))
+        {
+            return Err(format!("key `{key}`: `{c}` cannot appear in a key name"));
+        }
+        while !rest.is_empty() {
+            let index = rest
+                .strip_prefix('[')
+                .and_then(|r| r.split_once(']'))
+                .filter(|(i, _)| !i.is_empty() && i.bytes().all(|b| b.is_ascii_digit()));
+            let Some((_, after)) = index else {
+                return Err(format!(
+                    "key `{key}`: bad index in `{segment}` (expected `name[N]`, N a non-negative integer)"
+                ));
+            };
+            rest = after;
+        }
+    }
+    Ok(())
 }
 
 /// Loads a shipped configuration or file, applies overrides, validates.
@@ -130,7 +166,7 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
             assignment: String::new(),
             reason: e.to_string(),
         })?;
-        toml::from_str(&text).map_err(|e| deserialize_error(&source.label, &text, &e, true))?
+        toml::from_str(&text).map_err(|e| override_error(&source.label, &text, &e, overrides))?
     };
     let mut config = config;
     config.source_dir = source.base_dir.clone();
@@ -151,7 +187,69 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
             reason: p.reason,
         });
     }
+    // the airfoil table is an input too: a missing or malformed file is found here
+    if let Err(e) =
+        crate::aero::airfoil::load_airfoil(&config.blade.airfoil, config.source_dir.as_deref())
+    {
+        let from_override = overrides.iter().any(|o| o.key == "blade.airfoil");
+        return Err(ConfigError::Invalid {
+            location: Location {
+                file: source.label.clone(),
+                line_column: if from_override {
+                    None
+                } else {
+                    locate::locate(&source.text, "blade.airfoil")
+                },
+                key: "blade.airfoil".into(),
+                from_override,
+            },
+            reason: e.to_string(),
+        });
+    }
     Ok(config)
+}
+
+/// A deserialization error after `--set` overrides: blamed on the override
+/// whose key it is about (an unknown key, a wrong type), naming the flag and
+/// the key; otherwise a located error in the file.
+fn override_error(
+    file: &str,
+    text: &str,
+    e: &toml::de::Error,
+    overrides: &[Override],
+) -> ConfigError {
+    let located = deserialize_error(file, text, e, true);
+    let ConfigError::Invalid { location, reason } = &located else {
+        return located;
+    };
+    let strip = |k: &str| -> String {
+        let mut out = String::new();
+        let mut depth = 0;
+        for ch in k.chars() {
+            match ch {
+                '[' => depth += 1,
+                ']' => depth -= 1,
+                _ if depth == 0 => out.push(ch),
+                _ => {}
+            }
+        }
+        out
+    };
+    let key = strip(&location.key);
+    let hit = overrides.iter().rev().find(|o| {
+        let ok = strip(&o.key);
+        !key.is_empty()
+            && (ok == key
+                || ok.starts_with(&format!("{key}."))
+                || key.starts_with(&format!("{ok}.")))
+    });
+    match hit {
+        Some(o) => ConfigError::BadOverride {
+            assignment: format!("{}={}", o.key, o.value),
+            reason: reason.clone(),
+        },
+        None => located,
+    }
 }
 
 /// Turns a serde/TOML error into a located error with a key suggestion.
@@ -162,16 +260,20 @@ fn deserialize_error(
     from_override: bool,
 ) -> ConfigError {
     let message = e.message().to_string();
+    let at = e
+        .span()
+        .map(|s| locate::syntax_error_position(text, s.start, &message));
     let line_column = if from_override {
         None
     } else {
-        e.span().map(|s| locate::line_column(text, s.start))
+        at.map(|p| locate::line_column(text, p))
     };
-    let key = e
-        .span()
-        .map(|s| locate::key_at(text, s.start))
-        .unwrap_or_default();
+    let mut key = at.map(|p| locate::key_at(text, p)).unwrap_or_default();
     let mut reason = message.clone();
+    if let Some(missing) = locate::missing_field(&message) {
+        key = locate::missing_key(text, e.span().map_or(0, |s| s.start), missing);
+        reason = format!("missing key `{missing}`");
+    }
     if let Some(rest) = message.strip_prefix("unknown field `") {
         let unknown = rest.split('`').next().unwrap_or("");
         let expected: Vec<&str> = rest.split('`').skip(2).step_by(2).collect();
@@ -228,8 +330,12 @@ fn set_value(
                 .as_array_mut()
                 .ok_or_else(|| format!("index [{i}] applied to a non-array"))?;
             let len = a.len();
-            a.get_mut(*i)
-                .ok_or_else(|| format!("index [{i}] out of range (length {len})"))?
+            a.get_mut(*i).ok_or_else(|| {
+                format!(
+                    "index [{i}] is out of range: the array has {len} entries (indices 0…{})",
+                    len.saturating_sub(1)
+                )
+            })?
         }
     };
     set_value(next, rest, new)

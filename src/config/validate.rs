@@ -1,8 +1,23 @@
 //! Checks a deserialized configuration for values that parse but make no
 //! physical sense (non-positive stiffness or mass, stations out of order,
-//! zero elements, NaN, …). Each problem is reported with its key path.
+//! zero elements, NaN, magnitudes far outside any helicopter, …) or that the
+//! coupled model cannot take (fewer than 3 blades, clockwise rotation). Each
+//! problem is reported with its key path and the reason.
 
 use super::schema::*;
+
+/// Most blades a rotor may have.
+pub const MAX_BLADES: usize = 16;
+
+/// Rotor tip speeds Ω·R accepted, m/s: real rotors run at about 150–240 m/s;
+/// the upper bound is the speed of sound at sea level (a supersonic tip in
+/// hover), the lower one far below any rotor that can lift its helicopter.
+pub const TIP_SPEED_M_S: (f64, f64) = (50.0, 340.0);
+
+/// Element stiffness (GJ, EI_flap, EI_lag) accepted, as a multiple of the
+/// element's m·Ω²·R⁴ (m its mass per length): real blades lie within about
+/// 1e-4 to 0.1; far outside, the modal analysis returns numbers but no blade.
+pub const STIFFNESS_RATIO: (f64, f64) = (1e-6, 10.0);
 
 /// A validation problem: the dotted key path and the reason.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,6 +62,25 @@ impl Checker {
     fn within(&mut self, key: &str, v: f64, lo: f64, hi: f64) {
         if self.finite(key, v) && !(lo..=hi).contains(&v) {
             self.fail(key, format!("must lie in [{lo}, {hi}], got {v}"));
+        }
+    }
+
+    /// Ω·R of a rotor inside [`TIP_SPEED_M_S`] (checked when both are positive).
+    fn tip_speed(&mut self, key: &str, omega: f64, radius: f64) {
+        let tip = omega * radius;
+        let (lo, hi) = TIP_SPEED_M_S;
+        if omega.is_finite()
+            && radius.is_finite()
+            && omega > 0.0
+            && radius > 0.0
+            && !(lo..=hi).contains(&tip)
+        {
+            self.fail(
+                key,
+                format!(
+                    "tip speed Ω·R = {omega} rad/s × {radius} m = {tip:.1} m/s is outside [{lo}, {hi}] m/s (helicopter rotors run at about 150–240 m/s; above {hi} m/s the tip is supersonic in hover)"
+                ),
+            );
         }
     }
 
@@ -98,14 +132,32 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         k.fail("name", "must not be empty");
     }
     let r = &c.rotor;
-    if r.blades < 2 {
+    if r.blades < 3 {
         k.fail(
             "rotor.blades",
-            format!("needs at least 2 blades, got {}", r.blades),
+            format!(
+                "needs at least 3 blades (the multiblade transform to the non-rotating frame needs N_b ≥ 3), got {}",
+                r.blades
+            ),
+        );
+    } else if r.blades > MAX_BLADES {
+        k.fail(
+            "rotor.blades",
+            format!(
+                "at most {MAX_BLADES} blades (no helicopter rotor has more), got {}",
+                r.blades
+            ),
+        );
+    }
+    if r.rotation == RotationSense::Clockwise {
+        k.fail(
+            "rotor.rotation",
+            "\"clockwise\" is not supported yet by the coupled model (trim, poles, ADS-33); use \"counter_clockwise\"",
         );
     }
     k.positive("rotor.radius_m", r.radius_m);
     k.positive("rotor.omega_rad_s", r.omega_rad_s);
+    k.tip_speed("rotor.omega_rad_s", r.omega_rad_s, r.radius_m);
     k.within("rotor.precone_deg", r.precone_deg, -10.0, 10.0);
     k.within("rotor.shaft_tilt_deg", r.shaft_tilt_deg, -20.0, 20.0);
     k.all_finite("rotor.hub_position_m", &r.hub_position_m);
@@ -126,6 +178,12 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
 
     let b = &c.blade;
+    if b.element_boundaries.is_some() && b.elements.is_some() {
+        k.fail(
+            "blade.element_boundaries",
+            "conflicts with `blade.elements`: give either `elements` (equal elements) or `element_boundaries`, not both",
+        );
+    }
     match (&b.element_boundaries, b.elements) {
         (Some(bounds), _) => {
             if bounds.len() < 2 {
@@ -294,6 +352,7 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     k.positive("tail_rotor.radius_m", t.radius_m);
     k.positive("tail_rotor.chord_m", t.chord_m);
     k.positive("tail_rotor.omega_rad_s", t.omega_rad_s);
+    k.tip_speed("tail_rotor.omega_rad_s", t.omega_rad_s, t.radius_m);
     k.all_finite("tail_rotor.position_m", &t.position_m);
     k.within("tail_rotor.cant_deg", t.cant_deg, -60.0, 60.0);
     k.positive("tail_rotor.lift_slope_per_rad", t.lift_slope_per_rad);
@@ -356,7 +415,118 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         k.positive(&p("ei_flap_scale"), s.ei_flap_scale);
         k.positive(&p("ei_lag_scale"), s.ei_lag_scale);
     }
+    if k.problems.is_empty() {
+        stiffness_magnitudes(c, &mut k);
+    }
     k.problems
+}
+
+/// The three stiffnesses of the element properties, with their key names.
+const STIFFNESSES: [(&str, &str); 3] = [
+    ("gj_nm2", "gj_scale"),
+    ("ei_flap_nm2", "ei_flap_scale"),
+    ("ei_lag_nm2", "ei_lag_scale"),
+];
+
+/// Every element's (GJ, EI_flap, EI_lag) before design scales, divided by
+/// its m·Ω²·R⁴ (properties at the element midpoint, as the finite elements
+/// take them), with the m·Ω²·R⁴ of each element. Needs a valid blade.
+pub fn element_stiffness_ratios(c: &Configuration) -> Vec<([f64; 3], f64)> {
+    let bounds: Vec<f64> = match (&c.blade.element_boundaries, c.blade.elements) {
+        (Some(b), _) => b.clone(),
+        (None, n) => {
+            let n = n.unwrap_or(1).max(1);
+            let r0 = c.root.offset;
+            (0..=n)
+                .map(|i| r0 + (1.0 - r0) * i as f64 / n as f64)
+                .collect()
+        }
+    };
+    let st = &c.blade.station;
+    let at = |r: f64, f: fn(&Station) -> f64| -> f64 {
+        let i = st.partition_point(|s| s.r <= r).clamp(1, st.len() - 1);
+        let (a, b) = (&st[i - 1], &st[i]);
+        let t = ((r - a.r) / (b.r - a.r)).clamp(0.0, 1.0);
+        f(a) + t * (f(b) - f(a))
+    };
+    let (omega, radius) = (c.rotor.omega_rad_s, c.rotor.radius_m);
+    bounds
+        .windows(2)
+        .map(|w| {
+            let mid = 0.5 * (w[0] + w[1]);
+            let reference = at(mid, |s| s.mass_kg_m) * omega * omega * radius.powi(4);
+            let values = [
+                at(mid, |s| s.gj_nm2),
+                at(mid, |s| s.ei_flap_nm2),
+                at(mid, |s| s.ei_lag_nm2),
+            ];
+            (values.map(|v| v / reference), reference)
+        })
+        .collect()
+}
+
+/// The element stiffnesses with the configuration's design scales against
+/// [`STIFFNESS_RATIO`]: the scale that takes an element outside is named,
+/// else the stations.
+fn stiffness_magnitudes(c: &Configuration, k: &mut Checker) {
+    let (lo, hi) = STIFFNESS_RATIO;
+    let d = &c.design;
+    let uniform = [d.gj_scale, d.ei_flap_scale, d.ei_lag_scale];
+    for (e, (ratios, reference)) in element_stiffness_ratios(c).iter().enumerate() {
+        for (p, (value_key, scale_key)) in STIFFNESSES.iter().enumerate() {
+            let blocks: Vec<(usize, f64)> = d
+                .station
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.elements.contains(&(e + 1)))
+                .map(|(b, s)| (b, [s.gj_scale, s.ei_flap_scale, s.ei_lag_scale][p]))
+                .collect();
+            let scale = uniform[p] * blocks.iter().map(|(_, s)| s).product::<f64>();
+            let ratio = ratios[p] * scale;
+            if (lo..=hi).contains(&ratio) {
+                continue;
+            }
+            let inside = |x: f64| (lo..=hi).contains(&x);
+            let key = if !inside(ratios[p]) {
+                station_key(c, e, value_key)
+            } else if !inside(ratios[p] * uniform[p]) || blocks.is_empty() {
+                format!("design.{scale_key}")
+            } else {
+                format!("design.station[{}].{scale_key}", blocks[blocks.len() - 1].0)
+            };
+            k.fail(
+                key,
+                format!(
+                    "element {}: {} = {:.4e} N·m² is {:.3e}·m·Ω²·R⁴ (m·Ω²·R⁴ = {:.4e} N·m²), outside [{lo:e}, {hi}]·m·Ω²·R⁴; real blades lie within about 1e-4 to 0.1",
+                    e + 1,
+                    ["GJ", "EI_flap", "EI_lag"][p],
+                    ratio * reference,
+                    ratio,
+                    reference
+                ),
+            );
+            return;
+        }
+    }
+}
+
+/// The key of the station nearest an element's midpoint (where its
+/// stiffness comes from).
+fn station_key(c: &Configuration, e: usize, value_key: &str) -> String {
+    let n = element_count(c).max(1);
+    let r0 = c.root.offset;
+    let mid = match &c.blade.element_boundaries {
+        Some(b) => 0.5 * (b[e] + b[e + 1]),
+        None => r0 + (1.0 - r0) * (e as f64 + 0.5) / n as f64,
+    };
+    let i = c
+        .blade
+        .station
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1.r - mid).abs().total_cmp(&(b.1.r - mid).abs()))
+        .map_or(0, |(i, _)| i);
+    format!("blade.station[{i}].{value_key}")
 }
 
 /// Number of finite elements the blade is divided into.

@@ -7,7 +7,14 @@
 //!   by polars globs and pyarrow datasets) and renamed when complete;
 //! - `manifest.json`: spec, version, plan fingerprint, station blocks, counts;
 //! - `.lock`: an advisory file lock held while parts are renamed and while
-//!   the folder is inspected, so inspection never sees a chunk half-renamed.
+//!   the folder is inspected, so inspection never sees a chunk half-renamed;
+//! - `.run-s{K}of{N}.lock`: held by the process running shard K/N for its
+//!   whole run (pid, host and start time inside, for messages). A second run
+//!   of the same shard, or of any shard sharing baselines with a running one
+//!   (an unsharded run beside shards, `0/2` beside `0/4`), is refused, so no
+//!   baseline is written twice; disjoint shards run side by side. The lock
+//!   is the kernel's (`flock`): it ends with its process, so a killed run
+//!   leaves no stale lock.
 //!
 //! Commit protocol of a chunk: every table's part is written and synced,
 //! then, under the lock, renamed into place — `baselines` last. The
@@ -279,6 +286,142 @@ impl Dataset {
             Err(e) if e.kind() != io::ErrorKind::NotFound => Err(io_err(&self.manifest_path())(e)),
             _ => Ok(()),
         }
+    }
+}
+
+/// The whole-run lock of one shard (released when dropped).
+#[derive(Debug)]
+pub struct RunLock {
+    _file: File,
+}
+
+/// Why a run cannot start in a folder: another live run would write the
+/// same baselines.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunConflict {
+    pub reason: String,
+}
+
+/// `pid … on HOST since …` from a run lock's content.
+fn holder(path: &Path) -> String {
+    fs::read_to_string(path)
+        .ok()
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty())
+        .unwrap_or_else(|| "a process".into())
+}
+
+/// `K/N` of a run-lock file name `.run-s{K}of{N}.lock`.
+fn run_lock_shard(name: &str) -> Option<Shard> {
+    let tag = name.strip_prefix(".run-s")?.strip_suffix(".lock")?;
+    let (k, n) = tag.split_once("of")?;
+    Some(Shard {
+        index: k.parse().ok()?,
+        count: n.parse().ok()?,
+    })
+}
+
+fn host_name() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "an unknown host".into())
+}
+
+impl Dataset {
+    /// Takes the whole-run lock of `shard`: refused (with who holds it) when
+    /// another live process runs this shard, or a shard sharing baselines of
+    /// `plan` with it. Checked under the folder lock, so two processes
+    /// starting at once cannot both pass.
+    pub fn lock_run(
+        &self,
+        shard: Shard,
+        plan: &Plan,
+    ) -> Result<Result<RunLock, RunConflict>, DatasetError> {
+        self.locked(|| -> Result<Result<RunLock, RunConflict>, DatasetError> {
+            let name = format!(".run-{}.lock", shard.tag());
+            let path = self.root.join(&name);
+            let mut file = File::options()
+                .create(true)
+                .truncate(false)
+                .read(true)
+                .write(true)
+                .open(&path)
+                .map_err(io_err(&path))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) => {
+                    return Ok(Err(RunConflict {
+                        reason: format!(
+                            "another run of {} is writing into this folder ({}); running it twice at once would duplicate its baselines: wait for it to finish or stop it",
+                            shard_words(shard),
+                            holder(&path)
+                        ),
+                    }));
+                }
+                Err(fs::TryLockError::Error(e)) => return Err(io_err(&path)(e)),
+            }
+            for e in fs::read_dir(&self.root).map_err(io_err(&self.root))? {
+                let e = e.map_err(io_err(&self.root))?;
+                let other_name = e.file_name().to_string_lossy().into_owned();
+                let Some(other) = run_lock_shard(&other_name) else {
+                    continue;
+                };
+                if other == shard || other.count == 0 {
+                    continue;
+                }
+                let shares = plan
+                    .baselines
+                    .iter()
+                    .any(|b| shard.contains(b.index) && other.contains(b.index));
+                if !shares {
+                    continue;
+                }
+                let probe = File::options()
+                    .read(true)
+                    .write(true)
+                    .open(e.path())
+                    .map_err(io_err(&e.path()))?;
+                match probe.try_lock() {
+                    Ok(()) => probe.unlock().map_err(io_err(&e.path()))?,
+                    Err(fs::TryLockError::WouldBlock) => {
+                        return Ok(Err(RunConflict {
+                            reason: format!(
+                                "a run of {} is writing into this folder ({}) and shares baselines with {}; wait for it to finish, or run disjoint shards of one N",
+                                shard_words(other),
+                                holder(&e.path()),
+                                shard_words(shard)
+                            ),
+                        }));
+                    }
+                    Err(fs::TryLockError::Error(err)) => return Err(io_err(&e.path())(err)),
+                }
+            }
+            use std::io::Write;
+            let since = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs());
+            file.set_len(0).map_err(io_err(&path))?;
+            writeln!(
+                file,
+                "pid {} on {} since unix time {since}",
+                std::process::id(),
+                host_name()
+            )
+            .map_err(io_err(&path))?;
+            Ok(Ok(RunLock { _file: file }))
+        })?
+    }
+}
+
+/// `shard 2/4` or `the unsharded sweep`.
+fn shard_words(shard: Shard) -> String {
+    if shard.count > 1 {
+        format!("shard {}/{}", shard.index, shard.count)
+    } else {
+        "the unsharded sweep".into()
     }
 }
 

@@ -172,6 +172,14 @@ pub fn run_sweep(
     let tag = options.shard.tag();
     let fingerprint = sweep_fingerprint(spec, plan, &tables);
 
+    // The whole-run lock of this shard: no other live process writes its baselines.
+    let _run_lock = dataset
+        .lock_run(options.shard, plan)?
+        .map_err(|c| SweepError::Conflict {
+            folder: folder.clone(),
+            reason: c.reason,
+        })?;
+
     // Inspect and prepare the folder under its lock.
     let (done, run) = dataset.locked(|| -> Result<_, SweepError> {
         if options.overwrite {
@@ -185,8 +193,14 @@ pub fn run_sweep(
             dataset.remove_all(&tables)?;
         }
         if let Ok(text) = std::fs::read_to_string(dataset.manifest_path()) {
-            let theirs = serde_json::from_str::<serde_json::Value>(&text)
-                .ok()
+            let manifest = serde_json::from_str::<serde_json::Value>(&text).ok();
+            if let Some(reason) = manifest.as_ref().and_then(|m| changed_input(m, spec)) {
+                return Err(SweepError::Conflict {
+                    folder: folder.clone(),
+                    reason,
+                });
+            }
+            let theirs = manifest
                 .and_then(|m| m.get("plan_fingerprint").and_then(|f| f.as_str()).map(str::to_string));
             if theirs.as_deref() != Some(fingerprint.as_str()) {
                 return Err(SweepError::Conflict {
@@ -200,17 +214,24 @@ pub fn run_sweep(
         dataset.clean(&tables, &tag)?;
         let done = dataset.completed()?;
         let mine = plan.shard(options.shard).filter(|b| done.status.contains_key(&b.key)).count();
-        // a complete sweep run again has nothing to do (not an error); a
-        // partial one needs --resume or --overwrite to say what is meant
-        let complete = mine == plan.shard(options.shard).count();
-        if mine > 0 && !complete && !options.resume {
+        // results of this slice, complete or not, need --resume (keep and
+        // finish them; nothing to do when complete) or --overwrite
+        let total = plan.shard(options.shard).count();
+        if mine > 0 && !options.resume {
+            let what = if options.shard.count > 1 { "shard" } else { "sweep" };
             return Err(SweepError::Conflict {
                 folder: folder.clone(),
-                reason: format!(
-                    "already holds {mine} completed baselines of this {}; pass --resume to finish it, \
-                     or --overwrite to start again",
-                    if options.shard.count > 1 { "shard" } else { "sweep" }
-                ),
+                reason: if mine == total {
+                    format!(
+                        "already holds all {total} baselines of this {what} (complete); pass --resume to keep them \
+                         (nothing left to run), or --overwrite to start again"
+                    )
+                } else {
+                    format!(
+                        "already holds {mine} of the {total} baselines of this {what}; pass --resume to finish it, \
+                         or --overwrite to start again"
+                    )
+                },
             });
         }
         if !dataset.manifest_path().exists() {
@@ -417,6 +438,27 @@ fn sweep_fingerprint(spec: &Spec, plan: &Plan, tables: &[&'static TableDef]) -> 
     plan.fingerprint(&extra.iter().map(String::as_str).collect::<Vec<_>>())
 }
 
+/// The first input file of the folder's manifest whose content differs from
+/// the spec's (a configuration or airfoil edited under an existing dataset),
+/// as a reason; `None` when all agree or the manifest records none.
+fn changed_input(manifest: &serde_json::Value, spec: &Spec) -> Option<String> {
+    let recorded: Vec<super::spec::InputFile> =
+        serde_json::from_value(manifest.get("inputs")?.clone()).ok()?;
+    for old in &recorded {
+        let Some(new) = spec.inputs.iter().find(|i| i.role == old.role) else {
+            continue;
+        };
+        if new.fingerprint != old.fingerprint {
+            return Some(format!(
+                "the {} `{}` has changed since this folder's results were written (content fingerprint {} then, {} now); \
+                 resuming would mix both in one dataset: restore the file, choose another --out, or pass --overwrite",
+                old.role, new.file, old.fingerprint, new.fingerprint,
+            ));
+        }
+    }
+    None
+}
+
 /// Writes `manifest.json`: the spec, the version, the plan, the schemas and
 /// the counts found in the folder (hold the lock).
 pub fn write_manifest(
@@ -478,6 +520,7 @@ pub fn write_manifest(
             "hq": spec.hq,
         },
         "plan_fingerprint": sweep_fingerprint(spec, plan, tables),
+        "inputs": spec.inputs,
         "station_blocks": stations,
         "counts": {
             "baselines_planned": plan.baselines.len(),

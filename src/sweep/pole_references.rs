@@ -10,7 +10,8 @@
 //! configuration and the analysis settings, never on which worker computes it or when:
 //! `--threads` and `--shard` cannot change a label. A reference that cannot be computed
 //! (its trim fails, …) leaves every baseline of that (configuration, speed) with its own
-//! participation labels, made unique.
+//! participation labels, made unique, and says so: one warning on stderr per reference,
+//! naming the configuration, the speed and the failed step.
 use super::analysis::{blade_mode_names, physical_label};
 use super::spec::AnalysisSettings;
 use crate::blade::{self, BladeModes};
@@ -77,12 +78,21 @@ impl PoleReferences {
         entry
             .get_or_init(|| {
                 // a panic inside the reference is a missing reference, not a failed baseline
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                     compute_reference(&nominal, settings)
                 }))
-                .ok()
-                .flatten()
-                .map(Arc::new)
+                .unwrap_or_else(|_| Err("internal error (panic)".into()));
+                match result {
+                    Ok(r) => Some(Arc::new(r)),
+                    Err(why) => {
+                        eprintln!(
+                            "rotorsweep: warning: the nominal reference for pole labels of `{}` at {} kt failed ({why}); \
+                             its baselines' poles carry their own participation labels, which may differ between design points",
+                            nominal.name, nominal.flight.speed_kt
+                        );
+                        None
+                    }
+                }
             })
             .clone()
     }
@@ -123,18 +133,24 @@ fn shapes(modes: &BladeModes) -> Vec<Vec<f64>> {
 }
 
 /// The steps of [`super::StandardAnalysis`] up to the poles, for the nominal design.
-fn compute_reference(cfg: &Configuration, settings: &AnalysisSettings) -> Option<PoleReference> {
+fn compute_reference(
+    cfg: &Configuration,
+    settings: &AnalysisSettings,
+) -> Result<PoleReference, String> {
     use crate::linear::linearize::{LinearizeOptions, linearize};
     use crate::model::Helicopter;
     use crate::trim::{FlightCondition, TrimOptions, trim};
     let blade_model = blade::Blade::from_config(cfg);
     let theta_ref = cfg.rotor.reference_collective_deg.to_radians();
     let omega = cfg.rotor.omega_rad_s;
-    let modes = blade::modes::blade_modes(&blade_model, omega, theta_ref, settings.modes).ok()?;
-    let metric = BladeMetric::new(&blade_model, omega, theta_ref).ok()?;
-    let airfoil =
-        crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).ok()?;
-    let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil)).ok()?;
+    let modes = blade::modes::blade_modes(&blade_model, omega, theta_ref, settings.modes)
+        .map_err(|e| format!("blade modes: {e}"))?;
+    let metric = BladeMetric::new(&blade_model, omega, theta_ref)
+        .map_err(|e| format!("blade metric: {e}"))?;
+    let airfoil = crate::aero::airfoil::load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref())
+        .map_err(|e| format!("airfoil: {e}"))?;
+    let heli = Helicopter::with_modes(cfg, blade_model, &modes, Box::new(airfoil))
+        .map_err(|e| format!("model: {e}"))?;
     let condition = FlightCondition {
         speed_kt: cfg.flight.speed_kt,
         climb_rate_m_s: cfg.flight.climb_rate_m_s,
@@ -143,7 +159,7 @@ fn compute_reference(cfg: &Configuration, settings: &AnalysisSettings) -> Option
         harmonics: settings.harmonics,
         ..TrimOptions::default()
     };
-    let sol = trim(&heli, condition, options).ok()?;
+    let sol = trim(&heli, condition, options).map_err(|e| format!("trim: {e}"))?;
     let lin = linearize(
         &heli,
         &sol,
@@ -151,8 +167,9 @@ fn compute_reference(cfg: &Configuration, settings: &AnalysisSettings) -> Option
             azimuths: settings.azimuths,
         },
     )
-    .ok()?;
-    let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega).ok()?;
+    .map_err(|e| format!("linearization: {e}"))?;
+    let poles = Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)
+        .map_err(|e| format!("poles: {e}"))?;
     let own = own_labels(&modes, &poles);
-    PoleReference::new(metric, &shapes(&modes), &poles, &own).ok()
+    PoleReference::new(metric, &shapes(&modes), &poles, &own).map_err(|e| format!("labels: {e}"))
 }

@@ -378,6 +378,19 @@ pub struct SpecConfiguration {
     pub config: Configuration,
 }
 
+/// A file the results of a sweep depend on (a configuration, an airfoil
+/// table), with a fingerprint of its content: `--resume` into a folder whose
+/// inputs have changed since is refused, naming the file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InputFile {
+    /// What the file is, e.g. `configuration bo105`, `airfoil of bo105`.
+    pub role: String,
+    /// The path as used, or `NAME (shipped)` for data embedded in the binary.
+    pub file: String,
+    /// 64-bit FNV-1a of the file's bytes, 16 hex digits.
+    pub fingerprint: String,
+}
+
 /// A validated sweep spec.
 #[derive(Debug, Clone)]
 pub struct Spec {
@@ -393,6 +406,53 @@ pub struct Spec {
     pub analysis: AnalysisSettings,
     pub sensitivities: SensitivitySettings,
     pub hq: HqSettings,
+    /// Every input file, by content (configurations, then their airfoils).
+    pub inputs: Vec<InputFile>,
+}
+
+/// Trim azimuths N_ψ of every baseline (the trim's default).
+pub const TRIM_AZIMUTHS: usize = 24;
+
+/// Most azimuths of the periodic linearization a spec or `linearize` takes.
+pub const MAX_LINEARIZATION_AZIMUTHS: usize = 360;
+
+/// Flight speeds accepted, knots (as a configuration's `flight.speed_kt`).
+pub const SPEED_KT: (f64, f64) = (0.0, 250.0);
+
+/// Whether N_ψ trim azimuths resolve H harmonics. The harmonic-balance
+/// residual (trim module) samples the blade equations at N_ψ azimuths and
+/// projects them on 1, cos nψ, sin nψ for n ≤ H. The equations hold products
+/// of up to four harmonic series of order H (the aerodynamic load ~ U²·α with
+/// elastic velocities in U and elastic pitch in α, rotated by the elastic
+/// slopes), so with the test harmonic the integrands reach order 5H, and a
+/// sum over N_ψ equally spaced samples is exact only below order N_ψ:
+/// N_ψ > 5H (24 azimuths: H ≤ 4). N_ψ ≤ 2H is singular outright: the
+/// highest harmonics are not independent at the samples.
+pub fn trim_resolution(harmonics: usize, azimuths: usize) -> Result<(), String> {
+    if azimuths > 5 * harmonics {
+        return Ok(());
+    }
+    let most = azimuths.saturating_sub(1) / 5;
+    Err(format!(
+        "{harmonics} harmonics cannot be resolved by {azimuths} trim azimuths: the harmonic-balance \
+         integrands (products of up to four harmonic series times the test harmonic) alias unless \
+         N_ψ > 5·H, so {azimuths} azimuths take H ≤ {most}{}",
+        if azimuths <= 2 * harmonics {
+            " (and N_ψ ≤ 2·H makes the trim equations singular)"
+        } else {
+            ""
+        }
+    ))
+}
+
+/// 64-bit FNV-1a of `bytes`, as 16 hex digits.
+pub fn content_fingerprint(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 impl Spec {
@@ -493,6 +553,7 @@ impl Validator<'_> {
             ));
         }
         let mut configurations: Vec<SpecConfiguration> = Vec::new();
+        let mut inputs: Vec<InputFile> = Vec::new();
         for (i, c) in raw.configurations.iter().enumerate() {
             let key = format!("configurations[{i}]");
             if raw.configurations[..i].contains(c) {
@@ -524,6 +585,7 @@ impl Validator<'_> {
                     ),
                 ));
             }
+            inputs.extend(configuration_inputs(c, &resolved, &config));
             configurations.push(SpecConfiguration {
                 name: config.name.clone(),
                 source: c.clone(),
@@ -531,11 +593,12 @@ impl Validator<'_> {
             });
         }
 
+        let (lo, hi) = SPEED_KT;
         self.values(
             "speeds_kt",
             &raw.speeds_kt,
-            |x| x >= 0.0,
-            "a non-negative speed in knots",
+            |x| (lo..=hi).contains(&x),
+            &format!("a flight speed in [{lo}, {hi}] kt (non-negative, as a configuration's flight.speed_kt)"),
         )?;
 
         let d = &raw.design;
@@ -577,6 +640,8 @@ impl Validator<'_> {
             });
         }
 
+        self.stiffness_magnitudes(&configurations, d)?;
+
         let a = &raw.analysis;
         for (key, n) in [
             ("analysis.modes", a.modes),
@@ -586,6 +651,35 @@ impl Validator<'_> {
             if n == 0 {
                 return Err(self.invalid(key, "must be at least 1"));
             }
+        }
+        for c in &configurations {
+            let most = max_modes(&c.config);
+            if a.modes > most {
+                return Err(self.invalid(
+                    "analysis.modes",
+                    format!(
+                        "{} blade modes requested, but `{}` takes at most {most} (the coupled model keeps at most {MAX_MODES}; its blade has {} free degrees of freedom)",
+                        a.modes,
+                        c.name,
+                        free_dofs(&c.config)
+                    ),
+                ));
+            }
+        }
+        trim_resolution(a.harmonics, TRIM_AZIMUTHS).map_err(|reason| {
+            self.invalid(
+                "analysis.harmonics",
+                format!("{reason} (every baseline's trim uses {TRIM_AZIMUTHS})"),
+            )
+        })?;
+        if a.azimuths > MAX_LINEARIZATION_AZIMUTHS {
+            return Err(self.invalid(
+                "analysis.azimuths",
+                format!(
+                    "at most {MAX_LINEARIZATION_AZIMUTHS} linearization azimuths (one per degree), got {}",
+                    a.azimuths
+                ),
+            ));
         }
 
         let s = &raw.sensitivities;
@@ -680,8 +774,141 @@ impl Validator<'_> {
             analysis: raw.analysis,
             sensitivities: raw.sensitivities,
             hq: raw.hq,
+            inputs,
         })
     }
+
+    /// Every element's stiffness at the extremes of the design grid against
+    /// the configuration bounds ([`config::STIFFNESS_RATIO`]), naming the
+    /// scale that takes an element outside.
+    fn stiffness_magnitudes(
+        &self,
+        configurations: &[SpecConfiguration],
+        d: &RawDesign,
+    ) -> Result<(), SpecError> {
+        let (lo, hi) = config::STIFFNESS_RATIO;
+        let names = ["GJ", "EI_flap", "EI_lag"];
+        let keys = ["gj_scale", "ei_flap_scale", "ei_lag_scale"];
+        let extremes = |v: &[f64]| -> [(usize, f64); 2] {
+            let mut lo_i = 0;
+            let mut hi_i = 0;
+            for (i, x) in v.iter().enumerate() {
+                if *x < v[lo_i] {
+                    lo_i = i;
+                }
+                if *x > v[hi_i] {
+                    hi_i = i;
+                }
+            }
+            [(lo_i, v[lo_i]), (hi_i, v[hi_i])]
+        };
+        for c in configurations {
+            for (e, (ratios, reference)) in config::element_stiffness_ratios(&c.config)
+                .iter()
+                .enumerate()
+            {
+                for p in 0..3 {
+                    let uniform = [&d.gj_scale, &d.ei_flap_scale, &d.ei_lag_scale][p];
+                    let blocks: Vec<(usize, &Vec<f64>)> = d
+                        .station
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, s)| s.elements.contains(&(e + 1)))
+                        .map(|(b, s)| (b, [&s.gj_scale, &s.ei_flap_scale, &s.ei_lag_scale][p]))
+                        .collect();
+                    for end in 0..2 {
+                        let (ui, us) = extremes(uniform)[end];
+                        let mut scale = us;
+                        let mut key = format!("design.{}[{ui}]", keys[p]);
+                        let mut culprit_alone = !(lo..=hi).contains(&(ratios[p] * us));
+                        for (b, list) in &blocks {
+                            let (bi, bs) = extremes(list)[end];
+                            scale *= bs;
+                            if !culprit_alone && !(lo..=hi).contains(&(ratios[p] * scale)) {
+                                key = format!("design.station[{b}].{}[{bi}]", keys[p]);
+                                culprit_alone = true;
+                            }
+                        }
+                        let ratio = ratios[p] * scale;
+                        if !(lo..=hi).contains(&ratio) {
+                            return Err(self.invalid(
+                                &key,
+                                format!(
+                                    "takes element {} of `{}` to {} = {:.4e} N·m² = {:.3e}·m·Ω²·R⁴ (m·Ω²·R⁴ = {:.4e} N·m²), outside [{lo:e}, {hi}]·m·Ω²·R⁴; real blades lie within about 1e-4 to 0.1",
+                                    e + 1,
+                                    c.name,
+                                    names[p],
+                                    ratio * reference,
+                                    ratio,
+                                    reference
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Most blade modes the coupled model keeps.
+pub const MAX_MODES: usize = 32;
+
+/// Free degrees of freedom of a configuration's blade (the finite elements
+/// less the root constraints).
+pub fn free_dofs(c: &Configuration) -> usize {
+    crate::blade::Blade::from_config(c).free.len()
+}
+
+/// Most blade modes a configuration takes: [`MAX_MODES`], or fewer when its
+/// blade has fewer free degrees of freedom.
+pub fn max_modes(c: &Configuration) -> usize {
+    MAX_MODES.min(free_dofs(c))
+}
+
+/// The input files of one configuration: the configuration itself and its
+/// airfoil table (both already read once by validation).
+fn configuration_inputs(entry: &str, resolved: &str, c: &Configuration) -> Vec<InputFile> {
+    let mut out = Vec::new();
+    let read = |path: &Path| {
+        std::fs::read(path)
+            .map(|b| content_fingerprint(&b))
+            .unwrap_or_else(|e| format!("unreadable: {e}"))
+    };
+    match config::shipped_text(entry) {
+        Some(text) => out.push(InputFile {
+            role: format!("configuration {}", c.name),
+            file: format!("{entry} (shipped)"),
+            fingerprint: content_fingerprint(text.as_bytes()),
+        }),
+        None => out.push(InputFile {
+            role: format!("configuration {}", c.name),
+            file: resolved.to_string(),
+            fingerprint: read(Path::new(resolved)),
+        }),
+    }
+    let airfoil = &c.blade.airfoil;
+    match crate::aero::airfoil::shipped_c81_text(airfoil) {
+        Some(text) => out.push(InputFile {
+            role: format!("airfoil of {}", c.name),
+            file: format!("{airfoil} (shipped)"),
+            fingerprint: content_fingerprint(text.as_bytes()),
+        }),
+        None => {
+            let path = Path::new(airfoil);
+            let path = match &c.source_dir {
+                Some(base) if path.is_relative() => base.join(path),
+                _ => path.to_path_buf(),
+            };
+            out.push(InputFile {
+                role: format!("airfoil of {}", c.name),
+                file: path.display().to_string(),
+                fingerprint: read(&path),
+            });
+        }
+    }
+    out
 }
 
 /// A non-empty list without repeats.
@@ -723,12 +950,16 @@ fn resolve_configuration(name: &str, base_dir: Option<&Path>) -> String {
 /// valid key or value for unknown ones.
 fn deserialize_error(file: &str, text: &str, e: &toml::de::Error) -> SpecError {
     let message = e.message().to_string();
-    let line_column = e.span().map(|s| locate::line_column(text, s.start));
-    let key = e
+    let at = e
         .span()
-        .map(|s| locate::key_at(text, s.start))
-        .unwrap_or_default();
+        .map(|s| locate::syntax_error_position(text, s.start, &message));
+    let line_column = at.map(|p| locate::line_column(text, p));
+    let mut key = at.map(|p| locate::key_at(text, p)).unwrap_or_default();
     let mut reason = message.clone();
+    if let Some(missing) = locate::missing_field(&message) {
+        key = locate::missing_key(text, e.span().map_or(0, |s| s.start), missing);
+        reason = format!("missing key `{missing}`");
+    }
     for (prefix, what) in [("unknown field `", "key"), ("unknown variant `", "value")] {
         if let Some(rest) = message.strip_prefix(prefix) {
             let unknown = rest.split('`').next().unwrap_or("");
