@@ -136,36 +136,43 @@ pub fn key_at(text: &str, pos: usize) -> String {
     }
 }
 
-/// Where a TOML syntax error at byte `pos` belongs: the parser notices an
-/// unterminated value (an array missing its `]` or a comma) only at the next
-/// table header; the error is then the key whose value was left open, the
-/// last `key = …` line above the header. Any other position is kept.
+/// Where an error at byte `pos` belongs: inside a value left open on an
+/// earlier line (an array missing its `]` swallows the lines after it until
+/// the parser stumbles on the next key or table header), the error is the key
+/// whose value was left open; any other position is kept.
 pub fn syntax_error_position(text: &str, pos: usize, message: &str) -> usize {
     let pos = pos.min(text.len());
-    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
-    let line = text[line_start..].lines().next().unwrap_or("").trim_start();
-    let about_header = message.contains("table") || message.contains("header");
-    if !line.starts_with('[') || about_header {
+    let error_line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let about_header = message.contains("table header") || message.contains("unclosed table");
+    if about_header {
         return pos;
     }
-    let mut offset = line_start;
-    for l in text[..line_start].lines().rev() {
-        offset -= l.len() + 1;
-        let t = l.trim_start();
-        if t.starts_with('[') {
-            break;
-        }
-        let is_key = t.split_once('=').is_some_and(|(k, _)| {
-            !k.trim().is_empty()
-                && k.trim()
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "_-.\"' ".contains(c))
-        });
-        if is_key && !t.starts_with('#') {
-            return offset + (l.len() - t.len());
+    let mut depth: i64 = 0;
+    let mut open = None;
+    let mut offset = 0;
+    for line in text[..error_line_start].split_inclusive('\n') {
+        let start = offset;
+        offset += line.len();
+        let code = line.split('#').next().unwrap_or("");
+        let brackets = |s: &str| s.matches('[').count() as i64 - s.matches(']').count() as i64;
+        if depth == 0 {
+            let t = code.trim_start();
+            if t.starts_with('[') {
+                continue;
+            }
+            if let Some((_, value)) = t.split_once('=') {
+                depth = brackets(value);
+                open = (depth > 0).then_some(start + (code.len() - t.len()));
+            }
+        } else {
+            depth += brackets(code);
+            if depth <= 0 {
+                depth = 0;
+                open = None;
+            }
         }
     }
-    pos
+    open.unwrap_or(pos)
 }
 
 /// The field of a serde "missing field `X`" message.
