@@ -46,7 +46,10 @@ fn load_config(name_or_path: &str, set: &[String]) -> Result<config::Configurati
         .map(|s| config::Override::parse(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(CliError::bad_input)?;
-    config::load(name_or_path, &overrides).map_err(CliError::bad_input)
+    config::load(name_or_path, &overrides).map_err(|e| match e {
+        config::ConfigError::Unknown { .. } => CliError::bad_input(format!("--config {e}")),
+        e => CliError::bad_input(e),
+    })
 }
 
 #[derive(Args, Debug)]

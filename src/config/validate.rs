@@ -14,6 +14,16 @@ pub const MAX_BLADES: usize = 16;
 /// hover), the lower one far below any rotor that can lift its helicopter.
 pub const TIP_SPEED_M_S: (f64, f64) = (50.0, 340.0);
 
+/// Largest blade chord, as a fraction of the rotor radius.
+pub const MAX_CHORD_RADIUS: f64 = 0.5;
+
+/// Largest disc loading m·g/(πR²) of the fuselage mass, N/m² (heavy-lift
+/// helicopters hover at about 700).
+pub const MAX_DISC_LOADING_N_M2: f64 = 3000.0;
+
+/// Largest fuselage radius of gyration, in rotor radii.
+pub const MAX_GYRATION_RADII: f64 = 2.0;
+
 /// Element stiffness (GJ, EI_flap, EI_lag) accepted, as a multiple of the
 /// element's m·Ω²·R⁴ (m its mass per length): real blades lie within about
 /// 1e-4 to 0.1; far outside, the modal analysis returns numbers but no blade.
@@ -263,6 +273,27 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         }
         k.within(&p("twist_deg"), s.twist_deg, -45.0, 45.0);
         k.positive(&p("chord_m"), s.chord_m);
+        let radius = c.rotor.radius_m;
+        if s.chord_m.is_finite() && radius.is_finite() && s.chord_m > MAX_CHORD_RADIUS * radius {
+            k.fail(
+                p("chord_m"),
+                format!(
+                    "chord {} m exceeds {MAX_CHORD_RADIUS} × the rotor radius {radius} m (rotor blades are 10–25 radii long per chord)",
+                    s.chord_m
+                ),
+            );
+        }
+        for (key, km) in [("k_m1_m", s.k_m1_m), ("k_m2_m", s.k_m2_m)] {
+            if km.is_finite() && s.chord_m.is_finite() && s.chord_m > 0.0 && km > s.chord_m {
+                k.fail(
+                    p(key),
+                    format!(
+                        "radius of gyration {km} m exceeds the chord {} m (the section's mass lies within its chord)",
+                        s.chord_m
+                    ),
+                );
+            }
+        }
         if i > 0 && s.r.is_finite() && b.station[i - 1].r.is_finite() && s.r <= b.station[i - 1].r {
             k.fail(
                 p("r"),
@@ -297,6 +328,34 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     k.positive("fuselage.ixx_kgm2", f.ixx_kgm2);
     k.positive("fuselage.iyy_kgm2", f.iyy_kgm2);
     k.positive("fuselage.izz_kgm2", f.izz_kgm2);
+    let (radius, gravity) = (c.rotor.radius_m, c.flight.gravity_m_s2);
+    let disc = std::f64::consts::PI * radius * radius;
+    if [f.mass_kg, radius, gravity].iter().all(|x| x.is_finite() && *x > 0.0) {
+        let loading = f.mass_kg * gravity / disc;
+        if loading > MAX_DISC_LOADING_N_M2 {
+            k.fail(
+                "fuselage.mass_kg",
+                format!(
+                    "disc loading m·g/(πR²) = {loading:.4e} N/m² exceeds {MAX_DISC_LOADING_N_M2} N/m² (helicopters hover at 100–700 N/m²)"
+                ),
+            );
+        }
+        for (key, inertia) in [
+            ("fuselage.ixx_kgm2", f.ixx_kgm2),
+            ("fuselage.iyy_kgm2", f.iyy_kgm2),
+            ("fuselage.izz_kgm2", f.izz_kgm2),
+        ] {
+            let gyration = (inertia / f.mass_kg).sqrt();
+            if inertia.is_finite() && gyration > MAX_GYRATION_RADII * radius {
+                k.fail(
+                    key,
+                    format!(
+                        "radius of gyration √(I/m) = {gyration:.4e} m exceeds {MAX_GYRATION_RADII} × the rotor radius {radius} m (a fuselage's is about 0.2–0.4 R)"
+                    ),
+                );
+            }
+        }
+    }
     k.finite("fuselage.ixz_kgm2", f.ixz_kgm2);
     if f.ixz_kgm2.is_finite() && f.ixz_kgm2 * f.ixz_kgm2 >= f.ixx_kgm2 * f.izz_kgm2 {
         k.fail(
@@ -328,6 +387,15 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
         ("vertical_fin", &c.vertical_fin),
     ] {
         k.non_negative(&format!("{name}.area_m2"), s.area_m2);
+        if s.area_m2.is_finite() && disc.is_finite() && s.area_m2 > disc {
+            k.fail(
+                format!("{name}.area_m2"),
+                format!(
+                    "{} m² exceeds the rotor disc πR² = {disc:.4} m² (an empennage surface is a few per cent of it)",
+                    s.area_m2
+                ),
+            );
+        }
         k.all_finite(&format!("{name}.position_m"), &s.position_m);
         k.within(
             &format!("{name}.incidence_deg"),
@@ -351,6 +419,15 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
     k.positive("tail_rotor.radius_m", t.radius_m);
     k.positive("tail_rotor.chord_m", t.chord_m);
+    if t.chord_m.is_finite() && t.radius_m.is_finite() && t.chord_m > MAX_CHORD_RADIUS * t.radius_m {
+        k.fail(
+            "tail_rotor.chord_m",
+            format!(
+                "chord {} m exceeds {MAX_CHORD_RADIUS} × the tail-rotor radius {} m",
+                t.chord_m, t.radius_m
+            ),
+        );
+    }
     k.positive("tail_rotor.omega_rad_s", t.omega_rad_s);
     k.tip_speed("tail_rotor.omega_rad_s", t.omega_rad_s, t.radius_m);
     k.all_finite("tail_rotor.position_m", &t.position_m);
