@@ -13,6 +13,8 @@ References used (none is the program's own output format alone):
   frequency_rad_s / frequency_per_rev = Ω for every mode;
 - participations are energy fractions: each in [0, 1], summing to 1;
 - modes are sorted by frequency within a baseline;
+- the tables of steps after the spec's `[analysis] through` are empty
+  (and the others are not);
 - sensitivity tables (`pole_sensitivities`, `hq_sensitivities`, when
   present): parameters, methods, steps and elements as the spec asks (its
   documented defaults where a key is absent; N_E from the configuration),
@@ -62,6 +64,11 @@ def read(dataset: Path, table: str) -> pa.Table:
 
 
 SENSITIVITY_TABLES = ["pole_sensitivities", "hq_sensitivities"]
+# `[analysis] through` steps in order, and the step that writes each table
+STEPS = ["modes", "trim", "poles", "hq", "sensitivities"]
+TABLE_STEP = {"modes": "modes", "trim": "trim", "poles": "poles", "hq": "hq",
+              "pole_sensitivities": "sensitivities", "hq_sensitivities": "sensitivities",
+              "extrapolated_poles": "sensitivities"}
 PARAMETERS = ["GJ", "EI_flap", "EI_lag"]
 PROPERTY = {"GJ": "gj", "EI_flap": "ei_flap", "EI_lag": "ei_lag"}
 POLE_D = ["real", "imag", "omega_per_rev", "zeta"]
@@ -315,12 +322,20 @@ def main() -> int:
     check(counts["baselines_complete"] == n, f"complete {counts['baselines_complete']} of {n}")
     check(counts["baselines_ok"] == n, f"ok {counts['baselines_ok']} of {n}")
 
-    # Schema of every table = the manifest's, with units in the metadata.
+    # Schema of every table = the manifest's, with units in the metadata;
+    # the tables of steps after `[analysis] through` are empty.
+    through = spec.get("analysis", {}).get("through", "sensitivities")
     tables = {}
     for name, doc in m["tables"].items():
         files = sorted((ds / name).glob("*.parquet"))
         check(len(files) == doc["parts"], f"{name}: {len(files)} parts, manifest says {doc['parts']}")
         check(all(f.name.startswith("part-") for f in files), f"{name}: unexpected file names")
+        step = TABLE_STEP.get(name)
+        if step is not None and STEPS.index(step) > STEPS.index(through):
+            check(doc["parts"] == 0 and doc["rows"] == 0 and not files,
+                  f"{name}: empty, the spec stops at `{through}`")
+            continue
+        check(doc["rows"] > 0, f"{name}: rows for a spec that runs through `{through}`")
         t = read(ds, name)
         tables[name] = t
         check(t.num_rows == doc["rows"], f"{name}: {t.num_rows} rows, manifest says {doc['rows']}")
