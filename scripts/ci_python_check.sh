@@ -5,7 +5,9 @@
 # — the paper's study, the FD step study and the nightly spec run as three
 # concurrent shards — and checks schema and values with
 # scripts/check_dataset.py, then draws the example plots with polars and with
-# pandas, the paper's figures, the step study and an extrapolation table.
+# pandas, the paper's figures, the step study and an extrapolation table;
+# checks a dataset that stops at the trim and tries the malformed inputs of
+# scripts/malformed_inputs.py.
 #
 #   bash scripts/ci_python_check.sh
 # Environment: ROTORSWEEP_BIN (use this binary instead of building),
@@ -43,6 +45,14 @@ echo "== step-study (FD comparators at eleven steps)"
 "$py" "$root/scripts/check_dataset.py" "$work/out/step-study" --binary "$bin"
 "$py" "$root/scripts/step_study.py" "$work/out/step-study" "$work/step_study.png" > /dev/null
 test -s "$work/step_study.png"
+
+echo "== a spec stopping at the trim (later tables empty)"
+printf 'name = "through-trim"\nconfigurations = ["bo105"]\nspeeds_kt = [0, 40]\n[analysis]\nthrough = "trim"\n' > "$work/through-trim.toml"
+"$bin" run "$work/through-trim.toml" --out "$work/out" --quiet
+"$py" "$root/scripts/check_dataset.py" "$work/out/through-trim" --binary "$bin"
+
+echo "== malformed inputs (exit 2, one located line each)"
+"$py" "$root/scripts/malformed_inputs.py" --binary "$bin" | tail -1
 
 echo "== nightly, three concurrent shards into one folder"
 pids=()

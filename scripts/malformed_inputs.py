@@ -69,6 +69,7 @@ def config_variants(base: str) -> list[tuple[str, str]]:
     sub("stations out of order", r"^r = 1\.0", "r = 0.05")
     sub("one station", r"^\[\[blade\.station\]\]\n(?:[^\[].*\n)*", "")
     sub("cg beyond gyration", r"^cg_offset_m = .*", "cg_offset_m = 5.0")
+    sub("lag damper on a rigid clamp", r"^offset = 0.1 ", "offset = 0.1\nlag_damper_nms_rad = 100.0 ")
     return out
 
 

@@ -242,6 +242,36 @@ mod tests {
     }
 
     #[test]
+    fn missing_keys_are_named_in_their_table() {
+        let text =
+            "a = 1\n[rotor]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
+        assert_eq!(missing_field("missing field `name`"), Some("name"));
+        assert_eq!(missing_key(text, 0, "name"), "name");
+        assert_eq!(
+            missing_key(text, text.find("[rotor]").unwrap(), "blades"),
+            "rotor.blades"
+        );
+        let second = text.rfind("[[blade").unwrap();
+        assert_eq!(
+            missing_key(text, second, "gj_nm2"),
+            "blade.station[1].gj_nm2"
+        );
+    }
+
+    #[test]
+    fn an_open_array_is_its_key_not_the_next_one() {
+        let text = "[rotor]\nhub = [1, 2\nomega = 3\n[root]\nx = 1\n";
+        let next = text.find("omega").unwrap();
+        let open = syntax_error_position(text, next, "missing comma between array elements");
+        assert_eq!(key_at(text, open), "rotor.hub");
+        assert_eq!(line_column(text, open), (2, 1));
+        // a closed multi-line array leaves later errors where they are
+        let text = "[rotor]\nhub = [1,\n 2]\nomega = x\n";
+        let at = text.find("x\n").unwrap();
+        assert_eq!(syntax_error_position(text, at, "invalid string"), at);
+    }
+
+    #[test]
     fn suggests_close_keys_only() {
         assert_eq!(
             closest("gj_scal", ["gj_scale", "ei_lag_scale"]),

@@ -354,6 +354,26 @@ mod tests {
     }
 
     #[test]
+    fn override_keys_follow_the_grammar() {
+        for good in ["design.gj_scale", "blade.station[2].gj_nm2", "a[0][1].b_2"] {
+            assert_eq!(check_key_path(good), Ok(()), "{good}");
+        }
+        for bad in [
+            "",
+            "rotor..blades",
+            ".a",
+            "a.",
+            "a[x]",
+            "a[1",
+            "a[]",
+            "a-b",
+            "a[1]x",
+        ] {
+            assert!(check_key_path(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn overrides_reach_nested_keys() {
         let o = Override::parse("design.gj_scale=1.1").unwrap();
         let c = load("bo105", &[o]).unwrap();

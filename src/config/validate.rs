@@ -183,6 +183,15 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     k.non_negative("root.flap_spring_nm_rad", root.flap_spring_nm_rad);
     k.non_negative("root.lag_spring_nm_rad", root.lag_spring_nm_rad);
     k.non_negative("root.lag_damper_nms_rad", root.lag_damper_nms_rad);
+    if root.kind == RootKind::Hingeless
+        && root.lag_spring_nm_rad == 0.0
+        && root.lag_damper_nms_rad > 0.0
+    {
+        k.fail(
+            "root.lag_damper_nms_rad",
+            "has no effect: a hingeless root with lag_spring_nm_rad = 0 is a rigid clamp (no lag rotation for the damper to act on); give root.lag_spring_nm_rad or remove the damper",
+        );
+    }
     if let Some(kp) = root.pitch_link_stiffness_nm_rad {
         k.positive("root.pitch_link_stiffness_nm_rad", kp);
     }
@@ -330,7 +339,10 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     k.positive("fuselage.izz_kgm2", f.izz_kgm2);
     let (radius, gravity) = (c.rotor.radius_m, c.flight.gravity_m_s2);
     let disc = std::f64::consts::PI * radius * radius;
-    if [f.mass_kg, radius, gravity].iter().all(|x| x.is_finite() && *x > 0.0) {
+    if [f.mass_kg, radius, gravity]
+        .iter()
+        .all(|x| x.is_finite() && *x > 0.0)
+    {
         let loading = f.mass_kg * gravity / disc;
         if loading > MAX_DISC_LOADING_N_M2 {
             k.fail(
@@ -419,7 +431,8 @@ pub fn problems(c: &Configuration) -> Vec<Problem> {
     }
     k.positive("tail_rotor.radius_m", t.radius_m);
     k.positive("tail_rotor.chord_m", t.chord_m);
-    if t.chord_m.is_finite() && t.radius_m.is_finite() && t.chord_m > MAX_CHORD_RADIUS * t.radius_m {
+    if t.chord_m.is_finite() && t.radius_m.is_finite() && t.chord_m > MAX_CHORD_RADIUS * t.radius_m
+    {
         k.fail(
             "tail_rotor.chord_m",
             format!(

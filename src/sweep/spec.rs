@@ -1023,6 +1023,49 @@ mod tests {
         assert_eq!(e.line_column(), Some((5, 1)), "{m}");
     }
 
+    /// The trim-resolution rule against the quadrature it stands for: the
+    /// mean over N equally spaced azimuths of a product of five cosines
+    /// (four harmonic series of order ≤ H and the test harmonic) is, by
+    /// cos a·cos b = ½[cos(a+b) + cos(a−b)], 1/32 × the sign choices
+    /// ±n₁±…±n₅ that vanish exactly (the integral) or modulo N (the sum).
+    #[test]
+    fn trim_resolution_is_exact_quadrature_of_five_harmonic_products() {
+        let exact_for = |h: i64, n: i64| {
+            let orders: Vec<[i64; 5]> = (0..(h + 1).pow(5))
+                .map(|mut c| {
+                    std::array::from_fn(|_| {
+                        let d = c % (h + 1);
+                        c /= h + 1;
+                        d
+                    })
+                })
+                .collect();
+            orders.iter().all(|o| {
+                let (mut integral, mut sum) = (0, 0);
+                for signs in 0..32 {
+                    let total: i64 = (0..5)
+                        .map(|k| if signs >> k & 1 == 1 { -o[k] } else { o[k] })
+                        .sum();
+                    integral += (total == 0) as i32;
+                    sum += (total.rem_euclid(n) == 0) as i32;
+                }
+                integral == sum
+            })
+        };
+        for h in 1..=5usize {
+            for n in (2 * h + 1)..=(6 * h + 2) {
+                assert_eq!(
+                    trim_resolution(h, n).is_ok(),
+                    exact_for(h as i64, n as i64),
+                    "H = {h}, N = {n}"
+                );
+            }
+            assert!(trim_resolution(h, 2 * h).unwrap_err().contains("singular"));
+        }
+        assert!(trim_resolution(4, TRIM_AZIMUTHS).is_ok());
+        assert!(trim_resolution(5, TRIM_AZIMUTHS).is_err());
+    }
+
     #[test]
     fn unknown_values_suggest_the_closest() {
         let text = format!("{MINIMAL}[sensitivities]\nmethods = [\"fd_retrm\"]\n");
