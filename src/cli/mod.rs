@@ -77,6 +77,11 @@ pub fn main() -> i32 {
                 let _ = e.print();
                 return EXIT_OK;
             }
+            if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                // no command at all: the help is the answer (still exit 2)
+                let _ = e.print();
+                return EXIT_BAD_INPUT;
+            }
             eprintln!(
                 "rotorsweep: error: {}",
                 args::one_line(&e.render().to_string())

@@ -173,3 +173,23 @@ fn compute_reference(
     let own = own_labels(&modes, &poles);
     PoleReference::new(metric, &shapes(&modes), &poles, &own).map_err(|e| format!("labels: {e}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reference_that_cannot_be_computed_is_none_with_its_reason() {
+        // the BO-105 does not trim at 250 kt (the top of the accepted speeds)
+        let mut cfg = crate::config::load("bo105", &[]).unwrap();
+        cfg.flight.speed_kt = 250.0;
+        let settings = AnalysisSettings::default();
+        let why = compute_reference(&cfg, &settings).err().unwrap();
+        assert!(why.starts_with("trim: "), "{why}");
+        assert!(
+            PoleReferences::default()
+                .reference(&cfg, &settings)
+                .is_none()
+        );
+    }
+}
