@@ -160,6 +160,21 @@ pub enum PipelineError {
     Hq(#[from] OutputsError),
 }
 
+impl PipelineError {
+    /// The stage that failed, as the messages name it.
+    pub fn stage(&self) -> &'static str {
+        match self {
+            PipelineError::Modes(_) => "blade modes",
+            PipelineError::Airfoil(_) => "airfoil",
+            PipelineError::Model(_) => "model",
+            PipelineError::Trim(_) => "trim",
+            PipelineError::Linearize(_) => "linearization",
+            PipelineError::Poles(_) => "poles",
+            PipelineError::Hq(_) => "hq",
+        }
+    }
+}
+
 /// Errors of the hq stage.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -136,6 +136,86 @@ pub fn key_at(text: &str, pos: usize) -> String {
     }
 }
 
+/// Where an error at byte `pos` belongs: inside a value left open on an
+/// earlier line (an array missing its `]` swallows the lines after it until
+/// the parser stumbles on the next key or table header), the error is the key
+/// whose value was left open; any other position is kept.
+pub fn syntax_error_position(text: &str, pos: usize, message: &str) -> usize {
+    let pos = pos.min(text.len());
+    let error_line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let about_header = message.contains("table header") || message.contains("unclosed table");
+    if about_header {
+        return pos;
+    }
+    let mut depth: i64 = 0;
+    let mut open = None;
+    let mut offset = 0;
+    for line in text[..error_line_start].split_inclusive('\n') {
+        let start = offset;
+        offset += line.len();
+        let code = line.split('#').next().unwrap_or("");
+        let brackets = |s: &str| s.matches('[').count() as i64 - s.matches(']').count() as i64;
+        if depth == 0 {
+            let t = code.trim_start();
+            if t.starts_with('[') {
+                continue;
+            }
+            if let Some((_, value)) = t.split_once('=') {
+                depth = brackets(value);
+                open = (depth > 0).then_some(start + (code.len() - t.len()));
+            }
+        } else {
+            depth += brackets(code);
+            if depth <= 0 {
+                depth = 0;
+                open = None;
+            }
+        }
+    }
+    open.unwrap_or(pos)
+}
+
+/// The field of a serde "missing field `X`" message.
+pub fn missing_field(message: &str) -> Option<&str> {
+    message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.split('`').next())
+}
+
+/// The dotted path of a missing `field` of the table whose span starts at
+/// `pos`: `[table]` and `[[array]]` headers give `table.field` and
+/// `array[i].field`, an inline table its key, the document start the field.
+pub fn missing_key(text: &str, pos: usize, field: &str) -> String {
+    let pos = pos.min(text.len());
+    let line_start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
+    let line = text[line_start..line_end].trim();
+    let table = if let Some(h) = line.strip_prefix("[[") {
+        let name = h.split("]]").next().unwrap_or("").trim().to_string();
+        let index = text[..line_start]
+            .lines()
+            .filter(|l| {
+                l.trim()
+                    .strip_prefix("[[")
+                    .and_then(|h| h.split("]]").next())
+                    .is_some_and(|n| n.trim() == name)
+            })
+            .count();
+        format!("{name}[{index}]")
+    } else if let Some(h) = line.strip_prefix('[') {
+        h.split(']').next().unwrap_or("").trim().to_string()
+    } else if pos > 0 && line.contains('=') {
+        key_at(text, pos)
+    } else {
+        String::new()
+    };
+    if table.is_empty() {
+        field.to_string()
+    } else {
+        format!("{table}.{field}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +239,36 @@ mod tests {
             "a = 1\n[blade]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
         assert_eq!(locate(text, "blade.x"), Some((3, 5)));
         assert_eq!(locate(text, "blade.station[1].r"), Some((7, 5)));
+    }
+
+    #[test]
+    fn missing_keys_are_named_in_their_table() {
+        let text =
+            "a = 1\n[rotor]\nx = 2\n[[blade.station]]\nr = 0.1\n[[blade.station]]\nr = 0.2\n";
+        assert_eq!(missing_field("missing field `name`"), Some("name"));
+        assert_eq!(missing_key(text, 0, "name"), "name");
+        assert_eq!(
+            missing_key(text, text.find("[rotor]").unwrap(), "blades"),
+            "rotor.blades"
+        );
+        let second = text.rfind("[[blade").unwrap();
+        assert_eq!(
+            missing_key(text, second, "gj_nm2"),
+            "blade.station[1].gj_nm2"
+        );
+    }
+
+    #[test]
+    fn an_open_array_is_its_key_not_the_next_one() {
+        let text = "[rotor]\nhub = [1, 2\nomega = 3\n[root]\nx = 1\n";
+        let next = text.find("omega").unwrap();
+        let open = syntax_error_position(text, next, "missing comma between array elements");
+        assert_eq!(key_at(text, open), "rotor.hub");
+        assert_eq!(line_column(text, open), (2, 1));
+        // a closed multi-line array leaves later errors where they are
+        let text = "[rotor]\nhub = [1,\n 2]\nomega = x\n";
+        let at = text.find("x\n").unwrap();
+        assert_eq!(syntax_error_position(text, at, "invalid string"), at);
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //! configuration and the analysis settings, never on which worker computes it or when:
 //! `--threads` and `--shard` cannot change a label. A reference that cannot be computed
 //! (its trim fails, …) leaves every baseline of that (configuration, speed) with its own
-//! participation labels, made unique.
+//! participation labels, made unique, and says so: one warning on stderr per reference,
+//! naming the configuration, the speed and the failed step.
 use super::analysis::analysis_options;
 use super::spec::AnalysisSettings;
 use crate::blade::BladeModes;
@@ -80,12 +81,21 @@ impl PoleReferences {
         entry
             .get_or_init(|| {
                 // a panic inside the reference is a missing reference, not a failed baseline
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                     compute_reference(&nominal, settings)
                 }))
-                .ok()
-                .flatten()
-                .map(Arc::new)
+                .unwrap_or_else(|_| Err("internal error (panic)".into()));
+                match result {
+                    Ok(r) => Some(Arc::new(r)),
+                    Err(why) => {
+                        eprintln!(
+                            "rotorsweep: warning: the nominal reference for pole labels of `{}` at {} kt failed ({why}); \
+                             its baselines' poles carry their own participation labels, which may differ between design points",
+                            nominal.name, nominal.flight.speed_kt
+                        );
+                        None
+                    }
+                }
             })
             .clone()
     }
@@ -126,14 +136,44 @@ fn shapes(modes: &BladeModes) -> Vec<Vec<f64>> {
 }
 
 /// The pipeline's stages up to the poles ([`Stage::Linear`]) for the nominal design, with
-/// the baseline's `[analysis]` settings.
-fn compute_reference(cfg: &Configuration, settings: &AnalysisSettings) -> Option<PoleReference> {
-    let run = BaselinePipeline::new(analysis_options(settings))
-        .run(cfg, Stage::Linear)
-        .ok()?;
-    let (modes, linear) = (&run.modes.as_ref()?.modes, run.linear.as_ref()?);
+/// the baseline's `[analysis]` settings; a failure names the stage.
+fn compute_reference(
+    cfg: &Configuration,
+    settings: &AnalysisSettings,
+) -> Result<PoleReference, String> {
+    let run = BaselinePipeline::new(analysis_options(settings)).run(cfg, Stage::Linear);
+    let run = match run {
+        Ok(run) => run,
+        Err(failed) => return Err(format!("{}: {failed}", failed.stage())),
+    };
+    let (Some(modes), Some(linear)) = (run.modes.as_ref(), run.linear.as_ref()) else {
+        return Err("the pipeline stopped before the poles".into());
+    };
+    let modes = &modes.modes;
     let heli = run.heli();
-    let metric = BladeMetric::new(&heli.blade, heli.omega, reference_collective(cfg)).ok()?;
+    let metric = BladeMetric::new(&heli.blade, heli.omega, reference_collective(cfg))
+        .map_err(|e| format!("blade metric: {e}"))?;
     let own = own_labels(modes, &linear.poles);
-    PoleReference::new(metric, &shapes(modes), &linear.poles, &own).ok()
+    PoleReference::new(metric, &shapes(modes), &linear.poles, &own)
+        .map_err(|e| format!("labels: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reference_that_cannot_be_computed_is_none_with_its_reason() {
+        // the BO-105 does not trim at 250 kt (the top of the accepted speeds)
+        let mut cfg = crate::config::load("bo105", &[]).unwrap();
+        cfg.flight.speed_kt = 250.0;
+        let settings = AnalysisSettings::default();
+        let why = compute_reference(&cfg, &settings).err().unwrap();
+        assert!(why.starts_with("trim: "), "{why}");
+        assert!(
+            PoleReferences::default()
+                .reference(&cfg, &settings)
+                .is_none()
+        );
+    }
 }
