@@ -39,6 +39,12 @@ fn fuselage_loads_over_revolution(h: &Helicopter, s: &TrimSolution, n: usize) ->
         .collect()
 }
 
+/// Circular part, said so: λ₀ = √(C_T,rotor/2) at 1e-6 restates the steady
+/// Pitt–Peters equation the trim's inflow rows solve (L⁻¹ν = C_T), so it only
+/// checks that the trim converged on it. The independent checks are the
+/// weight (C_T from the gross weight, 1.5 %; thrust within 3 %) here, and the
+/// hover inflow poles against the closed form with published apparent masses
+/// in `tests/inflow_pole.rs`.
 #[test]
 fn hover_inflow_is_the_momentum_value_for_the_weight() {
     // λ₀ = √(C_T/2) (shared/reference/inflow-and-airfoils.md §5.2): uniform
@@ -226,5 +232,73 @@ fn trim_converges_in_harmonics_and_azimuths() {
                 }
             }
         }
+    }
+}
+
+/// Rotor power by an independent sum, Ω·Q_main + P_TR: the main rotor's shaft
+/// torque summed from every blade's section loads at the trimmed periodic
+/// state (N_b blades × 24 azimuths), and the tail rotor's power from
+/// momentum theory plus profile drag, P_TR = T^{3/2}/√(2ρA) + ρA(ΩR)³σc_d0/8
+/// (hover: no flow through the tail rotor but its own), with T the tail
+/// rotor's thrust at the trim's pedal. The hover yaw balance checks the two
+/// shares against each other: the tail rotor's thrust moment carries the
+/// main rotor's torque.
+#[test]
+fn hover_power_is_main_rotor_torque_plus_tail_rotor_share() {
+    use rotorsweep::model::airframe::tail_rotor_loads;
+    for name in ["bo105", "uh60"] {
+        let h = helicopter(name);
+        let s = trimmed(&h, 0.0, TrimOptions::default());
+        let c = &h.config;
+        // main rotor: −Σ aerodynamic hub moment about the shaft, averaged
+        let mut ws = h.workspace();
+        let n = 24;
+        let mut torque = 0.0;
+        for i in 0..n {
+            let psi = 2.0 * PI * i as f64 / n as f64;
+            let (x, xdot, u) = periodic_state(&h, &s, psi);
+            for b in h.contributions(&x, &xdot, &u, psi, &mut ws) {
+                torque -= b.aero_hub.moment[2] / n as f64;
+            }
+        }
+        let main = torque * h.omega;
+        // tail rotor: thrust from its model, power from momentum theory
+        let t = &c.tail_rotor;
+        let tr = tail_rotor_loads(
+            t,
+            &h.tail_rotor,
+            s.controls[3],
+            s.velocity,
+            [0.0; 3],
+            h.density,
+        );
+        let thrust = tr.loads.force.iter().map(|f| f * f).sum::<f64>().sqrt();
+        let area = PI * t.radius_m * t.radius_m;
+        let tip = t.omega_rad_s * t.radius_m;
+        let sigma = t.blades as f64 * t.chord_m / (PI * t.radius_m);
+        let induced = thrust.powf(1.5) / (2.0 * h.density * area).sqrt();
+        let profile = h.density * area * tip.powi(3) * sigma * t.cd0 / 8.0;
+        let tail = induced + profile;
+        let sum = main + tail;
+        println!(
+            "{name}: power {:.1} kW = main {:.1} kW + tail {:.1} kW ({:.1} %)",
+            s.power_w / 1e3,
+            main / 1e3,
+            tail / 1e3,
+            100.0 * tail / sum
+        );
+        assert!(
+            (s.power_w - sum).abs() < 1e-3 * sum,
+            "{name}: trim power {} W vs Ω·Q_main + P_TR = {sum} W (main {main}, tail {tail})",
+            s.power_w
+        );
+        // yaw balance: the tail rotor's yaw moment about the CG carries the
+        // main rotor's torque, to the small yaw moments of the hub forces and
+        // the shaft tilt
+        let balance = tr.loads.moment[2].abs() / torque;
+        assert!(
+            (balance - 1.0).abs() < 0.05,
+            "{name}: tail-rotor moment / main-rotor torque = {balance}"
+        );
     }
 }
