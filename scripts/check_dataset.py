@@ -83,6 +83,21 @@ SENS_COLUMNS = {
                          **{f"d_{d}{r}": pa.float64() for d in HQ_D for r in ("", "_rel")}},
 }
 
+for _cols in SENS_COLUMNS.values():  # the element's spanwise extent, r/R
+    _cols.update(element_r_start=pa.float64(), element_r_end=pa.float64())
+
+
+def element_extent(config: dict, element: int) -> tuple[float, float]:
+    """[r/R start, r/R end] of element e (1-based) from `blade.elements` or
+    `blade.element_boundaries`; element 0 is the whole blade."""
+    blade = config["blade"]
+    if "element_boundaries" in blade:
+        e = list(blade["element_boundaries"])
+    else:
+        r0, n = config["root"]["offset"], blade["elements"]
+        e = [r0 + (1 - r0) * k / n for k in range(n + 1)]
+    return (e[0], e[-1]) if element == 0 else (e[element - 1], e[element])
+
 
 def element_midpoints(config: dict) -> list[float]:
     """Element midpoints r/R from `blade.elements` (equal, from `root.offset`
@@ -227,6 +242,16 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
                 worst = max(worst, abs(row["parameter_value"] - p) / abs(p))
             check(worst <= 1e-9, f"{name}: parameter_value = configuration value × design scales "
                                  f"(worst relative difference {worst:.3g} over {n}; {skipped} not checkable)")
+        if configs and "element_r_start" in df.columns:
+            ext = df.select("configuration", "element", "element_r_start", "element_r_end").unique()
+            worst = 0.0
+            for row in ext.iter_rows(named=True):
+                cfg = configs.get(row["configuration"])
+                if cfg is not None:
+                    lo, hi = element_extent(cfg, row["element"])
+                    worst = max(worst, abs(row["element_r_start"] - lo), abs(row["element_r_end"] - hi))
+            check(worst <= 1e-12, f"{name}: element_r_start/element_r_end = the element's boundaries "
+                                  f"(worst difference {worst:.3g})")
         # semi-analytical derivatives exist for every ok baseline where the metric does
         s_ok = semi.join(ok_keys, on="baseline_key", how="semi")
         if item == "pole":

@@ -96,7 +96,8 @@ pub fn push_sensitivity_rows(
             })
             .collect();
         for s in &all {
-            push_semi(b, s, poles, inputs.labels, &axes, &readings, out);
+            let extent = element_extent(heli, s.parameter.element);
+            push_semi(b, extent, s, poles, inputs.labels, &axes, &readings, out);
         }
         if !settings.extrapolation_steps.is_empty() {
             for p in &settings.parameters {
@@ -147,6 +148,7 @@ pub fn push_sensitivity_rows(
                             b,
                             comparator,
                             param,
+                            element_extent(heli, e),
                             h,
                             param.value(&heli.blade),
                             &fd,
@@ -181,6 +183,7 @@ fn push_extrapolated_poles(
     let heli = inputs.heli;
     let value = param.value(&heli.blade);
     let d_a = sa.state_space_derivative(param).d_a;
+    let [r_start, r_end] = element_extent(heli, param.element);
     for &step in steps {
         let a = extrapolate_state_matrix(inputs.lin.a.as_ref(), d_a.as_ref(), step * value);
         let moved = Poles::new(a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)?;
@@ -195,6 +198,8 @@ fn push_extrapolated_poles(
                     Cell::Str(&inputs.labels[i]),
                     Cell::Str(param.property.name()),
                     Cell::I64(0),
+                    Cell::F64(r_start),
+                    Cell::F64(r_end),
                     Cell::F64(step),
                     Cell::F64(value),
                     Cell::F64(pole.lambda.re),
@@ -209,6 +214,20 @@ fn push_extrapolated_poles(
     Ok(())
 }
 
+/// Spanwise extent [r/R start, r/R end] of the element a parameter moves:
+/// element e (1-based) itself, or for element 0 the whole blade.
+fn element_extent(heli: &Helicopter, element: usize) -> [f64; 2] {
+    let els = &heli.blade.elements;
+    let (first, last) = match element {
+        0 => (&els[0], &els[els.len() - 1]),
+        e => (&els[e - 1], &els[e - 1]),
+    };
+    [
+        first.x_start / heli.radius,
+        (last.x_start + last.length) / heli.radius,
+    ]
+}
+
 fn opt(x: Option<f64>) -> Cell<'static> {
     x.map_or(Cell::Null, Cell::F64)
 }
@@ -219,6 +238,7 @@ fn push_pole_rows(
     method: &str,
     step: Option<f64>,
     param: DesignParameter,
+    extent: [f64; 2],
     value: f64,
     d_lambda: &[c64],
     poles: &Poles,
@@ -235,6 +255,8 @@ fn push_pole_rows(
                 Cell::Str(&labels[i]),
                 Cell::Str(param.property.name()),
                 Cell::I64(param.element as i64),
+                Cell::F64(extent[0]),
+                Cell::F64(extent[1]),
                 Cell::Str(method),
                 opt(step),
                 Cell::F64(value),
@@ -270,6 +292,7 @@ fn push_hq_row(
     method: &str,
     step: Option<f64>,
     param: DesignParameter,
+    extent: [f64; 2],
     value: f64,
     m: &MetricDerivatives,
     out: &mut BaselineOutput,
@@ -288,6 +311,8 @@ fn push_hq_row(
         Cell::Str(axis),
         Cell::Str(param.property.name()),
         Cell::I64(param.element as i64),
+        Cell::F64(extent[0]),
+        Cell::F64(extent[1]),
         Cell::Str(method),
         opt(step),
         Cell::F64(value),
@@ -297,8 +322,10 @@ fn push_hq_row(
     out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
 }
 
+#[allow(clippy::too_many_arguments)]
 fn push_semi(
     b: usize,
+    extent: [f64; 2],
     s: &ParameterSensitivities,
     poles: &Poles,
     labels: &[String],
@@ -312,6 +339,7 @@ fn push_semi(
         method,
         None,
         s.parameter,
+        extent,
         s.value,
         &s.d_lambda,
         poles,
@@ -334,7 +362,7 @@ fn push_semi(
             tau_p_least_squares: ls,
             distance: d.d_distance,
         };
-        push_hq_row(b, axis, method, None, s.parameter, s.value, &m, out);
+        push_hq_row(b, axis, method, None, s.parameter, extent, s.value, &m, out);
     }
 }
 
@@ -343,6 +371,7 @@ fn push_fd(
     b: usize,
     comparator: Comparator,
     param: DesignParameter,
+    extent: [f64; 2],
     step: f64,
     value: f64,
     fd: &FdDerivatives,
@@ -357,6 +386,7 @@ fn push_fd(
         method,
         Some(step),
         param,
+        extent,
         value,
         &fd.d_lambda,
         poles,
@@ -375,6 +405,6 @@ fn push_fd(
             tau_p_least_squares: d.tau_p_least_squares,
             distance: d.distance,
         };
-        push_hq_row(b, axis, method, Some(step), param, value, &m, out);
+        push_hq_row(b, axis, method, Some(step), param, extent, value, &m, out);
     }
 }

@@ -363,6 +363,18 @@ pub const POLE_SENSITIVITIES: TableDef = TableDef {
             "blade element (1 at the root); 0 = uniform increment of the property along the span",
         ),
         col(
+            "element_r_start",
+            F,
+            "-",
+            "inboard end of the element, r/R (element 0: the blade's structural root)",
+        ),
+        col(
+            "element_r_end",
+            F,
+            "-",
+            "outboard end of the element, r/R (element 0: the tip, 1)",
+        ),
+        col(
             "method",
             S,
             "",
@@ -408,6 +420,18 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             I,
             "-",
             "blade element (1 at the root); 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "element_r_start",
+            F,
+            "-",
+            "inboard end of the element, r/R (element 0: the blade's structural root)",
+        ),
+        col(
+            "element_r_end",
+            F,
+            "-",
+            "outboard end of the element, r/R (element 0: the tip, 1)",
         ),
         col(
             "method",
@@ -491,6 +515,18 @@ pub const EXTRAPOLATED_POLES: TableDef = TableDef {
             I,
             "-",
             "0: the uniform increment of the property along the span",
+        ),
+        col(
+            "element_r_start",
+            F,
+            "-",
+            "inboard end of the element, r/R (element 0: the blade's structural root)",
+        ),
+        col(
+            "element_r_end",
+            F,
+            "-",
+            "outboard end of the element, r/R (element 0: the tip, 1)",
         ),
         col(
             "relative_step",
