@@ -107,10 +107,7 @@ fn hover_inflow_poles_match_the_pitt_peters_closed_form() {
         let bet = blade_element_thrust_derivative(&h, sol.controls[0], nu0);
         let rel = (dct - bet).abs() / bet.abs();
         println!("{name}: ∂C_T/∂ν₀ model {dct:.5}, blade-element theory {bet:.5} ({rel:.3})");
-        assert!(
-            rel < 0.03,
-            "{name}: ∂C_T/∂ν₀ {dct} vs blade-element {bet}"
-        );
+        assert!(rel < 0.03, "{name}: ∂C_T/∂ν₀ {dct} vs blade-element {bet}");
         // the linear model's inflow rows against the closed form
         let momentum = [4.0 * nu0, nu0, nu0];
         for i in 0..3 {
