@@ -94,9 +94,36 @@ fn cell(v: &serde_json::Value, csv: bool) -> String {
         }
         serde_json::Value::String(s) => s.clone(),
         serde_json::Value::Number(n) if !csv => match n.as_f64() {
-            Some(x) if n.is_f64() => format!("{x:.6}"),
+            Some(x) if n.is_f64() => fixed_or_scientific(x),
             _ => n.to_string(),
         },
         other => other.to_string(),
+    }
+}
+
+/// Six decimals for values of ordinary size; magnitudes below 10⁻³ or from
+/// 10⁹ up in scientific notation with four significant decimals, so that a
+/// small value (a trim residual of 1e-9) does not print as 0.000000.
+fn fixed_or_scientific(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-3..1e9).contains(&a) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixed_or_scientific;
+
+    #[test]
+    fn small_and_large_values_keep_their_digits() {
+        assert_eq!(fixed_or_scientific(0.0), "0.000000");
+        assert_eq!(fixed_or_scientific(1.5), "1.500000");
+        assert_eq!(fixed_or_scientific(-0.0123), "-0.012300");
+        assert_eq!(fixed_or_scientific(3.2e-9), "3.2000e-9");
+        assert_eq!(fixed_or_scientific(-4.5e-4), "-4.5000e-4");
+        assert_eq!(fixed_or_scientific(2.0e12), "2.0000e12");
     }
 }
