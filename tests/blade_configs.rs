@@ -33,6 +33,11 @@ fn within(got: f64, want: f64, tol: f64, what: &str) {
     );
 }
 
+/// Tuned, said so: the shipped stiffnesses were chosen (by bisection on this
+/// modal analysis) to give these very frequencies, so this guards the data
+/// files against drift, not the modal analysis. The independent checks are
+/// the closed forms of `shipped_torsion_matches_the_uniform_rod_closed_form`
+/// and `uh60_flap_and_lag_match_the_rigid_hinged_blade` below.
 #[test]
 fn bo105_torsion_frequency_follows_the_paper() {
     // paper: 3.18/rev nominal, 3.03 / 3.32 at GJ ∓10 %, 2.35 / 3.83 / 4.39 at ×0.5 / 1.5 / 2
@@ -59,6 +64,11 @@ fn bo105_torsion_frequency_follows_the_paper() {
     }
 }
 
+/// Tuned, said so: the shipped stiffnesses were chosen (by bisection on this
+/// modal analysis) to give these very frequencies, so this guards the data
+/// files against drift, not the modal analysis. The independent checks are
+/// the closed forms of `shipped_torsion_matches_the_uniform_rod_closed_form`
+/// and `uh60_flap_and_lag_match_the_rigid_hinged_blade` below.
 #[test]
 fn bo105_flap_and_lag_frequencies_are_in_the_published_bands() {
     let lag = first("bo105", &[], ModeKind::Lag);
@@ -67,6 +77,11 @@ fn bo105_flap_and_lag_frequencies_are_in_the_published_bands() {
     assert!((1.08..=1.13).contains(&flap), "first flap {flap}");
 }
 
+/// Tuned, said so: the shipped stiffnesses were chosen (by bisection on this
+/// modal analysis) to give these very frequencies, so this guards the data
+/// files against drift, not the modal analysis. The independent checks are
+/// the closed forms of `shipped_torsion_matches_the_uniform_rod_closed_form`
+/// and `uh60_flap_and_lag_match_the_rigid_hinged_blade` below.
 #[test]
 fn uh60_frequencies_match_the_public_values() {
     // configurations.md §2.6: ν_β = 1.035/rev, ν_ζ ≈ 0.27/rev; torsion ≈ 4.3/rev (recollection)
@@ -149,5 +164,83 @@ fn section_inertia_reproduces_the_kinetic_energy_mass_matrix() {
                 "M[{di}][{dj}] {got} vs {want}"
             );
         }
+    }
+}
+
+/// The closed form of a uniform torsion rod from the structural root to a free
+/// tip, rotating: ω² = GJ β²/(m k_m²) + Ω²(k_m2² − k_m1²)/k_m² (the propeller
+/// moment is proportional to the torsional inertia, so it only shifts ω²),
+/// with β = π/(2L) for a rigid control system and GJ β tan(βL) = k for a
+/// pitch link of stiffness k at the root. Uses the configurations' own data,
+/// not the frequencies they were tuned to; built-in twist, precone and the
+/// reference collective couple torsion weakly to bending (≤ 1 %).
+#[test]
+fn shipped_torsion_matches_the_uniform_rod_closed_form() {
+    for (name, scales) in [("bo105", [0.5, 1.0, 2.0]), ("uh60", [0.5, 1.0, 2.0])] {
+        for scale in scales {
+            let set = format!("design.gj_scale={scale}");
+            let c = config::load(name, &[Override::parse(&set).unwrap()]).unwrap();
+            let st = &c.blade.station[0];
+            for other in &c.blade.station {
+                assert!(
+                    other.gj_nm2 == st.gj_nm2
+                        && other.mass_kg_m == st.mass_kg_m
+                        && other.k_m1_m == st.k_m1_m
+                        && other.k_m2_m == st.k_m2_m,
+                    "{name}: the closed form needs uniform properties"
+                );
+            }
+            let gj = st.gj_nm2 * scale;
+            let length = c.rotor.radius_m * (1.0 - c.root.offset);
+            let km2 = st.k_m1_m.powi(2) + st.k_m2_m.powi(2);
+            let beta = match c.root.pitch_link_stiffness_nm_rad {
+                None => std::f64::consts::PI / (2.0 * length),
+                Some(k) => {
+                    // GJ β tan(βL) − k rises from −k to +∞ on (0, π/(2L))
+                    let (mut lo, mut hi) =
+                        (0.0, std::f64::consts::PI / (2.0 * length) * (1.0 - 1e-12));
+                    for _ in 0..200 {
+                        let mid = 0.5 * (lo + hi);
+                        if gj * mid * (mid * length).tan() > k {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    0.5 * (lo + hi)
+                }
+            };
+            let omega = c.rotor.omega_rad_s;
+            let propeller = (st.k_m2_m.powi(2) - st.k_m1_m.powi(2)) / km2;
+            let closed =
+                (gj * beta * beta / (st.mass_kg_m * km2) / (omega * omega) + propeller).sqrt();
+            let got = first(name, &[&set], ModeKind::Torsion);
+            let rel = (got - closed).abs() / closed;
+            assert!(
+                rel < 0.01,
+                "{name} GJ ×{scale}: first torsion {got:.4}/rev vs closed form {closed:.4}/rev"
+            );
+        }
+    }
+}
+
+/// A rigid blade of uniform mass on coincident flap and lag hinges at offset
+/// e: ν_β² = 1 + 3e/(2(1 − e)), ν_ζ² = 3e/(2(1 − e)) (no hinge springs); the
+/// UH-60's blade is stiff enough in bending that its first modes are these
+/// rigid-body modes within 1 %.
+#[test]
+fn uh60_flap_and_lag_match_the_rigid_hinged_blade() {
+    let c = config::load("uh60", &[]).unwrap();
+    assert_eq!(c.root.flap_spring_nm_rad, 0.0);
+    assert_eq!(c.root.lag_spring_nm_rad, 0.0);
+    let e = c.root.offset;
+    let flap = (1.0 + 1.5 * e / (1.0 - e)).sqrt();
+    let lag = (1.5 * e / (1.0 - e)).sqrt();
+    for (kind, closed) in [(ModeKind::Flap, flap), (ModeKind::Lag, lag)] {
+        let got = first("uh60", &[], kind);
+        assert!(
+            (got - closed).abs() < 0.01 * closed,
+            "{kind:?}: {got:.4}/rev vs rigid hinged blade {closed:.4}/rev"
+        );
     }
 }
