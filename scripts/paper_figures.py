@@ -14,7 +14,10 @@ value 1):
 - `{config}_tau_p_vs_gj.png`, `{config}_distance_vs_gj.png`: τp and the
   distance D from the Level 1 boundary (Figs. 3 and 5, middle and bottom);
   with `hq_sensitivities`, short tangents from the semi-analytical derivative
-  at each design point show how far a linear extrapolation holds;
+  at each design point show how far a linear extrapolation holds; a dashed
+  red line marks where the metric switches branch (ω_BW between phase and
+  gain bandwidth, τp between its two phase fits), a dotted one any other
+  jump (a change far beyond the tangents); every panel has a legend;
 - `{config}_ads33_chart.png`: ω_BW versus τp on the Level 1/2 and 2/3
   boundaries of data/ads33/*.toml (their axis, regime and MTE), one marker
   per design point coloured by GJ/GJ0;
@@ -122,9 +125,11 @@ def panel_grid(nrows: int, ncols: int, w: float = 4.2, h: float = 3.0):
     return fig, axes
 
 
-def draw_tangents(ax, g: pl.DataFrame, value: str, sens: pl.DataFrame | None, dcol: str, color) -> None:
+def draw_tangents(ax, g: pl.DataFrame, value: str, sens: pl.DataFrame | None, dcol: str, color,
+                  label: str = "tangent (semi-analytical)") -> None:
     """Short tangent lines m + (∂m/∂s)·Δs at each design point, from the
-    semi-analytical p·∂m/∂p (= s·∂m/∂s for a uniform scale s)."""
+    semi-analytical p·∂m/∂p (= s·∂m/∂s for a uniform scale s); the first
+    carries `label` for the legend."""
     if sens is None:
         return
     j = g.join(sens.select("baseline_key", *([c for c in ("axis",) if c in g.columns]), dcol),
@@ -134,7 +139,32 @@ def draw_tangents(ax, g: pl.DataFrame, value: str, sens: pl.DataFrame | None, dc
         if m is None or d is None:
             continue
         slope = d / s
-        ax.plot([s - half, s + half], [m - slope * half, m + slope * half], color=color, lw=2.2, alpha=0.45)
+        ax.plot([s - half, s + half], [m - slope * half, m + slope * half], color=color, lw=2.2, alpha=0.45,
+                label=label)
+        label = None
+
+
+SWITCH_NAMES = {"limited_by": "ω_BW limited by", "phase_fit": "τp phase fit"}
+
+
+def mark_switches(ax, g: pl.DataFrame, columns: list[str]) -> None:
+    """A dashed red line between consecutive GJ values where one of the
+    categorical `columns` changes (the metric jumps there: the bandwidth
+    switches between phase and gain, τp between the two-point rule and the
+    least-squares fit), labelled with the change."""
+    g = g.sort("gj_scale")
+    seen = set()
+    for c in columns:
+        if c not in g.columns:
+            continue
+        xs, vs = g["gj_scale"].to_list(), g[c].to_list()
+        for (x0, v0), (x1, v1) in zip(zip(xs, vs), zip(xs[1:], vs[1:])):
+            if v0 is None or v1 is None or v0 == v1:
+                continue
+            text = f"{SWITCH_NAMES.get(c, c)}: {v0} → {v1}"
+            ax.axvline(0.5 * (x0 + x1), color="tab:red", ls="--", lw=1.0, alpha=0.8,
+                       label=None if text in seen else text)
+            seen.add(text)
 
 
 def save(fig, path: Path) -> Path:
@@ -158,21 +188,49 @@ def bandwidth_vs_gj(hq: pl.DataFrame, sens: pl.DataFrame | None, config: str, ou
             ax.plot(g["gj_scale"], g["omega_bw_gain_rad_s"], "-v", color="tab:orange", ms=4, label="ω_BW,gain")
             ax.plot(g["gj_scale"], g["omega_bw_rad_s"], "-", color="k", lw=2.5, alpha=0.35, label="ω_BW")
             draw_tangents(ax, g.filter(pl.col("limited_by") == "phase"), "omega_bw_phase_rad_s", sens,
-                          "d_omega_bw_phase_rel", "tab:blue")
+                          "d_omega_bw_phase_rel", "tab:blue", "tangent of ω_BW,phase (semi-analytical)")
             draw_tangents(ax, g.filter(pl.col("limited_by") == "gain"), "omega_bw_gain_rad_s", sens,
-                          "d_omega_bw_gain_rel", "tab:orange")
+                          "d_omega_bw_gain_rel", "tab:orange", "tangent of ω_BW,gain (semi-analytical)")
+            mark_switches(ax, g, ["limited_by"])
             ax.set_title(f"{config} {axis}, {v:g} kt", fontsize=9)
             ax.set_xlabel("GJ / GJ0")
             ax.set_ylabel("bandwidth (rad/s)")
             ax.grid(True, alpha=0.3)
-            if i == 0 and j == 0:
-                ax.legend(fontsize=7)
+            ax.legend(fontsize=6)  # every panel: tangents and switches differ between panels
     return save(fig, out / f"{config}_bandwidth_vs_gj.png")
 
 
+def mark_jumps(ax, g: pl.DataFrame, value: str, sens: pl.DataFrame | None, dcol: str) -> None:
+    """A dotted red line between consecutive GJ values where the metric
+    changes by more than 4× what the semi-analytical tangents at both ends
+    predict and by more than 10 % of its range: a discontinuity the
+    categorical columns do not name (e.g. the distance D measured to another
+    boundary segment)."""
+    if sens is None:
+        return
+    j = g.join(sens.select("baseline_key", *([c for c in ("axis",) if c in g.columns]), dcol),
+               on=["baseline_key"] + (["axis"] if "axis" in g.columns else []), how="left").sort("gj_scale")
+    xs, ms, ds = j["gj_scale"].to_list(), j[value].to_list(), j[dcol].to_list()
+    valid = [m for m in ms if m is not None]
+    if len(valid) < 2:
+        return
+    span = max(valid) - min(valid)
+    label = "jump: change ≫ tangents"
+    for k in range(len(xs) - 1):
+        m0, m1, d0, d1 = ms[k], ms[k + 1], ds[k], ds[k + 1]
+        if None in (m0, m1, d0, d1):
+            continue
+        dx = xs[k + 1] - xs[k]
+        predicted = max(abs(d0 / xs[k]), abs(d1 / xs[k + 1])) * dx
+        if abs(m1 - m0) > 4.0 * predicted and abs(m1 - m0) > 0.1 * span:
+            ax.axvline(0.5 * (xs[k] + xs[k + 1]), color="tab:red", ls=":", lw=1.2, label=label)
+            label = None
+
+
 def metric_vs_gj(hq: pl.DataFrame, sens: pl.DataFrame | None, config: str, column: str, dcol: str,
-                 ylabel: str, name: str, out: Path) -> Path:
-    """One hq column versus GJ/GJ0 per axis and speed, with tangents."""
+                 ylabel: str, name: str, out: Path, switches: list[str]) -> Path:
+    """One hq column versus GJ/GJ0 per axis and speed, with tangents and a
+    mark where one of the `switches` columns changes."""
     d = hq.filter(pl.col("configuration") == config)
     speeds = sorted(d["speed_kt"].unique())
     fig, axes = panel_grid(len(AXES), len(speeds))
@@ -180,25 +238,30 @@ def metric_vs_gj(hq: pl.DataFrame, sens: pl.DataFrame | None, config: str, colum
         for j, v in enumerate(speeds):
             ax = axes[i][j]
             g = d.filter((pl.col("axis") == axis) & (pl.col("speed_kt") == v)).sort("gj_scale")
-            ax.plot(g["gj_scale"], g[column], "-o", color="k", ms=4)
+            ax.plot(g["gj_scale"], g[column], "-o", color="k", ms=4, label=ylabel.split(" (")[0])
             draw_tangents(ax, g, column, sens, dcol, "tab:green")
+            mark_switches(ax, g, switches)
+            mark_jumps(ax, g, column, sens, dcol)
             ax.axhline(0, color="0.6", lw=0.8)
             ax.set_title(f"{config} {axis}, {v:g} kt", fontsize=9)
             ax.set_xlabel("GJ / GJ0")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=6)
     return save(fig, out / f"{config}_{name}_vs_gj.png")
 
 
 def tau_p_vs_gj(hq, sens, config, out):
     """Phase delay τp versus GJ/GJ0."""
-    return metric_vs_gj(hq, sens, config, "tau_p_s", "d_tau_p_rel", "phase delay τp (s)", "tau_p", out)
+    return metric_vs_gj(hq, sens, config, "tau_p_s", "d_tau_p_rel", "phase delay τp (s)", "tau_p", out,
+                        ["phase_fit"])
 
 
 def distance_vs_gj(hq, sens, config, out):
     """Distance D from the Level 1 boundary versus GJ/GJ0 (positive inside Level 1)."""
     return metric_vs_gj(hq, sens, config, "distance_level1", "d_distance_rel",
-                        "distance D from Level 1 (scaled, + inside)", "distance", out)
+                        "distance D from Level 1 (scaled, + inside)", "distance", out,
+                        ["limited_by", "phase_fit"])
 
 
 def draw_boundary(ax, b: dict, xmax: float) -> None:
@@ -280,16 +343,19 @@ def pole_loci(poles: pl.DataFrame, config: str, speed: float, out: Path, zooms=(
     for k, ax in enumerate(axes[0]):
         zoom = limits[k] if k else limits[1]
         q = p if k == 0 else p.filter(pl.col("omega_rad_s") < limits[k])
+        track_label = "one pole (label) across GJ"
         for (track,), g in q.group_by(["track"], maintain_order=True):
             g = g.sort("gj_scale")
-            ax.plot(g["real_rad_s"], g["imag_rad_s"], "-", color="0.6", lw=0.8, zorder=1)
+            ax.plot(g["real_rad_s"], g["imag_rad_s"], "-", color="0.6", lw=0.8, zorder=1, label=track_label)
+            track_label = None
             nominal = g.filter((pl.col("gj_scale") - 1.0).abs() < 1e-12)
             if nominal.height and (k > 0 or track.startswith("rotor.torsion") or g["omega_rad_s"].max() > zoom):
                 ax.annotate(track.replace("rotor.", ""), (nominal["real_rad_s"][0], nominal["imag_rad_s"][0]),
                             fontsize=5, color="0.3", xytext=(3, 2), textcoords="offset points")
         sc = ax.scatter(q["real_rad_s"], q["imag_rad_s"], c=q["gj_scale"], cmap="viridis", vmin=lo, vmax=hi,
-                        s=12, zorder=2)
+                        s=12, zorder=2, label="pole at one GJ (colour: GJ / GJ0)")
         ax.axvline(0, color="k", lw=0.8)
+        ax.legend(fontsize=6, loc="upper left")
         ax.set_xlabel("real (rad/s)")
         ax.set_ylabel("imaginary (rad/s)")
         ax.set_title(f"{config} {speed:g} kt: poles vs GJ" + ("" if k == 0 else f" (|λ| < {limits[k]:g} rad/s)"),
@@ -322,8 +388,7 @@ def gj_sensitivities(hs: pl.DataFrame, config: str, out: Path) -> Path:
                 ax.grid(True, alpha=0.3)
                 if a == len(AXES) - 1 and i == len(metrics) - 1:
                     ax.set_xlabel("GJ / GJ0")
-                if a == 0 and i == 0 and j == 0:
-                    ax.legend(fontsize=6)
+                ax.legend(fontsize=5)  # every panel: a method may be missing in some
     return save(fig, out / f"{config}_gj_sensitivities.png")
 
 
