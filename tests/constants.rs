@@ -66,12 +66,10 @@ fn pitt_peters_hover_l_matrix_is_the_published_one() {
         [0.0, 4.0 / mu, 0.0],
         [skew / mu, 0.0, 0.0],
     ];
-    for i in 0..3 {
-        for j in 0..3 {
-            let p: f64 = (0..3).map(|k| l[i][k] * li[k][j]).sum();
-            let want = if i == j { 1.0 } else { 0.0 };
-            assert!((p - want).abs() < 1e-5, "(L·L⁻¹)[{i}][{j}] = {p}");
-        }
+    for (i, j) in (0..3).flat_map(|i| (0..3).map(move |j| (i, j))) {
+        let p: f64 = (0..3).map(|k| l[i][k] * li[k][j]).sum();
+        let want = if i == j { 1.0 } else { 0.0 };
+        assert!((p - want).abs() < 1e-5, "(L·L⁻¹)[{i}][{j}] = {p}");
     }
 }
 
