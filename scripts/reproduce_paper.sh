@@ -28,12 +28,12 @@ py="$venv/bin/python"
 
 out="$root/out"
 if [ "$docs" = 1 ]; then
-  figures="$root/docs/figures"
-  report="$root/docs/paper-reproduction.md"
+  dest="$root/docs"
 else
-  figures="$out/paper-reproduction/figures"
-  report="$out/paper-reproduction/paper-reproduction.md"
+  dest="$out/paper-reproduction"
 fi
+figures="$dest/figures"
+report="$dest"/"paper-reproduction.md"
 for spec in paper-bo105 paper-uh60 step-study; do
   rm -rf "$out/$spec"
   "$bin" run "sweeps/$spec.toml" --out "$out" ${run_args[@]+"${run_args[@]}"}
