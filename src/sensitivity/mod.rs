@@ -55,6 +55,7 @@
 //! steps.
 pub mod finite_difference;
 pub mod outputs;
+pub mod total;
 
 use crate::blade::Blade;
 use crate::blade::shape::ELEMENT_DOFS;
@@ -626,6 +627,21 @@ impl SemiAnalytical {
         kernel: &crate::linear::PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
     ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
+        self.derivatives_plus(params, kernel, contexts, |_| None)
+    }
+
+    /// [`Self::all_derivatives`] with an additive term per output and
+    /// parameter: `extra(outputs)` returns None or a 2·outputs × parameters
+    /// matrix (Re rows, then Im rows) added to the frozen values before the
+    /// metric derivatives are formed (the total sensitivities' trim and mode
+    /// terms, [`total`]).
+    fn derivatives_plus(
+        &self,
+        params: &[DesignParameter],
+        kernel: &crate::linear::PoleDerivativeKernel,
+        contexts: &[Option<crate::hq::HqSensitivityContext>],
+        extra: impl FnOnce(&[BilinearOutput<'_>]) -> Option<Mat<f64>>,
+    ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
         let n = self.layout.n_states();
         if kernel.len() != n {
             return Err(crate::linear::LinearError::DimensionMismatch {
@@ -634,39 +650,8 @@ impl SemiAnalytical {
                 found: format!("{} poles", kernel.len()),
             });
         }
-        // the outputs: representative poles (dλ = wᴴ ∂A v, a = conj(w)), then
-        // ∂G = yᵀ ∂A x + g yᵀ ∂B e_in at every axis' plan frequencies (g the
-        // attitude model's input sign)
         let poles = kernel.representatives();
-        let mut outputs: Vec<BilinearOutput<'_>> = poles
-            .iter()
-            .map(|p| BilinearOutput {
-                a_re: p.w_re,
-                a_im: p.w_im,
-                conjugate_a: true,
-                b_re: p.v_re,
-                b_im: p.v_im,
-                input: None,
-            })
-            .collect();
-        let mut axis_counts = Vec::with_capacity(contexts.len());
-        for c in contexts {
-            let Some(c) = c else {
-                axis_counts.push(0);
-                continue;
-            };
-            let [xr, xi, yr, yi] = c.resolvent_vectors();
-            let g = crate::hq::attitude_input_sign(c.input());
-            axis_counts.push(xr.ncols());
-            outputs.extend((0..xr.ncols()).map(|k| BilinearOutput {
-                a_re: yr.col_as_slice(k),
-                a_im: Some(yi.col_as_slice(k)),
-                conjugate_a: false,
-                b_re: xr.col_as_slice(k),
-                b_im: Some(xi.col_as_slice(k)),
-                input: Some((c.input(), g)),
-            }));
-        }
+        let (outputs, axis_counts) = bilinear_outputs(&poles, contexts);
         // L of every parameter (rows of L × n_params)
         let mut param_loads = Mat::<f64>::zeros(self.loads.nrows(), params.len());
         for (k, p) in params.iter().enumerate() {
@@ -690,6 +675,9 @@ impl SemiAnalytical {
                 .as_mut()
                 .subrows_mut(count + r0, len)
                 .copy_from(d.subrows(len, len));
+        }
+        if let Some(e) = extra(&outputs) {
+            values += e;
         }
         let value = |k: usize, r: usize| faer::c64::new(values[(r, k)], values[(count + r, k)]);
         let mut out = Vec::with_capacity(params.len());
@@ -719,4 +707,44 @@ impl SemiAnalytical {
         }
         Ok(out)
     }
+}
+
+/// The outputs of [`SemiAnalytical::all_derivatives`] in their order:
+/// representative poles (dλ = wᴴ ∂A v, a = conj(w)), then ∂G = yᵀ ∂A x +
+/// g yᵀ ∂B e_in at every axis' plan frequencies (g the attitude model's input
+/// sign); with the number of frequencies of each axis.
+fn bilinear_outputs<'a>(
+    poles: &[crate::linear::EigenvectorPair<'a>],
+    contexts: &'a [Option<crate::hq::HqSensitivityContext>],
+) -> (Vec<BilinearOutput<'a>>, Vec<usize>) {
+    let mut outputs: Vec<BilinearOutput<'a>> = poles
+        .iter()
+        .map(|p| BilinearOutput {
+            a_re: p.w_re,
+            a_im: p.w_im,
+            conjugate_a: true,
+            b_re: p.v_re,
+            b_im: p.v_im,
+            input: None,
+        })
+        .collect();
+    let mut axis_counts = Vec::with_capacity(contexts.len());
+    for c in contexts {
+        let Some(c) = c else {
+            axis_counts.push(0);
+            continue;
+        };
+        let [xr, xi, yr, yi] = c.resolvent_vectors();
+        let g = crate::hq::attitude_input_sign(c.input());
+        axis_counts.push(xr.ncols());
+        outputs.extend((0..xr.ncols()).map(|k| BilinearOutput {
+            a_re: yr.col_as_slice(k),
+            a_im: Some(yi.col_as_slice(k)),
+            conjugate_a: false,
+            b_re: xr.col_as_slice(k),
+            b_im: Some(xi.col_as_slice(k)),
+            input: Some((c.input(), g)),
+        }));
+    }
+    (outputs, axis_counts)
 }

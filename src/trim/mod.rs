@@ -10,6 +10,8 @@
 //! Jacobian followed by Broyden updates (a fresh Jacobian if the residual
 //! stops falling).
 
+pub mod sensitivity;
+
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
 use crate::model::frames::{BodyMotion, body_to_inertial, mat_t_vec};

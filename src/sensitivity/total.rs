@@ -1,0 +1,472 @@
+//! Total design sensitivities: the derivative a re-analysis of the changed
+//! blade gives (`fd_retrim`), with the trim and the blade modes moving with
+//! the stiffness (DESIGN.md §6.3; beyond the paper, whose Eq. 10-12 freeze
+//! both).
+//!
+//! ```text
+//! dA/dp = ∂A/∂p|_(y, Φ)  +  (∂A/∂y)·dy/dp  +  Σ_j (∂A/∂c_j)·dc_j/dp
+//! ```
+//!
+//! * **Frozen term**: the semi-analytical ∂A/∂p ([`SemiAnalytical`]).
+//! * **Trim term**: dy/dp = −R_y⁻¹(R_p + R_c dc/dp) by the implicit-function
+//!   theorem ([`crate::trim::sensitivity`]). The trim changes of all
+//!   parameters are stacked, weighted (unknown i by 1/s_i, s_i the
+//!   linearization's perturbation step of the state it sets, so a unit means
+//!   the same to the model for every unknown) and normalised per parameter;
+//!   a column-pivoted Gram–Schmidt basis of their span is kept until the
+//!   largest part of any normalised column left outside it is below
+//!   [`TotalOptions::rank_tolerance`]. That is the stated truncation bound:
+//!   every parameter's trim change is represented to that relative accuracy
+//!   (weighted norm). The whole linearization (∂f/∂x, ∂f/∂u at every azimuth,
+//!   multiblade transform, average, feedback) is then differenced along each
+//!   basis direction d_k, (A(y + εd_k) − A(y))/ε, and
+//!   (∂A/∂y)·dy/dp = Σ_k (∂A/∂d_k)(d_kᵀ dy/dp): the cost grows with the rank,
+//!   not with the 3·N_E parameters.
+//! * **Mode term**: of what a new modal basis changes, the modal structural
+//!   damping c_j = 2ζ_s ω_j moves with the frequency, dω_j/dp =
+//!   φ_jᵀ(∂K/∂p)φ_j / (2ω_j) (K the blade's linearized stiffness at the
+//!   reference collective, ∂K/∂p the element tangent parts at q = 0:
+//!   analytic), in the trim (R_c) and in A: ∂f/∂η̇_j gains dc_j in every
+//!   blade's modal row j, so ∂A_rot/∂c_j = −(∂f/∂ẋ)⁻¹ D_j, multiblade
+//!   transformed and averaged (N_m matrices per baseline). The change of the
+//!   mode *shapes* is not included: the frozen Ritz basis gives the frequency
+//!   change exactly to first order (Rayleigh quotient), and the tests measure
+//!   what the rest amounts to against `fd_retrim`.
+//!
+//! Poles and ADS-33 metrics follow from these ∂A, ∂B as the semi-analytical
+//! ones do: each output is wᴴ∂A v or yᵀ∂A x + g·yᵀ∂B e_in, so per direction
+//! the outputs are formed once and every parameter's total is the frozen
+//! value plus a product with the direction coefficients.
+use super::{
+    BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical,
+    StateSpaceDerivative, property_index,
+};
+use crate::blade::shape::ELEMENT_DOFS;
+use crate::blade::structure::projected_tangent_parts;
+use crate::linear::layout::StateLayout;
+use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, linearize};
+use crate::linear::multiblade::MultibladeTransform;
+use crate::linear::{LinearError, PoleDerivativeKernel};
+use crate::model::Helicopter;
+use crate::trim::sensitivity::TrimEquations;
+use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+use std::time::Instant;
+
+/// Settings of the total sensitivities.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TotalOptions {
+    /// Include the trim change (false: frozen trim).
+    pub trim: bool,
+    /// Include the modal-damping change of the new mode frequencies.
+    pub modes: bool,
+    /// Truncation bound of the trim-direction basis: the largest weighted
+    /// part of any parameter's normalised trim change left outside the span.
+    pub rank_tolerance: f64,
+    /// Step ε along a unit (weighted) trim direction.
+    pub direction_step: f64,
+    /// Central differences along the directions (two linearizations each)
+    /// instead of one-sided ones (one, the baseline's reused).
+    pub central: bool,
+}
+
+impl Default for TotalOptions {
+    fn default() -> Self {
+        TotalOptions {
+            trim: true,
+            modes: true,
+            rank_tolerance: 1e-3,
+            direction_step: 1e-3,
+            central: false,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TotalError {
+    #[error("linearization along a trim direction: {0}")]
+    Linearize(#[from] LinearizeError),
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+    #[error("the trim Jacobian at the converged trim is singular or not finite")]
+    SingularTrimJacobian,
+}
+
+/// Wall time of each phase, s.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TotalTimings {
+    pub semi_analytical_setup: f64,
+    pub trim_jacobian: f64,
+    pub trim_sensitivities: f64,
+    pub basis: f64,
+    pub directions: f64,
+    pub damping: f64,
+}
+
+/// The trim's change per parameter (one column each).
+#[derive(Debug, Clone)]
+pub struct TrimSensitivities {
+    /// dy/dp (trim unknowns × parameters), layout of [`TrimEquations`].
+    pub d_unknowns: Mat<f64>,
+    /// dP/dp of the total power, W per unit p.
+    pub d_power: Vec<f64>,
+    /// Index of θ0 (then θ1c, θ1s, θ0_TR), of ν₀ (then ν_s, ν_c) and of the
+    /// pitch attitude (then roll) in `d_unknowns`.
+    pub controls_index: usize,
+    pub inflow_index: usize,
+    pub attitude_index: usize,
+}
+
+/// The baseline data of the total sensitivities of a parameter set.
+pub struct TotalSensitivity {
+    semi: SemiAnalytical,
+    params: Vec<DesignParameter>,
+    pub trim: TrimSensitivities,
+    /// dc_j/dp (modes × parameters; zero without the mode term).
+    pub d_damping: Mat<f64>,
+    /// ∂A, ∂B (closed loop) per direction: trim directions, then one per mode.
+    directions: Vec<StateSpaceDerivative>,
+    /// Coefficient of each direction per parameter (directions × parameters).
+    coefficients: Mat<f64>,
+    /// Number of trim directions linearized.
+    pub rank: usize,
+    /// Largest normalised weighted trim change left outside the basis.
+    pub truncation: f64,
+    /// Linearizations made along the directions.
+    pub linearizations: usize,
+    pub timings: TotalTimings,
+}
+
+/// Weight 1/s_i of trim unknown i (module header): modal harmonics 1/1e-4,
+/// inflow 1/1e-5, controls and attitudes 1/1e-4 (the steps of
+/// `linear::linearize` for modal positions, inflow, controls and angles).
+fn unknown_weight(eq: &TrimEquations<'_>, i: usize) -> f64 {
+    let inflow = eq.inflow_index();
+    if (inflow..inflow + 3).contains(&i) {
+        1e5
+    } else {
+        1e4
+    }
+}
+
+impl TotalSensitivity {
+    /// Prepares the total sensitivities of `params` for the baseline `heli`
+    /// trimmed at `sol` (flight `condition`, `trim_options`) and linearized
+    /// into `lin` with `linearize_options`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        heli: &Helicopter,
+        condition: FlightCondition,
+        trim_options: TrimOptions,
+        sol: &TrimSolution,
+        lin: &LinearModel,
+        linearize_options: LinearizeOptions,
+        params: &[DesignParameter],
+        options: TotalOptions,
+    ) -> Result<TotalSensitivity, TotalError> {
+        let mut timings = TotalTimings::default();
+        let lay = &heli.layout;
+        let (n, nm, np) = (lay.n_states(), lay.n_modes(), params.len());
+        let t = Instant::now();
+        let semi = SemiAnalytical::new(heli, sol, lin);
+        timings.semi_analytical_setup = t.elapsed().as_secs_f64();
+
+        // dc_j/dp: 2ζ_s φ_jᵀ(∂K/∂p)φ_j / (2ω_j)
+        let t = Instant::now();
+        let mut d_damping = Mat::<f64>::zeros(nm, np);
+        let zeta = heli.config.blade.structural_damping_ratio;
+        if options.modes && zeta != 0.0 {
+            let theta_ref = heli.config.rotor.reference_collective_deg.to_radians();
+            let n_el = heli.blade.elements.len();
+            let mut per_element = vec![[[0.0; 32]; 3]; n_el];
+            let mut data: [Vec<f64>; 3] = Default::default();
+            for (e, pe) in per_element.iter_mut().enumerate() {
+                let dofs = heli.blade.element_dofs(e);
+                let phi: [Vec<f64>; ELEMENT_DOFS] =
+                    std::array::from_fn(|d| heli.modes.iter().map(|m| m[dofs[d]]).collect());
+                projected_tangent_parts(
+                    &heli.blade.elements[e],
+                    &[0.0; ELEMENT_DOFS],
+                    theta_ref,
+                    &phi,
+                    &mut data,
+                );
+                for (pi, d) in data.iter().enumerate() {
+                    for j in 0..nm {
+                        let w = heli.mode_frequencies_rad_s[j];
+                        pe[pi][j] = 2.0 * zeta * d[j * nm + j] / (2.0 * w);
+                    }
+                }
+            }
+            for (k, p) in params.iter().enumerate() {
+                let pi = property_index(p.property);
+                for (e, w) in p.weights(&heli.blade) {
+                    for j in 0..nm {
+                        d_damping[(j, k)] += w * per_element[e][pi][j];
+                    }
+                }
+            }
+        }
+        timings.damping = t.elapsed().as_secs_f64();
+
+        // the trim
+        let eq = TrimEquations::new(heli, condition, trim_options);
+        let y = eq.unknowns(sol);
+        let t = Instant::now();
+        let jac = eq.jacobian(&y);
+        timings.trim_jacobian = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let r_el = eq.stiffness_derivatives(&y);
+        let n_el = heli.blade.elements.len();
+        let mut r_p = Mat::<f64>::zeros(eq.len(), np);
+        for (k, p) in params.iter().enumerate() {
+            let pi = property_index(p.property);
+            let col = r_p.col_as_slice_mut(k);
+            for (e, w) in p.weights(&heli.blade) {
+                let src = r_el.col_as_slice(pi * n_el + e);
+                col.iter_mut().zip(src).for_each(|(a, b)| *a += w * b);
+            }
+        }
+        if options.modes {
+            r_p += eq.damping_derivatives(&y) * &d_damping;
+        }
+        let d_unknowns = jac.sensitivities(&r_p);
+        if !(0..np).all(|k| d_unknowns.col_as_slice(k).iter().all(|x| x.is_finite())) {
+            return Err(TotalError::SingularTrimJacobian);
+        }
+        let d_power = jac.power_sensitivities(&d_unknowns);
+        timings.trim_sensitivities = t.elapsed().as_secs_f64();
+
+        let mut directions = Vec::new();
+        let mut coefficient_rows: Vec<Vec<f64>> = Vec::new();
+        let (mut rank, mut truncation, mut linearizations) = (0, 0.0, 0);
+        if options.trim {
+            let t = Instant::now();
+            let weights: Vec<f64> = (0..eq.len()).map(|i| unknown_weight(&eq, i)).collect();
+            let weighted = Mat::from_fn(eq.len(), np, |i, k| weights[i] * d_unknowns[(i, k)]);
+            let basis = pivoted_basis(&weighted, options.rank_tolerance);
+            truncation = basis.truncation;
+            rank = basis.vectors.len();
+            timings.basis = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            for u in &basis.vectors {
+                let d: Vec<f64> = u.iter().zip(&weights).map(|(a, w)| a / w).collect();
+                let eps = options.direction_step;
+                let along = |s: f64| -> Result<LinearModel, TotalError> {
+                    let z: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + s * b).collect();
+                    Ok(linearize(heli, &eq.solution(&z), linearize_options)?)
+                };
+                let plus = along(eps)?;
+                let (minus_a, minus_b, h) = if options.central {
+                    let m = along(-eps)?;
+                    linearizations += 2;
+                    (m.a, m.b, 2.0 * eps)
+                } else {
+                    linearizations += 1;
+                    (lin.a.clone(), lin.b.clone(), eps)
+                };
+                directions.push(StateSpaceDerivative {
+                    d_a: (&plus.a - &minus_a) * (1.0 / h),
+                    d_b: (&plus.b - &minus_b) * (1.0 / h),
+                });
+                // d_kᵀ dy/dp in the weighted metric: u_kᵀ W dy/dp
+                coefficient_rows.push(
+                    (0..np)
+                        .map(|k| u.iter().zip(weighted.col_as_slice(k)).map(|(a, b)| a * b).sum())
+                        .collect(),
+                );
+            }
+            timings.directions = t.elapsed().as_secs_f64();
+        }
+        if options.modes && zeta != 0.0 {
+            let t = Instant::now();
+            for (j, d_a) in damping_state_derivatives(lay, lin)?.into_iter().enumerate() {
+                directions.push(StateSpaceDerivative {
+                    d_a,
+                    d_b: Mat::zeros(n, lay.n_controls()),
+                });
+                coefficient_rows.push((0..np).map(|k| d_damping[(j, k)]).collect());
+            }
+            timings.damping += t.elapsed().as_secs_f64();
+        }
+        let coefficients = Mat::from_fn(coefficient_rows.len(), np, |r, k| coefficient_rows[r][k]);
+        Ok(TotalSensitivity {
+            semi,
+            params: params.to_vec(),
+            trim: TrimSensitivities {
+                d_unknowns,
+                d_power,
+                controls_index: eq.controls_index(),
+                inflow_index: eq.inflow_index(),
+                attitude_index: eq.attitude_index(),
+            },
+            d_damping,
+            directions,
+            coefficients,
+            rank,
+            truncation,
+            linearizations,
+            timings,
+        })
+    }
+
+    /// The parameters, in the order of every per-parameter result.
+    pub fn parameters(&self) -> &[DesignParameter] {
+        &self.params
+    }
+
+    /// The frozen (semi-analytical) part.
+    pub fn semi_analytical(&self) -> &SemiAnalytical {
+        &self.semi
+    }
+
+    /// Total pole and metric derivatives of every parameter (order of
+    /// [`Self::parameters`]); `kernel` and `contexts` from the baseline.
+    pub fn derivatives(
+        &self,
+        kernel: &PoleDerivativeKernel,
+        contexts: &[Option<crate::hq::HqSensitivityContext>],
+    ) -> Result<Vec<ParameterSensitivities>, LinearError> {
+        self.semi
+            .derivatives_plus(&self.params, kernel, contexts, |outputs| {
+                if self.directions.is_empty() {
+                    return None;
+                }
+                let per_direction = direction_values(&self.directions, outputs);
+                Some(&per_direction * &self.coefficients)
+            })
+    }
+
+    /// Total ∂A, ∂B (closed loop) of parameter number `k` of [`Self::parameters`].
+    pub fn state_space_derivative(&self, k: usize) -> StateSpaceDerivative {
+        let mut d = self.semi.state_space_derivative(self.params[k]);
+        for (dir, c) in self.directions.iter().zip(self.coefficients.col_as_slice(k)) {
+            d.d_a += &dir.d_a * *c;
+            d.d_b += &dir.d_b * *c;
+        }
+        d
+    }
+}
+
+/// Every output (rows: Re, then Im) along every direction (columns):
+/// aᵀ∂A b + g·aᵀ∂B e_in.
+fn direction_values(directions: &[StateSpaceDerivative], outputs: &[BilinearOutput<'_>]) -> Mat<f64> {
+    let count = outputs.len();
+    let mut out = Mat::<f64>::zeros(2 * count, directions.len());
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    for (k, dir) in directions.iter().enumerate() {
+        for (r, o) in outputs.iter().enumerate() {
+            let n = o.b_re.len();
+            let b_re = Mat::from_fn(n, 1, |i, _| o.b_re[i]);
+            let ab_re = &dir.d_a * &b_re;
+            let ab_im = o.b_im.map(|im| &dir.d_a * Mat::from_fn(n, 1, |i, _| im[i]));
+            let sign = if o.conjugate_a { -1.0 } else { 1.0 };
+            let (mut re, mut im) = (dot(o.a_re, ab_re.col_as_slice(0)), 0.0);
+            if let Some(ab_im) = &ab_im {
+                im += dot(o.a_re, ab_im.col_as_slice(0));
+            }
+            if let Some(a_im) = o.a_im {
+                im += sign * dot(a_im, ab_re.col_as_slice(0));
+                if let Some(ab_im) = &ab_im {
+                    re -= sign * dot(a_im, ab_im.col_as_slice(0));
+                }
+            }
+            if let Some((i, g)) = o.input {
+                let col = dir.d_b.col_as_slice(i);
+                re += g * dot(o.a_re, col);
+                if let Some(a_im) = o.a_im {
+                    im += g * sign * dot(a_im, col);
+                }
+            }
+            out[(r, k)] = re;
+            out[(count + r, k)] = im;
+        }
+    }
+    out
+}
+
+/// An orthonormal basis of the span of a matrix's columns, each column
+/// normalised first, by column-pivoted Gram–Schmidt (twice, for
+/// orthogonality) until no normalised column has more than `tolerance` left
+/// outside it.
+struct PivotedBasis {
+    vectors: Vec<Vec<f64>>,
+    truncation: f64,
+}
+
+fn pivoted_basis(m: &Mat<f64>, tolerance: f64) -> PivotedBasis {
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut residuals: Vec<Vec<f64>> = (0..m.ncols())
+        .filter_map(|k| {
+            let c = m.col_as_slice(k);
+            let s = norm(c);
+            (s > 0.0).then(|| c.iter().map(|x| x / s).collect())
+        })
+        .collect();
+    let mut vectors: Vec<Vec<f64>> = Vec::new();
+    loop {
+        let (best, size) = residuals
+            .iter()
+            .enumerate()
+            .map(|(k, r)| (k, norm(r)))
+            .fold((usize::MAX, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+        if best == usize::MAX || size <= tolerance || vectors.len() == m.nrows() {
+            return PivotedBasis {
+                vectors,
+                truncation: size,
+            };
+        }
+        let mut u = residuals[best].clone();
+        for _ in 0..2 {
+            for v in &vectors {
+                let c: f64 = u.iter().zip(v).map(|(a, b)| a * b).sum();
+                u.iter_mut().zip(v).for_each(|(a, b)| *a -= c * b);
+            }
+        }
+        let s = norm(&u);
+        u.iter_mut().for_each(|x| *x /= s);
+        for r in residuals.iter_mut() {
+            let c: f64 = r.iter().zip(&u).map(|(a, b)| a * b).sum();
+            r.iter_mut().zip(&u).for_each(|(a, b)| *a -= c * b);
+        }
+        vectors.push(u);
+    }
+}
+
+/// ∂A_nr/∂c_j for every mode j: ∂A_rot/∂c_j = −(∂f/∂ẋ)⁻¹ D_j at each
+/// azimuth (D_j: a one in every blade's modal-rate row and column of mode
+/// j), then the multiblade transform and average (the kinematic term does
+/// not depend on c).
+fn damping_state_derivatives(
+    lay: &StateLayout,
+    lin: &LinearModel,
+) -> Result<Vec<Mat<f64>>, LinearError> {
+    let (n, nb, nm) = (lay.n_states(), lay.n_blades(), lay.n_modes());
+    let rot = &lin.rotating;
+    let mut e = Mat::<f64>::zeros(n, nb * nm);
+    for k in 0..nb {
+        for j in 0..nm {
+            e[(lay.blade_rate(k, j), k * nm + j)] = 1.0;
+        }
+    }
+    let solved: Vec<Mat<f64>> = rot.df_dxdot.iter().map(|lu| lu.solve(&e)).collect();
+    let mut transform = MultibladeTransform::new(&rot.azimuths, lin.omega, lay)?;
+    (0..nm)
+        .map(|j| {
+            let da_rot: Vec<Mat<f64>> = solved
+                .iter()
+                .map(|s| {
+                    let mut m = Mat::<f64>::zeros(n, n);
+                    for k in 0..nb {
+                        m.col_mut(lay.blade_rate(k, j))
+                            .copy_from(s.col(k * nm + j) * -1.0);
+                    }
+                    m
+                })
+                .collect();
+            transform.state_sensitivity(&da_rot)
+        })
+        .collect()
+}

@@ -1,0 +1,248 @@
+//! Trim sensitivities by the implicit-function theorem: at a converged
+//! harmonic-balance trim R(y, p) = 0, dy/dp = −R_y⁻¹ R_p for every design
+//! parameter p with one factorization of R_y.
+//!
+//! * R_y: central differences of the trim equations at the converged y
+//!   (a fresh Jacobian; the solver's Broyden estimate is not accurate enough).
+//!   The rotor power is differenced alongside, so dP/dp = P_y·dy/dp.
+//! * R_p for a blade stiffness: only the reference blade's modal equations
+//!   read the stiffness, through the structural loads Φᵀ p_S (Eq. 16-18);
+//!   ∂p_S/∂p is the sensitivity load vector (Eq. 26-29 and the EI analogues,
+//!   [`structural_parts`]), so R_p is its harmonic-balance projection
+//!   (the Galerkin sums on 1, cos nψ, sin nψ of the trim) over the N_ψ trim
+//!   azimuths at the trimmed deflection: analytic, no re-evaluation of the
+//!   aerodynamics.
+//! * R_c for the modal structural damping coefficients c_j = 2ζ_s ω_j: the
+//!   modal equation j carries c_j η̇_j, whose projection on cos nψ and sin nψ
+//!   is Ω n a_ns and −Ω n a_nc (exact at the trim's N_ψ ≥ 2H + 1).
+use super::{FlightCondition, TrimOptions, TrimProblem, TrimSolution, Unknowns, harmonic_series};
+use crate::blade::shape::ELEMENT_DOFS;
+use crate::blade::structure::{StiffnessProperty, structural_parts};
+use crate::model::Helicopter;
+use faer::Mat;
+use faer::linalg::solvers::{PartialPivLu, Solve};
+use std::f64::consts::PI;
+
+/// Relative central-difference step of the trim Jacobian: h_c = STEP·max(|y_c|, 1e-2).
+/// Truncation O(h²) ≈ 1e-10 relative, rounding ≈ 1e-16/h ≈ 1e-9 of the residual
+/// scale: both far below the 1e-6 the sensitivities need.
+pub const JACOBIAN_STEP: f64 = 1e-5;
+
+/// The trim equations of one helicopter and flight condition as a function
+/// of the unknown vector y (layout: per mode j the harmonics a0, a1c, a1s,
+/// …, aHc, aHs; then ν₀, ν_s, ν_c; θ0, θ1c, θ1s, θ0_TR; pitch, roll).
+pub struct TrimEquations<'a> {
+    problem: TrimProblem<'a>,
+}
+
+/// R_y at a converged trim, factored, with the power gradient P_y.
+pub struct TrimJacobian {
+    pub jacobian: Mat<f64>,
+    /// ∂P/∂y of the total power (W per unit unknown).
+    pub power_gradient: Vec<f64>,
+    lu: PartialPivLu<f64>,
+    /// Residual evaluations spent.
+    pub evaluations: usize,
+}
+
+impl<'a> TrimEquations<'a> {
+    pub fn new(heli: &'a Helicopter, condition: FlightCondition, options: TrimOptions) -> Self {
+        let unknowns = Unknowns {
+            modes: heli.layout.n_modes(),
+            per_mode: 2 * options.harmonics + 1,
+        };
+        TrimEquations {
+            problem: TrimProblem {
+                heli,
+                condition,
+                options,
+                unknowns,
+            },
+        }
+    }
+
+    /// Number of unknowns (= equations).
+    pub fn len(&self) -> usize {
+        self.problem.unknowns.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Unknowns per blade mode (2H + 1).
+    pub fn per_mode(&self) -> usize {
+        self.problem.unknowns.per_mode
+    }
+
+    /// Index of ν₀ (then ν_s, ν_c).
+    pub fn inflow_index(&self) -> usize {
+        self.problem.unknowns.inflow()
+    }
+
+    /// Index of θ0 (then θ1c, θ1s, θ0_TR).
+    pub fn controls_index(&self) -> usize {
+        self.problem.unknowns.controls()
+    }
+
+    /// Index of the pitch attitude (then roll).
+    pub fn attitude_index(&self) -> usize {
+        self.problem.unknowns.attitude()
+    }
+
+    /// The unknown vector of a trim solution.
+    pub fn unknowns(&self, sol: &TrimSolution) -> Vec<f64> {
+        let uk = &self.problem.unknowns;
+        let mut y = vec![0.0; uk.len()];
+        for (j, h) in sol.harmonics.iter().enumerate() {
+            y[j * uk.per_mode..(j + 1) * uk.per_mode].copy_from_slice(h);
+        }
+        y[uk.inflow()..uk.inflow() + 3].copy_from_slice(&sol.inflow);
+        y[uk.controls()..uk.controls() + 4].copy_from_slice(&sol.controls);
+        y[uk.attitude()] = sol.pitch;
+        y[uk.attitude() + 1] = sol.roll;
+        y
+    }
+
+    /// R(y) into `r`; returns the total power at y.
+    pub fn residual(&self, y: &[f64], r: &mut [f64]) -> f64 {
+        let mut ws = self.problem.heli.workspace();
+        self.problem.residual(y, &mut ws, r).power
+    }
+
+    /// The periodic solution described by y (velocity, thrust and power
+    /// evaluated there; iteration counts zero).
+    pub fn solution(&self, y: &[f64]) -> TrimSolution {
+        let mut ws = self.problem.heli.workspace();
+        let mut r = vec![0.0; self.len()];
+        let norm = {
+            self.problem.residual(y, &mut ws, &mut r);
+            r.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+        };
+        super::solution(&self.problem, y, 0, 0, norm, &mut ws)
+    }
+
+    /// R_y and P_y by central differences at y ([`JACOBIAN_STEP`]), factored.
+    pub fn jacobian(&self, y: &[f64]) -> TrimJacobian {
+        let n = self.len();
+        let mut ws = self.problem.heli.workspace();
+        let mut jac = Mat::<f64>::zeros(n, n);
+        let mut power_gradient = vec![0.0; n];
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        let mut z = y.to_vec();
+        for c in 0..n {
+            let h = JACOBIAN_STEP * y[c].abs().max(1e-2);
+            z[c] = y[c] + h;
+            let pp = self.problem.residual(&z, &mut ws, &mut rp).power;
+            z[c] = y[c] - h;
+            let pm = self.problem.residual(&z, &mut ws, &mut rm).power;
+            z[c] = y[c];
+            for i in 0..n {
+                jac[(i, c)] = (rp[i] - rm[i]) / (2.0 * h);
+            }
+            power_gradient[c] = (pp - pm) / (2.0 * h);
+        }
+        let lu = jac.partial_piv_lu();
+        TrimJacobian {
+            jacobian: jac,
+            power_gradient,
+            lu,
+            evaluations: 2 * n,
+        }
+    }
+
+    /// ∂R/∂p_e of every element stiffness: column (property index in
+    /// `StiffnessProperty::ALL`)·N_E + element (0-based), the harmonic-balance
+    /// projection of Φ_eᵀ ∂p_Se/∂p_e at the deflection and pitch of y.
+    pub fn stiffness_derivatives(&self, y: &[f64]) -> Mat<f64> {
+        let heli = self.problem.heli;
+        let uk = &self.problem.unknowns;
+        let (nm, np) = (uk.modes, uk.per_mode);
+        let n_el = heli.blade.elements.len();
+        let n_psi = self.problem.options.azimuths;
+        let harmonics = self.problem.options.harmonics;
+        let c0 = uk.controls();
+        let phi_el: Vec<[Vec<f64>; ELEMENT_DOFS]> = (0..n_el)
+            .map(|e| {
+                let dofs = heli.blade.element_dofs(e);
+                std::array::from_fn(|d| heli.modes.iter().map(|m| m[dofs[d]]).collect())
+            })
+            .collect();
+        let mut out = Mat::<f64>::zeros(uk.len(), 3 * n_el);
+        let mut eta = vec![0.0; nm];
+        for i in 0..n_psi {
+            let psi = 2.0 * PI * i as f64 / n_psi as f64;
+            for (j, e) in eta.iter_mut().enumerate() {
+                *e = harmonic_series(&y[j * np..(j + 1) * np], psi)[0];
+            }
+            let (s, c) = psi.sin_cos();
+            let theta = y[c0] + y[c0 + 1] * c + y[c0 + 2] * s;
+            for (el, phi) in phi_el.iter().enumerate() {
+                let q: [f64; ELEMENT_DOFS] =
+                    std::array::from_fn(|d| phi[d].iter().zip(&eta).map(|(p, x)| p * x).sum());
+                let parts = structural_parts(&heli.blade.elements[el], &q, theta);
+                for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
+                    let part = parts.part(*prop);
+                    let col = out.col_as_slice_mut(pi * n_el + el);
+                    for j in 0..nm {
+                        let modal: f64 = (0..ELEMENT_DOFS).map(|d| phi[d][j] * part[d]).sum();
+                        project(&mut col[j * np..(j + 1) * np], modal, psi, n_psi, harmonics);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// ∂R/∂c_j of the modal damping coefficients c_j (column j).
+    pub fn damping_derivatives(&self, y: &[f64]) -> Mat<f64> {
+        let uk = &self.problem.unknowns;
+        let (nm, np) = (uk.modes, uk.per_mode);
+        let om = self.problem.heli.omega;
+        let mut out = Mat::<f64>::zeros(uk.len(), nm);
+        for j in 0..nm {
+            let a = &y[j * np..(j + 1) * np];
+            for n in 1..=self.problem.options.harmonics {
+                let nf = n as f64;
+                // η̇ = Ω Σ n (−a_nc sin nψ + a_ns cos nψ)
+                out[(j * np + 2 * n - 1, j)] = om * nf * a[2 * n];
+                out[(j * np + 2 * n, j)] = -om * nf * a[2 * n - 1];
+            }
+        }
+        out
+    }
+}
+
+/// Adds the harmonic-balance projection of a modal load sample at ψ to the
+/// rows of one mode (mean, 2·mean·cos nψ, 2·mean·sin nψ), as the trim residual does.
+fn project(rows: &mut [f64], q: f64, psi: f64, n_psi: usize, harmonics: usize) {
+    let q = q / n_psi as f64;
+    rows[0] += q;
+    for n in 1..=harmonics {
+        let (s, c) = (n as f64 * psi).sin_cos();
+        rows[2 * n - 1] += 2.0 * q * c;
+        rows[2 * n] += 2.0 * q * s;
+    }
+}
+
+impl TrimJacobian {
+    /// dy/dp = −R_y⁻¹ R_p for every column of `r_p`.
+    pub fn sensitivities(&self, r_p: &Mat<f64>) -> Mat<f64> {
+        self.lu.solve(r_p) * -1.0
+    }
+
+    /// dP/dp = P_y·dy/dp for every column of `d_unknowns` (the power does not
+    /// read the stiffness directly: the structural loads are internal to the blade).
+    pub fn power_sensitivities(&self, d_unknowns: &Mat<f64>) -> Vec<f64> {
+        (0..d_unknowns.ncols())
+            .map(|k| {
+                d_unknowns
+                    .col_as_slice(k)
+                    .iter()
+                    .zip(&self.power_gradient)
+                    .map(|(a, b)| a * b)
+                    .sum()
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,369 @@
+//! Total sensitivities (trim and modal damping moving with the stiffness)
+//! against independent re-analyses:
+//! * the trim's stiffness derivative R_p against central differences of the
+//!   trim residual in p (same unknowns, same modes);
+//! * dy/dp and dP/dp against central differences of re-trimmed solutions
+//!   with the baseline's modes;
+//! * the frozen-mode total against central differences of that same
+//!   re-analysis (re-trim, re-linearize, baseline modes);
+//! * the total against `fd_retrim` (new modes, new trim, new linearization)
+//!   over configurations, speeds, properties, elements and blade counts:
+//!   p95 of the relative difference ≤ 2 %.
+use rotorsweep::aero::airfoil::load_airfoil;
+use rotorsweep::blade::Blade;
+use rotorsweep::blade::modes::{BladeModes, blade_modes};
+use rotorsweep::blade::structure::StiffnessProperty;
+use rotorsweep::config::{self, Configuration};
+use rotorsweep::hq::Axis;
+use rotorsweep::linear::PoleDerivativeKernel;
+use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
+use rotorsweep::model::Helicopter;
+use rotorsweep::model::aero::Airfoil;
+use rotorsweep::sensitivity::finite_difference::{
+    AnalysisOutputs, Baseline, Comparator, FdDerivatives, absolute_step, central_difference,
+    fd_derivatives,
+};
+use rotorsweep::sensitivity::outputs::{Evaluated, HqSetup, evaluate_outputs, hq_context};
+use rotorsweep::sensitivity::total::{TotalOptions, TotalSensitivity};
+use rotorsweep::sensitivity::{DesignParameter, ParameterSensitivities};
+use rotorsweep::trim::sensitivity::TrimEquations;
+use rotorsweep::trim::{FlightCondition, TrimOptions, TrimSolution, trim};
+use std::sync::Arc;
+
+struct Case {
+    config: Configuration,
+    heli: Helicopter,
+    modes: BladeModes,
+    sol: TrimSolution,
+    lin: LinearModel,
+    eval: Evaluated,
+    airfoil: Arc<dyn Airfoil>,
+    condition: FlightCondition,
+    setup: HqSetup,
+}
+
+fn case(name: &str, speed_kt: f64, overrides: &[String]) -> Case {
+    let overrides: Vec<config::Override> = overrides
+        .iter()
+        .map(|o| config::Override::parse(o).unwrap())
+        .collect();
+    let mut config = config::load(name, &overrides).unwrap();
+    config.flight.speed_kt = speed_kt;
+    let blade = Blade::from_config(&config);
+    let modes = blade_modes(
+        &blade,
+        config.rotor.omega_rad_s,
+        config.rotor.reference_collective_deg.to_radians(),
+        6,
+    )
+    .unwrap();
+    let airfoil: Arc<dyn Airfoil> =
+        Arc::new(load_airfoil(&config.blade.airfoil, config.source_dir.as_deref()).unwrap());
+    let heli = Helicopter::with_modes(&config, blade, &modes, Box::new(airfoil.clone())).unwrap();
+    let condition = FlightCondition {
+        speed_kt,
+        climb_rate_m_s: 0.0,
+    };
+    let sol = trim(&heli, condition, TrimOptions::default()).unwrap();
+    let lin = linearize(&heli, &sol, LinearizeOptions::default()).unwrap();
+    let setup = HqSetup {
+        axes: vec![Axis::Pitch, Axis::Roll],
+        regime: if speed_kt <= 45.0 {
+            "hover_low_speed".into()
+        } else {
+            "forward_flight".into()
+        },
+        mte: "target_acquisition".into(),
+        options: Default::default(),
+    };
+    let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
+    Case {
+        config,
+        heli,
+        modes,
+        sol,
+        lin,
+        eval,
+        airfoil,
+        condition,
+        setup,
+    }
+}
+
+impl Case {
+    fn total(&self, params: &[DesignParameter], options: TotalOptions) -> TotalSensitivity {
+        TotalSensitivity::new(
+            &self.heli,
+            self.condition,
+            TrimOptions::default(),
+            &self.sol,
+            &self.lin,
+            LinearizeOptions::default(),
+            params,
+            options,
+        )
+        .unwrap()
+    }
+
+    fn derivatives(&self, t: &TotalSensitivity) -> Vec<ParameterSensitivities> {
+        let kernel = PoleDerivativeKernel::new(&self.eval.outputs.poles.eigen);
+        let contexts: Vec<_> = self
+            .eval
+            .evaluations
+            .iter()
+            .map(|e| e.as_ref().map(hq_context))
+            .collect();
+        t.derivatives(&kernel, &contexts).unwrap()
+    }
+
+    fn baseline(&self) -> Baseline<'_> {
+        Baseline {
+            config: &self.config,
+            heli: &self.heli,
+            modes: &self.modes,
+            trim: &self.sol,
+            poles: &self.eval.outputs.poles,
+            airfoil: self.airfoil.clone(),
+            condition: self.condition,
+            trim_options: TrimOptions::default(),
+            linearize_options: LinearizeOptions::default(),
+            hq: &self.setup,
+        }
+    }
+
+    /// The helicopter with `param` changed by relative step h and the
+    /// baseline's modes (shapes and damping).
+    fn frozen_mode_heli(&self, param: DesignParameter, h: f64) -> Helicopter {
+        let blade = param.perturbed(&self.heli.blade, h);
+        Helicopter::with_modes(&self.config, blade, &self.modes, Box::new(self.airfoil.clone()))
+            .unwrap()
+    }
+
+    /// Re-trim, re-linearize and evaluate with the baseline's modes.
+    fn frozen_mode_outputs(&self, param: DesignParameter, h: f64) -> (TrimSolution, AnalysisOutputs) {
+        let heli = self.frozen_mode_heli(param, h);
+        let sol = trim(&heli, self.condition, TrimOptions::default()).unwrap();
+        let lin = linearize(&heli, &sol, LinearizeOptions::default()).unwrap();
+        let out = evaluate_outputs(&heli, &lin, &self.setup).unwrap().outputs;
+        (sol, out)
+    }
+
+    fn frozen_mode_fd(&self, param: DesignParameter, h: f64) -> FdDerivatives {
+        let (_, plus) = self.frozen_mode_outputs(param, h);
+        let (_, minus) = self.frozen_mode_outputs(param, -h);
+        let dp = absolute_step(param, &self.heli.blade, h);
+        central_difference(&self.eval.outputs.poles, &plus, &minus, dp).unwrap()
+    }
+}
+
+/// The relative step of the comparators: the step study
+/// (`fd_retrim_step_study`) finds fd_retrim settled from 1e-2 to 1e-4 (the
+/// trim's convergence tolerance 1e-9 makes smaller steps noisy, larger
+/// ones show the curvature); 1e-3 sits in the middle.
+const FD_STEP: f64 = 1e-3;
+
+/// Relative differences of every pole and metric derivative of `total`
+/// against `fd` (both per unit relative change, p·∂/∂p). A value counts as
+/// negligible below a floor: for a pole max(1e-4 rad/s, 1e-4·|λ|) (a 10 %
+/// stiffness change moving it by 1e-5 of itself), for a metric 1e-4 of the
+/// metric's baseline value; the difference is then taken relative to the
+/// floor.
+fn relative_differences(
+    c: &Case,
+    total: &ParameterSensitivities,
+    fd: &FdDerivatives,
+    label: &str,
+    out: &mut Vec<(f64, String)>,
+) {
+    let v = total.value;
+    for (i, pole) in c.eval.outputs.poles.poles.iter().enumerate() {
+        let (a, b) = (total.d_lambda[i] * v, fd.d_lambda[i] * v);
+        let floor = (1e-4 * pole.lambda.norm()).max(1e-4);
+        let rel = (a - b).norm() / b.norm().max(floor);
+        out.push((rel, format!("{label} pole {i} {}: total {a} fd {b}", pole.label)));
+    }
+    for (axis, (t, f)) in total.hq.iter().zip(&fd.hq).enumerate() {
+        let (Some(t), Some(f)) = (t, f) else { continue };
+        let base = c.eval.outputs.hq[axis].as_ref().unwrap();
+        let pairs = [
+            ("omega_bw", t.d_omega_bw, f.omega_bw, base.omega_bw),
+            ("omega_bw_phase", t.d_omega_bw_phase, f.omega_bw_phase, base.omega_bw_phase),
+            ("omega_bw_gain", t.d_omega_bw_gain, f.omega_bw_gain, base.omega_bw_gain),
+            ("omega_180", t.d_omega_180, f.omega_180, base.omega_180),
+            ("tau_p", t.d_tau_p, f.tau_p, base.tau_p),
+            ("tau_p_two_point", t.d_tau_p_two_point, f.tau_p_two_point, base.tau_p_two_point),
+            ("distance", t.d_distance, f.distance, base.distance),
+        ];
+        for (name, a, b, m) in pairs {
+            let (Some(a), Some(b), Some(m)) = (a, b, m) else {
+                continue;
+            };
+            let (a, b) = (a * v, b * v);
+            let floor = 1e-4 * m.abs();
+            let rel = (a - b).abs() / b.abs().max(floor).max(1e-12);
+            out.push((rel, format!("{label} axis {axis} {name}: total {a:e} fd {b:e}")));
+        }
+    }
+}
+
+fn quantile(v: &mut [(f64, String)], q: f64) -> f64 {
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v[((v.len() as f64 - 1.0) * q).round() as usize].0
+}
+
+#[test]
+fn stiffness_derivative_of_the_trim_residual_matches_central_differences() {
+    let c = case("bo105", 80.0, &[]);
+    let eq = TrimEquations::new(&c.heli, c.condition, TrimOptions::default());
+    let y = eq.unknowns(&c.sol);
+    let analytic = eq.stiffness_derivatives(&y);
+    let n_el = c.heli.blade.elements.len();
+    let h = 1e-4;
+    for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
+        for e in [1, n_el / 2, n_el] {
+            let p = DesignParameter::new(*prop, e);
+            let residual = |h: f64| {
+                let heli = c.frozen_mode_heli(p, h);
+                let eq = TrimEquations::new(&heli, c.condition, TrimOptions::default());
+                let mut r = vec![0.0; eq.len()];
+                eq.residual(&y, &mut r);
+                r
+            };
+            let (rp, rm) = (residual(h), residual(-h));
+            let dp = absolute_step(p, &c.heli.blade, h);
+            let a = analytic.col_as_slice(pi * n_el + e - 1);
+            let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+            assert!(scale > 0.0);
+            for i in 0..eq.len() {
+                let fd = (rp[i] - rm[i]) / (2.0 * dp);
+                assert!(
+                    (a[i] - fd).abs() <= 1e-6 * scale,
+                    "{prop:?} element {e} row {i}: analytic {} fd {fd}",
+                    a[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn trim_sensitivities_match_retrimmed_solutions() {
+    for (name, v) in [("bo105", 0.0), ("uh60", 120.0)] {
+        let c = case(name, v, &[]);
+        let n_el = c.heli.blade.elements.len();
+        let params: Vec<DesignParameter> = StiffnessProperty::ALL
+            .iter()
+            .flat_map(|p| [0, 1, n_el].map(|e| DesignParameter::new(*p, e)))
+            .collect();
+        let options = TotalOptions {
+            modes: false,
+            trim: false,
+            ..TotalOptions::default()
+        };
+        let t = c.total(&params, options);
+        let eq = TrimEquations::new(&c.heli, c.condition, TrimOptions::default());
+        for (k, p) in params.iter().enumerate() {
+            let (sp, _) = c.frozen_mode_outputs(*p, FD_STEP);
+            let (sm, _) = c.frozen_mode_outputs(*p, -FD_STEP);
+            let dp = absolute_step(*p, &c.heli.blade, FD_STEP);
+            let (yp, ym) = (eq.unknowns(&sp), eq.unknowns(&sm));
+            let fd: Vec<f64> = yp.iter().zip(&ym).map(|(a, b)| (a - b) / (2.0 * dp)).collect();
+            let a = t.trim.d_unknowns.col_as_slice(k);
+            // controls, attitudes, inflow: relative to the largest of them
+            let i0 = t.trim.inflow_index;
+            let scale = (i0..eq.len()).fold(0.0_f64, |m, i| m.max(fd[i].abs()));
+            for i in i0..eq.len() {
+                assert!(
+                    (a[i] - fd[i]).abs() <= 1e-3 * scale,
+                    "{name} {v} kt {p:?} unknown {i}: ift {} retrim {}",
+                    a[i],
+                    fd[i]
+                );
+            }
+            let fd_power = (sp.power_w - sm.power_w) / (2.0 * dp);
+            assert!(
+                (t.trim.d_power[k] - fd_power).abs() <= 1e-3 * fd_power.abs() + 1e-9,
+                "{name} {v} kt {p:?} power: ift {} retrim {fd_power}",
+                t.trim.d_power[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
+    let c = case("bo105", 80.0, &[]);
+    let n_el = c.heli.blade.elements.len();
+    let params: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| [0, n_el].map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let options = TotalOptions {
+        modes: false,
+        ..TotalOptions::default()
+    };
+    let t = c.total(&params, options);
+    eprintln!("rank {} truncation {:.1e}", t.rank, t.truncation);
+    let d = c.derivatives(&t);
+    let mut rel = Vec::new();
+    for (p, s) in params.iter().zip(&d) {
+        let fd = c.frozen_mode_fd(*p, FD_STEP);
+        relative_differences(&c, s, &fd, &format!("{p:?}"), &mut rel);
+    }
+    let p95 = quantile(&mut rel, 0.95);
+    let worst = rel.last().unwrap().clone();
+    eprintln!("frozen-mode total vs frozen-mode re-analysis: p95 {p95:.2e}, max {:.2e} ({})", worst.0, worst.1);
+    assert!(p95 <= 0.02, "p95 {p95}");
+}
+
+/// Total vs fd_retrim for one case: p95 ≤ 2 %.
+fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
+    let c = case(name, v, overrides);
+    let n_el = c.heli.blade.elements.len();
+    let params: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| [0, 1, n_el / 2, n_el].map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let t = c.total(&params, TotalOptions::default());
+    let d = c.derivatives(&t);
+    let frozen = {
+        let o = TotalOptions {
+            trim: false,
+            modes: false,
+            ..TotalOptions::default()
+        };
+        c.derivatives(&c.total(&params, o))
+    };
+    let base = c.baseline();
+    let (mut rel, mut rel_frozen) = (Vec::new(), Vec::new());
+    for ((p, s), f) in params.iter().zip(&d).zip(&frozen) {
+        let fd = fd_derivatives(&base, Comparator::Retrim, *p, FD_STEP).unwrap();
+        relative_differences(&c, s, &fd, &format!("{p:?}"), &mut rel);
+        relative_differences(&c, f, &fd, &format!("{p:?}"), &mut rel_frozen);
+    }
+    let p95 = quantile(&mut rel, 0.95);
+    let p95_frozen = quantile(&mut rel_frozen, 0.95);
+    let worst = rel.last().unwrap().clone();
+    eprintln!(
+        "{name} {v} kt {overrides:?}: rank {} (truncation {:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
+        t.rank, t.truncation, worst.0, worst.1
+    );
+    assert!(p95 <= 0.02, "{name} {v} kt: p95 {p95}");
+}
+
+#[test]
+fn total_matches_fd_retrim_bo105() {
+    check_against_fd_retrim("bo105", 0.0, &[]);
+    check_against_fd_retrim("bo105", 80.0, &[]);
+}
+
+#[test]
+fn total_matches_fd_retrim_uh60() {
+    check_against_fd_retrim("uh60", 0.0, &[]);
+    check_against_fd_retrim("uh60", 120.0, &[]);
+}
+
+#[test]
+fn total_matches_fd_retrim_other_blade_count() {
+    check_against_fd_retrim("bo105", 80.0, &["rotor.blades=5".to_string()]);
+}
