@@ -134,7 +134,9 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
     sens = spec.get("sensitivities", {})
     parameters = sens.get("parameters", PARAMETERS)
     methods = sens.get("methods", ["semi_analytical"])
-    fd_methods = [x for x in methods if x != "semi_analytical"]
+    # analytic methods (no step): semi_analytical (frozen) and total (trim and modes moving)
+    analytic = [x for x in methods if x in ("semi_analytical", "total")]
+    fd_methods = [x for x in methods if x not in analytic]
     steps = sorted(sens.get("fd_steps", [1e-4]))
     fd_elements = sorted(sens.get("fd_elements", [0]))
     blocks = m.get("station_blocks", [])
@@ -155,9 +157,9 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
         has_p = "parameter_value" in df.columns
         check(set(df["parameter"].unique()) == set(parameters), f"{name}: parameters = spec's {parameters}")
         check(set(df["method"].unique()) == set(methods), f"{name}: methods = spec's {methods}")
-        semi = df.filter(pl.col("method") == "semi_analytical")
-        fd = df.filter(pl.col("method") != "semi_analytical")
-        check(semi["step"].null_count() == semi.height, f"{name}: step null for semi_analytical")
+        semi = df.filter(pl.col("method").is_in(analytic))
+        fd = df.filter(~pl.col("method").is_in(analytic))
+        check(semi["step"].null_count() == semi.height, f"{name}: step null for {analytic}")
         check(fd["step"].null_count() == 0, f"{name}: step set for the FD methods")
         for meth in fd_methods:
             got = sorted(fd.filter(pl.col("method") == meth)["step"].unique().to_list())
@@ -170,7 +172,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
         for config, ne in n_elements.items():
             want_semi = sorted(sens["elements"]) if sens.get("elements") is not None else list(range(ne + 1))
             got = sorted(semi.filter(pl.col("configuration") == config)["element"].unique().to_list())
-            if "semi_analytical" in methods:
+            if analytic:
                 check(got == want_semi, f"{name}: {config} semi-analytical elements {got} = {want_semi}")
             got = sorted(fd.filter(pl.col("configuration") == config)["element"].unique().to_list())
             if fd_methods:
@@ -185,7 +187,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
             items = pl.from_arrow(tables["hq"]).group_by("baseline").agg(n=pl.len())
         per_param = {
             config: (len(sens["elements"]) if sens.get("elements") is not None else ne + 1)
-            * ("semi_analytical" in methods) + len(fd_methods) * len(steps) * len(fd_elements)
+            * len(analytic) + len(fd_methods) * len(steps) * len(fd_elements)
             for config, ne in n_elements.items()
         }
         rows = df.group_by("baseline").agg(rows=pl.len(), configuration=pl.col("configuration").first())
@@ -423,11 +425,14 @@ def check_extrapolated_poles(m: dict, tables: dict) -> None:
     poles = pl.from_arrow(tables["poles"]).select("baseline", "pole", "label")
     ok = b.filter(pl.col("status") == "ok").select("baseline")
     want = poles.join(ok, on="baseline", how="semi")
-    keys = ["baseline", "parameter", "relative_step", "pole"]
-    check(x.select(keys).is_unique().all(), "extrapolated_poles: one row per baseline × parameter × step × pole")
-    check(x.height == want.height * len(parameters) * len(steps),
-          f"extrapolated_poles: {x.height} rows = poles × parameters × steps "
-          f"({want.height} × {len(parameters)} × {len(steps)})")
+    methods = [x for x in sens.get("methods", ["semi_analytical"]) if x in ("semi_analytical", "total")]
+    check(sorted(x["method"].unique().to_list()) == sorted(methods), f"extrapolated_poles: methods {methods}")
+    keys = ["baseline", "parameter", "method", "relative_step", "pole"]
+    check(x.select(keys).is_unique().all(),
+          "extrapolated_poles: one row per baseline × parameter × method × step × pole")
+    check(x.height == want.height * len(parameters) * len(steps) * len(methods),
+          f"extrapolated_poles: {x.height} rows = poles × parameters × steps × methods "
+          f"({want.height} × {len(parameters)} × {len(steps)} × {len(methods)})")
     j = x.join(want, on=["baseline", "pole"], how="left", suffix="_poles")
     check((j["label"] == j["label_poles"]).all(), "extrapolated_poles: labels of the baseline poles")
     # ω = |λ|, ζ = −Re λ/|λ|, and Δp = Δ·p with p the 75 %-radius value > 0

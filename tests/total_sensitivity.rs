@@ -99,6 +99,7 @@ impl Case {
             &self.sol,
             &self.lin,
             LinearizeOptions::default(),
+            &self.airfoil,
             params,
             options,
         )
@@ -247,6 +248,58 @@ fn stiffness_derivative_of_the_trim_residual_matches_central_differences() {
 }
 
 #[test]
+fn mode_derivatives_match_central_differences_of_the_modes() {
+    use rotorsweep::blade::mode_sensitivity::ModeSensitivity;
+    use rotorsweep::sensitivity::finite_difference::aligned_modes;
+    let c = case("bo105", 0.0, &[]);
+    let theta = c.config.rotor.reference_collective_deg.to_radians();
+    let ms = ModeSensitivity::new(
+        &c.heli.blade,
+        c.heli.omega,
+        theta,
+        &c.heli.modes,
+        &c.heli.mode_frequencies_rad_s,
+    );
+    let n_el = c.heli.blade.elements.len();
+    let h = 1e-4;
+    for (pi, prop) in StiffnessProperty::ALL.iter().enumerate() {
+        for e in [0, 1, n_el / 2, n_el] {
+            let p = DesignParameter::new(*prop, e);
+            let d = ms.derivative(pi, &p.weights(&c.heli.blade));
+            let modes = |h: f64| {
+                aligned_modes(&p.perturbed(&c.heli.blade, h), c.heli.omega, theta, &c.modes).unwrap()
+            };
+            let (mp, mm) = (modes(h), modes(-h));
+            let dp = absolute_step(p, &c.heli.blade, h);
+            for j in 0..c.modes.modes.len() {
+                let fd_w = (mp.modes[j].frequency_rad_s - mm.modes[j].frequency_rad_s) / (2.0 * dp);
+                assert!(
+                    (d.d_frequency[j] - fd_w).abs() <= 1e-4 * fd_w.abs() + 1e-9 * c.heli.mode_frequencies_rad_s[j] / dp.abs(),
+                    "{p:?} mode {j}: dω nelson {} fd {fd_w}",
+                    d.d_frequency[j]
+                );
+                let fd: Vec<f64> = mp.modes[j]
+                    .shape
+                    .iter()
+                    .zip(&mm.modes[j].shape)
+                    .map(|(a, b)| (a - b) / (2.0 * dp))
+                    .collect();
+                let scale = fd.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+                let err = d.d_shape[j]
+                    .iter()
+                    .zip(&fd)
+                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+                let norm = c.heli.modes[j].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+                assert!(
+                    err <= 1e-3 * scale + 1e-9 * norm / dp.abs(),
+                    "{p:?} mode {j}: dφ error {err:e}, scale {scale:e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn trim_sensitivities_match_retrimmed_solutions() {
     for (name, v) in [("bo105", 0.0), ("uh60", 120.0)] {
         let c = case(name, v, &[]);
@@ -324,7 +377,14 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         .iter()
         .flat_map(|p| [0, 1, n_el / 2, n_el].map(|e| DesignParameter::new(*p, e)))
         .collect();
-    let t = c.total(&params, TotalOptions::default());
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let options = TotalOptions {
+        shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
+        central: env("TOTAL_CENTRAL").is_some_and(|x| x > 0.0),
+        ..TotalOptions::default()
+    };
+    let fd_step = env("TOTAL_FD_STEP").unwrap_or(FD_STEP);
+    let t = c.total(&params, options);
     let d = c.derivatives(&t);
     let frozen = {
         let o = TotalOptions {
@@ -337,16 +397,22 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
     let base = c.baseline();
     let (mut rel, mut rel_frozen) = (Vec::new(), Vec::new());
     for ((p, s), f) in params.iter().zip(&d).zip(&frozen) {
-        let fd = fd_derivatives(&base, Comparator::Retrim, *p, FD_STEP).unwrap();
+        let fd = fd_derivatives(&base, Comparator::Retrim, *p, fd_step).unwrap();
         relative_differences(&c, s, &fd, &format!("{p:?}"), &mut rel);
         relative_differences(&c, f, &fd, &format!("{p:?}"), &mut rel_frozen);
     }
     let p95 = quantile(&mut rel, 0.95);
     let p95_frozen = quantile(&mut rel_frozen, 0.95);
     let worst = rel.last().unwrap().clone();
+    if std::env::var("TOTAL_SENSITIVITY_WORST").is_ok() {
+        for (r, what) in rel.iter().rev().take(25) {
+            eprintln!("  {r:.2e} {what}");
+        }
+        eprintln!("  p50 {:.2e} p90 {:.2e}", quantile(&mut rel, 0.5), quantile(&mut rel, 0.9));
+    }
     eprintln!(
-        "{name} {v} kt {overrides:?}: rank {} (truncation {:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
-        t.rank, t.truncation, worst.0, worst.1
+        "{name} {v} kt {overrides:?}: trim rank {} (truncation {:.1e}), shape rank {} ({:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
+        t.rank, t.truncation, t.shape_rank, t.shape_truncation, worst.0, worst.1
     );
     assert!(p95 <= 0.02, "{name} {v} kt: p95 {p95}");
 }

@@ -2,6 +2,7 @@
 //! (Eq. 17-29), section inertia and the rotating natural modes.
 pub mod discretization;
 pub mod jet;
+pub mod mode_sensitivity;
 pub mod modes;
 pub mod residual;
 pub mod section;

@@ -41,17 +41,19 @@ use super::{
     BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical,
     StateSpaceDerivative, property_index,
 };
-use crate::blade::shape::ELEMENT_DOFS;
-use crate::blade::structure::projected_tangent_parts;
+use crate::blade::mode_sensitivity::ModeSensitivity;
+use crate::blade::{BladeMode, BladeModes, ModeKind};
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, linearize};
 use crate::linear::multiblade::MultibladeTransform;
 use crate::linear::{LinearError, PoleDerivativeKernel};
-use crate::model::Helicopter;
+use crate::model::aero::Airfoil;
+use crate::model::{Helicopter, ModelError};
 use crate::trim::sensitivity::TrimEquations;
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Settings of the total sensitivities.
@@ -59,16 +61,26 @@ use std::time::Instant;
 pub struct TotalOptions {
     /// Include the trim change (false: frozen trim).
     pub trim: bool,
-    /// Include the modal-damping change of the new mode frequencies.
+    /// Include the change of the blade modes: the modal damping of the new
+    /// frequencies and, with `mode_shapes`, the new shapes.
     pub modes: bool,
+    /// Include the change of the mode shapes (with `modes`).
+    pub mode_shapes: bool,
     /// Truncation bound of the trim-direction basis: the largest weighted
     /// part of any parameter's normalised trim change left outside the span.
     pub rank_tolerance: f64,
     /// Step ε along a unit (weighted) trim direction.
     pub direction_step: f64,
-    /// Central differences along the directions (two linearizations each)
-    /// instead of one-sided ones (one, the baseline's reused).
+    /// Step along a unit mode-shape direction (a relative change of the
+    /// shapes; the linearization is strongly curved along these, so the
+    /// one-sided step is small: see the step study of the tests).
+    pub shape_step: f64,
+    /// Central differences along the trim directions (two linearizations
+    /// each) instead of one-sided ones (one, the baseline's reused).
     pub central: bool,
+    /// Central differences along the mode-shape directions (the default:
+    /// one-sided ones need a step so small that they sit near rounding).
+    pub central_shapes: bool,
 }
 
 impl Default for TotalOptions {
@@ -76,9 +88,12 @@ impl Default for TotalOptions {
         TotalOptions {
             trim: true,
             modes: true,
+            mode_shapes: true,
             rank_tolerance: 1e-3,
             direction_step: 1e-3,
+            shape_step: 1e-4,
             central: false,
+            central_shapes: true,
         }
     }
 }
@@ -90,6 +105,8 @@ pub enum TotalError {
     Linearize(#[from] LinearizeError),
     #[error(transparent)]
     Linear(#[from] LinearError),
+    #[error("helicopter with a changed modal basis: {0}")]
+    Model(#[from] ModelError),
     #[error("the trim Jacobian at the converged trim is singular or not finite")]
     SingularTrimJacobian,
 }
@@ -103,6 +120,9 @@ pub struct TotalTimings {
     pub basis: f64,
     pub directions: f64,
     pub damping: f64,
+    /// Mode derivatives and the residuals and linearizations along the
+    /// mode-shape directions.
+    pub mode_shapes: f64,
 }
 
 /// The trim's change per parameter (one column each).
@@ -132,6 +152,9 @@ pub struct TotalSensitivity {
     coefficients: Mat<f64>,
     /// Number of trim directions linearized.
     pub rank: usize,
+    /// Number of mode-shape directions linearized (and its truncation).
+    pub shape_rank: usize,
+    pub shape_truncation: f64,
     /// Largest normalised weighted trim change left outside the basis.
     pub truncation: f64,
     /// Linearizations made along the directions.
@@ -163,6 +186,7 @@ impl TotalSensitivity {
         sol: &TrimSolution,
         lin: &LinearModel,
         linearize_options: LinearizeOptions,
+        airfoil: &Arc<dyn Airfoil>,
         params: &[DesignParameter],
         options: TotalOptions,
     ) -> Result<TotalSensitivity, TotalError> {
@@ -173,47 +197,123 @@ impl TotalSensitivity {
         let semi = SemiAnalytical::new(heli, sol, lin);
         timings.semi_analytical_setup = t.elapsed().as_secs_f64();
 
-        // dc_j/dp: 2ζ_s φ_jᵀ(∂K/∂p)φ_j / (2ω_j)
+        // the modes: dω_j/dp (→ dc_j/dp = 2ζ_s dω_j/dp) and dφ_j/dp by Nelson's method
         let t = Instant::now();
         let mut d_damping = Mat::<f64>::zeros(nm, np);
         let zeta = heli.config.blade.structural_damping_ratio;
-        if options.modes && zeta != 0.0 {
+        let mut d_shapes: Vec<Vec<Vec<f64>>> = Vec::new();
+        if options.modes {
             let theta_ref = heli.config.rotor.reference_collective_deg.to_radians();
-            let n_el = heli.blade.elements.len();
-            let mut per_element = vec![[[0.0; 32]; 3]; n_el];
-            let mut data: [Vec<f64>; 3] = Default::default();
-            for (e, pe) in per_element.iter_mut().enumerate() {
-                let dofs = heli.blade.element_dofs(e);
-                let phi: [Vec<f64>; ELEMENT_DOFS] =
-                    std::array::from_fn(|d| heli.modes.iter().map(|m| m[dofs[d]]).collect());
-                projected_tangent_parts(
-                    &heli.blade.elements[e],
-                    &[0.0; ELEMENT_DOFS],
-                    theta_ref,
-                    &phi,
-                    &mut data,
-                );
-                for (pi, d) in data.iter().enumerate() {
-                    for j in 0..nm {
-                        let w = heli.mode_frequencies_rad_s[j];
-                        pe[pi][j] = 2.0 * zeta * d[j * nm + j] / (2.0 * w);
-                    }
-                }
-            }
+            let ms = ModeSensitivity::new(
+                &heli.blade,
+                heli.omega,
+                theta_ref,
+                &heli.modes,
+                &heli.mode_frequencies_rad_s,
+            );
             for (k, p) in params.iter().enumerate() {
-                let pi = property_index(p.property);
-                for (e, w) in p.weights(&heli.blade) {
-                    for j in 0..nm {
-                        d_damping[(j, k)] += w * per_element[e][pi][j];
-                    }
+                let d = ms.derivative(property_index(p.property), &p.weights(&heli.blade));
+                for j in 0..nm {
+                    d_damping[(j, k)] = 2.0 * zeta * d.d_frequency[j];
                 }
+                d_shapes.push(d.d_shape);
             }
         }
         timings.damping = t.elapsed().as_secs_f64();
 
-        // the trim
         let eq = TrimEquations::new(heli, condition, trim_options);
         let y = eq.unknowns(sol);
+        let mut directions = Vec::new();
+        let mut coefficient_rows: Vec<Vec<f64>> = Vec::new();
+        let (mut rank, mut truncation, mut linearizations) = (0, 0.0, 0);
+        let (mut shape_rank, mut shape_truncation) = (0, 0.0);
+        // mode-shape directions: the trim residual and the linearization with
+        // the basis moved along each (R_Φ, ∂A/∂Φ), at the baseline trim
+        let mut r_shape = Mat::<f64>::zeros(eq.len(), np);
+        if options.modes && options.mode_shapes {
+            let t = Instant::now();
+            let ndof = heli.blade.dof_count();
+            let norms: Vec<f64> = heli
+                .modes
+                .iter()
+                .map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt())
+                .collect();
+            // relative shape changes, stacked over the modes
+            let weighted = Mat::from_fn(nm * ndof, np, |i, k| {
+                d_shapes[k][i / ndof][i % ndof] / norms[i / ndof]
+            });
+            let basis = pivoted_basis(&weighted, options.rank_tolerance);
+            shape_rank = basis.vectors.len();
+            shape_truncation = basis.truncation;
+            let mut r0 = vec![0.0; eq.len()];
+            eq.residual(&y, &mut r0);
+            let eps = options.shape_step;
+            let moved_helicopter = |u: &[f64], eps: f64| -> Result<Helicopter, ModelError> {
+                let moved = BladeModes {
+                    rotor_speed_rad_s: heli.omega,
+                    modes: (0..nm)
+                        .map(|j| BladeMode {
+                            frequency_rad_s: heli.mode_frequencies_rad_s[j],
+                            frequency_per_rev: heli.mode_frequencies_rad_s[j] / heli.omega,
+                            kind: ModeKind::Mixed,
+                            participation_flap: 0.0,
+                            participation_lag: 0.0,
+                            participation_torsion: 0.0,
+                            shape: (0..ndof)
+                                .map(|d| heli.modes[j][d] + eps * norms[j] * u[j * ndof + d])
+                                .collect(),
+                        })
+                        .collect(),
+                };
+                Helicopter::with_modes(
+                    &heli.config,
+                    heli.blade.clone(),
+                    &moved,
+                    Box::new(airfoil.clone()),
+                )
+            };
+            for u in &basis.vectors {
+                let moved_heli = moved_helicopter(u, eps)?;
+                let minus_heli = if options.central_shapes {
+                    Some(moved_helicopter(u, -eps)?)
+                } else {
+                    None
+                };
+                let h = if options.central_shapes { 2.0 * eps } else { eps };
+                let coefficients: Vec<f64> = (0..np)
+                    .map(|k| u.iter().zip(weighted.col_as_slice(k)).map(|(a, b)| a * b).sum())
+                    .collect();
+                let mut r = vec![0.0; eq.len()];
+                TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
+                if let Some(m) = &minus_heli {
+                    TrimEquations::new(m, condition, trim_options).residual(&y, &mut r0);
+                }
+                for (k, c) in coefficients.iter().enumerate() {
+                    let col = r_shape.col_as_slice_mut(k);
+                    for i in 0..r.len() {
+                        col[i] += c * (r[i] - r0[i]) / h;
+                    }
+                }
+                let moved_lin = linearize(&moved_heli, sol, linearize_options)?;
+                linearizations += 1;
+                let (minus_a, minus_b) = match &minus_heli {
+                    Some(m) => {
+                        let l = linearize(m, sol, linearize_options)?;
+                        linearizations += 1;
+                        (l.a, l.b)
+                    }
+                    None => (lin.a.clone(), lin.b.clone()),
+                };
+                directions.push(StateSpaceDerivative {
+                    d_a: (&moved_lin.a - &minus_a) * (1.0 / h),
+                    d_b: (&moved_lin.b - &minus_b) * (1.0 / h),
+                });
+                coefficient_rows.push(coefficients);
+            }
+            timings.mode_shapes = t.elapsed().as_secs_f64();
+        }
+
+        // the trim
         let t = Instant::now();
         let jac = eq.jacobian(&y);
         timings.trim_jacobian = t.elapsed().as_secs_f64();
@@ -230,7 +330,7 @@ impl TotalSensitivity {
             }
         }
         if options.modes {
-            r_p += eq.damping_derivatives(&y) * &d_damping;
+            r_p += eq.damping_derivatives(&y) * &d_damping + &r_shape;
         }
         let d_unknowns = jac.sensitivities(&r_p);
         if !(0..np).all(|k| d_unknowns.col_as_slice(k).iter().all(|x| x.is_finite())) {
@@ -239,9 +339,6 @@ impl TotalSensitivity {
         let d_power = jac.power_sensitivities(&d_unknowns);
         timings.trim_sensitivities = t.elapsed().as_secs_f64();
 
-        let mut directions = Vec::new();
-        let mut coefficient_rows: Vec<Vec<f64>> = Vec::new();
-        let (mut rank, mut truncation, mut linearizations) = (0, 0.0, 0);
         if options.trim {
             let t = Instant::now();
             let weights: Vec<f64> = (0..eq.len()).map(|i| unknown_weight(&eq, i)).collect();
@@ -307,6 +404,8 @@ impl TotalSensitivity {
             coefficients,
             rank,
             truncation,
+            shape_rank,
+            shape_truncation,
             linearizations,
             timings,
         })

@@ -233,6 +233,14 @@ impl BaselineAnalysis for StandardAnalysis {
         {
             tables.push(&table::EXTRAPOLATED_POLES);
         }
+        if spec.analysis.through == super::spec::Step::Sensitivities
+            && spec
+                .sensitivities
+                .methods
+                .contains(&super::spec::SensitivityMethod::Total)
+        {
+            tables.push(&table::TRIM_SENSITIVITIES);
+        }
         tables
     }
 

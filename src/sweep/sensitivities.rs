@@ -20,6 +20,7 @@ use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
+use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::c64;
@@ -62,47 +63,113 @@ pub fn push_sensitivity_rows(
     let n_el = heli.blade.elements.len();
     let axes: Vec<&str> = inputs.setup.axes.iter().map(|a| a.as_str()).collect();
 
-    // semi-analytical: every property × element
+    // every property × element (semi-analytical and total)
+    let params: Vec<DesignParameter> = settings
+        .parameters
+        .iter()
+        .flat_map(|p| {
+            settings
+                .semi_analytical_elements(n_el)
+                .into_iter()
+                .map(move |e| DesignParameter::new(property(*p), e))
+        })
+        .collect();
+    let readings: Vec<_> = inputs
+        .evaluations
+        .iter()
+        .map(|e| {
+            e.as_ref()
+                .map(|e| e.evaluation.metrics.least_squares_reading)
+        })
+        .collect();
+    let contexts: Vec<_> = inputs
+        .evaluations
+        .iter()
+        .map(|e| e.as_ref().map(hq_context))
+        .collect();
+    let cfg = job.config;
+    let condition = FlightCondition {
+        speed_kt: cfg.flight.speed_kt,
+        climb_rate_m_s: cfg.flight.climb_rate_m_s,
+    };
     if settings
         .methods
         .contains(&SensitivityMethod::SemiAnalytical)
     {
-        let params: Vec<DesignParameter> = settings
-            .parameters
-            .iter()
-            .flat_map(|p| {
-                settings
-                    .semi_analytical_elements(n_el)
-                    .into_iter()
-                    .map(move |e| DesignParameter::new(property(*p), e))
-            })
-            .collect();
         let sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
         let kernel = PoleDerivativeKernel::new(&poles.eigen);
-        let contexts: Vec<_> = inputs
-            .evaluations
-            .iter()
-            .map(|e| e.as_ref().map(hq_context))
-            .collect();
         let all = sa
             .all_derivatives(&params, &kernel, &contexts)
             .map_err(BaselineFailure::error)?;
-        let readings: Vec<_> = inputs
-            .evaluations
-            .iter()
-            .map(|e| {
-                e.as_ref()
-                    .map(|e| e.evaluation.metrics.least_squares_reading)
-            })
-            .collect();
         for s in &all {
-            push_semi(b, s, poles, inputs.labels, &axes, &readings, out);
+            push_semi(b, "semi_analytical", s, poles, inputs.labels, &axes, &readings, out);
         }
         if !settings.extrapolation_steps.is_empty() {
             for p in &settings.parameters {
                 let param = DesignParameter::new(property(*p), 0);
-                push_extrapolated_poles(b, &sa, param, inputs, &settings.extrapolation_steps, out)
-                    .map_err(BaselineFailure::error)?;
+                let d_a = sa.state_space_derivative(param).d_a;
+                push_extrapolated_poles(
+                    b,
+                    "semi_analytical",
+                    param,
+                    &d_a,
+                    inputs,
+                    &settings.extrapolation_steps,
+                    out,
+                )
+                .map_err(BaselineFailure::error)?;
+            }
+        }
+    }
+
+    // total: trim and modes moving with the design, plus the trim's own change
+    if settings.methods.contains(&SensitivityMethod::Total) {
+        // the uniform changes are always included (extrapolation)
+        let mut total_params = params.clone();
+        for p in &settings.parameters {
+            let u = DesignParameter::new(property(*p), 0);
+            if !total_params.contains(&u) {
+                total_params.push(u);
+            }
+        }
+        let total = TotalSensitivity::new(
+            heli,
+            condition,
+            inputs.trim_options,
+            inputs.sol,
+            inputs.lin,
+            inputs.linearize_options,
+            &inputs.airfoil,
+            &total_params,
+            TotalOptions::default(),
+        )
+        .map_err(BaselineFailure::error)?;
+        let kernel = PoleDerivativeKernel::new(&poles.eigen);
+        let all = total
+            .derivatives(&kernel, &contexts)
+            .map_err(BaselineFailure::error)?;
+        for (k, s) in all.iter().enumerate().take(params.len()) {
+            push_semi(b, "total", s, poles, inputs.labels, &axes, &readings, out);
+            push_trim_sensitivities(b, &total, k, s.value, out);
+        }
+        if !settings.extrapolation_steps.is_empty() {
+            for p in &settings.parameters {
+                let param = DesignParameter::new(property(*p), 0);
+                let k = total_params
+                    .iter()
+                    .position(|x| *x == param)
+                    .expect("uniform change included");
+                let d_a = total.state_space_derivative(k).d_a;
+                push_extrapolated_poles(
+                    b,
+                    "total",
+                    param,
+                    &d_a,
+                    inputs,
+                    &settings.extrapolation_steps,
+                    out,
+                )
+                .map_err(BaselineFailure::error)?;
             }
         }
     }
@@ -115,13 +182,12 @@ pub fn push_sensitivity_rows(
         .filter_map(|m| match m {
             SensitivityMethod::FdNoRetrim => Some(Comparator::NoRetrim),
             SensitivityMethod::FdRetrim => Some(Comparator::Retrim),
-            SensitivityMethod::SemiAnalytical => None,
+            SensitivityMethod::SemiAnalytical | SensitivityMethod::Total => None,
         })
         .collect();
     if comparators.is_empty() {
         return Ok(failures);
     }
-    let cfg = job.config;
     let base = Baseline {
         config: cfg,
         heli,
@@ -129,10 +195,7 @@ pub fn push_sensitivity_rows(
         trim: inputs.sol,
         poles,
         airfoil: inputs.airfoil.clone(),
-        condition: FlightCondition {
-            speed_kt: cfg.flight.speed_kt,
-            climb_rate_m_s: cfg.flight.climb_rate_m_s,
-        },
+        condition,
         trim_options: inputs.trim_options,
         linearize_options: inputs.linearize_options,
         hq: inputs.setup,
@@ -169,18 +232,19 @@ pub fn push_sensitivity_rows(
 }
 
 /// The poles of A + (∂A/∂p)Δ·p for every Δ of `steps` (Eq. 30-31), each
-/// matched to the baseline pole it continues.
+/// matched to the baseline pole it continues; ∂A/∂p of `method`.
+#[allow(clippy::too_many_arguments)]
 fn push_extrapolated_poles(
     b: usize,
-    sa: &SemiAnalytical,
+    method: &str,
     param: DesignParameter,
+    d_a: &faer::Mat<f64>,
     inputs: &SensitivityInputs<'_>,
     steps: &[f64],
     out: &mut BaselineOutput,
 ) -> Result<(), crate::linear::LinearError> {
     let heli = inputs.heli;
     let value = param.value(&heli.blade);
-    let d_a = sa.state_space_derivative(param).d_a;
     for &step in steps {
         let a = extrapolate_state_matrix(inputs.lin.a.as_ref(), d_a.as_ref(), step * value);
         let moved = Poles::new(a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega)?;
@@ -195,6 +259,7 @@ fn push_extrapolated_poles(
                     Cell::Str(&inputs.labels[i]),
                     Cell::Str(param.property.name()),
                     Cell::I64(0),
+                    Cell::Str(method),
                     Cell::F64(step),
                     Cell::F64(value),
                     Cell::F64(pole.lambda.re),
@@ -297,8 +362,10 @@ fn push_hq_row(
     out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
 }
 
+#[allow(clippy::too_many_arguments)]
 fn push_semi(
     b: usize,
+    method: &str,
     s: &ParameterSensitivities,
     poles: &Poles,
     labels: &[String],
@@ -306,7 +373,6 @@ fn push_semi(
     readings: &[Option<LeastSquaresReading>],
     out: &mut BaselineOutput,
 ) {
-    let method = "semi_analytical";
     push_pole_rows(
         b,
         method,
@@ -377,4 +443,38 @@ fn push_fd(
         };
         push_hq_row(b, axis, method, Some(step), param, value, &m, out);
     }
+}
+
+/// One `trim_sensitivities` row: parameter `k` of `total`, p = `value`.
+fn push_trim_sensitivities(
+    b: usize,
+    total: &TotalSensitivity,
+    k: usize,
+    value: f64,
+    out: &mut BaselineOutput,
+) {
+    let t = &total.trim;
+    let param = total.parameters()[k];
+    let dy = t.d_unknowns.col_as_slice(k);
+    let (c, i, a) = (t.controls_index, t.inflow_index, t.attitude_index);
+    let d = [
+        dy[c],
+        dy[c + 1],
+        dy[c + 2],
+        dy[c + 3],
+        dy[a],
+        dy[a + 1],
+        dy[i],
+        dy[i + 1],
+        dy[i + 2],
+        t.d_power[k],
+    ];
+    let mut cells = vec![
+        Cell::Str(param.property.name()),
+        Cell::I64(param.element as i64),
+        Cell::F64(value),
+    ];
+    cells.extend(d.iter().map(|x| Cell::F64(*x)));
+    cells.extend(d.iter().map(|x| Cell::F64(x * value)));
+    out.rows(&table::TRIM_SENSITIVITIES).push(b, &cells);
 }

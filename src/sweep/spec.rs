@@ -204,6 +204,9 @@ pub enum SensitivityMethod {
     FdNoRetrim,
     /// Finite difference re-trimming the perturbed design.
     FdRetrim,
+    /// The derivative with the trim and the blade modes moving with the
+    /// design (`sensitivity::total`): what `fd_retrim` approximates.
+    Total,
 }
 
 impl SensitivityMethod {
@@ -213,6 +216,7 @@ impl SensitivityMethod {
             SensitivityMethod::SemiAnalytical => "semi_analytical",
             SensitivityMethod::FdNoRetrim => "fd_no_retrim",
             SensitivityMethod::FdRetrim => "fd_retrim",
+            SensitivityMethod::Total => "total",
         }
     }
 }
@@ -591,10 +595,12 @@ impl Validator<'_> {
         let s = &raw.sensitivities;
         distinct(self, "sensitivities.parameters", &s.parameters)?;
         distinct(self, "sensitivities.methods", &s.methods)?;
-        let uses_fd = s
-            .methods
-            .iter()
-            .any(|m| *m != SensitivityMethod::SemiAnalytical);
+        let uses_fd = s.methods.iter().any(|m| {
+            matches!(
+                m,
+                SensitivityMethod::FdNoRetrim | SensitivityMethod::FdRetrim
+            )
+        });
         if uses_fd || !s.fd_steps.is_empty() {
             self.values(
                 "sensitivities.fd_steps",
@@ -605,10 +611,12 @@ impl Validator<'_> {
         }
 
         if !s.extrapolation_steps.is_empty() {
-            if !s.methods.contains(&SensitivityMethod::SemiAnalytical) {
+            if !s.methods.contains(&SensitivityMethod::SemiAnalytical)
+                && !s.methods.contains(&SensitivityMethod::Total)
+            {
                 return Err(self.invalid(
                     "sensitivities.extrapolation_steps",
-                    "needs the semi_analytical method in sensitivities.methods",
+                    "needs the semi_analytical or total method in sensitivities.methods",
                 ));
             }
             self.values(

@@ -366,7 +366,7 @@ pub const POLE_SENSITIVITIES: TableDef = TableDef {
             "method",
             S,
             "",
-            "semi_analytical, fd_no_retrim or fd_retrim",
+            "semi_analytical, total, fd_no_retrim or fd_retrim",
         ),
         nullable(
             "step",
@@ -413,7 +413,7 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             "method",
             S,
             "",
-            "semi_analytical, fd_no_retrim or fd_retrim",
+            "semi_analytical, total, fd_no_retrim or fd_retrim",
         ),
         nullable(
             "step",
@@ -493,6 +493,12 @@ pub const EXTRAPOLATED_POLES: TableDef = TableDef {
             "0: the uniform increment of the property along the span",
         ),
         col(
+            "method",
+            S,
+            "",
+            "semi_analytical (∂A/∂p with trim and modes frozen, the paper's) or total (dA/dp with the trim and modes moving)",
+        ),
+        col(
             "relative_step",
             F,
             "-",
@@ -512,6 +518,47 @@ pub const EXTRAPOLATED_POLES: TableDef = TableDef {
     ],
 };
 
+/// `trim_sensitivities`: the trim's change per parameter (method `total`).
+pub const TRIM_SENSITIVITIES: TableDef = TableDef {
+    name: "trim_sensitivities",
+    one_row_per: "baseline × parameter × element",
+    columns: &[
+        col("parameter", S, "", "GJ, EI_flap or EI_lag"),
+        col(
+            "element",
+            I,
+            "-",
+            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "parameter_value",
+            F,
+            "N·m²",
+            "p: the element's value, or for element 0 the value at 75 % radius",
+        ),
+        col("d_collective", F, "rad/(N·m²)", "dθ0/dp (implicit-function theorem on the trim equations)"),
+        col("d_lateral_cyclic", F, "rad/(N·m²)", "dθ1c/dp"),
+        col("d_longitudinal_cyclic", F, "rad/(N·m²)", "dθ1s/dp"),
+        col("d_tail_rotor_collective", F, "rad/(N·m²)", "dθ0_TR/dp"),
+        col("d_pitch", F, "rad/(N·m²)", "dΘ/dp"),
+        col("d_roll", F, "rad/(N·m²)", "dΦ/dp"),
+        col("d_lambda0", F, "1/(N·m²)", "dν₀/dp"),
+        col("d_lambda_s", F, "1/(N·m²)", "dν_s/dp"),
+        col("d_lambda_c", F, "1/(N·m²)", "dν_c/dp"),
+        col("d_power_w", F, "W/(N·m²)", "dP/dp of the total power"),
+        col("d_collective_rel", F, "rad", "p·dθ0/dp"),
+        col("d_lateral_cyclic_rel", F, "rad", "p·dθ1c/dp"),
+        col("d_longitudinal_cyclic_rel", F, "rad", "p·dθ1s/dp"),
+        col("d_tail_rotor_collective_rel", F, "rad", "p·dθ0_TR/dp"),
+        col("d_pitch_rel", F, "rad", "p·dΘ/dp"),
+        col("d_roll_rel", F, "rad", "p·dΦ/dp"),
+        col("d_lambda0_rel", F, "-", "p·dν₀/dp"),
+        col("d_lambda_s_rel", F, "-", "p·dν_s/dp"),
+        col("d_lambda_c_rel", F, "-", "p·dν_c/dp"),
+        col("d_power_w_rel", F, "W", "p·dP/dp"),
+    ],
+};
+
 /// Every table rotorsweep knows, in write order (`baselines` last: it is the
 /// completion record).
 pub const REGISTRY: &[&TableDef] = &[
@@ -522,6 +569,7 @@ pub const REGISTRY: &[&TableDef] = &[
     &POLE_SENSITIVITIES,
     &HQ_SENSITIVITIES,
     &EXTRAPOLATED_POLES,
+    &TRIM_SENSITIVITIES,
     &BASELINES,
 ];
 

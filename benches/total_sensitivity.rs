@@ -1,0 +1,186 @@
+//! The cost of the total sensitivities as ratios measured in one run
+//! (issue 13): all total sensitivities (3 properties × every element plus
+//! the uniform change, all poles, both ADS-33 axes) against the baseline's
+//! linearization + multiblade transform + eigen-analysis + ADS-33 (the trim
+//! left out of the reference), and `fd_retrim` for the same parameter set;
+//! with the ranks used and the per-phase split. Medians of interleaved
+//! repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
+//! (ELEMENTS overrides `blade.elements`; FD_REPS=0 skips fd_retrim).
+use rotorsweep::aero::airfoil::load_airfoil;
+use rotorsweep::blade::Blade;
+use rotorsweep::blade::modes::blade_modes;
+use rotorsweep::blade::structure::StiffnessProperty;
+use rotorsweep::config::{self, Override};
+use rotorsweep::hq::Axis;
+use rotorsweep::linear::PoleDerivativeKernel;
+use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
+use rotorsweep::model::Helicopter;
+use rotorsweep::model::aero::Airfoil;
+use rotorsweep::sensitivity::DesignParameter;
+use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
+use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
+use rotorsweep::sensitivity::total::{TotalOptions, TotalSensitivity, TotalTimings};
+use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Instant;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let name = args.first().map_or("bo105", |s| s.as_str());
+    let speed: f64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(80.0);
+    let mut overrides = Vec::new();
+    if let Some(e) = args.get(2) {
+        overrides.push(Override::parse(&format!("blade.elements={e}")).unwrap());
+    }
+    let mut cfg = config::load(name, &overrides).unwrap();
+    cfg.flight.speed_kt = speed;
+    let blade = Blade::from_config(&cfg);
+    let modes = blade_modes(
+        &blade,
+        cfg.rotor.omega_rad_s,
+        cfg.rotor.reference_collective_deg.to_radians(),
+        6,
+    )
+    .unwrap();
+    let airfoil: Arc<dyn Airfoil> =
+        Arc::new(load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).unwrap());
+    let heli = Helicopter::with_modes(&cfg, blade, &modes, Box::new(airfoil.clone())).unwrap();
+    let condition = FlightCondition {
+        speed_kt: speed,
+        climb_rate_m_s: 0.0,
+    };
+    let sol = trim(&heli, condition, TrimOptions::default()).unwrap();
+    let setup = HqSetup {
+        axes: vec![Axis::Pitch, Axis::Roll],
+        regime: if speed <= 45.0 {
+            "hover_low_speed".into()
+        } else {
+            "forward_flight".into()
+        },
+        mte: "target_acquisition".into(),
+        options: Default::default(),
+    };
+    let n_el = heli.blade.elements.len();
+    let params: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let opts = LinearizeOptions::default();
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let (reps, fd_reps) = (env("REPS", 7), env("FD_REPS", 1));
+    let (mut t_lin, mut t_out, mut t_total) = (Vec::new(), Vec::new(), Vec::new());
+    let mut t_fd = Vec::new();
+    let mut phases: Vec<TotalTimings> = Vec::new();
+    let mut t_outputs = Vec::new();
+    let (mut rank, mut shape_rank, mut lins) = (0, 0, 0);
+    for r in 0..reps {
+        let t0 = Instant::now();
+        let lin = linearize(&heli, &sol, opts).unwrap();
+        let t1 = Instant::now();
+        let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
+        let t2 = Instant::now();
+        let total = TotalSensitivity::new(
+            &heli,
+            condition,
+            TrimOptions::default(),
+            &sol,
+            &lin,
+            opts,
+            &airfoil,
+            &params,
+            TotalOptions::default(),
+        )
+        .unwrap();
+        let t3 = Instant::now();
+        let kernel = PoleDerivativeKernel::new(&eval.outputs.poles.eigen);
+        let contexts: Vec<_> = eval
+            .evaluations
+            .iter()
+            .map(|e| e.as_ref().map(hq_context))
+            .collect();
+        black_box(total.derivatives(&kernel, &contexts).unwrap());
+        let t4 = Instant::now();
+        t_lin.push((t1 - t0).as_secs_f64());
+        t_out.push((t2 - t1).as_secs_f64());
+        t_total.push((t4 - t2).as_secs_f64());
+        t_outputs.push((t4 - t3).as_secs_f64());
+        phases.push(total.timings);
+        (rank, shape_rank, lins) = (total.rank, total.shape_rank, total.linearizations);
+        if r < fd_reps {
+            let base = Baseline {
+                config: &cfg,
+                heli: &heli,
+                modes: &modes,
+                trim: &sol,
+                poles: &eval.outputs.poles,
+                airfoil: airfoil.clone(),
+                condition,
+                trim_options: TrimOptions::default(),
+                linearize_options: opts,
+                hq: &setup,
+            };
+            let t5 = Instant::now();
+            for p in &params {
+                black_box(fd_derivatives(&base, Comparator::Retrim, *p, 1e-3).unwrap());
+            }
+            t_fd.push(t5.elapsed().as_secs_f64());
+        }
+    }
+    let lin = median(&mut t_lin);
+    let out = median(&mut t_out);
+    let total = median(&mut t_total);
+    let baseline = lin + out;
+    let phase = |f: fn(&TotalTimings) -> f64| {
+        let mut v: Vec<f64> = phases.iter().map(f).collect();
+        1e3 * median(&mut v)
+    };
+    println!(
+        "{name} {speed} kt, {n_el} elements, {} parameters, {} poles, 2 axes; medians of {reps} (fd_retrim: {fd_reps})",
+        params.len(),
+        heli.layout.n_states()
+    );
+    println!("  baseline linearization + MBC        {:9.2} ms", 1e3 * lin);
+    println!("  baseline eigen + ADS-33             {:9.2} ms", 1e3 * out);
+    println!(
+        "  total sensitivities, all parameters {:9.2} ms = {:.2} × the baseline",
+        1e3 * total,
+        total / baseline
+    );
+    println!(
+        "    semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, trim sensitivities {:.2} ms, bases {:.2} ms",
+        phase(|t| t.semi_analytical_setup),
+        phase(|t| t.damping),
+        phase(|t| t.trim_jacobian),
+        phase(|t| t.trim_sensitivities),
+        phase(|t| t.basis),
+    );
+    println!(
+        "    mode-shape directions {:.2} ms (rank {shape_rank}), trim directions {:.2} ms (rank {rank}), {lins} linearizations; outputs {:.2} ms",
+        phase(|t| t.mode_shapes),
+        phase(|t| t.directions),
+        1e3 * median(&mut t_outputs),
+    );
+    if !t_fd.is_empty() {
+        let fd = median(&mut t_fd);
+        println!(
+            "  fd_retrim, same parameters          {:9.2} ms = {:.1} × the total sensitivities",
+            1e3 * fd,
+            fd / total
+        );
+    }
+}
