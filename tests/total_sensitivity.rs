@@ -136,12 +136,21 @@ impl Case {
     /// baseline's modes (shapes and damping).
     fn frozen_mode_heli(&self, param: DesignParameter, h: f64) -> Helicopter {
         let blade = param.perturbed(&self.heli.blade, h);
-        Helicopter::with_modes(&self.config, blade, &self.modes, Box::new(self.airfoil.clone()))
-            .unwrap()
+        Helicopter::with_modes(
+            &self.config,
+            blade,
+            &self.modes,
+            Box::new(self.airfoil.clone()),
+        )
+        .unwrap()
     }
 
     /// Re-trim, re-linearize and evaluate with the baseline's modes.
-    fn frozen_mode_outputs(&self, param: DesignParameter, h: f64) -> (TrimSolution, AnalysisOutputs) {
+    fn frozen_mode_outputs(
+        &self,
+        param: DesignParameter,
+        h: f64,
+    ) -> (TrimSolution, AnalysisOutputs) {
         let heli = self.frozen_mode_heli(param, h);
         let sol = trim(&heli, self.condition, TrimOptions::default()).unwrap();
         let lin = linearize(&heli, &sol, LinearizeOptions::default()).unwrap();
@@ -157,10 +166,12 @@ impl Case {
     }
 }
 
-/// The relative step of the comparators: the step study
-/// (`fd_retrim_step_study`) finds fd_retrim settled from 1e-2 to 1e-4 (the
-/// trim's convergence tolerance 1e-9 makes smaller steps noisy, larger
-/// ones show the curvature); 1e-3 sits in the middle.
+/// The relative step of the comparators. Central differences of a
+/// re-analysis are settled between nonlinearity (≳ 1e-2) and the trim's
+/// convergence tolerance 1e-9 (≲ 1e-5): rerunning this file's fd_retrim cases
+/// with TOTAL_FD_STEP=1e-4 moves the largest differences by < 1 % of
+/// themselves (measured on the 5-blade BO-105 at 80 kt); 1e-3 sits in the
+/// middle of the band.
 const FD_STEP: f64 = 1e-3;
 
 /// Relative differences of every pole and metric derivative of `total`
@@ -181,18 +192,36 @@ fn relative_differences(
         let (a, b) = (total.d_lambda[i] * v, fd.d_lambda[i] * v);
         let floor = (1e-4 * pole.lambda.norm()).max(1e-4);
         let rel = (a - b).norm() / b.norm().max(floor);
-        out.push((rel, format!("{label} pole {i} {}: total {a} fd {b}", pole.label)));
+        out.push((
+            rel,
+            format!("{label} pole {i} {}: total {a} fd {b}", pole.label),
+        ));
     }
     for (axis, (t, f)) in total.hq.iter().zip(&fd.hq).enumerate() {
         let (Some(t), Some(f)) = (t, f) else { continue };
         let base = c.eval.outputs.hq[axis].as_ref().unwrap();
         let pairs = [
             ("omega_bw", t.d_omega_bw, f.omega_bw, base.omega_bw),
-            ("omega_bw_phase", t.d_omega_bw_phase, f.omega_bw_phase, base.omega_bw_phase),
-            ("omega_bw_gain", t.d_omega_bw_gain, f.omega_bw_gain, base.omega_bw_gain),
+            (
+                "omega_bw_phase",
+                t.d_omega_bw_phase,
+                f.omega_bw_phase,
+                base.omega_bw_phase,
+            ),
+            (
+                "omega_bw_gain",
+                t.d_omega_bw_gain,
+                f.omega_bw_gain,
+                base.omega_bw_gain,
+            ),
             ("omega_180", t.d_omega_180, f.omega_180, base.omega_180),
             ("tau_p", t.d_tau_p, f.tau_p, base.tau_p),
-            ("tau_p_two_point", t.d_tau_p_two_point, f.tau_p_two_point, base.tau_p_two_point),
+            (
+                "tau_p_two_point",
+                t.d_tau_p_two_point,
+                f.tau_p_two_point,
+                base.tau_p_two_point,
+            ),
             ("distance", t.d_distance, f.distance, base.distance),
         ];
         for (name, a, b, m) in pairs {
@@ -202,7 +231,10 @@ fn relative_differences(
             let (a, b) = (a * v, b * v);
             let floor = 1e-4 * m.abs();
             let rel = (a - b).abs() / b.abs().max(floor).max(1e-12);
-            out.push((rel, format!("{label} axis {axis} {name}: total {a:e} fd {b:e}")));
+            out.push((
+                rel,
+                format!("{label} axis {axis} {name}: total {a:e} fd {b:e}"),
+            ));
         }
     }
 }
@@ -267,14 +299,21 @@ fn mode_derivatives_match_central_differences_of_the_modes() {
             let p = DesignParameter::new(*prop, e);
             let d = ms.derivative(pi, &p.weights(&c.heli.blade));
             let modes = |h: f64| {
-                aligned_modes(&p.perturbed(&c.heli.blade, h), c.heli.omega, theta, &c.modes).unwrap()
+                aligned_modes(
+                    &p.perturbed(&c.heli.blade, h),
+                    c.heli.omega,
+                    theta,
+                    &c.modes,
+                )
+                .unwrap()
             };
             let (mp, mm) = (modes(h), modes(-h));
             let dp = absolute_step(p, &c.heli.blade, h);
             for j in 0..c.modes.modes.len() {
                 let fd_w = (mp.modes[j].frequency_rad_s - mm.modes[j].frequency_rad_s) / (2.0 * dp);
                 assert!(
-                    (d.d_frequency[j] - fd_w).abs() <= 1e-4 * fd_w.abs() + 1e-9 * c.heli.mode_frequencies_rad_s[j] / dp.abs(),
+                    (d.d_frequency[j] - fd_w).abs()
+                        <= 1e-4 * fd_w.abs() + 1e-9 * c.heli.mode_frequencies_rad_s[j] / dp.abs(),
                     "{p:?} mode {j}: dω nelson {} fd {fd_w}",
                     d.d_frequency[j]
                 );
@@ -320,7 +359,11 @@ fn trim_sensitivities_match_retrimmed_solutions() {
             let (sm, _) = c.frozen_mode_outputs(*p, -FD_STEP);
             let dp = absolute_step(*p, &c.heli.blade, FD_STEP);
             let (yp, ym) = (eq.unknowns(&sp), eq.unknowns(&sm));
-            let fd: Vec<f64> = yp.iter().zip(&ym).map(|(a, b)| (a - b) / (2.0 * dp)).collect();
+            let fd: Vec<f64> = yp
+                .iter()
+                .zip(&ym)
+                .map(|(a, b)| (a - b) / (2.0 * dp))
+                .collect();
             let a = t.trim.d_unknowns.col_as_slice(k);
             // controls, attitudes, inflow: relative to the largest of them
             let i0 = t.trim.inflow_index;
@@ -365,7 +408,10 @@ fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
     }
     let p95 = quantile(&mut rel, 0.95);
     let worst = rel.last().unwrap().clone();
-    eprintln!("frozen-mode total vs frozen-mode re-analysis: p95 {p95:.2e}, max {:.2e} ({})", worst.0, worst.1);
+    eprintln!(
+        "frozen-mode total vs frozen-mode re-analysis: p95 {p95:.2e}, max {:.2e} ({})",
+        worst.0, worst.1
+    );
     assert!(p95 <= 0.02, "p95 {p95}");
 }
 
@@ -380,7 +426,7 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     let options = TotalOptions {
         shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
-        central: env("TOTAL_CENTRAL").is_some_and(|x| x > 0.0),
+        central: env("TOTAL_CENTRAL").map_or(TotalOptions::default().central, |x| x > 0.0),
         ..TotalOptions::default()
     };
     let fd_step = env("TOTAL_FD_STEP").unwrap_or(FD_STEP);
@@ -408,7 +454,11 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         for (r, what) in rel.iter().rev().take(25) {
             eprintln!("  {r:.2e} {what}");
         }
-        eprintln!("  p50 {:.2e} p90 {:.2e}", quantile(&mut rel, 0.5), quantile(&mut rel, 0.9));
+        eprintln!(
+            "  p50 {:.2e} p90 {:.2e}",
+            quantile(&mut rel, 0.5),
+            quantile(&mut rel, 0.9)
+        );
     }
     eprintln!(
         "{name} {v} kt {overrides:?}: trim rank {} (truncation {:.1e}), shape rank {} ({:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",

@@ -22,24 +22,34 @@
 //!   basis direction d_k, (A(y + εd_k) − A(y))/ε, and
 //!   (∂A/∂y)·dy/dp = Σ_k (∂A/∂d_k)(d_kᵀ dy/dp): the cost grows with the rank,
 //!   not with the 3·N_E parameters.
-//! * **Mode term**: of what a new modal basis changes, the modal structural
-//!   damping c_j = 2ζ_s ω_j moves with the frequency, dω_j/dp =
-//!   φ_jᵀ(∂K/∂p)φ_j / (2ω_j) (K the blade's linearized stiffness at the
-//!   reference collective, ∂K/∂p the element tangent parts at q = 0:
-//!   analytic), in the trim (R_c) and in A: ∂f/∂η̇_j gains dc_j in every
-//!   blade's modal row j, so ∂A_rot/∂c_j = −(∂f/∂ẋ)⁻¹ D_j, multiblade
-//!   transformed and averaged (N_m matrices per baseline). The change of the
-//!   mode *shapes* is not included: the frozen Ritz basis gives the frequency
-//!   change exactly to first order (Rayleigh quotient), and the tests measure
-//!   what the rest amounts to against `fd_retrim`.
+//! * **Mode terms** (`fd_retrim` recomputes the modes; leaving them out is
+//!   the largest part of the frozen derivative's error). Nelson's method
+//!   ([`crate::blade::mode_sensitivity`]) gives dω_j/dp and dφ_j/dp of the
+//!   finite-element eigenproblem. The frequencies enter only the modal
+//!   structural damping c_j = 2ζ_s ω_j: in the trim (R_c) and in A
+//!   (∂f/∂η̇_j gains dc_j in every blade's modal row j, so ∂A_rot/∂c_j =
+//!   −(∂f/∂ẋ)⁻¹ D_j, multiblade transformed and averaged: N_m matrices per
+//!   baseline, no re-evaluation). The shapes enter everywhere (projection,
+//!   modal states); the shape changes of all parameters (relative to each
+//!   mode's norm, stacked over the modes) get a pivoted basis as the trim
+//!   changes do, and along each basis direction the trim residual (R_Φ, into
+//!   dy/dp) and the whole linearization at the baseline trim are differenced
+//!   centrally with a helicopter built on the moved basis.
+//!
+//! Steps (measured against `fd_retrim` in `tests/total_sensitivity.rs`):
+//! central differences everywhere; ε = 1e-3 along a unit weighted trim
+//! direction (one-sided differences leave up to 3 % at p95 on the UH-60 at
+//! 120 kt), 1e-5 along a unit relative shape change (the linearization is
+//! strongly curved along the shapes: 1e-4 leaves 4 % at p95 on a 5-blade
+//! BO-105, 1e-5 0.5 %).
 //!
 //! Poles and ADS-33 metrics follow from these ∂A, ∂B as the semi-analytical
 //! ones do: each output is wᴴ∂A v or yᵀ∂A x + g·yᵀ∂B e_in, so per direction
 //! the outputs are formed once and every parameter's total is the frozen
 //! value plus a product with the direction coefficients.
 use super::{
-    BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical,
-    StateSpaceDerivative, property_index,
+    BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
+    property_index,
 };
 use crate::blade::mode_sensitivity::ModeSensitivity;
 use crate::blade::{BladeMode, BladeModes, ModeKind};
@@ -51,8 +61,8 @@ use crate::model::aero::Airfoil;
 use crate::model::{Helicopter, ModelError};
 use crate::trim::sensitivity::TrimEquations;
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
-use faer::linalg::solvers::Solve;
 use faer::Mat;
+use faer::linalg::solvers::Solve;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -91,8 +101,8 @@ impl Default for TotalOptions {
             mode_shapes: true,
             rank_tolerance: 1e-3,
             direction_step: 1e-3,
-            shape_step: 1e-4,
-            central: false,
+            shape_step: 1e-5,
+            central: true,
             central_shapes: true,
         }
     }
@@ -279,9 +289,18 @@ impl TotalSensitivity {
                 } else {
                     None
                 };
-                let h = if options.central_shapes { 2.0 * eps } else { eps };
+                let h = if options.central_shapes {
+                    2.0 * eps
+                } else {
+                    eps
+                };
                 let coefficients: Vec<f64> = (0..np)
-                    .map(|k| u.iter().zip(weighted.col_as_slice(k)).map(|(a, b)| a * b).sum())
+                    .map(|k| {
+                        u.iter()
+                            .zip(weighted.col_as_slice(k))
+                            .map(|(a, b)| a * b)
+                            .sum()
+                    })
                     .collect();
                 let mut r = vec![0.0; eq.len()];
                 TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
@@ -371,7 +390,12 @@ impl TotalSensitivity {
                 // d_kᵀ dy/dp in the weighted metric: u_kᵀ W dy/dp
                 coefficient_rows.push(
                     (0..np)
-                        .map(|k| u.iter().zip(weighted.col_as_slice(k)).map(|(a, b)| a * b).sum())
+                        .map(|k| {
+                            u.iter()
+                                .zip(weighted.col_as_slice(k))
+                                .map(|(a, b)| a * b)
+                                .sum()
+                        })
                         .collect(),
                 );
             }
@@ -441,7 +465,11 @@ impl TotalSensitivity {
     /// Total ∂A, ∂B (closed loop) of parameter number `k` of [`Self::parameters`].
     pub fn state_space_derivative(&self, k: usize) -> StateSpaceDerivative {
         let mut d = self.semi.state_space_derivative(self.params[k]);
-        for (dir, c) in self.directions.iter().zip(self.coefficients.col_as_slice(k)) {
+        for (dir, c) in self
+            .directions
+            .iter()
+            .zip(self.coefficients.col_as_slice(k))
+        {
             d.d_a += &dir.d_a * *c;
             d.d_b += &dir.d_b * *c;
         }
@@ -451,7 +479,10 @@ impl TotalSensitivity {
 
 /// Every output (rows: Re, then Im) along every direction (columns):
 /// aᵀ∂A b + g·aᵀ∂B e_in.
-fn direction_values(directions: &[StateSpaceDerivative], outputs: &[BilinearOutput<'_>]) -> Mat<f64> {
+fn direction_values(
+    directions: &[StateSpaceDerivative],
+    outputs: &[BilinearOutput<'_>],
+) -> Mat<f64> {
     let count = outputs.len();
     let mut out = Mat::<f64>::zeros(2 * count, directions.len());
     let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
@@ -510,7 +541,10 @@ fn pivoted_basis(m: &Mat<f64>, tolerance: f64) -> PivotedBasis {
             .iter()
             .enumerate()
             .map(|(k, r)| (k, norm(r)))
-            .fold((usize::MAX, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+            .fold(
+                (usize::MAX, 0.0),
+                |acc, x| if x.1 > acc.1 { x } else { acc },
+            );
         if best == usize::MAX || size <= tolerance || vectors.len() == m.nrows() {
             return PivotedBasis {
                 vectors,

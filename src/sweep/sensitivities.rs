@@ -102,7 +102,16 @@ pub fn push_sensitivity_rows(
             .all_derivatives(&params, &kernel, &contexts)
             .map_err(BaselineFailure::error)?;
         for s in &all {
-            push_semi(b, "semi_analytical", s, poles, inputs.labels, &axes, &readings, out);
+            push_semi(
+                b,
+                "semi_analytical",
+                s,
+                poles,
+                inputs.labels,
+                &axes,
+                &readings,
+                out,
+            );
         }
         if !settings.extrapolation_steps.is_empty() {
             for p in &settings.parameters {

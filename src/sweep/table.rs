@@ -536,7 +536,12 @@ pub const TRIM_SENSITIVITIES: TableDef = TableDef {
             "N·m²",
             "p: the element's value, or for element 0 the value at 75 % radius",
         ),
-        col("d_collective", F, "rad/(N·m²)", "dθ0/dp (implicit-function theorem on the trim equations)"),
+        col(
+            "d_collective",
+            F,
+            "rad/(N·m²)",
+            "dθ0/dp (implicit-function theorem on the trim equations)",
+        ),
         col("d_lateral_cyclic", F, "rad/(N·m²)", "dθ1c/dp"),
         col("d_longitudinal_cyclic", F, "rad/(N·m²)", "dθ1s/dp"),
         col("d_tail_rotor_collective", F, "rad/(N·m²)", "dθ0_TR/dp"),
