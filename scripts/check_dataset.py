@@ -261,7 +261,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
             pj = s_ok.join(poles.drop("label"), on=["baseline", "pole"])
             up = pj.filter(pl.col("imag_rad_s") > 0)
             dn = pj.filter(pl.col("imag_rad_s") < 0).with_columns(imag_rad_s=-pl.col("imag_rad_s"))
-            on = ["baseline", "parameter", "element", "real_rad_s", "imag_rad_s"]
+            on = ["baseline", "parameter", "element", "method", "real_rad_s", "imag_rad_s"]
             pair = up.join(dn, on=on, suffix="_c", how="inner")
             scale = pair["d_real_rel"].abs() + pair["d_imag_rel"].abs() + 1e-12
             e1 = ((pair["d_real_rel"] - pair["d_real_rel_c"]).abs() / scale).max() or 0.0
