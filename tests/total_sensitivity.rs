@@ -483,3 +483,67 @@ fn total_matches_fd_retrim_uh60() {
 fn total_matches_fd_retrim_other_blade_count() {
     check_against_fd_retrim("bo105", 80.0, &["rotor.blades=5".to_string()]);
 }
+
+/// The paper's extrapolated eigenvalues (Tables 3-4: eigenvalues of
+/// A + (dA/dp)Δp, uniform GJ change) with the total dA/dp beside the
+/// frozen one, against the exact re-analysis (new modes, trim and
+/// linearization) at ±10 % and ±20 %; errors as in `tests/sensitivity.rs`
+/// (ω relative, ζ relative to max(|ζ|, 0.05), poles above 0.05/rev).
+#[test]
+fn total_extrapolated_poles_match_the_reanalysis() {
+    use rotorsweep::linear::{Frame, Poles, extrapolate_state_matrix, match_poles};
+    use rotorsweep::sensitivity::finite_difference::perturbed_outputs;
+    for name in ["bo105", "uh60"] {
+        let c = case(name, 0.0, &[]);
+        let p = DesignParameter::new(StiffnessProperty::Gj, 0);
+        let total = c.total(&[p], TotalOptions::default());
+        let frozen = c.total(
+            &[p],
+            TotalOptions {
+                trim: false,
+                modes: false,
+                ..TotalOptions::default()
+            },
+        );
+        let value = p.value(&c.heli.blade);
+        let base = c.baseline();
+        let poles = &c.eval.outputs.poles;
+        for step in [-0.2, -0.1, 0.1, 0.2] {
+            let exact = perturbed_outputs(&base, Comparator::Retrim, p, step).unwrap();
+            let to_exact = match_poles(poles, &exact.poles).unwrap();
+            let worst = |t: &TotalSensitivity| {
+                let d_a = t.state_space_derivative(0).d_a;
+                let a = extrapolate_state_matrix(c.lin.a.as_ref(), d_a.as_ref(), step * value);
+                let m = Poles::new(a.as_ref(), &c.heli.layout, Frame::Multiblade, c.heli.omega)
+                    .unwrap();
+                let to_m = match_poles(poles, &m).unwrap();
+                let mut w: (f64, f64) = (0.0, 0.0);
+                for (i, pole) in poles.poles.iter().enumerate() {
+                    if pole.omega_per_rev < 0.05 {
+                        continue;
+                    }
+                    let (e, x) = (&exact.poles.poles[to_exact[i]], &m.poles[to_m[i]]);
+                    w.0 =
+                        w.0.max((x.omega_rad_s - e.omega_rad_s).abs() / e.omega_rad_s);
+                    w.1 = w.1.max((x.zeta - e.zeta).abs() / e.zeta.abs().max(0.05));
+                }
+                w
+            };
+            let (wt, wf) = (worst(&total), worst(&frozen));
+            eprintln!(
+                "{name} GJ {:+.0}%: largest error total ω {:.2}% ζ {:.2}%, frozen ω {:.2}% ζ {:.2}%",
+                100.0 * step,
+                100.0 * wt.0,
+                100.0 * wt.1,
+                100.0 * wf.0,
+                100.0 * wf.1
+            );
+            if step.abs() < 0.15 {
+                assert!(
+                    wt.0 <= 0.005 && wt.1 <= 0.005,
+                    "{name} {step}: total {wt:?}"
+                );
+            }
+        }
+    }
+}
