@@ -103,7 +103,13 @@ fn main() {
             opts,
             &airfoil,
             &params,
-            TotalOptions::default(),
+            TotalOptions {
+                rank_tolerance: std::env::var("TOTAL_TOL")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(TotalOptions::default().rank_tolerance),
+                ..TotalOptions::default()
+            },
         )
         .unwrap();
         let t3 = Instant::now();

@@ -426,6 +426,7 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
     let options = TotalOptions {
         shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
+        rank_tolerance: env("TOTAL_TOL").unwrap_or(TotalOptions::default().rank_tolerance),
         central: env("TOTAL_CENTRAL").map_or(TotalOptions::default().central, |x| x > 0.0),
         ..TotalOptions::default()
     };
@@ -543,6 +544,52 @@ fn total_extrapolated_poles_match_the_reanalysis() {
                     wt.0 <= 0.005 && wt.1 <= 0.005,
                     "{name} {step}: total {wt:?}"
                 );
+            }
+        }
+    }
+}
+
+/// The breakdown of the paper's Tables 1-2 derivatives (uniform GJ, per unit
+/// relative change): frozen (semi-analytical), + trim, + modes (= total),
+/// beside fd_retrim. Printed (`--nocapture`); asserts only that the total is
+/// the closest to fd_retrim of the three where fd_retrim is not negligible.
+#[test]
+fn breakdown_of_the_uniform_gj_derivatives() {
+    for (name, v) in [("bo105", 0.0), ("bo105", 40.0), ("bo105", 80.0)] {
+        let c = case(name, v, &[]);
+        let p = DesignParameter::new(StiffnessProperty::Gj, 0);
+        let run = |trim: bool, modes: bool| {
+            let o = TotalOptions {
+                trim,
+                modes,
+                ..TotalOptions::default()
+            };
+            c.derivatives(&c.total(&[p], o)).remove(0)
+        };
+        let (frozen, plus_trim, total) = (run(false, false), run(true, false), run(true, true));
+        let fd = fd_derivatives(&c.baseline(), Comparator::Retrim, p, FD_STEP).unwrap();
+        let value = total.value;
+        for axis in 0..2 {
+            let pick = |s: &ParameterSensitivities| {
+                let h = s.hq[axis].unwrap();
+                [h.d_omega_bw, h.d_tau_p]
+            };
+            let f = fd.hq[axis].unwrap();
+            let fdv = [f.omega_bw, f.tau_p];
+            for (k, metric) in ["omega_bw", "tau_p"].iter().enumerate() {
+                let get = |x: Option<f64>| x.map_or(f64::NAN, |x| x * value);
+                let (a, b, t, r) = (
+                    get(pick(&frozen)[k]),
+                    get(pick(&plus_trim)[k]),
+                    get(pick(&total)[k]),
+                    get(fdv[k]),
+                );
+                eprintln!(
+                    "{name} {v:>3} kt axis {axis} p·d{metric}/dp: frozen {a:+.4e}  + trim {b:+.4e}  + modes (total) {t:+.4e}  fd_retrim {r:+.4e}"
+                );
+                if r.is_finite() && r.abs() > 1e-6 {
+                    assert!((t - r).abs() <= (a - r).abs().min((b - r).abs()) + 1e-3 * r.abs());
+                }
             }
         }
     }
