@@ -1,6 +1,6 @@
 //! Total design sensitivities: the derivative a re-analysis of the changed
 //! blade gives (`fd_retrim`), with the trim and the blade modes moving with
-//! the stiffness (DESIGN.md §6.3; beyond the paper, whose Eq. 10-12 freeze
+//! the stiffness (beyond the paper, whose Eq. 10-12 freeze
 //! both).
 //!
 //! ```text
