@@ -166,7 +166,7 @@ def sensitivities_of(ps: pl.DataFrame, baseline: int, parameter: str, element: i
         (pl.col("baseline") == baseline) & (pl.col("parameter") == parameter)
         & (pl.col("element") == element) & (pl.col("method") == method)
     )
-    if method != "semi_analytical" and sel.height:
+    if method not in ("semi_analytical", "total") and sel.height:
         # an FD method: the smallest step written
         sel = sel.filter(pl.col("step") == sel["step"].min())
     return sel
@@ -199,7 +199,7 @@ def main() -> int:
     ap.add_argument("--delta", type=float, default=0.1, help="relative change (default %(default)s)")
     ap.add_argument("--element", type=int, default=0, help="sensitivity element (default 0 = uniform)")
     ap.add_argument("--method", default="semi_analytical",
-                    choices=["semi_analytical", "fd_no_retrim", "fd_retrim"])
+                    choices=["semi_analytical", "total", "fd_no_retrim", "fd_retrim"])
     ap.add_argument("--first-order", action="store_true",
                     help="extrapolate the poles to first order even when the dataset has the matrix extrapolation")
     ap.add_argument("--markdown", type=Path, help="also write the tables to this file")
@@ -221,7 +221,9 @@ def main() -> int:
     fix = lambda df: df.with_columns(baseline=pl.col("baseline_key").replace_strict(num, default=-1))  # noqa: E731
     baselines, poles, ps = fix(baselines), fix(poles), fix(ps)
     if xp is not None:
-        xp = fix(xp.unique(subset=["baseline_key", "pole", "parameter", "element", "relative_step"],
+        if "method" not in xp.columns:  # datasets from before the total method
+            xp = xp.with_columns(method=pl.lit("semi_analytical"))
+        xp = fix(xp.unique(subset=["baseline_key", "pole", "parameter", "element", "method", "relative_step"],
                            keep="first", maintain_order=True))
     col = SCALE_COLUMN[a.parameter]
 
@@ -247,9 +249,10 @@ def main() -> int:
             nominal = poles.filter(pl.col("baseline") == b0)
             how = "first-order poles λ + (∂λ/∂p)Δp"
             extrapolated = first_order_poles(nominal, sens, sign * a.delta)
-            if xp is not None and not a.first_order and a.method == "semi_analytical" and a.element == 0:
+            if xp is not None and not a.first_order and a.method in ("semi_analytical", "total") \
+                    and a.element == 0:
                 rows = xp.filter((pl.col("baseline") == b0) & (pl.col("parameter") == a.parameter)
-                                 & (pl.col("element") == 0)
+                                 & (pl.col("element") == 0) & (pl.col("method") == a.method)
                                  & ((pl.col("relative_step") - sign * a.delta).abs() < 1e-12))
                 if rows.height:
                     extrapolated = matrix_poles(rows)

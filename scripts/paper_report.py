@@ -118,7 +118,10 @@ def pole_table(ds: Path, config: str, paper_csv: str) -> tuple[str, str, dict]:
     sens = sensitivities_of(ps, i0, "GJ", 0, "semi_analytical")
     first = extrapolation_rows(nom, per, first_order_poles(nom, sens, 0.1))
     # the paper's extrapolation: eigenvalues of A + (dA/dp)Δp (Eq. 30-31)
-    xp = read_table(ds, "extrapolated_poles").filter(
+    xp = read_table(ds, "extrapolated_poles")
+    if "method" in xp.columns:  # the paper's (frozen) rows; `total` rows sit beside them
+        xp = xp.filter(pl.col("method") == "semi_analytical")
+    xp = xp.filter(
         (pl.col("baseline") == i0) & (pl.col("parameter") == "GJ") & (pl.col("element") == 0)
         & ((pl.col("relative_step") - 0.1).abs() < 1e-12)
     )
