@@ -302,15 +302,10 @@ impl BaselineAnalysis for StandardAnalysis {
         let sol = match trimmed {
             Ok(s) => s,
             Err(e) => {
-                if let crate::trim::TrimError::NotConverged {
-                    iterations,
-                    evaluations,
-                    residual,
-                } = &e
-                {
-                    out.record.trim_iterations = Some(*iterations as i64);
-                    out.record.trim_evaluations = Some(*evaluations as i64);
-                    out.record.trim_residual = Some(*residual);
+                if let Some((iterations, evaluations, residual)) = e.counters() {
+                    out.record.trim_iterations = Some(iterations as i64);
+                    out.record.trim_evaluations = Some(evaluations as i64);
+                    out.record.trim_residual = Some(residual);
                 }
                 return Err(BaselineFailure {
                     status: Status::TrimFailed,

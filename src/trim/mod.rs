@@ -7,8 +7,11 @@
 //! blade's modal residual on 1, cos nψ, sin nψ over N_ψ azimuths, the steady
 //! Pitt–Peters equations and the six azimuth-averaged force and moment
 //! equilibrium equations. Solved by Newton's method with a finite-difference
-//! Jacobian followed by Broyden updates (a fresh Jacobian if the residual
-//! stops falling).
+//! Jacobian followed by Broyden updates, with backtracking so that the
+//! residual never rises (a fresh Jacobian when it cannot fall or falls
+//! slowly). Converged means a small scaled residual *and* a small step. A trim
+//! may start from a nearby converged design ([`TrimStart`]: its unknowns and
+//! Jacobian), which is how sweeps warm-start.
 
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
@@ -31,8 +34,15 @@ pub struct TrimOptions {
     /// Azimuth samples N_ψ per revolution for the Galerkin integrals (24
     /// resolves products of harmonics up to 4 without aliasing).
     pub azimuths: usize,
-    /// Convergence: largest Newton update below this (rad, modal units).
+    /// Convergence, first condition: largest Newton update below this (rad,
+    /// modal units).
     pub tolerance: f64,
+    /// Convergence, second condition: largest entry of the scaled residual
+    /// ([`TrimProblem::residual`]: modal rows per Ω²√m_b R, inflow rows in
+    /// inflow-ratio units, forces per weight W, moments per W·R) below this.
+    /// 1e-8: a modal force imbalance of 1e-8 of the blade's centrifugal scale,
+    /// a force imbalance of 1e-8 W. Both conditions must hold.
+    pub residual_tolerance: f64,
     pub max_iterations: usize,
 }
 
@@ -42,6 +52,7 @@ impl Default for TrimOptions {
             harmonics: 4,
             azimuths: 24,
             tolerance: 1e-9,
+            residual_tolerance: 1e-8,
             max_iterations: 60,
         }
     }
@@ -76,6 +87,10 @@ pub struct TrimSolution {
     pub thrust_n: f64,
     pub power_w: f64,
     pub options: TrimOptions,
+    /// The solver's last Jacobian of the scaled residual (Broyden-updated or
+    /// fresh): a warm start for a nearby design ([`TrimStart`]), not an
+    /// accurate ∂R/∂y (take [`TrimProblem::jacobian`] for that).
+    pub jacobian: Option<Mat<f64>>,
 }
 
 /// One iteration of the trim solver.
@@ -100,8 +115,36 @@ pub enum TrimError {
         evaluations: usize,
         residual: f64,
     },
+    #[error(
+        "trim stalled: no step lowers the residual even with a fresh Jacobian ({iterations} iterations, {evaluations} residual evaluations, residual {residual:.3e})"
+    )]
+    Stalled {
+        iterations: usize,
+        evaluations: usize,
+        residual: f64,
+    },
     #[error("trim residual is not finite after {evaluations} evaluations (diverged)")]
     NotFinite { evaluations: usize },
+}
+
+impl TrimError {
+    /// (iterations, evaluations, final residual) of a trim that ran but did
+    /// not converge.
+    pub fn counters(&self) -> Option<(usize, usize, f64)> {
+        match self {
+            TrimError::NotConverged {
+                iterations,
+                evaluations,
+                residual,
+            }
+            | TrimError::Stalled {
+                iterations,
+                evaluations,
+                residual,
+            } => Some((*iterations, *evaluations, *residual)),
+            TrimError::NotFinite { .. } => None,
+        }
+    }
 }
 
 /// One row of the `trim` table (INTERFACE.md).
@@ -143,6 +186,17 @@ impl TrimSolution {
         }
     }
 
+    /// The trim unknowns in the solver's order: the harmonics of every mode
+    /// (a0, a1c, a1s, …), ν₀, ν_s, ν_c, the four controls, pitch, roll.
+    pub fn unknowns(&self) -> Vec<f64> {
+        let mut z: Vec<f64> = self.harmonics.iter().flatten().copied().collect();
+        z.extend_from_slice(&self.inflow);
+        z.extend_from_slice(&self.controls);
+        z.push(self.pitch);
+        z.push(self.roll);
+        z
+    }
+
     /// Modal coordinate j of the reference blade and its first two ψ-derivatives at ψ.
     pub fn modal(&self, j: usize, psi: f64) -> [f64; 3] {
         harmonic_series(&self.harmonics[j], psi)
@@ -164,6 +218,7 @@ fn harmonic_series(a: &[f64], psi: f64) -> [f64; 3] {
 }
 
 /// Index map of the trim unknowns.
+#[derive(Debug, Clone, Copy)]
 struct Unknowns {
     modes: usize,
     per_mode: usize,
@@ -184,8 +239,8 @@ impl Unknowns {
     }
 }
 
-/// Evaluates the trim equations.
-struct TrimProblem<'a> {
+/// The trim equations R(y) = 0 of one helicopter at one flight condition.
+pub struct TrimProblem<'a> {
     heli: &'a Helicopter,
     condition: FlightCondition,
     options: TrimOptions,
@@ -198,14 +253,111 @@ struct Averages {
     power: f64,
 }
 
-impl TrimProblem<'_> {
+impl<'a> TrimProblem<'a> {
+    pub fn new(
+        heli: &'a Helicopter,
+        condition: FlightCondition,
+        options: TrimOptions,
+    ) -> TrimProblem<'a> {
+        let unknowns = Unknowns {
+            modes: heli.layout.n_modes(),
+            per_mode: 2 * options.harmonics + 1,
+        };
+        TrimProblem {
+            heli,
+            condition,
+            options,
+            unknowns,
+        }
+    }
+
+    /// Number of unknowns (and of equations).
+    pub fn len(&self) -> usize {
+        self.unknowns.len()
+    }
+
+    /// Whether there are no unknowns (never: the attitudes and controls are).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Forward-difference Jacobian ∂R/∂y at `z` (`r0` = R(z)); counts its
+    /// evaluations.
+    pub fn jacobian(
+        &self,
+        z: &[f64],
+        r0: &[f64],
+        ws: &mut ModelWorkspace,
+        evaluations: &mut usize,
+    ) -> Mat<f64> {
+        let n = self.len();
+        let mut j = Mat::<f64>::zeros(n, n);
+        let mut zp = z.to_vec();
+        let mut rp = vec![0.0; n];
+        for c in 0..n {
+            let h = 1e-6 * z[c].abs().max(1e-2);
+            zp[c] = z[c] + h;
+            *evaluations += 1;
+            self.evaluate(&zp, ws, &mut rp);
+            zp[c] = z[c];
+            for i in 0..n {
+                j[(i, c)] = (rp[i] - r0[i]) / h;
+            }
+        }
+        j
+    }
+
+    /// Moves a Jacobian taken for a blade with modal frequencies `omega_from`
+    /// and damping coefficients `damping_from` to this problem's blade: the
+    /// modal residual's linear terms ω_j² η_j + c_j η̇_j project on the
+    /// harmonics as (cos nψ row) ω² a_nc + nΩ c a_ns, (sin nψ row)
+    /// ω² a_ns − nΩ c a_nc, (constant row) ω² a_0, so their change is added
+    /// exactly; what else the design change does is left to Broyden.
+    pub fn modal_correction(&self, jac: &mut Mat<f64>, omega_from: &[f64], damping_from: &[f64]) {
+        let h = self.heli;
+        let uk = &self.unknowns;
+        if omega_from.len() != uk.modes || damping_from.len() != uk.modes {
+            return;
+        }
+        let scale = self.modal_scale();
+        let np = uk.per_mode;
+        for j in 0..uk.modes {
+            let d_stiff = scale * (h.mode_frequencies_rad_s[j].powi(2) - omega_from[j].powi(2));
+            let d_damp = scale * h.omega * (h.modal_damping[j] - damping_from[j]);
+            let i0 = j * np;
+            jac[(i0, i0)] += d_stiff;
+            for n in 1..=self.options.harmonics {
+                let (c, s) = (i0 + 2 * n - 1, i0 + 2 * n);
+                let nf = n as f64;
+                jac[(c, c)] += d_stiff;
+                jac[(s, s)] += d_stiff;
+                jac[(c, s)] += nf * d_damp;
+                jac[(s, c)] -= nf * d_damp;
+            }
+        }
+    }
+
+    /// 1/(Ω²√m_b R): the modal rows' scale.
+    fn modal_scale(&self) -> f64 {
+        let h = self.heli;
+        1.0 / (h.omega * h.omega * h.blade.mass().sqrt() * h.radius)
+    }
+
+    /// The scaled residual R(y) into `r`: Galerkin projections of the
+    /// reference blade's modal residual per Ω²√m_b R (m_b the blade mass), the
+    /// steady Pitt–Peters equations (inflow-ratio units), the averaged forces
+    /// per weight and moments per weight × radius.
+    pub fn residual(&self, z: &[f64], ws: &mut ModelWorkspace, r: &mut [f64]) {
+        self.evaluate(z, ws, r);
+    }
+
     fn velocity(&self, pitch: f64, roll: f64) -> [f64; 3] {
         let v = self.condition.speed_kt * KNOT;
         let c0 = body_to_inertial(roll, pitch, 0.0);
         mat_t_vec(&c0, &[v, 0.0, -self.condition.climb_rate_m_s])
     }
 
-    fn residual(&self, z: &[f64], ws: &mut ModelWorkspace, r: &mut [f64]) -> Averages {
+    fn evaluate(&self, z: &[f64], ws: &mut ModelWorkspace, r: &mut [f64]) -> Averages {
         let h = self.heli;
         let uk = &self.unknowns;
         let nm = uk.modes;
@@ -235,6 +387,7 @@ impl TrimProblem<'_> {
         let mut on_body = Loads::default();
         let mut aero_hub = Loads::default();
         let mut torque = 0.0;
+        let modal_scale = self.modal_scale();
         for i in 0..n_psi {
             let psi = 2.0 * PI * i as f64 / n_psi as f64;
             for j in 0..nm {
@@ -245,7 +398,7 @@ impl TrimProblem<'_> {
             }
             let b = h.blade_contribution(&body, inflow, &controls, psi, &eta, &eta_d, &eta_dd, ws);
             for j in 0..nm {
-                let q = b.modal[j] / n_psi as f64;
+                let q = b.modal[j] * modal_scale / n_psi as f64;
                 r[j * np] += q;
                 for n in 1..=self.options.harmonics {
                     let (s, c) = (n as f64 * psi).sin_cos();
@@ -272,7 +425,7 @@ impl TrimProblem<'_> {
         let rhs = [forcing[0], -forcing[1], -forcing[2]];
         for k in 0..3 {
             r[uk.inflow() + k] =
-                (li[k][0] * inflow[0] + li[k][1] * inflow[1] + li[k][2] * inflow[2] - rhs[k]) * 1e3;
+                li[k][0] * inflow[0] + li[k][1] * inflow[1] + li[k][2] * inflow[2] - rhs[k];
         }
         // equilibrium, scaled by the weight and W·R so rows are comparable
         let weight = (h.config.fuselage.mass_kg + nb * h.blade.mass()) * h.gravity;
@@ -287,115 +440,285 @@ impl TrimProblem<'_> {
     }
 }
 
-/// Trims `heli` at `condition`.
+/// Where a trim starts: the unknown vector and, optionally, a Jacobian of
+/// the scaled residual to begin the quasi-Newton iteration with (e.g. the
+/// converged solution of a nearby design).
+#[derive(Debug, Clone)]
+pub struct TrimStart {
+    /// The unknowns in the trim's order (see [`TrimSolution::unknowns`]).
+    pub unknowns: Vec<f64>,
+    /// ∂R/∂y of the scaled residual; `None` = a fresh finite-difference one.
+    pub jacobian: Option<Mat<f64>>,
+    /// Rotating vacuum frequencies ω_j (rad/s) and modal damping
+    /// coefficients c_j of the blade the Jacobian belongs to: the trim of a
+    /// blade with other frequencies corrects the Jacobian's linear modal
+    /// stiffness and damping terms exactly ([`TrimProblem::modal_correction`]).
+    pub mode_frequencies_rad_s: Vec<f64>,
+    pub modal_damping: Vec<f64>,
+    /// That blade's mode shapes (finite-element DOFs), to pair its modal
+    /// unknowns with another blade's modes when frequencies cross.
+    pub mode_shapes: Vec<Vec<f64>>,
+}
+
+impl TrimStart {
+    /// Starts from a converged solution of `heli` (its unknowns and its last
+    /// Jacobian).
+    pub fn from_solution(heli: &Helicopter, sol: &TrimSolution) -> TrimStart {
+        TrimStart {
+            unknowns: sol.unknowns(),
+            jacobian: sol.jacobian.clone(),
+            mode_frequencies_rad_s: heli.mode_frequencies_rad_s.clone(),
+            modal_damping: heli.modal_damping.clone(),
+            mode_shapes: heli.modes.clone(),
+        }
+    }
+
+    /// Starts from a converged solution of `heli` with a fresh
+    /// finite-difference Jacobian at it (one residual evaluation per
+    /// unknown): the start a sweep shares among the designs near a nominal
+    /// one, where Broyden's last Jacobian would be too rough.
+    pub fn at_solution(
+        heli: &Helicopter,
+        condition: FlightCondition,
+        options: TrimOptions,
+        sol: &TrimSolution,
+    ) -> TrimStart {
+        let problem = TrimProblem::new(heli, condition, options);
+        let mut ws = heli.workspace();
+        let z = sol.unknowns();
+        let mut r = vec![0.0; z.len()];
+        problem.residual(&z, &mut ws, &mut r);
+        let mut evaluations = 0;
+        let mut start = TrimStart::from_solution(heli, sol);
+        start.jacobian = Some(problem.jacobian(&z, &r, &mut ws, &mut evaluations));
+        start
+    }
+
+    /// This start expressed in the modes of `heli`: every mode of `heli` takes
+    /// the unknowns (and Jacobian rows and columns) of the start's mode with
+    /// the most similar shape (modal assurance criterion), sign-aligned, so a
+    /// start survives modes that swap order between two designs. `None` when
+    /// the mode counts or shape sizes differ.
+    pub fn in_modes_of(&self, heli: &Helicopter, options: &TrimOptions) -> Option<TrimStart> {
+        let nm = heli.modes.len();
+        if self.mode_shapes.len() != nm
+            || self.mode_frequencies_rad_s.len() != nm
+            || self.modal_damping.len() != nm
+            || heli
+                .modes
+                .iter()
+                .zip(&self.mode_shapes)
+                .any(|(a, b)| a.len() != b.len())
+        {
+            return None;
+        }
+        let np = 2 * options.harmonics + 1;
+        let n = nm * np + 9;
+        if self.unknowns.len() != n {
+            return None;
+        }
+        // greedy pairing by |MAC|, largest first
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        let mut pairs = Vec::with_capacity(nm * nm);
+        for (j, a) in heli.modes.iter().enumerate() {
+            for (k, b) in self.mode_shapes.iter().enumerate() {
+                let ab = dot(a, b);
+                let mac = ab * ab / (dot(a, a) * dot(b, b));
+                pairs.push((mac, j, k, ab.signum()));
+            }
+        }
+        pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
+        let (mut from, mut sign) = (vec![usize::MAX; nm], vec![1.0; nm]);
+        let mut taken = vec![false; nm];
+        for (_, j, k, sg) in pairs {
+            if from[j] == usize::MAX && !taken[k] {
+                from[j] = k;
+                sign[j] = if sg == 0.0 { 1.0 } else { sg };
+                taken[k] = true;
+            }
+        }
+        // index map of the unknowns: (source index, sign)
+        let map: Vec<(usize, f64)> = (0..n)
+            .map(|i| {
+                if i < nm * np {
+                    let (j, h) = (i / np, i % np);
+                    (from[j] * np + h, sign[j])
+                } else {
+                    (i, 1.0)
+                }
+            })
+            .collect();
+        let unknowns = map.iter().map(|&(i, s)| s * self.unknowns[i]).collect();
+        let jacobian = self.jacobian.as_ref().and_then(|jac| {
+            (jac.nrows() == n && jac.ncols() == n).then(|| {
+                Mat::from_fn(n, n, |r, c| {
+                    let ((ri, rs), (ci, cs)) = (map[r], map[c]);
+                    rs * cs * jac[(ri, ci)]
+                })
+            })
+        });
+        Some(TrimStart {
+            unknowns,
+            jacobian,
+            mode_frequencies_rad_s: from
+                .iter()
+                .map(|&k| self.mode_frequencies_rad_s[k])
+                .collect(),
+            modal_damping: from.iter().map(|&k| self.modal_damping[k]).collect(),
+            mode_shapes: from
+                .iter()
+                .zip(&sign)
+                .map(|(&k, &s)| self.mode_shapes[k].iter().map(|x| s * x).collect())
+                .collect(),
+        })
+    }
+}
+
+/// Trims `heli` at `condition`, starting from the rigid-blade, uniform-inflow
+/// estimate (a cold start).
 pub fn trim(
     heli: &Helicopter,
     condition: FlightCondition,
     options: TrimOptions,
 ) -> Result<TrimSolution, TrimError> {
-    let nm = heli.layout.n_modes();
-    let unknowns = Unknowns {
-        modes: nm,
-        per_mode: 2 * options.harmonics + 1,
-    };
-    let problem = TrimProblem {
-        heli,
-        condition,
-        options,
-        unknowns,
-    };
+    trim_from(heli, condition, options, None)
+}
+
+/// Trims `heli` at `condition` from `start` (or cold when `None`).
+///
+/// Newton's method with a finite-difference Jacobian, then Broyden updates.
+/// Every step is accepted only if it lowers the 2-norm of the scaled residual
+/// ([`TrimProblem::residual`]); otherwise it is halved (backtracking), and
+/// when that fails with a Broyden Jacobian a fresh one is taken at the current
+/// point. A fresh Jacobian is also taken when the residual falls too slowly
+/// (linear convergence). Converged means both: the largest scaled residual
+/// below `options.residual_tolerance` and the Newton update below
+/// `options.tolerance`. A fresh Jacobian that cannot lower the residual ends
+/// the trim as [`TrimError::Stalled`].
+pub fn trim_from(
+    heli: &Helicopter,
+    condition: FlightCondition,
+    options: TrimOptions,
+    start: Option<&TrimStart>,
+) -> Result<TrimSolution, TrimError> {
+    let problem = TrimProblem::new(heli, condition, options);
     let n = problem.unknowns.len();
+    let mapped = start.and_then(|s| s.in_modes_of(heli, &options));
+    let start = mapped.as_ref();
     let mut ws = heli.workspace();
-    let mut z = initial_guess(heli, &problem);
-    let mut r = vec![0.0; n];
     let mut evaluations = 0;
-    let eval = |z: &[f64], r: &mut [f64], ws: &mut ModelWorkspace, evaluations: &mut usize| {
-        *evaluations += 1;
-        problem.residual(z, ws, r)
+    let mut z = match start {
+        Some(s) if s.unknowns.len() == n => s.unknowns.clone(),
+        _ => initial_guess(heli, &problem),
     };
-    eval(&z, &mut r, &mut ws, &mut evaluations);
-    let norm = |r: &[f64]| r.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let jacobian =
-        |z: &[f64], r0: &[f64], ws: &mut ModelWorkspace, evaluations: &mut usize| -> Mat<f64> {
-            let mut j = Mat::<f64>::zeros(n, n);
-            let mut zp = z.to_vec();
-            let mut rp = vec![0.0; n];
-            for c in 0..n {
-                let h = 1e-6 * z[c].abs().max(1e-2);
-                zp[c] = z[c] + h;
-                *evaluations += 1;
-                problem.residual(&zp, ws, &mut rp);
-                zp[c] = z[c];
-                for i in 0..n {
-                    j[(i, c)] = (rp[i] - r0[i]) / h;
-                }
-            }
+    let mut r = vec![0.0; n];
+    evaluations += 1;
+    problem.residual(&z, &mut ws, &mut r);
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err(TrimError::NotFinite { evaluations });
+    }
+    let mut jac = match start.and_then(|s| s.jacobian.as_ref().map(|j| (s, j))) {
+        Some((s, j)) if j.nrows() == n && j.ncols() == n => {
+            let mut j = j.clone();
+            problem.modal_correction(&mut j, &s.mode_frequencies_rad_s, &s.modal_damping);
             j
-        };
-    let mut jac = jacobian(&z, &r, &mut ws, &mut evaluations);
+        }
+        _ => problem.jacobian(&z, &r, &mut ws, &mut evaluations),
+    };
+    let mut fresh = start.is_none_or(|s| s.jacobian.is_none());
     let mut iterations = 0;
     let mut history = Vec::new();
-    let mut last_norm = norm(&r);
-    let mut fresh = true;
+    let mut last_norm = max_norm(&r);
+    let mut r_new = vec![0.0; n];
+    let mut z_new = vec![0.0; n];
     while iterations < options.max_iterations {
         iterations += 1;
-        let rhs = Mat::from_fn(n, 1, |i, _| -r[i]);
-        let dz = jac.partial_piv_lu().solve(&rhs);
-        let dz: Vec<f64> = (0..n).map(|i| dz[(i, 0)]).collect();
+        let dz = newton_step(&jac, &r);
+        if !dz.iter().all(|x| x.is_finite()) {
+            if fresh {
+                break;
+            }
+            jac = problem.jacobian(&z, &r, &mut ws, &mut evaluations);
+            fresh = true;
+            continue;
+        }
         // limit control and attitude steps to 0.1 rad far from the solution
         // (modal coordinates are mass-normalised and may legitimately move more)
         let angles = problem.unknowns.controls();
         let biggest_angle = dz[angles..].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let scale = if biggest_angle > 0.1 {
+        let limit = if biggest_angle > 0.1 {
             0.1 / biggest_angle
         } else {
             1.0
         };
         let biggest = dz.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let z_new: Vec<f64> = z.iter().zip(&dz).map(|(a, b)| a + scale * b).collect();
-        let mut r_new = vec![0.0; n];
-        eval(&z_new, &mut r_new, &mut ws, &mut evaluations);
-        if !r_new.iter().all(|x| x.is_finite()) {
-            return Err(TrimError::NotFinite { evaluations });
+        if last_norm <= options.residual_tolerance && biggest <= options.tolerance {
+            let mut sol = solution(
+                &problem,
+                &z,
+                iterations - 1,
+                evaluations,
+                last_norm,
+                &mut ws,
+            );
+            sol.history = history;
+            sol.jacobian = Some(jac);
+            return Ok(sol);
         }
-        let step = scale * biggest;
-        let new_norm = norm(&r_new);
+        // backtracking on the 2-norm of the scaled residual: never accept a rise
+        let norm2 = two_norm(&r);
+        let mut alpha = limit;
+        let mut accepted = false;
+        for _ in 0..MAX_BACKTRACKS {
+            for i in 0..n {
+                z_new[i] = z[i] + alpha * dz[i];
+            }
+            evaluations += 1;
+            problem.residual(&z_new, &mut ws, &mut r_new);
+            if r_new.iter().all(|x| x.is_finite())
+                && two_norm(&r_new) <= (1.0 - 1e-4 * alpha) * norm2
+            {
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            if fresh {
+                // even the exact-derivative direction cannot lower the residual
+                return Err(TrimError::Stalled {
+                    iterations,
+                    evaluations,
+                    residual: last_norm,
+                });
+            }
+            jac = problem.jacobian(&z, &r, &mut ws, &mut evaluations);
+            fresh = true;
+            continue;
+        }
+        let step = alpha * biggest;
+        let new_norm = max_norm(&r_new);
         history.push(TrimIteration {
             evaluations,
             residual: new_norm,
             step,
         });
-        if new_norm > last_norm && !fresh {
-            // Broyden lost its way: a fresh Jacobian at the current point
-            jac = jacobian(&z, &r, &mut ws, &mut evaluations);
-            fresh = true;
-            continue;
-        }
         // Broyden update J += (Δr − JΔz)Δzᵀ / (ΔzᵀΔz)
-        let dzv: Vec<f64> = z_new.iter().zip(&z).map(|(a, b)| a - b).collect();
-        let dzz: f64 = dzv.iter().map(|x| x * x).sum();
-        if dzz > 0.0 {
-            for i in 0..n {
-                let jdz: f64 = (0..n).map(|c| jac[(i, c)] * dzv[c]).sum();
-                let u = (r_new[i] - r[i] - jdz) / dzz;
-                for c in 0..n {
-                    jac[(i, c)] += u * dzv[c];
-                }
-            }
-        }
+        broyden_update(&mut jac, &z, &z_new, &r, &r_new);
         let slow = new_norm > 0.25 * last_norm;
-        z = z_new;
-        r = r_new;
+        std::mem::swap(&mut z, &mut z_new);
+        std::mem::swap(&mut r, &mut r_new);
         last_norm = new_norm;
-        if step < options.tolerance {
+        if last_norm <= options.residual_tolerance && step <= options.tolerance {
             let mut sol = solution(&problem, &z, iterations, evaluations, last_norm, &mut ws);
             sol.history = history;
+            sol.jacobian = Some(jac);
             return Ok(sol);
         }
         // slow (linear) convergence: Broyden's Jacobian is stale, refresh it
         fresh = false;
         if slow && iterations % 3 == 0 {
-            jac = jacobian(&z, &r, &mut ws, &mut evaluations);
+            jac = problem.jacobian(&z, &r, &mut ws, &mut evaluations);
             fresh = true;
         }
     }
@@ -404,6 +727,42 @@ pub fn trim(
         evaluations,
         residual: last_norm,
     })
+}
+
+/// Halvings of a rejected step before the Jacobian is refreshed.
+const MAX_BACKTRACKS: usize = 6;
+
+/// Largest absolute entry: the reported trim residual.
+fn max_norm(r: &[f64]) -> f64 {
+    r.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+fn two_norm(r: &[f64]) -> f64 {
+    r.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The Newton update −J⁻¹r.
+fn newton_step(jac: &Mat<f64>, r: &[f64]) -> Vec<f64> {
+    let n = r.len();
+    let rhs = Mat::from_fn(n, 1, |i, _| -r[i]);
+    let dz = jac.partial_piv_lu().solve(&rhs);
+    (0..n).map(|i| dz[(i, 0)]).collect()
+}
+
+/// Broyden's ("good") rank-one update of `jac` for the step z → z_new.
+fn broyden_update(jac: &mut Mat<f64>, z: &[f64], z_new: &[f64], r: &[f64], r_new: &[f64]) {
+    let n = z.len();
+    let dzv: Vec<f64> = z_new.iter().zip(z).map(|(a, b)| a - b).collect();
+    let dzz: f64 = dzv.iter().map(|x| x * x).sum();
+    if dzz > 0.0 {
+        for i in 0..n {
+            let jdz: f64 = (0..n).map(|c| jac[(i, c)] * dzv[c]).sum();
+            let u = (r_new[i] - r[i] - jdz) / dzz;
+            for c in 0..n {
+                jac[(i, c)] += u * dzv[c];
+            }
+        }
+    }
 }
 
 fn solution(
@@ -416,7 +775,7 @@ fn solution(
 ) -> TrimSolution {
     let uk = &p.unknowns;
     let mut r = vec![0.0; uk.len()];
-    let avg = p.residual(z, ws, &mut r);
+    let avg = p.evaluate(z, ws, &mut r);
     let (pitch, roll) = (z[uk.attitude()], z[uk.attitude() + 1]);
     TrimSolution {
         controls: [
@@ -439,6 +798,7 @@ fn solution(
         thrust_n: avg.aero_hub.force[2],
         power_w: avg.power,
         options: p.options,
+        jacobian: None,
     }
 }
 
