@@ -253,3 +253,54 @@ fn articulated_rigid_blade_limits() {
         assert_rel(lag, k.sqrt(), 1e-4, &format!("ν_ζ at e = {e}"));
     }
 }
+
+/// The grouped differences (DOFs 2b + 1 apart perturbed together) give the
+/// same K and M as one residual pair per DOF with no band assumption, and the
+/// banded subspace iteration the same lowest modes as the dense
+/// shift-and-invert eigen-solution of every DOF.
+#[test]
+fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
+    use rotorsweep::blade::modes::{
+        generalized_symmetric_eigen, linearized_matrices, linearized_matrices_by_columns,
+    };
+    for name in ["bo105", "uh60"] {
+        let c = rotorsweep::config::load(name, &[]).unwrap();
+        let blade = rotorsweep::blade::Blade::from_config(&c);
+        let (om, th) = (
+            c.rotor.omega_rad_s,
+            c.rotor.reference_collective_deg.to_radians(),
+        );
+        let (k, m) = linearized_matrices(&blade, om, th);
+        let (kd, md) = linearized_matrices_by_columns(&blade, om, th);
+        let n = k.nrows();
+        let big_k = (0..n).fold(0.0_f64, |a, i| a.max(kd[(i, i)].abs()));
+        let big_m = (0..n).fold(0.0_f64, |a, i| a.max(md[(i, i)].abs()));
+        for i in 0..n {
+            for j in 0..n {
+                assert!(
+                    (k[(i, j)] - kd[(i, j)]).abs() <= 1e-9 * big_k,
+                    "{name} K[{i},{j}]: {} vs {}",
+                    k[(i, j)],
+                    kd[(i, j)]
+                );
+                assert!((m[(i, j)] - md[(i, j)]).abs() <= 1e-12 * big_m);
+            }
+        }
+        let (values, vectors) = generalized_symmetric_eigen(&kd, &md).unwrap();
+        let modes = rotorsweep::blade::modes::blade_modes(&blade, om, th, 8).unwrap();
+        for (j, mode) in modes.modes.iter().enumerate() {
+            let dense = values[j].sqrt();
+            assert!(
+                (mode.frequency_rad_s - dense).abs() <= 1e-10 * dense,
+                "{name} mode {j}: {} vs {dense}",
+                mode.frequency_rad_s
+            );
+            let shape: Vec<f64> = blade.free.iter().map(|&d| mode.shape[d]).collect();
+            let dot: f64 = (0..n).map(|i| shape[i] * vectors[(i, j)]).sum();
+            let norm: f64 = (0..n).map(|i| vectors[(i, j)].powi(2)).sum();
+            let own: f64 = shape.iter().map(|x| x * x).sum();
+            let mac = dot * dot / (norm * own);
+            assert!(1.0 - mac < 1e-10, "{name} mode {j}: MAC {mac}");
+        }
+    }
+}

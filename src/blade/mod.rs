@@ -1,5 +1,6 @@
 //! The elastic blade (DESIGN.md §3.1-3.3): finite elements, structural loads
 //! (Eq. 17-29), section inertia and the rotating natural modes.
+pub mod band;
 pub mod discretization;
 pub mod jet;
 pub mod modes;

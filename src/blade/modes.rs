@@ -9,12 +9,16 @@
 //! restriction of `shape` to element i's DOFs.
 
 use super::BladeError;
+use super::band::{BandEigenError, SymmetricBand, lowest_eigenpairs};
 use super::discretization::{Blade, DofKind};
 use super::jet::{Jet, jmat_const, jmat_mul, rot_z};
 use super::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
 use super::section::FrameMotion;
 use crate::config::Configuration;
 use faer::{Mat, Side};
+
+/// Relative residual ‖Kφ − ω²Mφ‖ / ‖(K + σM)φ‖ every kept mode is converged to.
+pub const MODE_TOLERANCE: f64 = 1e-10;
 use serde::Serialize;
 
 /// A mode is labelled by one kind of DOF when that kind holds at least this
@@ -103,8 +107,64 @@ pub fn spinning_frame(omega: f64, precone: f64) -> FrameMotion {
     }
 }
 
-/// Linearized stiffness and mass matrices over the free DOFs at q = 0.
+/// Half-bandwidth of the blade's matrices in the free-DOF order: the widest
+/// span of one element's free DOFs (two DOFs are coupled only through an
+/// element they share).
+pub fn half_bandwidth(blade: &Blade) -> usize {
+    let mut index = vec![usize::MAX; blade.dof_count()];
+    for (i, &d) in blade.free.iter().enumerate() {
+        index[d] = i;
+    }
+    (0..blade.elements.len())
+        .map(|e| {
+            let free: Vec<usize> = blade
+                .element_dofs(e)
+                .iter()
+                .map(|&d| index[d])
+                .filter(|&i| i != usize::MAX)
+                .collect();
+            let (lo, hi) = (free.iter().min(), free.iter().max());
+            match (lo, hi) {
+                (Some(lo), Some(hi)) => hi - lo,
+                _ => 0,
+            }
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// Linearized stiffness and mass matrices over the free DOFs at q = 0, by
+/// differences of the blade residual (structure + inertia). The matrices
+/// are banded ([`half_bandwidth`] b): DOFs more than 2b apart in the free
+/// order touch no common residual row, so they are perturbed together
+/// (column grouping) and the whole matrices cost 3·(2b + 1) residual
+/// evaluations whatever the number of elements.
 pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Mat<f64>, Mat<f64>) {
+    let b = half_bandwidth(blade);
+    let stride = 2 * b + 1;
+    matrices_by_column_groups(blade, omega, theta_control, stride, b)
+}
+
+/// The same matrices with one residual pair per free DOF and no band
+/// assumption: the reference the grouped differences are tested against.
+pub fn linearized_matrices_by_columns(
+    blade: &Blade,
+    omega: f64,
+    theta_control: f64,
+) -> (Mat<f64>, Mat<f64>) {
+    let nf = blade.free.len();
+    matrices_by_column_groups(blade, omega, theta_control, nf.max(1), nf)
+}
+
+/// Differences of the residual with the free DOFs j ≡ g (mod `stride`)
+/// perturbed together, rows within `reach` of each column read back.
+fn matrices_by_column_groups(
+    blade: &Blade,
+    omega: f64,
+    theta_control: f64,
+    stride: usize,
+    reach: usize,
+) -> (Mat<f64>, Mat<f64>) {
     let n = blade.dof_count();
     let free = &blade.free;
     let nf = free.len();
@@ -134,21 +194,27 @@ pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Ma
     let mut at_rest = vec![0.0; n];
     eval(&zero, &zero, &mut at_rest, &mut ws);
     let mut qdd = vec![0.0; n];
-    for (j, &dj) in free.iter().enumerate() {
-        q[dj] = step;
+    for g in 0..stride.min(nf) {
+        let group = (g..nf).step_by(stride);
+        let rows = |j: usize| j.saturating_sub(reach)..(j + reach + 1).min(nf);
+        group.clone().for_each(|j| q[free[j]] = step);
         eval(&q, &zero, &mut r_plus, &mut ws);
-        q[dj] = -step;
+        group.clone().for_each(|j| q[free[j]] = -step);
         eval(&q, &zero, &mut r_minus, &mut ws);
-        q[dj] = 0.0;
-        for (i, &di) in free.iter().enumerate() {
-            k[(i, j)] = (r_plus[di] - r_minus[di]) / (2.0 * step);
+        group.clone().for_each(|j| q[free[j]] = 0.0);
+        for j in group.clone() {
+            for i in rows(j) {
+                k[(i, j)] = (r_plus[free[i]] - r_minus[free[i]]) / (2.0 * step);
+            }
         }
         // the residual is linear in q̈: one-sided is exact
-        qdd[dj] = 1.0;
+        group.clone().for_each(|j| qdd[free[j]] = 1.0);
         eval(&zero, &qdd, &mut r_plus, &mut ws);
-        qdd[dj] = 0.0;
-        for (i, &di) in free.iter().enumerate() {
-            m[(i, j)] = r_plus[di] - at_rest[di];
+        group.clone().for_each(|j| qdd[free[j]] = 0.0);
+        for j in group {
+            for i in rows(j) {
+                m[(i, j)] = r_plus[free[i]] - at_rest[free[i]];
+            }
         }
     }
     // symmetric parts (the conservative system; rounding makes them differ at 1e-10)
@@ -172,13 +238,28 @@ pub fn blade_modes(
         });
     }
     let (k, m) = linearized_matrices(blade, omega, theta);
-    let (values, vectors) = generalized_symmetric_eigen(&k, &m)?;
+    let bw = half_bandwidth(blade);
+    let (kb, mb) = (
+        SymmetricBand::from_dense(&k, bw),
+        SymmetricBand::from_dense(&m, bw),
+    );
+    let trace = |a: &Mat<f64>| (0..nf).map(|i| a[(i, i)]).sum::<f64>();
+    let stiffness_scale = (trace(&k) / trace(&m)).abs();
+    let sigma = 1e-8 * stiffness_scale + 1e-12;
+    let (values, vectors) = lowest_eigenpairs(&kb, &mb, count, sigma, MODE_TOLERANCE).map_err(
+        |e| match e {
+            BandEigenError::NotPositiveDefinite { sigma } => BladeError::Eigen(format!(
+                "K + σM is not positive definite (σ = {sigma:.3e}): the blade has an unstable or unconstrained mode"
+            )),
+            other => BladeError::Eigen(format!("{other:?}")),
+        },
+    )?;
     let n = blade.dof_count();
     let mut modes = Vec::with_capacity(count);
     for j in 0..count {
         let lambda = values[j];
         // a rigid-body mode (hinged blade at rest) has ω² = 0 up to rounding
-        let rounding = 1e-9 * values.last().copied().unwrap_or(1.0).abs();
+        let rounding = 1e-9 * stiffness_scale;
         if !lambda.is_finite() || lambda < -rounding {
             return Err(BladeError::Eigen(format!(
                 "mode {} has ω² = {lambda:.4e} ≤ 0 (blade unstable or unconstrained)",
@@ -195,7 +276,13 @@ pub fn blade_modes(
         // kinetic-energy shares by DOF kind: φ_kᵀ M_kk φ_k, normalised
         let mut share = [0.0; 3];
         for (a, &da) in blade.free.iter().enumerate() {
-            for (b, &db) in blade.free.iter().enumerate() {
+            for (b, &db) in blade
+                .free
+                .iter()
+                .enumerate()
+                .take((a + bw + 1).min(nf))
+                .skip(a.saturating_sub(bw))
+            {
                 let ka = blade.dof_kind(da);
                 if ka == blade.dof_kind(db) {
                     let idx = match ka {

@@ -1,0 +1,386 @@
+//! Symmetric banded matrices and the lowest eigenpairs of a banded
+//! generalized eigenproblem K φ = λ M φ (the blade's modes).
+//!
+//! A blade's finite-element matrices couple only DOFs that share an element,
+//! so in the global DOF order they are banded with a half-bandwidth of one
+//! element's DOF span (10). Their Cholesky factor keeps the band, and the
+//! lowest few modes — the only ones kept — come from subspace iteration with
+//! the shifted, factored K + σM (Bathe's method: block inverse iteration with
+//! a Rayleigh–Ritz step each pass). Every operation is O(n·b) or O(n·b²), so
+//! the modes cost grows linearly with the number of elements.
+
+use faer::{Mat, Side};
+
+/// A symmetric matrix stored by its lower band: `band[i * (b + 1) + k]` =
+/// A[i, i − k] for k = 0…b.
+#[derive(Debug, Clone)]
+pub struct SymmetricBand {
+    n: usize,
+    b: usize,
+    band: Vec<f64>,
+}
+
+impl SymmetricBand {
+    /// The lower band of a dense symmetric matrix (entries beyond `b` from
+    /// the diagonal are taken as zero).
+    pub fn from_dense(a: &Mat<f64>, b: usize) -> SymmetricBand {
+        let n = a.nrows();
+        let b = b.min(n.saturating_sub(1));
+        let mut band = vec![0.0; n * (b + 1)];
+        for i in 0..n {
+            for k in 0..=b.min(i) {
+                band[i * (b + 1) + k] = a[(i, i - k)];
+            }
+        }
+        SymmetricBand { n, b, band }
+    }
+
+    pub fn size(&self) -> usize {
+        self.n
+    }
+
+    /// A[i, j] (zero outside the band).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        if i - j > self.b {
+            0.0
+        } else {
+            self.band[i * (self.b + 1) + (i - j)]
+        }
+    }
+
+    /// y = A x.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        let (n, b) = (self.n, self.b);
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..n {
+            let row = &self.band[i * (b + 1)..(i + 1) * (b + 1)];
+            y[i] += row[0] * x[i];
+            for k in 1..=b.min(i) {
+                let j = i - k;
+                y[i] += row[k] * x[j];
+                y[j] += row[k] * x[i];
+            }
+        }
+    }
+
+    /// A + s·B (same size; the wider band).
+    pub fn plus_scaled(&self, s: f64, other: &SymmetricBand) -> SymmetricBand {
+        let b = self.b.max(other.b);
+        let mut band = vec![0.0; self.n * (b + 1)];
+        for i in 0..self.n {
+            for k in 0..=b.min(i) {
+                band[i * (b + 1) + k] = self.get(i, i - k) + s * other.get(i, i - k);
+            }
+        }
+        SymmetricBand { n: self.n, b, band }
+    }
+
+    /// The banded Cholesky factor L (A = LLᵀ), or the first pivot that is
+    /// not positive.
+    pub fn cholesky(&self) -> Result<BandCholesky, usize> {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        let mut l = self.band.clone();
+        for i in 0..n {
+            for k in (0..=b.min(i)).rev() {
+                // L[i, j] with j = i − k
+                let j = i - k;
+                let mut s = l[i * w + k];
+                // Σ_p L[i, p] L[j, p] over p < j within both bands
+                let p0 = i.saturating_sub(b);
+                for p in p0..j {
+                    s -= l[i * w + (i - p)] * l[j * w + (j - p)];
+                }
+                if k == 0 {
+                    if !(s > 0.0) {
+                        return Err(i);
+                    }
+                    l[i * w] = s.sqrt();
+                } else {
+                    l[i * w + k] = s / l[j * w];
+                }
+            }
+        }
+        Ok(BandCholesky { n, b, l })
+    }
+}
+
+/// The banded Cholesky factor of a symmetric positive definite band matrix.
+#[derive(Debug, Clone)]
+pub struct BandCholesky {
+    n: usize,
+    b: usize,
+    l: Vec<f64>,
+}
+
+impl BandCholesky {
+    /// Solves LLᵀ x = rhs in place.
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        for i in 0..n {
+            let mut s = x[i];
+            for k in 1..=b.min(i) {
+                s -= self.l[i * w + k] * x[i - k];
+            }
+            x[i] = s / self.l[i * w];
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for k in 1..=b.min(n - 1 - i) {
+                s -= self.l[(i + k) * w + k] * x[i + k];
+            }
+            x[i] = s / self.l[i * w];
+        }
+    }
+}
+
+/// Failure of [`lowest_eigenpairs`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum BandEigenError {
+    /// K + σM is not positive definite (an unstable or unconstrained system).
+    NotPositiveDefinite { sigma: f64 },
+    /// The iteration did not reach the tolerance (`residual`: the worst
+    /// kept pair's residual over its tolerance).
+    NotConverged { iterations: usize, residual: f64 },
+    /// The small Rayleigh–Ritz problem failed.
+    RayleighRitz(String),
+}
+
+/// The `count` lowest eigenpairs of K φ = λ M φ (K symmetric, M symmetric
+/// positive definite, both banded) by subspace iteration with the shift σ
+/// (K + σM must be positive definite): eigenvalues ascending, eigenvectors
+/// M-orthonormal (n × count), each converged to a residual
+/// ‖Kφ − λMφ‖ below `tolerance` times (λ_count + σ)‖Mφ‖ (the scale of the
+/// highest kept mode) or, where rounding does not allow that, below its
+/// rounding floor (see the loop).
+pub fn lowest_eigenpairs(
+    k: &SymmetricBand,
+    m: &SymmetricBand,
+    count: usize,
+    sigma: f64,
+    tolerance: f64,
+) -> Result<(Vec<f64>, Mat<f64>), BandEigenError> {
+    let n = k.size();
+    let count = count.min(n);
+    // block size: the kept modes plus guards that set the convergence rate
+    let p = (2 * count).max(count + 8).min(n);
+    let a = k.plus_scaled(sigma, m);
+    let chol = a
+        .cholesky()
+        .map_err(|_| BandEigenError::NotPositiveDefinite { sigma })?;
+    // start: M's diagonal over A's diagonal picks the DOFs of low modes; a
+    // deterministic pseudo-random fill keeps the block independent
+    let mut x = Mat::<f64>::zeros(n, p);
+    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+    for c in 0..p {
+        for i in 0..n {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let noise = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            let ratio = m.get(i, i) / a.get(i, i).max(f64::MIN_POSITIVE);
+            x[(i, c)] = ratio * (1.0 + 0.5 * noise) * if (i + c) % 2 == 0 { 1.0 } else { -1.0 };
+        }
+    }
+    // ‖A‖∞ (largest absolute row sum)
+    let a_norm = (0..n)
+        .map(|i| {
+            (i.saturating_sub(a.b)..(i + a.b + 1).min(n))
+                .map(|j| a.get(i, j).abs())
+                .sum::<f64>()
+        })
+        .fold(0.0_f64, f64::max);
+    let mut y = vec![0.0; n];
+    let mut ay = vec![0.0; n];
+    let mut col = vec![0.0; n];
+    let max_iterations = 200;
+    let mut worst = f64::INFINITY;
+    for _ in 0..max_iterations {
+        // an orthonormal basis Q of the block (the inverse iteration
+        // squeezes the guard vectors together), Z = A⁻¹ M Q, and
+        // Rayleigh–Ritz of the inverse operator: (MQ)ᵀ Z y = ν Qᵀ M Q y with
+        // ν = 1/(λ + σ), so the lowest λ (the largest ν) keep their relative
+        // accuracy however stiff the highest element modes are
+        let q = x.qr().compute_thin_Q();
+        let mut z = Mat::<f64>::zeros(n, p);
+        let mut mq = Mat::<f64>::zeros(n, p);
+        for c in 0..p {
+            for i in 0..n {
+                col[i] = q[(i, c)];
+            }
+            m.mul(&col, &mut y);
+            for i in 0..n {
+                mq[(i, c)] = y[i];
+            }
+            chol.solve_in_place(&mut y);
+            for i in 0..n {
+                z[(i, c)] = y[i];
+            }
+        }
+        let mqt = mq.transpose();
+        let gr = mqt * &z;
+        let br = q.transpose() * &mq;
+        let gr = Mat::from_fn(p, p, |i, j| 0.5 * (gr[(i, j)] + gr[(j, i)]));
+        let br = Mat::from_fn(p, p, |i, j| 0.5 * (br[(i, j)] + br[(j, i)]));
+        let (nu, ritz) = small_generalized_eigen(&gr, &br)?;
+        // largest ν first; Ritz vectors Q y, and the next block Z y = A⁻¹M(Q y)
+        let order: Vec<usize> = (0..p).rev().collect();
+        let mu: Vec<f64> = order.iter().map(|&k| 1.0 / nu[k]).collect();
+        let y_sorted = Mat::from_fn(p, p, |i, j| ritz[(i, order[j])]);
+        let vectors_now = &q * &y_sorted;
+        x = &z * &y_sorted;
+        // residuals of the kept pairs on the scale of the highest kept one,
+        // ‖Aφ − μMφ‖ / (μ_top ‖Mφ‖), each against the larger of the
+        // tolerance and its rounding floor 64ε·max(‖A‖‖φ‖ / (μ_top ‖Mφ‖),
+        // μ/μ₀) (a low mode of a fine mesh, or a high kept mode far above the
+        // lowest, cannot be resolved below it)
+        worst = 0.0;
+        let mu_top = mu[count - 1].abs();
+        for (c, &mu_c) in mu.iter().enumerate().take(count) {
+            for i in 0..n {
+                col[i] = vectors_now[(i, c)];
+            }
+            a.mul(&col, &mut ay);
+            m.mul(&col, &mut y);
+            let (mut r2, mut m2) = (0.0, 0.0);
+            for i in 0..n {
+                r2 += (ay[i] - mu_c * y[i]).powi(2);
+                m2 += y[i] * y[i];
+            }
+            let x2: f64 = col.iter().map(|v| v * v).sum();
+            let scale = mu_top * m2.sqrt();
+            // rounding: of Aφ, and of the inverse operator's Ritz pairs
+            // (accurate to ε relative to the largest ν = 1/μ₀)
+            let floor = 64.0 * f64::EPSILON * (a_norm * x2.sqrt() / scale).max(mu_c / mu[0].abs());
+            worst = worst.max(r2.sqrt() / scale / floor.max(tolerance));
+        }
+        if worst <= 1.0 {
+            let values = mu.iter().take(count).map(|v| v - sigma).collect();
+            let vectors = Mat::from_fn(n, count, |i, j| vectors_now[(i, j)]);
+            return Ok((values, vectors));
+        }
+    }
+    Err(BandEigenError::NotConverged {
+        iterations: max_iterations,
+        residual: worst,
+    })
+}
+
+/// All eigenpairs of a small dense A q = ν B q (B positive definite):
+/// ν ascending, q B-orthonormal.
+fn small_generalized_eigen(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+) -> Result<(Vec<f64>, Mat<f64>), BandEigenError> {
+    let p = a.nrows();
+    let llt = b
+        .llt(Side::Lower)
+        .map_err(|e| BandEigenError::RayleighRitz(format!("{e:?}")))?;
+    let l = llt.L().to_owned();
+    // C = L⁻¹ A L⁻ᵀ
+    let lower_solve = |rhs: &Mat<f64>| -> Mat<f64> {
+        let mut x = rhs.clone();
+        for c in 0..x.ncols() {
+            for i in 0..p {
+                let mut s = x[(i, c)];
+                for k in 0..i {
+                    s -= l[(i, k)] * x[(k, c)];
+                }
+                x[(i, c)] = s / l[(i, i)];
+            }
+        }
+        x
+    };
+    let t = lower_solve(a);
+    let c = lower_solve(&t.transpose().to_owned());
+    let c = Mat::from_fn(p, p, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
+    let evd = c
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| BandEigenError::RayleighRitz(format!("{e:?}")))?;
+    // q = L⁻ᵀ u
+    let mut mu = Vec::with_capacity(p);
+    let mut q = Mat::<f64>::zeros(p, p);
+    for (out, src) in (0..p).enumerate() {
+        mu.push(evd.S()[src]);
+        let mut v: Vec<f64> = (0..p).map(|i| evd.U()[(i, src)]).collect();
+        for i in (0..p).rev() {
+            let mut s = v[i];
+            for k in i + 1..p {
+                s -= l[(k, i)] * v[k];
+            }
+            v[i] = s / l[(i, i)];
+        }
+        for i in 0..p {
+            q[(i, out)] = v[i];
+        }
+    }
+    Ok((mu, q))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed-free string of n masses: K tridiagonal (2, −1), M = I; its
+    /// eigenvalues are 4 sin²((2j−1)π/(2(2n+1))) in closed form.
+    #[test]
+    fn lowest_eigenpairs_of_a_spring_chain_match_the_closed_form() {
+        let n = 120;
+        let k = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                if i == n - 1 { 1.0 } else { 2.0 }
+            } else if i.abs_diff(j) == 1 {
+                -1.0
+            } else {
+                0.0
+            }
+        });
+        let m = Mat::<f64>::identity(n, n);
+        let (kb, mb) = (
+            SymmetricBand::from_dense(&k, 1),
+            SymmetricBand::from_dense(&m, 0),
+        );
+        let (values, vectors) = lowest_eigenpairs(&kb, &mb, 5, 1e-6, 1e-12).unwrap();
+        for (j, v) in values.iter().enumerate() {
+            let exact = 4.0
+                * (((2 * j + 1) as f64) * std::f64::consts::PI / (2.0 * (2 * n + 1) as f64))
+                    .sin()
+                    .powi(2);
+            assert!(
+                (v - exact).abs() < 1e-12 * exact.max(1e-3),
+                "{j}: {v} vs {exact}"
+            );
+            let norm: f64 = (0..n).map(|i| vectors[(i, j)].powi(2)).sum();
+            assert!((norm - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn band_cholesky_solves_like_the_dense_matrix() {
+        let n = 30;
+        let b = 3;
+        let a = Mat::from_fn(n, n, |i, j| {
+            let d = i.abs_diff(j);
+            if d == 0 {
+                10.0 + i as f64
+            } else if d <= b {
+                1.0 / (1.0 + d as f64 + (i + j) as f64 * 0.1)
+            } else {
+                0.0
+            }
+        });
+        let band = SymmetricBand::from_dense(&a, b);
+        let chol = band.cholesky().unwrap();
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut x = rhs.clone();
+        chol.solve_in_place(&mut x);
+        let mut ax = vec![0.0; n];
+        band.mul(&x, &mut ax);
+        for i in 0..n {
+            let dense: f64 = (0..n).map(|j| a[(i, j)] * x[j]).sum();
+            assert!((ax[i] - rhs[i]).abs() < 1e-13 && (dense - rhs[i]).abs() < 1e-13);
+        }
+    }
+}
