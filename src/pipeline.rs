@@ -33,7 +33,7 @@ use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, li
 use crate::linear::{EigenAnalysis, Frame, LinearError, Poles};
 use crate::model::aero::Airfoil;
 use crate::model::{Helicopter, ModelError};
-use crate::trim::{FlightCondition, TrimError, TrimOptions, TrimSolution, trim};
+use crate::trim::{FlightCondition, TrimError, TrimOptions, TrimSolution, TrimStart, trim};
 
 /// Blade modes kept in the model by default, N_m.
 pub const DEFAULT_MODES: usize = 6;
@@ -270,6 +270,16 @@ pub fn trim_stage(
     trim(heli, condition, options)
 }
 
+/// Trim stage from a start ([`TrimStart`]; `None`: the cold start of [`trim_stage`]).
+pub fn trim_stage_from(
+    heli: &Helicopter,
+    condition: FlightCondition,
+    options: TrimOptions,
+    start: Option<&TrimStart>,
+) -> Result<TrimSolution, TrimError> {
+    crate::trim::trim_from(heli, condition, options, start)
+}
+
 /// Linear stage, first half: the averaged multiblade model about the trim.
 pub fn linearize_stage(
     heli: &Helicopter,
@@ -408,6 +418,18 @@ impl BaselinePipeline {
         through: Stage,
         run: &mut BaselineRun,
     ) -> Result<(), PipelineError> {
+        self.run_into_from(cfg, through, run, None)
+    }
+
+    /// [`BaselinePipeline::run_into`] with the trim started from `start` (a warm
+    /// start: a nearby design's converged trim) instead of the rigid-blade estimate.
+    pub fn run_into_from(
+        &self,
+        cfg: &Configuration,
+        through: Stage,
+        run: &mut BaselineRun,
+        start: Option<&TrimStart>,
+    ) -> Result<(), PipelineError> {
         let o = &self.options;
         let t = &mut run.timings;
         let modes = timed(&mut t.modes_s, true, || Ok(modes_stage(cfg, o.modes)?))?;
@@ -425,7 +447,7 @@ impl BaselinePipeline {
             return Ok(());
         }
         let sol = timed(&mut t.trim_s, true, || {
-            Ok(trim_stage(heli, flight_condition(cfg), o.trim)?)
+            Ok(trim_stage_from(heli, flight_condition(cfg), o.trim, start)?)
         })?;
         let sol = run.trim.insert(sol);
         if through < Stage::Linear {

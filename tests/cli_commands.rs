@@ -268,6 +268,7 @@ fn linearize_writes_the_library_model() {
     assert_eq!(
         t.columns,
         [
+            "speed_kt",
             "matrix",
             "azimuth_deg",
             "row",
@@ -296,6 +297,8 @@ fn linearize_writes_the_library_model() {
     let mut a = Mat::<f64>::zeros(n, n);
     let mut b_entries = 0;
     for row in &t.rows {
+        // the columns after `speed_kt` (one speed here)
+        let row = &row[1..];
         let (i, j): (usize, usize) = (row[2].parse().unwrap(), row[3].parse().unwrap());
         let v = f64::from_bits(u64::from_str_radix(&row[6], 16).unwrap());
         assert_eq!(row[1], "null", "no azimuth for the averaged model");

@@ -20,7 +20,10 @@ pub struct ConfigsArgs {
 #[derive(Subcommand, Debug)]
 pub enum ConfigsAction {
     /// Print a shipped configuration as TOML (copy it and edit it).
-    Show { name: String },
+    Show {
+        /// Name of a shipped configuration (`bo105`, `uh60`; `rotorsweep configs` lists them).
+        name: String,
+    },
 }
 
 pub fn configs(args: &ConfigsArgs) -> Result<i32, CliError> {

@@ -213,6 +213,7 @@ pub fn analysis_options(settings: &AnalysisSettings) -> PipelineOptions {
         modes: settings.modes,
         trim: TrimOptions {
             harmonics: settings.harmonics,
+            residual_tolerance: settings.trim_tolerance,
             ..TrimOptions::default()
         },
         linearize: LinearizeOptions {
@@ -290,7 +291,19 @@ impl BaselineAnalysis for StandardAnalysis {
         let (cfg, b) = (job.config, job.baseline.index);
         let pipeline = BaselinePipeline::new(pipeline_options(job.spec));
         let mut run = BaselineRun::default();
-        let result = pipeline.run_into(cfg, last_stage(settings.through), &mut run);
+        // the nominal design's converged trim, shared by every design of this
+        // configuration and speed (the same start whatever the thread or shard)
+        let start = if settings.warm_start && settings.through >= Step::Trim {
+            self.references.trim_start(cfg, settings)
+        } else {
+            None
+        };
+        let result = pipeline.run_into_from(
+            cfg,
+            last_stage(settings.through),
+            &mut run,
+            start.as_deref(),
+        );
         // rows of every stage that completed, also when a later one failed
         out.record.set_timings(&run.timings);
         if let Some(m) = &run.modes {
@@ -334,13 +347,8 @@ impl BaselineAnalysis for StandardAnalysis {
 fn failure(e: PipelineError, record: &mut BaselineRecord) -> BaselineFailure {
     match e {
         PipelineError::Trim(e) => {
-            if let crate::trim::TrimError::NotConverged {
-                iterations,
-                evaluations,
-                residual,
-            } = &e
-            {
-                record.set_trim_counters(*iterations, *evaluations, *residual);
+            if let Some((iterations, evaluations, residual)) = e.counters() {
+                record.set_trim_counters(iterations, evaluations, residual);
             }
             BaselineFailure {
                 status: Status::TrimFailed,

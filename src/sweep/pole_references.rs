@@ -19,11 +19,21 @@ use crate::config::Configuration;
 use crate::linear::{
     BladeMetric, PoleReference, Poles, blade_mode_names, physical_label, unique_labels,
 };
-use crate::pipeline::{BaselinePipeline, Stage, reference_collective};
+use crate::pipeline::{BaselinePipeline, Stage, flight_condition, reference_collective};
+use crate::trim::TrimStart;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
-type Entry = Arc<OnceLock<Option<Arc<PoleReference>>>>;
+/// What a sweep keeps of the nominal design of a (configuration, speed): the pole
+/// reference for the labels and the converged trim that warm-starts the trims of its
+/// other designs.
+#[derive(Default)]
+struct Nominal {
+    reference: Option<Arc<PoleReference>>,
+    trim_start: Option<Arc<TrimStart>>,
+}
+
+type Entry = Arc<OnceLock<Nominal>>;
 
 /// The references of a sweep, computed on first use (one per nominal configuration,
 /// speed and analysis settings).
@@ -65,39 +75,64 @@ impl PoleReferences {
         config: &Configuration,
         settings: &AnalysisSettings,
     ) -> Option<Arc<PoleReference>> {
+        self.nominal(config, settings, |n| n.reference.clone())
+    }
+
+    /// The converged trim of the nominal design of `config`'s configuration and speed,
+    /// with a fresh Jacobian: the warm start of its other designs (computed with the
+    /// reference, on first use). `None` when the nominal trim fails.
+    pub fn trim_start(
+        &self,
+        config: &Configuration,
+        settings: &AnalysisSettings,
+    ) -> Option<Arc<TrimStart>> {
+        self.nominal(config, settings, |n| n.trim_start.clone())
+    }
+
+    fn nominal<T>(
+        &self,
+        config: &Configuration,
+        settings: &AnalysisSettings,
+        part: impl FnOnce(&Nominal) -> T,
+    ) -> T {
         let nominal = nominal_configuration(config);
         let key = format!(
-            "{}|{:?}|modes={} harmonics={} azimuths={}",
+            "{}|{:?}|modes={} harmonics={} azimuths={} tolerance={:e}",
             serde_json::to_string(&nominal).unwrap_or_default(),
             nominal.source_dir,
             settings.modes,
             settings.harmonics,
-            settings.azimuths
+            settings.azimuths,
+            settings.trim_tolerance
         );
         let entry: Entry = {
             let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
             cache.entry(key).or_default().clone()
         };
-        entry
-            .get_or_init(|| {
-                // a panic inside the reference is a missing reference, not a failed baseline
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    compute_reference(&nominal, settings)
-                }))
-                .unwrap_or_else(|_| Err("internal error (panic)".into()));
-                match result {
-                    Ok(r) => Some(Arc::new(r)),
-                    Err(why) => {
-                        eprintln!(
-                            "rotorsweep: warning: the nominal reference for pole labels of `{}` at {} kt failed ({why}); \
-                             its baselines' poles carry their own participation labels, which may differ between design points",
-                            nominal.name, nominal.flight.speed_kt
-                        );
-                        None
-                    }
+        let n = entry.get_or_init(|| {
+            // a panic inside the reference is a missing reference, not a failed baseline
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                compute_nominal(&nominal, settings)
+            }))
+            .unwrap_or_else(|_| (Err("internal error (panic)".into()), None));
+            let (reference, trim_start) = result;
+            let reference = match reference {
+                Ok(r) => Some(Arc::new(r)),
+                Err(why) => {
+                    eprintln!(
+                        "rotorsweep: warning: the nominal reference for pole labels of `{}` at {} kt failed ({why}); \
+                         its baselines' poles carry their own participation labels, which may differ between design points",
+                        nominal.name, nominal.flight.speed_kt
+                    );
+                    None
                 }
-            })
-            .clone()
+            };
+            Nominal {
+                reference,
+                trim_start: trim_start.map(Arc::new),
+            }
+        });
+        part(n)
     }
 
     /// The `label` column of a baseline: its poles (`poles`, blade modes `modes`) named
@@ -135,17 +170,46 @@ fn shapes(modes: &BladeModes) -> Vec<Vec<f64>> {
     modes.modes.iter().map(|m| m.shape.clone()).collect()
 }
 
+/// The nominal design's pole reference and trim start (its converged trim with a
+/// fresh Jacobian, when the trim converged).
+fn compute_nominal(
+    cfg: &Configuration,
+    settings: &AnalysisSettings,
+) -> (Result<PoleReference, String>, Option<TrimStart>) {
+    let pipeline = BaselinePipeline::new(analysis_options(settings));
+    let mut run = crate::pipeline::BaselineRun::default();
+    let result = pipeline.run_into(cfg, Stage::Linear, &mut run);
+    let start = match (&run.model, &run.trim) {
+        (Some(model), Some(sol)) => Some(TrimStart::at_solution(
+            &model.heli,
+            flight_condition(cfg),
+            pipeline.options.trim,
+            sol,
+        )),
+        _ => None,
+    };
+    let reference = match result {
+        Ok(()) => reference_of(cfg, &run),
+        Err(failed) => Err(format!("{}: {failed}", failed.stage())),
+    };
+    (reference, start)
+}
+
 /// The pipeline's stages up to the poles ([`Stage::Linear`]) for the nominal design, with
 /// the baseline's `[analysis]` settings; a failure names the stage.
+#[cfg(test)]
 fn compute_reference(
     cfg: &Configuration,
     settings: &AnalysisSettings,
 ) -> Result<PoleReference, String> {
-    let run = BaselinePipeline::new(analysis_options(settings)).run(cfg, Stage::Linear);
-    let run = match run {
-        Ok(run) => run,
-        Err(failed) => return Err(format!("{}: {failed}", failed.stage())),
-    };
+    compute_nominal(cfg, settings).0
+}
+
+/// The pole reference of a nominal run that reached the poles.
+fn reference_of(
+    cfg: &Configuration,
+    run: &crate::pipeline::BaselineRun,
+) -> Result<PoleReference, String> {
     let (Some(modes), Some(linear)) = (run.modes.as_ref(), run.linear.as_ref()) else {
         return Err("the pipeline stopped before the poles".into());
     };

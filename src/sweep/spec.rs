@@ -136,6 +136,22 @@ pub struct AnalysisSettings {
     /// `sensitivities` (the `[sensitivities]` section).
     #[serde(default)]
     pub through: Step,
+    /// Start every baseline's trim from the converged trim of the nominal design of
+    /// the same configuration and speed (its unknowns and a fresh Jacobian, mapped to
+    /// the baseline's blade modes), not from the rigid-blade estimate (default true).
+    #[serde(default = "default_warm_start")]
+    pub warm_start: bool,
+    /// Converged trims have a scaled residual below this (the `trim_residual`
+    /// column's norm), besides a Newton step below 1e-9 (default 1e-8).
+    #[serde(default = "default_trim_tolerance")]
+    pub trim_tolerance: f64,
+}
+
+fn default_warm_start() -> bool {
+    true
+}
+fn default_trim_tolerance() -> f64 {
+    crate::trim::TrimOptions::default().residual_tolerance
 }
 
 /// The steps of a baseline's analysis, in order.
@@ -168,6 +184,8 @@ impl Default for AnalysisSettings {
             harmonics: default_harmonics(),
             azimuths: default_azimuths(),
             through: Step::default(),
+            warm_start: default_warm_start(),
+            trim_tolerance: default_trim_tolerance(),
         }
     }
 }
@@ -676,6 +694,15 @@ impl Validator<'_> {
                 format!("{reason} (every baseline's trim uses {TRIM_AZIMUTHS})"),
             )
         })?;
+        if !(a.trim_tolerance.is_finite() && a.trim_tolerance > 0.0 && a.trim_tolerance <= 1e-4) {
+            return Err(self.invalid(
+                "analysis.trim_tolerance",
+                format!(
+                    "must lie in (0, 1e-4] (a scaled residual: forces per weight, modal forces per Ω²√m_b·R), got {}",
+                    a.trim_tolerance
+                ),
+            ));
+        }
         if a.azimuths > MAX_LINEARIZATION_AZIMUTHS {
             return Err(self.invalid(
                 "analysis.azimuths",
@@ -1010,6 +1037,8 @@ mod tests {
                 harmonics: 4,
                 azimuths: 8,
                 through: Step::Sensitivities,
+                warm_start: true,
+                trim_tolerance: 1e-8,
             }
         );
         assert_eq!(

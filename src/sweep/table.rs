@@ -118,7 +118,7 @@ pub const BASELINES: TableDef = TableDef {
             "trim_residual",
             F,
             "-",
-            "norm of the trim residual at the solution",
+            "largest entry of the scaled trim residual at the solution (the norm `[analysis] trim_tolerance` bounds)",
         ),
         nullable("t_modes_s", F, "s", "wall time of the blade modal analysis"),
         nullable("t_trim_s", F, "s", "wall time of the trim"),

@@ -107,7 +107,7 @@ impl<'a> TrimEquations<'a> {
     /// R(y) into `r`; returns the total power at y.
     pub fn residual(&self, y: &[f64], r: &mut [f64]) -> f64 {
         let mut ws = self.problem.heli.workspace();
-        self.problem.residual(y, &mut ws, r).power
+        self.problem.residual_and_power(y, &mut ws, r)
     }
 
     /// The periodic solution described by y (velocity, thrust and power
@@ -133,9 +133,9 @@ impl<'a> TrimEquations<'a> {
         for c in 0..n {
             let h = JACOBIAN_STEP * y[c].abs().max(1e-2);
             z[c] = y[c] + h;
-            let pp = self.problem.residual(&z, &mut ws, &mut rp).power;
+            let pp = self.problem.residual_and_power(&z, &mut ws, &mut rp);
             z[c] = y[c] - h;
-            let pm = self.problem.residual(&z, &mut ws, &mut rm).power;
+            let pm = self.problem.residual_and_power(&z, &mut ws, &mut rm);
             z[c] = y[c];
             for i in 0..n {
                 jac[(i, c)] = (rp[i] - rm[i]) / (2.0 * h);
@@ -162,6 +162,8 @@ impl<'a> TrimEquations<'a> {
         let n_psi = self.problem.options.azimuths;
         let harmonics = self.problem.options.harmonics;
         let c0 = uk.controls();
+        // the modal rows of R are scaled (TrimProblem::residual)
+        let scale = self.problem.modal_scale();
         let phi_el: Vec<[Vec<f64>; ELEMENT_DOFS]> = (0..n_el)
             .map(|e| {
                 let dofs = heli.blade.element_dofs(e);
@@ -185,7 +187,8 @@ impl<'a> TrimEquations<'a> {
                     let part = parts.part(*prop);
                     let col = out.col_as_slice_mut(pi * n_el + el);
                     for j in 0..nm {
-                        let modal: f64 = (0..ELEMENT_DOFS).map(|d| phi[d][j] * part[d]).sum();
+                        let modal: f64 =
+                            scale * (0..ELEMENT_DOFS).map(|d| phi[d][j] * part[d]).sum::<f64>();
                         project(&mut col[j * np..(j + 1) * np], modal, psi, n_psi, harmonics);
                     }
                 }
@@ -199,6 +202,8 @@ impl<'a> TrimEquations<'a> {
         let uk = &self.problem.unknowns;
         let (nm, np) = (uk.modes, uk.per_mode);
         let om = self.problem.heli.omega;
+        // the modal rows of R are scaled (TrimProblem::residual)
+        let om = om * self.problem.modal_scale();
         let mut out = Mat::<f64>::zeros(uk.len(), nm);
         for j in 0..nm {
             let a = &y[j * np..(j + 1) * np];
