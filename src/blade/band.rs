@@ -93,7 +93,7 @@ impl SymmetricBand {
                     s -= l[i * w + (i - p)] * l[j * w + (j - p)];
                 }
                 if k == 0 {
-                    if !(s > 0.0) {
+                    if s.is_nan() || s <= 0.0 {
                         return Err(i);
                     }
                     l[i * w] = s.sqrt();
