@@ -52,7 +52,10 @@ fn main() {
         v[v.len() / 2]
     };
     for threads in [1, 2] {
-        let (cold, warm) = (median(&times[&(false, threads)]), median(&times[&(true, threads)]));
+        let (cold, warm) = (
+            median(&times[&(false, threads)]),
+            median(&times[&(true, threads)]),
+        );
         println!(
             "{n} baselines through hq, {threads} thread(s): cold trims {:.2} baselines/s, warm {:.2} baselines/s → {:.2}×",
             n as f64 / cold,

@@ -155,6 +155,26 @@ impl Batch {
 const BATCH_BASELINES: usize = 32;
 const BATCH_AGE: Duration = Duration::from_millis(50);
 
+/// The order the workers take baselines in: one of each (configuration, speed)
+/// in turn, so that the first baselines the workers take need different nominal
+/// designs (pole references and warm starts, computed once per condition while
+/// that condition's other baselines wait) and the workers compute those in
+/// parallel instead of queueing behind one. Results do not depend on the order.
+fn round_robin_by_condition(todo: Vec<&Baseline>) -> Vec<&Baseline> {
+    let mut groups: Vec<((usize, u64), Vec<&Baseline>)> = Vec::new();
+    for b in todo {
+        let key = (b.configuration, b.speed_kt.to_bits());
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(b),
+            None => groups.push((key, vec![b])),
+        }
+    }
+    let longest = groups.iter().map(|(_, g)| g.len()).max().unwrap_or(0);
+    (0..longest)
+        .flat_map(|i| groups.iter().filter_map(move |(_, g)| g.get(i).copied()))
+        .collect()
+}
+
 /// Runs `analysis` over the baselines of `options.shard` not yet complete in
 /// `options.out/NAME`, writing the dataset.
 pub fn run_sweep(
@@ -241,10 +261,11 @@ pub fn run_sweep(
         Ok((done, run))
     })??;
 
-    let todo: Vec<&Baseline> = plan
-        .shard(options.shard)
-        .filter(|b| !done.status.contains_key(&b.key))
-        .collect();
+    let todo: Vec<&Baseline> = round_robin_by_condition(
+        plan.shard(options.shard)
+            .filter(|b| !done.status.contains_key(&b.key))
+            .collect(),
+    );
     let in_shard = plan.shard(options.shard).count();
     let threads = if options.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
