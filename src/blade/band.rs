@@ -224,7 +224,7 @@ pub fn lowest_eigenpairs(
         let br = q.transpose() * &mq;
         let gr = Mat::from_fn(p, p, |i, j| 0.5 * (gr[(i, j)] + gr[(j, i)]));
         let br = Mat::from_fn(p, p, |i, j| 0.5 * (br[(i, j)] + br[(j, i)]));
-        let (nu, ritz) = small_generalized_eigen(&gr, &br)?;
+        let (nu, ritz) = definite_pencil_eigen(&gr, &br).map_err(BandEigenError::RayleighRitz)?;
         // largest ν first; Ritz vectors Q y, and the next block Z y = A⁻¹M(Q y)
         let order: Vec<usize> = (0..p).rev().collect();
         let mu: Vec<f64> = order.iter().map(|&k| 1.0 / nu[k]).collect();
@@ -268,16 +268,16 @@ pub fn lowest_eigenpairs(
     })
 }
 
-/// All eigenpairs of a small dense A q = ν B q (B positive definite):
-/// ν ascending, q B-orthonormal.
-fn small_generalized_eigen(
-    a: &Mat<f64>,
-    b: &Mat<f64>,
-) -> Result<(Vec<f64>, Mat<f64>), BandEigenError> {
+/// All eigenpairs of a dense definite pencil A q = ν B q (A symmetric, B
+/// symmetric positive definite), by B = LLᵀ and the symmetric eigenproblem of
+/// L⁻¹AL⁻ᵀ: ν ascending, q B-orthonormal. The Rayleigh–Ritz step here and the
+/// dense modes of every DOF ([`super::modes::generalized_symmetric_eigen`])
+/// both use it.
+pub fn definite_pencil_eigen(a: &Mat<f64>, b: &Mat<f64>) -> Result<(Vec<f64>, Mat<f64>), String> {
     let p = a.nrows();
     let llt = b
         .llt(Side::Lower)
-        .map_err(|e| BandEigenError::RayleighRitz(format!("{e:?}")))?;
+        .map_err(|e| format!("B is not positive definite ({e:?})"))?;
     let l = llt.L().to_owned();
     // C = L⁻¹ A L⁻ᵀ
     let lower_solve = |rhs: &Mat<f64>| -> Mat<f64> {
@@ -298,7 +298,7 @@ fn small_generalized_eigen(
     let c = Mat::from_fn(p, p, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
     let evd = c
         .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| BandEigenError::RayleighRitz(format!("{e:?}")))?;
+        .map_err(|e| format!("{e:?}"))?;
     // q = L⁻ᵀ u
     let mut mu = Vec::with_capacity(p);
     let mut q = Mat::<f64>::zeros(p, p);

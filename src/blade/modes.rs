@@ -9,13 +9,13 @@
 //! restriction of `shape` to element i's DOFs.
 
 use super::BladeError;
-use super::band::{BandEigenError, SymmetricBand, lowest_eigenpairs};
+use super::band::{BandEigenError, SymmetricBand, definite_pencil_eigen, lowest_eigenpairs};
 use super::discretization::{Blade, DofKind};
 use super::jet::{Jet, jmat_const, jmat_mul, rot_z};
 use super::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
 use super::section::FrameMotion;
 use crate::config::Configuration;
-use faer::{Mat, Side};
+use faer::Mat;
 
 /// Relative residual ‖Kφ − ω²Mφ‖ / ‖(K + σM)φ‖ every kept mode is converged to.
 pub const MODE_TOLERANCE: f64 = 1e-10;
@@ -348,56 +348,27 @@ pub fn generalized_symmetric_eigen(
     let n = k.nrows();
     let trace = |a: &Mat<f64>| (0..n).map(|i| a[(i, i)]).sum::<f64>();
     let sigma = 1e-8 * (trace(k) / trace(m)).abs() + 1e-12;
-    let shift = |sigma: f64| Mat::from_fn(n, n, |i, j| k[(i, j)] + sigma * m[(i, j)]);
-    let llt = shift(sigma).llt(Side::Lower).map_err(|e| {
+    let shifted = Mat::from_fn(n, n, |i, j| k[(i, j)] + sigma * m[(i, j)]);
+    // M q = μ (K + σM) q: μ = 1/(λ + σ) ascending, q (K + σM)-orthonormal
+    let (mu, q) = definite_pencil_eigen(m, &shifted).map_err(|e| {
         BladeError::Eigen(format!(
-            "K + σM is not positive definite (σ = {sigma:.3e}): the blade has an unstable or unconstrained mode ({e:?})"
+            "K + σM is not positive definite (σ = {sigma:.3e}): the blade has an unstable or unconstrained mode ({e})"
         ))
     })?;
-    let l = llt.L().to_owned();
-    let forward = |b: &Mat<f64>| -> Mat<f64> {
-        let mut x = b.clone();
-        for c in 0..x.ncols() {
-            for i in 0..n {
-                let mut s = x[(i, c)];
-                for p in 0..i {
-                    s -= l[(i, p)] * x[(p, c)];
-                }
-                x[(i, c)] = s / l[(i, i)];
-            }
-        }
-        x
-    };
-    let x = forward(m);
-    let c = forward(&x.transpose().to_owned());
-    let c = Mat::from_fn(n, n, |i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
-    let evd = c
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| BladeError::Eigen(format!("{e:?}")))?;
-    // μ ascending ⇒ λ = 1/μ − σ descending: reverse
+    // λ = 1/μ − σ descending: reverse, then M-normalise
     let mut values = Vec::with_capacity(n);
     let mut phi = Mat::<f64>::zeros(n, n);
     for (out, src) in (0..n).rev().enumerate() {
-        let mu = evd.S()[src];
-        values.push(1.0 / mu - sigma);
-        // φ = L⁻ᵀ y (back substitution), then M-normalise
-        let mut col: Vec<f64> = (0..n).map(|i| evd.U()[(i, src)]).collect();
-        for i in (0..n).rev() {
-            let mut s = col[i];
-            for p in i + 1..n {
-                s -= l[(p, i)] * col[p];
-            }
-            col[i] = s / l[(i, i)];
-        }
+        values.push(1.0 / mu[src] - sigma);
         let mut norm = 0.0;
         for a in 0..n {
             for b in 0..n {
-                norm += col[a] * m[(a, b)] * col[b];
+                norm += q[(a, src)] * m[(a, b)] * q[(b, src)];
             }
         }
         let scale = 1.0 / norm.sqrt();
         for i in 0..n {
-            phi[(i, out)] = col[i] * scale;
+            phi[(i, out)] = q[(i, src)] * scale;
         }
     }
     Ok((values, phi))

@@ -131,7 +131,7 @@ pub fn push_sensitivity_rows(
             .map_err(BaselineFailure::error)?;
         for s in &all {
             let extent = element_extent(heli, s.parameter.element);
-            push_semi(
+            push_analytical_rows(
                 b,
                 "semi_analytical",
                 extent,
@@ -189,7 +189,7 @@ pub fn push_sensitivity_rows(
             .map_err(BaselineFailure::error)?;
         for (k, s) in all.iter().enumerate().take(params.len()) {
             let extent = element_extent(heli, s.parameter.element);
-            push_semi(
+            push_analytical_rows(
                 b,
                 "total",
                 extent,
@@ -436,8 +436,10 @@ fn push_hq_row(
     out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
 }
 
+/// The `pole_sensitivities` and `hq_sensitivities` rows of one parameter of an
+/// analytical method (`semi_analytical` or `total`: no step).
 #[allow(clippy::too_many_arguments)]
-fn push_semi(
+fn push_analytical_rows(
     b: usize,
     method: &str,
     extent: [f64; 2],
