@@ -176,7 +176,7 @@ fn main() {
         phase(|t| t.basis),
     );
     println!(
-        "    mode-shape directions {:.2} ms (rank {shape_rank}), trim directions {:.2} ms (rank {rank}), {lins} linearizations; outputs {:.2} ms",
+        "    mode-shape residuals {:.2} ms (rank {shape_rank}), linearized (joint trim + shape) directions {:.2} ms (rank {rank}), {lins} linearizations; outputs {:.2} ms",
         phase(|t| t.mode_shapes),
         phase(|t| t.directions),
         1e3 * median(&mut t_outputs),

@@ -428,6 +428,8 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
         rank_tolerance: env("TOTAL_TOL").unwrap_or(TotalOptions::default().rank_tolerance),
         central: env("TOTAL_CENTRAL").map_or(TotalOptions::default().central, |x| x > 0.0),
+        direction_step: env("TOTAL_STEP").unwrap_or(TotalOptions::default().direction_step),
+        joint: env("TOTAL_JOINT").map_or(TotalOptions::default().joint, |x| x > 0.0),
         ..TotalOptions::default()
     };
     let fd_step = env("TOTAL_FD_STEP").unwrap_or(FD_STEP);
@@ -462,7 +464,7 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         );
     }
     eprintln!(
-        "{name} {v} kt {overrides:?}: trim rank {} (truncation {:.1e}), shape rank {} ({:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
+        "{name} {v} kt {overrides:?}: linearized directions {} (truncation {:.1e}), shape residual directions {} ({:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
         t.rank, t.truncation, t.shape_rank, t.shape_truncation, worst.0, worst.1
     );
     assert!(p95 <= 0.02, "{name} {v} kt: p95 {p95}");

@@ -32,16 +32,30 @@
 //!   baseline, no re-evaluation). The shapes enter everywhere (projection,
 //!   modal states); the shape changes of all parameters (relative to each
 //!   mode's norm, stacked over the modes) get a pivoted basis as the trim
-//!   changes do, and along each basis direction the trim residual (R_Φ, into
-//!   dy/dp) and the whole linearization at the baseline trim are differenced
-//!   centrally with a helicopter built on the moved basis.
+//!   changes do, and along each basis direction the trim residual is
+//!   differenced centrally with a helicopter built on the moved basis (R_Φ,
+//!   into dy/dp).
+//! * **One basis for trim and shapes** ([`TotalOptions::joint`], the
+//!   default). A parameter moves the trim and the shapes together, so the
+//!   linearization is differenced along directions of the joint change
+//!   (dy/dp, dΦ/dp) of every parameter, each part in units of its own
+//!   validated step (weighted trim change / ε_y, relative shape change /
+//!   ε_Φ): one step along a unit joint direction moves neither part by more
+//!   than its step. One linearization pair per joint direction replaces a
+//!   pair per trim direction and a pair per shape direction: 2 × 30 instead of
+//!   2 × (25 + 30) linearizations for the 33 parameters of a 10-element
+//!   BO-105. The joint rank is the number of independent parameters (the
+//!   uniform change is a sum of element changes): the truncation bound does
+//!   not cut it, so the cost still grows with the element count.
 //!
 //! Steps (measured against `fd_retrim` in `tests/total_sensitivity.rs`):
-//! central differences everywhere; ε = 1e-3 along a unit weighted trim
+//! central differences everywhere; ε_y = 1e-3 along a unit weighted trim
 //! direction (one-sided differences leave up to 3 % at p95 on the UH-60 at
-//! 120 kt), 1e-5 along a unit relative shape change (the linearization is
-//! strongly curved along the shapes: 1e-4 leaves 4 % at p95 on a 5-blade
-//! BO-105, 1e-5 0.5 %).
+//! 120 kt, 2.4 % with the joint basis; a one-sided 1e-4 8.6 % at hover:
+//! rounding of the inner differences), ε_Φ = 3e-5 along a unit relative
+//! shape change (joint basis, p95 over the test matrix: 1e-5 2.0 %, 3e-5
+//! 1.5 %, on the UH-60 at 120 kt; separate bases: 1e-4 leaves 4 % at p95 on
+//! a 5-blade BO-105, 1e-5 0.5 %).
 //!
 //! Poles and ADS-33 metrics follow from these ∂A, ∂B as the semi-analytical
 //! ones do: each output is wᴴ∂A v or yᵀ∂A x + g·yᵀ∂B e_in, so per direction
@@ -91,6 +105,13 @@ pub struct TotalOptions {
     /// Central differences along the mode-shape directions (the default:
     /// one-sided ones need a step so small that they sit near rounding).
     pub central_shapes: bool,
+    /// One basis for the trim and the mode-shape changes together (module
+    /// header): every parameter moves the trim and the shapes at once, so
+    /// one linearization pair along a joint direction replaces a pair along
+    /// a trim direction and a pair along a shape direction. The
+    /// linearizations then number 2 × the joint rank (≤ the number of
+    /// independent parameters) instead of 2 × (trim rank + shape rank).
+    pub joint: bool,
 }
 
 impl Default for TotalOptions {
@@ -101,9 +122,10 @@ impl Default for TotalOptions {
             mode_shapes: true,
             rank_tolerance: 1e-3,
             direction_step: 1e-3,
-            shape_step: 1e-5,
+            shape_step: 3e-5,
             central: true,
             central_shapes: true,
+            joint: true,
         }
     }
 }
@@ -160,12 +182,16 @@ pub struct TotalSensitivity {
     directions: Vec<StateSpaceDerivative>,
     /// Coefficient of each direction per parameter (directions × parameters).
     coefficients: Mat<f64>,
-    /// Number of trim directions linearized.
+    /// Number of trim directions linearized (joint basis: of joint
+    /// trim-and-shape directions).
     pub rank: usize,
-    /// Number of mode-shape directions linearized (and its truncation).
+    /// Number of mode-shape directions the trim residual is differenced
+    /// along (R_Φ; without the joint basis also the linearization), and the
+    /// truncation of that basis.
     pub shape_rank: usize,
     pub shape_truncation: f64,
-    /// Largest normalised weighted trim change left outside the basis.
+    /// Largest normalised change (weighted trim, or joint) left outside the
+    /// basis of the linearized directions.
     pub truncation: f64,
     /// Linearizations made along the directions.
     pub linearizations: usize,
@@ -237,51 +263,60 @@ impl TotalSensitivity {
         let mut coefficient_rows: Vec<Vec<f64>> = Vec::new();
         let (mut rank, mut truncation, mut linearizations) = (0, 0.0, 0);
         let (mut shape_rank, mut shape_truncation) = (0, 0.0);
-        // mode-shape directions: the trim residual and the linearization with
-        // the basis moved along each (R_Φ, ∂A/∂Φ), at the baseline trim
-        let mut r_shape = Mat::<f64>::zeros(eq.len(), np);
-        if options.modes && options.mode_shapes {
-            let t = Instant::now();
-            let ndof = heli.blade.dof_count();
-            let norms: Vec<f64> = heli
-                .modes
-                .iter()
-                .map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt())
-                .collect();
-            // relative shape changes, stacked over the modes
-            let weighted = Mat::from_fn(nm * ndof, np, |i, k| {
+        let shapes = options.modes && options.mode_shapes;
+        let joint = options.joint && options.trim && shapes;
+        let ndof = heli.blade.dof_count();
+        let norms: Vec<f64> = heli
+            .modes
+            .iter()
+            .map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .collect();
+        // the helicopter on the modal basis moved by `eps` along the relative
+        // shape change `u` (stacked over the modes)
+        let moved_helicopter = |u: &[f64], eps: f64| -> Result<Helicopter, ModelError> {
+            let moved = BladeModes {
+                rotor_speed_rad_s: heli.omega,
+                modes: (0..nm)
+                    .map(|j| BladeMode {
+                        frequency_rad_s: heli.mode_frequencies_rad_s[j],
+                        frequency_per_rev: heli.mode_frequencies_rad_s[j] / heli.omega,
+                        kind: ModeKind::Mixed,
+                        participation_flap: 0.0,
+                        participation_lag: 0.0,
+                        participation_torsion: 0.0,
+                        shape: (0..ndof)
+                            .map(|d| heli.modes[j][d] + eps * norms[j] * u[j * ndof + d])
+                            .collect(),
+                    })
+                    .collect(),
+            };
+            Helicopter::with_modes(
+                &heli.config,
+                heli.blade.clone(),
+                &moved,
+                Box::new(airfoil.clone()),
+            )
+        };
+        // relative shape changes per parameter, stacked over the modes
+        let shape_changes = Mat::from_fn(nm * ndof, np, |i, k| {
+            if shapes {
                 d_shapes[k][i / ndof][i % ndof] / norms[i / ndof]
-            });
-            let basis = pivoted_basis(&weighted, options.rank_tolerance);
+            } else {
+                0.0
+            }
+        });
+        // mode-shape directions: the trim residual with the basis moved along
+        // each (R_Φ) at the baseline trim and, unless the joint basis takes
+        // them over, the linearization too (∂A/∂Φ)
+        let mut r_shape = Mat::<f64>::zeros(eq.len(), np);
+        if shapes {
+            let t = Instant::now();
+            let basis = pivoted_basis(&shape_changes, options.rank_tolerance);
             shape_rank = basis.vectors.len();
             shape_truncation = basis.truncation;
             let mut r0 = vec![0.0; eq.len()];
             eq.residual(&y, &mut r0);
             let eps = options.shape_step;
-            let moved_helicopter = |u: &[f64], eps: f64| -> Result<Helicopter, ModelError> {
-                let moved = BladeModes {
-                    rotor_speed_rad_s: heli.omega,
-                    modes: (0..nm)
-                        .map(|j| BladeMode {
-                            frequency_rad_s: heli.mode_frequencies_rad_s[j],
-                            frequency_per_rev: heli.mode_frequencies_rad_s[j] / heli.omega,
-                            kind: ModeKind::Mixed,
-                            participation_flap: 0.0,
-                            participation_lag: 0.0,
-                            participation_torsion: 0.0,
-                            shape: (0..ndof)
-                                .map(|d| heli.modes[j][d] + eps * norms[j] * u[j * ndof + d])
-                                .collect(),
-                        })
-                        .collect(),
-                };
-                Helicopter::with_modes(
-                    &heli.config,
-                    heli.blade.clone(),
-                    &moved,
-                    Box::new(airfoil.clone()),
-                )
-            };
             for u in &basis.vectors {
                 let moved_heli = moved_helicopter(u, eps)?;
                 let minus_heli = if options.central_shapes {
@@ -297,7 +332,7 @@ impl TotalSensitivity {
                 let coefficients: Vec<f64> = (0..np)
                     .map(|k| {
                         u.iter()
-                            .zip(weighted.col_as_slice(k))
+                            .zip(shape_changes.col_as_slice(k))
                             .map(|(a, b)| a * b)
                             .sum()
                     })
@@ -312,6 +347,9 @@ impl TotalSensitivity {
                     for i in 0..r.len() {
                         col[i] += c * (r[i] - r0[i]) / h;
                     }
+                }
+                if joint {
+                    continue;
                 }
                 let moved_lin = linearize(&moved_heli, sol, linearize_options)?;
                 linearizations += 1;
@@ -361,18 +399,38 @@ impl TotalSensitivity {
         if options.trim {
             let t = Instant::now();
             let weights: Vec<f64> = (0..eq.len()).map(|i| unknown_weight(&eq, i)).collect();
-            let weighted = Mat::from_fn(eq.len(), np, |i, k| weights[i] * d_unknowns[(i, k)]);
-            let basis = pivoted_basis(&weighted, options.rank_tolerance);
+            // In step units: a unit of the weighted trim change is one trim
+            // step ε_y, a unit of the relative shape change one shape step
+            // ε_Φ, so one step along any unit joint direction moves neither
+            // part by more than the step validated for it alone.
+            let (ey, es) = (options.direction_step, options.shape_step);
+            let m = eq.len();
+            let rows = if joint { m + nm * ndof } else { m };
+            let changes = Mat::from_fn(rows, np, |i, k| {
+                if i < m {
+                    weights[i] * d_unknowns[(i, k)] / if joint { ey } else { 1.0 }
+                } else {
+                    shape_changes[(i - m, k)] / es
+                }
+            });
+            let basis = pivoted_basis(&changes, options.rank_tolerance);
             truncation = basis.truncation;
             rank = basis.vectors.len();
             timings.basis = t.elapsed().as_secs_f64();
             let t = Instant::now();
             for u in &basis.vectors {
-                let d: Vec<f64> = u.iter().zip(&weights).map(|(a, w)| a / w).collect();
-                let eps = options.direction_step;
+                // the change of the unknowns (and of the shapes, joint) one step along u
+                let (eps, step) = if joint { (1.0, ey) } else { (ey, 1.0) };
+                let d: Vec<f64> = (0..m).map(|i| step * u[i] / weights[i]).collect();
                 let along = |s: f64| -> Result<LinearModel, TotalError> {
                     let z: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + s * b).collect();
-                    Ok(linearize(heli, &eq.solution(&z), linearize_options)?)
+                    if joint {
+                        let moved = moved_helicopter(&u[m..], s * es)?;
+                        let sol = TrimEquations::new(&moved, condition, trim_options).solution(&z);
+                        Ok(linearize(&moved, &sol, linearize_options)?)
+                    } else {
+                        Ok(linearize(heli, &eq.solution(&z), linearize_options)?)
+                    }
                 };
                 let plus = along(eps)?;
                 let (minus_a, minus_b, h) = if options.central {
@@ -387,12 +445,12 @@ impl TotalSensitivity {
                     d_a: (&plus.a - &minus_a) * (1.0 / h),
                     d_b: (&plus.b - &minus_b) * (1.0 / h),
                 });
-                // d_kᵀ dy/dp in the weighted metric: u_kᵀ W dy/dp
+                // the coordinate of each parameter's change along u
                 coefficient_rows.push(
                     (0..np)
                         .map(|k| {
                             u.iter()
-                                .zip(weighted.col_as_slice(k))
+                                .zip(changes.col_as_slice(k))
                                 .map(|(a, b)| a * b)
                                 .sum()
                         })
