@@ -360,6 +360,10 @@ fn command_line_numbers_are_range_checked_in_one_line() {
             &["--chunk-baselines", "[1, 1000000]"],
         ),
         (
+            &["run", "spec.toml", "--buffer-mib", "0"],
+            &["--buffer-mib", "[1, 65536]"],
+        ),
+        (
             &["run", "spec.toml", "--flush-seconds", "-3"],
             &["--flush-seconds", "[0, 86400]"],
         ),

@@ -60,6 +60,47 @@ fn one_and_two_threads_write_identical_tables() {
 }
 
 #[test]
+fn the_buffer_budget_splits_parts_and_changes_no_row() {
+    // 2 configurations × 5 speeds × 20 GJ × 10 EI_flap × 2 station GJ =
+    // 4000 baselines, 16 000 modes rows: several MiB of buffered rows, one
+    // part per table within 64 MiB, several within 1 MiB (no commit by
+    // baseline count or age), and the same rows either way
+    let dir = temp_dir("sweep-buffer");
+    std::fs::write(dir.join("s.toml"), spec_text("t", 5, 20, 10)).unwrap();
+    for (out, mib) in [("big", "64"), ("small", "1")] {
+        let o = run(
+            &dir,
+            &[
+                "run",
+                "s.toml",
+                "--out",
+                out,
+                "--buffer-mib",
+                mib,
+                "--chunk-baselines",
+                "1000000",
+                "--flush-seconds",
+                "86400",
+                "--quiet",
+            ],
+        );
+        assert_ok(&o);
+    }
+    let parts = |out: &str| {
+        std::fs::read_dir(dir.join(out).join("t/modes"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(parts("big"), 1);
+    assert!(parts("small") > 1, "{} parts", parts("small"));
+    for table in ["baselines", "modes"] {
+        let a = read_table(&dir.join("big/t"), table);
+        let b = read_table(&dir.join("small/t"), table);
+        assert_eq!(a.content(), b.content(), "{table}");
+    }
+}
+
+#[test]
 fn full_analysis_is_identical_with_one_and_two_threads() {
     // trim, linearization, poles and ADS-33 for 2 configurations × 2 speeds ×
     // 2 GJ scales: the physics is sequential inside a baseline, so the thread

@@ -135,6 +135,11 @@ pub fn chunk_baselines(s: &str) -> Result<usize, String> {
     integer_in(s, 1, 1_000_000, "baselines per Parquet part file")
 }
 
+/// `run --buffer-mib`.
+pub fn buffer_mib(s: &str) -> Result<usize, String> {
+    integer_in(s, 1, 65_536, "MiB of buffered rows")
+}
+
 /// `run --flush-seconds`: [0, 86400].
 pub fn flush_seconds(s: &str) -> Result<f64, String> {
     let x = number(s, "[0, 86400] s")?;

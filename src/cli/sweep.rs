@@ -43,6 +43,10 @@ pub struct RunArgs {
     /// Commit a part at least this often (seconds, 0 to 86400), bounding the work a kill loses.
     #[arg(long, default_value_t = 10.0, value_name = "S", allow_negative_numbers = true, value_parser = super::args::flush_seconds)]
     pub flush_seconds: f64,
+    /// Commit a part before the buffered rows hold more than this many MiB
+    /// (1 to 65536): the bound on the writer's memory.
+    #[arg(long, default_value_t = rotorsweep::sweep::execute::DEFAULT_BUFFER_MIB, value_name = "MIB", allow_negative_numbers = true, value_parser = super::args::buffer_mib)]
+    pub buffer_mib: usize,
 }
 
 #[derive(Args, Debug)]
@@ -97,6 +101,7 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
         overwrite: args.overwrite,
         chunk_baselines: args.chunk_baselines.max(1),
         flush_seconds: args.flush_seconds,
+        buffer_bytes: args.buffer_mib << 20,
         ..RunOptions::new(&args.out)
     };
     let show_bar =

@@ -46,8 +46,16 @@ pub struct RunOptions {
     pub chunk_baselines: usize,
     /// A chunk is also committed when it is this old, so a kill loses little.
     pub flush_seconds: f64,
+    /// A chunk is also committed when its buffered rows hold this many bytes:
+    /// the bound on the writer's memory (peak RSS ≈ the process's ~25 MB,
+    /// plus about twice this for the buffers and their Arrow copy).
+    pub buffer_bytes: usize,
     pub writer: WriterSettings,
 }
+
+/// Default of `run --buffer-mib`: the writer's buffered rows are committed
+/// before they hold more than this (MiB).
+pub const DEFAULT_BUFFER_MIB: usize = 16;
 
 impl RunOptions {
     /// Defaults of `rotorsweep run`: `out/`, all cores, whole plan.
@@ -60,6 +68,7 @@ impl RunOptions {
             overwrite: false,
             chunk_baselines: 1000,
             flush_seconds: 10.0,
+            buffer_bytes: DEFAULT_BUFFER_MIB << 20,
             writer: WriterSettings::default(),
         }
     }
@@ -415,8 +424,17 @@ fn write_all(
     let mut chunk_started = Instant::now();
     let max_age = Duration::from_secs_f64(options.flush_seconds.max(0.0));
     let max_rows = 4 * options.writer.row_group_rows.max(1);
+    // bytes buffered per table, kept up to date batch by batch (the strings
+    // are counted once, when they arrive)
+    let mut buffered = vec![0usize; chunk.rows.len()];
     for mut batch in rx.iter() {
-        for (dst, src) in chunk.rows.iter_mut().zip(batch.rows.iter_mut()) {
+        for ((dst, src), bytes) in chunk
+            .rows
+            .iter_mut()
+            .zip(batch.rows.iter_mut())
+            .zip(buffered.iter_mut())
+        {
+            *bytes += src.heap_bytes();
             dst.append(src);
         }
         summary.ok += batch.ok;
@@ -429,10 +447,12 @@ fn write_all(
         progress.advance(batch.ok as u64, batch.failed as u64);
         let full = chunk.rows[baselines].len() >= options.chunk_baselines.max(1)
             || chunk.rows.iter().any(|r| r.len() >= max_rows)
-            || chunk_started.elapsed() >= max_age;
+            || chunk_started.elapsed() >= max_age
+            || buffered.iter().sum::<usize>() >= options.buffer_bytes.max(1);
         if full {
             writer.commit(&mut chunk.rows)?;
             chunk.rows.iter_mut().for_each(Rows::clear);
+            buffered.iter_mut().for_each(|b| *b = 0);
             chunk_started = Instant::now();
         }
     }

@@ -734,6 +734,25 @@ impl Rows {
     }
 
     /// Removes every row.
+    /// Heap bytes the buffered rows hold (lengths, not capacities; strings
+    /// at their lengths): what a chunk of rows costs in memory, for the
+    /// writer's buffer budget.
+    pub fn heap_bytes(&self) -> usize {
+        let cells: usize = self
+            .buffers
+            .iter()
+            .map(|b| match b {
+                Buffer::I64(v) => v.len() * std::mem::size_of::<Option<i64>>(),
+                Buffer::F64(v) => v.len() * std::mem::size_of::<Option<f64>>(),
+                Buffer::Str(v) => {
+                    v.len() * std::mem::size_of::<Option<String>>()
+                        + v.iter().flatten().map(String::len).sum::<usize>()
+                }
+            })
+            .sum();
+        cells + self.baseline.len() * std::mem::size_of::<u32>()
+    }
+
     pub fn clear(&mut self) {
         for b in &mut self.buffers {
             match b {
