@@ -236,6 +236,7 @@ fn linearize_rotating_with(
         heli.assemble(&x0, &xd0, &u0, &base, &mut f0);
         out.evaluations += 1.0;
         // f at a perturbed (x, ẋ, u): blade-owned perturbations re-evaluate that blade only
+        let mut blades: Vec<BladeContribution> = base.clone();
         let mut evaluate = |x: &[f64],
                             xd: &[f64],
                             u: &[f64; 4],
@@ -244,7 +245,7 @@ fn linearize_rotating_with(
                             evals: &mut f64| {
             match blade {
                 Some(k) => {
-                    let mut blades: Vec<BladeContribution> = base.clone();
+                    blades.copy_from_slice(&base);
                     blades[k] = heli.contribution_of(x, xd, u, psi, k, &mut ws);
                     heli.assemble(x, xd, u, &blades, f);
                     *evals += 1.0 / nb as f64;

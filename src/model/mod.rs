@@ -83,13 +83,20 @@ pub struct ModelWorkspace {
     qd: Vec<f64>,
     qdd: Vec<f64>,
     out: Vec<f64>,
+    /// The blades' contributions of [`Helicopter::residual`].
+    blades: Vec<BladeContribution>,
 }
 
+/// Most blade modes the coupled model keeps (the modal residual of a blade
+/// is a fixed-size array, so evaluating the model allocates nothing).
+pub const MAX_MODES: usize = 32;
+
 /// What one blade contributes at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BladeContribution {
-    /// Φᵀ F: the modal residual of the blade equations.
-    pub modal: Vec<f64>,
+    /// Φᵀ F: the modal residual of the blade equations (the first
+    /// `n_modes` entries; the rest zero).
+    pub modal: [f64; MAX_MODES],
     /// Force and moment of the blade on the fuselage (body axes, about the CG).
     pub on_body: Loads,
     /// Aerodynamic force and moment of the blade about the hub centre, hub axes.
@@ -119,9 +126,9 @@ impl Helicopter {
         modes: usize,
         airfoil: Box<dyn Airfoil>,
     ) -> Result<Helicopter, ModelError> {
-        if modes == 0 || modes > 32 {
+        if modes == 0 || modes > MAX_MODES {
             return Err(ModelError::Unsupported(format!(
-                "{modes} blade modes requested; the model takes 1 to 32"
+                "{modes} blade modes requested; the model takes 1 to {MAX_MODES}"
             )));
         }
         let blade = Blade::from_config(config);
@@ -189,6 +196,7 @@ impl Helicopter {
             qd: vec![0.0; n],
             qdd: vec![0.0; n],
             out: vec![0.0; n],
+            blades: Vec::with_capacity(self.layout.n_blades()),
         }
     }
 
@@ -268,21 +276,21 @@ impl Helicopter {
             &mut ws.blade,
             &mut ws.out,
         );
-        let modal = self
-            .modes
-            .iter()
+        let mut modal = [0.0; MAX_MODES];
+        for (((m, phi), &c), &rate) in modal
+            .iter_mut()
+            .zip(&self.modes)
             .zip(&self.modal_damping)
             .zip(eta_d)
-            .map(|((phi, &c), &rate)| {
-                let projected: f64 = phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum();
-                // skipped at ζ_s = 0 so that the undamped model is reproduced bit for bit
-                if c == 0.0 {
-                    projected
-                } else {
-                    projected + c * rate
-                }
-            })
-            .collect();
+        {
+            let projected: f64 = phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum();
+            // skipped at ζ_s = 0 so that the undamped model is reproduced bit for bit
+            *m = if c == 0.0 {
+                projected
+            } else {
+                projected + c * rate
+            };
+        }
         let to_body = blade_to_body(&self.hub_to_body, psi_k, &self.precone);
         let hub = self.config.rotor.hub_position_m;
         let force = mat_vec(&to_body, &loads.force).map(|x| -x);
@@ -402,9 +410,9 @@ impl Helicopter {
     ) -> BladeContribution {
         let lay = &self.layout;
         let nm = lay.n_modes();
-        let mut eta = [0.0; 32];
-        let mut eta_d = [0.0; 32];
-        let mut eta_dd = [0.0; 32];
+        let mut eta = [0.0; MAX_MODES];
+        let mut eta_d = [0.0; MAX_MODES];
+        let mut eta_dd = [0.0; MAX_MODES];
         for j in 0..nm {
             eta[j] = x[lay.blade_position(k, j)];
             eta_d[j] = x[lay.blade_rate(k, j)];
@@ -508,7 +516,12 @@ impl Helicopter {
         ws: &mut ModelWorkspace,
         f: &mut [f64],
     ) {
-        let blades = self.contributions(x, xdot, u, psi, ws);
+        let mut blades = std::mem::take(&mut ws.blades);
+        blades.clear();
+        for k in 0..self.layout.n_blades() {
+            blades.push(self.contribution_of(x, xdot, u, psi, k, ws));
+        }
         self.assemble(x, xdot, u, &blades, f);
+        ws.blades = blades;
     }
 }

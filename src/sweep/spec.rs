@@ -888,7 +888,7 @@ impl Validator<'_> {
 }
 
 /// Most blade modes the coupled model keeps.
-pub const MAX_MODES: usize = 32;
+pub const MAX_MODES: usize = crate::model::MAX_MODES;
 
 /// Free degrees of freedom of a configuration's blade (the finite elements
 /// less the root constraints).

@@ -18,7 +18,7 @@ pub mod sensitivity;
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
 use crate::model::frames::{BodyMotion, body_to_inertial, mat_t_vec};
-use crate::model::{Helicopter, ModelWorkspace};
+use crate::model::{Helicopter, MAX_MODES, ModelWorkspace};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use serde::Serialize;
@@ -390,7 +390,8 @@ impl<'a> TrimProblem<'a> {
         let n_psi = self.options.azimuths;
         let nb = h.layout.n_blades() as f64;
         let om = h.omega;
-        let (mut eta, mut eta_d, mut eta_dd) = (vec![0.0; nm], vec![0.0; nm], vec![0.0; nm]);
+        let (mut eta, mut eta_d, mut eta_dd) =
+            ([0.0; MAX_MODES], [0.0; MAX_MODES], [0.0; MAX_MODES]);
         let mut on_body = Loads::default();
         let mut aero_hub = Loads::default();
         let mut torque = 0.0;
@@ -403,7 +404,16 @@ impl<'a> TrimProblem<'a> {
                 eta_d[j] = om * s[1];
                 eta_dd[j] = om * om * s[2];
             }
-            let b = h.blade_contribution(&body, inflow, &controls, psi, &eta, &eta_d, &eta_dd, ws);
+            let b = h.blade_contribution(
+                &body,
+                inflow,
+                &controls,
+                psi,
+                &eta[..nm],
+                &eta_d[..nm],
+                &eta_dd[..nm],
+                ws,
+            );
             for j in 0..nm {
                 let q = b.modal[j] * modal_scale / n_psi as f64;
                 r[j * np] += q;
