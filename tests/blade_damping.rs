@@ -32,7 +32,8 @@ fn modal_residual(h: &Helicopter, eta: &[f64], eta_d: &[f64], eta_dd: &[f64]) ->
         eta_dd,
         &mut ws,
     )
-    .modal
+    .modal[..eta.len()]
+        .to_vec()
 }
 
 /// Mass, damping and stiffness matrices of the modal equations about η = 0
