@@ -7,6 +7,8 @@
 # Keep `completions`, `parallelism` and SHARDS equal. The image must contain
 # the rotorsweep binary and the specs (e.g. built from this repository with
 # `cargo install --path .` and `COPY sweeps /sweeps`).
+# scripts/cluster/k8s-template-check.sh checks this file's structure and runs
+# its container command once per index (docs/cluster.md).
 apiVersion: batch/v1
 kind: Job
 metadata:

@@ -33,6 +33,7 @@
 # Exit status: 0 when every check passed, 1 when one failed, 2 when the check
 # could not run (not root, no packages, the cluster did not start).
 set -euo pipefail
+{ # read whole before it runs: editing the file meanwhile cannot change a running check
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 say() { echo "local-slurm-check: $*"; }
 die() { echo "local-slurm-check: error: $*" >&2; exit 2; }
@@ -58,8 +59,17 @@ if [ -n "$(missing)" ]; then
   say "installing slurm-wlm and munge (apt-get; $(missing) is missing)"
   command -v apt-get > /dev/null || die "$(missing) is missing and there is no apt-get to install slurm-wlm and munge"
   export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq > /dev/null || die "apt-get update failed"
-  apt-get install -y -qq slurm-wlm munge > /dev/null || die "apt-get install slurm-wlm munge failed"
+  # the packages' init scripts would start a system munged and Slurm daemons:
+  # Debian's policy-rc.d mechanism (exit 101) stops that, for the install only
+  policy=""
+  if [ ! -e /usr/sbin/policy-rc.d ]; then
+    policy=/usr/sbin/policy-rc.d
+    printf '#!/bin/sh\nexit 101\n' > "$policy" && chmod 755 "$policy"
+  fi
+  rc=0
+  { apt-get update -qq > /dev/null && apt-get install -y -qq slurm-wlm munge > /dev/null; } || rc=$?
+  [ -z "$policy" ] || rm -f "$policy"
+  [ "$rc" = 0 ] || die "apt-get update && apt-get install -y slurm-wlm munge failed (exit $rc)"
   [ -z "$(missing)" ] || die "$(missing) still missing after installing slurm-wlm and munge"
 fi
 
@@ -164,7 +174,7 @@ PartitionName=check Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 
 slurmctld || die "slurmctld did not start: $(grep -i error "$w/log/slurmctld.log" | tail -1)"
-slurmd || die "slurmd did not start: $(grep -i error "$w/log/slurmd.log" | tail -1)"
+slurmd -N "$host" || die "slurmd did not start: $(grep -i error "$w/log/slurmd.log" | tail -1)"
 for _ in $(seq 150); do
   [ "$(sinfo -h -o %t 2> /dev/null)" = idle ] && break
   sleep 0.2
@@ -213,6 +223,8 @@ states_are() { # states_are JOB STATE K...
 running() { [ "$(squeue -h -t R -r -j "$1" -o %K 2> /dev/null | grep -cx "$2")" = 1 ]; }
 has_part() { compgen -G "$1/baselines/part-s$2-*.parquet" > /dev/null; }
 running_with_part() { running "$1" "$2" && has_part "$3" "$2of$4"; }
+queued() { squeue -h -r -j "$1" -o %K 2> /dev/null | grep -qx "$2"; }
+caught() { running_with_part "$@" || ! queued "$1" "$2"; } # or too late
 compare() { "$py" "$root/scripts/compare_datasets.py" "$1" "$2" > "$w/compare.txt" || { cat "$w/compare.txt"; return 1; }; }
 check_dataset() { "$py" "$root/scripts/check_dataset.py" "$1" --binary "$bin" > "$w/check.txt" || { tail -5 "$w/check.txt"; return 1; }; }
 unique_complete() { # every baseline once in `baselines`, all of the plan
@@ -225,7 +237,18 @@ if not ok:
 sys.exit(0 if ok else 1)
 EOF
 }
-hash_parts() { (cd "$1" && find . -name '*.parquet' -type f | sort | xargs -r sha256sum); }
+incomplete() {
+  "$py" -c 'import sys, polars as pl
+n = pl.read_parquet(sys.argv[1] + "/baselines/*.parquet").height
+print(f"  {n} of {sys.argv[2]} baselines complete after the kills")
+sys.exit(0 if 0 < n < int(sys.argv[2]) else 1)' "$1" "$2"
+}
+hash_parts() { # SHA-256 of every part of the committed chunks (their `baselines` part is renamed last)
+  local t p
+  (cd "$1" && for p in $(ls baselines | grep '\.parquet$'); do
+    for t in */; do [ ! -f "$t$p" ] || sha256sum "$t$p"; done
+  done | sort -k2)
+}
 parts_untouched() { (cd "$1" && sha256sum --quiet -c "$2") || { echo "  committed parts changed or lost"; return 1; }; }
 cmdline_has() { [ -n "$1" ] && tr '\0' ' ' < "/proc/$1/cmdline" | grep -q -- "$2"; }
 rotorsweep_of() { # pid of array task JOB_K's rotorsweep: its batch step (the sbatch execs it)
@@ -259,7 +282,7 @@ while ! job_gone "$job"; do
 done
 say "array $job (0-7%2, --cpus-per-task=$cpt): $((SECONDS - t0)) s, at most $max_running tasks running"
 check "array $job finished within 900 s" job_gone "$job"
-check "at most 2 tasks of --array=0-7%2 ran at once ($max_running)" test "$max_running" -le 2
+check "two tasks of --array=0-7%2 at once, never more ($max_running)" test "$max_running" = 2
 check "every task of array $job COMPLETED" states_are "$job" COMPLETED 0 1 2 3 4 5 6 7
 check "a log rotorsweep-${job}_K.log per task" test "$(ls "$w/submit" | grep -c "^rotorsweep-${job}_[0-7].log$")" = 8
 check "array dataset = unsharded dataset, bit for bit" compare "$w/array/slurm-check" "$ref"
@@ -270,14 +293,17 @@ check "array dataset: every baseline once" unique_complete "$w/array/slurm-check
 t0=$SECONDS
 out=kill
 ds="$w/kill/slurm-check"
+cpt=1 # the tasks must outlast their first commit (10 s) whatever the machine
 job="$(submit --array=0-1%2)"
-check "task ${job}_1 runs and commits a part" wait_until 300 running_with_part "$job" 1 "$ds" 2
+wait_until 300 caught "$job" 1 "$ds" 2 || true
+check "task ${job}_1 caught running after its first committed part" running_with_part "$job" 1 "$ds" 2
 pid1="$(rotorsweep_of "$job" 1 || true)"
 check "task ${job}_1 runs rotorsweep --threads $cpt --shard 1/2 --resume" \
   cmdline_has "$pid1" "--threads $cpt --shard 1/2 --resume"
 hash_parts "$ds" > "$w/parts-before-scancel"
 scancel "${job}_1"
-check "task ${job}_0 runs and commits a part" wait_until 300 running_with_part "$job" 0 "$ds" 2
+wait_until 300 caught "$job" 0 "$ds" 2 || true
+check "task ${job}_0 caught running after its first committed part" running_with_part "$job" 0 "$ds" 2
 pid0="$(rotorsweep_of "$job" 0 || true)"
 check "rotorsweep of task ${job}_0 found (scontrol listpids)" test -n "$pid0"
 hash_parts "$ds" > "$w/parts-before-kill"
@@ -285,7 +311,7 @@ hash_parts "$ds" > "$w/parts-before-kill"
 check "array $job ended" wait_until 120 job_gone "$job"
 check "task ${job}_1 CANCELLED" states_are "$job" CANCELLED 1
 check "task ${job}_0 FAILED (killed)" states_are "$job" FAILED 0
-check "the dataset is incomplete" test "$(find "$ds/baselines" -name '*.parquet' | wc -l)" -ge 2
+check "the dataset holds some of the plan, not all" incomplete "$ds" "$baselines"
 check "parts committed before scancel untouched" parts_untouched "$ds" "$w/parts-before-scancel"
 check "parts committed before kill -9 untouched" parts_untouched "$ds" "$w/parts-before-kill"
 say "scancel and kill -9 after the first parts: $((SECONDS - t0)) s"
@@ -331,3 +357,5 @@ check "the cluster's folder removed" test ! -e "$folder"
 
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]
+exit
+}
