@@ -15,14 +15,14 @@
 #     the dataset must equal an unsharded `rotorsweep run` of that spec, bit for
 #     bit (scripts/compare_datasets.py), and pass scripts/check_dataset.py.
 #
-#   bash scripts/cluster/k8s-template-check.sh         # prints `N passed, M failed`
+#   bash scripts/cluster/k8s-template-check.sh [TEMPLATE]   # prints `N passed, M failed`
 #
 # Environment: ROTORSWEEP_BIN (default target/release/rotorsweep),
 # ROTORSWEEP_VENV (default .venv, created with scripts/requirements.txt).
 # Needs no root. Exit status 0 when every check passed, 1 otherwise.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
-template="$root/scripts/cluster/k8s-indexed-job.yaml"
+template="${1:-$root/scripts/cluster/k8s-indexed-job.yaml}"
 bin="${ROTORSWEEP_BIN:-$root/target/release/rotorsweep}"
 [ -x "$bin" ] || { echo "k8s-template-check: error: ROTORSWEEP_BIN: $bin is not an executable" >&2; exit 2; }
 bin="$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")"
