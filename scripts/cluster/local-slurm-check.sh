@@ -89,12 +89,12 @@ export PATH="$w/bin:$PATH"
 unset SHARDS
 
 stop_pidfile() { # stops the daemon of a pid file by its pid; waits up to 20 s
-  local f="$1" pid i
+  local f="$1" pid
   [ -s "$f" ] || return 0
   pid="$(cat "$f")"
   kill -0 "$pid" 2> /dev/null || return 0
   kill "$pid" 2> /dev/null || true
-  for i in $(seq 100); do kill -0 "$pid" 2> /dev/null || return 0; sleep 0.2; done
+  for _ in $(seq 100); do kill -0 "$pid" 2> /dev/null || return 0; sleep 0.2; done
   kill -9 "$pid" 2> /dev/null || true
 }
 cleaned=""
@@ -245,7 +245,8 @@ sys.exit(0 if 0 < n < int(sys.argv[2]) else 1)' "$1" "$2"
 }
 hash_parts() { # SHA-256 of every part of the committed chunks (their `baselines` part is renamed last)
   local t p
-  (cd "$1" && for p in $(ls baselines | grep '\.parquet$'); do
+  (cd "$1" && for p in baselines/*.parquet; do
+    p="${p#baselines/}"
     for t in */; do [ ! -f "$t$p" ] || sha256sum "$t$p"; done
   done | sort -k2)
 }
@@ -271,7 +272,7 @@ say "unsharded reference: $((SECONDS - t0)) s"
 
 # 1. the array, throttled, against the unsharded run
 t0=$SECONDS
-out=array
+out="array"
 job="$(submit --array=0-7%2)"
 max_running=0
 while ! job_gone "$job"; do
@@ -284,14 +285,15 @@ say "array $job (0-7%2, --cpus-per-task=$cpt): $((SECONDS - t0)) s, at most $max
 check "array $job finished within 900 s" job_gone "$job"
 check "two tasks of --array=0-7%2 at once, never more ($max_running)" test "$max_running" = 2
 check "every task of array $job COMPLETED" states_are "$job" COMPLETED 0 1 2 3 4 5 6 7
-check "a log rotorsweep-${job}_K.log per task" test "$(ls "$w/submit" | grep -c "^rotorsweep-${job}_[0-7].log$")" = 8
+logs=("$w/submit/rotorsweep-${job}"_[0-7].log)
+check "a log rotorsweep-${job}_K.log per task" test "${#logs[@]}" = 8
 check "array dataset = unsharded dataset, bit for bit" compare "$w/array/slurm-check" "$ref"
 check "check_dataset.py on the array's dataset" check_dataset "$w/array/slurm-check"
 check "array dataset: every baseline once" unique_complete "$w/array/slurm-check" "$baselines"
 
 # 2. scancel one task, kill -9 the other, after each has committed a part
 t0=$SECONDS
-out=kill
+out="kill"
 ds="$w/kill/slurm-check"
 cpt=1 # the tasks must outlast their first commit (10 s) whatever the machine
 job="$(submit --array=0-1%2)"
