@@ -615,7 +615,8 @@ def _changes(new: pl.DataFrame, old: pl.DataFrame, on: list[str], item: str | No
         moved = (n.is_null() != o.is_null()) | (d > atol + rtol * scale)
         frames.append(j.filter(moved).select(
             pl.lit(table).alias("table"), *cols, "baseline_key", itm.alias("item"), pl.lit(c).alias("quantity"),
-            o.cast(pl.String).alias("old"), n.cast(pl.String).alias("new"), (n - o).alias("delta"),
+            o.round_sig_figs(10).cast(pl.String).alias("old"), n.round_sig_figs(10).cast(pl.String).alias("new"),
+            (n - o).alias("delta"),
             pl.when(n.is_null() | o.is_null()).then(float("inf")).otherwise(d / scale).alias("relative")))
     for c in labels:
         n, o = pl.col(c).cast(pl.String), pl.col(c + "__old").cast(pl.String)
@@ -625,6 +626,16 @@ def _changes(new: pl.DataFrame, old: pl.DataFrame, on: list[str], item: str | No
             o.alias("old"), n.alias("new"), pl.lit(None, dtype=pl.Float64).alias("delta"),
             pl.lit(float("inf")).alias("relative")))
     return pl.concat(frames) if frames else pl.DataFrame()
+
+
+def pole_items(p: pl.DataFrame) -> pl.DataFrame:
+    """Poles of the upper half plane (a complex pair is one item), one per
+    (baseline_key, label): a label held by several such poles gets ` [k]`
+    appended, k by descending Im λ, then ascending Re λ."""
+    p = p.filter(pl.col("imag_rad_s") >= 0).sort(["baseline_key", "label", "imag_rad_s", "real_rad_s"],
+                                                 descending=[False, False, True, False])
+    k = pl.col("pole").cum_count().over(["baseline_key", "label"])
+    return p.with_columns(label=pl.when(k > 1).then(pl.format("{} [{}]", "label", k)).otherwise("label"))
 
 
 def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
@@ -664,8 +675,9 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
             pl.col("level").alias("new Level"), "distance_level1").sort(["configuration", "speed_kt", "axis"])
     a, b = pair("poles", None)
     if a is not None:
+        a, b = pole_items(a), pole_items(b)
         changes.append(_changes(a, b, ["baseline_key", "label"], "label", "poles",
-                                ["real_rad_s", "imag_rad_s", "zeta"], [], rtol, atol))
+                                ["real_rad_s", "imag_rad_s"], [], rtol, atol))
         for x, y, what in ((a, b, "pole label added"), (b, a, "pole label removed")):
             only = x.join(y, on=["baseline_key", "label"], how="anti")
             if only.height:
@@ -689,10 +701,10 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
     a, b = pair("hq_sensitivities", None)
     if a is not None:
         k = ["baseline_key", "axis", "parameter", "element", "method", "step"]
-        a = a.with_columns(pl.col("step").fill_null(0.0))
-        b = b.with_columns(pl.col("step").fill_null(0.0))
-        a = a.with_columns(item=pl.format("{} {} e{} {}", "axis", "parameter", "element", "method"))
-        b = b.with_columns(item=pl.format("{} {} e{} {}", "axis", "parameter", "element", "method"))
+        item = pl.format("{} {} e{} {}", "axis", "parameter", "element", "method") + pl.when(
+            pl.col("step").is_not_null()).then(pl.format(" step {}", "step")).otherwise(pl.lit(""))
+        a = a.with_columns(item=item).with_columns(pl.col("step").fill_null(0.0))
+        b = b.with_columns(item=item).with_columns(pl.col("step").fill_null(0.0))
         floats = [c for c in ("d_omega_bw_rel", "d_tau_p_rel", "d_distance_rel") if c in a.columns]
         changes.append(_changes(a, b, k + ["item"], "item", "hq_sensitivities", floats, [], rtol, atol))
     changes = [c for c in changes if c.height]
@@ -730,7 +742,7 @@ def changes_section(new: Dataset, old: Dataset, d: dict, rtol: float, atol: floa
     out.append(f"<p>Tolerance: a value moved when |new − old| &gt; {atol:g} + {rtol:g}·max(|old|, |new|) in its "
                "own unit (a value that appeared or vanished, and a changed label, always counts; its relative "
                "change is ∞). Compared, on baselines ok in both: the hq metrics and their labels, the poles by "
-               "label (Re, Im, ζ), the trim, the blade-mode frequencies and kinds, and the semi-analytical "
+               "label (Re λ and Im λ, upper half plane; ζ follows from them and is ill-conditioned at |λ| ≈ 0), the trim, the blade-mode frequencies and kinds, and the semi-analytical "
                "hq_sensitivities p·∂/∂p of ω_BW, τp and D (pole sensitivities are not compared). "
                "Sorted by relative change |Δ|/max(|old|, |new|).</p>")
     if ch.height:

@@ -1,0 +1,190 @@
+#!/usr/bin/env python3
+"""CI check of `nightly_report.py --against`: two small datasets of one spec
+that differ in one configuration value (the UH-60's pitch inertia I_yy, +10 %,
+in a copy of `rotorsweep configs show uh60`; the BO-105 untouched) must give a
+diff table holding exactly the values that moved, and nothing else.
+
+    python scripts/check_report_against.py --binary target/release/rotorsweep [--keep DIR]
+
+The expected set is computed here independently of the report's code: with
+pandas (not polars), by merging the two datasets' hq, poles, trim, modes and
+hq_sensitivities tables on their row keys and applying the report's stated
+tolerance |new − old| > atol + rtol·max(|old|, |new|). Checked: the report's
+--diff-csv rows equal that set (table, baseline, item, quantity), none
+belongs to the BO-105 (its inputs did not change, so its numbers must be
+bit-identical), the UH-60 rows are not empty, the Level changes in the page
+equal those pandas finds, and a repeat of the first dataset against itself
+has no change at all. Exit status 0 when all hold, 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent
+RTOL, ATOL = 1e-6, 1e-9
+SPEC = """name = "against-check"
+configurations = ["bo105", "uh60.toml"]
+speeds_kt = [0, 80]
+
+[design]
+gj_scale = [0.9, 1.1]
+
+[[design.station]]
+elements = [8, 9, 10]
+gj_scale = [0.8, 1.25]
+
+[hq]
+axes = ["pitch", "roll"]
+"""
+
+
+def read(ds: Path, table: str) -> pd.DataFrame:
+    df = pd.read_parquet(ds / table)
+    ok = pd.read_parquet(ds / "baselines")
+    ok = set(ok.loc[ok["status"] == "ok", "baseline_key"])
+    return df[df["baseline_key"].isin(ok)]
+
+
+def upper_poles(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per pole of the upper half plane; a label that several hold is
+    numbered ` [k]` by descending Im, then ascending Re (the report's rule)."""
+    df = df[df["imag_rad_s"] >= 0].sort_values(["baseline_key", "label", "imag_rad_s", "real_rad_s"],
+                                               ascending=[True, True, False, True], kind="stable").copy()
+    k = df.groupby(["baseline_key", "label"]).cumcount() + 1
+    df["label"] = [lab if i == 1 else f"{lab} [{i}]" for lab, i in zip(df["label"], k)]
+    return df
+
+
+def expected(new: Path, old: Path) -> set[tuple]:
+    spec = {  # table: (row keys, item column, float columns, label columns)
+        "hq": (["baseline_key", "axis"], "axis", ["omega_bw_rad_s", "omega_bw_phase_rad_s", "omega_bw_gain_rad_s",
+                                                   "omega_180_rad_s", "tau_p_s", "distance_level1"],
+               ["limited_by", "phase_fit", "status"]),
+        "poles": (["baseline_key", "label"], "label", ["real_rad_s", "imag_rad_s"], []),
+        "trim": (["baseline_key"], None, None, []),
+        "modes": (["baseline_key", "mode"], "mode", ["frequency_per_rev"], ["kind"]),
+        "hq_sensitivities": (["baseline_key", "axis", "parameter", "element", "method"], "item",
+                             ["d_omega_bw_rel", "d_tau_p_rel", "d_distance_rel"], []),
+    }
+    out = set()
+    for table, (keys, item, floats, labels) in spec.items():
+        a, b = read(new, table), read(old, table)
+        if table == "poles":
+            a, b = upper_poles(a), upper_poles(b)
+        if table == "trim":
+            floats = [c for c in a.columns if a[c].dtype == "float64" and not c.endswith("_scale")
+                      and c != "speed_kt"]
+        if table == "hq_sensitivities":
+            for df in (a, b):
+                df["item"] = (df["axis"] + " " + df["parameter"] + " e" + df["element"].astype(str) + " "
+                              + df["method"])
+        m = a.merge(b, on=keys, suffixes=("", "__old"), how="inner")
+        for c in floats:
+            for _, r in m.iterrows():
+                x, y = r[c], r[c + "__old"]
+                xn, yn = pd.isna(x), pd.isna(y)
+                if xn and yn:
+                    continue
+                if xn != yn or abs(x - y) > ATOL + RTOL * max(abs(x), abs(y)):
+                    out.add((table, r["baseline_key"], "" if item is None else str(r[item]), c))
+        for c in labels:
+            for _, r in m.iterrows():
+                x, y = r[c], r[c + "__old"]
+                if not (pd.isna(x) and pd.isna(y)) and x != y:
+                    out.add((table, r["baseline_key"], "" if item is None else str(r[item]), c))
+        if table == "poles":
+            ka, kb = set(zip(a["baseline_key"], a["label"])), set(zip(b["baseline_key"], b["label"]))
+            out |= {("poles", k, lab, "pole label added") for k, lab in ka - kb}
+            out |= {("poles", k, lab, "pole label removed") for k, lab in kb - ka}
+    return out
+
+
+def level_changes(new: Path, old: Path) -> set[tuple]:
+    a, b = read(new, "hq"), read(old, "hq")
+    m = a.merge(b, on=["baseline_key", "axis"], suffixes=("", "__old"))
+    ch = m[~((m["level"] == m["level__old"]) | (m["level"].isna() & m["level__old"].isna()))]
+    return set(zip(ch["baseline_key"], ch["axis"]))
+
+
+def run(cmd: list) -> None:
+    r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"check_report_against: {' '.join(map(str, cmd))} failed ({r.returncode}):\n{r.stdout}{r.stderr}")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--binary", default="rotorsweep", help="rotorsweep binary")
+    p.add_argument("--keep", type=Path, help="work in this folder and keep it (default: a temporary one)")
+    args = p.parse_args()
+    work = args.keep or Path(tempfile.mkdtemp(prefix="report-against-"))
+    work.mkdir(parents=True, exist_ok=True)
+    text = subprocess.run([args.binary, "configs", "show", "uh60"], capture_output=True, text=True,
+                          check=True).stdout
+    changed, n = re.subn(r"(?m)^iyy_kgm2 = ([0-9.eE+-]+)",
+                         lambda m: f"iyy_kgm2 = {float(m.group(1)) * 1.1!r}", text)
+    if n != 1:
+        sys.exit("check_report_against: no single `iyy_kgm2 = …` line in `configs show uh60`")
+    for name, cfg in (("old", text), ("new", changed)):
+        (work / name).mkdir(exist_ok=True)
+        (work / name / "uh60.toml").write_text(cfg)
+        (work / name / "spec.toml").write_text(SPEC)
+        run([args.binary, "run", work / name / "spec.toml", "--out", work / name / "out", "--quiet", "--resume"])
+    old, new = work / "old" / "out" / "against-check", work / "new" / "out" / "against-check"
+    report = [sys.executable, HERE / "nightly_report.py"]
+    run(report + [new, "--against", old, "--out", work / "diff.html", "--diff-csv", work / "diff.csv",
+                  "--rtol", RTOL, "--atol", ATOL])
+    run(report + [old, "--against", old, "--out", work / "same.html", "--diff-csv", work / "same.csv"])
+    got = pd.read_csv(work / "diff.csv", keep_default_na=False)
+    got_set = set(zip(got["table"], got["baseline_key"], got["item"].astype(str), got["quantity"]))
+    want = expected(new, old)
+    problems = []
+    if got_set != want:
+        problems.append(f"diff table differs from the independent comparison: {len(got_set - want)} rows only "
+                        f"in the report (e.g. {sorted(got_set - want)[:3]}), {len(want - got_set)} only in the "
+                        f"comparison (e.g. {sorted(want - got_set)[:3]})")
+    if len(got) != len(got_set):
+        problems.append(f"diff table has {len(got) - len(got_set)} duplicate rows")
+    bo = [k for k in got_set if k[1].startswith("bo105/")]
+    if bo:
+        problems.append(f"{len(bo)} BO-105 rows in the diff table (its inputs did not change), e.g. {bo[:3]}")
+    uh = {k[0] for k in got_set if k[1].startswith("uh60/")}
+    for table in ("hq", "poles"):
+        if table not in uh:
+            problems.append(f"no UH-60 {table} row in the diff table (I_yy +10 % must move it)")
+    # the fuselage inertia enters neither the steady trim nor the blade's modes in vacuum
+    for table in ("trim", "modes"):
+        if table in uh:
+            problems.append(f"UH-60 {table} rows in the diff table: I_yy cannot move them")
+    same = pd.read_csv(work / "same.csv")
+    if len(same):
+        problems.append(f"a dataset against itself has {len(same)} changed values")
+    page = (work / "diff.html").read_text()
+    lev = level_changes(new, old)
+    m = re.search(r"(\d+) Level changes", page)
+    if not m or int(m.group(1)) != len(lev):
+        problems.append(f"page reports {m.group(1) if m else '?'} Level changes, pandas finds {len(lev)}")
+    for key, axis in lev:
+        if key not in page:
+            problems.append(f"Level change of {key} {axis} not in the page")
+    if f"{len(got)} values moved beyond the tolerance" not in page:
+        problems.append("the page's count of moved values differs from its CSV")
+    print(f"check_report_against: {len(got)} moved values (hq {sum(got['table'] == 'hq')}, poles "
+          f"{sum(got['table'] == 'poles')}, trim {sum(got['table'] == 'trim')}, modes {sum(got['table'] == 'modes')}, "
+          f"hq_sensitivities {sum(got['table'] == 'hq_sensitivities')}), all UH-60; {len(lev)} Level changes; "
+          f"{len(want)} expected by pandas")
+    for pr in problems:
+        print(f"check_report_against: FAIL: {pr}")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
