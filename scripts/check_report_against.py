@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -114,6 +115,28 @@ def level_changes(new: Path, old: Path) -> set[tuple]:
     return set(zip(ch["baseline_key"], ch["axis"]))
 
 
+def with_smooth(src: Path, dst: Path) -> int:
+    """A copy of dataset src with a boolean `smooth` column appended to `hq`
+    and `hq_sensitivities` (the fragility flag of issue 15, not written by
+    this build: here false on the pitch rows of every third baseline, a
+    synthetic pattern). Returns the number of hq rows flagged false."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    shutil.copytree(src, dst)
+    flagged = 0
+    for table in ("hq", "hq_sensitivities"):
+        for part in sorted((dst / table).glob("*.parquet")):
+            t = pq.read_table(part)
+            smooth = [not (b % 3 == 0 and a == "pitch") for b, a in zip(t["baseline"].to_pylist(),
+                                                                        t["axis"].to_pylist())]
+            if table == "hq":
+                flagged += smooth.count(False)
+            t = t.append_column(pa.field("smooth", pa.bool_()), pa.array(smooth, pa.bool_()))
+            pq.write_table(t.replace_schema_metadata(pq.read_schema(part).metadata), part)
+    return flagged
+
+
 def run(cmd: list) -> None:
     r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
     if r.returncode != 0:
@@ -181,6 +204,25 @@ def main() -> int:
           f"{sum(got['table'] == 'poles')}, trim {sum(got['table'] == 'trim')}, modes {sum(got['table'] == 'modes')}, "
           f"hq_sensitivities {sum(got['table'] == 'hq_sensitivities')}), all UH-60; {len(lev)} Level changes; "
           f"{len(want)} expected by pandas")
+    # the fragility flags: absent here, so the page says so; present in a copy, so they are listed
+    if "fragility flags not in this dataset" not in page:
+        problems.append("a dataset without `smooth` does not say 'fragility flags not in this dataset'")
+    flagged_ds = work / "flagged" / "against-check"
+    shutil.rmtree(work / "flagged", ignore_errors=True)
+    flagged = with_smooth(new, flagged_ds)
+    run(report + [flagged_ds, "--out", work / "flagged.html"])
+    fpage = (work / "flagged.html").read_text()
+    hq = read(flagged_ds, "hq")
+    want_rows = hq[~hq["smooth"]]
+    n_hq = len(hq)
+    if f"{len(want_rows)} of {n_hq} hq rows have" not in fpage or len(want_rows) != flagged or not flagged:
+        problems.append(f"fragile count: {flagged} flagged, the page does not say '{len(want_rows)} of {n_hq}'")
+    frag = fpage[fpage.index("id='fragile'"):fpage.index("id='poles'")]
+    missing = [k for k in want_rows["baseline_key"] if k not in frag]
+    listed = len(re.findall(r"<tr><td", frag))
+    if missing or listed != len(want_rows):
+        problems.append(f"fragile table: {listed} rows listed, {len(want_rows)} flagged, {len(missing)} missing")
+    print(f"check_report_against: fragility flags: {len(want_rows)} flagged hq rows listed")
     for pr in problems:
         print(f"check_report_against: FAIL: {pr}")
     return 1 if problems else 0
