@@ -7,7 +7,10 @@
 # scripts/check_dataset.py, then draws the example plots with polars and with
 # pandas, the paper's figures, the step study and an extrapolation table;
 # checks a dataset that stops at the trim and tries the malformed inputs of
-# scripts/malformed_inputs.py.
+# scripts/malformed_inputs.py; writes the nightly report of the nightly shards
+# and checks it in headless Chromium (Debian's chromium, apt-get installed when
+# missing and root; skipped with the reason printed otherwise), and the
+# report's --against diff on two datasets that differ in one value.
 #
 #   bash scripts/ci_python_check.sh
 # Environment: ROTORSWEEP_BIN (use this binary instead of building),
@@ -62,4 +65,40 @@ for k in 0 1 2; do
 done
 for p in "${pids[@]}"; do wait "$p"; done
 "$py" "$root/scripts/check_dataset.py" "$work/out/nightly" --binary "$bin"
+
+echo "== nightly report (scripts/nightly_report.py) of those shards, in headless Chromium"
+t0=$SECONDS
+"$py" "$root/scripts/nightly_report.py" "$work/out/nightly" --out "$work/nightly.html"
+echo "nightly report: $((SECONDS - t0)) s"
+"$py" - "$work/nightly.html" "$work/out/nightly/manifest.json" <<'PY'
+import json, os, sys
+size = os.path.getsize(sys.argv[1])
+n = json.load(open(sys.argv[2]))["counts"]["baselines_complete"]
+per = size / 1e6 / (n / 1000)
+print(f"nightly report: {size} bytes for {n} baselines = {per:.2f} MB per 1000 baselines")
+sys.exit(0 if per < 3.0 else f"nightly report: {per:.2f} MB per 1000 baselines, above 3 MB")
+PY
+browser() {  # the browser check; exit status 3 = chromium unavailable: skip with the printed reason
+  local rc=0
+  "$py" "$root/scripts/check_report_in_browser.py" "$@" --install || rc=$?
+  if [ "$rc" -eq 3 ]; then echo "browser check skipped (reason above)"; return 0; fi
+  return "$rc"
+}
+t0=$SECONDS
+browser "$work/nightly.html" --screenshot "$work/nightly.png"
+echo "browser check (with any chromium install): $((SECONDS - t0)) s"
+# the checker must catch an image the browser cannot decode
+"$py" -c 'import re,sys; s=open(sys.argv[1]).read(); open(sys.argv[2],"w").write(re.sub(r"base64,[A-Za-z0-9+/=]+", "base64,iVBORw0KGgoAAAANSUhEUg==", s, count=1))' \
+  "$work/nightly.html" "$work/broken.html"
+if command -v chromium > /dev/null; then
+  if "$py" "$root/scripts/check_report_in_browser.py" "$work/broken.html" > "$work/broken.log"; then
+    cat "$work/broken.log"; echo "the browser check passed a page with an undecodable image"; exit 1
+  fi
+fi
+
+echo "== nightly report --against: two datasets differing in one configuration value"
+t0=$SECONDS
+"$py" "$root/scripts/check_report_against.py" --binary "$bin" --keep "$work/against"
+browser "$work/against/diff.html" --against
+echo "report --against checks: $((SECONDS - t0)) s"
 echo "ci_python_check: ok"

@@ -226,6 +226,12 @@ def figure_html(fig, caption: str, alt: str) -> str:
             f"<figcaption>{esc(caption)}</figcaption></figure>")
 
 
+def no_rows(ax, title: str) -> None:
+    ax.set_axis_off()
+    ax.set_title(title)
+    ax.text(0.5, 0.5, "no ok rows", ha="center", va="center", transform=ax.transAxes, color="r")
+
+
 def speed_title(v: float) -> str:
     return f"{v:g} kt"
 
@@ -294,6 +300,9 @@ def level_maps(ds: Dataset, hq: pl.DataFrame) -> str:
             for j, v in enumerate(speeds):
                 ax = grid[i][j]
                 g = d.filter((pl.col("axis") == axis) & (pl.col("speed_kt") == v))
+                if g.height == 0:
+                    no_rows(ax, f"{config} {axis}, {speed_title(v)}")
+                    continue
                 stats = [(pl.col("level") == 1).fill_null(False).mean().alias("frac"),
                          pl.col("level").max().alias("worst"), pl.col("level").null_count().alias("missing")]
                 agg = g.group_by(keys).agg(stats) if keys else g.select(stats)
@@ -350,13 +359,16 @@ def ads33_section(ds: Dataset, hq: pl.DataFrame, bounds: list[dict]) -> str:
         d = hq.filter(pl.col("configuration") == config)
         axes_ = sorted(d["axis"].unique())
         speeds = sorted(d["speed_kt"].unique())
-        fig, grid = plt.subplots(len(axes_), len(speeds), figsize=(min(14.0, 3.5 * len(speeds)), 3.1 * len(axes_) + 0.9),
+        fig, grid = plt.subplots(len(axes_), len(speeds), figsize=(width := max(7.5, min(14.0, 3.5 * len(speeds))), 3.1 * len(axes_) + 0.9 + 0.25 * (7 * 1.75 > width)),
                                  squeeze=False, constrained_layout=True)
         handles = {}
         for i, axis in enumerate(axes_):
             for j, v in enumerate(speeds):
                 ax = grid[i][j]
                 g = d.filter((pl.col("axis") == axis) & (pl.col("speed_kt") == v))
+                if g.height == 0:
+                    no_rows(ax, f"{config} {axis}, {speed_title(v)}")
+                    continue
                 gv = g.filter(pl.col("omega_bw_rad_s").is_not_null() & pl.col("tau_p_s").is_not_null())
                 regime, mte = g["regime"][0], g["mte"][0]
                 xmax = max(6.0, float(gv["omega_bw_rad_s"].max() or 0) * 1.1)
@@ -395,7 +407,8 @@ def ads33_section(ds: Dataset, hq: pl.DataFrame, bounds: list[dict]) -> str:
         order = ["Level 1/2 boundary", "Level 2/3 boundary", "Level 1", "Level 2", "Level 3", "design closest to nominal",
                  "fragile (smooth = false)"]
         labs = [lab for lab in order if lab in handles]
-        fig.legend([handles[lab] for lab in labs], labs, loc="outside lower center", ncol=len(labs))
+        fig.legend([handles[lab] for lab in labs], labs, loc="outside lower center",
+                   ncol=max(1, min(len(labs), int(width / 1.75))))
         caption = (f"{config}: bandwidth ω_BW against phase delay τp of every design point, coloured by its "
                    "Level, on the Level 1/2 and 2/3 boundaries of data/ads33 for the axis, regime and MTE "
                    "(unverified recollections, illustrative only); the blue ring is the design closest to nominal (every scale 1)"
