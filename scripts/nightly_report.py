@@ -226,6 +226,24 @@ def figure_html(fig, caption: str, alt: str) -> str:
             f"<figcaption>{esc(caption)}</figcaption></figure>")
 
 
+def panels(nrows: int, ncols: int, pw: float, ph: float, left: float = 0.8, right: float = 0.3,
+           bottom: float = 0.6, top: float = 0.35, wgap: float = 0.6, hgap: float = 0.8):
+    """A figure of nrows × ncols axes of pw × ph inches with fixed margins and
+    gaps in inches (a fixed layout: no layout engine to iterate, no overlap
+    as long as the margins hold the labels). Returns fig, grid, width, and a
+    function giving the figure-fraction rectangle of a box in inches."""
+    w = left + ncols * pw + (ncols - 1) * wgap + right
+    h = bottom + nrows * ph + (nrows - 1) * hgap + top
+    fig = plt.figure(figsize=(w, h))
+
+    def rect(x: float, y_from_top: float, bw: float, bh: float) -> list[float]:
+        return [x / w, (h - y_from_top - bh) / h, bw / w, bh / h]
+
+    grid = [[fig.add_axes(rect(left + j * (pw + wgap), top + i * (ph + hgap), pw, ph)) for j in range(ncols)]
+            for i in range(nrows)]
+    return fig, grid, w, rect
+
+
 def no_rows(ax, title: str) -> None:
     ax.set_axis_off()
     ax.set_title(title)
@@ -292,8 +310,9 @@ def level_maps(ds: Dataset, hq: pl.DataFrame) -> str:
         others = dims[2:]
         axes_ = sorted(d["axis"].unique())
         speeds = sorted(d["speed_kt"].unique())
-        fig, grid = plt.subplots(len(axes_), len(speeds), figsize=(min(13.5, 3.2 * len(speeds) + 1.8), 3.1 * len(axes_) + 0.3),
-                                 squeeze=False, constrained_layout=True)
+        pw = min(2.4, 9.6 / len(speeds))
+        fig, grid, _w, rect = panels(len(axes_), len(speeds), pw, 2.2, left=0.9, right=1.9, bottom=0.55, top=0.3,
+                                     wgap=0.55, hgap=0.75)
         im = None
         keys = [c for c in (xdim, ydim) if c]
         for i, axis in enumerate(axes_):
@@ -327,7 +346,9 @@ def level_maps(ds: Dataset, hq: pl.DataFrame) -> str:
                     ax.set_ylabel(ds.design_label(ydim) if ydim else "", fontsize=8)
                 ax.set_title(f"{config} {axis}, {speed_title(v)}")
         if im is not None:
-            cb = fig.colorbar(im, ax=grid, shrink=0.7, ticks=[0, 1, 2, 3])
+            x0 = 0.9 + len(speeds) * pw + (len(speeds) - 1) * 0.55 + 0.3
+            cb = fig.colorbar(im, cax=fig.add_axes(rect(x0, 0.3, 0.18, 2.2 * len(axes_) + 0.75 * (len(axes_) - 1))),
+                              ticks=[0, 1, 2, 3])
             cb.ax.set_yticklabels(["missing", "Level 1", "Level 2", "Level 3"])
             cb.set_label("worst Level over the other design dimensions")
         summarised = ", ".join(ds.design_label(c) for c in others) or "none"
@@ -359,8 +380,12 @@ def ads33_section(ds: Dataset, hq: pl.DataFrame, bounds: list[dict]) -> str:
         d = hq.filter(pl.col("configuration") == config)
         axes_ = sorted(d["axis"].unique())
         speeds = sorted(d["speed_kt"].unique())
-        fig, grid = plt.subplots(len(axes_), len(speeds), figsize=(width := max(7.5, min(14.0, 3.5 * len(speeds))), 3.1 * len(axes_) + 0.9 + 0.25 * (7 * 1.75 > width)),
-                                 squeeze=False, constrained_layout=True)
+        pw = min(2.45, 9.8 / len(speeds))
+        width = 0.8 + len(speeds) * pw + (len(speeds) - 1) * 0.8 + 0.3
+        ncol = max(1, min(7, int(width / 1.9)))
+        legend_rows = -(-7 // ncol)
+        fig, grid, width, rect = panels(len(axes_), len(speeds), pw, 2.3, left=0.8, right=0.3,
+                                        bottom=0.6 + 0.22 * legend_rows, top=0.3, wgap=0.8, hgap=0.8)
         handles = {}
         for i, axis in enumerate(axes_):
             for j, v in enumerate(speeds):
@@ -407,8 +432,8 @@ def ads33_section(ds: Dataset, hq: pl.DataFrame, bounds: list[dict]) -> str:
         order = ["Level 1/2 boundary", "Level 2/3 boundary", "Level 1", "Level 2", "Level 3", "design closest to nominal",
                  "fragile (smooth = false)"]
         labs = [lab for lab in order if lab in handles]
-        fig.legend([handles[lab] for lab in labs], labs, loc="outside lower center",
-                   ncol=max(1, min(len(labs), int(width / 1.75))))
+        fig.legend([handles[lab] for lab in labs], labs, loc="lower center", ncol=min(len(labs), ncol),
+                   frameon=False, bbox_to_anchor=(0.5, 0.0))
         caption = (f"{config}: bandwidth ω_BW against phase delay τp of every design point, coloured by its "
                    "Level, on the Level 1/2 and 2/3 boundaries of data/ads33 for the axis, regime and MTE "
                    "(unverified recollections, illustrative only); the blue ring is the design closest to nominal (every scale 1)"
@@ -440,8 +465,8 @@ def poles_section(ds: Dataset, poles: pl.DataFrame) -> str:
     for config in sorted(poles["configuration"].unique()):
         p = poles.filter((pl.col("configuration") == config) & (pl.col("imag_rad_s") >= 0))
         speeds = sorted(p["speed_kt"].unique())
-        fig, grid = plt.subplots(len(speeds), 2, figsize=(13.5, 2.9 * len(speeds) + 0.3), squeeze=False,
-                                 constrained_layout=True)
+        fig, grid, _w, _rect = panels(len(speeds), 2, 4.2, 2.3, left=0.8, right=2.2, bottom=0.55, top=0.3,
+                                      wgap=2.4, hgap=0.8)
         for i, v in enumerate(speeds):
             pv = p.filter(pl.col("speed_kt") == v)
             keys = ld.filter((pl.col("configuration") == config) & (pl.col("speed_kt") == v))
@@ -547,9 +572,8 @@ def sensitivity_section(agg: pl.DataFrame, dropped: int) -> str:
         outputs = [o for o in SENS_OUTPUTS if o[0] in a["output"].unique().to_list()]
         speeds = sorted(a["speed_kt"].unique())
         elems = a.select("element", "r0", "r1").unique("element").sort("element")
-        fig, grid = plt.subplots(len(outputs), len(params),
-                                 figsize=(11.0, 2.0 * len(outputs) + 0.4),
-                                 squeeze=False, constrained_layout=True)
+        fig, grid, _w, rect = panels(len(outputs), len(params), 2.6, 1.45, left=1.35, right=1.4, bottom=0.55,
+                                     top=0.3, wgap=0.25, hgap=0.5)
         for i, (key, title, _axis, _col, unit) in enumerate(outputs):
             o = a.filter(pl.col("output") == key)
             vmax = float(o["median"].abs().max() or 0.0) or 1.0
@@ -571,7 +595,8 @@ def sensitivity_section(agg: pl.DataFrame, dropped: int) -> str:
                     ax.set_xlabel("speed (kt)")
                 if j == 0:
                     ax.set_ylabel("element (r/R span)", fontsize=8)
-            cb = fig.colorbar(im, ax=list(grid[i]), shrink=0.9)
+            x0 = 1.35 + len(params) * 2.6 + (len(params) - 1) * 0.25 + 0.15
+            cb = fig.colorbar(im, cax=fig.add_axes(rect(x0, 0.3 + i * (1.45 + 0.5), 0.15, 1.45)))
             cb.set_label(f"p·∂y/∂p ({unit})", fontsize=8)
             cb.ax.tick_params(labelsize=7)
         caption = (f"{config}: semi-analytical change of each output per unit relative change of one element's "
