@@ -48,6 +48,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm  # noqa: E402
+from PIL import Image  # noqa: E402  (Pillow: a dependency of matplotlib)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from rotorsweep_dataset import has_table, table_glob  # noqa: E402
@@ -221,7 +222,13 @@ def figure_html(fig, caption: str, alt: str) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI)
     plt.close(fig)
-    data = base64.b64encode(buf.getvalue()).decode("ascii")
+    # a 256-colour palette PNG: a third of the bytes of the RGBA one for these flat-coloured figures
+    buf.seek(0)
+    img = Image.open(buf).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT,
+                                                    dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    img.save(out, format="PNG", optimize=True)
+    data = base64.b64encode(out.getvalue()).decode("ascii")
     return (f"<figure><img alt='{esc(alt)}' src='data:image/png;base64,{data}'>"
             f"<figcaption>{esc(caption)}</figcaption></figure>")
 
