@@ -94,6 +94,7 @@ if command -v chromium > /dev/null; then
   if "$py" "$root/scripts/check_report_in_browser.py" "$work/broken.html" > "$work/broken.log"; then
     cat "$work/broken.log"; echo "the browser check passed a page with an undecodable image"; exit 1
   fi
+  grep "FAIL: browser decoded" "$work/broken.log"
 fi
 
 echo "== nightly report --against: two datasets differing in one configuration value"

@@ -701,7 +701,7 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
     level = pl.DataFrame()
     ok_both = both.filter((pl.col("status") == "ok") & (pl.col("status_old") == "ok")).select("baseline_key")
 
-    def pair(table, cols):
+    def pair(table):
         a, b = new.read(table), old.read(table)
         if a is None or b is None:
             return None, None
@@ -709,7 +709,7 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
         b = b.join(ok_both, on="baseline_key", how="semi")
         return a, b
 
-    a, b = pair("hq", None)
+    a, b = pair("hq")
     if a is not None:
         floats = [c for c in HQ_METRICS if c in a.columns and c in b.columns]
         labels = [c for c in HQ_LABELS + ["smooth"] if c in a.columns and c in b.columns]
@@ -718,7 +718,7 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
         level = lj.filter(pl.col("level").ne_missing(pl.col("level_old"))).select(
             "configuration", "speed_kt", "axis", "baseline_key", pl.col("level_old").alias("old Level"),
             pl.col("level").alias("new Level"), "distance_level1").sort(["configuration", "speed_kt", "axis"])
-    a, b = pair("poles", None)
+    a, b = pair("poles")
     if a is not None:
         a, b = pole_items(a), pole_items(b)
         changes.append(_changes(a, b, ["baseline_key", "label"], "label", "poles",
@@ -734,16 +734,16 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
                     pl.format("{}{:+}j", "real_rad_s", "imag_rad_s").alias("new") if what.endswith("added")
                     else pl.lit(None, dtype=pl.String).alias("new"),
                     pl.lit(None, dtype=pl.Float64).alias("delta"), pl.lit(float("inf")).alias("relative")))
-    a, b = pair("trim", None)
+    a, b = pair("trim")
     if a is not None:
         floats = [c for c, t in a.schema.items() if t == pl.Float64 and c not in new.design_cols
                   and c != "speed_kt" and c in b.columns]
         changes.append(_changes(a, b, ["baseline_key"], None, "trim", floats, [], rtol, atol))
-    a, b = pair("modes", None)
+    a, b = pair("modes")
     if a is not None:
         changes.append(_changes(a, b, ["baseline_key", "mode"], "mode", "modes", ["frequency_per_rev"], ["kind"],
                                 rtol, atol))
-    a, b = pair("hq_sensitivities", None)
+    a, b = pair("hq_sensitivities")
     if a is not None:
         k = ["baseline_key", "axis", "parameter", "element", "method", "step"]
         item = pl.format("{} {} e{} {}", "axis", "parameter", "element", "method") + pl.when(
