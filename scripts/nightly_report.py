@@ -215,7 +215,8 @@ def table_html(df: pl.DataFrame, headers: dict[str, str] | None = None, limit: i
     note = ""
     if df.height > limit:
         note = f"<p class='note'>{limit} of {df.height} {what} shown.</p>"
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>{note}"
+    return (f"<div class='wide'><table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>"
+            f"{note}")
 
 
 def figure_html(fig, caption: str, alt: str) -> str:
@@ -660,7 +661,7 @@ def _changes(new: pl.DataFrame, old: pl.DataFrame, on: list[str], item: str | No
         moved = (n.is_null() != o.is_null()) | (d > atol + rtol * scale)
         frames.append(j.filter(moved).select(
             pl.lit(table).alias("table"), *cols, "baseline_key", itm.alias("item"), pl.lit(c).alias("quantity"),
-            o.round_sig_figs(10).cast(pl.String).alias("old"), n.round_sig_figs(10).cast(pl.String).alias("new"),
+            o.round_sig_figs(8).cast(pl.String).alias("old"), n.round_sig_figs(8).cast(pl.String).alias("new"),
             (n - o).alias("delta"),
             pl.when(n.is_null() | o.is_null()).then(float("inf")).otherwise(d / scale).alias("relative")))
     for c in labels:
@@ -813,7 +814,7 @@ text-align:left;vertical-align:top}td.num{text-align:right;font-variant-numeric:
 table.kv th{background:#f3f3f3}tr.diff td{background:#fde0dd}
 figure{margin:.6em 0}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:13px;color:#333;max-width:1000px}.none{color:#555;font-style:italic}
-.note{font-size:12px;color:#555}.headline{font-weight:bold}nav a{margin-right:1em}pre{font-size:11px}
+.note{font-size:12px;color:#555}.wide{overflow-x:auto}.headline{font-weight:bold}nav a{margin-right:1em}pre{font-size:11px}
 """
 # sets body[data-images-loaded="k/n"] once the page has loaded: k images decoded of n
 LOAD_MARKER = ("<script>window.addEventListener('load',function(){var im=document.images,k=0;"
