@@ -162,6 +162,15 @@ def main() -> int:
             print(f"check_report_in_browser: FAIL: {pr}")
         print(f"check_report_in_browser: SKIPPED the browser checks: {why}")
         return 1 if problems else SKIPPED
+    try:
+        return browser_checks(args, exe, problems, n_img)
+    except subprocess.TimeoutExpired as e:
+        print(f"check_report_in_browser: FAIL: chromium did not finish within {e.timeout:.0f} s")
+        return 1
+
+
+def browser_checks(args, exe: str, problems: list[str], n_img: int) -> int:
+    m = None
     url = args.report.resolve().as_uri()
     shot = args.screenshot or args.report.with_suffix(".png")
     with tempfile.TemporaryDirectory(prefix="report-chromium-") as profile:
