@@ -12,13 +12,19 @@ hq_sensitivities tables on their row keys and applying the report's stated
 tolerance |new − old| > atol + rtol·max(|old|, |new|). Checked: the report's
 --diff-csv rows equal that set (table, baseline, item, quantity), none
 belongs to the BO-105 (its inputs did not change, so its numbers must be
-bit-identical), the UH-60 rows are not empty, the Level changes in the page
-equal those pandas finds, and a repeat of the first dataset against itself
-has no change at all. Exit status 0 when all hold, 1 otherwise.
+bit-identical), the UH-60 rows are not empty, no UH-60 trim or blade-mode
+row appears (the fuselage inertia enters neither), the Level changes in the
+page equal those pandas finds, a repeat of the first dataset against itself
+has no change at all, the first places of the ranking of influential
+elements equal those computed with pandas from the raw sensitivity tables,
+and a copy with a (synthetic) `smooth` column lists exactly its flagged rows
+while the original says the flags are absent. Exit status 0 when all hold,
+1 otherwise.
 """
 from __future__ import annotations
 
 import argparse
+import html
 import math
 import re
 import shutil
@@ -137,6 +143,40 @@ def with_smooth(src: Path, dst: Path) -> int:
     return flagged
 
 
+def ranking_rank1(ds: Path) -> dict[tuple, tuple]:
+    """(configuration, output title) → (parameter, element) of the largest
+    |median over designs of p·∂y/∂p| at any speed, from the raw tables."""
+    hs = read(ds, "hq_sensitivities")
+    hs = hs[(hs["method"] == "semi_analytical") & (hs["element"] > 0)]
+    out = {}
+    for col, name in (("d_omega_bw_rel", "ω_BW"), ("d_tau_p_rel", "τp"), ("d_distance_rel", "D")):
+        med = hs.groupby(["configuration", "axis", "speed_kt", "parameter", "element"])[col].median().abs()
+        for (cfg, axis), g in med.groupby(level=["configuration", "axis"]):
+            k = g.idxmax()
+            out[(cfg, f"{name} {axis}")] = (k[3], k[4])
+    poles = read(ds, "poles")
+    rotor = poles[poles["label"].str.startswith("rotor.") & (poles["imag_rad_s"] >= 0)]
+    least = rotor.sort_values(["baseline_key", "zeta", "pole"]).groupby("baseline_key").head(1)
+    ps = read(ds, "pole_sensitivities")
+    ps = ps[(ps["method"] == "semi_analytical") & (ps["element"] > 0)]
+    ps = ps.merge(least[["baseline_key", "pole"]], on=["baseline_key", "pole"])
+    med = ps.groupby(["configuration", "speed_kt", "parameter", "element"])["d_zeta_rel"].median().abs()
+    for cfg, g in med.groupby(level="configuration"):
+        k = g.idxmax()
+        out[(cfg, "ζ of the least-damped rotor mode")] = (k[2], k[3])
+    return out
+
+
+def page_rank1(page: str) -> dict[tuple, tuple]:
+    sec = page[page.index("id='ranking'"):page.index("id='changes'")]
+    out = {}
+    for row in re.findall(r"<tr>(.*?)</tr>", sec):
+        cells = [html.unescape(c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)]
+        if len(cells) >= 5 and cells[2] == "1":
+            out[(cells[0], cells[1])] = (cells[3], int(cells[4]))
+    return out
+
+
 def run(cmd: list) -> None:
     r = subprocess.run([str(c) for c in cmd], capture_output=True, text=True)
     if r.returncode != 0:
@@ -204,6 +244,13 @@ def main() -> int:
           f"{sum(got['table'] == 'poles')}, trim {sum(got['table'] == 'trim')}, modes {sum(got['table'] == 'modes')}, "
           f"hq_sensitivities {sum(got['table'] == 'hq_sensitivities')}), all UH-60; {len(lev)} Level changes; "
           f"{len(want)} expected by pandas")
+    # the ranking's first places against the raw tables
+    want_rank, got_rank = ranking_rank1(new), page_rank1(page)
+    if want_rank != got_rank:
+        bad = {k: (want_rank.get(k), got_rank.get(k)) for k in set(want_rank) | set(got_rank)
+               if want_rank.get(k) != got_rank.get(k)}
+        problems.append(f"most influential element differs from pandas (pandas, page): {bad}")
+    print(f"check_report_against: ranking: {len(got_rank)} first places agree with pandas")
     # the fragility flags: absent here, so the page says so; present in a copy, so they are listed
     if "fragility flags not in this dataset" not in page:
         problems.append("a dataset without `smooth` does not say 'fragility flags not in this dataset'")
