@@ -879,6 +879,9 @@ def main() -> int:
     if args.rtol < 0 or args.atol < 0 or not (math.isfinite(args.rtol) and math.isfinite(args.atol)):
         print("nightly_report: error: --rtol and --atol must be finite and ≥ 0", file=sys.stderr)
         return 2
+    if args.diff_csv and not args.against:
+        print("nightly_report: error: --diff-csv needs --against OLD_DATASET", file=sys.stderr)
+        return 2
     try:
         page = build(args)
     except BadInput as e:
