@@ -295,7 +295,10 @@ check "array dataset: every baseline once" unique_complete "$w/array/slurm-check
 t0=$SECONDS
 out="kill"
 ds="$w/kill/slurm-check"
-cpt=1 # the tasks must outlast their first commit (10 s) whatever the machine
+cpt=1 # one CPU each, so that the tasks outlast their first commit whatever the machine
+# sbatch exports the environment: the tasks commit a part every 2 s (not 10 s),
+# so each is caught running with a committed part long before it ends
+export ROTORSWEEP_FLUSH_SECONDS=2
 job="$(submit --array=0-1%2)"
 wait_until 300 caught "$job" 1 "$ds" 2 || true
 check "task ${job}_1 caught running after its first committed part" running_with_part "$job" 1 "$ds" 2

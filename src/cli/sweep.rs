@@ -41,7 +41,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1000, value_name = "N", allow_negative_numbers = true, value_parser = super::args::chunk_baselines)]
     pub chunk_baselines: usize,
     /// Commit a part at least this often (seconds, 0 to 86400), bounding the work a kill loses.
-    #[arg(long, default_value_t = 10.0, value_name = "S", allow_negative_numbers = true, value_parser = super::args::flush_seconds)]
+    #[arg(long, env = "ROTORSWEEP_FLUSH_SECONDS", default_value_t = 10.0, value_name = "S", allow_negative_numbers = true, value_parser = super::args::flush_seconds)]
     pub flush_seconds: f64,
     /// Commit a part before the buffered rows hold more than this many MiB
     /// (1 to 65536): the bound on the writer's memory.
