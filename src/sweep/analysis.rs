@@ -197,6 +197,22 @@ impl StandardAnalysis {
     pub fn new() -> Self {
         Self::default()
     }
+
+    /// The run of a baseline through the linear stage by the steps of
+    /// [`BaselineAnalysis::analyse`] (the same options and trim warm start): its
+    /// linear model is the one whose eigenvalues are the baseline's `poles`.
+    pub fn linear_run(&self, job: &BaselineJob<'_>) -> Result<BaselineRun, PipelineError> {
+        let settings = &job.spec.analysis;
+        let pipeline = BaselinePipeline::new(pipeline_options(job.spec));
+        let mut run = BaselineRun::default();
+        let start = if settings.warm_start {
+            self.references.trim_start(job.config, settings)
+        } else {
+            None
+        };
+        pipeline.run_into_from(job.config, Stage::Linear, &mut run, start.as_deref())?;
+        Ok(run)
+    }
 }
 
 /// The pole-label helpers, owned by [`crate::linear::labels`]; re-exported here under

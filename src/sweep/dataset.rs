@@ -443,6 +443,20 @@ impl Default for WriterSettings {
     }
 }
 
+/// The Parquet writer properties of every part file (also of the in-memory
+/// tables of [`super::memory`]).
+pub fn writer_properties(
+    settings: WriterSettings,
+) -> Result<WriterProperties, parquet::errors::ParquetError> {
+    let level = ZstdLevel::try_new(settings.zstd_level)?;
+    Ok(WriterProperties::builder()
+        .set_compression(Compression::ZSTD(level))
+        .set_max_row_group_row_count(Some(settings.row_group_rows.max(1)))
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
+        .build())
+}
+
 /// Writes chunks of rows as committed part files of one shard run.
 pub struct PartWriter<'a> {
     dataset: &'a Dataset,
@@ -472,13 +486,7 @@ impl<'a> PartWriter<'a> {
             let dir = dataset.table_dir(t.name);
             fs::create_dir_all(&dir).map_err(io_err(&dir))?;
         }
-        let level = ZstdLevel::try_new(settings.zstd_level).map_err(pq_err(dataset.root()))?;
-        let props = WriterProperties::builder()
-            .set_compression(Compression::ZSTD(level))
-            .set_max_row_group_row_count(Some(settings.row_group_rows.max(1)))
-            .set_dictionary_enabled(false)
-            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
-            .build();
+        let props = writer_properties(settings).map_err(pq_err(dataset.root()))?;
         Ok(PartWriter {
             dataset,
             plan,

@@ -352,7 +352,7 @@ pub fn run_sweep(
 
 /// Runs one baseline into `out` (cleared first), turning errors, panics and
 /// non-finite results into a failed record.
-fn analyse_baseline(
+pub(crate) fn analyse_baseline(
     spec: &Spec,
     plan: &Plan,
     analysis: &dyn BaselineAnalysis,

@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod dataset;
 pub mod execute;
+pub mod memory;
 pub mod plan;
 pub mod pole_references;
 pub mod sensitivities;
@@ -21,8 +22,9 @@ pub use analysis::{
     BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, BaselineRecord,
     StandardAnalysis, Status,
 };
-pub use dataset::{Dataset, DatasetError, WriterSettings};
+pub use dataset::{Dataset, DatasetError, WriterSettings, writer_properties};
 pub use execute::{NoProgress, Progress, RunOptions, RunSummary, SweepError, run_sweep};
+pub use memory::{InMemoryError, LinearModelOut, analyse_in_memory, linear_model_in_memory, parquet_bytes};
 pub use plan::{Baseline, Plan, Shard};
 pub use pole_references::PoleReferences;
 pub use spec::{Spec, SpecError};

@@ -1,0 +1,303 @@
+"""An OpenMDAO component around :func:`rotorsweep.analyze`.
+
+Design variables are multipliers of the blade's torsion (GJ), flap (EI_flap) and
+lag (EI_lag) stiffness, uniform along the span or on a group of elements (the
+spec's ``design.gj_scale`` … and ``design.station`` blocks). Outputs are pole
+damping ratios and frequencies by label, ADS-33 metrics by axis and trim
+quantities, at one or more speeds. ``compute_partials`` comes from rotorsweep's
+sensitivities by the chain rule: with an element's property
+p_e = p0_e · u · s_b (u uniform, s_b its group's multiplier) and the tables'
+per-unit-relative-change derivatives g_e = p_e ∂f/∂p_e,
+
+    ∂f/∂u = Σ_e g_e / u,        ∂f/∂s_b = Σ_{e in b} g_e / s_b.
+
+``gradient`` chooses where the derivatives come from: ``"total"`` (the trim and
+the blade modes move with the design), ``"semi_analytical"`` (trim and modes
+frozen: the paper's derivatives; trim outputs then have zero derivatives, which
+is what freezing the trim means) or ``"fd"`` (OpenMDAO's own finite differences
+of analyses that stop at the hq step).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import openmdao.api as om
+import polars as pl
+
+from . import RotorsweepError, analyze_specs, build_spec
+
+PARAMETERS = {"GJ": "gj_scale", "EI_flap": "ei_flap_scale", "EI_lag": "ei_lag_scale"}
+
+# output quantity -> (table, value column, derivative column of its sensitivity
+# table, factor from the derivative column's unit to the value's)
+POLE_QUANTITIES = {
+    "zeta": ("zeta", "d_zeta_rel", 1.0),
+    "omega_per_rev": ("omega_per_rev", "d_omega_per_rev_rel", 1.0),
+    "real_rad_s": ("real_rad_s", "d_real_rel", 1.0),
+    "imag_rad_s": ("imag_rad_s", "d_imag_rel", 1.0),
+}
+HQ_QUANTITIES = {
+    "distance_level1": ("distance_level1", "d_distance_rel", 1.0),
+    "omega_bw_rad_s": ("omega_bw_rad_s", "d_omega_bw_rel", 1.0),
+    "omega_bw_phase_rad_s": ("omega_bw_phase_rad_s", "d_omega_bw_phase_rel", 1.0),
+    "omega_bw_gain_rad_s": ("omega_bw_gain_rad_s", "d_omega_bw_gain_rel", 1.0),
+    "omega_180_rad_s": ("omega_180_rad_s", "d_omega_180_rel", 1.0),
+    "tau_p_s": ("tau_p_s", "d_tau_p_rel", 1.0),
+}
+DEG = 180.0 / math.pi
+TRIM_QUANTITIES = {
+    "collective_deg": ("collective_deg", "d_collective_rel", DEG),
+    "lateral_cyclic_deg": ("lateral_cyclic_deg", "d_lateral_cyclic_rel", DEG),
+    "longitudinal_cyclic_deg": ("longitudinal_cyclic_deg", "d_longitudinal_cyclic_rel", DEG),
+    "tail_rotor_collective_deg": ("tail_rotor_collective_deg", "d_tail_rotor_collective_rel", DEG),
+    "pitch_deg": ("pitch_deg", "d_pitch_rel", DEG),
+    "roll_deg": ("roll_deg", "d_roll_rel", DEG),
+    "lambda0": ("lambda0", "d_lambda0_rel", 1.0),
+    "lambda_s": ("lambda_s", "d_lambda_s_rel", 1.0),
+    "lambda_c": ("lambda_c", "d_lambda_c_rel", 1.0),
+    "power_kw": ("power_kw", "d_power_w_rel", 1e-3),
+}
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
+
+
+def pole_output(quantity: str, speed_kt: float, label: str) -> dict:
+    """An output: ``quantity`` (zeta, omega_per_rev, …) of the pole ``label`` at
+    ``speed_kt``."""
+    return {"table": "poles", "quantity": quantity, "speed_kt": float(speed_kt), "label": label}
+
+
+def hq_output(quantity: str, speed_kt: float, axis: str) -> dict:
+    """An output: ADS-33 ``quantity`` (distance_level1, omega_bw_rad_s, tau_p_s, …)
+    of ``axis`` (pitch, roll) at ``speed_kt``."""
+    return {"table": "hq", "quantity": quantity, "speed_kt": float(speed_kt), "axis": axis}
+
+
+def trim_output(quantity: str, speed_kt: float) -> dict:
+    """An output: trim ``quantity`` (collective_deg, power_kw, …) at ``speed_kt``."""
+    return {"table": "trim", "quantity": quantity, "speed_kt": float(speed_kt)}
+
+
+def design_variable(name: str, parameter: str, elements: Sequence[int] | None = None) -> dict:
+    """A design variable ``name``: the multiplier of ``parameter`` (GJ, EI_flap,
+    EI_lag) on ``elements`` (1-based, 1 at the root), or uniform along the span
+    when ``elements`` is None."""
+    return {"name": name, "parameter": parameter,
+            "elements": None if elements is None else [int(e) for e in elements]}
+
+
+@dataclass
+class _Output:
+    name: str
+    table: str
+    quantity: str
+    speed_kt: float
+    key: str | None  # label or axis
+    value_col: str = ""
+    deriv_col: str = ""
+    factor: float = 1.0
+
+
+@dataclass
+class _Result:
+    values: dict = field(default_factory=dict)
+    partials: dict = field(default_factory=dict)  # (output, dv) -> float
+
+
+class RotorsweepComponent(om.ExplicitComponent):
+    """rotorsweep as an OpenMDAO explicit component (see the module's doc).
+
+    Options: ``config`` (shipped name or path), ``speeds_kt``, ``design_vars``
+    (:func:`design_variable` dicts), ``outputs`` (:func:`pole_output`,
+    :func:`hq_output`, :func:`trim_output` dicts, each with an optional ``name``),
+    ``gradient`` (``total``, ``semi_analytical`` or ``fd``), ``analysis`` and
+    ``hq`` (spec sections), ``threads`` (the speeds run in parallel; 0 = all
+    cores), ``fd_step`` (relative step of the ``fd`` gradient).
+
+    Counters: ``analyses`` (rotorsweep baselines run) and ``evaluations``
+    (distinct designs analysed).
+    """
+
+    def initialize(self):
+        self.options.declare("config", types=str)
+        self.options.declare("speeds_kt", types=(list, tuple))
+        self.options.declare("design_vars", types=list)
+        self.options.declare("outputs", types=list)
+        self.options.declare("gradient", default="total", values=["total", "semi_analytical", "fd"])
+        self.options.declare("analysis", default=None, types=(dict, type(None)), allow_none=True)
+        self.options.declare("hq", default=None, types=(dict, type(None)), allow_none=True)
+        self.options.declare("threads", default=0, types=int)
+        self.options.declare("fd_step", default=1e-4, types=float,
+                             desc="relative step of OpenMDAO's finite differences (gradient='fd')")
+        self.analyses = 0
+        self.evaluations = 0
+        self.history: list[dict] = []
+        self._cache: dict[bytes, _Result] = {}
+
+    # -- setup -----------------------------------------------------------------
+    def setup(self):
+        dvs = self.options["design_vars"]
+        names = [d["name"] for d in dvs]
+        if len(set(names)) != len(names):
+            raise RotorsweepError(f"design_vars: names must be distinct, got {names}")
+        groups: dict[tuple, list] = {}
+        for d in dvs:
+            if d["parameter"] not in PARAMETERS:
+                raise RotorsweepError(
+                    f"design_vars `{d['name']}`: parameter must be one of {list(PARAMETERS)}, got {d['parameter']!r}")
+            key = None if d["elements"] is None else tuple(d["elements"])
+            groups.setdefault(key, [])
+            if d["parameter"] in groups[key]:
+                raise RotorsweepError(
+                    f"design_vars `{d['name']}`: a second multiplier of {d['parameter']} on the same elements")
+            groups[key].append(d["parameter"])
+        blocks = [k for k in groups if k is not None]
+        for i, a in enumerate(blocks):
+            for b in blocks[:i]:
+                if set(a) & set(b):
+                    raise RotorsweepError(
+                        f"design_vars: element groups {list(a)} and {list(b)} overlap; use identical or disjoint groups")
+        self._blocks = blocks
+        self._dvs = dvs
+        for d in dvs:
+            self.add_input(d["name"], val=1.0, desc=f"multiplier of {d['parameter']} on "
+                           f"{'every element' if d['elements'] is None else 'elements ' + str(d['elements'])}")
+        self._outs: list[_Output] = []
+        for o in self.options["outputs"]:
+            table, q = o["table"], o["quantity"]
+            catalogue = {"poles": POLE_QUANTITIES, "hq": HQ_QUANTITIES, "trim": TRIM_QUANTITIES}[table]
+            if q not in catalogue:
+                raise RotorsweepError(f"outputs: {table} quantity must be one of {list(catalogue)}, got {q!r}")
+            key = o.get("label") if table == "poles" else o.get("axis") if table == "hq" else None
+            name = o.get("name") or _slug(f"{q}_{o['speed_kt']:g}kt" + (f"_{key}" if key else ""))
+            v, dcol, f = catalogue[q]
+            self._outs.append(_Output(name, table, q, float(o["speed_kt"]), key, v, dcol, f))
+            self.add_output(name, val=0.0)
+        if self.options["gradient"] == "fd":
+            self.declare_partials("*", "*", method="fd", step=self.options["fd_step"],
+                                  step_calc="rel_avg", form="forward")
+        else:
+            self.declare_partials("*", "*")
+
+    # -- the analysis ----------------------------------------------------------
+    def design(self, x: Mapping[str, float]) -> dict:
+        """The spec design dict of design-variable values ``x`` (by name)."""
+        design: dict = {}
+        stations: dict[tuple, dict] = {}
+        for d in self._dvs:
+            key = PARAMETERS[d["parameter"]]
+            value = float(x[d["name"]])
+            if d["elements"] is None:
+                design[key] = value
+            else:
+                stations.setdefault(tuple(d["elements"]), {"elements": list(d["elements"])})[key] = value
+        if stations:
+            design["station"] = [stations[b] for b in self._blocks]
+        return design
+
+    def _specs(self, x: Mapping[str, float]) -> list[dict]:
+        grad = self.options["gradient"]
+        analysis = dict(self.options["analysis"] or {})
+        sens = None
+        methods = None
+        if grad == "fd":
+            analysis["through"] = "hq"
+        else:
+            methods = [grad]
+            params = sorted({d["parameter"] for d in self._dvs})
+            sens = {"parameters": params}
+            if all(d["elements"] is not None for d in self._dvs):
+                sens["elements"] = sorted({e for d in self._dvs for e in d["elements"]})
+        return [build_spec(self.options["config"], v, self.design(x), methods, analysis=analysis,
+                           sensitivities=sens, hq=self.options["hq"]) for v in self.options["speeds_kt"]]
+
+    def evaluate(self, x: Mapping[str, float]) -> _Result:
+        """Outputs (and partials unless gradient='fd') at design-variable values ``x``."""
+        xs = np.array([float(x[d["name"]]) for d in self._dvs])
+        key = xs.tobytes()
+        if key in self._cache:
+            return self._cache[key]
+        specs = self._specs(x)
+        tables = analyze_specs(specs, threads=self.options["threads"])
+        self.analyses += len(specs)
+        self.evaluations += 1
+        by_speed = dict(zip([float(v) for v in self.options["speeds_kt"]], tables))
+        for speed, t in by_speed.items():
+            b = t["baselines"]
+            bad = b.filter(pl.col("status") != "ok")
+            if bad.height:
+                raise om.AnalysisError(
+                    f"rotorsweep: {self.options['config']} at {speed:g} kt, design {self.design(x)}: "
+                    f"{bad['status'][0]}: {bad['message'][0]}")
+        r = _Result()
+        grad = self.options["gradient"]
+        for o in self._outs:
+            t = by_speed[o.speed_kt]
+            row = self._row(t, o)
+            value = row[o.value_col][0]
+            if value is None:
+                raise om.AnalysisError(f"rotorsweep: output `{o.name}` is null (see the hq table's status)")
+            r.values[o.name] = float(value)
+            if grad == "fd":
+                continue
+            for d in self._dvs:
+                r.partials[(o.name, d["name"])] = self._partial(t, o, row, d, float(x[d["name"]]), grad)
+        self._cache = {key: r}  # the last design: compute_partials follows compute
+        self.history.append({"x": xs.copy(), **r.values})
+        return r
+
+    @staticmethod
+    def _row(t: dict, o: _Output) -> pl.DataFrame:
+        if o.table == "poles":
+            row = t["poles"].filter((pl.col("label") == o.key) & (pl.col("imag_rad_s") >= 0.0)).head(1)
+            if row.height == 0:
+                labels = sorted(set(t["poles"]["label"]))
+                raise RotorsweepError(f"outputs: no pole labelled {o.key!r} at {o.speed_kt:g} kt; labels: {labels}")
+        elif o.table == "hq":
+            row = t["hq"].filter(pl.col("axis") == o.key)
+            if row.height == 0:
+                raise RotorsweepError(f"outputs: no hq row for axis {o.key!r} at {o.speed_kt:g} kt")
+        else:
+            row = t["trim"]
+        return row
+
+    def _partial(self, t: dict, o: _Output, row: pl.DataFrame, d: dict, scale: float, method: str) -> float:
+        if o.table == "trim":
+            if method == "semi_analytical":
+                return 0.0  # the semi-analytical derivatives freeze the trim
+            s = t["trim_sensitivities"]
+        elif o.table == "poles":
+            s = t["pole_sensitivities"].filter((pl.col("pole") == row["pole"][0]) & (pl.col("method") == method))
+        else:
+            s = t["hq_sensitivities"].filter((pl.col("axis") == o.key) & (pl.col("method") == method))
+        s = s.filter((pl.col("parameter") == d["parameter"]) & (pl.col("element") > 0))
+        if d["elements"] is not None:
+            s = s.filter(pl.col("element").is_in(d["elements"]))
+        if s.height == 0:
+            raise RotorsweepError(f"no {method} sensitivities of `{o.name}` to {d['parameter']}")
+        g = s[o.deriv_col]
+        if g.null_count():
+            raise om.AnalysisError(f"rotorsweep: a {method} derivative of `{o.name}` is null")
+        return float(g.sum()) * o.factor / scale
+
+    # -- OpenMDAO --------------------------------------------------------------
+    def _x(self, inputs) -> dict:
+        return {d["name"]: float(inputs[d["name"]][0]) for d in self._dvs}
+
+    def compute(self, inputs, outputs):
+        r = self.evaluate(self._x(inputs))
+        for o in self._outs:
+            outputs[o.name] = r.values[o.name]
+
+    def compute_partials(self, inputs, partials):
+        if self.options["gradient"] == "fd":
+            return
+        r = self.evaluate(self._x(inputs))
+        for (o, d), v in r.partials.items():
+            partials[o, d] = v

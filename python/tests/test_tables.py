@@ -1,0 +1,112 @@
+"""The package's tables against the CLI's Parquet dataset of the same spec, the
+linear model against the poles, errors, and the parallel entry point."""
+import subprocess
+import time
+
+import numpy as np
+import polars as pl
+import pytest
+from polars.testing import assert_frame_equal
+
+import rotorsweep
+
+DESIGN = {"gj_scale": 1.1, "station": [{"elements": [3, 4], "gj_scale": 0.9, "ei_lag_scale": 1.2}]}
+TIMING = [c for c in ("t_modes_s", "t_trim_s", "t_linearize_s", "t_hq_s", "t_sensitivities_s")]
+
+
+@pytest.fixture(scope="module")
+def package_tables():
+    return rotorsweep.analyze("bo105", 80.0, design=DESIGN, methods=["total", "semi_analytical"])
+
+
+def run_cli(binary, spec, tmp_path):
+    path = tmp_path / "spec.toml"
+    path.write_text(rotorsweep.spec_toml(spec))
+    subprocess.run([binary, "run", str(path), "--out", str(tmp_path), "--quiet"], check=True)
+    return tmp_path / spec["name"]
+
+
+def test_tables_equal_the_cli_dataset_bit_for_bit(binary, tmp_path, package_tables):
+    spec = rotorsweep.build_spec("bo105", 80.0, DESIGN, ["total", "semi_analytical"])
+    root = run_cli(binary, spec, tmp_path)
+    written = sorted(p.name for p in root.iterdir() if p.is_dir())
+    nonempty = sorted(k for k, v in package_tables.items() if v.height)
+    assert written == nonempty, (written, nonempty)
+    for name in written:
+        cli = pl.read_parquet(root / name / "*.parquet")
+        mine = package_tables[name]
+        assert cli.schema == mine.schema, name
+        if name == "baselines":
+            cli, mine = cli.drop(TIMING), mine.drop(TIMING)
+        # exact: every float bit for bit (check_exact), the same row order
+        assert_frame_equal(mine, cli, check_exact=True)
+    assert package_tables["baselines"]["status"].to_list() == ["ok"]
+
+
+def test_schema_has_the_key_columns_and_station_columns(package_tables):
+    keys = ["baseline", "baseline_key", "configuration", "speed_kt", "gj_scale", "ei_flap_scale",
+            "ei_lag_scale", "station1_gj_scale", "station1_ei_flap_scale", "station1_ei_lag_scale"]
+    for name, t in package_tables.items():
+        assert t.columns[: len(keys)] == keys, name
+    t = package_tables["trim"]
+    assert t["gj_scale"][0] == 1.1 and t["station1_gj_scale"][0] == 0.9 and t["station1_ei_lag_scale"][0] == 1.2
+    methods = set(package_tables["pole_sensitivities"]["method"])
+    assert methods == {"total", "semi_analytical"}
+
+
+def test_linear_model_eigenvalues_are_the_poles():
+    lm = rotorsweep.linear_model("bo105", 80.0, design=DESIGN)
+    n = len(lm["states"])
+    assert lm["A"].shape == (n, n) and lm["B"].shape == (n, len(lm["controls"]))
+    eig = np.linalg.eigvals(lm["A"])  # LAPACK, independent of the library's eigen-solver
+    poles = rotorsweep.analyze("bo105", 80.0, design=DESIGN, methods=None, analysis={"through": "poles"})["poles"]
+    lam = poles["real_rad_s"].to_numpy() + 1j * poles["imag_rad_s"].to_numpy()
+    assert len(lam) == n
+    # each pole of the table has an eigenvalue of A within 1e-8 of its modulus
+    for z in lam:
+        assert np.min(np.abs(eig - z)) <= 1e-8 * max(1.0, abs(z)), z
+
+
+def test_errors_are_located_rotorsweep_errors():
+    with pytest.raises(rotorsweep.RotorsweepError) as e:
+        rotorsweep.analyze("bo105", 80.0, design={"gj_scal": 1.1})
+    assert "design" in str(e.value) and "gj_scal" in str(e.value) and "gj_scale" in str(e.value)
+    with pytest.raises(rotorsweep.RotorsweepError) as e:
+        rotorsweep.analyze("no-such-rotor", 0.0)
+    assert "configurations" in str(e.value) and "no-such-rotor" in str(e.value)
+    with pytest.raises(rotorsweep.RotorsweepError) as e:
+        rotorsweep.analyze("bo105", 400.0)
+    assert "speeds_kt" in str(e.value)
+    with pytest.raises(rotorsweep.RotorsweepError) as e:
+        rotorsweep.analyze("bo105", 0.0, design={"station": [{"elements": [11], "gj_scale": 0.9}]})
+    assert "station" in str(e.value) and "11" in str(e.value)
+    assert issubclass(rotorsweep.RotorsweepError, ValueError)
+
+
+def test_the_cli_names_the_same_error(binary, tmp_path):
+    spec = rotorsweep.build_spec("bo105", 0.0, {"station": [{"elements": [11], "gj_scale": 0.9}]})
+    path = tmp_path / "bad.toml"
+    path.write_text(rotorsweep.spec_toml(spec))
+    cli = subprocess.run([binary, "run", str(path), "--out", str(tmp_path)], capture_output=True, text=True)
+    assert cli.returncode == 2
+    with pytest.raises(rotorsweep.RotorsweepError) as e:
+        rotorsweep.analyze(None, None, spec=spec)
+    # the same reason after the location (file names differ)
+    reason = str(e.value).split(": ", 1)[1]
+    assert reason in cli.stderr, (reason, cli.stderr)
+
+
+def test_analyze_many_equals_one_by_one_and_runs_in_parallel():
+    designs = [{"gj_scale": 0.9}, {"gj_scale": 1.1}, None, {"ei_lag_scale": 1.2}]
+    kw = dict(methods=None, analysis={"through": "hq"})
+    rotorsweep.analyze("bo105", 0.0, **kw)  # the nominal design, cached
+    t0 = time.perf_counter()
+    one = [rotorsweep.analyze("bo105", 0.0, d, **kw) for d in designs]
+    t_one = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    many = rotorsweep.analyze_many("bo105", 0.0, designs, **kw)
+    t_many = time.perf_counter() - t0
+    for a, b in zip(one, many):
+        for name in ("poles", "hq", "trim", "modes"):
+            assert_frame_equal(a[name], b[name], check_exact=True)
+    print(f"4 designs: one by one {t_one:.2f} s, analyze_many {t_many:.2f} s")

@@ -1,0 +1,243 @@
+#!/usr/bin/env python3
+"""A worked design optimization with rotorsweep's OpenMDAO component.
+
+The problem a rotor designer would pose on the BO-105-like rotor: the least
+change of the element-wise blade stiffnesses that raises the damping ratio of
+the rotor's least-damped mode to a target, at hover and at 80 kt, while both
+attitude axes' ADS-33 metrics stay inside Level 1 of the shipped boundaries
+(signed distance D ≥ 0, pitch and roll, both speeds), every multiplier within
+[lower, upper]:
+
+    minimise   Σ_k w_k (s_k − 1)²          (w_k: the span fraction of group k)
+    subject to ζ_mode(V) ≥ ζ_target,  D_axis(V) ≥ 0,   V ∈ {0, 80} kt
+               lower ≤ s_k ≤ upper
+
+The design variables s_k multiply GJ, EI_flap or EI_lag on a group of blade
+elements (design.station blocks). The mode is the least-damped `rotor.*` pole
+of the nominal design at the first speed (its label is carried to every design).
+
+It runs OpenMDAO's ScipyOptimizeDriver (SLSQP) with the gradients from
+rotorsweep's total sensitivities, from the frozen (semi-analytical) ones and
+from OpenMDAO's finite differences, reports iterations, analyses and wall time
+of each, re-analyses each optimum with a fresh `rotorsweep run` of its spec
+(the CLI) and checks the constraints there, and plots the element-wise stiffness
+change and the constraint history.
+
+    python scripts/optimize_rotor.py --problem reduced --out out/optimize
+    python scripts/optimize_rotor.py --problem full --gradients total fd semi_analytical
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import openmdao.api as om
+import polars as pl
+
+import rotorsweep
+from rotorsweep.openmdao import RotorsweepComponent, design_variable, hq_output, pole_output
+
+ELEMENTS = 10  # of the bo105 blade
+PROBLEMS = {
+    # CI-sized: torsion and lag stiffness, inboard and outboard halves
+    "reduced": [("GJ", [1, 2, 3, 4, 5]), ("GJ", [6, 7, 8, 9, 10]),
+                ("EI_lag", [1, 2, 3, 4, 5]), ("EI_lag", [6, 7, 8, 9, 10])],
+    # the three stiffnesses on root, mid and tip thirds
+    "full": [(p, g) for p in ("GJ", "EI_flap", "EI_lag")
+             for g in ([1, 2, 3], [4, 5, 6, 7], [8, 9, 10])],
+}
+
+
+def least_damped_rotor_label(config: str, speed_kt: float) -> tuple[str, float]:
+    t = rotorsweep.analyze(config, speed_kt, methods=None, analysis={"through": "poles"})
+    p = t["poles"].filter(pl.col("label").str.starts_with("rotor.") & (pl.col("imag_rad_s") > 0))
+    row = p.sort("zeta").row(0, named=True)
+    return row["label"], row["zeta"]
+
+
+def build_problem(args, gradient: str, label: str, target: float):
+    dvs = [design_variable(f"{p}_{g[0]}_{g[-1]}", p, g) for p, g in PROBLEMS[args.problem]]
+    outputs = []
+    for v in args.speeds:
+        outputs.append(pole_output("zeta", v, label) | {"name": f"zeta_{v:g}kt"})
+        for axis in ("pitch", "roll"):
+            outputs.append(hq_output("distance_level1", v, axis) | {"name": f"D_{axis}_{v:g}kt"})
+    prob = om.Problem(reports=False)
+    comp = RotorsweepComponent(config=args.config, speeds_kt=list(args.speeds), design_vars=dvs,
+                               outputs=outputs, gradient=gradient, threads=args.threads)
+    model = prob.model
+    model.add_subsystem("rotor", comp, promotes=["*"])
+    weights = {d["name"]: len(d["elements"]) / ELEMENTS for d in dvs}
+    terms = " + ".join(f"{w:.6g}*({n} - 1.0)**2" for n, w in weights.items())
+    model.add_subsystem("change", om.ExecComp(f"f = {terms}", **{n: 1.0 for n in weights}),
+                        promotes=["*"])
+    for d in dvs:
+        model.add_design_var(d["name"], lower=args.lower, upper=args.upper)
+    model.add_objective("f", scaler=100.0)
+    for v in args.speeds:
+        model.add_constraint(f"zeta_{v:g}kt", lower=target, scaler=100.0)
+        for axis in ("pitch", "roll"):
+            model.add_constraint(f"D_{axis}_{v:g}kt", lower=0.0)
+    prob.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=args.tol, maxiter=args.maxiter, disp=False)
+    prob.driver.add_recorder(rec := om.SqliteRecorder(str(args.out / f"cases_{gradient}.sql")))
+    prob.driver.recording_options["includes"] = ["*"]
+    prob.setup()
+    return prob, comp, dvs
+
+
+def cli_check(args, comp, x: dict, label: str, target: float, gradient: str) -> dict:
+    """Re-analyses the design with a fresh `rotorsweep run` of its spec."""
+    spec = rotorsweep.build_spec(args.config, list(args.speeds), comp.design(x), None,
+                                 analysis={"through": "hq"}, name=f"optimum-{gradient}")
+    work = Path(tempfile.mkdtemp(prefix="rotorsweep-opt-"))
+    (work / "spec.toml").write_text(rotorsweep.spec_toml(spec))
+    subprocess.run([args.binary, "run", str(work / "spec.toml"), "--out", str(work), "--quiet"], check=True)
+    root = work / spec["name"]
+    poles = pl.read_parquet(root / "poles" / "*.parquet")
+    hq = pl.read_parquet(root / "hq" / "*.parquet")
+    status = pl.read_parquet(root / "baselines" / "*.parquet")["status"].to_list()
+    out = {"status": status}
+    ok = all(s == "ok" for s in status)
+    for v in args.speeds:
+        z = poles.filter((pl.col("speed_kt") == v) & (pl.col("label") == label) & (pl.col("imag_rad_s") >= 0))["zeta"][0]
+        out[f"zeta_{v:g}kt"] = z
+        ok &= z >= target - args.feas_tol
+        for axis in ("pitch", "roll"):
+            d = hq.filter((pl.col("speed_kt") == v) & (pl.col("axis") == axis))["distance_level1"][0]
+            out[f"D_{axis}_{v:g}kt"] = d
+            ok &= d is not None and d >= -args.feas_tol
+    out["feasible"] = bool(ok)
+    out["spec"] = str(work / "spec.toml")
+    return out
+
+
+def run_one(args, gradient: str, label: str, target: float) -> dict:
+    prob, comp, dvs = build_problem(args, gradient, label, target)
+    t0 = time.perf_counter()
+    failed = prob.run_driver()
+    wall = time.perf_counter() - t0
+    x = {d["name"]: float(prob.get_val(d["name"])[0]) for d in dvs}
+    res = prob.driver.result
+    summary = {
+        "gradient": gradient,
+        "success": bool(getattr(failed, "success", not failed)),
+        "message": str(getattr(res, "message", "")),
+        "iterations": int(getattr(res, "nit", prob.driver.iter_count)),
+        "driver_iterations": int(prob.driver.iter_count),
+        "designs_analysed": comp.evaluations,
+        "analyses": comp.analyses,
+        "wall_s": wall,
+        "objective": float(prob.get_val("f")[0]),
+        "x": x,
+        "outputs": {o.name: float(prob.get_val(o.name)[0]) for o in comp._outs},
+    }
+    cr = om.CaseReader(str(args.out / f"cases_{gradient}.sql"))
+    summary["history"] = [
+        {k: float(np.asarray(c.get_val(k)).ravel()[0]) for k in ["f", *summary["outputs"]]}
+        for c in (cr.get_case(i) for i in cr.list_cases("driver", out_stream=None))
+    ]
+    summary["cli"] = cli_check(args, comp, x, label, target, gradient)
+    prob.cleanup()
+    return summary
+
+
+def plot(args, results: list[dict], target: float):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8), sharey=True)
+    groups = PROBLEMS[args.problem]
+    elements = np.arange(1, ELEMENTS + 1)
+    for k, p in enumerate(("GJ", "EI_flap", "EI_lag")):
+        for r, style in zip(results, ("-", "--", ":")):
+            s = np.ones(ELEMENTS)
+            for (q, g) in groups:
+                if q == p:
+                    s[np.array(g) - 1] = r["x"][f"{q}_{g[0]}_{g[-1]}"]
+            ax[k].step(elements, 100 * (s - 1), where="mid", ls=style, label=r["gradient"])
+        ax[k].set_title(p)
+        ax[k].set_xlabel("blade element (1 = root)")
+        ax[k].axhline(0, color="k", lw=0.5)
+    ax[0].set_ylabel("stiffness change, %")
+    ax[0].legend()
+    fig.tight_layout()
+    fig.savefig(args.out / "optimize_stiffness_change.png", dpi=120)
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+    for r, style in zip(results, ("-o", "--s", ":^")):
+        h = r["history"]
+        it = np.arange(len(h))
+        for v in args.speeds:
+            ax[0].plot(it, [c[f"zeta_{v:g}kt"] for c in h], style, ms=3, label=f"{r['gradient']} {v:g} kt")
+            for axis in ("pitch", "roll"):
+                ax[1].plot(it, [c[f"D_{axis}_{v:g}kt"] for c in h], style, ms=3,
+                           label=f"{r['gradient']} {axis} {v:g} kt")
+    ax[0].axhline(target, color="k", lw=0.8)
+    ax[0].set_ylabel("ζ of the least-damped rotor mode")
+    ax[1].axhline(0, color="k", lw=0.8)
+    ax[1].set_ylabel("ADS-33 distance D to Level 1 (≥ 0 inside)")
+    for a in ax:
+        a.set_xlabel("driver iteration (function evaluations of SLSQP)")
+        a.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(args.out / "optimize_constraints.png", dpi=120)
+
+
+def main(argv=None) -> int:
+    root = Path(__file__).resolve().parent.parent
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default="bo105")
+    ap.add_argument("--problem", choices=sorted(PROBLEMS), default="reduced")
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.0, 80.0])
+    ap.add_argument("--gradients", nargs="+", default=["total", "fd", "semi_analytical"],
+                    choices=["total", "fd", "semi_analytical"])
+    ap.add_argument("--zeta-increase", type=float, default=0.005,
+                    help="target ζ = the nominal ζ of the mode (lowest over the speeds) + this")
+    ap.add_argument("--lower", type=float, default=0.5)
+    ap.add_argument("--upper", type=float, default=2.0)
+    ap.add_argument("--tol", type=float, default=1e-6)
+    ap.add_argument("--maxiter", type=int, default=40)
+    ap.add_argument("--feas-tol", type=float, default=1e-6, help="constraint tolerance of the CLI check")
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--binary", default=os.environ.get("ROTORSWEEP_BIN", str(root / "target/release/rotorsweep")))
+    ap.add_argument("--out", type=Path, default=Path("out/optimize"))
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    label, _ = least_damped_rotor_label(args.config, args.speeds[0])
+    zetas = []
+    for v in args.speeds:
+        p = rotorsweep.analyze(args.config, v, methods=None, analysis={"through": "hq"})
+        zetas.append(p["poles"].filter((pl.col("label") == label) & (pl.col("imag_rad_s") >= 0))["zeta"][0])
+        print(f"nominal {v:g} kt: ζ({label}) = {zetas[-1]:.6f}; D = "
+              + ", ".join(f"{r['axis']} {r['distance_level1']:.4f}" for r in p["hq"].iter_rows(named=True)))
+    target = min(zetas) + args.zeta_increase
+    print(f"mode {label}: target ζ ≥ {target:.6f} at {args.speeds} kt; problem {args.problem}: "
+          f"{len(PROBLEMS[args.problem])} design variables")
+    results = []
+    for g in args.gradients:
+        r = run_one(args, g, label, target)
+        results.append(r)
+        print(f"{g:16s} success={r['success']} iterations={r['iterations']} designs={r['designs_analysed']} "
+              f"analyses={r['analyses']} wall={r['wall_s']:.1f}s objective={r['objective']:.6g} "
+              f"cli_feasible={r['cli']['feasible']}  ({r['message']})")
+        print("    x = " + ", ".join(f"{k}={v:.4f}" for k, v in r["x"].items()))
+        print("    cli: " + ", ".join(f"{k}={v:.5f}" for k, v in r["cli"].items() if k.startswith(("zeta", "D_"))))
+    summary = {"label": label, "target_zeta": target, "problem": args.problem,
+               "speeds_kt": args.speeds, "results": results}
+    (args.out / "optimize_summary.json").write_text(json.dumps(summary, indent=1))
+    plot(args, results, target)
+    print(f"wrote {args.out}/optimize_summary.json, optimize_stiffness_change.png, optimize_constraints.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
