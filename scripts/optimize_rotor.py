@@ -5,8 +5,10 @@ The problem a rotor designer would pose on the BO-105-like rotor: the least
 change of the element-wise blade stiffnesses that raises the damping ratio of
 the rotor's least-damped mode to a target, at hover and at 80 kt, while both
 attitude axes' ADS-33 metrics stay inside Level 1 of the shipped boundaries
-(signed distance D ≥ 0, pitch and roll, both speeds), every multiplier within
-[lower, upper]:
+(signed distance D ≥ 0, pitch and roll, both speeds; an axis already outside
+Level 1 at the nominal design — hover roll of the shipped model, Level 3 — is
+reported, not constrained: its D jumps where the phase fit changes branch),
+every multiplier within [lower, upper]:
 
     minimise   Σ_k w_k (s_k − 1)²          (w_k: the span fraction of group k)
     subject to ζ_mode(V) ≥ ζ_target,  D_axis(V) ≥ 0,   V ∈ {0, 80} kt
@@ -14,7 +16,8 @@ attitude axes' ADS-33 metrics stay inside Level 1 of the shipped boundaries
 
 The design variables s_k multiply GJ, EI_flap or EI_lag on a group of blade
 elements (design.station blocks). The mode is the least-damped `rotor.*` pole
-of the nominal design at the first speed (its label is carried to every design).
+of the nominal design (lowest ζ over the speeds; its label is carried to every
+design) and ζ_target its lowest nominal ζ + 0.0008 (--zeta-increase).
 
 It runs OpenMDAO's ScipyOptimizeDriver (SLSQP) with the gradients from
 rotorsweep's total sensitivities, from the frozen (semi-analytical) ones and
@@ -46,6 +49,8 @@ from rotorsweep.openmdao import RotorsweepComponent, design_variable, hq_output,
 
 ELEMENTS = 10  # of the bo105 blade
 PROBLEMS = {
+    # the CI test's: outboard torsion and inboard lag stiffness
+    "ci": [("GJ", [6, 7, 8, 9, 10]), ("EI_lag", [1, 2, 3, 4, 5])],
     # CI-sized: torsion and lag stiffness, inboard and outboard halves
     "reduced": [("GJ", [1, 2, 3, 4, 5]), ("GJ", [6, 7, 8, 9, 10]),
                 ("EI_lag", [1, 2, 3, 4, 5]), ("EI_lag", [6, 7, 8, 9, 10])],
@@ -55,14 +60,22 @@ PROBLEMS = {
 }
 
 
-def least_damped_rotor_label(config: str, speed_kt: float) -> tuple[str, float]:
-    t = rotorsweep.analyze(config, speed_kt, methods=None, analysis={"through": "poles"})
-    p = t["poles"].filter(pl.col("label").str.starts_with("rotor.") & (pl.col("imag_rad_s") > 0))
-    row = p.sort("zeta").row(0, named=True)
-    return row["label"], row["zeta"]
+def nominal(config: str, speeds) -> tuple[str, dict, dict]:
+    """The least-damped `rotor.*` pole of the nominal design (lowest ζ over the
+    speeds, by label), its ζ at each speed and the nominal ADS-33 distances."""
+    zeta, dist = {}, {}
+    for v in speeds:
+        t = rotorsweep.analyze(config, v, methods=None, analysis={"through": "hq"})
+        p = t["poles"].filter(pl.col("label").str.starts_with("rotor.") & (pl.col("imag_rad_s") >= 0))
+        zeta[v] = dict(zip(p["label"], p["zeta"]))
+        for r in t["hq"].iter_rows(named=True):
+            dist[(v, r["axis"])] = r["distance_level1"]
+    common = set.intersection(*(set(z) for z in zeta.values()))
+    label = min(common, key=lambda lab: min(zeta[v][lab] for v in speeds))
+    return label, {v: zeta[v][label] for v in speeds}, dist
 
 
-def build_problem(args, gradient: str, label: str, target: float):
+def build_problem(args, gradient: str, label: str, target: float, d_lower: dict):
     dvs = [design_variable(f"{p}_{g[0]}_{g[-1]}", p, g) for p, g in PROBLEMS[args.problem]]
     outputs = []
     for v in args.speeds:
@@ -84,7 +97,8 @@ def build_problem(args, gradient: str, label: str, target: float):
     for v in args.speeds:
         model.add_constraint(f"zeta_{v:g}kt", lower=target, scaler=100.0)
         for axis in ("pitch", "roll"):
-            model.add_constraint(f"D_{axis}_{v:g}kt", lower=0.0)
+            if (v, axis) in d_lower:
+                model.add_constraint(f"D_{axis}_{v:g}kt", lower=d_lower[(v, axis)])
     prob.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", tol=args.tol, maxiter=args.maxiter, disp=False)
     prob.driver.add_recorder(rec := om.SqliteRecorder(str(args.out / f"cases_{gradient}.sql")))
     prob.driver.recording_options["includes"] = ["*"]
@@ -92,7 +106,7 @@ def build_problem(args, gradient: str, label: str, target: float):
     return prob, comp, dvs
 
 
-def cli_check(args, comp, x: dict, label: str, target: float, gradient: str) -> dict:
+def cli_check(args, comp, x: dict, label: str, target: float, d_lower: dict, gradient: str) -> dict:
     """Re-analyses the design with a fresh `rotorsweep run` of its spec."""
     spec = rotorsweep.build_spec(args.config, list(args.speeds), comp.design(x), None,
                                  analysis={"through": "hq"}, name=f"optimum-{gradient}")
@@ -112,14 +126,15 @@ def cli_check(args, comp, x: dict, label: str, target: float, gradient: str) -> 
         for axis in ("pitch", "roll"):
             d = hq.filter((pl.col("speed_kt") == v) & (pl.col("axis") == axis))["distance_level1"][0]
             out[f"D_{axis}_{v:g}kt"] = d
-            ok &= d is not None and d >= -args.feas_tol
+            if (v, axis) in d_lower:
+                ok &= d is not None and d >= d_lower[(v, axis)] - args.feas_tol
     out["feasible"] = bool(ok)
     out["spec"] = str(work / "spec.toml")
     return out
 
 
-def run_one(args, gradient: str, label: str, target: float) -> dict:
-    prob, comp, dvs = build_problem(args, gradient, label, target)
+def run_one(args, gradient: str, label: str, target: float, d_lower: dict) -> dict:
+    prob, comp, dvs = build_problem(args, gradient, label, target, d_lower)
     t0 = time.perf_counter()
     failed = prob.run_driver()
     wall = time.perf_counter() - t0
@@ -143,7 +158,7 @@ def run_one(args, gradient: str, label: str, target: float) -> dict:
         {k: float(np.asarray(c.get_val(k)).ravel()[0]) for k in ["f", *summary["outputs"]]}
         for c in (cr.get_case(i) for i in cr.list_cases("driver", out_stream=None))
     ]
-    summary["cli"] = cli_check(args, comp, x, label, target, gradient)
+    summary["cli"] = cli_check(args, comp, x, label, target, d_lower, gradient)
     prob.cleanup()
     return summary
 
@@ -199,7 +214,7 @@ def main(argv=None) -> int:
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.0, 80.0])
     ap.add_argument("--gradients", nargs="+", default=["total", "fd", "semi_analytical"],
                     choices=["total", "fd", "semi_analytical"])
-    ap.add_argument("--zeta-increase", type=float, default=0.005,
+    ap.add_argument("--zeta-increase", type=float, default=0.0008,
                     help="target ζ = the nominal ζ of the mode (lowest over the speeds) + this")
     ap.add_argument("--lower", type=float, default=0.5)
     ap.add_argument("--upper", type=float, default=2.0)
@@ -209,22 +224,25 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--binary", default=os.environ.get("ROTORSWEEP_BIN", str(root / "target/release/rotorsweep")))
     ap.add_argument("--out", type=Path, default=Path("out/optimize"))
+    ap.add_argument("--no-plots", action="store_true")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
 
-    label, _ = least_damped_rotor_label(args.config, args.speeds[0])
-    zetas = []
+    label, zeta0, dist0 = nominal(args.config, args.speeds)
+    target = min(zeta0.values()) + args.zeta_increase
+    # Level 1 (D ≥ 0) where the nominal design has it; an axis already outside
+    # Level 1 at the nominal design is reported, not constrained (hover roll of the
+    # shipped model: Level 3, and its D jumps where the phase fit changes branch)
+    d_lower = {k: 0.0 for k, d in dist0.items() if d >= 0.0}
     for v in args.speeds:
-        p = rotorsweep.analyze(args.config, v, methods=None, analysis={"through": "hq"})
-        zetas.append(p["poles"].filter((pl.col("label") == label) & (pl.col("imag_rad_s") >= 0))["zeta"][0])
-        print(f"nominal {v:g} kt: ζ({label}) = {zetas[-1]:.6f}; D = "
-              + ", ".join(f"{r['axis']} {r['distance_level1']:.4f}" for r in p["hq"].iter_rows(named=True)))
-    target = min(zetas) + args.zeta_increase
-    print(f"mode {label}: target ζ ≥ {target:.6f} at {args.speeds} kt; problem {args.problem}: "
-          f"{len(PROBLEMS[args.problem])} design variables")
+        print(f"nominal {v:g} kt: ζ({label}) = {zeta0[v]:.6f}; D: "
+              + ", ".join(f"{a} {dist0[(v, a)]:.4f}" for a in ("pitch", "roll")))
+    print(f"mode {label}: target ζ ≥ {target:.6f} at {args.speeds} kt; D ≥ "
+          + ", ".join(f"{a} {v:g} kt" for (v, a) in d_lower) + " (others unconstrained)"
+          + f"; problem {args.problem}: {len(PROBLEMS[args.problem])} design variables")
     results = []
     for g in args.gradients:
-        r = run_one(args, g, label, target)
+        r = run_one(args, g, label, target, d_lower)
         results.append(r)
         print(f"{g:16s} success={r['success']} iterations={r['iterations']} designs={r['designs_analysed']} "
               f"analyses={r['analyses']} wall={r['wall_s']:.1f}s objective={r['objective']:.6g} "
@@ -232,10 +250,15 @@ def main(argv=None) -> int:
         print("    x = " + ", ".join(f"{k}={v:.4f}" for k, v in r["x"].items()))
         print("    cli: " + ", ".join(f"{k}={v:.5f}" for k, v in r["cli"].items() if k.startswith(("zeta", "D_"))))
     summary = {"label": label, "target_zeta": target, "problem": args.problem,
+               "nominal_zeta": {f"{v:g}": z for v, z in zeta0.items()},
+               "nominal_distance": {f"{v:g}kt_{a}": d for (v, a), d in dist0.items()},
+               "constrained_distances": [f"{v:g}kt_{a}" for (v, a) in d_lower],
                "speeds_kt": args.speeds, "results": results}
     (args.out / "optimize_summary.json").write_text(json.dumps(summary, indent=1))
-    plot(args, results, target)
-    print(f"wrote {args.out}/optimize_summary.json, optimize_stiffness_change.png, optimize_constraints.png")
+    if not args.no_plots:
+        plot(args, results, target)
+    print(f"wrote {args.out}/optimize_summary.json" + ("" if args.no_plots else
+          ", optimize_stiffness_change.png, optimize_constraints.png"))
     return 0
 
 

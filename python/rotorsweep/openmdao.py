@@ -49,6 +49,8 @@ HQ_QUANTITIES = {
     "tau_p_s": ("tau_p_s", "d_tau_p_rel", 1.0),
 }
 DEG = 180.0 / math.pi
+# power_kw is not offered: the trim_sensitivities' d_power_w disagrees with finite
+# differences of the trim table's power_kw (see docs/python.md).
 TRIM_QUANTITIES = {
     "collective_deg": ("collective_deg", "d_collective_rel", DEG),
     "lateral_cyclic_deg": ("lateral_cyclic_deg", "d_lateral_cyclic_rel", DEG),
@@ -59,7 +61,6 @@ TRIM_QUANTITIES = {
     "lambda0": ("lambda0", "d_lambda0_rel", 1.0),
     "lambda_s": ("lambda_s", "d_lambda_s_rel", 1.0),
     "lambda_c": ("lambda_c", "d_lambda_c_rel", 1.0),
-    "power_kw": ("power_kw", "d_power_w_rel", 1e-3),
 }
 
 

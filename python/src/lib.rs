@@ -49,9 +49,16 @@ fn to_toml(value: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         let mut t = toml::Table::new();
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| {
-                PyTypeError::new_err(format!("{path}: keys must be strings, got {}", k.repr().map(|r| r.to_string()).unwrap_or_default()))
+                PyTypeError::new_err(format!(
+                    "{path}: keys must be strings, got {}",
+                    k.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
             })?;
-            let sub = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+            let sub = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
             if v.is_none() {
                 continue;
             }
@@ -74,15 +81,20 @@ fn to_toml(value: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     }
     Err(PyTypeError::new_err(format!(
         "{path}: cannot be written in a spec: {}",
-        value.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        value
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default()
     )))
 }
 
 /// The spec text of a Python dict.
 fn spec_text(spec: &Bound<'_, PyAny>) -> PyResult<String> {
     match to_toml(spec, "")? {
-        toml::Value::Table(t) => toml::to_string(&t)
-            .map_err(|e| RotorsweepError::new_err(format!("{SPEC_FILE}: cannot be written as TOML: {e}"))),
+        toml::Value::Table(t) => toml::to_string(&t).map_err(|e| {
+            RotorsweepError::new_err(format!("{SPEC_FILE}: cannot be written as TOML: {e}"))
+        }),
         _ => Err(PyTypeError::new_err("the spec must be a dict")),
     }
 }
@@ -115,7 +127,10 @@ fn to_python<'py>(py: Python<'py>, tables: Tables) -> PyResult<Bound<'py, PyList
         .map(|(name, bytes)| {
             PyTuple::new(
                 py,
-                [PyString::new(py, name).into_any(), PyBytes::new(py, &bytes).into_any()],
+                [
+                    PyString::new(py, name).into_any(),
+                    PyBytes::new(py, &bytes).into_any(),
+                ],
             )
         })
         .collect::<PyResult<_>>()?;

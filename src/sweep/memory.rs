@@ -19,9 +19,15 @@ use parquet::arrow::ArrowWriter;
 #[non_exhaustive]
 pub enum InMemoryError {
     #[error("table `{table}`: {message}")]
-    Arrow { table: &'static str, message: String },
+    Arrow {
+        table: &'static str,
+        message: String,
+    },
     #[error("table `{table}`: cannot encode as Parquet: {message}")]
-    Parquet { table: &'static str, message: String },
+    Parquet {
+        table: &'static str,
+        message: String,
+    },
     #[error("{0}")]
     Baseline(String),
 }
@@ -114,7 +120,11 @@ pub fn linear_model_in_memory(
                 .linear_run(&job)
                 .map_err(|e| InMemoryError::Baseline(format!("baseline `{}`: {e}", b.key)))?;
             let heli = run.heli();
-            let lin = &run.linear.as_ref().expect("ran through the linear stage").lin;
+            let lin = &run
+                .linear
+                .as_ref()
+                .expect("ran through the linear stage")
+                .lin;
             let flat = |m: &faer::Mat<f64>| -> Vec<f64> {
                 (0..m.nrows())
                     .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))

@@ -24,7 +24,9 @@ pub use analysis::{
 };
 pub use dataset::{Dataset, DatasetError, WriterSettings, writer_properties};
 pub use execute::{NoProgress, Progress, RunOptions, RunSummary, SweepError, run_sweep};
-pub use memory::{InMemoryError, LinearModelOut, analyse_in_memory, linear_model_in_memory, parquet_bytes};
+pub use memory::{
+    InMemoryError, LinearModelOut, analyse_in_memory, linear_model_in_memory, parquet_bytes,
+};
 pub use plan::{Baseline, Plan, Shard};
 pub use pole_references::PoleReferences;
 pub use spec::{Spec, SpecError};

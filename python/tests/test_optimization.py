@@ -1,0 +1,42 @@
+"""The worked optimization (scripts/optimize_rotor.py), CI-sized: two design
+variables at 80 kt, SLSQP with total gradients and with OpenMDAO's finite
+differences; each optimum re-analysed by a fresh `rotorsweep run` of its spec."""
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "optimize_rotor.py"
+
+
+def load_script():
+    spec = importlib.util.spec_from_file_location("optimize_rotor", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_optimum_is_confirmed_by_the_cli(binary, tmp_path):
+    opt = load_script()
+    assert opt.main(["--problem", "ci", "--speeds", "80", "--gradients", "total", "fd",
+                     "--binary", binary, "--out", str(tmp_path), "--no-plots"]) == 0
+    s = json.loads((tmp_path / "optimize_summary.json").read_text())
+    total, fd = s["results"]
+    for r in (total, fd):
+        assert r["success"], r["message"]
+        # the fresh CLI analysis of the optimum meets every constraint
+        assert r["cli"]["feasible"], r["cli"]
+        assert r["cli"]["status"] == ["ok"]
+        # and agrees with what the optimizer saw (the package equals the CLI)
+        for k, v in r["outputs"].items():
+            assert r["cli"][k] == pytest.approx(v, rel=1e-12, abs=1e-15), k
+    # the target was not met at the nominal design: the optimum moved, to the boundary
+    assert s["nominal_zeta"]["80"] < s["target_zeta"]
+    assert total["cli"]["zeta_80kt"] == pytest.approx(s["target_zeta"], abs=1e-6)
+    assert total["objective"] > 0
+    # finite differences reach the same design
+    assert fd["objective"] == pytest.approx(total["objective"], rel=1e-2)
+    for k in total["x"]:
+        assert fd["x"][k] == pytest.approx(total["x"][k], abs=1e-2), k
+    assert fd["analyses"] > total["analyses"]
