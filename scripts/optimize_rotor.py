@@ -49,8 +49,9 @@ from rotorsweep.openmdao import RotorsweepComponent, design_variable, hq_output,
 
 ELEMENTS = 10  # of the bo105 blade
 PROBLEMS = {
-    # the CI test's: outboard torsion and inboard lag stiffness
-    "ci": [("GJ", [6, 7, 8, 9, 10]), ("EI_lag", [1, 2, 3, 4, 5])],
+    # the CI test's: uniform torsion stiffness (None: every element) and outboard
+    # lag stiffness
+    "ci": [("GJ", None), ("EI_lag", [6, 7, 8, 9, 10])],
     # CI-sized: torsion and lag stiffness, inboard and outboard halves
     "reduced": [("GJ", [1, 2, 3, 4, 5]), ("GJ", [6, 7, 8, 9, 10]),
                 ("EI_lag", [1, 2, 3, 4, 5]), ("EI_lag", [6, 7, 8, 9, 10])],
@@ -75,8 +76,12 @@ def nominal(config: str, speeds) -> tuple[str, dict, dict]:
     return label, {v: zeta[v][label] for v in speeds}, dist
 
 
+def dv_name(parameter: str, group) -> str:
+    return f"{parameter}_all" if group is None else f"{parameter}_{group[0]}_{group[-1]}"
+
+
 def build_problem(args, gradient: str, label: str, target: float, d_lower: dict):
-    dvs = [design_variable(f"{p}_{g[0]}_{g[-1]}", p, g) for p, g in PROBLEMS[args.problem]]
+    dvs = [design_variable(dv_name(p, g), p, g) for p, g in PROBLEMS[args.problem]]
     outputs = []
     for v in args.speeds:
         outputs.append(pole_output("zeta", v, label) | {"name": f"zeta_{v:g}kt"})
@@ -87,7 +92,7 @@ def build_problem(args, gradient: str, label: str, target: float, d_lower: dict)
                                outputs=outputs, gradient=gradient, threads=args.threads)
     model = prob.model
     model.add_subsystem("rotor", comp, promotes=["*"])
-    weights = {d["name"]: len(d["elements"]) / ELEMENTS for d in dvs}
+    weights = {d["name"]: 1.0 if d["elements"] is None else len(d["elements"]) / ELEMENTS for d in dvs}
     terms = " + ".join(f"{w:.6g}*({n} - 1.0)**2" for n, w in weights.items())
     model.add_subsystem("change", om.ExecComp(f"f = {terms}", **{n: 1.0 for n in weights}),
                         promotes=["*"])
@@ -139,12 +144,14 @@ def run_one(args, gradient: str, label: str, target: float, d_lower: dict) -> di
     failed = prob.run_driver()
     wall = time.perf_counter() - t0
     x = {d["name"]: float(prob.get_val(d["name"])[0]) for d in dvs}
-    res = prob.driver.result
+    res = prob.driver._scipy_optimize_result  # scipy's OptimizeResult
     summary = {
         "gradient": gradient,
         "success": bool(getattr(failed, "success", not failed)),
         "message": str(getattr(res, "message", "")),
-        "iterations": int(getattr(res, "nit", prob.driver.iter_count)),
+        "iterations": int(res.nit),  # SLSQP's major iterations
+        "function_evaluations": int(res.nfev),
+        "gradient_evaluations": int(res.njev),
         "driver_iterations": int(prob.driver.iter_count),
         "designs_analysed": comp.evaluations,
         "analyses": comp.analyses,
@@ -176,7 +183,8 @@ def plot(args, results: list[dict], target: float):
             s = np.ones(ELEMENTS)
             for (q, g) in groups:
                 if q == p:
-                    s[np.array(g) - 1] = r["x"][f"{q}_{g[0]}_{g[-1]}"]
+                    idx = slice(None) if g is None else np.array(g) - 1
+                    s[idx] *= r["x"][dv_name(q, g)]
             ax[k].step(elements, 100 * (s - 1), where="mid", ls=style, label=r["gradient"])
         ax[k].set_title(p)
         ax[k].set_xlabel("blade element (1 = root)")
@@ -186,22 +194,26 @@ def plot(args, results: list[dict], target: float):
     fig.tight_layout()
     fig.savefig(args.out / "optimize_stiffness_change.png", dpi=120)
 
-    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
-    for r, style in zip(results, ("-o", "--s", ":^")):
+    n = len(results)
+    fig, ax = plt.subplots(2, n, figsize=(4.4 * n, 6.2), squeeze=False, sharey="row")
+    for k, r in enumerate(results):
         h = r["history"]
         it = np.arange(len(h))
         for v in args.speeds:
-            ax[0].plot(it, [c[f"zeta_{v:g}kt"] for c in h], style, ms=3, label=f"{r['gradient']} {v:g} kt")
+            ax[0, k].plot(it, [1e3 * (c[f"zeta_{v:g}kt"] - target) for c in h], "-o", ms=2.5, lw=1,
+                          label=f"{v:g} kt")
             for axis in ("pitch", "roll"):
-                ax[1].plot(it, [c[f"D_{axis}_{v:g}kt"] for c in h], style, ms=3,
-                           label=f"{r['gradient']} {axis} {v:g} kt")
-    ax[0].axhline(target, color="k", lw=0.8)
-    ax[0].set_ylabel("ζ of the least-damped rotor mode")
-    ax[1].axhline(0, color="k", lw=0.8)
-    ax[1].set_ylabel("ADS-33 distance D to Level 1 (≥ 0 inside)")
-    for a in ax:
-        a.set_xlabel("driver iteration (function evaluations of SLSQP)")
-        a.legend(fontsize=6)
+                key = f"D_{axis}_{v:g}kt"
+                if key in h[0]:
+                    ax[1, k].plot(it, [c[key] for c in h], "-o", ms=2.5, lw=1, label=f"{axis} {v:g} kt")
+        ax[0, k].set_title(f"{r['gradient']}: {r['iterations']} iterations, {r['analyses']} analyses")
+        ax[0, k].axhline(0, color="k", lw=0.8)
+        ax[1, k].axhline(0, color="k", lw=0.8)
+        ax[1, k].set_xlabel("driver evaluation")
+        ax[0, k].legend(fontsize=7)
+        ax[1, k].legend(fontsize=7)
+    ax[0, 0].set_ylabel("10³ (ζ − ζ_target), least-damped rotor mode")
+    ax[1, 0].set_ylabel("ADS-33 distance D (Level 1: D ≥ 0)")
     fig.tight_layout()
     fig.savefig(args.out / "optimize_constraints.png", dpi=120)
 
@@ -244,7 +256,8 @@ def main(argv=None) -> int:
     for g in args.gradients:
         r = run_one(args, g, label, target, d_lower)
         results.append(r)
-        print(f"{g:16s} success={r['success']} iterations={r['iterations']} designs={r['designs_analysed']} "
+        print(f"{g:16s} success={r['success']} iterations={r['iterations']} (nfev {r['function_evaluations']}, "
+              f"njev {r['gradient_evaluations']}) designs={r['designs_analysed']} "
               f"analyses={r['analyses']} wall={r['wall_s']:.1f}s objective={r['objective']:.6g} "
               f"cli_feasible={r['cli']['feasible']}  ({r['message']})")
         print("    x = " + ", ".join(f"{k}={v:.4f}" for k, v in r["x"].items()))
