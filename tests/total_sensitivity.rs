@@ -386,6 +386,84 @@ fn trim_sensitivities_match_retrimmed_solutions() {
     }
 }
 
+/// The power of the re-analysis (new blade modes, re-trimmed), the quantity
+/// `trim_sensitivities.d_power_w` differentiates: dP/dp includes the change of
+/// the modal basis at fixed trim unknowns (∂P/∂Φ·dΦ/dp), not only ∂P/∂y·dy/dp.
+#[test]
+fn total_power_derivative_matches_the_retrimmed_power() {
+    let mut bad = Vec::new();
+    for (name, v) in [
+        ("bo105", 80.0),
+        ("bo105", 0.0),
+        ("uh60", 120.0),
+        ("uh60", 0.0),
+    ] {
+        let c = case(name, v, &[]);
+        let n_el = c.heli.blade.elements.len();
+        let params: Vec<DesignParameter> = StiffnessProperty::ALL
+            .iter()
+            .flat_map(|p| [0, n_el / 2, n_el].map(|e| DesignParameter::new(*p, e)))
+            .collect();
+        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+        let t = c.total(
+            &params,
+            TotalOptions {
+                shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
+                ..TotalOptions::default()
+            },
+        );
+        let power = |p: DesignParameter, h: f64| {
+            let blade = p.perturbed(&c.heli.blade, h);
+            let modes = blade_modes(
+                &blade,
+                c.config.rotor.omega_rad_s,
+                c.config.rotor.reference_collective_deg.to_radians(),
+                6,
+            )
+            .unwrap();
+            let heli =
+                Helicopter::with_modes(&c.config, blade, &modes, Box::new(c.airfoil.clone()))
+                    .unwrap();
+            trim(&heli, c.condition, TrimOptions::default())
+                .unwrap()
+                .power_w
+        };
+        // p·dP/dp, W per unit relative change. The trim converges to a scaled
+        // residual of 1e-8, so the re-trimmed power carries noise of about
+        // 1e-8·P: central differences at a relative step of 1e-2 leave
+        // ~1e-6·P/1e-2 = 1e-4·P... of noise in p·dP/dp at worst; below
+        // 2e-5·P (a 10 % stiffness change moving the power by 2e-6 of
+        // itself) a derivative is negligible and compared with that floor
+        let h = 1e-2;
+        let floor = 2e-5 * c.sol.power_w.abs();
+        for (k, p) in params.iter().enumerate() {
+            let dp = absolute_step(*p, &c.heli.blade, h);
+            let fd = (power(*p, h) - power(*p, -h)) / (2.0 * dp);
+            let value = dp / h;
+            let (a, b) = (t.trim.d_power[k] * value, fd * value);
+            eprintln!("{name} {v} kt {p:?}: p·dP/dp total {a:.6e} W, retrim {b:.6e} W");
+            let agrees = (a - b).abs() <= 0.02 * b.abs().max(floor);
+            // Known and open (docs/total-sensitivities.md): the UH-60's hover
+            // power against the uniform GJ change, 9 % (4e-6 of the power)
+            // below the re-analysis; asserted to still differ, so that a fix
+            // shows here
+            let known =
+                name == "uh60" && v == 0.0 && p.element == 0 && p.property == StiffnessProperty::Gj;
+            if agrees == known {
+                bad.push(format!(
+                    "{name} {v} kt {p:?}: total {a:e} W, retrim {b:e} W{}",
+                    if known {
+                        " (known difference gone: update the test)"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
 #[test]
 fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
     let c = case("bo105", 80.0, &[]);

@@ -309,13 +309,15 @@ impl TotalSensitivity {
         // each (R_Φ) at the baseline trim and, unless the joint basis takes
         // them over, the linearization too (∂A/∂Φ)
         let mut r_shape = Mat::<f64>::zeros(eq.len(), np);
+        // ∂P/∂Φ·dΦ/dp: the power at fixed unknowns changes with the basis too
+        let mut p_shape = vec![0.0; np];
         if shapes {
             let t = Instant::now();
             let basis = pivoted_basis(&shape_changes, options.rank_tolerance);
             shape_rank = basis.vectors.len();
             shape_truncation = basis.truncation;
             let mut r0 = vec![0.0; eq.len()];
-            eq.residual(&y, &mut r0);
+            let power0 = eq.residual(&y, &mut r0);
             let eps = options.shape_step;
             for u in &basis.vectors {
                 let moved_heli = moved_helicopter(u, eps)?;
@@ -338,15 +340,18 @@ impl TotalSensitivity {
                     })
                     .collect();
                 let mut r = vec![0.0; eq.len()];
-                TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
-                if let Some(m) = &minus_heli {
-                    TrimEquations::new(m, condition, trim_options).residual(&y, &mut r0);
-                }
+                let power =
+                    TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
+                let power_minus = match &minus_heli {
+                    Some(m) => TrimEquations::new(m, condition, trim_options).residual(&y, &mut r0),
+                    None => power0,
+                };
                 for (k, c) in coefficients.iter().enumerate() {
                     let col = r_shape.col_as_slice_mut(k);
                     for i in 0..r.len() {
                         col[i] += c * (r[i] - r0[i]) / h;
                     }
+                    p_shape[k] += c * (power - power_minus) / h;
                 }
                 if joint {
                     continue;
@@ -393,7 +398,8 @@ impl TotalSensitivity {
         if !(0..np).all(|k| d_unknowns.col_as_slice(k).iter().all(|x| x.is_finite())) {
             return Err(TotalError::SingularTrimJacobian);
         }
-        let d_power = jac.power_sensitivities(&d_unknowns);
+        let mut d_power = jac.power_sensitivities(&d_unknowns);
+        d_power.iter_mut().zip(&p_shape).for_each(|(d, p)| *d += p);
         timings.trim_sensitivities = t.elapsed().as_secs_f64();
 
         if options.trim {
