@@ -454,6 +454,11 @@ fn push_hq(
                 r.phase_fit.as_deref().map_or(Cell::Null, Cell::Str),
                 opt_f(r.distance_level1),
                 opt_f(r.level.map(|l| l as f64)),
+                Cell::F64(r.phase_anchor_rad_s),
+                Cell::Str(&r.fragile_poles_zeros),
+                Cell::I64(r.n_fragile_poles_zeros),
+                Cell::Str(&r.near_switch),
+                Cell::Bool(r.smooth),
                 Cell::Str(&r.status),
             ],
         );
