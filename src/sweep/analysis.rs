@@ -228,6 +228,7 @@ pub fn pipeline_options(spec: &Spec) -> PipelineOptions {
     let hq = &spec.hq;
     let mut evaluation = crate::hq::EvaluationOptions::default();
     evaluation.metrics.omega_min = hq.omega_min_rad_s;
+    evaluation.boundary_file = hq.boundaries.as_ref().map(std::path::PathBuf::from);
     PipelineOptions {
         hq: HqStageOptions {
             axes: hq
