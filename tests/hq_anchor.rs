@@ -105,9 +105,12 @@ fn assert_start_independent<M: FrequencyResponse + ?Sized>(g: &M, what: &str) ->
     reference
 }
 
+/// (zero quadratic, pole quadratic), ascending coefficients.
+type LowPair = ([f64; 3], [f64; 3]);
+
 /// Low-frequency pairs: an unstable phugoid-type pole pair (0.05 rad/s, ζ = −0.1) with a
 /// zero pair at 0.07 rad/s, and a stable one.
-fn low_pairs() -> Vec<(&'static str, ([f64; 3], [f64; 3]))> {
+fn low_pairs() -> Vec<(&'static str, LowPair)> {
     vec![
         ("unstable pair", (quad(0.07, 0.5), quad(0.05, -0.1))),
         ("stable pair", (quad(0.07, 0.5), quad(0.05, 0.2))),

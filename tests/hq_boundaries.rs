@@ -51,10 +51,20 @@ fn a_user_boundary_file_replaces_the_shipped_set_everywhere() {
              fd_elements = [0]\n[hq]\n{boundaries}"
         )
     };
-    std::fs::write(dir.join("user.spec.toml"), spec("boundaries = \"user.toml\"\n")).unwrap();
+    std::fs::write(
+        dir.join("user.spec.toml"),
+        spec("boundaries = \"user.toml\"\n"),
+    )
+    .unwrap();
     std::fs::write(dir.join("shipped.spec.toml"), spec("")).unwrap();
-    assert_ok(&run(&dir, &["run", "user.spec.toml", "--out", "user", "--quiet"]));
-    assert_ok(&run(&dir, &["run", "shipped.spec.toml", "--out", "shipped", "--quiet"]));
+    assert_ok(&run(
+        &dir,
+        &["run", "user.spec.toml", "--out", "user", "--quiet"],
+    ));
+    assert_ok(&run(
+        &dir,
+        &["run", "shipped.spec.toml", "--out", "shipped", "--quiet"],
+    ));
     let hq = read_table(&dir.join("user").join("ub"), "hq");
     let hq_shipped = read_table(&dir.join("shipped").join("ub"), "hq");
     assert_eq!(hq.rows.len(), 2);
@@ -81,14 +91,24 @@ fn a_user_boundary_file_replaces_the_shipped_set_everywhere() {
         let tau = f64_cell(&row[hq.column("tau_p_s")]).unwrap();
         assert!(w > 2.0 && tau > 0.0 && tau < 10.0, "{axis}: {w} {tau}");
         let d = f64_cell(&row[hq.column("distance_level1")]).unwrap();
-        assert!((d - (w - 2.0)).abs() < 1e-12, "{axis}: sweep D {d} vs ω_BW − 2 = {}", w - 2.0);
+        assert!(
+            (d - (w - 2.0)).abs() < 1e-12,
+            "{axis}: sweep D {d} vs ω_BW − 2 = {}",
+            w - 2.0
+        );
         assert_eq!(row[hq.column("level")], format!("{:016x}", 1f64.to_bits()));
         assert!(!row[hq.column("status")].contains("boundaries_unverified"));
         // the shipped set gives another D (the metrics themselves are the same)
         assert_eq!(shipped[hq.column("axis")], axis);
-        assert_eq!(shipped[hq.column("omega_bw_rad_s")], row[hq.column("omega_bw_rad_s")]);
+        assert_eq!(
+            shipped[hq.column("omega_bw_rad_s")],
+            row[hq.column("omega_bw_rad_s")]
+        );
         let d_shipped = f64_cell(&shipped[hq.column("distance_level1")]).unwrap();
-        assert!((d_shipped - d).abs() > 1e-3, "{axis}: shipped D {d_shipped} = user D {d}");
+        assert!(
+            (d_shipped - d).abs() > 1e-3,
+            "{axis}: shipped D {d_shipped} = user D {d}"
+        );
         assert!(shipped[hq.column("status")].contains("boundaries_unverified"));
 
         let o = run(
@@ -111,8 +131,14 @@ fn a_user_boundary_file_replaces_the_shipped_set_everywhere() {
         assert_eq!(rows.len(), 1, "the user file has one class: {doc}");
         let cli_d = rows[0]["distance_level1"].as_f64().unwrap();
         let cli_w = rows[0]["omega_bw_rad_s"].as_f64().unwrap();
-        assert!((cli_d - (cli_w - 2.0)).abs() < 1e-12, "{axis}: hq D {cli_d}");
-        assert!((cli_d - d).abs() <= 1e-12 * d.abs().max(1.0), "{axis}: hq {cli_d} vs sweep {d}");
+        assert!(
+            (cli_d - (cli_w - 2.0)).abs() < 1e-12,
+            "{axis}: hq D {cli_d}"
+        );
+        assert!(
+            (cli_d - d).abs() <= 1e-12 * d.abs().max(1.0),
+            "{axis}: hq {cli_d} vs sweep {d}"
+        );
         bw.insert(axis, w);
     }
 
@@ -153,7 +179,11 @@ fn a_spec_boundary_file_is_checked() {
         format!("name = \"ub\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [80]\n[hq]\n{hq}")
     };
     for (hq, key, reason) in [
-        ("boundaries = \"missing.toml\"\n", "hq.boundaries", "cannot read"),
+        (
+            "boundaries = \"missing.toml\"\n",
+            "hq.boundaries",
+            "cannot read",
+        ),
         (
             "boundaries = \"user.toml\"\nmte = \"all_other_uce1_attended\"\n",
             "hq.mte",
