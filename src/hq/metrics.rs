@@ -826,46 +826,70 @@ fn fragility<M: FrequencyResponse + ?Sized>(
     // −180° (between the search start and 2ω180, or the whole track), or of the gain near
     // the gain-bandwidth level (below ω180); extrema where the exact slope changes sign
     // between grid points, solved by Brent's method and evaluated exactly
-    let (grid, _) = track.grid();
+    // (candidates: grid extrema of the tracked phase and of the coarse gain; each is checked
+    // on the two grid intervals beside it, so an isolated extremum is found whatever the grid)
+    let (grid, phase) = track.grid();
     let first = track.index_from(anchor.search_from);
     let top = out.omega_180.map_or(f64::INFINITY, |w| 2.0 * w);
+    let end = first + grid[first..].partition_point(|w| *w <= top);
     let rates = |w: f64| {
         let r = model.response_slope(w) / model.response(w);
         (r.im, r.re)
     };
     let mut crossing = false;
     let margin = options.crossing_margin_deg.to_radians();
-    let level = out
-        .gain_180_db
-        .map(|db| (db + 6.0) * std::f64::consts::LN_10 / 20.0);
-    let gain_margin = options.gain_margin_db * std::f64::consts::LN_10 / 20.0;
-    let w180 = out.omega_180.unwrap_or(f64::INFINITY);
     let tol = options.root_rel_tol.max(1e-10);
-    let mut prev: Option<(f64, (f64, f64))> = None;
-    for &w in &grid[first..] {
-        if w > top {
-            break;
+    // the exact extremum of component `c` (0 phase, 1 log gain) in [a, b], if its slope
+    // changes sign there
+    let extremum = |c: usize, a: f64, b: f64| -> Option<f64> {
+        let pick = |w: f64| if c == 0 { rates(w).0 } else { rates(w).1 };
+        let (fa, fb) = (pick(a), pick(b));
+        (fa * fb < 0.0)
+            .then(|| brent(pick, a, b, fa, fb, tol))
+            .flatten()
+    };
+    let is_grid_extremum = |v: &[f64], k: usize| (v[k] - v[k - 1]) * (v[k + 1] - v[k]) <= 0.0;
+    for k in (first + 1)..end.min(grid.len() - 1) {
+        // the exact extremum lies within one grid step (< max_phase_step) of the grid value
+        let near = [-0.75 * PI, -PI]
+            .iter()
+            .any(|t| (phase[k] - t).abs() <= margin + track.max_step);
+        if !near || !is_grid_extremum(phase, k) {
+            continue;
         }
-        let r = rates(w);
-        if let Some((w0, r0)) = prev {
-            if r0.0 * r.0 < 0.0
-                && let Some(we) = brent(|x| rates(x).0, w0, w, r0.0, r.0, tol)
-            {
+        for (a, b) in [(grid[k - 1], grid[k]), (grid[k], grid[k + 1])] {
+            if let Some(we) = extremum(0, a, b) {
                 let p = track.phase_at(we);
                 if [-0.75 * PI, -PI].iter().any(|t| (p - t).abs() <= margin) {
                     crossing = true;
                 }
             }
-            if let Some(level) = level
-                && w <= w180
-                && r0.1 * r.1 < 0.0
-                && let Some(we) = brent(|x| rates(x).1, w0, w, r0.1, r.1, tol)
-                && (log_gain(model, we) - level).abs() <= gain_margin
-            {
-                crossing = true;
+        }
+    }
+    if let Some(db) = out.gain_180_db {
+        let level = (db + 6.0) * std::f64::consts::LN_10 / 20.0;
+        let gain_margin = options.gain_margin_db * std::f64::consts::LN_10 / 20.0;
+        let w180 = out.omega_180.unwrap_or(f64::INFINITY);
+        let below = grid.partition_point(|w| *w <= w180);
+        let gains: Vec<f64> = grid[..below.min(grid.len())]
+            .iter()
+            .map(|w| model.response_coarse(*w).norm().ln())
+            .collect();
+        for k in (first + 1)..gains.len().saturating_sub(1) {
+            let step = (gains[k + 1] - gains[k])
+                .abs()
+                .max((gains[k] - gains[k - 1]).abs());
+            if (gains[k] - level).abs() > gain_margin + step || !is_grid_extremum(&gains, k) {
+                continue;
+            }
+            for (a, b) in [(grid[k - 1], grid[k]), (grid[k], grid[k + 1])] {
+                if let Some(we) = extremum(1, a, b)
+                    && (log_gain(model, we) - level).abs() <= gain_margin
+                {
+                    crossing = true;
+                }
             }
         }
-        prev = Some((w, r));
     }
     if crossing {
         near.push(Switch::Crossing);

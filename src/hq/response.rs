@@ -1174,10 +1174,45 @@ impl ChannelModel {
             (false, true) => self.c_hess[j],
             (false, false) => self.d,
         });
-        let e = Mat::<f64>::from_fn(n + 1, n + 1, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
-        let Ok(g) = p.generalized_eigen(&e) else {
+        let mut e =
+            Mat::<f64>::from_fn(n + 1, n + 1, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
+        // QZ (α = s_re + i s_im, β)
+        use faer::linalg::evd::ComputeEigenvectors;
+        use faer::linalg::gevd;
+        let m = n + 1;
+        let mut p = p;
+        let mut s_re = faer::diag::Diag::<f64>::zeros(m);
+        let mut s_im = faer::diag::Diag::<f64>::zeros(m);
+        let mut beta = faer::diag::Diag::<f64>::zeros(m);
+        let par = faer::Par::Seq;
+        // (right vectors requested as `GeneralizedEigen` does: faer's values-only path
+        // returned other values on these pencils)
+        let mut u_right = Mat::<f64>::zeros(m, m);
+        let req = gevd::gevd_scratch::<f64>(
+            m,
+            ComputeEigenvectors::No,
+            ComputeEigenvectors::Yes,
+            par,
+            Default::default(),
+        );
+        let mut buf = faer::dyn_stack::MemBuffer::new(req);
+        let stack = faer::dyn_stack::MemStack::new(&mut buf);
+        if gevd::gevd_real(
+            p.as_mut(),
+            e.as_mut(),
+            s_re.as_mut(),
+            s_im.as_mut(),
+            beta.as_mut(),
+            None,
+            Some(u_right.as_mut()),
+            par,
+            stack,
+            Default::default(),
+        )
+        .is_err()
+        {
             return Vec::new();
-        };
+        }
         let scale = 1e8
             * (1.0
                 + self
@@ -1186,11 +1221,10 @@ impl ChannelModel {
                     .iter()
                     .map(|l| l.norm())
                     .fold(0.0, f64::max));
-        let (sa, sb) = (g.S_a(), g.S_b());
-        (0..n + 1)
+        (0..m)
             .filter_map(|k| {
-                let (al, be) = (sa[k], sb[k]);
-                (be.norm() > 1e-12 * al.norm()).then(|| al / be)
+                let (al, be) = (c64::new(s_re[k], s_im[k]), beta[k]);
+                (be.abs() > 1e-12 * al.norm()).then(|| al / be)
             })
             .filter(|z| z.re.is_finite() && z.im.is_finite() && z.norm() < scale)
             .collect()
