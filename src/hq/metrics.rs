@@ -9,9 +9,10 @@
 //! curve.
 //!
 //! Conventions (documented choices where ADS-33 is silent):
-//! * Phase branch at `omega_min`: the value of arg G in (ref − 180°, ref + 180°] with
-//!   ref = [`HqOptions::phase_reference_deg`] (default −90°, where attitude responses of rate
-//!   response types start); from there the phase is continuous.
+//! * Phase branch: fixed at the phase anchor ω_a by the response's factored form
+//!   ([`anchor_phase`], docs/model.md §6.1); a response without known poles and zeros takes
+//!   the value of arg G at `omega_min` in (ref − 180°, ref + 180°] with ref =
+//!   [`HqOptions::phase_reference_deg`] (default −90°). From there the phase is continuous.
 //! * ω180: lowest frequency with unwrapped phase −180°. ω_BW,phase: lowest frequency with phase
 //!   −135°. ω_BW,gain: the highest frequency below ω180 where the gain is gain(ω180) + 6 dB
 //!   (6 dB = factor 10^(6/20) = 1.99526, exactly).
@@ -76,13 +77,12 @@ pub enum BandwidthLimit {
     Gain,
 }
 
-/// Lowest frequency of the phase tracking by default [rad/s]: the short-term attitude
-/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response)
-/// and followed continuously from there; from lower frequencies, phugoid-type modes below
-/// the short-term range can turn the unwrapped phase by ±180° first and so change the
-/// branch ω_BW and τp are read on (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s
-/// from 1 rad/s; 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of
-/// [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
+/// Lowest frequency of the phase tracking by default [rad/s]. The phase branch is fixed by
+/// the phase anchor ([`anchor_of`], [`anchor_phase`]) from the response's poles and zeros,
+/// so every start in (0, [`DEFAULT_SHORT_TERM_CUTOFF_RAD_S`]] gives the same metrics
+/// (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s from 0.01 and from 1 rad/s; the
+/// older start-frequency rule read 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default
+/// of [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
 /// --omega-min`.
 pub const DEFAULT_OMEGA_MIN_RAD_S: f64 = 1.0;
 

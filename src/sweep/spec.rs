@@ -349,9 +349,9 @@ pub struct HqSettings {
     /// Boundary set (default `target_acquisition`; see [`MTE_NAMES`]).
     #[serde(default = "default_mte")]
     pub mte: String,
-    /// Lowest frequency of the phase tracking, rad/s (default 1.0: the
-    /// short-term attitude response, above the phugoid-type modes whose phase
-    /// would otherwise set the branch of the unwrapped phase).
+    /// Lowest frequency of the phase tracking, rad/s (default 1.0); the
+    /// branch is fixed by the phase anchor, so any value in (0, 1] gives the
+    /// same metrics.
     #[serde(default = "default_omega_min")]
     pub omega_min_rad_s: f64,
     /// A user's Level-boundary file (the format of data/ads33/*.toml) replacing the
