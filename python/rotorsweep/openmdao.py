@@ -49,8 +49,9 @@ HQ_QUANTITIES = {
     "tau_p_s": ("tau_p_s", "d_tau_p_rel", 1.0),
 }
 DEG = 180.0 / math.pi
-# power_kw is not offered: the trim_sensitivities' d_power_w disagrees with finite
-# differences of the trim table's power_kw (see docs/python.md).
+# power_kw is not offered yet: its derivative (trim_sensitivities' d_power_w) was
+# fixed in the library after the component was built; the output and its
+# check_partials test are still to be added (docs/python.md).
 TRIM_QUANTITIES = {
     "collective_deg": ("collective_deg", "d_collective_rel", DEG),
     "lateral_cyclic_deg": ("lateral_cyclic_deg", "d_lateral_cyclic_rel", DEG),
