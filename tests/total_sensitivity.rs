@@ -431,7 +431,7 @@ fn total_power_derivative_matches_the_retrimmed_power() {
         // p·dP/dp, W per unit relative change. The trim converges to a scaled
         // residual of 1e-8, so the re-trimmed power carries noise of about
         // 1e-8·P: central differences at a relative step of 1e-2 leave
-        // ~1e-6·P/1e-2 = 1e-4·P... of noise in p·dP/dp at worst; below
+        // about 1e-8·P/(2·1e-2) = 5e-7·P of noise in p·dP/dp; below
         // 2e-5·P (a 10 % stiffness change moving the power by 2e-6 of
         // itself) a derivative is negligible and compared with that floor
         let h = 1e-2;
