@@ -47,8 +47,9 @@ pub struct RunOptions {
     /// A chunk is also committed when it is this old, so a kill loses little.
     pub flush_seconds: f64,
     /// A chunk is also committed when its buffered rows hold this many bytes:
-    /// the bound on the writer's memory (peak RSS ≈ the process's ~25 MB,
-    /// plus about twice this for the buffers and their Arrow copy).
+    /// the bound on the writer's memory (peak RSS of a nightly shard measured
+    /// at about 85 MB + 3.4 × this: the rows, their Arrow copy and the
+    /// Parquet encoder's pages).
     pub buffer_bytes: usize,
     pub writer: WriterSettings,
 }
@@ -424,17 +425,11 @@ fn write_all(
     let mut chunk_started = Instant::now();
     let max_age = Duration::from_secs_f64(options.flush_seconds.max(0.0));
     let max_rows = 4 * options.writer.row_group_rows.max(1);
-    // bytes buffered per table, kept up to date batch by batch (the strings
-    // are counted once, when they arrive)
-    let mut buffered = vec![0usize; chunk.rows.len()];
+    // bytes buffered over all tables, counted once per batch as it arrives
+    let mut buffered = 0;
     for mut batch in rx.iter() {
-        for ((dst, src), bytes) in chunk
-            .rows
-            .iter_mut()
-            .zip(batch.rows.iter_mut())
-            .zip(buffered.iter_mut())
-        {
-            *bytes += src.heap_bytes();
+        for (dst, src) in chunk.rows.iter_mut().zip(batch.rows.iter_mut()) {
+            buffered += src.heap_bytes();
             dst.append(src);
         }
         summary.ok += batch.ok;
@@ -448,11 +443,11 @@ fn write_all(
         let full = chunk.rows[baselines].len() >= options.chunk_baselines.max(1)
             || chunk.rows.iter().any(|r| r.len() >= max_rows)
             || chunk_started.elapsed() >= max_age
-            || buffered.iter().sum::<usize>() >= options.buffer_bytes.max(1);
+            || buffered >= options.buffer_bytes.max(1);
         if full {
             writer.commit(&mut chunk.rows)?;
             chunk.rows.iter_mut().for_each(Rows::clear);
-            buffered.iter_mut().for_each(|b| *b = 0);
+            buffered = 0;
             chunk_started = Instant::now();
         }
     }
