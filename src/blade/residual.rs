@@ -22,7 +22,7 @@ use super::shape::{
     ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI, GAUSS3_W, GAUSS3_XI, Hermite,
     gauss_tail_weights,
 };
-use super::structure::structural_load_vector;
+use super::structure::structural_load_vector_with_angles;
 
 /// Blade state in global DOFs (constrained entries are zero).
 #[derive(Debug, Clone, Copy)]
@@ -76,6 +76,14 @@ impl AppliedSectionLoads for Vacuum {
 #[derive(Debug, Clone)]
 pub struct ResidualWorkspace {
     shapes: Vec<[ElementShape; GAUSS_POINTS]>,
+    /// Hermite slope functions h′ at the foreshortening's sub-points: at
+    /// ξ_g·ξ3_k (the part of the element inboard of Gauss point g) and at
+    /// ξ3_k (the whole element), per element.
+    partial_slopes: Vec<[[[f64; 4]; 3]; GAUSS_POINTS]>,
+    whole_slopes: Vec<[[f64; 4]; 3]>,
+    /// (sin θ₁, cos θ₁) of each Gauss point's section pitch, from the
+    /// kinematics, for the structural loads.
+    pitch_angles: Vec<[(f64, f64); GAUSS_POINTS]>,
     tail: [[f64; GAUSS_POINTS]; GAUSS_POINTS],
     axial: Vec<[f64; GAUSS_POINTS]>,
     generalized: Vec<[[f64; 5]; GAUSS_POINTS]>,
@@ -91,6 +99,21 @@ impl ResidualWorkspace {
                 .iter()
                 .map(|e| std::array::from_fn(|g| ElementShape::at(GAUSS_XI[g], e.length)))
                 .collect(),
+            partial_slopes: blade
+                .elements
+                .iter()
+                .map(|e| {
+                    std::array::from_fn(|g| {
+                        std::array::from_fn(|k| Hermite::at(GAUSS_XI[g] * GAUSS3_XI[k], e.length).dh)
+                    })
+                })
+                .collect(),
+            whole_slopes: blade
+                .elements
+                .iter()
+                .map(|e| std::array::from_fn(|k| Hermite::at(GAUSS3_XI[k], e.length).dh))
+                .collect(),
+            pitch_angles: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
             tail: gauss_tail_weights(),
             axial: vec![[0.0; GAUSS_POINTS]; n],
             generalized: vec![[[0.0; 5]; GAUSS_POINTS]; n],
@@ -114,11 +137,11 @@ fn jet_of(c: &[f64], q: &[f64], qd: &[f64], qdd: &[f64]) -> Jet {
     j
 }
 
-/// Sum of squared slopes v′² + w′² (as a jet) at local ξ of an element.
-fn slope_square(xi: f64, l: f64, q: &[f64; 11], qd: &[f64; 11], qdd: &[f64; 11]) -> Jet {
-    let h = Hermite::at(xi, l);
-    let vp = jet_of(&h.dh, &q[0..4], &qd[0..4], &qdd[0..4]);
-    let wp = jet_of(&h.dh, &q[4..8], &qd[4..8], &qdd[4..8]);
+/// Sum of squared slopes v′² + w′² (as a jet) at a point of an element
+/// where the Hermite slope functions are `dh` (`Hermite::at(ξ, l).dh`).
+fn slope_square(dh: &[f64; 4], q: &[f64; 11], qd: &[f64; 11], qdd: &[f64; 11]) -> Jet {
+    let vp = jet_of(dh, &q[0..4], &qd[0..4], &qdd[0..4]);
+    let wp = jet_of(dh, &q[4..8], &qd[4..8], &qdd[4..8]);
     vp * vp + wp * wp
 }
 
@@ -158,8 +181,8 @@ pub fn blade_residual(
             let xg = GAUSS_XI[g];
             let mut partial = Jet::ZERO;
             for k in 0..3 {
-                partial +=
-                    slope_square(xg * GAUSS3_XI[k], l, &q, &qd, &qdd).scale(GAUSS3_W[k] * xg * l);
+                partial += slope_square(&ws.partial_slopes[e][g][k], &q, &qd, &qdd)
+                    .scale(GAUSS3_W[k] * xg * l);
             }
             let jets = SectionJets {
                 x: el.gauss_x(g),
@@ -188,10 +211,11 @@ pub fn blade_residual(
             ws.axial[e][g] = inertia.force[0] - ext.force[0];
             ws.generalized[e][g] = generalized;
             ws.slopes[e][g] = (jets.vp.v, jets.wp.v);
+            ws.pitch_angles[e][g] = (motion.sin_theta1, motion.cos_theta1);
         }
         let mut total = Jet::ZERO;
         for k in 0..3 {
-            total += slope_square(GAUSS3_XI[k], l, &q, &qd, &qdd).scale(GAUSS3_W[k] * l);
+            total += slope_square(&ws.whole_slopes[e][k], &q, &qd, &qdd).scale(GAUSS3_W[k] * l);
         }
         uf_start = uf_start - total.scale(0.5);
     }
@@ -227,7 +251,8 @@ pub fn blade_residual(
             .sum::<f64>()
             * l;
         let q = gather(state.q, &dofs);
-        let structural = structural_load_vector(el, &q, theta_control.v);
+        let structural =
+            structural_load_vector_with_angles(el, &ws.shapes[e], &q, &ws.pitch_angles[e]);
         for i in 0..ELEMENT_DOFS {
             out[dofs[i]] += element[i] + structural[i];
         }

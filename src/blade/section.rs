@@ -50,6 +50,11 @@ pub struct SectionJets {
 /// Hodges–Dowell moderate-deflection form (rows 2 and 3 of T).
 pub fn section_axes(vp: Jet, wp: Jet, theta1: Jet) -> (JetVec, JetVec) {
     let (s, c) = theta1.sin_cos();
+    section_axes_of(vp, wp, s, c)
+}
+
+/// [`section_axes`] from sin θ₁ and cos θ₁ (as jets).
+fn section_axes_of(vp: Jet, wp: Jet, s: Jet, c: Jet) -> (JetVec, JetVec) {
     let one = Jet::constant(1.0);
     let av = one - (vp * vp).scale(0.5);
     let aw = one - (wp * wp).scale(0.5);
@@ -90,8 +95,11 @@ pub struct SectionMotion {
     /// Inertial velocity of the elastic-axis point, blade frame.
     pub velocity: [f64; 3],
     pub velocity_eta: [f64; 3],
-    /// θ₁ = θ_G + φ and the slopes, for the virtual displacements.
+    /// θ₁ = θ_G + φ (with its sine and cosine) and the slopes, for the
+    /// virtual displacements.
     pub theta1: f64,
+    pub sin_theta1: f64,
+    pub cos_theta1: f64,
     pub vp: f64,
     pub wp: f64,
 }
@@ -107,7 +115,7 @@ impl SectionMotion {
         VirtualDisplacements,
     ) {
         let (vp, wp) = (self.vp, self.wp);
-        let (sn, cs) = self.theta1.sin_cos();
+        let (sn, cs) = (self.sin_theta1, self.cos_theta1);
         let (eta, zeta) = (self.e_eta, self.e_zeta);
         let zero = [0.0; 3];
         let d0 = [[0.0, 1.0, 0.0], zero, [0.0, 0.0, 1.0], zero, zero];
@@ -132,7 +140,8 @@ impl SectionMotion {
 /// Section kinematics from the jets and the frame motion (docs/model.md §3.3, steps 2-3).
 pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
     let theta1 = s.theta_g + s.phi;
-    let (e_eta, e_zeta) = section_axes(s.vp, s.wp, theta1);
+    let (sin_theta1, cos_theta1) = theta1.sin_cos();
+    let (e_eta, e_zeta) = section_axes_of(s.vp, s.wp, sin_theta1, cos_theta1);
     let r0 = [Jet::constant(s.x) + s.uf, s.v, s.w];
     let p0 = jvec_add(&frame.origin, &jmat_vec(&frame.rotation, &r0));
     let p_eta = jmat_vec(&frame.rotation, &e_eta);
@@ -154,6 +163,8 @@ pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
         velocity: rt(first(&p0)),
         velocity_eta: rt(first(&p_eta)),
         theta1: theta1.v,
+        sin_theta1: sin_theta1.v,
+        cos_theta1: cos_theta1.v,
         vp: s.vp.v,
         wp: s.wp.v,
     }

@@ -93,7 +93,11 @@ struct Strains {
 }
 
 fn strains(el: &Element, xi: f64, q: &ElementVector) -> Strains {
-    let shape = ElementShape::at(xi, el.length);
+    strains_of(&ElementShape::at(xi, el.length), q)
+}
+
+/// [`strains`] with the element's shape functions at the point already formed.
+fn strains_of(shape: &ElementShape, q: &ElementVector) -> Strains {
     let s = shape.interpolate(q);
     let mut b = [[0.0; ELEMENT_DOFS]; 5];
     b[0][..4].copy_from_slice(&shape.hermite.ddh);
@@ -119,8 +123,16 @@ const EI_FLAP: usize = 1;
 const EI_LAG: usize = 2;
 
 fn energy_derivatives(e: &[f64; 5], theta_g: f64, with_hessian: bool) -> EnergyDerivatives {
-    let [vpp, wpp, phi, _phip, wp] = *e;
-    let (s, c) = (theta_g + phi).sin_cos();
+    energy_derivatives_at(e, (theta_g + e[2]).sin_cos(), with_hessian)
+}
+
+/// [`energy_derivatives`] with (sin θ₁, cos θ₁), θ₁ = θ_G + φ, already formed.
+fn energy_derivatives_at(
+    e: &[f64; 5],
+    (s, c): (f64, f64),
+    with_hessian: bool,
+) -> EnergyDerivatives {
+    let [vpp, wpp, _phi, _phip, wp] = *e;
     let k2 = vpp * c + wpp * s;
     let k3 = wpp * c - vpp * s;
     let tau = e[3] + vpp * wp;
@@ -167,10 +179,36 @@ fn energy_derivatives(e: &[f64; 5], theta_g: f64, with_hessian: bool) -> EnergyD
 /// These are also the sensitivity load vectors ∂p_S/∂GJ (Eq. 26-29),
 /// ∂p_S/∂EI_flap and ∂p_S/∂EI_lag.
 pub fn structural_parts(el: &Element, q: &ElementVector, theta_control: f64) -> StructuralParts {
+    let shapes: [ElementShape; GAUSS_POINTS] =
+        std::array::from_fn(|g| ElementShape::at(GAUSS_XI[g], el.length));
+    structural_parts_at(el, &shapes, q, theta_control)
+}
+
+/// [`structural_parts`] with the shape functions at the Gauss points
+/// (`ElementShape::at(GAUSS_XI[g], el.length)`) already formed, as the blade
+/// residual keeps them.
+pub fn structural_parts_at(
+    el: &Element,
+    shapes: &[ElementShape; GAUSS_POINTS],
+    q: &ElementVector,
+    theta_control: f64,
+) -> StructuralParts {
+    structural_parts_with(el, shapes, q, |g, st| {
+        (theta_control + el.twist[g] + st.e[2]).sin_cos()
+    })
+}
+
+/// The parts with (sin θ₁, cos θ₁) at Gauss point g from `angle(g, strains)`.
+fn structural_parts_with(
+    el: &Element,
+    shapes: &[ElementShape; GAUSS_POINTS],
+    q: &ElementVector,
+    angle: impl Fn(usize, &Strains) -> (f64, f64),
+) -> StructuralParts {
     let mut parts = [[0.0; ELEMENT_DOFS]; 3];
     for g in 0..GAUSS_POINTS {
-        let st = strains(el, GAUSS_XI[g], q);
-        let d = energy_derivatives(&st.e, theta_control + el.twist[g], false);
+        let st = strains_of(&shapes[g], q);
+        let d = energy_derivatives_at(&st.e, angle(g, &st), false);
         let w = GAUSS_W[g] * el.length;
         for (k, part) in parts.iter_mut().enumerate() {
             for (i, row) in st.b.iter().enumerate() {
@@ -197,6 +235,33 @@ pub fn structural_load_vector(
     theta_control: f64,
 ) -> ElementVector {
     let parts = structural_parts(el, q, theta_control);
+    combined_load_vector(el, &parts)
+}
+
+/// [`structural_load_vector`] with the Gauss-point shape functions already
+/// formed (see [`structural_parts_at`]).
+pub fn structural_load_vector_at(
+    el: &Element,
+    shapes: &[ElementShape; GAUSS_POINTS],
+    q: &ElementVector,
+    theta_control: f64,
+) -> ElementVector {
+    combined_load_vector(el, &structural_parts_at(el, shapes, q, theta_control))
+}
+
+/// [`structural_load_vector_at`] with (sin θ₁, cos θ₁) at every Gauss point
+/// given: θ₁ = θ_control + twist + φ, the section pitch the blade residual's
+/// kinematics already formed (the same sum, so the same value).
+pub fn structural_load_vector_with_angles(
+    el: &Element,
+    shapes: &[ElementShape; GAUSS_POINTS],
+    q: &ElementVector,
+    angles: &[(f64, f64); GAUSS_POINTS],
+) -> ElementVector {
+    combined_load_vector(el, &structural_parts_with(el, shapes, q, |g, _| angles[g]))
+}
+
+fn combined_load_vector(el: &Element, parts: &StructuralParts) -> ElementVector {
     std::array::from_fn(|j| {
         el.gj * parts.gj[j] + el.ei_flap * parts.ei_flap[j] + el.ei_lag * parts.ei_lag[j]
     })

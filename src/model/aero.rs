@@ -72,6 +72,9 @@ pub struct BladeAerodynamics<'a> {
     /// Pitt–Peters inflow (ν₀, ν_s, ν_c) and this blade's azimuth.
     pub inflow: [f64; 3],
     pub azimuth: f64,
+    /// (sin, cos) of `azimuth`, formed once per blade evaluation rather than
+    /// at every section.
+    pub azimuth_sin_cos: (f64, f64),
     /// The hub's z axis (shaft, up) in this blade's frame.
     pub shaft_axis: [f64; 3],
 }
@@ -92,7 +95,7 @@ impl AppliedSectionLoads for BladeAerodynamics<'_> {
         let eta_ac = self.ac_offset_chord * chord;
         let eta_34 = eta_ac - 0.5 * chord;
         // induced inflow, positive down along the shaft: the air moves with −λ_i ΩR z_H
-        let (s, c) = self.azimuth.sin_cos();
+        let (s, c) = self.azimuth_sin_cos;
         let lambda_i = self.inflow[0] + r * (self.inflow[1] * s + self.inflow[2] * c);
         let rel: [f64; 3] = std::array::from_fn(|i| {
             m.velocity[i]

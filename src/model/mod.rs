@@ -260,6 +260,7 @@ impl Helicopter {
             ac_offset_chord: b.aero_center_offset_chord,
             inflow,
             azimuth: psi_k,
+            azimuth_sin_cos: (s, c),
             shaft_axis: self.shaft_in_blade,
         };
         let state = BladeState {

@@ -526,6 +526,22 @@ impl TotalSensitivity {
             })
     }
 
+    /// EXPERIMENT: derivatives with the direction term replaced by
+    /// `map(per_direction, coefficients, rank)`.
+    #[doc(hidden)]
+    pub fn derivatives_mapped(
+        &self,
+        kernel: &PoleDerivativeKernel,
+        contexts: &[Option<crate::hq::HqSensitivityContext>],
+        map: impl FnOnce(&Mat<f64>, &Mat<f64>, usize) -> Mat<f64>,
+    ) -> Result<Vec<ParameterSensitivities>, LinearError> {
+        self.semi
+            .derivatives_plus(&self.params, kernel, contexts, |outputs| {
+                let per_direction = direction_values(&self.directions, outputs);
+                Some(map(&per_direction, &self.coefficients, self.rank))
+            })
+    }
+
     /// Total ∂A, ∂B (closed loop) of parameter number `k` of [`Self::parameters`].
     pub fn state_space_derivative(&self, k: usize) -> StateSpaceDerivative {
         let mut d = self.semi.state_space_derivative(self.params[k]);
