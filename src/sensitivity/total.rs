@@ -210,25 +210,97 @@ fn unknown_weight(eq: &TrimEquations<'_>, i: usize) -> f64 {
     }
 }
 
-impl TotalSensitivity {
-    /// Prepares the total sensitivities of `params` for the baseline `heli`
-    /// trimmed at `sol` (flight `condition`, `trim_options`) and linearized
-    /// into `lin` with `linearize_options`.
+/// The total sensitivities up to the linearizations along the trim (joint)
+/// directions. Those are independent of each other, so the caller may run
+/// them in any order or in parallel ([`Self::direction`]; the sweep does,
+/// [`TotalSensitivity::new`] runs them one after the other), and
+/// [`Self::finish`] assembles the same result from them either way.
+pub struct TotalPlan<'a> {
+    heli: &'a Helicopter,
+    condition: FlightCondition,
+    trim_options: TrimOptions,
+    lin: &'a LinearModel,
+    linearize_options: LinearizeOptions,
+    airfoil: &'a Arc<dyn Airfoil>,
+    options: TotalOptions,
+    semi: SemiAnalytical,
+    params: Vec<DesignParameter>,
+    trim: TrimSensitivities,
+    d_damping: Mat<f64>,
+    /// Directions done while planning (the separate shape basis) and their
+    /// coefficient rows.
+    directions: Vec<StateSpaceDerivative>,
+    coefficient_rows: Vec<Vec<f64>>,
+    /// The trim unknowns, their weights and the stacked (weighted trim, or
+    /// joint) changes of every parameter.
+    y: Vec<f64>,
+    weights: Vec<f64>,
+    changes: Mat<f64>,
+    /// The orthonormal directions to linearize along.
+    basis: Vec<Vec<f64>>,
+    joint: bool,
+    norms: Vec<f64>,
+    rank: usize,
+    truncation: f64,
+    shape_rank: usize,
+    shape_truncation: f64,
+    linearizations: usize,
+    timings: TotalTimings,
+}
+
+/// The helicopter on the modal basis moved by `eps` along the relative shape
+/// change `u` (stacked over the modes; mode j scaled by its norm `norms[j]`).
+fn moved_helicopter(
+    heli: &Helicopter,
+    airfoil: &Arc<dyn Airfoil>,
+    norms: &[f64],
+    u: &[f64],
+    eps: f64,
+) -> Result<Helicopter, ModelError> {
+    let (nm, ndof) = (heli.layout.n_modes(), heli.blade.dof_count());
+    let moved = BladeModes {
+        rotor_speed_rad_s: heli.omega,
+        modes: (0..nm)
+            .map(|j| BladeMode {
+                frequency_rad_s: heli.mode_frequencies_rad_s[j],
+                frequency_per_rev: heli.mode_frequencies_rad_s[j] / heli.omega,
+                kind: ModeKind::Mixed,
+                participation_flap: 0.0,
+                participation_lag: 0.0,
+                participation_torsion: 0.0,
+                shape: (0..ndof)
+                    .map(|d| heli.modes[j][d] + eps * norms[j] * u[j * ndof + d])
+                    .collect(),
+            })
+            .collect(),
+    };
+    Helicopter::with_modes(
+        &heli.config,
+        heli.blade.clone(),
+        &moved,
+        Box::new(airfoil.clone()),
+    )
+}
+
+impl<'a> TotalPlan<'a> {
+    /// Everything before the direction linearizations (module header): the
+    /// frozen part, the mode derivatives, R_Φ along the shape basis, the trim
+    /// Jacobian and dy/dp, and the basis of the directions.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        heli: &Helicopter,
+        heli: &'a Helicopter,
         condition: FlightCondition,
         trim_options: TrimOptions,
-        sol: &TrimSolution,
-        lin: &LinearModel,
+        sol: &'a TrimSolution,
+        lin: &'a LinearModel,
         linearize_options: LinearizeOptions,
-        airfoil: &Arc<dyn Airfoil>,
+        airfoil: &'a Arc<dyn Airfoil>,
         params: &[DesignParameter],
         options: TotalOptions,
-    ) -> Result<TotalSensitivity, TotalError> {
+    ) -> Result<TotalPlan<'a>, TotalError> {
         let mut timings = TotalTimings::default();
         let lay = &heli.layout;
-        let (n, nm, np) = (lay.n_states(), lay.n_modes(), params.len());
+        let (nm, np) = (lay.n_modes(), params.len());
         let t = Instant::now();
         let semi = SemiAnalytical::new(heli, sol, lin);
         timings.semi_analytical_setup = t.elapsed().as_secs_f64();
@@ -271,32 +343,8 @@ impl TotalSensitivity {
             .iter()
             .map(|m| m.iter().map(|x| x * x).sum::<f64>().sqrt())
             .collect();
-        // the helicopter on the modal basis moved by `eps` along the relative
-        // shape change `u` (stacked over the modes)
-        let moved_helicopter = |u: &[f64], eps: f64| -> Result<Helicopter, ModelError> {
-            let moved = BladeModes {
-                rotor_speed_rad_s: heli.omega,
-                modes: (0..nm)
-                    .map(|j| BladeMode {
-                        frequency_rad_s: heli.mode_frequencies_rad_s[j],
-                        frequency_per_rev: heli.mode_frequencies_rad_s[j] / heli.omega,
-                        kind: ModeKind::Mixed,
-                        participation_flap: 0.0,
-                        participation_lag: 0.0,
-                        participation_torsion: 0.0,
-                        shape: (0..ndof)
-                            .map(|d| heli.modes[j][d] + eps * norms[j] * u[j * ndof + d])
-                            .collect(),
-                    })
-                    .collect(),
-            };
-            Helicopter::with_modes(
-                &heli.config,
-                heli.blade.clone(),
-                &moved,
-                Box::new(airfoil.clone()),
-            )
-        };
+        let moved_helicopter =
+            |u: &[f64], eps: f64| moved_helicopter(heli, airfoil, &norms, u, eps);
         // relative shape changes per parameter, stacked over the modes
         let shape_changes = Mat::from_fn(nm * ndof, np, |i, k| {
             if shapes {
@@ -402,82 +450,38 @@ impl TotalSensitivity {
         d_power.iter_mut().zip(&p_shape).for_each(|(d, p)| *d += p);
         timings.trim_sensitivities = t.elapsed().as_secs_f64();
 
+        let m = eq.len();
+        let weights: Vec<f64> = (0..m).map(|i| unknown_weight(&eq, i)).collect();
+        let (mut changes, mut basis) = (Mat::<f64>::zeros(0, np), Vec::new());
         if options.trim {
             let t = Instant::now();
-            let weights: Vec<f64> = (0..eq.len()).map(|i| unknown_weight(&eq, i)).collect();
             // In step units: a unit of the weighted trim change is one trim
             // step ε_y, a unit of the relative shape change one shape step
             // ε_Φ, so one step along any unit joint direction moves neither
             // part by more than the step validated for it alone.
             let (ey, es) = (options.direction_step, options.shape_step);
-            let m = eq.len();
             let rows = if joint { m + nm * ndof } else { m };
-            let changes = Mat::from_fn(rows, np, |i, k| {
+            changes = Mat::from_fn(rows, np, |i, k| {
                 if i < m {
                     weights[i] * d_unknowns[(i, k)] / if joint { ey } else { 1.0 }
                 } else {
                     shape_changes[(i - m, k)] / es
                 }
             });
-            let basis = pivoted_basis(&changes, options.rank_tolerance);
-            truncation = basis.truncation;
-            rank = basis.vectors.len();
+            let b = pivoted_basis(&changes, options.rank_tolerance);
+            truncation = b.truncation;
+            rank = b.vectors.len();
+            basis = b.vectors;
             timings.basis = t.elapsed().as_secs_f64();
-            let t = Instant::now();
-            for u in &basis.vectors {
-                // the change of the unknowns (and of the shapes, joint) one step along u
-                let (eps, step) = if joint { (1.0, ey) } else { (ey, 1.0) };
-                let d: Vec<f64> = (0..m).map(|i| step * u[i] / weights[i]).collect();
-                let along = |s: f64| -> Result<LinearModel, TotalError> {
-                    let z: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + s * b).collect();
-                    if joint {
-                        let moved = moved_helicopter(&u[m..], s * es)?;
-                        let sol = TrimEquations::new(&moved, condition, trim_options).solution(&z);
-                        Ok(linearize(&moved, &sol, linearize_options)?)
-                    } else {
-                        Ok(linearize(heli, &eq.solution(&z), linearize_options)?)
-                    }
-                };
-                let plus = along(eps)?;
-                let (minus_a, minus_b, h) = if options.central {
-                    let m = along(-eps)?;
-                    linearizations += 2;
-                    (m.a, m.b, 2.0 * eps)
-                } else {
-                    linearizations += 1;
-                    (lin.a.clone(), lin.b.clone(), eps)
-                };
-                directions.push(StateSpaceDerivative {
-                    d_a: (&plus.a - &minus_a) * (1.0 / h),
-                    d_b: (&plus.b - &minus_b) * (1.0 / h),
-                });
-                // the coordinate of each parameter's change along u
-                coefficient_rows.push(
-                    (0..np)
-                        .map(|k| {
-                            u.iter()
-                                .zip(changes.col_as_slice(k))
-                                .map(|(a, b)| a * b)
-                                .sum()
-                        })
-                        .collect(),
-                );
-            }
-            timings.directions = t.elapsed().as_secs_f64();
         }
-        if options.modes && zeta != 0.0 {
-            let t = Instant::now();
-            for (j, d_a) in damping_state_derivatives(lay, lin)?.into_iter().enumerate() {
-                directions.push(StateSpaceDerivative {
-                    d_a,
-                    d_b: Mat::zeros(n, lay.n_controls()),
-                });
-                coefficient_rows.push((0..np).map(|k| d_damping[(j, k)]).collect());
-            }
-            timings.damping += t.elapsed().as_secs_f64();
-        }
-        let coefficients = Mat::from_fn(coefficient_rows.len(), np, |r, k| coefficient_rows[r][k]);
-        Ok(TotalSensitivity {
+        Ok(TotalPlan {
+            heli,
+            condition,
+            trim_options,
+            lin,
+            linearize_options,
+            airfoil,
+            options,
             semi,
             params: params.to_vec(),
             trim: TrimSensitivities {
@@ -489,7 +493,13 @@ impl TotalSensitivity {
             },
             d_damping,
             directions,
-            coefficients,
+            coefficient_rows,
+            y,
+            weights,
+            changes,
+            basis,
+            joint,
+            norms,
             rank,
             truncation,
             shape_rank,
@@ -499,6 +509,142 @@ impl TotalSensitivity {
         })
     }
 
+    /// The number of directions to linearize along.
+    pub fn direction_count(&self) -> usize {
+        self.basis.len()
+    }
+
+    /// ∂A, ∂B (closed loop) along direction `i`: the linearization differenced
+    /// along it (central by default: two linearizations).
+    pub fn direction(&self, i: usize) -> Result<StateSpaceDerivative, TotalError> {
+        let u = &self.basis[i];
+        let m = self.y.len();
+        let (ey, es) = (self.options.direction_step, self.options.shape_step);
+        // the change of the unknowns (and of the shapes, joint) one step along u
+        let (eps, step) = if self.joint { (1.0, ey) } else { (ey, 1.0) };
+        let d: Vec<f64> = (0..m).map(|k| step * u[k] / self.weights[k]).collect();
+        let along = |s: f64| -> Result<LinearModel, TotalError> {
+            let z: Vec<f64> = self.y.iter().zip(&d).map(|(a, b)| a + s * b).collect();
+            if self.joint {
+                let moved =
+                    moved_helicopter(self.heli, self.airfoil, &self.norms, &u[m..], s * es)?;
+                let sol = TrimEquations::new(&moved, self.condition, self.trim_options).solution(&z);
+                Ok(linearize(&moved, &sol, self.linearize_options)?)
+            } else {
+                let eq = TrimEquations::new(self.heli, self.condition, self.trim_options);
+                Ok(linearize(self.heli, &eq.solution(&z), self.linearize_options)?)
+            }
+        };
+        let plus = along(eps)?;
+        let (minus_a, minus_b, h) = if self.options.central {
+            let m = along(-eps)?;
+            (m.a, m.b, 2.0 * eps)
+        } else {
+            (self.lin.a.clone(), self.lin.b.clone(), eps)
+        };
+        Ok(StateSpaceDerivative {
+            d_a: (&plus.a - &minus_a) * (1.0 / h),
+            d_b: (&plus.b - &minus_b) * (1.0 / h),
+        })
+    }
+
+    /// The total sensitivities from the directions' ∂A, ∂B in the order of
+    /// [`Self::direction`] (`directions_s`: the wall time they took).
+    pub fn finish(
+        mut self,
+        along: Vec<StateSpaceDerivative>,
+        directions_s: f64,
+    ) -> Result<TotalSensitivity, TotalError> {
+        assert_eq!(along.len(), self.basis.len(), "one ∂A, ∂B per direction");
+        let np = self.params.len();
+        for (u, dir) in self.basis.iter().zip(along) {
+            self.directions.push(dir);
+            self.linearizations += if self.options.central { 2 } else { 1 };
+            // the coordinate of each parameter's change along u
+            self.coefficient_rows.push(
+                (0..np)
+                    .map(|k| {
+                        u.iter()
+                            .zip(self.changes.col_as_slice(k))
+                            .map(|(a, b)| a * b)
+                            .sum()
+                    })
+                    .collect(),
+            );
+        }
+        self.timings.directions = directions_s;
+        let lay = &self.heli.layout;
+        let n = lay.n_states();
+        let zeta = self.heli.config.blade.structural_damping_ratio;
+        if self.options.modes && zeta != 0.0 {
+            let t = Instant::now();
+            for (j, d_a) in damping_state_derivatives(lay, self.lin)?
+                .into_iter()
+                .enumerate()
+            {
+                self.directions.push(StateSpaceDerivative {
+                    d_a,
+                    d_b: Mat::zeros(n, lay.n_controls()),
+                });
+                self.coefficient_rows
+                    .push((0..np).map(|k| self.d_damping[(j, k)]).collect());
+            }
+            self.timings.damping += t.elapsed().as_secs_f64();
+        }
+        let rows = &self.coefficient_rows;
+        let coefficients = Mat::from_fn(rows.len(), np, |r, k| rows[r][k]);
+        Ok(TotalSensitivity {
+            semi: self.semi,
+            params: self.params,
+            trim: self.trim,
+            d_damping: self.d_damping,
+            directions: self.directions,
+            coefficients,
+            rank: self.rank,
+            truncation: self.truncation,
+            shape_rank: self.shape_rank,
+            shape_truncation: self.shape_truncation,
+            linearizations: self.linearizations,
+            timings: self.timings,
+        })
+    }
+}
+
+impl TotalSensitivity {
+    /// The total sensitivities of `params` for the baseline `heli` trimmed at
+    /// `sol` (flight `condition`, `trim_options`) and linearized into `lin`
+    /// with `linearize_options`: [`TotalPlan::new`], every direction one
+    /// after the other, [`TotalPlan::finish`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        heli: &Helicopter,
+        condition: FlightCondition,
+        trim_options: TrimOptions,
+        sol: &TrimSolution,
+        lin: &LinearModel,
+        linearize_options: LinearizeOptions,
+        airfoil: &Arc<dyn Airfoil>,
+        params: &[DesignParameter],
+        options: TotalOptions,
+    ) -> Result<TotalSensitivity, TotalError> {
+        let plan = TotalPlan::new(
+            heli,
+            condition,
+            trim_options,
+            sol,
+            lin,
+            linearize_options,
+            airfoil,
+            params,
+            options,
+        )?;
+        let t = Instant::now();
+        let directions = (0..plan.direction_count())
+            .map(|i| plan.direction(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let elapsed = t.elapsed().as_secs_f64();
+        plan.finish(directions, elapsed)
+    }
     /// The parameters, in the order of every per-parameter result.
     pub fn parameters(&self) -> &[DesignParameter] {
         &self.params

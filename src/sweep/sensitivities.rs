@@ -21,7 +21,7 @@ use crate::model::aero::Airfoil;
 use crate::pipeline::{BaselineRun, PipelineOptions};
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
-use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
+use crate::sensitivity::total::{TotalError, TotalOptions, TotalPlan, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::c64;
@@ -171,14 +171,10 @@ pub fn push_sensitivity_rows(
                 total_params.push(u);
             }
         }
-        let total = TotalSensitivity::new(
+        let total = total_sensitivities(
             heli,
             condition,
-            inputs.trim_options,
-            inputs.sol,
-            inputs.lin,
-            inputs.linearize_options,
-            &inputs.airfoil,
+            inputs,
             &total_params,
             TotalOptions::default(),
         )
@@ -560,4 +556,37 @@ fn push_trim_sensitivities(
     cells.extend(d.iter().map(|x| Cell::F64(*x)));
     cells.extend(d.iter().map(|x| Cell::F64(x * value)));
     out.rows(&table::TRIM_SENSITIVITIES).push(b, &cells);
+}
+
+/// The total sensitivities of `params`, their direction linearizations on
+/// the rayon pool the sweep runs on: they are independent, so a worker that
+/// has no baseline left (the end of a shard, a single-baseline analysis)
+/// takes some of them over. Collected in direction order, so the result is
+/// the same for every thread count.
+fn total_sensitivities(
+    heli: &Helicopter,
+    condition: FlightCondition,
+    inputs: &SensitivityInputs<'_>,
+    params: &[DesignParameter],
+    options: TotalOptions,
+) -> Result<TotalSensitivity, TotalError> {
+    use rayon::prelude::*;
+    let plan = TotalPlan::new(
+        heli,
+        condition,
+        inputs.trim_options,
+        inputs.sol,
+        inputs.lin,
+        inputs.linearize_options,
+        &inputs.airfoil,
+        params,
+        options,
+    )?;
+    let t = std::time::Instant::now();
+    let directions = (0..plan.direction_count())
+        .into_par_iter()
+        .map(|i| plan.direction(i))
+        .collect::<Result<Vec<_>, _>>()?;
+    let elapsed = t.elapsed().as_secs_f64();
+    plan.finish(directions, elapsed)
 }
