@@ -674,3 +674,120 @@ fn breakdown_of_the_uniform_gj_derivatives() {
         }
     }
 }
+
+/// The relative differences of `a` from `b` (two analytic derivative sets),
+/// with the floors of [`relative_differences`].
+fn relative_between(
+    c: &Case,
+    a: &ParameterSensitivities,
+    b: &ParameterSensitivities,
+    out: &mut Vec<(f64, String)>,
+) {
+    let v = b.value;
+    for (i, pole) in c.eval.outputs.poles.poles.iter().enumerate() {
+        let (x, y) = (a.d_lambda[i] * v, b.d_lambda[i] * v);
+        let floor = (1e-4 * pole.lambda.norm()).max(1e-4);
+        out.push(((x - y).norm() / y.norm().max(floor), format!("pole {i}")));
+    }
+    for (axis, (s, t)) in a.hq.iter().zip(&b.hq).enumerate() {
+        let (Some(s), Some(t)) = (s, t) else { continue };
+        let base = c.eval.outputs.hq[axis].as_ref().unwrap();
+        let pairs = [
+            (s.d_omega_bw, t.d_omega_bw, base.omega_bw),
+            (s.d_omega_180, t.d_omega_180, base.omega_180),
+            (s.d_tau_p, t.d_tau_p, base.tau_p),
+            (s.d_distance, t.d_distance, base.distance),
+        ];
+        for (x, y, m) in pairs {
+            let (Some(x), Some(y), Some(m)) = (x, y, m) else {
+                continue;
+            };
+            let (x, y) = (x * v, y * v);
+            let floor = (1e-4 * m.abs()).max(1e-12);
+            out.push(((x - y).abs() / y.abs().max(floor), format!("axis {axis}")));
+        }
+    }
+}
+
+/// The cost of the total sensitivities is set by the number of directions
+/// linearized (two linearizations each). Could a few well-chosen directions
+/// do? The best any method could choose (an oracle: the leading right
+/// singular vectors of the computed direction term, outputs scaled by their
+/// largest term, directions by their RMS coordinate) is measured here on the
+/// BO-105 at 80 kt with every element: the term restricted to a k-dimensional
+/// subspace against the full term (the full term matches `fd_retrim` to
+/// p95 4e-4). It stays above 2 % at p95 for every k ≤ 10 of 30 (p95 ≈ 1.7,
+/// 1.7, 0.76, 0.55 at k = 1, 4, 6, 10): the term has no low-rank shortcut,
+/// and all 30 give it back to rounding. docs/total-sensitivities.md.
+#[test]
+fn the_direction_term_has_no_low_rank_shortcut() {
+    let c = case("bo105", 80.0, &[]);
+    let n_el = c.heli.blade.elements.len();
+    let params: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let t = c.total(&params, TotalOptions::default());
+    let reference = c.derivatives(&t);
+    let kernel = PoleDerivativeKernel::new(&c.eval.outputs.poles.eigen);
+    let contexts: Vec<_> = c
+        .eval
+        .evaluations
+        .iter()
+        .map(|e| e.as_ref().map(hq_context))
+        .collect();
+    let np = params.len();
+    let mut captured = None;
+    t.derivatives_with_direction_term(&kernel, &contexts, |p, cm, r| {
+        captured = Some((p.clone(), cm.clone(), r));
+        p * cm
+    })
+    .unwrap();
+    let (p, cm, rank) = captured.unwrap();
+    assert_eq!(rank, t.rank);
+    let full = &p * &cm;
+    let w: Vec<f64> = (0..p.nrows())
+        .map(|i| {
+            let m = (0..np).map(|k| full[(i, k)].abs()).fold(0.0, f64::max);
+            if m > 0.0 { 1.0 / m } else { 0.0 }
+        })
+        .collect();
+    let dc: Vec<f64> = (0..rank)
+        .map(|d| ((0..np).map(|k| cm[(d, k)].powi(2)).sum::<f64>() / np as f64).sqrt())
+        .collect();
+    let scaled = faer::Mat::from_fn(p.nrows(), rank, |i, d| w[i] * p[(i, d)] * dc[d]);
+    let svd = scaled.thin_svd().unwrap();
+    let v = svd.V();
+    let p95_at = |k: usize| -> f64 {
+        let d_k = t
+            .derivatives_with_direction_term(&kernel, &contexts, |p, cm, r| {
+                // the projector Dc V_k V_kᵀ Dc⁻¹ on the linearized directions
+                let proj = faer::Mat::from_fn(r, r, |a, b| {
+                    (0..k)
+                        .map(|j| dc[a] * v[(a, j)] * v[(b, j)] / dc[b])
+                        .sum::<f64>()
+                });
+                let nd = p.ncols();
+                let mut term = p.subcols(0, r) * (&proj * cm.subrows(0, r));
+                if nd > r {
+                    term += p.subcols(r, nd - r) * cm.subrows(r, nd - r);
+                }
+                term
+            })
+            .unwrap();
+        let mut rel = Vec::new();
+        for (a, b) in d_k.iter().zip(&reference) {
+            relative_between(&c, a, b, &mut rel);
+        }
+        quantile(&mut rel, 0.95)
+    };
+    let mut table = Vec::new();
+    for k in [1, 2, 4, 6, 8, 10] {
+        let p95 = p95_at(k);
+        table.push((k, p95));
+        assert!(p95 > 0.02, "{k} of {rank} directions: p95 {p95}");
+    }
+    let all = p95_at(rank);
+    eprintln!("oracle subspace of k of {rank} directions, p95 vs all: {table:?}, all {all:.1e}");
+    assert!(all < 1e-9, "all directions: {all}");
+}

@@ -121,7 +121,9 @@ pub fn jmat_const(m: [[f64; 3]; 3]) -> JetMat {
 }
 
 pub fn jmat_vec(m: &JetMat, x: &JetVec) -> JetVec {
-    [0, 1, 2].map(|i| m[i][0] * x[0] + m[i][1] * x[1] + m[i][2] * x[2])
+    // written out: `[0, 1, 2].map(..)` does not inline on this hot path
+    let row = |r: &[Jet; 3]| r[0] * x[0] + r[1] * x[1] + r[2] * x[2];
+    [row(&m[0]), row(&m[1]), row(&m[2])]
 }
 
 pub fn jmat_mul(a: &JetMat, b: &JetMat) -> JetMat {

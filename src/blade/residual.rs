@@ -104,7 +104,9 @@ impl ResidualWorkspace {
                 .iter()
                 .map(|e| {
                     std::array::from_fn(|g| {
-                        std::array::from_fn(|k| Hermite::at(GAUSS_XI[g] * GAUSS3_XI[k], e.length).dh)
+                        std::array::from_fn(|k| {
+                            Hermite::at(GAUSS_XI[g] * GAUSS3_XI[k], e.length).dh
+                        })
                     })
                 })
                 .collect(),

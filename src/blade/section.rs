@@ -148,7 +148,8 @@ pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
     let p_zeta = jmat_vec(&frame.rotation, &e_zeta);
     let r = &frame.rotation;
     let rt = |a: [f64; 3]| -> [f64; 3] {
-        [0, 1, 2].map(|j| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2])
+        let column = |j: usize| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2];
+        [column(0), column(1), column(2)]
     };
     let first = |x: &JetVec| [x[0].d1, x[1].d1, x[2].d1];
     let a0_in = second(&p0);

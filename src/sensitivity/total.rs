@@ -528,11 +528,16 @@ impl<'a> TotalPlan<'a> {
             if self.joint {
                 let moved =
                     moved_helicopter(self.heli, self.airfoil, &self.norms, &u[m..], s * es)?;
-                let sol = TrimEquations::new(&moved, self.condition, self.trim_options).solution(&z);
+                let sol =
+                    TrimEquations::new(&moved, self.condition, self.trim_options).solution(&z);
                 Ok(linearize(&moved, &sol, self.linearize_options)?)
             } else {
                 let eq = TrimEquations::new(self.heli, self.condition, self.trim_options);
-                Ok(linearize(self.heli, &eq.solution(&z), self.linearize_options)?)
+                Ok(linearize(
+                    self.heli,
+                    &eq.solution(&z),
+                    self.linearize_options,
+                )?)
             }
         };
         let plus = along(eps)?;
@@ -672,19 +677,24 @@ impl TotalSensitivity {
             })
     }
 
-    /// EXPERIMENT: derivatives with the direction term replaced by
-    /// `map(per_direction, coefficients, rank)`.
-    #[doc(hidden)]
-    pub fn derivatives_mapped(
+    /// [`Self::derivatives`] with the directions' term replaced by
+    /// `term(per_direction, coefficients, rank)`: `per_direction` holds every
+    /// output (Re rows, then Im rows) along every direction (the `rank`
+    /// linearized ones first, then one per mode for the modal damping),
+    /// `coefficients` each parameter's coordinates along them, and the
+    /// default term is their product. For studies of truncations of the
+    /// direction basis (`tests/total_sensitivity.rs`: no subspace of a few
+    /// directions reproduces the term).
+    pub fn derivatives_with_direction_term(
         &self,
         kernel: &PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
-        map: impl FnOnce(&Mat<f64>, &Mat<f64>, usize) -> Mat<f64>,
+        term: impl FnOnce(&Mat<f64>, &Mat<f64>, usize) -> Mat<f64>,
     ) -> Result<Vec<ParameterSensitivities>, LinearError> {
         self.semi
             .derivatives_plus(&self.params, kernel, contexts, |outputs| {
                 let per_direction = direction_values(&self.directions, outputs);
-                Some(map(&per_direction, &self.coefficients, self.rank))
+                Some(term(&per_direction, &self.coefficients, self.rank))
             })
     }
 
