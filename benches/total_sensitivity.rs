@@ -3,8 +3,9 @@
 //! the uniform change, all poles, both ADS-33 axes) against the baseline's
 //! linearization + multiblade transform + eigen-analysis + ADS-33 (the trim
 //! left out of the reference), and `fd_retrim` for the same parameter set;
-//! with the ranks used and the per-phase split. Medians of interleaved
-//! repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
+//! with the ranks used and the per-phase split; and the wall time with the
+//! direction linearizations on a 2-thread pool, as the sweep runs them.
+//! Medians of interleaved repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
 //! (ELEMENTS overrides `blade.elements`; FD_REPS=0 skips fd_retrim).
 use rotorsweep::aero::airfoil::load_airfoil;
 use rotorsweep::blade::Blade;
@@ -19,7 +20,7 @@ use rotorsweep::model::aero::Airfoil;
 use rotorsweep::sensitivity::DesignParameter;
 use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
 use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
-use rotorsweep::sensitivity::total::{TotalOptions, TotalSensitivity, TotalTimings};
+use rotorsweep::sensitivity::total::{TotalOptions, TotalPlan, TotalSensitivity, TotalTimings};
 use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
 use std::hint::black_box;
 use std::sync::Arc;
@@ -85,6 +86,11 @@ fn main() {
     let (reps, fd_reps) = (env("REPS", 7), env("FD_REPS", 1));
     let (mut t_lin, mut t_out, mut t_total) = (Vec::new(), Vec::new(), Vec::new());
     let mut t_fd = Vec::new();
+    let mut t_parallel = Vec::new();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     let mut phases: Vec<TotalTimings> = Vec::new();
     let mut t_outputs = Vec::new();
     let (mut rank, mut shape_rank, mut lins) = (0, 0, 0);
@@ -127,6 +133,32 @@ fn main() {
         t_outputs.push((t4 - t3).as_secs_f64());
         phases.push(total.timings);
         (rank, shape_rank, lins) = (total.rank, total.shape_rank, total.linearizations);
+        // the same with the direction linearizations on a 2-thread pool, as
+        // the sweep runs them (wall time)
+        let t6 = Instant::now();
+        pool.install(|| {
+            use rayon::prelude::*;
+            let plan = TotalPlan::new(
+                &heli,
+                condition,
+                TrimOptions::default(),
+                &sol,
+                &lin,
+                opts,
+                &airfoil,
+                &params,
+                TotalOptions::default(),
+            )
+            .unwrap();
+            let t = Instant::now();
+            let dirs = (0..plan.direction_count())
+                .into_par_iter()
+                .map(|i| plan.direction(i).unwrap())
+                .collect();
+            let total = plan.finish(dirs, t.elapsed().as_secs_f64()).unwrap();
+            black_box(total.derivatives(&kernel, &contexts).unwrap());
+        });
+        t_parallel.push(t6.elapsed().as_secs_f64());
         if r < fd_reps {
             let base = Baseline {
                 config: &cfg,
@@ -180,6 +212,11 @@ fn main() {
         phase(|t| t.mode_shapes),
         phase(|t| t.directions),
         1e3 * median(&mut t_outputs),
+    );
+    println!(
+        "  the same, directions on 2 threads    {:9.2} ms wall = {:.2} × the baseline",
+        1e3 * median(&mut t_parallel),
+        median(&mut t_parallel) / baseline
     );
     if !t_fd.is_empty() {
         let fd = median(&mut t_fd);
