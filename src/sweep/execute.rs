@@ -1,6 +1,9 @@
 //! The executor: the baselines of one shard run on a rayon pool (workers pull
 //! the next baseline from a shared counter, so work proceeds in plan order),
-//! each baseline sequential inside; results go through a bounded channel to
+//! each baseline sequential inside except for the independent direction
+//! linearizations of its `total` sensitivities, which go to the same pool (a
+//! worker with no baseline left takes some over; `sweep::sensitivities`);
+//! results go through a bounded channel to
 //! one writer that commits them in chunks. A failing baseline (error, panic,
 //! NaN) becomes a `baselines` row with its status and message, and the sweep
 //! goes on.
