@@ -4,7 +4,8 @@
 //! linearization + multiblade transform + eigen-analysis + ADS-33 (the trim
 //! left out of the reference), and `fd_retrim` for the same parameter set;
 //! with the ranks used and the per-phase split; and the wall time with the
-//! direction linearizations on a 2-thread pool, as the sweep runs them.
+//! independent loops (trim-Jacobian columns, shape residuals, direction
+//! linearizations) on a 2-thread pool, as the sweep runs them.
 //! Medians of interleaved repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
 //! (ELEMENTS overrides `blade.elements`; FD_REPS=0 skips fd_retrim).
 use rotorsweep::aero::airfoil::load_airfoil;
@@ -13,6 +14,7 @@ use rotorsweep::blade::modes::blade_modes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Override};
 use rotorsweep::hq::Axis;
+use rotorsweep::independent::Independent;
 use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
@@ -20,11 +22,25 @@ use rotorsweep::model::aero::Airfoil;
 use rotorsweep::sensitivity::DesignParameter;
 use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
 use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
-use rotorsweep::sensitivity::total::{TotalOptions, TotalPlan, TotalSensitivity, TotalTimings};
+use rotorsweep::sensitivity::total::{TotalOptions, TotalSensitivity, TotalTimings};
 use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
+
+/// The independent loops on the current rayon pool, as the sweep runs them.
+struct OnPool;
+
+impl Independent for OnPool {
+    fn map<T, F>(&self, count: usize, f: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+    {
+        use rayon::prelude::*;
+        (0..count).into_par_iter().map(&f).collect()
+    }
+}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -133,12 +149,11 @@ fn main() {
         t_outputs.push((t4 - t3).as_secs_f64());
         phases.push(total.timings);
         (rank, shape_rank, lins) = (total.rank, total.shape_rank, total.linearizations);
-        // the same with the direction linearizations on a 2-thread pool, as
-        // the sweep runs them (wall time)
+        // the same with the independent loops on a 2-thread pool, as the
+        // sweep runs them (wall time)
         let t6 = Instant::now();
         pool.install(|| {
-            use rayon::prelude::*;
-            let plan = TotalPlan::new(
+            let total = TotalSensitivity::new_with(
                 &heli,
                 condition,
                 TrimOptions::default(),
@@ -148,14 +163,9 @@ fn main() {
                 &airfoil,
                 &params,
                 TotalOptions::default(),
+                &OnPool,
             )
             .unwrap();
-            let t = Instant::now();
-            let dirs = (0..plan.direction_count())
-                .into_par_iter()
-                .map(|i| plan.direction(i).unwrap())
-                .collect();
-            let total = plan.finish(dirs, t.elapsed().as_secs_f64()).unwrap();
             black_box(total.derivatives(&kernel, &contexts).unwrap());
         });
         t_parallel.push(t6.elapsed().as_secs_f64());
@@ -214,7 +224,7 @@ fn main() {
         1e3 * median(&mut t_outputs),
     );
     println!(
-        "  the same, directions on 2 threads    {:9.2} ms wall = {:.2} × the baseline",
+        "  the same, loops on 2 threads         {:9.2} ms wall = {:.2} × the baseline",
         1e3 * median(&mut t_parallel),
         median(&mut t_parallel) / baseline
     );

@@ -10,6 +10,7 @@ pub mod aero;
 pub mod blade;
 pub mod config;
 pub mod hq;
+pub mod independent;
 pub mod inflow;
 pub mod linear;
 pub mod model;

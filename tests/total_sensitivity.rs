@@ -43,13 +43,26 @@ struct Case {
 }
 
 fn case(name: &str, speed_kt: f64, overrides: &[String]) -> Case {
+    case_with(name, speed_kt, overrides, &[])
+}
+
+/// [`case`] with element stiffness multipliers (property, element, factor).
+fn case_with(
+    name: &str,
+    speed_kt: f64,
+    overrides: &[String],
+    multipliers: &[(StiffnessProperty, usize, f64)],
+) -> Case {
     let overrides: Vec<config::Override> = overrides
         .iter()
         .map(|o| config::Override::parse(o).unwrap())
         .collect();
     let mut config = config::load(name, &overrides).unwrap();
     config.flight.speed_kt = speed_kt;
-    let blade = Blade::from_config(&config);
+    let mut blade = Blade::from_config(&config);
+    for (property, element, factor) in multipliers {
+        blade = DesignParameter::new(*property, *element).perturbed(&blade, factor - 1.0);
+    }
     let modes = blade_modes(
         &blade,
         config.rotor.omega_rad_s,
@@ -790,4 +803,70 @@ fn the_direction_term_has_no_low_rank_shortcut() {
     let all = p95_at(rank);
     eprintln!("oracle subspace of k of {rank} directions, p95 vs all: {table:?}, all {all:.1e}");
     assert!(all < 1e-9, "all directions: {all}");
+}
+
+/// A parameter's total derivatives do not depend on which other parameters
+/// are asked for. At the optimum of the Python package's worked optimization
+/// (BO-105, 80 kt, multipliers on five two-element stations; EI_flap ×0.56
+/// at the root) the normalised joint changes of GJ on elements 1 and 2 are
+/// nearly parallel. With an orthonormal basis of the parameters' span and a
+/// truncation bound of 1e-3 they shared one direction and their derivatives
+/// moved by 2 % (poles) and 30 % (∂D) with the request; with the bound at
+/// rounding level the mixed directions still moved them by 3 % (body poles)
+/// and 14 % (∂D). With a direction of its own per parameter they are the same
+/// to rounding: GJ of elements 1 and 2 alone and among all 30 element
+/// parameters, every pole and ADS-33 metric derivative within 1e-12.
+#[test]
+fn total_derivatives_do_not_depend_on_the_request() {
+    use StiffnessProperty::{EiFlap, EiLag, Gj};
+    let stations = [
+        (Gj, [1.19653, 1.27390, 1.28374, 1.21424, 1.05611]),
+        (EiFlap, [0.56103, 0.99741, 1.00771, 1.03660, 1.01710]),
+        (EiLag, [1.15670, 0.95373, 0.73672, 0.82071, 0.98950]),
+    ];
+    let multipliers: Vec<(StiffnessProperty, usize, f64)> = stations
+        .iter()
+        .flat_map(|(p, m)| {
+            m.iter()
+                .enumerate()
+                .flat_map(move |(g, f)| [(*p, 2 * g + 1, *f), (*p, 2 * g + 2, *f)])
+        })
+        .collect();
+    let c = if std::env::var("NOMINAL").is_ok() {
+        case("bo105", 80.0, &[])
+    } else {
+        case_with("bo105", 80.0, &[], &multipliers)
+    };
+    let n_el = c.heli.blade.elements.len();
+    let all: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| (1..=n_el).map(|e| DesignParameter::new(*p, e)))
+        .collect();
+    let two = [DesignParameter::new(Gj, 1), DesignParameter::new(Gj, 2)];
+    let t_all = c.total(&all, TotalOptions::default());
+    let t_two = c.total(&two, TotalOptions::default());
+    assert_eq!((t_all.rank, t_two.rank), (30, 2));
+    let (d_all, d_two) = (c.derivatives(&t_all), c.derivatives(&t_two));
+    let mut poles = Vec::new();
+    let mut metrics = Vec::new();
+    for (k, p) in two.iter().enumerate() {
+        let a = &d_all[all.iter().position(|x| x == p).unwrap()];
+        let mut rel = Vec::new();
+        relative_between(&c, a, &d_two[k], &mut rel);
+        for (r, what) in rel {
+            if what.starts_with("pole") {
+                poles.push(r);
+            } else {
+                metrics.push(r);
+            }
+        }
+    }
+    let worst = |v: &[f64]| v.iter().copied().fold(0.0_f64, f64::max);
+    eprintln!(
+        "alone vs among all 30: poles worst {:.1e}, metrics worst {:.1e}",
+        worst(&poles),
+        worst(&metrics)
+    );
+    assert!(worst(&poles) <= 1e-12, "poles {}", worst(&poles));
+    assert!(worst(&metrics) <= 1e-12, "metrics {}", worst(&metrics));
 }

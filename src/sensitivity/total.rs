@@ -9,19 +9,27 @@
 //!
 //! * **Frozen term**: the semi-analytical ∂A/∂p ([`SemiAnalytical`]).
 //! * **Trim term**: dy/dp = −R_y⁻¹(R_p + R_c dc/dp) by the implicit-function
-//!   theorem ([`crate::trim::sensitivity`]). The trim changes of all
-//!   parameters are stacked, weighted (unknown i by 1/s_i, s_i the
-//!   linearization's perturbation step of the state it sets, so a unit means
-//!   the same to the model for every unknown) and normalised per parameter;
-//!   a column-pivoted Gram–Schmidt basis of their span is kept until the
-//!   largest part of any normalised column left outside it is below
-//!   [`TotalOptions::rank_tolerance`]. That is the stated truncation bound:
-//!   every parameter's trim change is represented to that relative accuracy
-//!   (weighted norm). The whole linearization (∂f/∂x, ∂f/∂u at every azimuth,
-//!   multiblade transform, average, feedback) is then differenced along each
-//!   basis direction d_k, (A(y + εd_k) − A(y))/ε, and
-//!   (∂A/∂y)·dy/dp = Σ_k (∂A/∂d_k)(d_kᵀ dy/dp): the cost grows with the rank,
-//!   not with the 3·N_E parameters.
+//!   theorem ([`crate::trim::sensitivity`]). The trim changes of the
+//!   parameters are weighted (unknown i by 1/s_i, s_i the linearization's
+//!   perturbation step of the state it sets, so a unit means the same to the
+//!   model for every unknown), and every independent parameter's normalised
+//!   change is a direction of its own ([`parameter_directions`]); a
+//!   parameter whose change lies in the span of the others' to within
+//!   [`TotalOptions::rank_tolerance`] (1e-9, rounding: the uniform change is
+//!   the sum of its elements') is their combination. The whole linearization
+//!   (∂f/∂x, ∂f/∂u at every azimuth, multiblade transform, average,
+//!   feedback) is differenced along each direction d_k,
+//!   (A(y + εd_k) − A(y − εd_k))/2ε, and (∂A/∂y)·dy/dp = Σ_k (∂A/∂d_k) a_kp
+//!   with a_kp the parameter's coordinates. Own directions, not an
+//!   orthonormal basis of the span: a basis mixes the parameters, and the
+//!   differencing errors along mixed directions then depend on which other
+//!   parameters were asked for (measured at a design far from the nominal
+//!   one: 3 % on body poles, 14 % on ∂D). A truncation would not pay either:
+//!   the span's dimension is the number of independent parameters, and not
+//!   even the best few directions reproduce the outputs
+//!   (docs/total-sensitivities.md); a truncation bound of 1e-3 once merged
+//!   two parameters with nearly parallel changes and different effects
+//!   (GJ of elements 1 and 2 at that design: poles 2 %, ∂D 30 %).
 //! * **Mode terms** (`fd_retrim` recomputes the modes; leaving them out is
 //!   the largest part of the frozen derivative's error). Nelson's method
 //!   ([`crate::blade::mode_sensitivity`]) gives dω_j/dp and dφ_j/dp of the
@@ -31,8 +39,8 @@
 //!   −(∂f/∂ẋ)⁻¹ D_j, multiblade transformed and averaged: N_m matrices per
 //!   baseline, no re-evaluation). The shapes enter everywhere (projection,
 //!   modal states); the shape changes of all parameters (relative to each
-//!   mode's norm, stacked over the modes) get a pivoted basis as the trim
-//!   changes do, and along each basis direction the trim residual is
+//!   mode's norm, stacked over the modes) get directions of their own as the
+//!   trim changes do, and along each direction the trim residual is
 //!   differenced centrally with a helicopter built on the moved basis (R_Φ,
 //!   into dy/dp).
 //! * **One basis for trim and shapes** ([`TotalOptions::joint`], the
@@ -45,8 +53,8 @@
 //!   pair per trim direction and a pair per shape direction: 2 × 30 instead of
 //!   2 × (25 + 30) linearizations for the 33 parameters of a 10-element
 //!   BO-105. The joint rank is the number of independent parameters (the
-//!   uniform change is a sum of element changes): the truncation bound does
-//!   not cut it, so the cost still grows with the element count.
+//!   uniform change is a sum of element changes), so the cost grows with the
+//!   element count.
 //!
 //! Steps (measured against `fd_retrim` in `tests/total_sensitivity.rs`):
 //! central differences everywhere; ε_y = 1e-3 along a unit weighted trim
@@ -55,7 +63,9 @@
 //! rounding of the inner differences), ε_Φ = 3e-5 along a unit relative
 //! shape change (joint basis, p95 over the test matrix: 1e-5 2.0 %, 3e-5
 //! 1.5 %, on the UH-60 at 120 kt; separate bases: 1e-4 leaves 4 % at p95 on
-//! a 5-blade BO-105, 1e-5 0.5 %).
+//! a 5-blade BO-105, 1e-5 0.5 %). With a direction per parameter (rather
+//! than an orthonormal basis) the UH-60 at 120 kt gives 2.5 %, 1.7 %, 1.8 %
+//! at 1e-5, 3e-5, 1e-4.
 //!
 //! Poles and ADS-33 metrics follow from these ∂A, ∂B as the semi-analytical
 //! ones do: each output is wᴴ∂A v or yᵀ∂A x + g·yᵀ∂B e_in, so per direction
@@ -67,6 +77,7 @@ use super::{
 };
 use crate::blade::mode_sensitivity::ModeSensitivity;
 use crate::blade::{BladeMode, BladeModes, ModeKind};
+use crate::independent::{InOrder, Independent};
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, linearize};
 use crate::linear::multiblade::MultibladeTransform;
@@ -90,8 +101,10 @@ pub struct TotalOptions {
     pub modes: bool,
     /// Include the change of the mode shapes (with `modes`).
     pub mode_shapes: bool,
-    /// Truncation bound of the trim-direction basis: the largest weighted
-    /// part of any parameter's normalised trim change left outside the span.
+    /// A parameter whose normalised (weighted trim, or joint) change has no
+    /// more than this left outside the span of the other parameters' is
+    /// their combination rather than a direction of its own; the same bound
+    /// truncates the shape basis of R_Φ (module header: rounding level).
     pub rank_tolerance: f64,
     /// Step ε along a unit (weighted) trim direction.
     pub direction_step: f64,
@@ -120,7 +133,7 @@ impl Default for TotalOptions {
             trim: true,
             modes: true,
             mode_shapes: true,
-            rank_tolerance: 1e-3,
+            rank_tolerance: 1e-9,
             direction_step: 1e-3,
             shape_step: 3e-5,
             central: true,
@@ -190,8 +203,8 @@ pub struct TotalSensitivity {
     /// truncation of that basis.
     pub shape_rank: usize,
     pub shape_truncation: f64,
-    /// Largest normalised change (weighted trim, or joint) left outside the
-    /// basis of the linearized directions.
+    /// Largest normalised change (weighted trim, or joint) of a parameter
+    /// made a combination of the others' directions.
     pub truncation: f64,
     /// Linearizations made along the directions.
     pub linearizations: usize,
@@ -231,13 +244,14 @@ pub struct TotalPlan<'a> {
     /// coefficient rows.
     directions: Vec<StateSpaceDerivative>,
     coefficient_rows: Vec<Vec<f64>>,
-    /// The trim unknowns, their weights and the stacked (weighted trim, or
-    /// joint) changes of every parameter.
+    /// The trim unknowns and their weights.
     y: Vec<f64>,
     weights: Vec<f64>,
-    changes: Mat<f64>,
-    /// The orthonormal directions to linearize along.
+    /// The directions to linearize along (unit vectors of the stacked
+    /// weighted trim, or joint, changes) and each parameter's coordinates
+    /// along them (one row per direction).
     basis: Vec<Vec<f64>>,
+    direction_coefficients: Vec<Vec<f64>>,
     joint: bool,
     norms: Vec<f64>,
     rank: usize,
@@ -297,6 +311,7 @@ impl<'a> TotalPlan<'a> {
         airfoil: &'a Arc<dyn Airfoil>,
         params: &[DesignParameter],
         options: TotalOptions,
+        run: &impl Independent,
     ) -> Result<TotalPlan<'a>, TotalError> {
         let mut timings = TotalTimings::default();
         let lay = &heli.layout;
@@ -361,71 +376,80 @@ impl<'a> TotalPlan<'a> {
         let mut p_shape = vec![0.0; np];
         if shapes {
             let t = Instant::now();
-            let basis = pivoted_basis(&shape_changes, options.rank_tolerance);
+            let basis = parameter_directions(&shape_changes, params, options.rank_tolerance);
             shape_rank = basis.vectors.len();
             shape_truncation = basis.truncation;
             let mut r0 = vec![0.0; eq.len()];
             let power0 = eq.residual(&y, &mut r0);
             let eps = options.shape_step;
-            for u in &basis.vectors {
+            let h = if options.central_shapes {
+                2.0 * eps
+            } else {
+                eps
+            };
+            // per direction (independent): the trim residual and power with the
+            // basis moved by +ε and by −ε (or the baseline's), and without the
+            // joint basis the linearization differenced along it
+            let along = run.map(basis.vectors.len(), |d| {
+                let u = &basis.vectors[d];
                 let moved_heli = moved_helicopter(u, eps)?;
+                let mut r = vec![0.0; eq.len()];
+                let power =
+                    TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
                 let minus_heli = if options.central_shapes {
                     Some(moved_helicopter(u, -eps)?)
                 } else {
                     None
                 };
-                let h = if options.central_shapes {
-                    2.0 * eps
+                let (r_minus, power_minus) = match &minus_heli {
+                    Some(m) => {
+                        let mut rm = vec![0.0; eq.len()];
+                        let pm =
+                            TrimEquations::new(m, condition, trim_options).residual(&y, &mut rm);
+                        (rm, pm)
+                    }
+                    None => (r0.clone(), power0),
+                };
+                let derivative = if joint {
+                    None
                 } else {
-                    eps
-                };
-                let coefficients: Vec<f64> = (0..np)
-                    .map(|k| {
-                        u.iter()
-                            .zip(shape_changes.col_as_slice(k))
-                            .map(|(a, b)| a * b)
-                            .sum()
+                    let moved_lin = linearize(&moved_heli, sol, linearize_options)?;
+                    let (minus_a, minus_b) = match &minus_heli {
+                        Some(m) => {
+                            let l = linearize(m, sol, linearize_options)?;
+                            (l.a, l.b)
+                        }
+                        None => (lin.a.clone(), lin.b.clone()),
+                    };
+                    Some(StateSpaceDerivative {
+                        d_a: (&moved_lin.a - &minus_a) * (1.0 / h),
+                        d_b: (&moved_lin.b - &minus_b) * (1.0 / h),
                     })
-                    .collect();
-                let mut r = vec![0.0; eq.len()];
-                let power =
-                    TrimEquations::new(&moved_heli, condition, trim_options).residual(&y, &mut r);
-                let power_minus = match &minus_heli {
-                    Some(m) => TrimEquations::new(m, condition, trim_options).residual(&y, &mut r0),
-                    None => power0,
                 };
+                Ok::<_, TotalError>((r, power, r_minus, power_minus, derivative))
+            });
+            for (coefficients, result) in basis.coefficients.iter().zip(along) {
+                let (r, power, r_minus, power_minus, derivative) = result?;
+                let coefficients = coefficients.clone();
                 for (k, c) in coefficients.iter().enumerate() {
                     let col = r_shape.col_as_slice_mut(k);
                     for i in 0..r.len() {
-                        col[i] += c * (r[i] - r0[i]) / h;
+                        col[i] += c * (r[i] - r_minus[i]) / h;
                     }
                     p_shape[k] += c * (power - power_minus) / h;
                 }
-                if joint {
-                    continue;
+                if let Some(d) = derivative {
+                    linearizations += if options.central_shapes { 2 } else { 1 };
+                    directions.push(d);
+                    coefficient_rows.push(coefficients);
                 }
-                let moved_lin = linearize(&moved_heli, sol, linearize_options)?;
-                linearizations += 1;
-                let (minus_a, minus_b) = match &minus_heli {
-                    Some(m) => {
-                        let l = linearize(m, sol, linearize_options)?;
-                        linearizations += 1;
-                        (l.a, l.b)
-                    }
-                    None => (lin.a.clone(), lin.b.clone()),
-                };
-                directions.push(StateSpaceDerivative {
-                    d_a: (&moved_lin.a - &minus_a) * (1.0 / h),
-                    d_b: (&moved_lin.b - &minus_b) * (1.0 / h),
-                });
-                coefficient_rows.push(coefficients);
             }
             timings.mode_shapes = t.elapsed().as_secs_f64();
         }
 
         // the trim
         let t = Instant::now();
-        let jac = eq.jacobian(&y);
+        let jac = eq.jacobian_with(&y, run);
         timings.trim_jacobian = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let r_el = eq.stiffness_derivatives(&y);
@@ -452,7 +476,7 @@ impl<'a> TotalPlan<'a> {
 
         let m = eq.len();
         let weights: Vec<f64> = (0..m).map(|i| unknown_weight(&eq, i)).collect();
-        let (mut changes, mut basis) = (Mat::<f64>::zeros(0, np), Vec::new());
+        let (mut basis, mut direction_coefficients) = (Vec::new(), Vec::new());
         if options.trim {
             let t = Instant::now();
             // In step units: a unit of the weighted trim change is one trim
@@ -461,17 +485,18 @@ impl<'a> TotalPlan<'a> {
             // part by more than the step validated for it alone.
             let (ey, es) = (options.direction_step, options.shape_step);
             let rows = if joint { m + nm * ndof } else { m };
-            changes = Mat::from_fn(rows, np, |i, k| {
+            let changes = Mat::from_fn(rows, np, |i, k| {
                 if i < m {
                     weights[i] * d_unknowns[(i, k)] / if joint { ey } else { 1.0 }
                 } else {
                     shape_changes[(i - m, k)] / es
                 }
             });
-            let b = pivoted_basis(&changes, options.rank_tolerance);
+            let b = parameter_directions(&changes, params, options.rank_tolerance);
             truncation = b.truncation;
             rank = b.vectors.len();
             basis = b.vectors;
+            direction_coefficients = b.coefficients;
             timings.basis = t.elapsed().as_secs_f64();
         }
         Ok(TotalPlan {
@@ -496,8 +521,8 @@ impl<'a> TotalPlan<'a> {
             coefficient_rows,
             y,
             weights,
-            changes,
             basis,
+            direction_coefficients,
             joint,
             norms,
             rank,
@@ -562,20 +587,10 @@ impl<'a> TotalPlan<'a> {
     ) -> Result<TotalSensitivity, TotalError> {
         assert_eq!(along.len(), self.basis.len(), "one ∂A, ∂B per direction");
         let np = self.params.len();
-        for (u, dir) in self.basis.iter().zip(along) {
+        for (row, dir) in self.direction_coefficients.iter().zip(along) {
             self.directions.push(dir);
             self.linearizations += if self.options.central { 2 } else { 1 };
-            // the coordinate of each parameter's change along u
-            self.coefficient_rows.push(
-                (0..np)
-                    .map(|k| {
-                        u.iter()
-                            .zip(self.changes.col_as_slice(k))
-                            .map(|(a, b)| a * b)
-                            .sum()
-                    })
-                    .collect(),
-            );
+            self.coefficient_rows.push(row.clone());
         }
         self.timings.directions = directions_s;
         let lay = &self.heli.layout;
@@ -618,8 +633,7 @@ impl<'a> TotalPlan<'a> {
 impl TotalSensitivity {
     /// The total sensitivities of `params` for the baseline `heli` trimmed at
     /// `sol` (flight `condition`, `trim_options`) and linearized into `lin`
-    /// with `linearize_options`: [`TotalPlan::new`], every direction one
-    /// after the other, [`TotalPlan::finish`].
+    /// with `linearize_options`, every loop in order ([`Self::new_with`]).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         heli: &Helicopter,
@@ -632,6 +646,37 @@ impl TotalSensitivity {
         params: &[DesignParameter],
         options: TotalOptions,
     ) -> Result<TotalSensitivity, TotalError> {
+        Self::new_with(
+            heli,
+            condition,
+            trim_options,
+            sol,
+            lin,
+            linearize_options,
+            airfoil,
+            params,
+            options,
+            &InOrder,
+        )
+    }
+
+    /// [`Self::new`] with the independent loops (trim-Jacobian columns,
+    /// mode-shape residuals, direction linearizations) run by `run`: the
+    /// same result however they run. [`TotalPlan::new`], the directions,
+    /// [`TotalPlan::finish`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_with(
+        heli: &Helicopter,
+        condition: FlightCondition,
+        trim_options: TrimOptions,
+        sol: &TrimSolution,
+        lin: &LinearModel,
+        linearize_options: LinearizeOptions,
+        airfoil: &Arc<dyn Airfoil>,
+        params: &[DesignParameter],
+        options: TotalOptions,
+        run: &impl Independent,
+    ) -> Result<TotalSensitivity, TotalError> {
         let plan = TotalPlan::new(
             heli,
             condition,
@@ -642,10 +687,12 @@ impl TotalSensitivity {
             airfoil,
             params,
             options,
+            run,
         )?;
         let t = Instant::now();
-        let directions = (0..plan.direction_count())
-            .map(|i| plan.direction(i))
+        let directions = run
+            .map(plan.direction_count(), |i| plan.direction(i))
+            .into_iter()
             .collect::<Result<Vec<_>, _>>()?;
         let elapsed = t.elapsed().as_secs_f64();
         plan.finish(directions, elapsed)
@@ -753,54 +800,93 @@ fn direction_values(
     out
 }
 
-/// An orthonormal basis of the span of a matrix's columns, each column
-/// normalised first, by column-pivoted Gram–Schmidt (twice, for
-/// orthogonality) until no normalised column has more than `tolerance` left
-/// outside it.
-struct PivotedBasis {
+/// The directions of the trim (joint) term: each independent parameter's
+/// own change, normalised, so that a parameter's derivative never depends on
+/// which other parameters are asked for (an orthonormal basis of their span
+/// mixes them, and the differencing errors along mixed directions then show
+/// in every parameter: 3 % on body poles and 14 % on ∂D at a design far from
+/// the nominal one, `tests/total_sensitivity.rs`). Element parameters come
+/// first, then the uniform ones; a parameter whose normalised change has no
+/// more than `tolerance` left outside the span of those before it (the
+/// uniform change when all its elements are asked for) is their combination
+/// instead (least squares through the Gram–Schmidt factors). `coefficients`:
+/// one row per direction, each parameter's coordinate along it.
+struct ParameterDirections {
     vectors: Vec<Vec<f64>>,
+    coefficients: Vec<Vec<f64>>,
+    /// Largest normalised residual of a parameter made a combination.
     truncation: f64,
 }
 
-fn pivoted_basis(m: &Mat<f64>, tolerance: f64) -> PivotedBasis {
+fn parameter_directions(
+    m: &Mat<f64>,
+    params: &[DesignParameter],
+    tolerance: f64,
+) -> ParameterDirections {
+    let np = m.ncols();
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let mut residuals: Vec<Vec<f64>> = (0..m.ncols())
-        .filter_map(|k| {
-            let c = m.col_as_slice(k);
-            let s = norm(c);
-            (s > 0.0).then(|| c.iter().map(|x| x / s).collect())
-        })
-        .collect();
-    let mut vectors: Vec<Vec<f64>> = Vec::new();
-    loop {
-        let (best, size) = residuals
-            .iter()
-            .enumerate()
-            .map(|(k, r)| (k, norm(r)))
-            .fold(
-                (usize::MAX, 0.0),
-                |acc, x| if x.1 > acc.1 { x } else { acc },
-            );
-        if best == usize::MAX || size <= tolerance || vectors.len() == m.nrows() {
-            return PivotedBasis {
-                vectors,
-                truncation: size,
-            };
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let mut order: Vec<usize> = (0..np).filter(|&k| params[k].element != 0).collect();
+    order.extend((0..np).filter(|&k| params[k].element == 0));
+    // q: orthonormal basis of the chosen normalised changes, in order
+    let (mut chosen, mut q): (Vec<usize>, Vec<Vec<f64>>) = (Vec::new(), Vec::new());
+    let mut combined = Vec::new();
+    let mut truncation: f64 = 0.0;
+    for &k in &order {
+        let c = m.col_as_slice(k);
+        let s = norm(c);
+        if s == 0.0 {
+            continue;
         }
-        let mut u = residuals[best].clone();
+        let mut r: Vec<f64> = c.iter().map(|x| x / s).collect();
         for _ in 0..2 {
-            for v in &vectors {
-                let c: f64 = u.iter().zip(v).map(|(a, b)| a * b).sum();
-                u.iter_mut().zip(v).for_each(|(a, b)| *a -= c * b);
+            for v in &q {
+                let d = dot(&r, v);
+                r.iter_mut().zip(v).for_each(|(a, b)| *a -= d * b);
             }
         }
-        let s = norm(&u);
-        u.iter_mut().for_each(|x| *x /= s);
-        for r in residuals.iter_mut() {
-            let c: f64 = r.iter().zip(&u).map(|(a, b)| a * b).sum();
-            r.iter_mut().zip(&u).for_each(|(a, b)| *a -= c * b);
+        let left = norm(&r);
+        if left > tolerance && q.len() < m.nrows() {
+            r.iter_mut().for_each(|x| *x /= left);
+            q.push(r);
+            chosen.push(k);
+        } else {
+            truncation = truncation.max(left);
+            combined.push(k);
         }
-        vectors.push(u);
+    }
+    let vectors: Vec<Vec<f64>> = chosen
+        .iter()
+        .map(|&k| {
+            let c = m.col_as_slice(k);
+            let s = norm(c);
+            c.iter().map(|x| x / s).collect()
+        })
+        .collect();
+    let r = vectors.len();
+    let mut coefficients = vec![vec![0.0; np]; r];
+    for (d, &k) in chosen.iter().enumerate() {
+        coefficients[d][k] = norm(m.col_as_slice(k));
+    }
+    // col_k = Σ_d a_d vectors_d: with vectors = Q R (R_ij = q_i·vectors_j,
+    // upper triangular), R a = Qᵀ col_k
+    let upper = |i: usize, j: usize| dot(&q[i], &vectors[j]);
+    for &k in &combined {
+        let c = m.col_as_slice(k);
+        let t: Vec<f64> = q.iter().map(|v| dot(v, c)).collect();
+        let mut a = vec![0.0; r];
+        for i in (0..r).rev() {
+            let tail: f64 = (i + 1..r).map(|j| upper(i, j) * a[j]).sum();
+            a[i] = (t[i] - tail) / upper(i, i);
+        }
+        for (d, ad) in a.into_iter().enumerate() {
+            coefficients[d][k] = ad;
+        }
+    }
+    ParameterDirections {
+        vectors,
+        coefficients,
+        truncation,
     }
 }
 

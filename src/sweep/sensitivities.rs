@@ -12,6 +12,7 @@ use super::table::{self, Cell};
 use crate::blade::modes::BladeModes;
 use crate::blade::structure::StiffnessProperty;
 use crate::hq::LeastSquaresReading;
+use crate::independent::Independent;
 use crate::linear::linearize::{LinearModel, LinearizeOptions};
 use crate::linear::{
     Frame, PoleDerivativeKernel, Poles, extrapolate_state_matrix, match_poles, pole_derivative,
@@ -21,7 +22,7 @@ use crate::model::aero::Airfoil;
 use crate::pipeline::{BaselineRun, PipelineOptions};
 use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
-use crate::sensitivity::total::{TotalError, TotalOptions, TotalPlan, TotalSensitivity};
+use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::c64;
@@ -171,12 +172,17 @@ pub fn push_sensitivity_rows(
                 total_params.push(u);
             }
         }
-        let total = total_sensitivities(
+        let total = TotalSensitivity::new_with(
             heli,
             condition,
-            inputs,
+            inputs.trim_options,
+            inputs.sol,
+            inputs.lin,
+            inputs.linearize_options,
+            &inputs.airfoil,
             &total_params,
             TotalOptions::default(),
+            &OnPool,
         )
         .map_err(BaselineFailure::error)?;
         let kernel = PoleDerivativeKernel::new(&poles.eigen);
@@ -558,35 +564,19 @@ fn push_trim_sensitivities(
     out.rows(&table::TRIM_SENSITIVITIES).push(b, &cells);
 }
 
-/// The total sensitivities of `params`, their direction linearizations on
-/// the rayon pool the sweep runs on: they are independent, so a worker that
-/// has no baseline left (the end of a shard, a single-baseline analysis)
-/// takes some of them over. Collected in direction order, so the result is
-/// the same for every thread count.
-fn total_sensitivities(
-    heli: &Helicopter,
-    condition: FlightCondition,
-    inputs: &SensitivityInputs<'_>,
-    params: &[DesignParameter],
-    options: TotalOptions,
-) -> Result<TotalSensitivity, TotalError> {
-    use rayon::prelude::*;
-    let plan = TotalPlan::new(
-        heli,
-        condition,
-        inputs.trim_options,
-        inputs.sol,
-        inputs.lin,
-        inputs.linearize_options,
-        &inputs.airfoil,
-        params,
-        options,
-    )?;
-    let t = std::time::Instant::now();
-    let directions = (0..plan.direction_count())
-        .into_par_iter()
-        .map(|i| plan.direction(i))
-        .collect::<Result<Vec<_>, _>>()?;
-    let elapsed = t.elapsed().as_secs_f64();
-    plan.finish(directions, elapsed)
+/// The independent loops of the physics on the rayon pool the sweep runs
+/// on (`crate::independent`): a worker that has no baseline left (the end of a
+/// shard, a single-baseline run) takes some of them over. The results come
+/// back in index order, so they do not depend on the thread count.
+struct OnPool;
+
+impl Independent for OnPool {
+    fn map<T, F>(&self, count: usize, f: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(usize) -> T + Sync,
+    {
+        use rayon::prelude::*;
+        (0..count).into_par_iter().map(&f).collect()
+    }
 }

@@ -18,6 +18,7 @@
 use super::{FlightCondition, TrimOptions, TrimProblem, TrimSolution, Unknowns, harmonic_series};
 use crate::blade::shape::ELEMENT_DOFS;
 use crate::blade::structure::{StiffnessProperty, structural_parts};
+use crate::independent::{InOrder, Independent};
 use crate::model::Helicopter;
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
@@ -124,24 +125,26 @@ impl<'a> TrimEquations<'a> {
 
     /// R_y and P_y by central differences at y ([`JACOBIAN_STEP`]), factored.
     pub fn jacobian(&self, y: &[f64]) -> TrimJacobian {
+        self.jacobian_with(y, &InOrder)
+    }
+
+    /// [`Self::jacobian`] with its columns (independent) run by `run`.
+    pub fn jacobian_with(&self, y: &[f64], run: &impl Independent) -> TrimJacobian {
         let n = self.len();
-        let mut ws = self.problem.heli.workspace();
-        let mut jac = Mat::<f64>::zeros(n, n);
-        let mut power_gradient = vec![0.0; n];
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        let mut z = y.to_vec();
-        for c in 0..n {
+        let columns = run.map(n, |c| {
+            let mut ws = self.problem.heli.workspace();
+            let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+            let mut z = y.to_vec();
             let h = JACOBIAN_STEP * y[c].abs().max(1e-2);
             z[c] = y[c] + h;
             let pp = self.problem.residual_and_power(&z, &mut ws, &mut rp);
             z[c] = y[c] - h;
             let pm = self.problem.residual_and_power(&z, &mut ws, &mut rm);
-            z[c] = y[c];
-            for i in 0..n {
-                jac[(i, c)] = (rp[i] - rm[i]) / (2.0 * h);
-            }
-            power_gradient[c] = (pp - pm) / (2.0 * h);
-        }
+            let column: Vec<f64> = (0..n).map(|i| (rp[i] - rm[i]) / (2.0 * h)).collect();
+            (column, (pp - pm) / (2.0 * h))
+        });
+        let jac = Mat::<f64>::from_fn(n, n, |i, c| columns[c].0[i]);
+        let power_gradient: Vec<f64> = columns.iter().map(|c| c.1).collect();
         let lu = jac.partial_piv_lu();
         TrimJacobian {
             jacobian: jac,
