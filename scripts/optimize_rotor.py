@@ -26,8 +26,8 @@ of each, re-analyses each optimum with a fresh `rotorsweep run` of its spec
 (the CLI) and checks the constraints there, and plots the element-wise stiffness
 change and the constraint history.
 
-    python scripts/optimize_rotor.py --problem reduced --out out/optimize
-    python scripts/optimize_rotor.py --problem full --gradients total fd semi_analytical
+    python scripts/optimize_rotor.py --out out/optimize            # 15 variables, 3 gradients
+    python scripts/optimize_rotor.py --problem thirds --gradients total fd
 """
 from __future__ import annotations
 
@@ -48,16 +48,14 @@ import rotorsweep
 from rotorsweep.openmdao import RotorsweepComponent, design_variable, hq_output, pole_output
 
 ELEMENTS = 10  # of the bo105 blade
+PROPERTIES = ("GJ", "EI_flap", "EI_lag")
 PROBLEMS = {
-    # the CI test's: uniform torsion stiffness (None: every element) and outboard
-    # lag stiffness
-    "ci": [("GJ", None), ("EI_lag", [6, 7, 8, 9, 10])],
-    # CI-sized: torsion and lag stiffness, inboard and outboard halves
-    "reduced": [("GJ", [1, 2, 3, 4, 5]), ("GJ", [6, 7, 8, 9, 10]),
-                ("EI_lag", [1, 2, 3, 4, 5]), ("EI_lag", [6, 7, 8, 9, 10])],
-    # the three stiffnesses on root, mid and tip thirds
-    "full": [(p, g) for p in ("GJ", "EI_flap", "EI_lag")
-             for g in ([1, 2, 3], [4, 5, 6, 7], [8, 9, 10])],
+    # the problem CI runs and docs/python.md reports: torsion, flap and lag
+    # stiffness of five spanwise stations (elements 1-2 at the root … 9-10 at the
+    # tip), 15 design variables
+    "stations": [(p, [e, e + 1]) for p in PROPERTIES for e in range(1, ELEMENTS, 2)],
+    # the three stiffnesses on root, mid and tip thirds, 9 design variables
+    "thirds": [(p, g) for p in PROPERTIES for g in ([1, 2, 3], [4, 5, 6, 7], [8, 9, 10])],
 }
 
 
@@ -155,6 +153,7 @@ def run_one(args, gradient: str, label: str, target: float, d_lower: dict) -> di
         "driver_iterations": int(prob.driver.iter_count),
         "designs_analysed": comp.evaluations,
         "analyses": comp.analyses,
+        "sensitivity_pairs": list(comp.sensitivity_pairs()) if gradient != "fd" else None,
         "wall_s": wall,
         "objective": float(prob.get_val("f")[0]),
         "x": x,
@@ -222,7 +221,7 @@ def main(argv=None) -> int:
     root = Path(__file__).resolve().parent.parent
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="bo105")
-    ap.add_argument("--problem", choices=sorted(PROBLEMS), default="reduced")
+    ap.add_argument("--problem", choices=sorted(PROBLEMS), default="stations")
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.0, 80.0])
     ap.add_argument("--gradients", nargs="+", default=["total", "fd", "semi_analytical"],
                     choices=["total", "fd", "semi_analytical"])
@@ -262,6 +261,12 @@ def main(argv=None) -> int:
               f"cli_feasible={r['cli']['feasible']}  ({r['message']})")
         print("    x = " + ", ".join(f"{k}={v:.4f}" for k, v in r["x"].items()))
         print("    cli: " + ", ".join(f"{k}={v:.5f}" for k, v in r["cli"].items() if k.startswith(("zeta", "D_"))))
+    by = {r["gradient"]: r for r in results}
+    if "total" in by and "fd" in by:
+        ratio = by["fd"]["analyses"] / by["total"]["analyses"]
+        print(f"fd / total: {ratio:.2f}x the analyses, objective "
+              f"{by['fd']['objective'] / by['total']['objective'] - 1:+.2e} relative, "
+              f"{by['fd']['wall_s'] / by['total']['wall_s']:.2f}x the wall time")
     summary = {"label": label, "target_zeta": target, "problem": args.problem,
                "nominal_zeta": {f"{v:g}": z for v, z in zeta0.items()},
                "nominal_distance": {f"{v:g}kt_{a}": d for (v, a), d in dist0.items()},

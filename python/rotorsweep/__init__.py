@@ -20,7 +20,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import polars as pl
 
 from . import _native
-from ._native import RotorsweepError, shipped_configurations
+from ._native import RotorsweepError, blade_elements, shipped_configurations
 
 __version__ = _native.__version__
 
@@ -28,6 +28,7 @@ __all__ = [
     "RotorsweepError",
     "analyze",
     "analyze_many",
+    "blade_elements",
     "build_spec",
     "linear_model",
     "shipped_configurations",

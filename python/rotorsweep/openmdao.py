@@ -28,7 +28,7 @@ import numpy as np
 import openmdao.api as om
 import polars as pl
 
-from . import RotorsweepError, analyze_specs, build_spec
+from . import RotorsweepError, analyze_specs, blade_elements, build_spec
 
 PARAMETERS = {"GJ": "gj_scale", "EI_flap": "ei_flap_scale", "EI_lag": "ei_lag_scale"}
 
@@ -49,9 +49,6 @@ HQ_QUANTITIES = {
     "tau_p_s": ("tau_p_s", "d_tau_p_rel", 1.0),
 }
 DEG = 180.0 / math.pi
-# power_kw is not offered yet: its derivative (trim_sensitivities' d_power_w) was
-# fixed in the library after the component was built; the output and its
-# check_partials test are still to be added (docs/python.md).
 TRIM_QUANTITIES = {
     "collective_deg": ("collective_deg", "d_collective_rel", DEG),
     "lateral_cyclic_deg": ("lateral_cyclic_deg", "d_lateral_cyclic_rel", DEG),
@@ -62,6 +59,9 @@ TRIM_QUANTITIES = {
     "lambda0": ("lambda0", "d_lambda0_rel", 1.0),
     "lambda_s": ("lambda_s", "d_lambda_s_rel", 1.0),
     "lambda_c": ("lambda_c", "d_lambda_c_rel", 1.0),
+    # main- plus tail-rotor shaft power: the trim table's kW, its derivative
+    # column's W (the total method's dP/dp, the modal basis' change included)
+    "power_kw": ("power_kw", "d_power_w_rel", 1e-3),
 }
 
 
@@ -167,6 +167,13 @@ class RotorsweepComponent(om.ExplicitComponent):
                         f"design_vars: element groups {list(a)} and {list(b)} overlap; use identical or disjoint groups")
         self._blocks = blocks
         self._dvs = dvs
+        self._n_elements = blade_elements(self.options["config"])
+        for d in dvs:
+            bad = [e for e in d["elements"] or [] if not 1 <= e <= self._n_elements]
+            if bad:
+                raise RotorsweepError(
+                    f"design_vars `{d['name']}`: elements {bad} are outside the blade of "
+                    f"`{self.options['config']}` (elements are 1…{self._n_elements}, 1 at the root)")
         for d in dvs:
             self.add_input(d["name"], val=1.0, desc=f"multiplier of {d['parameter']} on "
                            f"{'every element' if d['elements'] is None else 'elements ' + str(d['elements'])}")
@@ -212,12 +219,34 @@ class RotorsweepComponent(om.ExplicitComponent):
             analysis["through"] = "hq"
         else:
             methods = [grad]
-            params = sorted({d["parameter"] for d in self._dvs})
-            sens = {"parameters": params}
-            if all(d["elements"] is not None for d in self._dvs):
-                sens["elements"] = sorted({e for d in self._dvs for e in d["elements"]})
+            sens = self.sensitivity_request()
         return [build_spec(self.options["config"], v, self.design(x), methods, analysis=analysis,
                            sensitivities=sens, hq=self.options["hq"]) for v in self.options["speeds_kt"]]
+
+    def _needed(self) -> dict[str, set]:
+        """The elements (1…N) whose derivatives each property's design variables
+        use: a group's elements, every element for a uniform multiplier (whose
+        derivative is the sum of the element derivatives)."""
+        everything = range(1, self._n_elements + 1)
+        need: dict[str, set] = {}
+        for d in self._dvs:
+            need.setdefault(d["parameter"], set()).update(d["elements"] or everything)
+        return need
+
+    def sensitivity_request(self) -> dict:
+        """The spec's ``[sensitivities] parameters`` and ``elements``: the design
+        variables' properties on the elements they touch, never element 0 (the
+        constant increment along the span, which no multiplier is). The spec asks
+        for every pair of a parameter and an element, so properties on different
+        groups also get each other's elements (``sensitivity_pairs``)."""
+        need = self._needed()
+        return {"parameters": [p for p in PARAMETERS if p in need],
+                "elements": sorted(set().union(*need.values()))}
+
+    def sensitivity_pairs(self) -> tuple[int, int]:
+        """(used, requested) (parameter, element) pairs of one baseline."""
+        r = self.sensitivity_request()
+        return sum(len(v) for v in self._needed().values()), len(r["parameters"]) * len(r["elements"])
 
     def evaluate(self, x: Mapping[str, float]) -> _Result:
         """Outputs (and partials unless gradient='fd') at design-variable values ``x``."""

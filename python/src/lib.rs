@@ -216,6 +216,17 @@ fn shipped_configurations() -> Vec<String> {
         .collect()
 }
 
+/// The number of blade elements of a configuration (shipped name or file path,
+/// relative to the working directory), validated as `rotorsweep run` reads it:
+/// the elements 1…N of `design.station` and `[sensitivities] elements`.
+#[pyfunction]
+fn blade_elements(py: Python<'_>, config: &str) -> PyResult<usize> {
+    let c = py
+        .detach(|| rotorsweep::config::load(config, &[]))
+        .map_err(|e| RotorsweepError::new_err(e.to_string()))?;
+    Ok(rotorsweep::config::element_count(&c))
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RotorsweepError", m.py().get_type::<RotorsweepError>())?;
@@ -225,5 +236,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze_specs, m)?)?;
     m.add_function(wrap_pyfunction!(linear_model_spec, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_configurations, m)?)?;
+    m.add_function(wrap_pyfunction!(blade_elements, m)?)?;
     Ok(())
 }

@@ -1,6 +1,8 @@
-"""The worked optimization (scripts/optimize_rotor.py), CI-sized: two design
-variables at 80 kt, SLSQP with total gradients and with OpenMDAO's finite
-differences; each optimum re-analysed by a fresh `rotorsweep run` of its spec."""
+"""The worked optimization (scripts/optimize_rotor.py) as CI runs it and
+docs/python.md reports it: torsion, flap and lag stiffness of five spanwise
+stations (15 design variables), hover and 80 kt, SLSQP with total gradients and
+with OpenMDAO's finite differences; each optimum re-analysed by a fresh
+`rotorsweep run` of its spec."""
 import importlib.util
 import json
 from pathlib import Path
@@ -19,24 +21,31 @@ def load_script():
 
 def test_optimum_is_confirmed_by_the_cli(binary, tmp_path):
     opt = load_script()
-    assert opt.main(["--problem", "ci", "--speeds", "80", "--gradients", "total", "fd",
+    assert opt.main(["--problem", "stations", "--gradients", "total", "fd",
                      "--binary", binary, "--out", str(tmp_path), "--no-plots"]) == 0
     s = json.loads((tmp_path / "optimize_summary.json").read_text())
+    assert len(s["results"][0]["x"]) == 15 and s["speeds_kt"] == [0.0, 80.0]
     total, fd = s["results"]
     for r in (total, fd):
         assert r["success"], r["message"]
         # the fresh CLI analysis of the optimum meets every constraint
         assert r["cli"]["feasible"], r["cli"]
-        assert r["cli"]["status"] == ["ok"]
+        assert r["cli"]["status"] == ["ok", "ok"]
         # and agrees with what the optimizer saw (the package equals the CLI)
         for k, v in r["outputs"].items():
             assert r["cli"][k] == pytest.approx(v, rel=1e-12, abs=1e-15), k
-    # the target was not met at the nominal design: the optimum moved, to the boundary
-    assert s["nominal_zeta"]["80"] < s["target_zeta"]
-    assert total["cli"]["zeta_80kt"] == pytest.approx(s["target_zeta"], abs=1e-6)
+    # the target was not met at the nominal design: the optimum moved, to the
+    # boundary of the ζ constraint at the speed where the mode is least damped
+    worst = min(s["nominal_zeta"], key=s["nominal_zeta"].get)
+    assert s["nominal_zeta"][worst] < s["target_zeta"]
+    assert total["cli"][f"zeta_{worst}kt"] == pytest.approx(s["target_zeta"], abs=1e-6)
     assert total["objective"] > 0
-    # finite differences reach the same design
+    # the component asked only for the (parameter, element) pairs the variables use
+    assert total["sensitivity_pairs"] == [30, 30]
+    # finite differences reach the same design with at least 5x the analyses
     assert fd["objective"] == pytest.approx(total["objective"], rel=1e-2)
     for k in total["x"]:
         assert fd["x"][k] == pytest.approx(total["x"][k], abs=1e-2), k
-    assert fd["analyses"] > total["analyses"]
+    ratio = fd["analyses"] / total["analyses"]
+    print(f"analyses: total {total['analyses']}, fd {fd['analyses']} ({ratio:.2f}x)")
+    assert ratio >= 5.0, (total["analyses"], fd["analyses"])
