@@ -44,8 +44,10 @@ def test_optimum_is_confirmed_by_the_cli(binary, tmp_path):
     assert total["sensitivity_pairs"] == [30, 30]
     # finite differences reach the same design with at least 5x the analyses
     assert fd["objective"] == pytest.approx(total["objective"], rel=1e-2)
+    # and the same multipliers, to 0.05: the optimum is flat along some (measured:
+    # EI_lag of elements 5-6 differs by 0.017 while the objectives agree to 6e-4)
     for k in total["x"]:
-        assert fd["x"][k] == pytest.approx(total["x"][k], abs=1e-2), k
+        assert fd["x"][k] == pytest.approx(total["x"][k], abs=5e-2), k
     ratio = fd["analyses"] / total["analyses"]
     print(f"analyses: total {total['analyses']}, fd {fd['analyses']} ({ratio:.2f}x)")
     assert ratio >= 5.0, (total["analyses"], fd["analyses"])
