@@ -3,10 +3,13 @@
 # environment, installs the test dependencies (python/requirements-test.txt),
 # then `pip install ./python`, which builds the extension from this repository's
 # sources with maturin as the PEP 517 backend (reusing the release build in
-# CARGO_TARGET_DIR, default target/), and runs python/tests with pytest: the
-# tables against the CLI's Parquet dataset, gradients against finite
-# differences, OpenMDAO's check_partials, and a CI-sized optimization whose
-# optimum a fresh `rotorsweep run` confirms.
+# CARGO_TARGET_DIR, default target/: only pyo3 and the binding are compiled,
+# docs/python.md §6), and runs python/tests with pytest: the tables against the
+# CLI's Parquet dataset, gradients against finite differences, OpenMDAO's
+# check_partials, and the worked optimization of docs/python.md §4 (15 design
+# variables, total and finite-difference gradients) whose optima a fresh
+# `rotorsweep run` confirms. About 7 min on this project's loaded 2-core
+# machine, most of it that optimization.
 #
 #   bash scripts/ci_python_package.sh
 # Environment: ROTORSWEEP_BIN (the CLI the package is compared with; default:

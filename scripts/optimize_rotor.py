@@ -139,13 +139,13 @@ def cli_check(args, comp, x: dict, label: str, target: float, d_lower: dict, gra
 def run_one(args, gradient: str, label: str, target: float, d_lower: dict) -> dict:
     prob, comp, dvs = build_problem(args, gradient, label, target, d_lower)
     t0 = time.perf_counter()
-    failed = prob.run_driver()
+    result = prob.run_driver()
     wall = time.perf_counter() - t0
     x = {d["name"]: float(prob.get_val(d["name"])[0]) for d in dvs}
     res = prob.driver._scipy_optimize_result  # scipy's OptimizeResult
     summary = {
         "gradient": gradient,
-        "success": bool(getattr(failed, "success", not failed)),
+        "success": bool(result.success),
         "message": str(getattr(res, "message", "")),
         "iterations": int(res.nit),  # SLSQP's major iterations
         "function_evaluations": int(res.nfev),

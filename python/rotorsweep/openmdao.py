@@ -4,7 +4,7 @@ Design variables are multipliers of the blade's torsion (GJ), flap (EI_flap) and
 lag (EI_lag) stiffness, uniform along the span or on a group of elements (the
 spec's ``design.gj_scale`` … and ``design.station`` blocks). Outputs are pole
 damping ratios and frequencies by label, ADS-33 metrics by axis and trim
-quantities, at one or more speeds. ``compute_partials`` comes from rotorsweep's
+quantities (the shaft power included), at one or more speeds. ``compute_partials`` comes from rotorsweep's
 sensitivities by the chain rule: with an element's property
 p_e = p0_e · u · s_b (u uniform, s_b its group's multiplier) and the tables'
 per-unit-relative-change derivatives g_e = p_e ∂f/∂p_e,
