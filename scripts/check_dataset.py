@@ -43,7 +43,7 @@ import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-ARROW_TYPES = {"float64": pa.float64(), "int64": pa.int64(), "string": pa.string()}
+ARROW_TYPES = {"float64": pa.float64(), "int64": pa.int64(), "string": pa.string(), "bool": pa.bool_()}
 KEYS = ["baseline", "baseline_key", "configuration", "speed_kt", "gj_scale", "ei_flap_scale", "ei_lag_scale"]
 
 passed = 0

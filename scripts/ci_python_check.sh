@@ -42,6 +42,8 @@ test -s "$work/torsion_polars.png" && test -s "$work/torsion_pandas.png"
 test -s "$work/fig/bo105_bandwidth_vs_gj.png" && test -s "$work/fig/bo105_ads33_chart.png" \
   && test -s "$work/fig/bo105_0kt_pole_loci.png" && test -s "$work/fig/bo105_gj_sensitivities.png"
 "$py" "$root/scripts/extrapolation_table.py" "$work/out/bo105-gj" --speed 0 --delta 0.25 > /dev/null
+# every jump of an ADS-33 metric along GJ larger than 10x derivative x step is flagged (smooth)
+"$py" "$root/scripts/check_smooth.py" "$work/out/bo105-gj" > /dev/null
 
 echo "== step-study (FD comparators at eleven steps)"
 "$bin" run "$root/sweeps/step-study.toml" --out "$work/out" --quiet

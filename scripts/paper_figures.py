@@ -167,6 +167,18 @@ def mark_switches(ax, g: pl.DataFrame, columns: list[str]) -> None:
             seen.add(text)
 
 
+def mark_not_smooth(ax, g: pl.DataFrame, column: str) -> None:
+    """A red ring on every design whose `hq` row has `smooth = false`: the
+    metric sits within a stated margin of a switch (its `near_switch`), so it
+    may jump to its neighbour and its tangent describes one side only."""
+    if "smooth" not in g.columns:
+        return
+    f = g.filter(~pl.col("smooth") & pl.col(column).is_not_null())
+    if f.height:
+        ax.scatter(f["gj_scale"], f[column], s=70, facecolor="none", edgecolor="tab:red", lw=1.2,
+                   zorder=5, label="not smooth (near a switch)")
+
+
 def save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -192,6 +204,7 @@ def bandwidth_vs_gj(hq: pl.DataFrame, sens: pl.DataFrame | None, config: str, ou
             draw_tangents(ax, g.filter(pl.col("limited_by") == "gain"), "omega_bw_gain_rad_s", sens,
                           "d_omega_bw_gain_rel", "tab:orange", "tangent of ω_BW,gain (semi-analytical)")
             mark_switches(ax, g, ["limited_by"])
+            mark_not_smooth(ax, g, "omega_bw_rad_s")
             ax.set_title(f"{config} {axis}, {v:g} kt", fontsize=9)
             ax.set_xlabel("GJ / GJ0")
             ax.set_ylabel("bandwidth (rad/s)")
@@ -242,6 +255,7 @@ def metric_vs_gj(hq: pl.DataFrame, sens: pl.DataFrame | None, config: str, colum
             draw_tangents(ax, g, column, sens, dcol, "tab:green")
             mark_switches(ax, g, switches)
             mark_jumps(ax, g, column, sens, dcol)
+            mark_not_smooth(ax, g, column)
             ax.axhline(0, color="0.6", lw=0.8)
             ax.set_title(f"{config} {axis}, {v:g} kt", fontsize=9)
             ax.set_xlabel("GJ / GJ0")

@@ -22,6 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from extrapolation_table import (  # noqa: E402
     extrapolation_rows, first_order_poles, matrix_poles, pick_baseline, sensitivities_of,
 )
+from check_smooth import jumps  # noqa: E402
 from rotorsweep_dataset import has_table, manifest, markdown_table, read_table  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
@@ -244,6 +245,54 @@ def step_summary(ds: Path) -> str:
     return markdown_table(pl.DataFrame(rows))
 
 
+def continuity(ds: Path, config: str) -> str:
+    """Branch continuity along GJ: the `smooth` flags of the `hq` rows, and every
+    jump between neighbouring GJ values larger than 10× the total derivative
+    times the step, with the switches flagged on each side."""
+    hq = read_table(ds, "hq")
+    n = hq.group_by(["speed_kt", "axis"]).agg(
+        pl.len().alias("designs"),
+        (~pl.col("smooth")).sum().alias("not smooth"),
+        pl.col("near_switch").filter(pl.col("near_switch") != "").unique().sort()
+        .str.join(" / ").alias("switches named"),
+    ).sort(["speed_kt", "axis"])
+    text = markdown_table(n)
+    j = jumps(ds)
+    if j.is_empty():
+        text += "\n\nNo metric jumps by more than 10× its total derivative times the GJ step.\n"
+        return text
+    j = j.with_columns(
+        pl.format("×{} → ×{}", "gj_from", "gj_to").alias("GJ"),
+        pl.col("jump").round(4),
+    ).select(["speed_kt", "axis", "metric", "GJ", "jump", "predicted", "smooth_from", "smooth_to",
+              "switch_from", "switch_to"])
+    unflagged = j.filter(pl.col("smooth_from") & pl.col("smooth_to")).height
+    text += (f"\n\nJumps between neighbouring GJ values larger than 10× |total derivative| × step "
+             f"({j.height}; unflagged on both sides: {unflagged}):\n\n" + markdown_table(j.with_columns(
+                 pl.col("predicted").round(5))) + "\n")
+    return text
+
+
+def tau_step(ds: Path, speed: float, axis: str, lo: float, hi: float) -> str:
+    """τp at two neighbouring GJ values, its total-derivative prediction and the flags."""
+    hq = read_table(ds, "hq")
+    s = read_table(ds, "hq_sensitivities").filter(
+        (pl.col("parameter") == "GJ") & (pl.col("element") == 0) & (pl.col("method") == "total"))
+    r = {}
+    for g in (lo, hi):
+        row = hq.filter((pl.col("speed_kt") == speed) & (pl.col("axis") == axis)
+                        & (pl.col("gj_scale") == g)).to_dicts()
+        d = s.filter((pl.col("speed_kt") == speed) & (pl.col("axis") == axis)
+                     & (pl.col("gj_scale") == g))["d_tau_p_rel"].to_list()
+        if not row or not d:
+            return "(not in the dataset)"
+        r[g] = (row[0]["tau_p_s"], d[0], row[0]["near_switch"] or "none")
+    (t0, d0, w0), (t1, d1, w1) = r[lo], r[hi]
+    pred = 0.5 * (d0 / lo + d1 / hi) * (hi - lo)
+    return (f"τp {t0:.5f} s → {t1:.5f} s (change {t1 - t0:+.2e} s; the total derivatives predict "
+            f"{pred:+.2e} s), switches near: {w0} / {w1}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bo105", type=Path, required=True)
@@ -264,6 +313,10 @@ def main() -> int:
     m5, g5 = metrics_vs_gj(a.uh60, "uh60")
     _, g3r = metrics_vs_gj(a.bo105, "bo105", "roll")
     steps = step_summary(a.step)
+    cont_bo = continuity(a.bo105, "bo105")
+    cont_uh = continuity(a.uh60, "uh60")
+    tau40 = tau_step(a.bo105, 40, "roll", 0.7, 0.8)
+    tau80 = tau_step(a.bo105, 80, "roll", 0.7, 0.8)
     version = manifest(a.bo105).get("rotorsweep_version", "?")
     figs = sorted(p.name for p in a.figures.glob("*.png")) if a.figures.exists() else []
     rel = lambda p: Path("figures") / p  # noqa: E731
@@ -406,6 +459,34 @@ link dominates the torsion frequency).
 ### UH-60-like
 
 {m5}
+
+## Branch continuity along GJ: the `smooth` flag
+
+Each `hq` row says whether its metrics sit within a stated margin of a switch
+of their definitions (`near_switch`: `gain_phase`, `fit_rule`, `crossing`,
+`branch`; docs/model.md §6.1) and sets `smooth = false` if so; the figures ring
+those designs in red. The phase branch is anchored by the response's poles
+and zeros (docs/model.md §6.1, phase anchor), so no metric depends on the
+frequency the phase tracking starts from.
+
+### BO-105-like
+
+{cont_bo}
+
+The roll axis carries a zero pair next to the regressing-lag pole at
+14.2-14.6 rad/s, inside the fit window [ω180, 2ω180], with |ζ| below 0.01:
+every roll row is flagged `branch`. In hover the pair is in the right half
+plane for the low GJ values and the phase drops about 300° across it, which
+gives the roll τp near 0.39 s; where it crosses into the left half plane the
+phase above it turns by 360° and τp jumps (the jump in the table above, both
+sides flagged). Roll τp between GJ ×0.7 and ×0.8: at 40 kt
+{tau40}; at 80 kt {tau80} — on today's model this step is continuous (the pair
+stays in the left half plane at both speeds), though flagged `branch` because
+the pair's damping is below 0.01.
+
+### UH-60-like
+
+{cont_uh}
 
 ## Figures 2 and 4: step study
 

@@ -9,9 +9,10 @@
 //! curve.
 //!
 //! Conventions (documented choices where ADS-33 is silent):
-//! * Phase branch at `omega_min`: the value of arg G in (ref − 180°, ref + 180°] with
-//!   ref = [`HqOptions::phase_reference_deg`] (default −90°, where attitude responses of rate
-//!   response types start); from there the phase is continuous.
+//! * Phase branch: fixed at the phase anchor ω_a by the response's factored form
+//!   ([`anchor_phase`], docs/model.md §6.1); a response without known poles and zeros takes
+//!   the value of arg G at `omega_min` in (ref − 180°, ref + 180°] with ref =
+//!   [`HqOptions::phase_reference_deg`] (default −90°). From there the phase is continuous.
 //! * ω180: lowest frequency with unwrapped phase −180°. ω_BW,phase: lowest frequency with phase
 //!   −135°. ω_BW,gain: the highest frequency below ω180 where the gain is gain(ω180) + 6 dB
 //!   (6 dB = factor 10^(6/20) = 1.99526, exactly).
@@ -29,7 +30,7 @@
 use faer::c64;
 use serde::{Deserialize, Serialize};
 
-use super::response::FrequencyResponse;
+use super::response::{Factors, FrequencyResponse};
 use super::state_space::ResponseType;
 
 const PI: f64 = std::f64::consts::PI;
@@ -76,13 +77,12 @@ pub enum BandwidthLimit {
     Gain,
 }
 
-/// Lowest frequency of the phase tracking by default [rad/s]: the short-term attitude
-/// response. The phase branch is chosen at `omega_min` (near −90° for a rate response)
-/// and followed continuously from there; from lower frequencies, phugoid-type modes below
-/// the short-term range can turn the unwrapped phase by ±180° first and so change the
-/// branch ω_BW and τp are read on (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s
-/// from 1 rad/s; 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default of
-/// [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
+/// Lowest frequency of the phase tracking by default [rad/s]. The phase branch is fixed by
+/// the phase anchor ([`anchor_of`], [`anchor_phase`]) from the response's poles and zeros,
+/// so every start in (0, [`DEFAULT_SHORT_TERM_CUTOFF_RAD_S`]] gives the same metrics
+/// (BO-105 at 80 kt, pitch: ω_BW 3.36 rad/s, τp 0.082 s from 0.01 and from 1 rad/s; the
+/// older start-frequency rule read 13.84 rad/s, 0.032 s from 0.01 rad/s). The one default
+/// of [`HqOptions::default`], the sweep spec's `[hq] omega_min_rad_s` and `rotorsweep hq
 /// --omega-min`.
 pub const DEFAULT_OMEGA_MIN_RAD_S: f64 = 1.0;
 
@@ -109,7 +109,42 @@ pub struct HqOptions {
     pub least_squares_reading: LeastSquaresReading,
     /// Gauss–Legendre nodes of the fit integral (default 24).
     pub fit_nodes: usize,
+    /// Short-term cut-off ω_c [rad/s] of the phase anchor (default
+    /// [`DEFAULT_SHORT_TERM_CUTOFF_RAD_S`]): poles and zeros with |λ| < ω_c are the
+    /// low-frequency (phugoid-type, spiral, heave, heading) modes; crossings are searched from
+    /// max(omega_min, ω_c) up.
+    pub short_term_cutoff: f64,
+    /// Damping ratio below which a pole or zero is lightly damped (default
+    /// [`DEFAULT_FRAGILE_ZETA`]; RHP ones have ζ < 0 and count too).
+    pub fragile_zeta: f64,
+    /// Damping ratio below which a pole or zero between the search start and 2ω180 counts
+    /// as next to the imaginary axis, the `branch` switch (default [`DEFAULT_BRANCH_ZETA`]).
+    pub branch_zeta: f64,
+    /// Relative margin of the gain ↔ phase switch (default 0.05: |ω_BW,gain − ω_BW,phase|
+    /// within 5 % of the larger).
+    pub bandwidth_switch_margin: f64,
+    /// Margin [deg] of the linear ↔ least-squares switch on the nonlinearity (default 1°).
+    pub fit_switch_margin_deg: f64,
+    /// Margin [deg] of a phase crossing appearing or disappearing: a local extremum of the
+    /// phase this close to −135° or −180° (default 5°).
+    pub crossing_margin_deg: f64,
+    /// Margin [dB] of a gain crossing appearing or disappearing (default 0.5 dB).
+    pub gain_margin_db: f64,
 }
+
+/// Default short-term cut-off ω_c of the phase anchor [rad/s] ([`HqOptions::short_term_cutoff`]).
+pub const DEFAULT_SHORT_TERM_CUTOFF_RAD_S: f64 = 1.0;
+
+/// The phase anchor ω_a = max(ω_c, [`ANCHOR_FACTOR`]·max |λ_low|) over the low-frequency
+/// poles and zeros λ_low (|λ| < ω_c): three times above the fastest of them, where each
+/// one's phase is within 18.5° of its s-asymptote.
+pub const ANCHOR_FACTOR: f64 = 3.0;
+
+/// Default damping threshold of a fragile (lightly damped) pole or zero.
+pub const DEFAULT_FRAGILE_ZETA: f64 = 0.05;
+
+/// Default damping margin of the `branch` switch: |ζ| < 0.01 (or RHP).
+pub const DEFAULT_BRANCH_ZETA: f64 = 0.01;
 
 impl Default for HqOptions {
     fn default() -> Self {
@@ -124,6 +159,13 @@ impl Default for HqOptions {
             phase_fit_rule: PhaseFitRule::Auto,
             least_squares_reading: LeastSquaresReading::FitAt2w180,
             fit_nodes: 24,
+            short_term_cutoff: DEFAULT_SHORT_TERM_CUTOFF_RAD_S,
+            fragile_zeta: DEFAULT_FRAGILE_ZETA,
+            branch_zeta: DEFAULT_BRANCH_ZETA,
+            bandwidth_switch_margin: 0.05,
+            fit_switch_margin_deg: 1.0,
+            crossing_margin_deg: 5.0,
+            gain_margin_db: 0.5,
         }
     }
 }
@@ -198,6 +240,79 @@ pub struct HqMetrics {
     pub fit_rule: Vec<(f64, f64)>,
     /// What could not be found.
     pub notes: Vec<HqNote>,
+    /// Frequency where the phase branch is fixed [rad/s] (see [`anchor_phase`]).
+    pub phase_anchor: f64,
+    /// Whether the branch came from the factored form (false: the response has no known
+    /// poles and zeros, the branch is the one nearest `phase_reference_deg` at the anchor).
+    pub anchored_by_factors: bool,
+    /// Poles and zeros with ω_n in [ω180, 2ω180] and ζ < `fragile_zeta` (lightly damped
+    /// or right half plane), one per conjugate pair (Im ≥ 0), by frequency.
+    pub fragile: Vec<FragileRoot>,
+    /// Switches the metrics sit within the stated margin of (see [`Switch`]).
+    pub near_switch: Vec<Switch>,
+}
+
+impl HqMetrics {
+    /// False when the metrics sit within a stated margin of a switch (`smooth` column).
+    pub fn smooth(&self) -> bool {
+        self.near_switch.is_empty()
+    }
+}
+
+/// A lightly damped or right-half-plane pole or zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FragileRoot {
+    /// Pole (true) or zero (false).
+    pub pole: bool,
+    /// The root [rad/s].
+    pub value: c64,
+}
+
+impl FragileRoot {
+    /// Damping ratio −Re/|λ| (negative in the right half plane).
+    pub fn zeta(&self) -> f64 {
+        -self.value.re / self.value.norm()
+    }
+}
+
+impl std::fmt::Display for FragileRoot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} {:.4}{:+.4}i (zeta {:.4})",
+            if self.pole { "pole" } else { "zero" },
+            self.value.re,
+            self.value.im,
+            self.zeta()
+        )
+    }
+}
+
+/// A switch of the metric definitions (`near_switch` column).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Switch {
+    /// ω_BW,gain and ω_BW,phase within the margin: the limiting bandwidth may change.
+    GainPhase,
+    /// The nonlinearity within the margin of its threshold: τp may change branch.
+    FitRule,
+    /// A local extremum of the phase (or gain) within the margin of a crossing level: a
+    /// crossing may appear or disappear.
+    Crossing,
+    /// A pole or zero with ζ < `branch_zeta` between the search start and 2ω180: the
+    /// phase above it turns by ±180° per root when it crosses the imaginary axis.
+    Branch,
+}
+
+impl Switch {
+    /// Column spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Switch::GainPhase => "gain_phase",
+            Switch::FitRule => "fit_rule",
+            Switch::Crossing => "crossing",
+            Switch::Branch => "branch",
+        }
+    }
 }
 
 /// Unwrapped phase and log-gain on a refined log grid, with exact evaluation in between.
@@ -215,8 +330,38 @@ fn wrap(x: f64) -> f64 {
 }
 
 impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
-    /// Tracks the phase over [omega_min, omega_max] (plus the model's phase hints).
+    /// Tracks the phase over [omega_min, omega_max] (plus the model's phase hints), the
+    /// branch picked at omega_min nearest `phase_reference_deg` (see [`Self::anchored`] for
+    /// the branch the metrics use).
     pub fn new(model: &'m M, options: &HqOptions) -> Self {
+        Self::with_points(model, options, &[])
+    }
+
+    /// [`Self::new`] with the branch fixed by the phase anchor ([`anchor_phase`]): the
+    /// track, the anchor and whether the factored form fixed it.
+    pub fn anchored(
+        model: &'m M,
+        options: &HqOptions,
+        factors: Option<&Factors>,
+    ) -> (Self, Anchor) {
+        let anchor = anchor_of(factors, options);
+        let mut track = Self::with_points(model, options, &[anchor.search_from, anchor.omega]);
+        if let Some(f) = factors {
+            let target = anchor_phase(
+                f,
+                options.short_term_cutoff,
+                anchor.omega,
+                model.response(anchor.omega),
+            );
+            let k = ((target - track.phase_at(anchor.omega)) / (2.0 * PI)).round();
+            if k != 0.0 {
+                track.phase.iter_mut().for_each(|p| *p += 2.0 * PI * k);
+            }
+        }
+        (track, anchor)
+    }
+
+    fn with_points(model: &'m M, options: &HqOptions, extra: &[f64]) -> Self {
         let (w0, w1) = (options.omega_min, options.omega_max);
         let decades = (w1 / w0).log10();
         let n = ((decades * options.points_per_decade as f64).ceil() as usize).max(2);
@@ -227,6 +372,7 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
             model
                 .phase_hints()
                 .into_iter()
+                .chain(extra.iter().copied())
                 .filter(|w| *w > w0 && *w < w1),
         );
         grid.sort_by(|a, b| a.total_cmp(b));
@@ -296,7 +442,17 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
 
     /// Lowest crossing of the unwrapped phase with `target` [rad], solved exactly.
     pub fn lowest_phase_crossing(&self, target: f64, tol: f64) -> Option<f64> {
-        for k in 0..self.omega.len() - 1 {
+        self.lowest_phase_crossing_from(self.omega[0], target, tol)
+    }
+
+    /// Index of the first grid point at or above ω (within 1e-12 relative).
+    fn index_from(&self, w: f64) -> usize {
+        self.omega.partition_point(|x| *x < w * (1.0 - 1e-12))
+    }
+
+    /// Lowest crossing at or above the grid point `from` (a grid frequency).
+    pub fn lowest_phase_crossing_from(&self, from: f64, target: f64, tol: f64) -> Option<f64> {
+        for k in self.index_from(from)..self.omega.len() - 1 {
             let (f0, f1) = (self.phase[k] - target, self.phase[k + 1] - target);
             if f0 == 0.0 {
                 return Some(self.omega[k]);
@@ -312,6 +468,84 @@ impl<'m, M: FrequencyResponse + ?Sized> PhaseTrack<'m, M> {
         }
         None
     }
+}
+
+/// Where the phase branch is fixed and the crossings are searched from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    /// ω_a [rad/s].
+    pub omega: f64,
+    /// Lowest frequency of the crossing search [rad/s].
+    pub search_from: f64,
+    /// Whether the response's poles and zeros fixed the branch.
+    pub by_factors: bool,
+}
+
+/// The anchor of a response: with known factors, ω_a = max(s, [`ANCHOR_FACTOR`]·max|λ_low|)
+/// with s = max(omega_min, ω_c) the search start and λ_low the poles and zeros below
+/// ω_c; without, ω_a = s = omega_min (the branch nearest `phase_reference_deg` there).
+pub fn anchor_of(factors: Option<&Factors>, options: &HqOptions) -> Anchor {
+    match factors {
+        None => Anchor {
+            omega: options.omega_min,
+            search_from: options.omega_min,
+            by_factors: false,
+        },
+        Some(f) => {
+            let cut = options.short_term_cutoff;
+            let s = options.omega_min.max(cut);
+            let low = f
+                .poles
+                .iter()
+                .chain(&f.zeros)
+                .map(|l| l.norm())
+                .filter(|m| *m < cut)
+                .fold(0.0, f64::max);
+            Anchor {
+                omega: s.max(ANCHOR_FACTOR * low).min(options.omega_max),
+                search_from: s,
+                by_factors: true,
+            }
+        }
+    }
+}
+
+/// arg(1 − iω/λ), continuous in ω > 0 for Re λ ≠ 0 and 0 at ω = 0.
+fn factor_arg(w: f64, l: c64) -> f64 {
+    let n2 = l.re * l.re + l.im * l.im;
+    (-w * l.re / n2).atan2(1.0 - w * l.im / n2)
+}
+
+/// The short-term phase of the factored form at ω [rad] without the sign of its gain: every
+/// pole and zero below the cut-off as its s-asymptote (∓90°), every other one as
+/// arg(1 − iω/λ) (0 at ω = 0), and −ωτ.
+pub fn short_term_phase(f: &Factors, cut: f64, w: f64) -> f64 {
+    let part = |roots: &[c64]| -> f64 {
+        roots
+            .iter()
+            .map(|l| {
+                if l.norm() < cut {
+                    0.5 * PI
+                } else {
+                    factor_arg(w, *l)
+                }
+            })
+            .sum()
+    };
+    part(&f.zeros) - part(&f.poles) - w * f.delay
+}
+
+/// The unwrapped phase at the anchor ω_a [rad]: arg G(iω_a) on the branch nearest the
+/// short-term phase Φ_s(ω_a) ([`short_term_phase`]), where a difference of more than 90°
+/// (a negative gain of the short-term part) reads as a lag: Φ = Φ_s + d with
+/// d = arg(G/e^(iΦ_s)) ∈ (−π, π], less 2π when d > π/2.
+pub fn anchor_phase(f: &Factors, cut: f64, w: f64, g: c64) -> f64 {
+    let ps = short_term_phase(f, cut, w);
+    let mut d = wrap(g.arg() - ps);
+    if d > 0.5 * PI {
+        d -= 2.0 * PI;
+    }
+    ps + d
 }
 
 /// ln|G(iω)|.
@@ -444,7 +678,9 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
     response_type: ResponseType,
     options: &HqOptions,
 ) -> HqMetrics {
-    let mut track = PhaseTrack::new(model, options);
+    let factors = model.factors();
+    let (mut track, anchor) = PhaseTrack::anchored(model, options, factors.as_ref());
+    let from = anchor.search_from;
     let tol = options.root_rel_tol;
     let mut out = HqMetrics {
         response_type,
@@ -465,9 +701,13 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
         least_squares_reading: options.least_squares_reading,
         fit_rule: gauss_legendre_unit(options.fit_nodes),
         notes: Vec::new(),
+        phase_anchor: anchor.omega,
+        anchored_by_factors: anchor.by_factors,
+        fragile: Vec::new(),
+        near_switch: Vec::new(),
     };
-    out.omega_bw_phase = track.lowest_phase_crossing(-0.75 * PI, tol);
-    out.omega_180 = track.lowest_phase_crossing(-PI, tol);
+    out.omega_bw_phase = track.lowest_phase_crossing_from(from, -0.75 * PI, tol);
+    out.omega_180 = track.lowest_phase_crossing_from(from, -PI, tol);
     if out.omega_bw_phase.is_none() {
         out.notes.push(HqNote::NoPhaseBandwidth);
     }
@@ -480,6 +720,7 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
             let target = l180 + 0.3 * std::f64::consts::LN_10;
             let (grid, _) = track.grid();
             let mut hi = (w180, l180 - target);
+            // (the whole track: the gain has no branch; a crossing below omega_min is not found)
             let below = grid.partition_point(|w| *w < w180);
             let f = |w: f64| log_gain(model, w) - target;
             for k in (0..below).rev() {
@@ -554,7 +795,136 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
         }
         _ => {}
     }
+    fragility(model, &track, factors.as_ref(), &anchor, options, &mut out);
     out
+}
+
+/// The fragile poles and zeros and the switches the metrics sit near (`near_switch`).
+fn fragility<M: FrequencyResponse + ?Sized>(
+    model: &M,
+    track: &PhaseTrack<'_, M>,
+    factors: Option<&Factors>,
+    anchor: &Anchor,
+    options: &HqOptions,
+    out: &mut HqMetrics,
+) {
+    let mut near = Vec::new();
+    // gain ↔ phase limited
+    if let (ResponseType::Rate, Some(p), Some(g)) =
+        (out.response_type, out.omega_bw_phase, out.omega_bw_gain)
+        && (p - g).abs() <= options.bandwidth_switch_margin * p.max(g)
+    {
+        near.push(Switch::GainPhase);
+    }
+    // linear ↔ least squares
+    if let (PhaseFitRule::Auto, Some(dev)) = (options.phase_fit_rule, out.phase_nonlinearity_deg)
+        && (dev - options.nonlinearity_threshold_deg).abs() <= options.fit_switch_margin_deg
+    {
+        near.push(Switch::FitRule);
+    }
+    // a crossing appearing or disappearing: a local extremum of the phase near −135° or
+    // −180° (between the search start and 2ω180, or the whole track), or of the gain near
+    // the gain-bandwidth level (below ω180); extrema where the exact slope changes sign
+    // between grid points, solved by Brent's method and evaluated exactly
+    // (candidates: grid extrema of the tracked phase and of the coarse gain; each is checked
+    // on the two grid intervals beside it, so an isolated extremum is found whatever the grid)
+    let (grid, phase) = track.grid();
+    let first = track.index_from(anchor.search_from);
+    let top = out.omega_180.map_or(f64::INFINITY, |w| 2.0 * w);
+    let end = first + grid[first..].partition_point(|w| *w <= top);
+    let rates = |w: f64| {
+        let r = model.response_slope(w) / model.response(w);
+        (r.im, r.re)
+    };
+    let mut crossing = false;
+    let margin = options.crossing_margin_deg.to_radians();
+    let tol = options.root_rel_tol.max(1e-10);
+    // the exact extremum of component `c` (0 phase, 1 log gain) in [a, b], if its slope
+    // changes sign there
+    let extremum = |c: usize, a: f64, b: f64| -> Option<f64> {
+        let pick = |w: f64| if c == 0 { rates(w).0 } else { rates(w).1 };
+        let (fa, fb) = (pick(a), pick(b));
+        (fa * fb < 0.0)
+            .then(|| brent(pick, a, b, fa, fb, tol))
+            .flatten()
+    };
+    let is_grid_extremum = |v: &[f64], k: usize| (v[k] - v[k - 1]) * (v[k + 1] - v[k]) <= 0.0;
+    for k in (first + 1)..end.min(grid.len() - 1) {
+        // the exact extremum lies within one grid step (< max_phase_step) of the grid value
+        let near = [-0.75 * PI, -PI]
+            .iter()
+            .any(|t| (phase[k] - t).abs() <= margin + track.max_step);
+        if !near || !is_grid_extremum(phase, k) {
+            continue;
+        }
+        for (a, b) in [(grid[k - 1], grid[k]), (grid[k], grid[k + 1])] {
+            if let Some(we) = extremum(0, a, b) {
+                let p = track.phase_at(we);
+                if [-0.75 * PI, -PI].iter().any(|t| (p - t).abs() <= margin) {
+                    crossing = true;
+                }
+            }
+        }
+    }
+    if let Some(db) = out.gain_180_db {
+        let level = (db + 6.0) * std::f64::consts::LN_10 / 20.0;
+        let gain_margin = options.gain_margin_db * std::f64::consts::LN_10 / 20.0;
+        let w180 = out.omega_180.unwrap_or(f64::INFINITY);
+        let below = grid.partition_point(|w| *w <= w180);
+        let gains: Vec<f64> = grid[..below.min(grid.len())]
+            .iter()
+            .map(|w| model.response_coarse(*w).norm().ln())
+            .collect();
+        for k in (first + 1)..gains.len().saturating_sub(1) {
+            let step = (gains[k + 1] - gains[k])
+                .abs()
+                .max((gains[k] - gains[k - 1]).abs());
+            if (gains[k] - level).abs() > gain_margin + step || !is_grid_extremum(&gains, k) {
+                continue;
+            }
+            for (a, b) in [(grid[k - 1], grid[k]), (grid[k], grid[k + 1])] {
+                if let Some(we) = extremum(1, a, b)
+                    && (log_gain(model, we) - level).abs() <= gain_margin
+                {
+                    crossing = true;
+                }
+            }
+        }
+    }
+    if crossing {
+        near.push(Switch::Crossing);
+    }
+    // fragile poles and zeros
+    if let (Some(f), Some(w180)) = (factors, out.omega_180) {
+        let z = options.fragile_zeta;
+        let roots = f
+            .poles
+            .iter()
+            .map(|l| (true, *l))
+            .chain(f.zeros.iter().map(|l| (false, *l)))
+            .filter(|(_, l)| l.im >= 0.0 && l.norm() > 0.0)
+            .map(|(pole, value)| FragileRoot { pole, value })
+            .filter(|r| r.zeta() < z.max(options.branch_zeta));
+        let mut branch = false;
+        for r in roots {
+            let w = r.value.norm();
+            if w >= w180 && w <= 2.0 * w180 && r.zeta() < z {
+                out.fragile.push(r);
+            }
+            if r.zeta() < options.branch_zeta
+                && w >= anchor.search_from
+                && w <= 2.0 * w180 * (1.0 + options.bandwidth_switch_margin)
+            {
+                branch = true;
+            }
+        }
+        out.fragile
+            .sort_by(|a, b| a.value.norm().total_cmp(&b.value.norm()));
+        if branch {
+            near.push(Switch::Branch);
+        }
+    }
+    out.near_switch = near;
 }
 
 /// ∂(unwrapped phase)/∂x and ∂(ln gain)/∂x from G and ∂G/∂x: Im and Re of (∂G/∂x)/G.

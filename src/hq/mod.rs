@@ -43,12 +43,14 @@ pub use boundary::{
     LevelAssessment, LevelBoundary, assess_level,
 };
 pub use metrics::{
-    BandwidthLimit, DEFAULT_OMEGA_MIN_RAD_S, HqMetrics, HqNote, HqOptions, LeastSquaresReading,
-    PhaseFit, PhaseFitRule, hq_metrics,
+    ANCHOR_FACTOR, Anchor, BandwidthLimit, DEFAULT_BRANCH_ZETA, DEFAULT_FRAGILE_ZETA,
+    DEFAULT_OMEGA_MIN_RAD_S, DEFAULT_SHORT_TERM_CUTOFF_RAD_S, FragileRoot, HqMetrics, HqNote,
+    HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule, Switch, anchor_of, anchor_phase,
+    hq_metrics, short_term_phase,
 };
 pub use response::{
-    ChannelModel, FnResponse, FrequencyResponse, ModalOptions, ModalStateSpace, RationalDelay,
-    ResponseMethod,
+    ChannelModel, Factors, FnResponse, FrequencyResponse, ModalOptions, ModalStateSpace,
+    RationalDelay, ResponseMethod,
 };
 pub use sensitivity::{
     HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,
@@ -126,6 +128,16 @@ pub struct HqRow {
     pub distance_level1: Option<f64>,
     /// Level 1, 2, 3.
     pub level: Option<i64>,
+    /// Frequency where the phase branch is fixed [rad/s].
+    pub phase_anchor_rad_s: f64,
+    /// Lightly damped or RHP poles and zeros in [ω180, 2ω180], `; `-separated (empty: none).
+    pub fragile_poles_zeros: String,
+    /// Their number.
+    pub n_fragile_poles_zeros: i64,
+    /// Switches within their margin, `;`-separated (empty: none).
+    pub near_switch: String,
+    /// False when a metric sits within a stated margin of a switch.
+    pub smooth: bool,
     /// `ok`, or the notes (missing crossings, unverified boundaries) joined by `;`.
     pub status: String,
 }
@@ -201,6 +213,21 @@ impl HqChannelEvaluation {
                 }),
                 distance_level1: a.map(|a| a.level1.distance),
                 level: a.and_then(|a| a.level.map(i64::from)),
+                phase_anchor_rad_s: m.phase_anchor,
+                fragile_poles_zeros: m
+                    .fragile
+                    .iter()
+                    .map(|r| r.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                n_fragile_poles_zeros: m.fragile.len() as i64,
+                near_switch: m
+                    .near_switch
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(";"),
+                smooth: m.smooth(),
                 status: status.clone(),
             })
             .collect()

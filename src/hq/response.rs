@@ -56,6 +56,48 @@ pub trait FrequencyResponse {
     fn phase_hints(&self) -> Vec<f64> {
         Vec::new()
     }
+
+    /// The finite poles and zeros of G and its pure delay, when known: the factored form
+    /// that anchors the phase branch and finds the fragile poles and zeros
+    /// ([`super::metrics`]). Default: None (then the branch is picked at the start frequency).
+    fn factors(&self) -> Option<Factors> {
+        None
+    }
+}
+
+/// Finite poles and zeros of a scalar response G(s) = K Π(s − z)/Π(s − p)·e^(−τs).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Factors {
+    /// Poles p.
+    pub poles: Vec<c64>,
+    /// Finite zeros z.
+    pub zeros: Vec<c64>,
+    /// Pure time delay τ [s].
+    pub delay: f64,
+}
+
+/// Roots of the ascending-power polynomial a_0 + a_1 s + … (eigenvalues of its companion
+/// matrix; trailing zero coefficients dropped).
+pub fn polynomial_roots(coeffs: &[f64]) -> Vec<c64> {
+    let mut c = coeffs.to_vec();
+    while c.last().is_some_and(|x| *x == 0.0) {
+        c.pop();
+    }
+    let n = c.len().saturating_sub(1);
+    if n == 0 {
+        return Vec::new();
+    }
+    let lead = c[n];
+    let m = Mat::<f64>::from_fn(n, n, |i, j| {
+        if i == 0 {
+            -c[n - 1 - j] / lead
+        } else if j + 1 == i {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    m.eigenvalues().unwrap_or_default()
 }
 
 /// A closure ω ↦ G(iω) as a [`FrequencyResponse`] (slope by central difference).
@@ -116,6 +158,13 @@ impl FrequencyResponse for RationalDelay {
         let e = (-s * self.delay).exp();
         let dg_ds = (dn * d - n * dd) / (d * d) * e - n / d * e * self.delay;
         c64::new(0.0, 1.0) * dg_ds
+    }
+    fn factors(&self) -> Option<Factors> {
+        Some(Factors {
+            poles: polynomial_roots(&self.den),
+            zeros: polynomial_roots(&self.num),
+            delay: self.delay,
+        })
     }
 }
 
@@ -487,6 +536,8 @@ struct ModalBasis {
 /// by the condition test), phase hints, options.
 #[derive(Debug)]
 struct SharedDecomposition {
+    /// Eigenvalues of A (the channel's poles).
+    lambda: Vec<c64>,
     hessenberg: Hessenberg,
     modal: Option<ModalBasis>,
     eigenvector_condition: f64,
@@ -517,6 +568,7 @@ impl SharedDecomposition {
             }
         }
         let mut shared = SharedDecomposition {
+            lambda: lambda.clone(),
             hessenberg: Hessenberg::new(a),
             modal: None,
             eigenvector_condition: f64::INFINITY,
@@ -1090,5 +1142,91 @@ impl FrequencyResponse for ChannelModel {
     }
     fn phase_hints(&self) -> Vec<f64> {
         self.shared.hints.clone()
+    }
+    /// Poles: the eigenvalues of A. Zeros: the finite generalized eigenvalues of the
+    /// system pencil ([[A, b], [c, d]], diag(I, 0)) (QZ), those with |β| > 1e-12·|α| and
+    /// |z| below 1e8·(1 + max|λ|) (the rest are the pencil's infinite eigenvalues).
+    fn factors(&self) -> Option<Factors> {
+        Some(Factors {
+            poles: self.shared.lambda.clone(),
+            zeros: self.zeros(),
+            delay: 0.0,
+        })
+    }
+}
+
+impl ChannelModel {
+    /// Finite transmission zeros of the channel (see [`FrequencyResponse::factors`]).
+    pub fn zeros(&self) -> Vec<c64> {
+        let n = self.n_states();
+        let a = &self.shared.hessenberg;
+        // A = D Q H Qᵀ D⁻¹ back from the Hessenberg form is not needed: the pencil of
+        // (H, Qᵀ D⁻¹ b, c D Q) has the same zeros (a similarity of the state).
+        let p = Mat::<f64>::from_fn(n + 1, n + 1, |i, j| match (i < n, j < n) {
+            (true, true) => {
+                if j + 1 >= i {
+                    a.h[i * n + j]
+                } else {
+                    0.0
+                }
+            }
+            (true, false) => self.b_hess[i],
+            (false, true) => self.c_hess[j],
+            (false, false) => self.d,
+        });
+        let mut e =
+            Mat::<f64>::from_fn(n + 1, n + 1, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
+        // QZ (α = s_re + i s_im, β)
+        use faer::linalg::evd::ComputeEigenvectors;
+        use faer::linalg::gevd;
+        let m = n + 1;
+        let mut p = p;
+        let mut s_re = faer::diag::Diag::<f64>::zeros(m);
+        let mut s_im = faer::diag::Diag::<f64>::zeros(m);
+        let mut beta = faer::diag::Diag::<f64>::zeros(m);
+        let par = faer::Par::Seq;
+        // (right vectors requested as `GeneralizedEigen` does: faer's values-only path
+        // returned other values on these pencils)
+        let mut u_right = Mat::<f64>::zeros(m, m);
+        let req = gevd::gevd_scratch::<f64>(
+            m,
+            ComputeEigenvectors::No,
+            ComputeEigenvectors::Yes,
+            par,
+            Default::default(),
+        );
+        let mut buf = faer::dyn_stack::MemBuffer::new(req);
+        let stack = faer::dyn_stack::MemStack::new(&mut buf);
+        if gevd::gevd_real(
+            p.as_mut(),
+            e.as_mut(),
+            s_re.as_mut(),
+            s_im.as_mut(),
+            beta.as_mut(),
+            None,
+            Some(u_right.as_mut()),
+            par,
+            stack,
+            Default::default(),
+        )
+        .is_err()
+        {
+            return Vec::new();
+        }
+        let scale = 1e8
+            * (1.0
+                + self
+                    .shared
+                    .lambda
+                    .iter()
+                    .map(|l| l.norm())
+                    .fold(0.0, f64::max));
+        (0..m)
+            .filter_map(|k| {
+                let (al, be) = (c64::new(s_re[k], s_im[k]), beta[k]);
+                (be.abs() > 1e-12 * al.norm()).then(|| al / be)
+            })
+            .filter(|z| z.re.is_finite() && z.im.is_finite() && z.norm() < scale)
+            .collect()
     }
 }

@@ -244,6 +244,7 @@ pub fn pipeline_options(spec: &Spec) -> PipelineOptions {
     let hq = &spec.hq;
     let mut evaluation = crate::hq::EvaluationOptions::default();
     evaluation.metrics.omega_min = hq.omega_min_rad_s;
+    evaluation.boundary_file = hq.boundaries.as_ref().map(std::path::PathBuf::from);
     PipelineOptions {
         hq: HqStageOptions {
             axes: hq
@@ -470,6 +471,11 @@ fn push_hq(
                 r.phase_fit.as_deref().map_or(Cell::Null, Cell::Str),
                 opt_f(r.distance_level1),
                 opt_f(r.level.map(|l| l as f64)),
+                Cell::F64(r.phase_anchor_rad_s),
+                Cell::Str(&r.fragile_poles_zeros),
+                Cell::I64(r.n_fragile_poles_zeros),
+                Cell::Str(&r.near_switch),
+                Cell::Bool(r.smooth),
                 Cell::Str(&r.status),
             ],
         );

@@ -465,6 +465,10 @@ fn sweep_fingerprint(spec: &Spec, plan: &Plan, tables: &[&'static TableDef]) -> 
         serde_json::to_string(&spec.sensitivities).unwrap_or_default(),
         serde_json::to_string(&spec.hq).unwrap_or_default(),
     ];
+    // a user boundary file's content, not only its path
+    if let Some(b) = &spec.hq.boundaries {
+        extra.push(std::fs::read_to_string(b).unwrap_or_default());
+    }
     extra.extend(
         spec.configurations
             .iter()

@@ -89,7 +89,19 @@ pub fn push_sensitivity_rows(
     let heli = inputs.heli;
     let poles = inputs.poles;
     let n_el = heli.blade.elements.len();
-    let axes: Vec<&str> = inputs.setup.axes.iter().map(|a| a.as_str()).collect();
+    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
+    let axes: Vec<(&str, bool)> = inputs
+        .setup
+        .axes
+        .iter()
+        .zip(inputs.evaluations)
+        .map(|(a, e)| {
+            (
+                a.as_str(),
+                e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
+            )
+        })
+        .collect();
 
     // every property × element (semi-analytical and total)
     let params: Vec<DesignParameter> = settings
@@ -402,7 +414,7 @@ struct MetricDerivatives {
 #[allow(clippy::too_many_arguments)]
 fn push_hq_row(
     b: usize,
-    axis: &str,
+    (axis, smooth): (&str, bool),
     method: &str,
     step: Option<f64>,
     param: DesignParameter,
@@ -433,6 +445,7 @@ fn push_hq_row(
     ];
     cells.extend(v.iter().map(|x| opt(*x)));
     cells.extend(v.iter().map(|x| opt(x.map(|x| x * value))));
+    cells.push(Cell::Bool(smooth));
     out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
 }
 
@@ -446,7 +459,7 @@ fn push_analytical_rows(
     s: &ParameterSensitivities,
     poles: &Poles,
     labels: &[String],
-    axes: &[&str],
+    axes: &[(&str, bool)],
     readings: &[Option<LeastSquaresReading>],
     out: &mut BaselineOutput,
 ) {
@@ -462,7 +475,7 @@ fn push_analytical_rows(
         labels,
         out,
     );
-    for ((axis, d), reading) in axes.iter().zip(&s.hq).zip(readings) {
+    for ((&(axis, smooth), d), reading) in axes.iter().zip(&s.hq).zip(readings) {
         let Some(d) = d else { continue };
         let ls = match reading {
             Some(LeastSquaresReading::HalfSlope) => d.d_tau_p_ls_half_slope,
@@ -478,7 +491,8 @@ fn push_analytical_rows(
             tau_p_least_squares: ls,
             distance: d.d_distance,
         };
-        push_hq_row(b, axis, method, None, s.parameter, extent, s.value, &m, out);
+        let row = (axis, smooth);
+        push_hq_row(b, row, method, None, s.parameter, extent, s.value, &m, out);
     }
 }
 
@@ -493,7 +507,7 @@ fn push_fd(
     fd: &FdDerivatives,
     poles: &Poles,
     labels: &[String],
-    axes: &[&str],
+    axes: &[(&str, bool)],
     out: &mut BaselineOutput,
 ) {
     let method = comparator.name();
@@ -509,7 +523,7 @@ fn push_fd(
         labels,
         out,
     );
-    for (axis, d) in axes.iter().zip(&fd.hq) {
+    for (&axis, d) in axes.iter().zip(&fd.hq) {
         let Some(d) = d else { continue };
         let m = MetricDerivatives {
             omega_bw: d.omega_bw,

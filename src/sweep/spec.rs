@@ -349,11 +349,15 @@ pub struct HqSettings {
     /// Boundary set (default `target_acquisition`; see [`MTE_NAMES`]).
     #[serde(default = "default_mte")]
     pub mte: String,
-    /// Lowest frequency of the phase tracking, rad/s (default 1.0: the
-    /// short-term attitude response, above the phugoid-type modes whose phase
-    /// would otherwise set the branch of the unwrapped phase).
+    /// Lowest frequency of the phase tracking, rad/s (default 1.0); the
+    /// branch is fixed by the phase anchor, so any value in (0, 1] gives the
+    /// same metrics.
     #[serde(default = "default_omega_min")]
     pub omega_min_rad_s: f64,
+    /// A user's Level-boundary file (the format of data/ads33/*.toml) replacing the
+    /// shipped sets; a relative path is resolved next to the spec.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundaries: Option<String>,
 }
 
 fn default_omega_min() -> f64 {
@@ -366,6 +370,7 @@ impl Default for HqSettings {
             axes: default_axes(),
             mte: default_mte(),
             omega_min_rad_s: default_omega_min(),
+            boundaries: None,
         }
     }
 }
@@ -548,7 +553,7 @@ impl Validator<'_> {
         self.values(key, values, |x| x > 0.0, "a positive scale (> 0)")
     }
 
-    fn check(&mut self, raw: RawSpec, base_dir: Option<&Path>) -> Result<Spec, SpecError> {
+    fn check(&mut self, mut raw: RawSpec, base_dir: Option<&Path>) -> Result<Spec, SpecError> {
         let name = raw.name.trim();
         if name.is_empty()
             || name == "."
@@ -773,9 +778,39 @@ impl Validator<'_> {
             }
         }
 
+        if let Some(b) = raw.hq.boundaries.clone() {
+            let mut path = PathBuf::from(&b);
+            if path.is_relative()
+                && let Some(dir) = base_dir
+            {
+                path = dir.join(path);
+            }
+            let set = crate::hq::BoundarySet::from_path(&path)
+                .map_err(|e| self.invalid("hq.boundaries", e.to_string()))?;
+            let mut names: Vec<String> = set
+                .boundaries
+                .iter()
+                .filter(|l| l.level == 1)
+                .map(|l| l.mte.clone())
+                .collect();
+            names.sort();
+            names.dedup();
+            if !names.contains(&raw.hq.mte) {
+                return Err(self.invalid(
+                    "hq.mte",
+                    format!(
+                        "`{}` has no boundary in {} (classes there: {})",
+                        raw.hq.mte,
+                        path.display(),
+                        names.join(", ")
+                    ),
+                ));
+            }
+            raw.hq.boundaries = Some(path.display().to_string());
+        }
         let h = &raw.hq;
         distinct(self, "hq.axes", &h.axes)?;
-        if !MTE_NAMES.contains(&h.mte.as_str()) {
+        if h.boundaries.is_none() && !MTE_NAMES.contains(&h.mte.as_str()) {
             let mut reason = format!(
                 "unknown boundary set `{}`; one of {}",
                 h.mte,

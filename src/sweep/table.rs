@@ -8,7 +8,7 @@
 //! (or in the analysis' module) and returning it from
 //! [`super::BaselineAnalysis::tables`].
 use super::plan::Plan;
-use arrow_array::{ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -20,6 +20,8 @@ pub enum ColumnType {
     Int64,
     Float64,
     Utf8,
+    /// Flags (`smooth`).
+    Boolean,
 }
 
 impl ColumnType {
@@ -28,6 +30,7 @@ impl ColumnType {
             ColumnType::Int64 => DataType::Int64,
             ColumnType::Float64 => DataType::Float64,
             ColumnType::Utf8 => DataType::Utf8,
+            ColumnType::Boolean => DataType::Boolean,
         }
     }
     pub fn name(self) -> &'static str {
@@ -35,6 +38,7 @@ impl ColumnType {
             ColumnType::Int64 => "int64",
             ColumnType::Float64 => "float64",
             ColumnType::Utf8 => "string",
+            ColumnType::Boolean => "bool",
         }
     }
 }
@@ -92,7 +96,7 @@ pub struct TableDef {
     pub columns: &'static [ColumnDef],
 }
 
-use ColumnType::{Float64 as F, Int64 as I, Utf8 as S};
+use ColumnType::{Boolean as B, Float64 as F, Int64 as I, Utf8 as S};
 
 /// `baselines`: one row per baseline, written by the engine from the
 /// [`super::BaselineRecord`] — the completion record of the baseline.
@@ -340,6 +344,36 @@ pub const HQ: TableDef = TableDef {
             "ADS-33 Level 1, 2 or 3 on the shipped (unverified) boundaries",
         ),
         col(
+            "phase_anchor_rad_s",
+            F,
+            "rad/s",
+            "ω_a, where the phase branch is fixed (docs/model.md, phase anchor)",
+        ),
+        col(
+            "fragile_poles_zeros",
+            S,
+            "",
+            "poles and zeros with ω_n in [ω180, 2ω180] and ζ below 0.05 (lightly damped or right half plane), `; `-separated as `pole|zero re+imi (zeta ζ)`; empty: none",
+        ),
+        col(
+            "n_fragile_poles_zeros",
+            I,
+            "-",
+            "number of entries of fragile_poles_zeros",
+        ),
+        col(
+            "near_switch",
+            S,
+            "",
+            "switches a metric sits within the stated margin of, `;`-separated: gain_phase, fit_rule, crossing, branch; empty: none",
+        ),
+        col(
+            "smooth",
+            B,
+            "",
+            "false when a metric sits within the stated margin of a switch (near_switch not empty): its value may jump between neighbouring designs and its derivative describes one side only",
+        ),
+        col(
             "status",
             S,
             "",
@@ -487,6 +521,12 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             "p·∂τp/∂p, least-squares branch",
         ),
         nullable("d_distance_rel", F, "-", "p·∂D/∂p"),
+        col(
+            "smooth",
+            B,
+            "",
+            "the `smooth` flag of the axis' `hq` row: false when the metric sits within a stated margin of a switch, so a derivative describes one side only",
+        ),
     ],
 };
 
@@ -632,6 +672,7 @@ pub enum Cell<'a> {
     I64(i64),
     F64(f64),
     Str(&'a str),
+    Bool(bool),
     Null,
 }
 
@@ -640,6 +681,7 @@ enum Buffer {
     I64(Vec<Option<i64>>),
     F64(Vec<Option<f64>>),
     Str(Vec<Option<String>>),
+    Bool(Vec<Option<bool>>),
 }
 
 impl Buffer {
@@ -648,6 +690,7 @@ impl Buffer {
             ColumnType::Int64 => Buffer::I64(Vec::new()),
             ColumnType::Float64 => Buffer::F64(Vec::new()),
             ColumnType::Utf8 => Buffer::Str(Vec::new()),
+            ColumnType::Boolean => Buffer::Bool(Vec::new()),
         }
     }
 }
@@ -708,6 +751,8 @@ impl Rows {
                 (Buffer::F64(v), Cell::Null) => v.push(None),
                 (Buffer::Str(v), Cell::Str(s)) => v.push(Some(s.to_string())),
                 (Buffer::Str(v), Cell::Null) => v.push(None),
+                (Buffer::Bool(v), Cell::Bool(x)) => v.push(Some(x)),
+                (Buffer::Bool(v), Cell::Null) => v.push(None),
                 (_, cell) => panic!(
                     "column `{}.{}` is {}, got {cell:?}",
                     self.def.name,
@@ -727,6 +772,7 @@ impl Rows {
                 (Buffer::I64(a), Buffer::I64(b)) => a.append(b),
                 (Buffer::F64(a), Buffer::F64(b)) => a.append(b),
                 (Buffer::Str(a), Buffer::Str(b)) => a.append(b),
+                (Buffer::Bool(a), Buffer::Bool(b)) => a.append(b),
                 _ => unreachable!("same table, same column types"),
             }
         }
@@ -759,6 +805,7 @@ impl Rows {
                 Buffer::I64(v) => v.clear(),
                 Buffer::F64(v) => v.clear(),
                 Buffer::Str(v) => v.clear(),
+                Buffer::Bool(v) => v.clear(),
             }
         }
         self.baseline.clear();
@@ -795,6 +842,7 @@ impl Rows {
                 Buffer::I64(v) => gather(v, &order),
                 Buffer::F64(v) => gather(v, &order),
                 Buffer::Str(v) => gather(v, &order),
+                Buffer::Bool(v) => gather(v, &order),
             }
         }
         gather(&mut self.baseline, &order);
@@ -953,6 +1001,7 @@ pub fn record_batch(
             Buffer::I64(v) => Arc::new(Int64Array::from(v.clone())),
             Buffer::F64(v) => Arc::new(Float64Array::from(v.clone())),
             Buffer::Str(v) => Arc::new(StringArray::from(v.clone())),
+            Buffer::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
         });
     }
     RecordBatch::try_new(schema, columns)

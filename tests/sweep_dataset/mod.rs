@@ -1,7 +1,7 @@
 //! Shared helpers of the sweep tests: temporary folders, running the real
 //! binary, and reading a table folder back with the parquet crate.
 #![allow(dead_code)]
-use arrow_array::{Array, Float64Array, Int64Array, StringArray};
+use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -142,6 +142,8 @@ pub fn read_file(path: &Path) -> Table {
                     } else if let Some(a) = c.as_any().downcast_ref::<Int64Array>() {
                         a.value(i).to_string()
                     } else if let Some(a) = c.as_any().downcast_ref::<StringArray>() {
+                        a.value(i).to_string()
+                    } else if let Some(a) = c.as_any().downcast_ref::<BooleanArray>() {
                         a.value(i).to_string()
                     } else {
                         panic!("unexpected column type {:?}", c.data_type())
