@@ -790,6 +790,7 @@ impl Rows {
             .map(|b| match b {
                 Buffer::I64(v) => v.len() * std::mem::size_of::<Option<i64>>(),
                 Buffer::F64(v) => v.len() * std::mem::size_of::<Option<f64>>(),
+                Buffer::Bool(v) => v.len() * std::mem::size_of::<Option<bool>>(),
                 Buffer::Str(v) => {
                     v.len() * std::mem::size_of::<Option<String>>()
                         + v.iter().flatten().map(String::len).sum::<usize>()
