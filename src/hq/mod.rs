@@ -49,8 +49,8 @@ pub use metrics::{
     hq_metrics, short_term_phase,
 };
 pub use response::{
-    ChannelModel, Factors, FnResponse, FrequencyResponse, ModalOptions, ModalStateSpace,
-    RationalDelay, ResponseMethod,
+    ChannelModel, Factors, FnResponse, FrequencyResponse, MARKOV_ZERO_TOL, ModalOptions,
+    ModalStateSpace, RationalDelay, ResponseMethod, zeros_by_qz, zeros_by_reduction,
 };
 pub use sensitivity::{
     HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,

@@ -1143,9 +1143,9 @@ impl FrequencyResponse for ChannelModel {
     fn phase_hints(&self) -> Vec<f64> {
         self.shared.hints.clone()
     }
-    /// Poles: the eigenvalues of A. Zeros: the finite generalized eigenvalues of the
-    /// system pencil ([[A, b], [c, d]], diag(I, 0)) (QZ), those with |β| > 1e-12·|α| and
-    /// |z| below 1e8·(1 + max|λ|) (the rest are the pencil's infinite eigenvalues).
+    /// Poles: the eigenvalues of A. Zeros: [`ChannelModel::zeros`] (an ordinary eigenvalue
+    /// problem of size n − r, r the relative degree; QZ of the system pencil only as a
+    /// fallback).
     fn factors(&self) -> Option<Factors> {
         Some(Factors {
             poles: self.shared.lambda.clone(),
@@ -1156,63 +1156,40 @@ impl FrequencyResponse for ChannelModel {
 }
 
 impl ChannelModel {
-    /// Finite transmission zeros of the channel (see [`FrequencyResponse::factors`]).
+    /// Finite transmission zeros of the channel: [`zeros_by_reduction`] on the balanced
+    /// Hessenberg form (H, QᵀD⁻¹b, cDQ, d) of the channel (a similarity of the state, so the
+    /// same zeros as (A, b, c, d)), or, only when that finds no relative degree ≤ n or a
+    /// non-finite value, the QZ route [`zeros_by_qz`]. Either way the zeros with
+    /// |z| ≥ 1e8·(1 + max|λ|) are dropped (numerically infinite).
     pub fn zeros(&self) -> Vec<c64> {
-        let n = self.n_states();
+        let h = self.hessenberg_matrix();
+        // Fallback: the QZ of the (n+1)-pencil, O(n³) with a large constant (right
+        // eigenvectors included, see `zeros_by_qz`); used only when the reduction fails.
+        let zeros = zeros_by_reduction(h.as_ref(), &self.b_hess, &self.c_hess, self.d)
+            .or_else(|| zeros_by_qz(h.as_ref(), &self.b_hess, &self.c_hess, self.d))
+            .unwrap_or_default();
+        self.finite_zeros(zeros)
+    }
+
+    /// The zeros by the QZ of the system pencil only ([`zeros_by_qz`] on the same
+    /// Hessenberg form, the same |z| filter as [`Self::zeros`]): the fallback, and an
+    /// independent computation to test [`Self::zeros`] against.
+    pub fn zeros_qz(&self) -> Vec<c64> {
+        let h = self.hessenberg_matrix();
+        let zeros =
+            zeros_by_qz(h.as_ref(), &self.b_hess, &self.c_hess, self.d).unwrap_or_default();
+        self.finite_zeros(zeros)
+    }
+
+    /// H = QᵀD⁻¹ADQ as a matrix.
+    fn hessenberg_matrix(&self) -> Mat<f64> {
         let a = &self.shared.hessenberg;
-        // A = D Q H Qᵀ D⁻¹ back from the Hessenberg form is not needed: the pencil of
-        // (H, Qᵀ D⁻¹ b, c D Q) has the same zeros (a similarity of the state).
-        let p = Mat::<f64>::from_fn(n + 1, n + 1, |i, j| match (i < n, j < n) {
-            (true, true) => {
-                if j + 1 >= i {
-                    a.h[i * n + j]
-                } else {
-                    0.0
-                }
-            }
-            (true, false) => self.b_hess[i],
-            (false, true) => self.c_hess[j],
-            (false, false) => self.d,
-        });
-        let mut e =
-            Mat::<f64>::from_fn(n + 1, n + 1, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
-        // QZ (α = s_re + i s_im, β)
-        use faer::linalg::evd::ComputeEigenvectors;
-        use faer::linalg::gevd;
-        let m = n + 1;
-        let mut p = p;
-        let mut s_re = faer::diag::Diag::<f64>::zeros(m);
-        let mut s_im = faer::diag::Diag::<f64>::zeros(m);
-        let mut beta = faer::diag::Diag::<f64>::zeros(m);
-        let par = faer::Par::Seq;
-        // (right vectors requested as `GeneralizedEigen` does: faer's values-only path
-        // returned other values on these pencils)
-        let mut u_right = Mat::<f64>::zeros(m, m);
-        let req = gevd::gevd_scratch::<f64>(
-            m,
-            ComputeEigenvectors::No,
-            ComputeEigenvectors::Yes,
-            par,
-            Default::default(),
-        );
-        let mut buf = faer::dyn_stack::MemBuffer::new(req);
-        let stack = faer::dyn_stack::MemStack::new(&mut buf);
-        if gevd::gevd_real(
-            p.as_mut(),
-            e.as_mut(),
-            s_re.as_mut(),
-            s_im.as_mut(),
-            beta.as_mut(),
-            None,
-            Some(u_right.as_mut()),
-            par,
-            stack,
-            Default::default(),
-        )
-        .is_err()
-        {
-            return Vec::new();
-        }
+        let n = a.n;
+        Mat::<f64>::from_fn(n, n, |i, j| if j + 1 >= i { a.h[i * n + j] } else { 0.0 })
+    }
+
+    /// Drops the numerically infinite zeros, |z| ≥ 1e8·(1 + max|λ|), and non-finite values.
+    fn finite_zeros(&self, zeros: Vec<c64>) -> Vec<c64> {
         let scale = 1e8
             * (1.0
                 + self
@@ -1221,12 +1198,223 @@ impl ChannelModel {
                     .iter()
                     .map(|l| l.norm())
                     .fold(0.0, f64::max));
-        (0..m)
-            .filter_map(|k| {
-                let (al, be) = (c64::new(s_re[k], s_im[k]), beta[k]);
-                (be.abs() > 1e-12 * al.norm()).then(|| al / be)
-            })
+        zeros
+            .into_iter()
             .filter(|z| z.re.is_finite() && z.im.is_finite() && z.norm() < scale)
             .collect()
     }
+}
+
+/// Relative threshold of a vanishing Markov parameter in [`zeros_by_reduction`]:
+/// |c A^(k−1) b| ≤ `MARKOV_ZERO_TOL`·‖c A^(k−1)‖₂‖b‖₂ counts as zero.
+pub const MARKOV_ZERO_TOL: f64 = 1e-10;
+
+/// Transmission zeros of the SISO system (A, b, c, d) from an ordinary eigenvalue problem
+/// (eigenvalues only) of size n − r:
+/// * d ≠ 0: the eigenvalues of A − b d⁻¹ c (n zeros);
+/// * d = 0: r is the relative degree, the first k with |c A^(k−1) b| above
+///   [`MARKOV_ZERO_TOL`]·‖c A^(k−1)‖‖b‖. With g = c A^r / (c A^(r−1) b), the feedback
+///   A − bg keeps the output identically zero on K = ker [c; cA; …; cA^(r−1)]
+///   (c A^(k−1)(A − bg) = c A^k for k < r, and c A^(r−1)(A − bg) = 0), so K is invariant
+///   and the zeros are the eigenvalues of Zᵀ(A − bg)Z, Z an orthonormal basis of K: the
+///   last n − r columns of the Householder QR of [c; …; cA^(r−1)]ᵀ.
+///
+/// None when no relative degree r ≤ n is found (G ≡ 0 to the threshold) or an eigenvalue
+/// is not finite; the caller then falls back to [`zeros_by_qz`]. Cost: O(r n²) plus one
+/// real eigenvalue problem of size n − r.
+pub fn zeros_by_reduction(
+    a: MatRef<'_, f64>,
+    b: &[f64],
+    c: &[f64],
+    d: f64,
+) -> Option<Vec<c64>> {
+    let n = a.nrows();
+    if a.ncols() != n || b.len() != n || c.len() != n {
+        return None;
+    }
+    let eig = |m: Mat<f64>| -> Option<Vec<c64>> {
+        let z = real_eigenvalues(m)?;
+        z.iter()
+            .all(|z| z.re.is_finite() && z.im.is_finite())
+            .then_some(z)
+    };
+    if d != 0.0 {
+        return eig(Mat::from_fn(n, n, |i, j| a[(i, j)] - b[i] * c[j] / d));
+    }
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+    // row · A
+    let times_a = |row: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| (0..n).map(|i| row[i] * a[(i, j)]).sum())
+            .collect()
+    };
+    let b_norm = norm(b);
+    // rows c A^(k−1), k = 1..r
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let mut row = c.to_vec();
+    let mut markov = None;
+    for _ in 0..n {
+        let m = dot(&row, b);
+        let next = times_a(&row);
+        rows.push(row);
+        if m.abs() > MARKOV_ZERO_TOL * norm(rows.last()?) * b_norm {
+            markov = Some((m, next));
+            break;
+        }
+        row = next;
+    }
+    let (m, c_ar) = markov?;
+    let r = rows.len();
+    if !m.is_finite() {
+        return None;
+    }
+    // X = A − b g, g = c A^r / m
+    let mut x = Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)] - b[i] * c_ar[j] / m);
+    // Householder QR of W = [c; …; cA^(r−1)]ᵀ (n × r): P = H_1⋯H_r, W = P [R; 0], so the
+    // last n − r columns of P span K; Pᵀ X P = H_r⋯H_1 X H_1⋯H_r.
+    let mut w = Mat::<f64>::from_fn(n, r, |i, k| rows[k][i]);
+    for k in 0..r {
+        let col: Vec<f64> = (k..n).map(|i| w[(i, k)]).collect();
+        let nrm = norm(&col);
+        if nrm == 0.0 || !nrm.is_finite() {
+            return None;
+        }
+        let alpha = if col[0] > 0.0 { -nrm } else { nrm };
+        let mut v = col;
+        v[0] -= alpha;
+        let tau = 2.0 / dot(&v, &v);
+        // H = I − τ v vᵀ on indices k..n
+        for j in k..r {
+            let s = tau * (k..n).map(|i| v[i - k] * w[(i, j)]).sum::<f64>();
+            for i in k..n {
+                w[(i, j)] -= s * v[i - k];
+            }
+        }
+        // X ← H X (rows k..n)
+        for j in 0..n {
+            let s = tau * (k..n).map(|i| v[i - k] * x[(i, j)]).sum::<f64>();
+            for i in k..n {
+                x[(i, j)] -= s * v[i - k];
+            }
+        }
+        // X ← X H (columns k..n)
+        for i in 0..n {
+            let s = tau * (k..n).map(|j| x[(i, j)] * v[j - k]).sum::<f64>();
+            for j in k..n {
+                x[(i, j)] -= s * v[j - k];
+            }
+        }
+    }
+    eig(Mat::from_fn(n - r, n - r, |i, j| x[(r + i, r + j)]))
+}
+
+/// Eigenvalues of a real square matrix (no eigenvectors): Parlett–Reinsch balancing (as
+/// [`balance`], exact powers of 2), then faer's Hessenberg reduction and Francis QR, run
+/// sequentially (this is called from inside the sweep's worker threads).
+fn real_eigenvalues(m: Mat<f64>) -> Option<Vec<c64>> {
+    use faer::linalg::evd::{self, ComputeEigenvectors};
+    let n = m.nrows();
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    // column-major copy, balanced in place
+    let mut w: Vec<f64> = (0..n * n).map(|k| m[(k % n, k / n)]).collect();
+    balance(&mut w, n);
+    let wm = MatRef::from_column_major_slice(&w, n, n);
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    let par = faer::Par::Seq;
+    let req = evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::No,
+        par,
+        Default::default(),
+    );
+    let mut buf = faer::dyn_stack::MemBuffer::new(req);
+    let stack = faer::dyn_stack::MemStack::new(&mut buf);
+    evd::evd_real(
+        wm,
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        None,
+        par,
+        stack,
+        Default::default(),
+    )
+    .ok()?;
+    Some((0..n).map(|k| c64::new(s_re[k], s_im[k])).collect())
+}
+
+/// Finite generalized eigenvalues of the system pencil ([[A, b], [c, d]], diag(I, 0)) by
+/// faer's QZ, those with |β| > 1e-12·|α| (the others are the pencil's infinite
+/// eigenvalues); None when the QZ fails. O((n+1)³) with a large constant: faer's
+/// values-only path returned other values on these pencils, so the right eigenvectors are
+/// computed too. The fallback of [`ChannelModel::zeros`] and an independent reference for
+/// [`zeros_by_reduction`].
+pub fn zeros_by_qz(a: MatRef<'_, f64>, b: &[f64], c: &[f64], d: f64) -> Option<Vec<c64>> {
+    use faer::linalg::evd::ComputeEigenvectors;
+    use faer::linalg::gevd;
+    let n = a.nrows();
+    let m = n + 1;
+    let mut p = Mat::<f64>::from_fn(m, m, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)],
+        (true, false) => b[i],
+        (false, true) => c[j],
+        (false, false) => d,
+    });
+    let mut e = Mat::<f64>::from_fn(m, m, |i, j| if i == j && i < n { 1.0 } else { 0.0 });
+    // QZ (α = s_re + i s_im, β)
+    let mut s_re = faer::diag::Diag::<f64>::zeros(m);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(m);
+    let mut beta = faer::diag::Diag::<f64>::zeros(m);
+    let par = faer::Par::Seq;
+    let mut u_right = Mat::<f64>::zeros(m, m);
+    let req = gevd::gevd_scratch::<f64>(
+        m,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::Yes,
+        par,
+        Default::default(),
+    );
+    let mut buf = faer::dyn_stack::MemBuffer::new(req);
+    let stack = faer::dyn_stack::MemStack::new(&mut buf);
+    gevd::gevd_real(
+        p.as_mut(),
+        e.as_mut(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        beta.as_mut(),
+        None,
+        Some(u_right.as_mut()),
+        par,
+        stack,
+        Default::default(),
+    )
+    .ok()?;
+    // (α, β) per eigenvalue; a complex pair is stored as faer's `GeneralizedEigen` reads
+    // it: α = s_re[k] ± i s_im[k] from its first entry k (the second entry's s_re, s_im are
+    // not its value), β per entry
+    let mut alpha = Vec::with_capacity(m);
+    let mut k = 0;
+    while k < m {
+        if s_im[k] == 0.0 || k + 1 == m {
+            alpha.push(c64::new(s_re[k], s_im[k]));
+            k += 1;
+        } else {
+            alpha.push(c64::new(s_re[k], s_im[k]));
+            alpha.push(c64::new(s_re[k], -s_im[k]));
+            k += 2;
+        }
+    }
+    Some(
+        alpha
+            .iter()
+            .zip(beta.column_vector().iter())
+            .filter_map(|(al, be)| (be.abs() > 1e-12 * al.norm()).then(|| al / *be))
+            .filter(|z| z.re.is_finite() && z.im.is_finite())
+            .collect(),
+    )
 }
