@@ -8,7 +8,7 @@
 //! * The branch is the physical one: the low pair is invisible in the short-term band, so
 //!   the metrics equal those of the plant without it, solved independently (closed-form
 //!   phase, bisection), to the pair's own small phase contribution.
-//! * Zeros of the state-space path (QZ of the system pencil) equal the roots of the
+//! * Zeros of the state-space path (`ChannelModel::zeros`, tests/hq_zeros.rs) equal the roots of the
 //!   numerator of the transfer function realised.
 //! * Fragility: a lightly damped dipole inside [ω180, 2ω180], with its zero on either side
 //!   of the imaginary axis, sets the flags; the plant without it sets none.
@@ -158,7 +158,7 @@ fn analytic_plants_with_a_low_frequency_pair_are_start_independent() {
 
 /// A real unstable pole with the pair: the same start independence through the state-space
 /// path (controllable canonical realisation, direct solves), whose zeros come from the
-/// system pencil.
+/// state-space model (`ChannelModel::zeros`).
 #[test]
 fn state_space_plant_with_unstable_low_modes_is_start_independent() {
     let (wn, z) = (8.0, 0.5);
@@ -191,7 +191,7 @@ fn state_space_plant_with_unstable_low_modes_is_start_independent() {
     }
     let (_, w180_ref, _) = closed_form(wn, z, 0.0);
     assert!(rel(m_ss.omega_180.unwrap(), w180_ref) < 2e-2);
-    // pencil zeros = the numerator's roots −0.07, −0.05, −0.03
+    // state-space zeros = the numerator's roots −0.07, −0.05, −0.03
     let mut zs: Vec<c64> = ch.zeros();
     zs.sort_by(|a, b| a.re.total_cmp(&b.re));
     assert_eq!(zs.len(), 3, "{zs:?}");
