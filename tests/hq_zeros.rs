@@ -88,7 +88,13 @@ fn realise(num: &[f64], den: &[f64], d: f64, seed: u64) -> StateSpace {
     let t = Mat::<f64>::identity(n, n)
         + Mat::from_fn(n, n, |_, _| 0.3 * rng.next() / (n as f64).sqrt());
     let ti = t.partial_piv_lu().inverse();
-    StateSpace::new(&t * &a * &ti, &t * &b, &c * &ti, Mat::from_fn(1, 1, |_, _| d)).unwrap()
+    StateSpace::new(
+        &t * &a * &ti,
+        &t * &b,
+        &c * &ti,
+        Mat::from_fn(1, 1, |_, _| d),
+    )
+    .unwrap()
 }
 
 /// Pairs every zero of `got` with the nearest unused one of `want` (greedy, in the order of
@@ -168,7 +174,12 @@ fn check_plant(poles: &[c64], zeros: &[c64], gain: f64, d: f64, what: &str) {
     let e_qz = mismatch_qz(&reduced, &qz, &poles_a, &format!("{what}: reduction vs QZ"));
     let ch = ChannelModel::new(&model, 0, 0, &ModalOptions::default()).unwrap();
     let e_ch = mismatch(&ch.zeros(), &z, &format!("{what}: channel vs placed"));
-    let e_ch_qz = mismatch_qz(&ch.zeros(), &ch.zeros_qz(), &poles_a, &format!("{what}: channel"));
+    let e_ch_qz = mismatch_qz(
+        &ch.zeros(),
+        &ch.zeros_qz(),
+        &poles_a,
+        &format!("{what}: channel"),
+    );
     println!(
         "{what}: n {n}, {} zeros; reduction vs placed {e_placed:.1e}, vs QZ {e_qz:.1e}; \
          channel vs placed {e_ch:.1e}, vs its QZ {e_ch_qz:.1e}",
@@ -292,8 +303,7 @@ fn shipped_channels_zeros_equal_the_qz_zeros() {
                 let eigen = EigenAnalysis::new(f.model.a.as_ref()).unwrap();
                 let n = f.model.n_states();
                 let model =
-                    ModalStateSpace::from_eigen(f.model, &eigen, &ModalOptions::default())
-                        .unwrap();
+                    ModalStateSpace::from_eigen(f.model, &eigen, &ModalOptions::default()).unwrap();
                 let ch = model.channel(f.input, f.output).unwrap();
                 let (z, z_qz) = (ch.zeros(), ch.zeros_qz());
                 let what = format!("{config} {speed} kt {axis}, {modes} modes");
@@ -314,7 +324,10 @@ fn shipped_channels_zeros_equal_the_qz_zeros() {
                     z.len()
                 );
                 assert!(e <= REL_TOL, "{what}: {e:.2e} against QZ");
-                assert!(e_raw <= REL_TOL, "{what}: {e_raw:.2e} against the original coordinates");
+                assert!(
+                    e_raw <= REL_TOL,
+                    "{what}: {e_raw:.2e} against the original coordinates"
+                );
                 worst = worst.max(e).max(e_raw);
                 count += 1;
             }
@@ -322,4 +335,3 @@ fn shipped_channels_zeros_equal_the_qz_zeros() {
     }
     println!("{count} channels, worst relative mismatch {worst:.1e}");
 }
-

@@ -1176,8 +1176,7 @@ impl ChannelModel {
     /// independent computation to test [`Self::zeros`] against.
     pub fn zeros_qz(&self) -> Vec<c64> {
         let h = self.hessenberg_matrix();
-        let zeros =
-            zeros_by_qz(h.as_ref(), &self.b_hess, &self.c_hess, self.d).unwrap_or_default();
+        let zeros = zeros_by_qz(h.as_ref(), &self.b_hess, &self.c_hess, self.d).unwrap_or_default();
         self.finite_zeros(zeros)
     }
 
@@ -1222,12 +1221,7 @@ pub const MARKOV_ZERO_TOL: f64 = 1e-10;
 /// None when no relative degree r ≤ n is found (G ≡ 0 to the threshold) or an eigenvalue
 /// is not finite; the caller then falls back to [`zeros_by_qz`]. Cost: O(r n²) plus one
 /// real eigenvalue problem of size n − r.
-pub fn zeros_by_reduction(
-    a: MatRef<'_, f64>,
-    b: &[f64],
-    c: &[f64],
-    d: f64,
-) -> Option<Vec<c64>> {
+pub fn zeros_by_reduction(a: MatRef<'_, f64>, b: &[f64], c: &[f64], d: f64) -> Option<Vec<c64>> {
     let n = a.nrows();
     if a.ncols() != n || b.len() != n || c.len() != n {
         return None;
@@ -1413,7 +1407,8 @@ pub fn zeros_by_qz(a: MatRef<'_, f64>, b: &[f64], c: &[f64], d: f64) -> Option<V
         alpha
             .iter()
             .zip(beta.column_vector().iter())
-            .filter_map(|(al, be)| (be.abs() > 1e-12 * al.norm()).then(|| al / *be))
+            .filter(|(al, be)| be.abs() > 1e-12 * al.norm())
+            .map(|(al, be)| al / *be)
             .filter(|z| z.re.is_finite() && z.im.is_finite())
             .collect(),
     )
