@@ -17,9 +17,10 @@ row appears (the fuselage inertia enters neither), the Level changes in the
 page equal those pandas finds, a repeat of the first dataset against itself
 has no change at all, the first places of the ranking of influential
 elements equal those computed with pandas from the raw sensitivity tables,
-and a copy with a (synthetic) `smooth` column lists exactly its flagged rows
-while the original says the flags are absent. Exit status 0 when all hold,
-1 otherwise.
+the page of the real dataset lists as many `smooth = false` hq rows as the
+dataset holds, a copy whose `smooth` column is replaced by a synthetic
+pattern lists exactly those rows, and a copy without the column says the
+flags are absent. Exit status 0 when all hold, 1 otherwise.
 """
 from __future__ import annotations
 
@@ -84,6 +85,8 @@ def expected(new: Path, old: Path) -> set[tuple]:
     out = set()
     for table, (keys, item, floats, labels) in spec.items():
         a, b = read(new, table), read(old, table)
+        if table == "hq" and "smooth" in a.columns and "smooth" in b.columns:
+            labels = labels + ["smooth"]  # the fragility flag is compared as a label
         if table == "poles":
             a, b = upper_poles(a), upper_poles(b)
         if table == "trim":
@@ -121,11 +124,12 @@ def level_changes(new: Path, old: Path) -> set[tuple]:
     return set(zip(ch["baseline_key"], ch["axis"]))
 
 
-def with_smooth(src: Path, dst: Path) -> int:
-    """A copy of dataset src with a boolean `smooth` column appended to `hq`
-    and `hq_sensitivities` (the fragility flag of issue 15, not written by
-    this build: here false on the pitch rows of every third baseline, a
-    synthetic pattern). Returns the number of hq rows flagged false."""
+def with_smooth(src: Path, dst: Path, keep: bool = True) -> int:
+    """A copy of dataset src whose `hq` and `hq_sensitivities` carry a
+    synthetic boolean `smooth` column (the fragility flag of issue 15, replaced
+    when the build wrote one: false on the pitch rows of every third baseline),
+    or, with keep=False, no `smooth` column at all. Returns the number of hq
+    rows flagged false."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -134,20 +138,27 @@ def with_smooth(src: Path, dst: Path) -> int:
     for table in ("hq", "hq_sensitivities"):
         for part in sorted((dst / table).glob("*.parquet")):
             t = pq.read_table(part)
-            smooth = [not (b % 3 == 0 and a == "pitch") for b, a in zip(t["baseline"].to_pylist(),
-                                                                        t["axis"].to_pylist())]
-            if table == "hq":
-                flagged += smooth.count(False)
-            t = t.append_column(pa.field("smooth", pa.bool_()), pa.array(smooth, pa.bool_()))
-            pq.write_table(t.replace_schema_metadata(pq.read_schema(part).metadata), part)
+            metadata = pq.read_schema(part).metadata
+            if "smooth" in t.column_names:
+                t = t.drop_columns(["smooth"])
+            if keep:
+                smooth = [not (b % 3 == 0 and a == "pitch")
+                          for b, a in zip(t["baseline"].to_pylist(), t["axis"].to_pylist())]
+                if table == "hq":
+                    flagged += smooth.count(False)
+                t = t.append_column(pa.field("smooth", pa.bool_()), pa.array(smooth, pa.bool_()))
+            pq.write_table(t.replace_schema_metadata(metadata), part)
     return flagged
 
 
 def ranking_rank1(ds: Path) -> dict[tuple, tuple]:
     """(configuration, output title) → (parameter, element) of the largest
-    |median over designs of p·∂y/∂p| at any speed, from the raw tables."""
+    |median over designs of p·∂y/∂p| at any speed, from the raw tables (hq
+    rows flagged `smooth = false` left out, as the report states)."""
     hs = read(ds, "hq_sensitivities")
     hs = hs[(hs["method"] == "semi_analytical") & (hs["element"] > 0)]
+    if "smooth" in hs.columns:  # the report ranks only derivatives of smooth metrics
+        hs = hs[hs["smooth"].astype(bool)]
     out = {}
     for col, name in (("d_omega_bw_rel", "ω_BW"), ("d_tau_p_rel", "τp"), ("d_distance_rel", "D")):
         med = hs.groupby(["configuration", "axis", "speed_kt", "parameter", "element"])[col].median().abs()
@@ -251,8 +262,18 @@ def main() -> int:
                if want_rank.get(k) != got_rank.get(k)}
         problems.append(f"most influential element differs from pandas (pandas, page): {bad}")
     print(f"check_report_against: ranking: {len(got_rank)} first places agree with pandas")
-    # the fragility flags: absent here, so the page says so; present in a copy, so they are listed
-    if "fragility flags not in this dataset" not in page:
+    # the fragility flags: the build's own, counted in the page; absent in a copy, so that
+    # page says so; a synthetic pattern in another copy, listed row by row
+    hq_new = read(new, "hq")
+    if "smooth" in hq_new.columns:
+        n_false = int((~hq_new["smooth"].astype(bool)).sum())
+        if f"{n_false} of {len(hq_new)} hq rows have" not in page:
+            problems.append(f"the page does not say '{n_false} of {len(hq_new)} hq rows have' smooth = false")
+    bare_ds = work / "bare" / "against-check"
+    shutil.rmtree(work / "bare", ignore_errors=True)
+    with_smooth(new, bare_ds, keep=False)
+    run(report + [bare_ds, "--out", work / "bare.html"])
+    if "fragility flags not in this dataset" not in (work / "bare.html").read_text():
         problems.append("a dataset without `smooth` does not say 'fragility flags not in this dataset'")
     flagged_ds = work / "flagged" / "against-check"
     shutil.rmtree(work / "flagged", ignore_errors=True)
