@@ -90,7 +90,19 @@ pub fn push_sensitivity_rows(
     let heli = inputs.heli;
     let poles = inputs.poles;
     let n_el = heli.blade.elements.len();
-    let axes: Vec<&str> = inputs.setup.axes.iter().map(|a| a.as_str()).collect();
+    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
+    let axes: Vec<(&str, bool)> = inputs
+        .setup
+        .axes
+        .iter()
+        .zip(inputs.evaluations)
+        .map(|(a, e)| {
+            (
+                a.as_str(),
+                e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
+            )
+        })
+        .collect();
 
     // every property × element (semi-analytical and total)
     let params: Vec<DesignParameter> = settings
@@ -404,7 +416,7 @@ struct MetricDerivatives {
 #[allow(clippy::too_many_arguments)]
 fn push_hq_row(
     b: usize,
-    axis: &str,
+    (axis, smooth): (&str, bool),
     method: &str,
     step: Option<f64>,
     param: DesignParameter,
@@ -435,6 +447,7 @@ fn push_hq_row(
     ];
     cells.extend(v.iter().map(|x| opt(*x)));
     cells.extend(v.iter().map(|x| opt(x.map(|x| x * value))));
+    cells.push(Cell::Bool(smooth));
     out.rows(&table::HQ_SENSITIVITIES).push(b, &cells);
 }
 
@@ -448,7 +461,7 @@ fn push_analytical_rows(
     s: &ParameterSensitivities,
     poles: &Poles,
     labels: &[String],
-    axes: &[&str],
+    axes: &[(&str, bool)],
     readings: &[Option<LeastSquaresReading>],
     out: &mut BaselineOutput,
 ) {
@@ -464,7 +477,7 @@ fn push_analytical_rows(
         labels,
         out,
     );
-    for ((axis, d), reading) in axes.iter().zip(&s.hq).zip(readings) {
+    for ((&(axis, smooth), d), reading) in axes.iter().zip(&s.hq).zip(readings) {
         let Some(d) = d else { continue };
         let ls = match reading {
             Some(LeastSquaresReading::HalfSlope) => d.d_tau_p_ls_half_slope,
@@ -480,7 +493,8 @@ fn push_analytical_rows(
             tau_p_least_squares: ls,
             distance: d.d_distance,
         };
-        push_hq_row(b, axis, method, None, s.parameter, extent, s.value, &m, out);
+        let row = (axis, smooth);
+        push_hq_row(b, row, method, None, s.parameter, extent, s.value, &m, out);
     }
 }
 
@@ -495,7 +509,7 @@ fn push_fd(
     fd: &FdDerivatives,
     poles: &Poles,
     labels: &[String],
-    axes: &[&str],
+    axes: &[(&str, bool)],
     out: &mut BaselineOutput,
 ) {
     let method = comparator.name();
@@ -511,7 +525,7 @@ fn push_fd(
         labels,
         out,
     );
-    for (axis, d) in axes.iter().zip(&fd.hq) {
+    for (&axis, d) in axes.iter().zip(&fd.hq) {
         let Some(d) = d else { continue };
         let m = MetricDerivatives {
             omega_bw: d.omega_bw,
