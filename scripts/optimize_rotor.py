@@ -230,9 +230,7 @@ def main(argv=None) -> int:
     ap.add_argument("--lower", type=float, default=0.5)
     ap.add_argument("--upper", type=float, default=2.0)
     # SLSQP's tolerance on the scaled objective (100 × the change, about 11 at the
-    # optimum): 1e-5 asks for 1e-6 of it. At 1e-6 the total gradients' errors far
-    # from the nominal design (up to 19 % in some GJ derivatives, docs/python.md)
-    # keep SLSQP crawling to its iteration limit
+    # optimum): 1e-5 asks for 1e-6 of it
     ap.add_argument("--tol", type=float, default=1e-5)
     ap.add_argument("--maxiter", type=int, default=40)
     ap.add_argument("--feas-tol", type=float, default=1e-6, help="constraint tolerance of the CLI check")
