@@ -40,7 +40,10 @@ for spec in paper-bo105 paper-uh60 step-study; do
 done
 "$bin" modes --config bo105 --rotor-speed 0.2:1.2:0.05 --format csv > "$out/fan-bo105.csv"
 "$bin" modes --config uh60 --rotor-speed 0.2:1.2:0.05 --format csv > "$out/fan-uh60.csv"
-rm -rf "$figures"
+# only the figures this script draws: docs/figures also holds others'
+# (python_*.png, scripts/optimize_rotor.py)
+mkdir -p "$figures"
+find "$figures" -maxdepth 1 -name '*.png' ! -name 'python_*' -delete
 "$py" scripts/paper_figures.py "$out/paper-bo105" "$out/paper-uh60" "$out/step-study" \
   --fan "$out/fan-bo105.csv" --fan "$out/fan-uh60.csv" --out "$figures"
 "$py" scripts/paper_report.py --bo105 "$out/paper-bo105" --uh60 "$out/paper-uh60" \
