@@ -14,7 +14,6 @@ use rotorsweep::blade::modes::blade_modes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Override};
 use rotorsweep::hq::Axis;
-use rotorsweep::independent::Independent;
 use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
@@ -23,24 +22,11 @@ use rotorsweep::sensitivity::DesignParameter;
 use rotorsweep::sensitivity::finite_difference::{Baseline, Comparator, fd_derivatives};
 use rotorsweep::sensitivity::outputs::{HqSetup, evaluate_outputs, hq_context};
 use rotorsweep::sensitivity::total::{TotalOptions, TotalSensitivity, TotalTimings};
+use rotorsweep::sweep::OnPool;
 use rotorsweep::trim::{FlightCondition, TrimOptions, trim};
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
-
-/// The independent loops on the current rayon pool, as the sweep runs them.
-struct OnPool;
-
-impl Independent for OnPool {
-    fn map<T, F>(&self, count: usize, f: F) -> Vec<T>
-    where
-        T: Send,
-        F: Fn(usize) -> T + Sync,
-    {
-        use rayon::prelude::*;
-        (0..count).into_par_iter().map(&f).collect()
-    }
-}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());

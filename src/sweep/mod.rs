@@ -29,5 +29,6 @@ pub use memory::{
 };
 pub use plan::{Baseline, Plan, Shard};
 pub use pole_references::PoleReferences;
+pub use sensitivities::OnPool;
 pub use spec::{Spec, SpecError};
 pub use table::{Cell, ColumnDef, ColumnType, REGISTRY, Rows, TableDef};

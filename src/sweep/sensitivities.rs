@@ -581,8 +581,10 @@ fn push_trim_sensitivities(
 /// The independent loops of the physics on the rayon pool the sweep runs
 /// on (`crate::independent`): a worker that has no baseline left (the end of a
 /// shard, a single-baseline run) takes some of them over. The results come
-/// back in index order, so they do not depend on the thread count.
-struct OnPool;
+/// back in index order, so they do not depend on the thread count. Inside
+/// `ThreadPool::install` it uses that pool (the benchmarks do).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OnPool;
 
 impl Independent for OnPool {
     fn map<T, F>(&self, count: usize, f: F) -> Vec<T>
