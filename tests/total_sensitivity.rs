@@ -729,9 +729,10 @@ fn relative_between(
 /// largest term, directions by their RMS coordinate) is measured here on the
 /// BO-105 at 80 kt with every element: the term restricted to a k-dimensional
 /// subspace against the full term (the full term matches `fd_retrim` to
-/// p95 4e-4). It stays above 2 % at p95 for every k ≤ 10 of 30 (p95 ≈ 1.7,
-/// 1.7, 0.76, 0.55 at k = 1, 4, 6, 10): the term has no low-rank shortcut,
-/// and all 30 give it back to rounding. docs/total-sensitivities.md.
+/// p95 5e-4). It stays above 2 % at p95 for every k ≤ 10 of 30 (p95 ≈ 2.5,
+/// 1.8, 2.2, 0.57 at k = 1, 4, 6, 10; 0.17 and 0.034 at 15 and 20): the
+/// term has no low-rank shortcut, and all 30 give it back to rounding.
+/// docs/total-sensitivities.md.
 #[test]
 fn the_direction_term_has_no_low_rank_shortcut() {
     let c = case("bo105", 80.0, &[]);
@@ -795,10 +796,12 @@ fn the_direction_term_has_no_low_rank_shortcut() {
         quantile(&mut rel, 0.95)
     };
     let mut table = Vec::new();
-    for k in [1, 2, 4, 6, 8, 10] {
+    for k in [1, 2, 4, 6, 8, 10, 15, 20] {
         let p95 = p95_at(k);
         table.push((k, p95));
-        assert!(p95 > 0.02, "{k} of {rank} directions: p95 {p95}");
+        if k <= 10 {
+            assert!(p95 > 0.02, "{k} of {rank} directions: p95 {p95}");
+        }
     }
     let all = p95_at(rank);
     eprintln!("oracle subspace of k of {rank} directions, p95 vs all: {table:?}, all {all:.1e}");
