@@ -181,19 +181,7 @@ fn energy_derivatives_at(
 pub fn structural_parts(el: &Element, q: &ElementVector, theta_control: f64) -> StructuralParts {
     let shapes: [ElementShape; GAUSS_POINTS] =
         std::array::from_fn(|g| ElementShape::at(GAUSS_XI[g], el.length));
-    structural_parts_at(el, &shapes, q, theta_control)
-}
-
-/// [`structural_parts`] with the shape functions at the Gauss points
-/// (`ElementShape::at(GAUSS_XI[g], el.length)`) already formed, as the blade
-/// residual keeps them.
-pub fn structural_parts_at(
-    el: &Element,
-    shapes: &[ElementShape; GAUSS_POINTS],
-    q: &ElementVector,
-    theta_control: f64,
-) -> StructuralParts {
-    structural_parts_with(el, shapes, q, |g, st| {
+    structural_parts_with(el, &shapes, q, |g, st| {
         (theta_control + el.twist[g] + st.e[2]).sin_cos()
     })
 }
@@ -238,20 +226,11 @@ pub fn structural_load_vector(
     combined_load_vector(el, &parts)
 }
 
-/// [`structural_load_vector`] with the Gauss-point shape functions already
-/// formed (see [`structural_parts_at`]).
-pub fn structural_load_vector_at(
-    el: &Element,
-    shapes: &[ElementShape; GAUSS_POINTS],
-    q: &ElementVector,
-    theta_control: f64,
-) -> ElementVector {
-    combined_load_vector(el, &structural_parts_at(el, shapes, q, theta_control))
-}
-
-/// [`structural_load_vector_at`] with (sin θ₁, cos θ₁) at every Gauss point
-/// given: θ₁ = θ_control + twist + φ, the section pitch the blade residual's
-/// kinematics already formed (the same sum, so the same value).
+/// [`structural_load_vector`] with the Gauss-point shape functions
+/// (`ElementShape::at(GAUSS_XI[g], el.length)`) and (sin θ₁, cos θ₁) at every
+/// Gauss point given, as the blade residual keeps them: θ₁ = θ_control +
+/// twist + φ, the section pitch its kinematics already formed (the same sum,
+/// so the same value).
 pub fn structural_load_vector_with_angles(
     el: &Element,
     shapes: &[ElementShape; GAUSS_POINTS],

@@ -224,11 +224,11 @@ fn unknown_weight(eq: &TrimEquations<'_>, i: usize) -> f64 {
 }
 
 /// The total sensitivities up to the linearizations along the trim (joint)
-/// directions. Those are independent of each other, so the caller may run
-/// them in any order or in parallel ([`Self::direction`]; the sweep does,
-/// [`TotalSensitivity::new`] runs them one after the other), and
-/// [`Self::finish`] assembles the same result from them either way.
-pub struct TotalPlan<'a> {
+/// directions. Those are independent of each other, so
+/// [`TotalSensitivity::new_with`] runs them as its `run` chooses (in order,
+/// or on the sweep's pool), and [`Self::finish`] assembles the same result
+/// from them either way.
+struct TotalPlan<'a> {
     heli: &'a Helicopter,
     condition: FlightCondition,
     trim_options: TrimOptions,
@@ -301,7 +301,7 @@ impl<'a> TotalPlan<'a> {
     /// frozen part, the mode derivatives, R_Φ along the shape basis, the trim
     /// Jacobian and dy/dp, and the basis of the directions.
     #[allow(clippy::too_many_arguments)]
-    pub fn new(
+    fn new(
         heli: &'a Helicopter,
         condition: FlightCondition,
         trim_options: TrimOptions,
@@ -535,13 +535,13 @@ impl<'a> TotalPlan<'a> {
     }
 
     /// The number of directions to linearize along.
-    pub fn direction_count(&self) -> usize {
+    fn direction_count(&self) -> usize {
         self.basis.len()
     }
 
     /// ∂A, ∂B (closed loop) along direction `i`: the linearization differenced
     /// along it (central by default: two linearizations).
-    pub fn direction(&self, i: usize) -> Result<StateSpaceDerivative, TotalError> {
+    fn direction(&self, i: usize) -> Result<StateSpaceDerivative, TotalError> {
         let u = &self.basis[i];
         let m = self.y.len();
         let (ey, es) = (self.options.direction_step, self.options.shape_step);
@@ -580,7 +580,7 @@ impl<'a> TotalPlan<'a> {
 
     /// The total sensitivities from the directions' ∂A, ∂B in the order of
     /// [`Self::direction`] (`directions_s`: the wall time they took).
-    pub fn finish(
+    fn finish(
         mut self,
         along: Vec<StateSpaceDerivative>,
         directions_s: f64,
@@ -662,8 +662,8 @@ impl TotalSensitivity {
 
     /// [`Self::new`] with the independent loops (trim-Jacobian columns,
     /// mode-shape residuals, direction linearizations) run by `run`: the
-    /// same result however they run. [`TotalPlan::new`], the directions,
-    /// [`TotalPlan::finish`].
+    /// same result however they run: the plan (everything before the
+    /// directions), the directions, then their assembly.
     #[allow(clippy::too_many_arguments)]
     pub fn new_with(
         heli: &Helicopter,
@@ -870,14 +870,20 @@ fn parameter_directions(
     }
     // col_k = Σ_d a_d vectors_d: with vectors = Q R (R_ij = q_i·vectors_j,
     // upper triangular), R a = Qᵀ col_k
-    let upper = |i: usize, j: usize| dot(&q[i], &vectors[j]);
+    let upper: Vec<Vec<f64>> = if combined.is_empty() {
+        Vec::new()
+    } else {
+        (0..r)
+            .map(|i| (0..r).map(|j| dot(&q[i], &vectors[j])).collect())
+            .collect()
+    };
     for &k in &combined {
         let c = m.col_as_slice(k);
         let t: Vec<f64> = q.iter().map(|v| dot(v, c)).collect();
         let mut a = vec![0.0; r];
         for i in (0..r).rev() {
-            let tail: f64 = (i + 1..r).map(|j| upper(i, j) * a[j]).sum();
-            a[i] = (t[i] - tail) / upper(i, i);
+            let tail: f64 = (i + 1..r).map(|j| upper[i][j] * a[j]).sum();
+            a[i] = (t[i] - tail) / upper[i][i];
         }
         for (d, ad) in a.into_iter().enumerate() {
             coefficients[d][k] = ad;
