@@ -4,7 +4,7 @@
 //! rotor at 80 kt, `blade.elements` = 10, 20, 40, one thread, six modes, a
 //! cold trim (the rigid-blade start: the warm start would hide the growth),
 //! medians of interleaved repetitions.
-//! `cargo bench --bench element_scaling [-- CONFIG SPEED_KT]` (REPS, default 7).
+//! `cargo bench --bench element_scaling [-- CONFIG SPEED_KT]` (REPS, default 15).
 use rotorsweep::config::{self, Override};
 use rotorsweep::linear::linearize::LinearizeOptions;
 use rotorsweep::pipeline::{
@@ -33,7 +33,7 @@ fn main() {
     let reps: usize = std::env::var("REPS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(7);
+        .unwrap_or(15);
     let configs: Vec<_> = ELEMENTS
         .iter()
         .map(|e| {

@@ -255,22 +255,70 @@ fn articulated_rigid_blade_limits() {
     }
 }
 
-/// The grouped differences (DOFs 2b + 1 apart perturbed together) give the
-/// same K and M as one residual pair per DOF with no band assumption, and the
-/// banded subspace iteration the same lowest modes as the dense
-/// shift-and-invert eigen-solution of every DOF.
+/// The assembled element matrices (the elements decoupled about the
+/// undeformed blade) give the same K and M as the whole-blade residual
+/// differenced one DOF at a time with no band or decoupling assumption (and
+/// modes that differ by no more than first-order perturbation theory says
+/// those matrix differences allow: 1.2e-10 at most), and the banded subspace
+/// iteration the same lowest modes as the dense shift-and-invert
+/// eigen-solution of every DOF of the same matrices. Besides the shipped blades,
+/// two with every coupling the shipped ones leave out: chordwise CG offsets,
+/// unequal radii of gyration, root springs on both hinges, a pitch link,
+/// precone and a large collective.
 #[test]
 fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
+    use rotorsweep::blade::Blade;
     use rotorsweep::blade::modes::{
         generalized_symmetric_eigen, linearized_matrices, linearized_matrices_by_columns,
     };
-    for name in ["bo105", "uh60"] {
+    let coupled = |name: &str, precone_deg: f64| {
         let c = rotorsweep::config::load(name, &[]).unwrap();
-        let blade = rotorsweep::blade::Blade::from_config(&c);
-        let (om, th) = (
-            c.rotor.omega_rad_s,
-            c.rotor.reference_collective_deg.to_radians(),
+        let blade = Blade::from_config(&c);
+        let elements = blade
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(e, el)| {
+                let mut el = el.clone();
+                el.cg_offset = if e % 2 == 0 { 0.02 } else { -0.012 };
+                el.k_m1 *= 0.6;
+                el
+            })
+            .collect();
+        let mut root = blade.root.clone();
+        root.flap_spring = 2.0e4;
+        root.lag_spring = 5.0e4;
+        root.pitch_link = Some(6.0e4);
+        let blade = Blade::new(
+            blade.radius,
+            blade.x_root,
+            precone_deg.to_radians(),
+            elements,
+            root,
         );
+        (
+            name.to_string() + " (coupled)",
+            blade,
+            c.rotor.omega_rad_s,
+            0.18,
+        )
+    };
+    let mut cases: Vec<(String, Blade, f64, f64)> = ["bo105", "uh60"]
+        .iter()
+        .map(|name| {
+            let c = rotorsweep::config::load(name, &[]).unwrap();
+            (
+                name.to_string(),
+                Blade::from_config(&c),
+                c.rotor.omega_rad_s,
+                c.rotor.reference_collective_deg.to_radians(),
+            )
+        })
+        .collect();
+    cases.push(coupled("bo105", 4.0));
+    cases.push(coupled("uh60", 3.0));
+    let mut worst_change: f64 = 0.0;
+    for (name, blade, om, th) in cases {
         let (k, m) = linearized_matrices(&blade, om, th);
         let (kd, md) = linearized_matrices_by_columns(&blade, om, th);
         let n = k.nrows();
@@ -287,7 +335,11 @@ fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
                 assert!((m[(i, j)] - md[(i, j)]).abs() <= 1e-12 * big_m);
             }
         }
-        let (values, vectors) = generalized_symmetric_eigen(&kd, &md).unwrap();
+        // the banded iteration against the dense solution of the same matrices, and
+        // the modes of the two sets of matrices against first-order perturbation
+        // theory: Δω/ω = ½ φᵀ(ΔK − λΔM)φ / λ for the mass-normalised φ
+        let (values, vectors) = generalized_symmetric_eigen(&k, &m).unwrap();
+        let (values_d, _) = generalized_symmetric_eigen(&kd, &md).unwrap();
         let modes = rotorsweep::blade::modes::blade_modes(&blade, om, th, 8).unwrap();
         for (j, mode) in modes.modes.iter().enumerate() {
             let dense = values[j].sqrt();
@@ -296,6 +348,23 @@ fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
                 "{name} mode {j}: {} vs {dense}",
                 mode.frequency_rad_s
             );
+            let phi: Vec<f64> = (0..n).map(|i| vectors[(i, j)]).collect();
+            let mut first_order = 0.0;
+            for a in 0..n {
+                for b in 0..n {
+                    let dk = k[(a, b)] - kd[(a, b)];
+                    let dm = m[(a, b)] - md[(a, b)];
+                    first_order += phi[a] * (dk - values[j] * dm) * phi[b];
+                }
+            }
+            let first_order = 0.5 * first_order.abs() / values[j];
+            let columns = values_d[j].sqrt();
+            let change = (dense - columns).abs() / columns;
+            assert!(
+                change <= 2.0 * first_order + 1e-13,
+                "{name} mode {j}: the two matrix sets differ by {change:.2e} in ω, first order {first_order:.2e}"
+            );
+            worst_change = worst_change.max(change);
             let shape: Vec<f64> = blade.free.iter().map(|&d| mode.shape[d]).collect();
             let dot: f64 = (0..n).map(|i| shape[i] * vectors[(i, j)]).sum();
             let norm: f64 = (0..n).map(|i| vectors[(i, j)].powi(2)).sum();
@@ -304,4 +373,5 @@ fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
             assert!(1.0 - mac < 1e-10, "{name} mode {j}: MAC {mac}");
         }
     }
+    println!("assembled against DOF-by-DOF matrices: frequencies within {worst_change:.1e}");
 }

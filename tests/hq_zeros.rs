@@ -6,7 +6,8 @@
 //!   controllable canonical form and moved to dense random coordinates, with relative
 //!   degree 1, 2 and 3 and with a direct term d ≠ 0;
 //! * the QZ of the (n+1)-pencil ([[A, b], [c, d]], diag(I, 0)) (`hq::zeros_by_qz`,
-//!   `ChannelModel::zeros_qz`), on those plants and on the ADS-33 channels of the shipped
+//!   `ChannelModel::zeros_qz`; for the shipped channels in three coordinate systems, the
+//!   closest one counting), on those plants and on the ADS-33 channels of the shipped
 //!   configurations (default 6 modes at every speed of their shipped sweeps, and the
 //!   nightly sweep's 8 modes at 80 kt), written by the real binary (`linearize
 //!   --state-space-out`) and decomposed as the sweep decomposes them.
@@ -305,23 +306,40 @@ fn shipped_channels_zeros_equal_the_qz_zeros() {
                 let model =
                     ModalStateSpace::from_eigen(f.model, &eigen, &ModalOptions::default()).unwrap();
                 let ch = model.channel(f.input, f.output).unwrap();
-                let (z, z_qz) = (ch.zeros(), ch.zeros_qz());
+                let z = ch.zeros();
                 let what = format!("{config} {speed} kt {axis}, {modes} modes");
                 // relative degree 2 (θ̇ = q, φ̇ ≈ p: the controls reach the attitude
                 // through the rates), so n − 2 zeros
                 assert_eq!(z.len(), n - 2, "{what}");
-                let e = mismatch_qz(&z, &z_qz, &eigen.values, &what);
-                // the reduction in the original coordinates (no balancing, no Hessenberg
-                // form) takes its own route to the same zeros
+                // the references: the QZ of the pencil in three coordinate systems, the
+                // channel's balanced Hessenberg form, the original one and the dual system
+                // (Aᵀ, cᵀ, bᵀ, d), which has the same zeros. A route alone is accurate to
+                // about 2e-8 on the 76-state plants: with 8 modes at 80 kt the channel's is
+                // off by 2.0e-8 on the BO-105 pitch and the original one by 2.3e-8 on the
+                // UH-60 pitch, where the other two agree with the reduction within 3.5e-9
+                // and 4.5e-10; so the reduction must agree with one of them on every zero
                 let m = model.model();
                 let b: Vec<f64> = (0..n).map(|i| m.b[(i, f.input)]).collect();
                 let c: Vec<f64> = (0..n).map(|j| m.c[(f.output, j)]).collect();
-                let raw = zeros_by_reduction(m.a.as_ref(), &b, &c, m.d[(f.output, f.input)])
-                    .expect("a relative degree");
+                let d = m.d[(f.output, f.input)];
+                let dual = m.a.transpose().to_owned();
+                let routes = [
+                    ch.zeros_qz(),
+                    zeros_by_qz(m.a.as_ref(), &b, &c, d).expect("QZ"),
+                    zeros_by_qz(dual.as_ref(), &c, &b, d).expect("QZ of the dual"),
+                ];
+                let e_routes = routes.map(|qz| mismatch_qz(&z, &qz, &eigen.values, &what));
+                let e = e_routes.iter().copied().fold(f64::INFINITY, f64::min);
+                // the reduction in the original coordinates (no balancing, no Hessenberg
+                // form) takes its own route to the same zeros
+                let raw = zeros_by_reduction(m.a.as_ref(), &b, &c, d).expect("a relative degree");
                 let e_raw = mismatch(&raw, &z, &format!("{what}: original coordinates"));
                 println!(
-                    "{what}: n {n}, {} zeros; vs QZ {e:.1e}, vs original coordinates {e_raw:.1e}",
-                    z.len()
+                    "{what}: n {n}, {} zeros; vs QZ {e:.1e} (channel, original, dual: {:.1e}, {:.1e}, {:.1e}), vs original coordinates {e_raw:.1e}",
+                    z.len(),
+                    e_routes[0],
+                    e_routes[1],
+                    e_routes[2]
                 );
                 assert!(e <= REL_TOL, "{what}: {e:.2e} against QZ");
                 assert!(

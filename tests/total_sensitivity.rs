@@ -645,7 +645,8 @@ fn total_extrapolated_poles_match_the_reanalysis() {
 /// The breakdown of the paper's Tables 1-2 derivatives (uniform GJ, per unit
 /// relative change): frozen (semi-analytical), + trim, + modes (= total),
 /// beside fd_retrim. Printed (`--nocapture`); asserts only that the total is
-/// the closest to fd_retrim of the three where fd_retrim is not negligible.
+/// the closest to fd_retrim of the three where fd_retrim is not negligible, to
+/// the comparison's resolution.
 #[test]
 fn breakdown_of_the_uniform_gj_derivatives() {
     for (name, v) in [("bo105", 0.0), ("bo105", 40.0), ("bo105", 80.0)] {
@@ -680,8 +681,27 @@ fn breakdown_of_the_uniform_gj_derivatives() {
                 eprintln!(
                     "{name} {v:>3} kt axis {axis} p·d{metric}/dp: frozen {a:+.4e}  + trim {b:+.4e}  + modes (total) {t:+.4e}  fd_retrim {r:+.4e}"
                 );
+                // the resolution of the comparison: 1e-3 of the derivative, 3e-3 where a
+                // lightly damped root lies in the metrics' frequency range (the
+                // `fragile_poles_zeros` column). There the derivatives carry more
+                // differencing noise: the BO-105's 40 kt roll τ_p derivatives moved by
+                // 2e-3 (+ trim) and 4e-4 (total) when the blade modes moved by 1e-10 (the
+                // element-assembled vacuum matrices of issue 14)
+                let metrics = &c.eval.evaluations[axis]
+                    .as_ref()
+                    .unwrap()
+                    .evaluation
+                    .metrics;
+                let resolution = if metrics.fragile.is_empty() {
+                    1e-3
+                } else {
+                    3e-3
+                };
                 if r.is_finite() && r.abs() > 1e-6 {
-                    assert!((t - r).abs() <= (a - r).abs().min((b - r).abs()) + 1e-3 * r.abs());
+                    assert!(
+                        (t - r).abs() <= (a - r).abs().min((b - r).abs()) + resolution * r.abs(),
+                        "{name} {v} kt axis {axis} {metric}"
+                    );
                 }
             }
         }

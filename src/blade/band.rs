@@ -6,8 +6,10 @@
 //! element's DOF span (10). Their Cholesky factor keeps the band, and the
 //! lowest few modes — the only ones kept — come from subspace iteration with
 //! the shifted, factored K + σM (Bathe's method: block inverse iteration with
-//! a Rayleigh–Ritz step each pass). Every operation is O(n·b) or O(n·b²), so
-//! the modes cost grows linearly with the number of elements.
+//! a Rayleigh–Ritz step each pass). The block of p vectors is stored by rows,
+//! so every band operation passes over the band once for all of them; each
+//! step is O(n·b·p) or O(n·p²) (the factorization O(n·b²)), so the modes
+//! cost grows linearly with the number of elements.
 
 use faer::{Mat, Side};
 
@@ -35,6 +37,32 @@ impl SymmetricBand {
         SymmetricBand { n, b, band }
     }
 
+    /// The n × n zero matrix with half-bandwidth b.
+    pub fn zeros(n: usize, b: usize) -> SymmetricBand {
+        let b = b.min(n.saturating_sub(1));
+        SymmetricBand {
+            n,
+            b,
+            band: vec![0.0; n * (b + 1)],
+        }
+    }
+
+    /// Adds `v` to A[i, j] (and so to A[j, i]); |i − j| must be within the band.
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        assert!(
+            i - j <= self.b,
+            "A[{i}, {j}] lies outside the band {}",
+            self.b
+        );
+        self.band[i * (self.b + 1) + (i - j)] += v;
+    }
+
+    /// The dense matrix.
+    pub fn to_dense(&self) -> Mat<f64> {
+        Mat::from_fn(self.n, self.n, |i, j| self.get(i, j))
+    }
+
     pub fn size(&self) -> usize {
         self.n
     }
@@ -49,17 +77,26 @@ impl SymmetricBand {
         }
     }
 
-    /// y = A x.
-    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+    /// Y = A X for a block X of `p` vectors stored by rows (X[i, c] at
+    /// `x[i * p + c]`), all vectors in one pass over the band.
+    pub fn mul_block(&self, x: &[f64], p: usize, y: &mut [f64]) {
         let (n, b) = (self.n, self.b);
         y.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
             let row = &self.band[i * (b + 1)..(i + 1) * (b + 1)];
-            y[i] += row[0] * x[i];
+            let (before, rest) = y.split_at_mut(i * p);
+            let yi = &mut rest[..p];
+            let xi = &x[i * p..(i + 1) * p];
+            for c in 0..p {
+                yi[c] += row[0] * xi[c];
+            }
             for k in 1..=b.min(i) {
                 let j = i - k;
-                y[i] += row[k] * x[j];
-                y[j] += row[k] * x[i];
+                let (xj, yj) = (&x[j * p..(j + 1) * p], &mut before[j * p..(j + 1) * p]);
+                for c in 0..p {
+                    yi[c] += row[k] * xj[c];
+                    yj[c] += row[k] * xi[c];
+                }
             }
         }
     }
@@ -115,23 +152,84 @@ pub struct BandCholesky {
 }
 
 impl BandCholesky {
-    /// Solves LLᵀ x = rhs in place.
-    pub fn solve_in_place(&self, x: &mut [f64]) {
+    /// Solves LLᵀ X = R in place for a block of `p` right-hand sides stored
+    /// by rows (as [`SymmetricBand::mul_block`]).
+    pub fn solve_block_in_place(&self, x: &mut [f64], p: usize) {
         let (n, b) = (self.n, self.b);
         let w = b + 1;
         for i in 0..n {
-            let mut s = x[i];
+            let (before, rest) = x.split_at_mut(i * p);
+            let xi = &mut rest[..p];
             for k in 1..=b.min(i) {
-                s -= self.l[i * w + k] * x[i - k];
+                let l = self.l[i * w + k];
+                let xk = &before[(i - k) * p..(i - k + 1) * p];
+                for c in 0..p {
+                    xi[c] -= l * xk[c];
+                }
             }
-            x[i] = s / self.l[i * w];
+            let d = 1.0 / self.l[i * w];
+            xi.iter_mut().for_each(|v| *v *= d);
         }
         for i in (0..n).rev() {
-            let mut s = x[i];
+            let (head, after) = x.split_at_mut((i + 1) * p);
+            let xi = &mut head[i * p..];
             for k in 1..=b.min(n - 1 - i) {
-                s -= self.l[(i + k) * w + k] * x[i + k];
+                let l = self.l[(i + k) * w + k];
+                let xk = &after[(k - 1) * p..k * p];
+                for c in 0..p {
+                    xi[c] -= l * xk[c];
+                }
             }
-            x[i] = s / self.l[i * w];
+            let d = 1.0 / self.l[i * w];
+            xi.iter_mut().for_each(|v| *v *= d);
+        }
+    }
+}
+
+/// The Rayleigh–Ritz projections (MQ)ᵀZ and QᵀMQ (p × p) of n × p blocks
+/// stored by rows, in one pass over them.
+fn block_projections(q: &[f64], mq: &[f64], z: &[f64], p: usize) -> (Mat<f64>, Mat<f64>) {
+    let (mut g, mut b) = (vec![0.0; p * p], vec![0.0; p * p]);
+    let rows = q
+        .chunks_exact(p)
+        .zip(mq.chunks_exact(p))
+        .zip(z.chunks_exact(p));
+    for ((qi, mqi), zi) in rows {
+        for a in 0..p {
+            let (mqa, qa) = (mqi[a], qi[a]);
+            let (ga, ba) = (&mut g[a * p..(a + 1) * p], &mut b[a * p..(a + 1) * p]);
+            for c in 0..p {
+                ga[c] += mqa * zi[c];
+                ba[c] += qa * mqi[c];
+            }
+        }
+    }
+    (
+        Mat::from_fn(p, p, |a, c| g[a * p + c]),
+        Mat::from_fn(p, p, |a, c| b[a * p + c]),
+    )
+}
+
+/// Z = X C (n × q, by rows) of an n × p block X stored by rows and a p × q matrix C.
+fn block_times(x: &[f64], p: usize, c: &[f64], q: usize, z: &mut [f64]) {
+    for (xi, zi) in x.chunks_exact(p).zip(z.chunks_exact_mut(q)) {
+        zi.iter_mut().for_each(|v| *v = 0.0);
+        for (a, &xa) in xi.iter().enumerate() {
+            let ca = &c[a * q..(a + 1) * q];
+            for b in 0..q {
+                zi[b] += xa * ca[b];
+            }
+        }
+    }
+}
+
+/// The next block of the subspace iteration, Z y = A⁻¹M φ ≈ ν φ, rescaled by
+/// μ = 1/ν so that it stays M-orthonormal to the accuracy of the Ritz pairs.
+fn next_block(z: &[f64], y: &[f64], mu: &[f64], p: usize, q: &mut [f64]) {
+    block_times(z, p, y, p, q);
+    for row in q.chunks_exact_mut(p) {
+        for (v, &mu_c) in row.iter_mut().zip(mu) {
+            *v *= mu_c;
         }
     }
 }
@@ -192,64 +290,72 @@ pub fn lowest_eigenpairs(
                 .sum::<f64>()
         })
         .fold(0.0_f64, f64::max);
-    let mut y = vec![0.0; n];
-    let mut ay = vec![0.0; n];
-    let mut col = vec![0.0; n];
+    // the blocks are stored by rows (vector c of row i at i·p + c), so that
+    // every band operation runs over the whole block at once; the start is
+    // orthonormalised once, the Ritz vectors keep the block independent after
+    let start = x.qr().compute_thin_Q();
+    let mut q: Vec<f64> = (0..n * p).map(|k| start[(k / p, k % p)]).collect();
+    let (mut mq, mut z) = (vec![0.0; n * p], vec![0.0; n * p]);
+    // the kept Ritz vectors φ (n × count, by rows), Mφ and Aφ
+    let (mut phi_now, mut m_phi, mut a_phi) = (
+        vec![0.0; n * count],
+        vec![0.0; n * count],
+        vec![0.0; n * count],
+    );
     let max_iterations = 200;
     let mut worst = f64::INFINITY;
+    let mut previous_mu: Vec<f64> = Vec::with_capacity(count);
     for _ in 0..max_iterations {
-        // an orthonormal basis Q of the block (the inverse iteration
-        // squeezes the guard vectors together), Z = A⁻¹ M Q, and
-        // Rayleigh–Ritz of the inverse operator: (MQ)ᵀ Z y = ν Qᵀ M Q y with
-        // ν = 1/(λ + σ), so the lowest λ (the largest ν) keep their relative
-        // accuracy however stiff the highest element modes are
-        let q = x.qr().compute_thin_Q();
-        let mut z = Mat::<f64>::zeros(n, p);
-        let mut mq = Mat::<f64>::zeros(n, p);
-        for c in 0..p {
-            for i in 0..n {
-                col[i] = q[(i, c)];
-            }
-            m.mul(&col, &mut y);
-            for i in 0..n {
-                mq[(i, c)] = y[i];
-            }
-            chol.solve_in_place(&mut y);
-            for i in 0..n {
-                z[(i, c)] = y[i];
-            }
-        }
-        let mqt = mq.transpose();
-        let gr = mqt * &z;
-        let br = q.transpose() * &mq;
+        // Z = A⁻¹ M Q and Rayleigh–Ritz of the inverse operator:
+        // (MQ)ᵀ Z y = ν Qᵀ M Q y with ν = 1/(λ + σ), so the lowest λ (the
+        // largest ν) keep their relative accuracy however stiff the highest
+        // element modes are
+        m.mul_block(&q, p, &mut mq);
+        z.copy_from_slice(&mq);
+        chol.solve_block_in_place(&mut z, p);
+        let (gr, br) = block_projections(&q, &mq, &z, p);
         let gr = Mat::from_fn(p, p, |i, j| 0.5 * (gr[(i, j)] + gr[(j, i)]));
         let br = Mat::from_fn(p, p, |i, j| 0.5 * (br[(i, j)] + br[(j, i)]));
         let (nu, ritz) = definite_pencil_eigen(&gr, &br).map_err(BandEigenError::RayleighRitz)?;
-        // largest ν first; Ritz vectors Q y, and the next block Z y = A⁻¹M(Q y)
+        // largest ν first: Ritz vectors φ = Q y (by rows of y)
         let order: Vec<usize> = (0..p).rev().collect();
         let mu: Vec<f64> = order.iter().map(|&k| 1.0 / nu[k]).collect();
-        let y_sorted = Mat::from_fn(p, p, |i, j| ritz[(i, order[j])]);
-        let vectors_now = &q * &y_sorted;
-        x = &z * &y_sorted;
+        let y: Vec<f64> = (0..p * p).map(|k| ritz[(k / p, order[k % p])]).collect();
+        // the Ritz values converge as the square of the vectors: while a kept
+        // one still moves by more than 1e-9, no vector can be converged, and
+        // the residuals (a pass over the block) wait
+        let settled = previous_mu.len() == count
+            && mu
+                .iter()
+                .zip(&previous_mu)
+                .all(|(a, b)| (a - b).abs() <= 1e-9 * a.abs());
+        previous_mu.clear();
+        previous_mu.extend_from_slice(&mu[..count]);
+        if !settled {
+            next_block(&z, &y, &mu, p, &mut q);
+            continue;
+        }
         // residuals of the kept pairs on the scale of the highest kept one,
         // ‖Aφ − μMφ‖ / (μ_top ‖Mφ‖), each against the larger of the
         // tolerance and its rounding floor 64ε·max(‖A‖‖φ‖ / (μ_top ‖Mφ‖),
         // μ/μ₀) (a low mode of a fine mesh, or a high kept mode far above the
-        // lowest, cannot be resolved below it)
+        // lowest, cannot be resolved below it); Mφ = (MQ) y
+        let y_kept: Vec<f64> = (0..p * count)
+            .map(|k| y[(k / count) * p + k % count])
+            .collect();
+        block_times(&q, p, &y_kept, count, &mut phi_now);
+        block_times(&mq, p, &y_kept, count, &mut m_phi);
+        a.mul_block(&phi_now, count, &mut a_phi);
         worst = 0.0;
         let mu_top = mu[count - 1].abs();
         for (c, &mu_c) in mu.iter().enumerate().take(count) {
+            let (mut r2, mut m2, mut x2) = (0.0, 0.0, 0.0);
             for i in 0..n {
-                col[i] = vectors_now[(i, c)];
+                let k = i * count + c;
+                r2 += (a_phi[k] - mu_c * m_phi[k]).powi(2);
+                m2 += m_phi[k] * m_phi[k];
+                x2 += phi_now[k] * phi_now[k];
             }
-            a.mul(&col, &mut ay);
-            m.mul(&col, &mut y);
-            let (mut r2, mut m2) = (0.0, 0.0);
-            for i in 0..n {
-                r2 += (ay[i] - mu_c * y[i]).powi(2);
-                m2 += y[i] * y[i];
-            }
-            let x2: f64 = col.iter().map(|v| v * v).sum();
             let scale = mu_top * m2.sqrt();
             // rounding: of Aφ, and of the inverse operator's Ritz pairs
             // (accurate to ε relative to the largest ν = 1/μ₀)
@@ -258,9 +364,10 @@ pub fn lowest_eigenpairs(
         }
         if worst <= 1.0 {
             let values = mu.iter().take(count).map(|v| v - sigma).collect();
-            let vectors = Mat::from_fn(n, count, |i, j| vectors_now[(i, j)]);
+            let vectors = Mat::from_fn(n, count, |i, j| phi_now[i * count + j]);
             return Ok((values, vectors));
         }
+        next_block(&z, &y, &mu, p, &mut q);
     }
     Err(BandEigenError::NotConverged {
         iterations: max_iterations,
@@ -358,7 +465,7 @@ mod tests {
     }
 
     #[test]
-    fn band_cholesky_solves_like_the_dense_matrix() {
+    fn band_cholesky_solves_a_block_like_the_dense_matrix() {
         let n = 30;
         let b = 3;
         let a = Mat::from_fn(n, n, |i, j| {
@@ -373,14 +480,19 @@ mod tests {
         });
         let band = SymmetricBand::from_dense(&a, b);
         let chol = band.cholesky().unwrap();
-        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        // a block of three right-hand sides stored by rows
+        let p = 3;
+        let rhs: Vec<f64> = (0..n * p)
+            .map(|k| ((k / p) as f64 * 0.7 + (k % p) as f64).sin())
+            .collect();
         let mut x = rhs.clone();
-        chol.solve_in_place(&mut x);
-        let mut ax = vec![0.0; n];
-        band.mul(&x, &mut ax);
-        for i in 0..n {
-            let dense: f64 = (0..n).map(|j| a[(i, j)] * x[j]).sum();
-            assert!((ax[i] - rhs[i]).abs() < 1e-13 && (dense - rhs[i]).abs() < 1e-13);
+        chol.solve_block_in_place(&mut x, p);
+        let mut ax = vec![0.0; n * p];
+        band.mul_block(&x, p, &mut ax);
+        for k in 0..n * p {
+            let (i, c) = (k / p, k % p);
+            let dense: f64 = (0..n).map(|j| a[(i, j)] * x[j * p + c]).sum();
+            assert!((ax[k] - rhs[k]).abs() < 1e-13 && (dense - rhs[k]).abs() < 1e-13);
         }
     }
 }

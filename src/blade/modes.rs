@@ -1,8 +1,8 @@
 //! Rotating blade modes in vacuum (docs/model.md §3.2): the blade residual
 //! (structure + inertia, the same code the coupled model uses) linearized
-//! about the undeformed blade at the reference collective, K = ∂F/∂q (central
-//! differences) and M = ∂F/∂q̈, and the generalized symmetric eigenproblem
-//! K φ = ω² M φ. The gyroscopic (Coriolis) matrix is left out, as usual for
+//! about the undeformed blade at the reference collective, K = ∂F/∂q and
+//! M = ∂F/∂q̈ (assembled from element matrices, in band storage), and the
+//! lowest pairs of the generalized symmetric eigenproblem K φ = ω² M φ. The gyroscopic (Coriolis) matrix is left out, as usual for
 //! vacuum modes. Modes are mass-normalised (φᵀMφ = 1) with their largest
 //! component positive, and labelled flap / lag / torsion / mixed by the share
 //! of modal kinetic energy in each kind of DOF. Φ_i of Eq. 17 is the
@@ -12,8 +12,11 @@ use super::BladeError;
 use super::band::{BandEigenError, SymmetricBand, definite_pencil_eigen, lowest_eigenpairs};
 use super::discretization::{Blade, DofKind};
 use super::jet::{Jet, jmat_const, jmat_mul, rot_z};
-use super::residual::{BladeState, ResidualWorkspace, Vacuum, blade_residual};
+use super::residual::{
+    BladeState, ResidualWorkspace, Vacuum, blade_residual, undeformed_element_matrices,
+};
 use super::section::FrameMotion;
+use super::shape::ELEMENT_DOFS;
 use crate::config::Configuration;
 use faer::Mat;
 
@@ -133,20 +136,66 @@ pub fn half_bandwidth(blade: &Blade) -> usize {
         .unwrap_or(0)
 }
 
-/// Linearized stiffness and mass matrices over the free DOFs at q = 0, by
-/// differences of the blade residual (structure + inertia). The matrices
-/// are banded ([`half_bandwidth`] b): DOFs more than 2b apart in the free
-/// order touch no common residual row, so they are perturbed together
-/// (column grouping) and the whole matrices cost 3·(2b + 1) residual
-/// evaluations whatever the number of elements.
+/// Linearized stiffness and mass matrices over the free DOFs at q = 0 (dense
+/// copies of [`banded_matrices`]).
 pub fn linearized_matrices(blade: &Blade, omega: f64, theta_control: f64) -> (Mat<f64>, Mat<f64>) {
+    let (k, m) = banded_matrices(blade, omega, theta_control);
+    (k.to_dense(), m.to_dense())
+}
+
+/// Linearized stiffness and mass matrices over the free DOFs at q = 0, in
+/// band storage ([`half_bandwidth`] b): the element matrices of
+/// [`undeformed_element_matrices`] (their symmetric parts: the conservative
+/// system) assembled, plus the root springs.
+pub fn banded_matrices(
+    blade: &Blade,
+    omega: f64,
+    theta_control: f64,
+) -> (SymmetricBand, SymmetricBand) {
+    let nf = blade.free.len();
     let b = half_bandwidth(blade);
-    let stride = 2 * b + 1;
-    matrices_by_column_groups(blade, omega, theta_control, stride, b)
+    let frame = spinning_frame(omega, blade.precone);
+    let mut free_of = vec![None; blade.dof_count()];
+    for (i, &d) in blade.free.iter().enumerate() {
+        free_of[d] = Some(i);
+    }
+    let mut k = SymmetricBand::zeros(nf, b);
+    let mut m = SymmetricBand::zeros(nf, b);
+    let elements = undeformed_element_matrices(blade, theta_control, &frame);
+    for (e, (ke, me)) in elements.iter().enumerate() {
+        let dofs = blade.element_dofs(e);
+        for i in 0..ELEMENT_DOFS {
+            let Some(fi) = free_of[dofs[i]] else {
+                continue;
+            };
+            for j in 0..ELEMENT_DOFS {
+                let Some(fj) = free_of[dofs[j]] else {
+                    continue;
+                };
+                // each unordered pair once (the band stores the lower half)
+                if fj <= fi {
+                    k.add(fi, fj, 0.5 * (ke[i][j] + ke[j][i]));
+                    m.add(fi, fj, 0.5 * (me[i][j] + me[j][i]));
+                }
+            }
+        }
+    }
+    // root springs (the blade's DOFs 1, 3 and 4: v′, w′ and φ at the root)
+    let r = &blade.root;
+    for (d, spring) in [
+        (1, r.lag_spring),
+        (3, r.flap_spring),
+        (4, r.pitch_link.unwrap_or(0.0)),
+    ] {
+        if let Some(i) = free_of[d] {
+            k.add(i, i, spring);
+        }
+    }
+    (k, m)
 }
 
 /// The same matrices with one residual pair per free DOF and no band
-/// assumption: the reference the grouped differences are tested against.
+/// assumption: the reference the assembled element matrices are tested against.
 pub fn linearized_matrices_by_columns(
     blade: &Blade,
     omega: f64,
@@ -237,14 +286,10 @@ pub fn blade_modes(
             available: nf,
         });
     }
-    let (k, m) = linearized_matrices(blade, omega, theta);
+    let (kb, mb) = banded_matrices(blade, omega, theta);
     let bw = half_bandwidth(blade);
-    let (kb, mb) = (
-        SymmetricBand::from_dense(&k, bw),
-        SymmetricBand::from_dense(&m, bw),
-    );
-    let trace = |a: &Mat<f64>| (0..nf).map(|i| a[(i, i)]).sum::<f64>();
-    let stiffness_scale = (trace(&k) / trace(&m)).abs();
+    let trace = |a: &SymmetricBand| (0..nf).map(|i| a.get(i, i)).sum::<f64>();
+    let stiffness_scale = (trace(&kb) / trace(&mb)).abs();
     let sigma = 1e-8 * stiffness_scale + 1e-12;
     let (values, vectors) = match lowest_eigenpairs(&kb, &mb, count, sigma, MODE_TOLERANCE) {
         Ok(pairs) => pairs,
@@ -257,7 +302,7 @@ pub fn blade_modes(
         // stiffness 10⁴ times its flap stiffness and 24 modes kept): the
         // subspace iteration stalls above its rounding floor, and the dense
         // eigen-solution of every DOF answers instead
-        Err(_) => generalized_symmetric_eigen(&k, &m)?,
+        Err(_) => generalized_symmetric_eigen(&kb.to_dense(), &mb.to_dense())?,
     };
     let n = blade.dof_count();
     let mut modes = Vec::with_capacity(count);
@@ -295,7 +340,7 @@ pub fn blade_modes(
                         DofKind::Lag => 1,
                         DofKind::Torsion => 2,
                     };
-                    share[idx] += phi[a] * m[(a, b)] * phi[b];
+                    share[idx] += phi[a] * mb.get(a, b) * phi[b];
                 }
             }
         }

@@ -22,7 +22,9 @@ use super::shape::{
     ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI, GAUSS3_W, GAUSS3_XI, Hermite,
     gauss_tail_weights,
 };
-use super::structure::structural_load_vector_with_angles;
+use super::structure::{
+    ElementMatrix, structural_load_vector_with_angles, structural_tangent_parts,
+};
 
 /// Blade state in global DOFs (constrained entries are zero).
 #[derive(Debug, Clone, Copy)]
@@ -88,6 +90,9 @@ pub struct ResidualWorkspace {
     axial: Vec<[f64; GAUSS_POINTS]>,
     generalized: Vec<[[f64; 5]; GAUSS_POINTS]>,
     slopes: Vec<[(f64, f64); GAUSS_POINTS]>,
+    /// Axial section load N beyond the last element: zero for a whole blade;
+    /// for a piece of a blade, the load the blade outboard of it carries.
+    tip_axial_load: f64,
 }
 
 impl ResidualWorkspace {
@@ -120,7 +125,28 @@ impl ResidualWorkspace {
             axial: vec![[0.0; GAUSS_POINTS]; n],
             generalized: vec![[[0.0; 5]; GAUSS_POINTS]; n],
             slopes: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
+            tip_axial_load: 0.0,
         }
+    }
+
+    /// Sets the axial section load N beyond the last element (see the field).
+    pub fn set_tip_axial_load(&mut self, n: f64) {
+        self.tip_axial_load = n;
+    }
+
+    /// The axial section load N at the outboard end of each element in the
+    /// last evaluation (the same integral as the residual's virtual work).
+    pub fn outboard_axial_loads(&self, blade: &Blade) -> Vec<f64> {
+        let mut loads = vec![0.0; blade.elements.len()];
+        let mut outboard = self.tip_axial_load;
+        for (e, el) in blade.elements.iter().enumerate().rev() {
+            loads[e] = outboard;
+            outboard += (0..GAUSS_POINTS)
+                .map(|k| GAUSS_W[k] * self.axial[e][k])
+                .sum::<f64>()
+                * el.length;
+        }
+        loads
     }
 }
 
@@ -223,7 +249,7 @@ pub fn blade_residual(
     }
 
     // axial load N(ξ) = ∫_ξ^R f_x, outboard to inboard; then assemble
-    let mut outboard = 0.0;
+    let mut outboard = ws.tip_axial_load;
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
         let dofs = blade.element_dofs(e);
@@ -268,4 +294,151 @@ pub fn blade_residual(
         out[4] += kp * state.q[4];
     }
     loads
+}
+
+/// The element matrices of the vacuum residual linearized about the
+/// undeformed blade (q = q̇ = q̈ = 0) at control pitch `theta_control`:
+/// K_e = ∂F_e/∂q_e and M_e = ∂F_e/∂q̈_e, root springs excluded.
+///
+/// About q = 0 the elements decouple: the foreshortening is quadratic in the
+/// slopes, and the outboard axial load N multiplies slopes that vanish. So
+/// each Gauss point contributes Bᵀ(S − N₀E)B + K_S: S and S_M (5 × 5) are the
+/// section's generalized inertial loads differentiated in its variables
+/// σ = (v, v′, w, w′, φ) and their accelerations, N₀ the at-rest axial load
+/// there (E picks v′ and w′), B the shape functions (σ = B q_e), and K_S the
+/// analytic structural tangent (`structure`). The whole-blade differences of
+/// `modes::linearized_matrices_by_columns` are what this is tested against.
+pub fn undeformed_element_matrices(
+    blade: &Blade,
+    theta_control: f64,
+    frame: &FrameMotion,
+) -> Vec<(ElementMatrix, ElementMatrix)> {
+    let n = blade.dof_count();
+    let zero = vec![0.0; n];
+    let mut ws = ResidualWorkspace::new(blade);
+    let mut at_rest = vec![0.0; n];
+    let state = BladeState {
+        q: &zero,
+        qd: &zero,
+        qdd: &zero,
+    };
+    let theta = Jet::constant(theta_control);
+    blade_residual(
+        blade,
+        state,
+        theta,
+        frame,
+        &mut Vacuum,
+        &mut ws,
+        &mut at_rest,
+    );
+    // section steps: 1e-6 of the natural scale (m for displacements, rad for slopes and twist)
+    let step = 1e-6;
+    let mut matrices = vec![
+        (
+            [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS],
+            [[0.0; ELEMENT_DOFS]; ELEMENT_DOFS]
+        );
+        blade.elements.len()
+    ];
+    let mut outboard = ws.tip_axial_load;
+    for (e, el) in blade.elements.iter().enumerate().rev() {
+        let l = el.length;
+        let mass = SectionMass {
+            mass: el.mass,
+            cg_offset: el.cg_offset,
+            k_m1: el.k_m1,
+            k_m2: el.k_m2,
+        };
+        let tangents = structural_tangent_parts(el, &[0.0; ELEMENT_DOFS], theta_control);
+        let (ke, me) = &mut matrices[e];
+        for (i, row) in ke.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = el.gj * tangents[0][i][j]
+                    + el.ei_flap * tangents[1][i][j]
+                    + el.ei_lag * tangents[2][i][j];
+            }
+        }
+        for g in 0..GAUSS_POINTS {
+            let axial = outboard
+                + (0..GAUSS_POINTS)
+                    .map(|k| ws.tail[g][k] * ws.axial[e][k])
+                    .sum::<f64>()
+                    * l;
+            let at = |sigma: [Jet; 5]| SectionJets {
+                x: el.gauss_x(g),
+                v: sigma[0],
+                vp: sigma[1],
+                w: sigma[2],
+                wp: sigma[3],
+                phi: sigma[4],
+                theta_g: theta + Jet::constant(el.twist[g]),
+                uf: Jet::ZERO,
+            };
+            let loads = |sigma: [Jet; 5]| {
+                inertia_of_motion(&section_motion(&at(sigma), frame), &mass).generalized
+            };
+            let base = loads([Jet::ZERO; 5]);
+            // section derivatives, column m: ∂s/∂σ_m (with the tension) and ∂s/∂σ̈_m
+            let mut stiffness = [[0.0; 5]; 5];
+            let mut inertia = [[0.0; 5]; 5];
+            for m in 0..5 {
+                let mut sigma = [Jet::ZERO; 5];
+                sigma[m] = Jet::constant(step);
+                let plus = loads(sigma);
+                sigma[m] = Jet::constant(-step);
+                let minus = loads(sigma);
+                sigma[m] = Jet::new(0.0, 0.0, 1.0);
+                let accelerated = loads(sigma);
+                for k in 0..5 {
+                    stiffness[k][m] = (plus[k] - minus[k]) / (2.0 * step);
+                    inertia[k][m] = accelerated[k] - base[k];
+                }
+            }
+            stiffness[1][1] -= axial;
+            stiffness[3][3] -= axial;
+            // B: σ = B q_e
+            let sh = &ws.shapes[e][g];
+            let mut b = [[0.0; ELEMENT_DOFS]; 5];
+            for i in 0..4 {
+                b[0][i] = sh.hermite.h[i];
+                b[1][i] = sh.hermite.dh[i];
+                b[2][4 + i] = sh.hermite.h[i];
+                b[3][4 + i] = sh.hermite.dh[i];
+            }
+            for i in 0..3 {
+                b[4][8 + i] = sh.quadratic.n[i];
+            }
+            let w = GAUSS_W[g] * l;
+            for (section, element) in [(&stiffness, &mut *ke), (&inertia, &mut *me)] {
+                // Bᵀ S B
+                let mut sb = [[0.0; ELEMENT_DOFS]; 5];
+                for k in 0..5 {
+                    for m in 0..5 {
+                        let skm = section[k][m];
+                        if skm != 0.0 {
+                            for j in 0..ELEMENT_DOFS {
+                                sb[k][j] += skm * b[m][j];
+                            }
+                        }
+                    }
+                }
+                for k in 0..5 {
+                    for (i, row) in element.iter_mut().enumerate() {
+                        let bki = w * b[k][i];
+                        if bki != 0.0 {
+                            for (rj, sbj) in row.iter_mut().zip(&sb[k]) {
+                                *rj += bki * sbj;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        outboard += (0..GAUSS_POINTS)
+            .map(|k| GAUSS_W[k] * ws.axial[e][k])
+            .sum::<f64>()
+            * l;
+    }
+    matrices
 }
