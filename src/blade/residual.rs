@@ -129,6 +129,24 @@ impl ResidualWorkspace {
         }
     }
 
+    /// ∫ f_x over element e (length `l`) in the last evaluation: the step of the
+    /// axial load N across it.
+    fn element_axial_load(&self, e: usize, l: f64) -> f64 {
+        (0..GAUSS_POINTS)
+            .map(|k| GAUSS_W[k] * self.axial[e][k])
+            .sum::<f64>()
+            * l
+    }
+
+    /// ∫ f_x from Gauss point g of element e (length `l`) to the element's
+    /// outboard end, in the last evaluation.
+    fn axial_load_within(&self, e: usize, g: usize, l: f64) -> f64 {
+        (0..GAUSS_POINTS)
+            .map(|k| self.tail[g][k] * self.axial[e][k])
+            .sum::<f64>()
+            * l
+    }
+
     /// Sets the axial section load N beyond the last element (see the field).
     pub fn set_tip_axial_load(&mut self, n: f64) {
         self.tip_axial_load = n;
@@ -141,10 +159,7 @@ impl ResidualWorkspace {
         let mut outboard = self.tip_axial_load;
         for (e, el) in blade.elements.iter().enumerate().rev() {
             loads[e] = outboard;
-            outboard += (0..GAUSS_POINTS)
-                .map(|k| GAUSS_W[k] * self.axial[e][k])
-                .sum::<f64>()
-                * el.length;
+            outboard += self.element_axial_load(e, el.length);
         }
         loads
     }
@@ -173,6 +188,16 @@ fn slope_square(dh: &[f64; 4], q: &[f64; 11], qd: &[f64; 11], qdd: &[f64; 11]) -
     vp * vp + wp * wp
 }
 
+/// The section inertia of an element (its properties are constant along it).
+fn section_mass(el: &Element) -> SectionMass {
+    SectionMass {
+        mass: el.mass,
+        cg_offset: el.cg_offset,
+        k_m1: el.k_m1,
+        k_m2: el.k_m2,
+    }
+}
+
 /// Adds the blade residual at `state` to `out` (global DOFs) and returns the
 /// summed section loads. `theta_control` is the control pitch θ(τ) of this
 /// blade (collective plus cyclic, as a jet); θ_G = θ_control + twist.
@@ -195,12 +220,7 @@ pub fn blade_residual(
             gather(state.qdd, &dofs),
         );
         let l = el.length;
-        let mass = SectionMass {
-            mass: el.mass,
-            cg_offset: el.cg_offset,
-            k_m1: el.k_m1,
-            k_m2: el.k_m2,
-        };
+        let mass = section_mass(el);
         for g in 0..GAUSS_POINTS {
             let sh = &ws.shapes[e][g];
             let h = &sh.hermite;
@@ -255,11 +275,7 @@ pub fn blade_residual(
         let dofs = blade.element_dofs(e);
         let mut element = [0.0; ELEMENT_DOFS];
         for g in 0..GAUSS_POINTS {
-            let within: f64 = (0..GAUSS_POINTS)
-                .map(|k| ws.tail[g][k] * ws.axial[e][k])
-                .sum::<f64>()
-                * l;
-            let axial = outboard + within;
+            let axial = outboard + ws.axial_load_within(e, g, l);
             let (vp, wp) = ws.slopes[e][g];
             let mut s = ws.generalized[e][g];
             s[1] -= axial * vp;
@@ -274,10 +290,7 @@ pub fn blade_residual(
                 element[8 + i] += w * s[4] * sh.quadratic.n[i];
             }
         }
-        outboard += (0..GAUSS_POINTS)
-            .map(|k| GAUSS_W[k] * ws.axial[e][k])
-            .sum::<f64>()
-            * l;
+        outboard += ws.element_axial_load(e, l);
         let q = gather(state.q, &dofs);
         let structural =
             structural_load_vector_with_angles(el, &ws.shapes[e], &q, &ws.pitch_angles[e]);
@@ -344,12 +357,7 @@ pub fn undeformed_element_matrices(
     let mut outboard = ws.tip_axial_load;
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
-        let mass = SectionMass {
-            mass: el.mass,
-            cg_offset: el.cg_offset,
-            k_m1: el.k_m1,
-            k_m2: el.k_m2,
-        };
+        let mass = section_mass(el);
         let tangents = structural_tangent_parts(el, &[0.0; ELEMENT_DOFS], theta_control);
         let (ke, me) = &mut matrices[e];
         for (i, row) in ke.iter_mut().enumerate() {
@@ -360,11 +368,7 @@ pub fn undeformed_element_matrices(
             }
         }
         for g in 0..GAUSS_POINTS {
-            let axial = outboard
-                + (0..GAUSS_POINTS)
-                    .map(|k| ws.tail[g][k] * ws.axial[e][k])
-                    .sum::<f64>()
-                    * l;
+            let axial = outboard + ws.axial_load_within(e, g, l);
             let at = |sigma: [Jet; 5]| SectionJets {
                 x: el.gauss_x(g),
                 v: sigma[0],
@@ -435,10 +439,7 @@ pub fn undeformed_element_matrices(
                 }
             }
         }
-        outboard += (0..GAUSS_POINTS)
-            .map(|k| GAUSS_W[k] * ws.axial[e][k])
-            .sum::<f64>()
-            * l;
+        outboard += ws.element_axial_load(e, l);
     }
     matrices
 }
