@@ -323,23 +323,33 @@ fn shipped_channels_zeros_equal_the_qz_zeros() {
                 let c: Vec<f64> = (0..n).map(|j| m.c[(f.output, j)]).collect();
                 let d = m.d[(f.output, f.input)];
                 let dual = m.a.transpose().to_owned();
-                let routes = [
-                    ch.zeros_qz(),
-                    zeros_by_qz(m.a.as_ref(), &b, &c, d).expect("QZ"),
-                    zeros_by_qz(dual.as_ref(), &c, &b, d).expect("QZ of the dual"),
-                ];
-                let e_routes = routes.map(|qz| mismatch_qz(&z, &qz, &eigen.values, &what));
+                // the routes in turn until one agrees (each QZ of these pencils takes
+                // seconds; the channel's agrees on most channels)
+                let route = |k: usize| match k {
+                    0 => ch.zeros_qz(),
+                    1 => zeros_by_qz(m.a.as_ref(), &b, &c, d).expect("QZ"),
+                    _ => zeros_by_qz(dual.as_ref(), &c, &b, d).expect("QZ of the dual"),
+                };
+                let mut e_routes = Vec::new();
+                for k in 0..3 {
+                    e_routes.push(mismatch_qz(&z, &route(k), &eigen.values, &what));
+                    if e_routes[k] <= REL_TOL {
+                        break;
+                    }
+                }
                 let e = e_routes.iter().copied().fold(f64::INFINITY, f64::min);
                 // the reduction in the original coordinates (no balancing, no Hessenberg
                 // form) takes its own route to the same zeros
                 let raw = zeros_by_reduction(m.a.as_ref(), &b, &c, d).expect("a relative degree");
                 let e_raw = mismatch(&raw, &z, &format!("{what}: original coordinates"));
                 println!(
-                    "{what}: n {n}, {} zeros; vs QZ {e:.1e} (channel, original, dual: {:.1e}, {:.1e}, {:.1e}), vs original coordinates {e_raw:.1e}",
+                    "{what}: n {n}, {} zeros; vs QZ {e:.1e} (routes in turn: channel, original, dual: {}), vs original coordinates {e_raw:.1e}",
                     z.len(),
-                    e_routes[0],
-                    e_routes[1],
-                    e_routes[2]
+                    e_routes
+                        .iter()
+                        .map(|e| format!("{e:.1e}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 );
                 assert!(e <= REL_TOL, "{what}: {e:.2e} against QZ");
                 assert!(
