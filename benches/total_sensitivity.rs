@@ -14,6 +14,7 @@ use rotorsweep::blade::modes::blade_modes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Override};
 use rotorsweep::hq::Axis;
+use rotorsweep::independent::InOrder;
 use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
@@ -96,6 +97,13 @@ fn main() {
     let mut phases: Vec<TotalTimings> = Vec::new();
     let mut t_outputs = Vec::new();
     let (mut rank, mut shape_rank, mut lins) = (0, 0, 0);
+    let options = TotalOptions {
+        rank_tolerance: std::env::var("TOTAL_TOL")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(TotalOptions::default().rank_tolerance),
+        ..TotalOptions::default()
+    };
     for r in 0..reps {
         let t0 = Instant::now();
         let lin = linearize(&heli, &sol, opts).unwrap();
@@ -111,13 +119,8 @@ fn main() {
             opts,
             &airfoil,
             &params,
-            TotalOptions {
-                rank_tolerance: std::env::var("TOTAL_TOL")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(TotalOptions::default().rank_tolerance),
-                ..TotalOptions::default()
-            },
+            options,
+            &InOrder,
         )
         .unwrap();
         let t3 = Instant::now();
@@ -139,7 +142,7 @@ fn main() {
         // sweep runs them (wall time)
         let t6 = Instant::now();
         pool.install(|| {
-            let total = TotalSensitivity::new_with(
+            let total = TotalSensitivity::new(
                 &heli,
                 condition,
                 TrimOptions::default(),
@@ -148,7 +151,7 @@ fn main() {
                 opts,
                 &airfoil,
                 &params,
-                TotalOptions::default(),
+                options,
                 &OnPool,
             )
             .unwrap();

@@ -14,7 +14,8 @@ use rotorsweep::blade::Blade;
 use rotorsweep::blade::modes::{BladeModes, blade_modes};
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Configuration};
-use rotorsweep::hq::Axis;
+use rotorsweep::hq::{Axis, HqSensitivityContext};
+use rotorsweep::independent::InOrder;
 use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
@@ -115,18 +116,25 @@ impl Case {
             &self.airfoil,
             params,
             options,
+            &InOrder,
         )
         .unwrap()
     }
 
-    fn derivatives(&self, t: &TotalSensitivity) -> Vec<ParameterSensitivities> {
+    /// The pole-derivative kernel and the metrics' contexts of the baseline.
+    fn kernel_and_contexts(&self) -> (PoleDerivativeKernel, Vec<Option<HqSensitivityContext>>) {
         let kernel = PoleDerivativeKernel::new(&self.eval.outputs.poles.eigen);
-        let contexts: Vec<_> = self
+        let contexts = self
             .eval
             .evaluations
             .iter()
             .map(|e| e.as_ref().map(hq_context))
             .collect();
+        (kernel, contexts)
+    }
+
+    fn derivatives(&self, t: &TotalSensitivity) -> Vec<ParameterSensitivities> {
+        let (kernel, contexts) = self.kernel_and_contexts();
         t.derivatives(&kernel, &contexts).unwrap()
     }
 
@@ -763,13 +771,7 @@ fn the_direction_term_has_no_low_rank_shortcut() {
         .collect();
     let t = c.total(&params, TotalOptions::default());
     let reference = c.derivatives(&t);
-    let kernel = PoleDerivativeKernel::new(&c.eval.outputs.poles.eigen);
-    let contexts: Vec<_> = c
-        .eval
-        .evaluations
-        .iter()
-        .map(|e| e.as_ref().map(hq_context))
-        .collect();
+    let (kernel, contexts) = c.kernel_and_contexts();
     let np = params.len();
     let mut captured = None;
     t.derivatives_with_direction_term(&kernel, &contexts, |p, cm, r| {

@@ -2,11 +2,12 @@
 //! (structure + inertia, the same code the coupled model uses) linearized
 //! about the undeformed blade at the reference collective, K = ∂F/∂q and
 //! M = ∂F/∂q̈ (assembled from element matrices, in band storage), and the
-//! lowest pairs of the generalized symmetric eigenproblem K φ = ω² M φ. The gyroscopic (Coriolis) matrix is left out, as usual for
-//! vacuum modes. Modes are mass-normalised (φᵀMφ = 1) with their largest
-//! component positive, and labelled flap / lag / torsion / mixed by the share
-//! of modal kinetic energy in each kind of DOF. Φ_i of Eq. 17 is the
-//! restriction of `shape` to element i's DOFs.
+//! lowest pairs of the generalized symmetric eigenproblem K φ = ω² M φ. The
+//! gyroscopic (Coriolis) matrix is left out, as usual for vacuum modes. Modes
+//! are mass-normalised (φᵀMφ = 1) with their largest component positive, and
+//! labelled flap / lag / torsion / mixed by the share of modal kinetic energy
+//! in each kind of DOF. Φ_i of Eq. 17 is the restriction of `shape` to
+//! element i's DOFs.
 
 use super::BladeError;
 use super::band::{BandEigenError, SymmetricBand, definite_pencil_eigen, lowest_eigenpairs};
@@ -201,19 +202,6 @@ pub fn linearized_matrices_by_columns(
     omega: f64,
     theta_control: f64,
 ) -> (Mat<f64>, Mat<f64>) {
-    let nf = blade.free.len();
-    matrices_by_column_groups(blade, omega, theta_control, nf.max(1), nf)
-}
-
-/// Differences of the residual with the free DOFs j ≡ g (mod `stride`)
-/// perturbed together, rows within `reach` of each column read back.
-fn matrices_by_column_groups(
-    blade: &Blade,
-    omega: f64,
-    theta_control: f64,
-    stride: usize,
-    reach: usize,
-) -> (Mat<f64>, Mat<f64>) {
     let n = blade.dof_count();
     let free = &blade.free;
     let nf = free.len();
@@ -243,27 +231,21 @@ fn matrices_by_column_groups(
     let mut at_rest = vec![0.0; n];
     eval(&zero, &zero, &mut at_rest, &mut ws);
     let mut qdd = vec![0.0; n];
-    for g in 0..stride.min(nf) {
-        let group = (g..nf).step_by(stride);
-        let rows = |j: usize| j.saturating_sub(reach)..(j + reach + 1).min(nf);
-        group.clone().for_each(|j| q[free[j]] = step);
+    for j in 0..nf {
+        q[free[j]] = step;
         eval(&q, &zero, &mut r_plus, &mut ws);
-        group.clone().for_each(|j| q[free[j]] = -step);
+        q[free[j]] = -step;
         eval(&q, &zero, &mut r_minus, &mut ws);
-        group.clone().for_each(|j| q[free[j]] = 0.0);
-        for j in group.clone() {
-            for i in rows(j) {
-                k[(i, j)] = (r_plus[free[i]] - r_minus[free[i]]) / (2.0 * step);
-            }
+        q[free[j]] = 0.0;
+        for i in 0..nf {
+            k[(i, j)] = (r_plus[free[i]] - r_minus[free[i]]) / (2.0 * step);
         }
         // the residual is linear in q̈: one-sided is exact
-        group.clone().for_each(|j| qdd[free[j]] = 1.0);
+        qdd[free[j]] = 1.0;
         eval(&zero, &qdd, &mut r_plus, &mut ws);
-        group.clone().for_each(|j| qdd[free[j]] = 0.0);
-        for j in group {
-            for i in rows(j) {
-                m[(i, j)] = r_plus[free[i]] - at_rest[free[i]];
-            }
+        qdd[free[j]] = 0.0;
+        for i in 0..nf {
+            m[(i, j)] = r_plus[free[i]] - at_rest[free[i]];
         }
     }
     // symmetric parts (the conservative system; rounding makes them differ at 1e-10)

@@ -22,9 +22,7 @@ use super::shape::{
     ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI, GAUSS3_W, GAUSS3_XI, Hermite,
     gauss_tail_weights,
 };
-use super::structure::{
-    ElementMatrix, structural_load_vector_with_angles, structural_tangent_parts,
-};
+use super::structure::{ElementMatrix, structural_load_vector_with_angles, structural_tangent};
 
 /// Blade state in global DOFs (constrained entries are zero).
 #[derive(Debug, Clone, Copy)]
@@ -90,9 +88,6 @@ pub struct ResidualWorkspace {
     axial: Vec<[f64; GAUSS_POINTS]>,
     generalized: Vec<[[f64; 5]; GAUSS_POINTS]>,
     slopes: Vec<[(f64, f64); GAUSS_POINTS]>,
-    /// Axial section load N beyond the last element: zero for a whole blade;
-    /// for a piece of a blade, the load the blade outboard of it carries.
-    tip_axial_load: f64,
 }
 
 impl ResidualWorkspace {
@@ -125,7 +120,6 @@ impl ResidualWorkspace {
             axial: vec![[0.0; GAUSS_POINTS]; n],
             generalized: vec![[[0.0; 5]; GAUSS_POINTS]; n],
             slopes: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
-            tip_axial_load: 0.0,
         }
     }
 
@@ -145,23 +139,6 @@ impl ResidualWorkspace {
             .map(|k| self.tail[g][k] * self.axial[e][k])
             .sum::<f64>()
             * l
-    }
-
-    /// Sets the axial section load N beyond the last element (see the field).
-    pub fn set_tip_axial_load(&mut self, n: f64) {
-        self.tip_axial_load = n;
-    }
-
-    /// The axial section load N at the outboard end of each element in the
-    /// last evaluation (the same integral as the residual's virtual work).
-    pub fn outboard_axial_loads(&self, blade: &Blade) -> Vec<f64> {
-        let mut loads = vec![0.0; blade.elements.len()];
-        let mut outboard = self.tip_axial_load;
-        for (e, el) in blade.elements.iter().enumerate().rev() {
-            loads[e] = outboard;
-            outboard += self.element_axial_load(e, el.length);
-        }
-        loads
     }
 }
 
@@ -269,7 +246,7 @@ pub fn blade_residual(
     }
 
     // axial load N(ξ) = ∫_ξ^R f_x, outboard to inboard; then assemble
-    let mut outboard = ws.tip_axial_load;
+    let mut outboard = 0.0;
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
         let dofs = blade.element_dofs(e);
@@ -354,19 +331,12 @@ pub fn undeformed_element_matrices(
         );
         blade.elements.len()
     ];
-    let mut outboard = ws.tip_axial_load;
+    let mut outboard = 0.0;
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
         let mass = section_mass(el);
-        let tangents = structural_tangent_parts(el, &[0.0; ELEMENT_DOFS], theta_control);
         let (ke, me) = &mut matrices[e];
-        for (i, row) in ke.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = el.gj * tangents[0][i][j]
-                    + el.ei_flap * tangents[1][i][j]
-                    + el.ei_lag * tangents[2][i][j];
-            }
-        }
+        *ke = structural_tangent(el, &[0.0; ELEMENT_DOFS], theta_control);
         for g in 0..GAUSS_POINTS {
             let axial = outboard + ws.axial_load_within(e, g, l);
             let at = |sigma: [Jet; 5]| SectionJets {

@@ -77,7 +77,7 @@ use super::{
 };
 use crate::blade::mode_sensitivity::ModeSensitivity;
 use crate::blade::{BladeMode, BladeModes, ModeKind};
-use crate::independent::{InOrder, Independent};
+use crate::independent::Independent;
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, linearize};
 use crate::linear::multiblade::MultibladeTransform;
@@ -225,7 +225,7 @@ fn unknown_weight(eq: &TrimEquations<'_>, i: usize) -> f64 {
 
 /// The total sensitivities up to the linearizations along the trim (joint)
 /// directions. Those are independent of each other, so
-/// [`TotalSensitivity::new_with`] runs them as its `run` chooses (in order,
+/// [`TotalSensitivity::new`] runs them as its `run` chooses (in order,
 /// or on the sweep's pool), and [`Self::finish`] assembles the same result
 /// from them either way.
 struct TotalPlan<'a> {
@@ -633,39 +633,13 @@ impl<'a> TotalPlan<'a> {
 impl TotalSensitivity {
     /// The total sensitivities of `params` for the baseline `heli` trimmed at
     /// `sol` (flight `condition`, `trim_options`) and linearized into `lin`
-    /// with `linearize_options`, every loop in order ([`Self::new_with`]).
+    /// with `linearize_options`. The independent loops (trim-Jacobian
+    /// columns, mode-shape residuals, direction linearizations) run as `run`
+    /// chooses ([`InOrder`](crate::independent::InOrder): one after the
+    /// other), with the same result however they run: the plan (everything
+    /// before the directions), the directions, then their assembly.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        heli: &Helicopter,
-        condition: FlightCondition,
-        trim_options: TrimOptions,
-        sol: &TrimSolution,
-        lin: &LinearModel,
-        linearize_options: LinearizeOptions,
-        airfoil: &Arc<dyn Airfoil>,
-        params: &[DesignParameter],
-        options: TotalOptions,
-    ) -> Result<TotalSensitivity, TotalError> {
-        Self::new_with(
-            heli,
-            condition,
-            trim_options,
-            sol,
-            lin,
-            linearize_options,
-            airfoil,
-            params,
-            options,
-            &InOrder,
-        )
-    }
-
-    /// [`Self::new`] with the independent loops (trim-Jacobian columns,
-    /// mode-shape residuals, direction linearizations) run by `run`: the
-    /// same result however they run: the plan (everything before the
-    /// directions), the directions, then their assembly.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new_with(
         heli: &Helicopter,
         condition: FlightCondition,
         trim_options: TrimOptions,

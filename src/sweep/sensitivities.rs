@@ -184,7 +184,7 @@ pub fn push_sensitivity_rows(
                 total_params.push(u);
             }
         }
-        let total = TotalSensitivity::new_with(
+        let total = TotalSensitivity::new(
             heli,
             condition,
             inputs.trim_options,
