@@ -6,6 +6,7 @@
 // Index loops mirror the mathematics (sums over DOFs, Gauss points, states).
 #![allow(clippy::needless_range_loop)]
 
+pub mod ad;
 pub mod aero;
 pub mod blade;
 pub mod config;

@@ -15,6 +15,7 @@ use thiserror::Error;
 
 use super::airfoil_model;
 use super::c81::{self, C81Error};
+use crate::ad::Scalar;
 
 pub use super::airfoil_model::write_shipped_tables;
 
@@ -308,6 +309,88 @@ impl CoefficientGrid {
     }
 }
 
+/// Where a coordinate lies on an axis, for an evaluation in any scalar: the
+/// interval's start and inverse width, and the fraction there (a constant
+/// where the coordinate is clamped to the axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisPosition {
+    start: f64,
+    inv_gap: f64,
+    t: f64,
+    inside: bool,
+}
+
+impl AxisPosition {
+    fn of(axis: &Axis, loc: Location) -> AxisPosition {
+        AxisPosition {
+            start: axis.values[loc.i],
+            inv_gap: axis.inv_gap[loc.i],
+            t: loc.t,
+            inside: loc.dt_dx != 0.0,
+        }
+    }
+
+    /// The fraction t(x) = (x − start)/gap inside the axis, the clamped constant outside.
+    #[inline]
+    fn fraction<S: Scalar>(&self, x: S) -> S {
+        if self.inside {
+            (x - self.start) * self.inv_gap
+        } else {
+            S::constant(self.t)
+        }
+    }
+}
+
+/// One coefficient on the grid cell around a point: the cell's corner values
+/// f00, f01 (α node i, Mach nodes j, j+1), f10, f11 and where the point lies.
+/// Within the cell the bilinear surface is a polynomial, so evaluating it in
+/// a dual number gives its exact derivatives there (the cell's, at a knot the
+/// side the value is on; zero across a clamp).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellPolynomial {
+    alpha: AxisPosition,
+    mach: AxisPosition,
+    corners: [f64; 4],
+}
+
+impl CellPolynomial {
+    /// The bilinear value at (α in degrees, M), in the arithmetic of [`CoefficientGrid::value`].
+    #[inline]
+    pub fn evaluate<S: Scalar>(&self, alpha_deg: S, mach: S) -> S {
+        self.evaluate_at(self.alpha.fraction(alpha_deg), self.mach.fraction(mach))
+    }
+
+    #[inline]
+    fn evaluate_at<S: Scalar>(&self, t_alpha: S, t_mach: S) -> S {
+        let [f00, f01, f10, f11] = self.corners;
+        let low = t_mach * (f01 - f00) + f00;
+        let high = t_mach * (f11 - f10) + f10;
+        let delta = high - low;
+        low + t_alpha * delta
+    }
+}
+
+impl CoefficientGrid {
+    /// The cell polynomial around (α in degrees, M) (both clamped to the grid).
+    pub fn cell_polynomial(&self, alpha_deg: f64, mach: f64) -> CellPolynomial {
+        self.polynomial(self.locate(alpha_deg, mach))
+    }
+
+    fn polynomial(&self, cell: Cell) -> CellPolynomial {
+        let n_mach = self.mach.values.len();
+        let k00 = cell.alpha.i * n_mach + cell.mach.i;
+        let k01 = k00 + cell.mach.step;
+        let k10 = k00 + cell.alpha.step * n_mach;
+        let k11 = k10 + cell.mach.step;
+        let d = &self.data[..];
+        CellPolynomial {
+            alpha: AxisPosition::of(&self.alpha, cell.alpha),
+            mach: AxisPosition::of(&self.mach, cell.mach),
+            corners: [d[k00], d[k01], d[k10], d[k11]],
+        }
+    }
+}
+
 /// Wrap an angle in degrees into [−180°, 180°).
 #[inline]
 pub fn wrap_alpha_deg(alpha_deg: f64) -> f64 {
@@ -385,6 +468,33 @@ impl AirfoilTable {
         }
     }
 
+    /// The three coefficients near (α in radians, M) as cell polynomials,
+    /// with the wrap of α into [−180°, 180°) (see [`TableCoefficients`]).
+    pub fn local_coefficients(&self, alpha_rad: f64, mach: f64) -> TableCoefficients {
+        let alpha_deg = alpha_rad.to_degrees();
+        let shift = 360.0 * ((alpha_deg + 180.0) / 360.0).floor();
+        let a = alpha_deg - shift;
+        let cells = if self.shared_axes {
+            let cell = self.cl.locate(a, mach);
+            [
+                self.cl.polynomial(cell),
+                self.cd.polynomial(cell),
+                self.cm.polynomial(cell),
+            ]
+        } else {
+            [
+                self.cl.cell_polynomial(a, mach),
+                self.cd.cell_polynomial(a, mach),
+                self.cm.cell_polynomial(a, mach),
+            ]
+        };
+        TableCoefficients {
+            shift,
+            shared_axes: self.shared_axes,
+            cells,
+        }
+    }
+
     /// Coefficients and their derivatives with respect to α **per radian**:
     /// ((c_l, c_d, c_m), (∂c_l/∂α, ∂c_d/∂α, ∂c_m/∂α)). The derivatives are those of the
     /// piecewise-bilinear surface (constant inside a cell, 0 where α is clamped).
@@ -414,6 +524,32 @@ impl AirfoilTable {
             (l.0, d.0, m.0),
             (l.1 * per_rad, d.1 * per_rad, m.1 * per_rad),
         )
+    }
+}
+
+/// An airfoil table's (c_l, c_d, c_m) near one point, for evaluation in any
+/// scalar: the α wrap (a multiple of 360°, constant) and each coefficient's
+/// cell polynomial. In `f64` the evaluation is [`AirfoilTable::coefficients`]'s
+/// arithmetic, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableCoefficients {
+    shift: f64,
+    shared_axes: bool,
+    cells: [CellPolynomial; 3],
+}
+
+impl TableCoefficients {
+    /// (c_l, c_d, c_m) at α (radians) and M.
+    #[inline]
+    pub fn evaluate<S: Scalar>(&self, alpha_rad: S, mach: S) -> [S; 3] {
+        let a = alpha_rad.to_degrees() - self.shift;
+        if self.shared_axes {
+            let ta = self.cells[0].alpha.fraction(a);
+            let tm = self.cells[0].mach.fraction(mach);
+            self.cells.map(|c| c.evaluate_at(ta, tm))
+        } else {
+            self.cells.map(|c| c.evaluate(a, mach))
+        }
     }
 }
 

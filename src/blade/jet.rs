@@ -3,47 +3,73 @@
 //! inertial terms (docs/model.md §3.3, step 3): the acceleration of a point
 //! is the second τ-derivative of its inertial position.
 
+use crate::ad::Scalar;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
 /// Value, first and second derivative with respect to τ at τ = 0.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Jet {
-    pub v: f64,
-    pub d1: f64,
-    pub d2: f64,
+pub struct Jet<S = f64> {
+    pub v: S,
+    pub d1: S,
+    pub d2: S,
 }
 
-impl Jet {
+impl Jet<f64> {
     pub const ZERO: Jet = Jet {
         v: 0.0,
         d1: 0.0,
         d2: 0.0,
     };
+}
 
-    pub const fn new(v: f64, d1: f64, d2: f64) -> Jet {
+impl<S: Scalar> Jet<S> {
+    pub const fn new(v: S, d1: S, d2: S) -> Jet<S> {
         Jet { v, d1, d2 }
     }
 
-    pub const fn constant(v: f64) -> Jet {
+    /// The zero jet.
+    #[inline]
+    pub fn zero() -> Jet<S> {
+        Jet::new(S::zero(), S::zero(), S::zero())
+    }
+
+    /// A value constant in τ.
+    #[inline]
+    pub fn constant(v: S) -> Jet<S> {
         Jet {
             v,
-            d1: 0.0,
-            d2: 0.0,
+            d1: S::zero(),
+            d2: S::zero(),
         }
     }
 
+    /// A jet with constant (non-differentiated) parts.
+    #[inline]
+    pub fn lift(j: Jet<f64>) -> Jet<S> {
+        Jet::new(S::constant(j.v), S::constant(j.d1), S::constant(j.d2))
+    }
+
+    /// The value parts as plain numbers.
+    #[inline]
+    pub fn values(self) -> Jet<f64> {
+        Jet::new(self.v.value(), self.d1.value(), self.d2.value())
+    }
+
     /// sin of a jet: (sin f)′ = cos f · f′, (sin f)″ = cos f · f″ − sin f · f′².
-    pub fn sin(self) -> Jet {
+    #[inline]
+    pub fn sin(self) -> Jet<S> {
         let (s, c) = self.v.sin_cos();
         Jet::new(s, c * self.d1, c * self.d2 - s * self.d1 * self.d1)
     }
 
-    pub fn cos(self) -> Jet {
+    #[inline]
+    pub fn cos(self) -> Jet<S> {
         let (s, c) = self.v.sin_cos();
         Jet::new(c, -s * self.d1, -s * self.d2 - c * self.d1 * self.d1)
     }
 
-    pub fn sin_cos(self) -> (Jet, Jet) {
+    #[inline]
+    pub fn sin_cos(self) -> (Jet<S>, Jet<S>) {
         let (s, c) = self.v.sin_cos();
         let d1s = self.d1 * self.d1;
         (
@@ -52,61 +78,68 @@ impl Jet {
         )
     }
 
-    pub fn scale(self, k: f64) -> Jet {
+    #[inline]
+    pub fn scale(self, k: f64) -> Jet<S> {
         Jet::new(self.v * k, self.d1 * k, self.d2 * k)
     }
 }
 
-impl Add for Jet {
-    type Output = Jet;
-    fn add(self, o: Jet) -> Jet {
+impl<S: Scalar> Add for Jet<S> {
+    type Output = Jet<S>;
+    #[inline]
+    fn add(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v + o.v, self.d1 + o.d1, self.d2 + o.d2)
     }
 }
 
-impl AddAssign for Jet {
-    fn add_assign(&mut self, o: Jet) {
+impl<S: Scalar> AddAssign for Jet<S> {
+    #[inline]
+    fn add_assign(&mut self, o: Jet<S>) {
         *self = *self + o;
     }
 }
 
-impl Sub for Jet {
-    type Output = Jet;
-    fn sub(self, o: Jet) -> Jet {
+impl<S: Scalar> Sub for Jet<S> {
+    type Output = Jet<S>;
+    #[inline]
+    fn sub(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v - o.v, self.d1 - o.d1, self.d2 - o.d2)
     }
 }
 
-impl Neg for Jet {
-    type Output = Jet;
-    fn neg(self) -> Jet {
+impl<S: Scalar> Neg for Jet<S> {
+    type Output = Jet<S>;
+    #[inline]
+    fn neg(self) -> Jet<S> {
         Jet::new(-self.v, -self.d1, -self.d2)
     }
 }
 
 /// Leibniz rule: (fg)″ = f″g + 2f′g′ + fg″.
-impl Mul for Jet {
-    type Output = Jet;
-    fn mul(self, o: Jet) -> Jet {
+impl<S: Scalar> Mul for Jet<S> {
+    type Output = Jet<S>;
+    #[inline]
+    fn mul(self, o: Jet<S>) -> Jet<S> {
         Jet::new(
             self.v * o.v,
             self.v * o.d1 + self.d1 * o.v,
-            self.v * o.d2 + 2.0 * self.d1 * o.d1 + self.d2 * o.v,
+            self.v * o.d2 + (self.d1 * 2.0) * o.d1 + self.d2 * o.v,
         )
     }
 }
 
-impl Mul<f64> for Jet {
-    type Output = Jet;
-    fn mul(self, k: f64) -> Jet {
+impl<S: Scalar> Mul<f64> for Jet<S> {
+    type Output = Jet<S>;
+    #[inline]
+    fn mul(self, k: f64) -> Jet<S> {
         self.scale(k)
     }
 }
 
 /// A 3-vector of jets.
-pub type JetVec = [Jet; 3];
+pub type JetVec<S = f64> = [Jet<S>; 3];
 /// A 3×3 matrix of jets, row-major.
-pub type JetMat = [[Jet; 3]; 3];
+pub type JetMat<S = f64> = [[Jet<S>; 3]; 3];
 
 pub fn jvec_const(v: [f64; 3]) -> JetVec {
     [
@@ -120,14 +153,20 @@ pub fn jmat_const(m: [[f64; 3]; 3]) -> JetMat {
     m.map(|row| row.map(Jet::constant))
 }
 
-pub fn jmat_vec(m: &JetMat, x: &JetVec) -> JetVec {
+/// A jet matrix with constant (non-differentiated) parts.
+pub fn jmat_lift<S: Scalar>(m: &JetMat) -> JetMat<S> {
+    m.map(|row| row.map(Jet::lift))
+}
+
+#[inline]
+pub fn jmat_vec<S: Scalar>(m: &JetMat<S>, x: &JetVec<S>) -> JetVec<S> {
     // written out: `[0, 1, 2].map(..)` does not inline on this hot path
-    let row = |r: &[Jet; 3]| r[0] * x[0] + r[1] * x[1] + r[2] * x[2];
+    let row = |r: &[Jet<S>; 3]| r[0] * x[0] + r[1] * x[1] + r[2] * x[2];
     [row(&m[0]), row(&m[1]), row(&m[2])]
 }
 
-pub fn jmat_mul(a: &JetMat, b: &JetMat) -> JetMat {
-    let mut c = [[Jet::ZERO; 3]; 3];
+pub fn jmat_mul<S: Scalar>(a: &JetMat<S>, b: &JetMat<S>) -> JetMat<S> {
+    let mut c = [[Jet::zero(); 3]; 3];
     for (i, row) in c.iter_mut().enumerate() {
         for (j, cij) in row.iter_mut().enumerate() {
             *cij = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
@@ -136,25 +175,25 @@ pub fn jmat_mul(a: &JetMat, b: &JetMat) -> JetMat {
     c
 }
 
-pub fn jvec_add(a: &JetVec, b: &JetVec) -> JetVec {
+pub fn jvec_add<S: Scalar>(a: &JetVec<S>, b: &JetVec<S>) -> JetVec<S> {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// Rotation about z by a jet angle: columns are the rotated x and y axes.
-pub fn rot_z(angle: Jet) -> JetMat {
+pub fn rot_z<S: Scalar>(angle: Jet<S>) -> JetMat<S> {
     let (s, c) = angle.sin_cos();
-    let z = Jet::ZERO;
-    let one = Jet::constant(1.0);
+    let z = Jet::zero();
+    let one = Jet::constant(S::constant(1.0));
     [[c, -s, z], [s, c, z], [z, z, one]]
 }
 
 /// The value part of a jet vector.
-pub fn value(x: &JetVec) -> [f64; 3] {
+pub fn value<S: Scalar>(x: &JetVec<S>) -> [S; 3] {
     [x[0].v, x[1].v, x[2].v]
 }
 
 /// The second-derivative part (acceleration) of a jet vector.
-pub fn second(x: &JetVec) -> [f64; 3] {
+pub fn second<S: Scalar>(x: &JetVec<S>) -> [S; 3] {
     [x[0].d2, x[1].d2, x[2].d2]
 }
 

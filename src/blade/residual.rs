@@ -23,58 +23,59 @@ use super::shape::{
     gauss_tail_weights,
 };
 use super::structure::{ElementMatrix, structural_load_vector_with_angles, structural_tangent};
+use crate::ad::Scalar;
 
 /// Blade state in global DOFs (constrained entries are zero).
 #[derive(Debug, Clone, Copy)]
-pub struct BladeState<'a> {
-    pub q: &'a [f64],
-    pub qd: &'a [f64],
-    pub qdd: &'a [f64],
+pub struct BladeState<'a, S = f64> {
+    pub q: &'a [S],
+    pub qd: &'a [S],
+    pub qdd: &'a [S],
 }
 
 /// Summed section loads of the blade (blade frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct BladeLoads {
+pub struct BladeLoads<S = f64> {
     /// ∫ f dx: net residual force (inertia − gravity − applied); the force the
     /// hub exerts on the blade, so the blade loads the hub with −force.
-    pub force: [f64; 3],
+    pub force: [S; 3],
     /// ∫ m dx about the blade-frame origin (the hub centre), same sign convention.
-    pub moment: [f64; 3],
+    pub moment: [S; 3],
     /// The applied (aerodynamic) part alone: ∫ f_applied dx and its moment.
-    pub applied_force: [f64; 3],
-    pub applied_moment: [f64; 3],
+    pub applied_force: [S; 3],
+    pub applied_moment: [S; 3],
 }
 
 /// Applied (non-inertial) section loads per unit span, e.g. the blade-element
 /// aerodynamics; evaluated at every Gauss point with the section kinematics.
-pub trait AppliedSectionLoads {
+pub trait AppliedSectionLoads<S: Scalar = f64> {
     fn section_loads(
         &mut self,
         element: usize,
         gauss: usize,
         el: &Element,
-        motion: &SectionMotion,
-    ) -> SectionLoads;
+        motion: &SectionMotion<S>,
+    ) -> SectionLoads<S>;
 }
 
 /// No applied loads: the blade in vacuum.
 pub struct Vacuum;
 
-impl AppliedSectionLoads for Vacuum {
+impl<S: Scalar> AppliedSectionLoads<S> for Vacuum {
     fn section_loads(
         &mut self,
         _: usize,
         _: usize,
         _: &Element,
-        _: &SectionMotion,
-    ) -> SectionLoads {
+        _: &SectionMotion<S>,
+    ) -> SectionLoads<S> {
         SectionLoads::default()
     }
 }
 
 /// Scratch space for `blade_residual`, sized for one blade; reused across calls.
 #[derive(Debug, Clone)]
-pub struct ResidualWorkspace {
+pub struct ResidualWorkspace<S = f64> {
     shapes: Vec<[ElementShape; GAUSS_POINTS]>,
     /// Hermite slope functions h′ at the foreshortening's sub-points: at
     /// ξ_g·ξ3_k (the part of the element inboard of Gauss point g) and at
@@ -83,16 +84,17 @@ pub struct ResidualWorkspace {
     whole_slopes: Vec<[[f64; 4]; 3]>,
     /// (sin θ₁, cos θ₁) of each Gauss point's section pitch, from the
     /// kinematics, for the structural loads.
-    pitch_angles: Vec<[(f64, f64); GAUSS_POINTS]>,
+    pitch_angles: Vec<[(S, S); GAUSS_POINTS]>,
     tail: [[f64; GAUSS_POINTS]; GAUSS_POINTS],
-    axial: Vec<[f64; GAUSS_POINTS]>,
-    generalized: Vec<[[f64; 5]; GAUSS_POINTS]>,
-    slopes: Vec<[(f64, f64); GAUSS_POINTS]>,
+    axial: Vec<[S; GAUSS_POINTS]>,
+    generalized: Vec<[[S; 5]; GAUSS_POINTS]>,
+    slopes: Vec<[(S, S); GAUSS_POINTS]>,
 }
 
-impl ResidualWorkspace {
-    pub fn new(blade: &Blade) -> ResidualWorkspace {
+impl<S: Scalar> ResidualWorkspace<S> {
+    pub fn new(blade: &Blade) -> ResidualWorkspace<S> {
         let n = blade.elements.len();
+        let z = S::zero();
         ResidualWorkspace {
             shapes: blade
                 .elements
@@ -115,51 +117,60 @@ impl ResidualWorkspace {
                 .iter()
                 .map(|e| std::array::from_fn(|k| Hermite::at(GAUSS3_XI[k], e.length).dh))
                 .collect(),
-            pitch_angles: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
+            pitch_angles: vec![[(z, z); GAUSS_POINTS]; n],
             tail: gauss_tail_weights(),
-            axial: vec![[0.0; GAUSS_POINTS]; n],
-            generalized: vec![[[0.0; 5]; GAUSS_POINTS]; n],
-            slopes: vec![[(0.0, 0.0); GAUSS_POINTS]; n],
+            axial: vec![[z; GAUSS_POINTS]; n],
+            generalized: vec![[[z; 5]; GAUSS_POINTS]; n],
+            slopes: vec![[(z, z); GAUSS_POINTS]; n],
         }
     }
 
     /// ∫ f_x over element e (length `l`) in the last evaluation: the step of the
     /// axial load N across it.
-    fn element_axial_load(&self, e: usize, l: f64) -> f64 {
-        (0..GAUSS_POINTS)
-            .map(|k| GAUSS_W[k] * self.axial[e][k])
-            .sum::<f64>()
-            * l
+    #[inline]
+    fn element_axial_load(&self, e: usize, l: f64) -> S {
+        weighted_sum(&GAUSS_W, &self.axial[e]) * l
     }
 
     /// ∫ f_x from Gauss point g of element e (length `l`) to the element's
     /// outboard end, in the last evaluation.
-    fn axial_load_within(&self, e: usize, g: usize, l: f64) -> f64 {
-        (0..GAUSS_POINTS)
-            .map(|k| self.tail[g][k] * self.axial[e][k])
-            .sum::<f64>()
-            * l
+    #[inline]
+    fn axial_load_within(&self, e: usize, g: usize, l: f64) -> S {
+        weighted_sum(&self.tail[g], &self.axial[e]) * l
     }
 }
 
-fn gather(v: &[f64], dofs: &[usize; ELEMENT_DOFS]) -> [f64; ELEMENT_DOFS] {
+/// Σ_k w_k x_k summed from the first term (as `Iterator::sum` does for f64).
+#[inline]
+fn weighted_sum<S: Scalar>(w: &[f64; GAUSS_POINTS], x: &[S; GAUSS_POINTS]) -> S {
+    let mut acc = x[0] * w[0];
+    for k in 1..GAUSS_POINTS {
+        acc += x[k] * w[k];
+    }
+    acc
+}
+
+#[inline]
+fn gather<S: Scalar>(v: &[S], dofs: &[usize; ELEMENT_DOFS]) -> [S; ELEMENT_DOFS] {
     std::array::from_fn(|i| v[dofs[i]])
 }
 
 /// Jet of a linear combination of DOFs with coefficients `c`.
-fn jet_of(c: &[f64], q: &[f64], qd: &[f64], qdd: &[f64]) -> Jet {
-    let mut j = Jet::ZERO;
+#[inline]
+fn jet_of<S: Scalar>(c: &[f64], q: &[S], qd: &[S], qdd: &[S]) -> Jet<S> {
+    let mut j = Jet::zero();
     for (i, ci) in c.iter().enumerate() {
-        j.v += ci * q[i];
-        j.d1 += ci * qd[i];
-        j.d2 += ci * qdd[i];
+        j.v += q[i] * *ci;
+        j.d1 += qd[i] * *ci;
+        j.d2 += qdd[i] * *ci;
     }
     j
 }
 
 /// Sum of squared slopes v′² + w′² (as a jet) at a point of an element
 /// where the Hermite slope functions are `dh` (`Hermite::at(ξ, l).dh`).
-fn slope_square(dh: &[f64; 4], q: &[f64; 11], qd: &[f64; 11], qdd: &[f64; 11]) -> Jet {
+#[inline]
+fn slope_square<S: Scalar>(dh: &[f64; 4], q: &[S; 11], qd: &[S; 11], qdd: &[S; 11]) -> Jet<S> {
     let vp = jet_of(dh, &q[0..4], &qd[0..4], &qdd[0..4]);
     let wp = jet_of(dh, &q[4..8], &qd[4..8], &qdd[4..8]);
     vp * vp + wp * wp
@@ -178,17 +189,17 @@ fn section_mass(el: &Element) -> SectionMass {
 /// Adds the blade residual at `state` to `out` (global DOFs) and returns the
 /// summed section loads. `theta_control` is the control pitch θ(τ) of this
 /// blade (collective plus cyclic, as a jet); θ_G = θ_control + twist.
-pub fn blade_residual(
+pub fn blade_residual<S: Scalar, A: AppliedSectionLoads<S> + ?Sized>(
     blade: &Blade,
-    state: BladeState,
-    theta_control: Jet,
-    frame: &FrameMotion,
-    applied: &mut dyn AppliedSectionLoads,
-    ws: &mut ResidualWorkspace,
-    out: &mut [f64],
-) -> BladeLoads {
+    state: BladeState<S>,
+    theta_control: Jet<S>,
+    frame: &FrameMotion<S>,
+    applied: &mut A,
+    ws: &mut ResidualWorkspace<S>,
+    out: &mut [S],
+) -> BladeLoads<S> {
     let mut loads = BladeLoads::default();
-    let mut uf_start = Jet::ZERO;
+    let mut uf_start = Jet::zero();
     for (e, el) in blade.elements.iter().enumerate() {
         let dofs = blade.element_dofs(e);
         let (q, qd, qdd) = (
@@ -204,7 +215,7 @@ pub fn blade_residual(
             let n = &sh.quadratic;
             // foreshortening at this Gauss point: u_f(start) − ½∫_start^x (v′² + w′²)
             let xg = GAUSS_XI[g];
-            let mut partial = Jet::ZERO;
+            let mut partial = Jet::zero();
             for k in 0..3 {
                 partial += slope_square(&ws.partial_slopes[e][g][k], &q, &qd, &qdd)
                     .scale(GAUSS3_W[k] * xg * l);
@@ -216,7 +227,7 @@ pub fn blade_residual(
                 w: jet_of(&h.h, &q[4..8], &qd[4..8], &qdd[4..8]),
                 wp: jet_of(&h.dh, &q[4..8], &qd[4..8], &qdd[4..8]),
                 phi: jet_of(&n.n, &q[8..11], &qd[8..11], &qdd[8..11]),
-                theta_g: theta_control + Jet::constant(el.twist[g]),
+                theta_g: theta_control + Jet::constant(S::constant(el.twist[g])),
                 uf: uf_start - partial.scale(0.5),
             };
             let motion = section_motion(&jets, frame);
@@ -228,17 +239,17 @@ pub fn blade_residual(
                 generalized[i] -= ext.generalized[i];
             }
             for i in 0..3 {
-                loads.force[i] += w * (inertia.force[i] - ext.force[i]);
-                loads.moment[i] += w * (inertia.moment[i] - ext.moment[i]);
-                loads.applied_force[i] += w * ext.force[i];
-                loads.applied_moment[i] += w * ext.moment[i];
+                loads.force[i] += (inertia.force[i] - ext.force[i]) * w;
+                loads.moment[i] += (inertia.moment[i] - ext.moment[i]) * w;
+                loads.applied_force[i] += ext.force[i] * w;
+                loads.applied_moment[i] += ext.moment[i] * w;
             }
             ws.axial[e][g] = inertia.force[0] - ext.force[0];
             ws.generalized[e][g] = generalized;
             ws.slopes[e][g] = (jets.vp.v, jets.wp.v);
             ws.pitch_angles[e][g] = (motion.sin_theta1, motion.cos_theta1);
         }
-        let mut total = Jet::ZERO;
+        let mut total = Jet::zero();
         for k in 0..3 {
             total += slope_square(&ws.whole_slopes[e][k], &q, &qd, &qdd).scale(GAUSS3_W[k] * l);
         }
@@ -246,11 +257,11 @@ pub fn blade_residual(
     }
 
     // axial load N(ξ) = ∫_ξ^R f_x, outboard to inboard; then assemble
-    let mut outboard = 0.0;
+    let mut outboard = S::zero();
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
         let dofs = blade.element_dofs(e);
-        let mut element = [0.0; ELEMENT_DOFS];
+        let mut element = [S::zero(); ELEMENT_DOFS];
         for g in 0..GAUSS_POINTS {
             let axial = outboard + ws.axial_load_within(e, g, l);
             let (vp, wp) = ws.slopes[e][g];
@@ -260,11 +271,11 @@ pub fn blade_residual(
             let sh = &ws.shapes[e][g];
             let w = GAUSS_W[g] * l;
             for i in 0..4 {
-                element[i] += w * (s[0] * sh.hermite.h[i] + s[1] * sh.hermite.dh[i]);
-                element[4 + i] += w * (s[2] * sh.hermite.h[i] + s[3] * sh.hermite.dh[i]);
+                element[i] += (s[0] * sh.hermite.h[i] + s[1] * sh.hermite.dh[i]) * w;
+                element[4 + i] += (s[2] * sh.hermite.h[i] + s[3] * sh.hermite.dh[i]) * w;
             }
             for i in 0..3 {
-                element[8 + i] += w * s[4] * sh.quadratic.n[i];
+                element[8 + i] += s[4] * w * sh.quadratic.n[i];
             }
         }
         outboard += ws.element_axial_load(e, l);
@@ -278,10 +289,10 @@ pub fn blade_residual(
 
     // root springs and damper
     let r = &blade.root;
-    out[3] += r.flap_spring * state.q[3];
-    out[1] += r.lag_spring * state.q[1] + r.lag_damper * state.qd[1];
+    out[3] += state.q[3] * r.flap_spring;
+    out[1] += state.q[1] * r.lag_spring + state.qd[1] * r.lag_damper;
     if let Some(kp) = r.pitch_link {
-        out[4] += kp * state.q[4];
+        out[4] += state.q[4] * kp;
     }
     loads
 }

@@ -12,13 +12,14 @@
 //! u_f's share goes through the axial force (see `residual`).
 
 use super::jet::{Jet, JetMat, JetVec, jmat_vec, jvec_add, second, value};
+use crate::ad::Scalar;
 
 /// Motion of the blade frame: its origin's inertial position and its
 /// orientation (blade → inertial) as jets in the dummy time.
 #[derive(Debug, Clone, Copy)]
-pub struct FrameMotion {
-    pub origin: JetVec,
-    pub rotation: JetMat,
+pub struct FrameMotion<S = f64> {
+    pub origin: JetVec<S>,
+    pub rotation: JetMat<S>,
     /// Gravity in the inertial frame, m/s².
     pub gravity: [f64; 3],
 }
@@ -35,27 +36,33 @@ pub struct SectionMass {
 /// Section kinematic variables as jets: v, v′, w, w′, φ, the geometric pitch
 /// θ_G (which moves with the cyclic) and the foreshortening u_f.
 #[derive(Debug, Clone, Copy)]
-pub struct SectionJets {
+pub struct SectionJets<S = f64> {
     pub x: f64,
-    pub v: Jet,
-    pub vp: Jet,
-    pub w: Jet,
-    pub wp: Jet,
-    pub phi: Jet,
-    pub theta_g: Jet,
-    pub uf: Jet,
+    pub v: Jet<S>,
+    pub vp: Jet<S>,
+    pub w: Jet<S>,
+    pub wp: Jet<S>,
+    pub phi: Jet<S>,
+    pub theta_g: Jet<S>,
+    pub uf: Jet<S>,
 }
 
 /// Deformed section axes e_η = Tᵀe_y (toward the leading edge) and e_ζ = Tᵀe_z,
 /// Hodges–Dowell moderate-deflection form (rows 2 and 3 of T).
-pub fn section_axes(vp: Jet, wp: Jet, theta1: Jet) -> (JetVec, JetVec) {
+pub fn section_axes<S: Scalar>(vp: Jet<S>, wp: Jet<S>, theta1: Jet<S>) -> (JetVec<S>, JetVec<S>) {
     let (s, c) = theta1.sin_cos();
     section_axes_of(vp, wp, s, c)
 }
 
 /// [`section_axes`] from sin θ₁ and cos θ₁ (as jets).
-fn section_axes_of(vp: Jet, wp: Jet, s: Jet, c: Jet) -> (JetVec, JetVec) {
-    let one = Jet::constant(1.0);
+#[inline]
+fn section_axes_of<S: Scalar>(
+    vp: Jet<S>,
+    wp: Jet<S>,
+    s: Jet<S>,
+    c: Jet<S>,
+) -> (JetVec<S>, JetVec<S>) {
+    let one = Jet::constant(S::constant(1.0));
     let av = one - (vp * vp).scale(0.5);
     let aw = one - (wp * wp).scale(0.5);
     let vw = vp * wp;
@@ -77,58 +84,61 @@ pub fn hodges_dowell_rotation(vp: f64, wp: f64, theta1: f64) -> [[f64; 3]; 3] {
 }
 
 /// ∂(vector)/∂s for the five section variables s = (v, v′, w, w′, φ).
-pub type VirtualDisplacements = [[f64; 3]; 5];
+pub type VirtualDisplacements<S = f64> = [[S; 3]; 5];
 
 /// Kinematics of one section: deformed axes, position and the absolute
 /// acceleration split affinely in (η, ζ), in the blade frame; and the inertial
 /// velocity of the elastic-axis point and of the chord direction, for the
 /// aerodynamics (the velocity of the point at η is `velocity + η·velocity_eta`).
 #[derive(Debug, Clone, Copy)]
-pub struct SectionMotion {
-    pub r0: [f64; 3],
-    pub e_eta: [f64; 3],
-    pub e_zeta: [f64; 3],
+pub struct SectionMotion<S = f64> {
+    pub r0: [S; 3],
+    pub e_eta: [S; 3],
+    pub e_zeta: [S; 3],
     /// (a − g) of the elastic-axis point, blade frame.
-    pub a0: [f64; 3],
-    pub a_eta: [f64; 3],
-    pub a_zeta: [f64; 3],
+    pub a0: [S; 3],
+    pub a_eta: [S; 3],
+    pub a_zeta: [S; 3],
     /// Inertial velocity of the elastic-axis point, blade frame.
-    pub velocity: [f64; 3],
-    pub velocity_eta: [f64; 3],
+    pub velocity: [S; 3],
+    pub velocity_eta: [S; 3],
     /// θ₁ = θ_G + φ (with its sine and cosine) and the slopes, for the
     /// virtual displacements.
-    pub theta1: f64,
-    pub sin_theta1: f64,
-    pub cos_theta1: f64,
-    pub vp: f64,
-    pub wp: f64,
+    pub theta1: S,
+    pub sin_theta1: S,
+    pub cos_theta1: S,
+    pub vp: S,
+    pub wp: S,
 }
 
-impl SectionMotion {
+impl<S: Scalar> SectionMotion<S> {
     /// ∂r/∂s of the section point at (η, ζ) = (0,0), and ∂e_η/∂s, ∂e_ζ/∂s, for
     /// s = (v, v′, w, w′, φ).
+    #[inline]
     pub fn virtual_displacements(
         &self,
     ) -> (
-        VirtualDisplacements,
-        VirtualDisplacements,
-        VirtualDisplacements,
+        VirtualDisplacements<S>,
+        VirtualDisplacements<S>,
+        VirtualDisplacements<S>,
     ) {
         let (vp, wp) = (self.vp, self.wp);
         let (sn, cs) = (self.sin_theta1, self.cos_theta1);
         let (eta, zeta) = (self.e_eta, self.e_zeta);
-        let zero = [0.0; 3];
-        let d0 = [[0.0, 1.0, 0.0], zero, [0.0, 0.0, 1.0], zero, zero];
+        let o = S::zero();
+        let one = S::constant(1.0);
+        let zero = [o; 3];
+        let d0 = [[o, one, o], zero, [o, o, one], zero, zero];
         let d_eta = [
             zero,
-            [-cs, -vp * cs - wp * sn, 0.0],
+            [-cs, -vp * cs - wp * sn, o],
             zero,
             [-sn, -vp * sn, -wp * sn],
             zeta,
         ];
         let d_zeta = [
             zero,
-            [sn, vp * sn - wp * cs, 0.0],
+            [sn, vp * sn - wp * cs, o],
             zero,
             [-cs, -vp * cs, -wp * cs],
             [-eta[0], -eta[1], -eta[2]],
@@ -138,20 +148,21 @@ impl SectionMotion {
 }
 
 /// Section kinematics from the jets and the frame motion (docs/model.md §3.3, steps 2-3).
-pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
+#[inline]
+pub fn section_motion<S: Scalar>(s: &SectionJets<S>, frame: &FrameMotion<S>) -> SectionMotion<S> {
     let theta1 = s.theta_g + s.phi;
     let (sin_theta1, cos_theta1) = theta1.sin_cos();
     let (e_eta, e_zeta) = section_axes_of(s.vp, s.wp, sin_theta1, cos_theta1);
-    let r0 = [Jet::constant(s.x) + s.uf, s.v, s.w];
+    let r0 = [Jet::constant(S::constant(s.x)) + s.uf, s.v, s.w];
     let p0 = jvec_add(&frame.origin, &jmat_vec(&frame.rotation, &r0));
     let p_eta = jmat_vec(&frame.rotation, &e_eta);
     let p_zeta = jmat_vec(&frame.rotation, &e_zeta);
     let r = &frame.rotation;
-    let rt = |a: [f64; 3]| -> [f64; 3] {
+    let rt = |a: [S; 3]| -> [S; 3] {
         let column = |j: usize| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2];
         [column(0), column(1), column(2)]
     };
-    let first = |x: &JetVec| [x[0].d1, x[1].d1, x[2].d1];
+    let first = |x: &JetVec<S>| [x[0].d1, x[1].d1, x[2].d1];
     let a0_in = second(&p0);
     let g = frame.gravity;
     SectionMotion {
@@ -174,20 +185,22 @@ pub fn section_motion(s: &SectionJets, frame: &FrameMotion) -> SectionMotion {
 /// Loads of one section per unit span: generalised loads on s = (v, v′, w, w′, φ),
 /// the net force and the moment about the blade-frame origin (blade frame).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SectionLoads {
-    pub generalized: [f64; 5],
-    pub force: [f64; 3],
-    pub moment: [f64; 3],
+pub struct SectionLoads<S = f64> {
+    pub generalized: [S; 5],
+    pub force: [S; 3],
+    pub moment: [S; 3],
 }
 
 /// Residual inertial loads of one section per unit span.
-pub type SectionInertia = SectionLoads;
+pub type SectionInertia<S = f64> = SectionLoads<S>;
 
-pub(crate) fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+#[inline]
+pub(crate) fn dot<S: Scalar>(a: &[S; 3], b: &[S; 3]) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+#[inline]
+pub(crate) fn cross<S: Scalar>(a: &[S; 3], b: &[S; 3]) -> [S; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -197,12 +210,17 @@ pub(crate) fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 
 /// Inertial (and gravity) residual loads ∫ρ(a − g)·∂r/∂s of a section (docs/model.md §3.3,
 /// step 4).
-pub fn section_inertia(s: &SectionJets, mass: &SectionMass, frame: &FrameMotion) -> SectionInertia {
+pub fn section_inertia<S: Scalar>(
+    s: &SectionJets<S>,
+    mass: &SectionMass,
+    frame: &FrameMotion<S>,
+) -> SectionInertia<S> {
     inertia_of_motion(&section_motion(s, frame), mass)
 }
 
 /// Section inertia from precomputed kinematics.
-pub fn inertia_of_motion(k: &SectionMotion, mass: &SectionMass) -> SectionInertia {
+#[inline]
+pub fn inertia_of_motion<S: Scalar>(k: &SectionMotion<S>, mass: &SectionMass) -> SectionInertia<S> {
     let (d0, d_eta, d_zeta) = k.virtual_displacements();
     let (a0, a_eta, a_zeta) = (k.a0, k.a_eta, k.a_zeta);
     let m = mass.mass;
@@ -210,19 +228,19 @@ pub fn inertia_of_motion(k: &SectionMotion, mass: &SectionMass) -> SectionInerti
     let m22 = m * mass.k_m2 * mass.k_m2;
     let m11 = m * mass.k_m1 * mass.k_m1;
     let generalized = std::array::from_fn(|i| {
-        m * dot(&a0, &d0[i])
-            + me * (dot(&a0, &d_eta[i]) + dot(&a_eta, &d0[i]))
-            + m22 * dot(&a_eta, &d_eta[i])
-            + m11 * dot(&a_zeta, &d_zeta[i])
+        dot(&a0, &d0[i]) * m
+            + (dot(&a0, &d_eta[i]) + dot(&a_eta, &d0[i])) * me
+            + dot(&a_eta, &d_eta[i]) * m22
+            + dot(&a_zeta, &d_zeta[i]) * m11
     });
-    let force = std::array::from_fn(|i| m * a0[i] + me * a_eta[i]);
+    let force = std::array::from_fn(|i| a0[i] * m + a_eta[i] * me);
     let c1 = cross(&k.r0, &a0);
     let c2 = cross(&k.r0, &a_eta);
     let c3 = cross(&k.e_eta, &a0);
     let c4 = cross(&k.e_eta, &a_eta);
     let c5 = cross(&k.e_zeta, &a_zeta);
     let moment =
-        std::array::from_fn(|i| m * c1[i] + me * (c2[i] + c3[i]) + m22 * c4[i] + m11 * c5[i]);
+        std::array::from_fn(|i| c1[i] * m + (c2[i] + c3[i]) * me + c4[i] * m22 + c5[i] * m11);
     SectionLoads {
         generalized,
         force,

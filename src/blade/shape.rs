@@ -6,6 +6,8 @@
 //!
 //! Element DOF order: `[v1, v1', v2, v2', w1, w1', w2, w2', φ1, φmid, φ2]`.
 
+use crate::ad::Scalar;
+
 /// Number of degrees of freedom of one element.
 pub const ELEMENT_DOFS: usize = 11;
 /// Gauss points per element along the span.
@@ -110,13 +112,14 @@ impl ElementShape {
     }
 
     /// (v, v', v'', w, w', w'', φ, φ') from element DOFs `q`.
-    pub fn interpolate(&self, q: &[f64; ELEMENT_DOFS]) -> SectionValues {
+    #[inline]
+    pub fn interpolate<S: Scalar>(&self, q: &[S; ELEMENT_DOFS]) -> SectionValues<S> {
         let h = &self.hermite;
         let n = &self.quadratic;
         let dot4 = |a: &[f64; 4], off: usize| {
-            a[0] * q[off] + a[1] * q[off + 1] + a[2] * q[off + 2] + a[3] * q[off + 3]
+            q[off] * a[0] + q[off + 1] * a[1] + q[off + 2] * a[2] + q[off + 3] * a[3]
         };
-        let dot3 = |a: &[f64; 3]| a[0] * q[8] + a[1] * q[9] + a[2] * q[10];
+        let dot3 = |a: &[f64; 3]| q[8] * a[0] + q[9] * a[1] + q[10] * a[2];
         SectionValues {
             v: dot4(&h.h, 0),
             vp: dot4(&h.dh, 0),
@@ -132,15 +135,15 @@ impl ElementShape {
 
 /// Section displacement values and their spanwise derivatives.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SectionValues {
-    pub v: f64,
-    pub vp: f64,
-    pub vpp: f64,
-    pub w: f64,
-    pub wp: f64,
-    pub wpp: f64,
-    pub phi: f64,
-    pub phip: f64,
+pub struct SectionValues<S = f64> {
+    pub v: S,
+    pub vp: S,
+    pub vpp: S,
+    pub w: S,
+    pub wp: S,
+    pub wpp: S,
+    pub phi: S,
+    pub phip: S,
 }
 
 /// Weights W[p][q] = ∫_{ξ_p}^{1} L_q(ξ) dξ of the Lagrange basis L_q through the

@@ -28,6 +28,7 @@
 
 use super::discretization::Element;
 use super::shape::{ELEMENT_DOFS, ElementShape, GAUSS_POINTS, GAUSS_W, GAUSS_XI};
+use crate::ad::Scalar;
 
 /// The stiffness properties an element's structural loads depend on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,8 +88,8 @@ impl StructuralParts {
 
 /// Section strain measures e = (v″, w″, φ, φ′, w′) and their rows of the
 /// strain-displacement matrix B (e = B q).
-struct Strains {
-    e: [f64; 5],
+struct Strains<S = f64> {
+    e: [S; 5],
     b: [[f64; ELEMENT_DOFS]; 5],
 }
 
@@ -97,7 +98,8 @@ fn strains(el: &Element, xi: f64, q: &ElementVector) -> Strains {
 }
 
 /// [`strains`] with the element's shape functions at the point already formed.
-fn strains_of(shape: &ElementShape, q: &ElementVector) -> Strains {
+#[inline]
+fn strains_of<S: Scalar>(shape: &ElementShape, q: &[S; ELEMENT_DOFS]) -> Strains<S> {
     let s = shape.interpolate(q);
     let mut b = [[0.0; ELEMENT_DOFS]; 5];
     b[0][..4].copy_from_slice(&shape.hermite.ddh);
@@ -111,27 +113,35 @@ fn strains_of(shape: &ElementShape, q: &ElementVector) -> Strains {
     }
 }
 
-/// Gradient (and optionally Hessian) of the three energy parts with respect to
-/// e = (v″, w″, φ, φ′, w′) at pitch θ_G.
-struct EnergyDerivatives {
-    grad: [[f64; 5]; 3],
-    hess: [[[f64; 5]; 5]; 3],
-}
-
 const GJ: usize = 0;
 const EI_FLAP: usize = 1;
 const EI_LAG: usize = 2;
 
-fn energy_derivatives(e: &[f64; 5], theta_g: f64, with_hessian: bool) -> EnergyDerivatives {
-    energy_derivatives_at(e, (theta_g + e[2]).sin_cos(), with_hessian)
+/// The gradients of the three energy parts (order GJ, EI_flap, EI_lag) with
+/// respect to e = (v″, w″, φ, φ′, w′), with (sin θ₁, cos θ₁) of θ₁ = θ_G + φ.
+#[inline]
+fn energy_gradient<S: Scalar>(e: &[S; 5], (s, c): (S, S)) -> [[S; 5]; 3] {
+    let [vpp, wpp, _phi, _phip, wp] = *e;
+    let k2 = vpp * c + wpp * s;
+    let k3 = wpp * c - vpp * s;
+    let tau = e[3] + vpp * wp;
+    let (o, one) = (S::zero(), S::constant(1.0));
+    let dk2 = [c, s, k3, o, o];
+    let dk3 = [-s, c, -k2, o, o];
+    let dtau = [wp, o, o, one, vpp];
+    let mut grad = [[o; 5]; 3];
+    for i in 0..5 {
+        grad[EI_LAG][i] = k2 * dk2[i];
+        grad[EI_FLAP][i] = k3 * dk3[i];
+        grad[GJ][i] = tau * dtau[i];
+    }
+    grad
 }
 
-/// [`energy_derivatives`] with (sin θ₁, cos θ₁), θ₁ = θ_G + φ, already formed.
-fn energy_derivatives_at(
-    e: &[f64; 5],
-    (s, c): (f64, f64),
-    with_hessian: bool,
-) -> EnergyDerivatives {
+/// Hessians of the three energy parts (order GJ, EI_flap, EI_lag) with
+/// respect to e = (v″, w″, φ, φ′, w′) at pitch θ_G.
+fn energy_hessian(e: &[f64; 5], theta_g: f64) -> [[[f64; 5]; 5]; 3] {
+    let (s, c) = (theta_g + e[2]).sin_cos();
     let [vpp, wpp, _phi, _phip, wp] = *e;
     let k2 = vpp * c + wpp * s;
     let k3 = wpp * c - vpp * s;
@@ -139,39 +149,29 @@ fn energy_derivatives_at(
     let dk2 = [c, s, k3, 0.0, 0.0];
     let dk3 = [-s, c, -k2, 0.0, 0.0];
     let dtau = [wp, 0.0, 0.0, 1.0, vpp];
-    let mut d = EnergyDerivatives {
-        grad: [[0.0; 5]; 3],
-        hess: [[[0.0; 5]; 5]; 3],
-    };
+    let mut hess = [[[0.0; 5]; 5]; 3];
     for i in 0..5 {
-        d.grad[EI_LAG][i] = k2 * dk2[i];
-        d.grad[EI_FLAP][i] = k3 * dk3[i];
-        d.grad[GJ][i] = tau * dtau[i];
-    }
-    if with_hessian {
-        for i in 0..5 {
-            for j in 0..5 {
-                d.hess[EI_LAG][i][j] = dk2[i] * dk2[j];
-                d.hess[EI_FLAP][i][j] = dk3[i] * dk3[j];
-                d.hess[GJ][i][j] = dtau[i] * dtau[j];
-            }
+        for j in 0..5 {
+            hess[EI_LAG][i][j] = dk2[i] * dk2[j];
+            hess[EI_FLAP][i][j] = dk3[i] * dk3[j];
+            hess[GJ][i][j] = dtau[i] * dtau[j];
         }
-        // second derivatives of κ₂, κ₃ (through θ₁ = θ_G + φ) and of τ
-        let sym = |h: &mut [[f64; 5]; 5], i: usize, j: usize, v: f64| {
-            h[i][j] += v;
-            if i != j {
-                h[j][i] += v;
-            }
-        };
-        sym(&mut d.hess[EI_LAG], 0, 2, k2 * -s);
-        sym(&mut d.hess[EI_LAG], 1, 2, k2 * c);
-        sym(&mut d.hess[EI_LAG], 2, 2, k2 * -k2);
-        sym(&mut d.hess[EI_FLAP], 0, 2, k3 * -c);
-        sym(&mut d.hess[EI_FLAP], 1, 2, k3 * -s);
-        sym(&mut d.hess[EI_FLAP], 2, 2, k3 * -k3);
-        sym(&mut d.hess[GJ], 0, 4, tau);
     }
-    d
+    // second derivatives of κ₂, κ₃ (through θ₁ = θ_G + φ) and of τ
+    let sym = |h: &mut [[f64; 5]; 5], i: usize, j: usize, v: f64| {
+        h[i][j] += v;
+        if i != j {
+            h[j][i] += v;
+        }
+    };
+    sym(&mut hess[EI_LAG], 0, 2, k2 * -s);
+    sym(&mut hess[EI_LAG], 1, 2, k2 * c);
+    sym(&mut hess[EI_LAG], 2, 2, k2 * -k2);
+    sym(&mut hess[EI_FLAP], 0, 2, k3 * -c);
+    sym(&mut hess[EI_FLAP], 1, 2, k3 * -s);
+    sym(&mut hess[EI_FLAP], 2, 2, k3 * -k3);
+    sym(&mut hess[GJ], 0, 4, tau);
+    hess
 }
 
 /// The per-property parts of element `el`'s structural load vector at element
@@ -181,34 +181,39 @@ fn energy_derivatives_at(
 pub fn structural_parts(el: &Element, q: &ElementVector, theta_control: f64) -> StructuralParts {
     let shapes: [ElementShape; GAUSS_POINTS] =
         std::array::from_fn(|g| ElementShape::at(GAUSS_XI[g], el.length));
-    structural_parts_with(el, &shapes, q, |g, st| {
+    parts_struct(structural_parts_with(el, &shapes, q, |g, st| {
         (theta_control + el.twist[g] + st.e[2]).sin_cos()
-    })
+    }))
 }
 
 /// The parts with (sin θ₁, cos θ₁) at Gauss point g from `angle(g, strains)`.
-fn structural_parts_with(
+#[inline]
+fn structural_parts_with<S: Scalar>(
     el: &Element,
     shapes: &[ElementShape; GAUSS_POINTS],
-    q: &ElementVector,
-    angle: impl Fn(usize, &Strains) -> (f64, f64),
-) -> StructuralParts {
-    let mut parts = [[0.0; ELEMENT_DOFS]; 3];
+    q: &[S; ELEMENT_DOFS],
+    angle: impl Fn(usize, &Strains<S>) -> (S, S),
+) -> [[S; ELEMENT_DOFS]; 3] {
+    let mut parts = [[S::zero(); ELEMENT_DOFS]; 3];
     for g in 0..GAUSS_POINTS {
         let st = strains_of(&shapes[g], q);
-        let d = energy_derivatives_at(&st.e, angle(g, &st), false);
+        let grad = energy_gradient(&st.e, angle(g, &st));
         let w = GAUSS_W[g] * el.length;
         for (k, part) in parts.iter_mut().enumerate() {
             for (i, row) in st.b.iter().enumerate() {
-                let gi = w * d.grad[k][i];
-                if gi != 0.0 {
+                let gi = grad[k][i] * w;
+                if gi != S::zero() {
                     for (pj, bij) in part.iter_mut().zip(row) {
-                        *pj += gi * bij;
+                        *pj += gi * *bij;
                     }
                 }
             }
         }
     }
+    parts
+}
+
+fn parts_struct(parts: [[f64; ELEMENT_DOFS]; 3]) -> StructuralParts {
     StructuralParts {
         gj: parts[GJ],
         ei_flap: parts[EI_FLAP],
@@ -223,7 +228,7 @@ pub fn structural_load_vector(
     theta_control: f64,
 ) -> ElementVector {
     let parts = structural_parts(el, q, theta_control);
-    combined_load_vector(el, &parts)
+    combined_load_vector(el, &[parts.gj, parts.ei_flap, parts.ei_lag])
 }
 
 /// [`structural_load_vector`] with the Gauss-point shape functions
@@ -231,18 +236,22 @@ pub fn structural_load_vector(
 /// Gauss point given, as the blade residual keeps them: θ₁ = θ_control +
 /// twist + φ, the section pitch its kinematics already formed (the same sum,
 /// so the same value).
-pub fn structural_load_vector_with_angles(
+pub fn structural_load_vector_with_angles<S: Scalar>(
     el: &Element,
     shapes: &[ElementShape; GAUSS_POINTS],
-    q: &ElementVector,
-    angles: &[(f64, f64); GAUSS_POINTS],
-) -> ElementVector {
+    q: &[S; ELEMENT_DOFS],
+    angles: &[(S, S); GAUSS_POINTS],
+) -> [S; ELEMENT_DOFS] {
     combined_load_vector(el, &structural_parts_with(el, shapes, q, |g, _| angles[g]))
 }
 
-fn combined_load_vector(el: &Element, parts: &StructuralParts) -> ElementVector {
+#[inline]
+fn combined_load_vector<S: Scalar>(
+    el: &Element,
+    parts: &[[S; ELEMENT_DOFS]; 3],
+) -> [S; ELEMENT_DOFS] {
     std::array::from_fn(|j| {
-        el.gj * parts.gj[j] + el.ei_flap * parts.ei_flap[j] + el.ei_lag * parts.ei_lag[j]
+        parts[GJ][j] * el.gj + parts[EI_FLAP][j] * el.ei_flap + parts[EI_LAG][j] * el.ei_lag
     })
 }
 
@@ -257,14 +266,14 @@ pub fn structural_tangent_parts(
     let mut parts = [[[0.0; ELEMENT_DOFS]; ELEMENT_DOFS]; 3];
     for g in 0..GAUSS_POINTS {
         let st = strains(el, GAUSS_XI[g], q);
-        let d = energy_derivatives(&st.e, theta_control + el.twist[g], true);
+        let hess = energy_hessian(&st.e, theta_control + el.twist[g]);
         let w = GAUSS_W[g] * el.length;
         for (k, part) in parts.iter_mut().enumerate() {
             // Bᵀ H B
             let mut hb = [[0.0; ELEMENT_DOFS]; 5];
             for i in 0..5 {
                 for m in 0..5 {
-                    let him = d.hess[k][i][m];
+                    let him = hess[k][i][m];
                     if him != 0.0 {
                         for j in 0..ELEMENT_DOFS {
                             hb[i][j] += him * st.b[m][j];
@@ -316,7 +325,7 @@ pub fn projected_tangent_parts(
     let mut s_full = vec![0.0; nm * width];
     for g in 0..GAUSS_POINTS {
         let st = strains(el, GAUSS_XI[g], q);
-        let d = energy_derivatives(&st.e, theta_control + el.twist[g], true);
+        let hess = energy_hessian(&st.e, theta_control + el.twist[g]);
         let w = GAUSS_W[g] * el.length;
         // BΦ (5 × N_m) and B1_φ
         b_phi.iter_mut().for_each(|x| *x = 0.0);
@@ -332,7 +341,7 @@ pub fn projected_tangent_parts(
             b_one[i] = st.b[i][8] + st.b[i][9] + st.b[i][10];
         }
         for (o, &k) in out.iter_mut().zip(&order) {
-            let h = &d.hess[k];
+            let h = &hess[k];
             // only the strain rows the property's energy depends on (κ for EI, τ for GJ)
             let live: [bool; 5] = std::array::from_fn(|i| h[i].iter().any(|x| *x != 0.0));
             // H BΦ and H B1_φ on those rows

@@ -25,6 +25,7 @@
 //! Apparent mass M₁₁: 128/(75π) as in Pitt & Peters (1981); Peters (2009) gives
 //! 8/(3π) for the impermeable disc (see the reference file).
 
+use crate::ad::Scalar;
 use std::f64::consts::PI;
 
 /// Apparent-mass diagonal M (nondimensional).
@@ -35,44 +36,47 @@ const SKEW: f64 = 15.0 * PI / 64.0;
 /// Flow through the disc: advance ratio μ and the free-stream component
 /// normal to the disc λ_c (positive down through the disc), both over ΩR.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DiscFlow {
-    pub mu: f64,
-    pub lambda_c: f64,
+pub struct DiscFlow<S = f64> {
+    pub mu: S,
+    pub lambda_c: S,
 }
 
 /// Mass-flow quantities at inflow ν₀.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MassFlow {
-    pub v_t: f64,
-    pub v_m: f64,
+pub struct MassFlow<S = f64> {
+    pub v_t: S,
+    pub v_m: S,
     /// tan(χ/2).
-    pub x: f64,
+    pub x: S,
 }
 
-pub fn mass_flow(flow: DiscFlow, nu0: f64) -> MassFlow {
+pub fn mass_flow<S: Scalar>(flow: DiscFlow<S>, nu0: S) -> MassFlow<S> {
     let lambda = flow.lambda_c + nu0;
-    let v_t = (flow.mu * flow.mu + lambda * lambda).sqrt().max(1e-12);
+    let v_t = (flow.mu * flow.mu + lambda * lambda)
+        .sqrt()
+        .max_value(1e-12);
     let v_m = (flow.mu * flow.mu + lambda * (lambda + nu0)) / v_t;
     // tan(χ/2) = μ / (V_T + λ), χ = atan2(μ, λ)
-    let x = flow.mu / (v_t + lambda).max(1e-12);
+    let x = flow.mu / (v_t + lambda).max_value(1e-12);
     MassFlow { v_t, v_m, x }
 }
 
 /// L⁻¹ = diag(V_T, V_m, V_m) · L̃⁻¹ at inflow ν₀.
-pub fn inverse_l(flow: DiscFlow, nu0: f64) -> [[f64; 3]; 3] {
+pub fn inverse_l<S: Scalar>(flow: DiscFlow<S>, nu0: S) -> [[S; 3]; 3] {
     let MassFlow { v_t, v_m, x } = mass_flow(flow, nu0);
     // L̃ blocks: (0,2) rows/cols [[1/2, −aX], [aX, 2(1 − X²)]], middle 2(1 + X²)
-    let a = SKEW * x;
-    let det = 0.5 * 2.0 * (1.0 - x * x) + a * a;
-    let inv00 = 2.0 * (1.0 - x * x) / det;
+    let a = x * SKEW;
+    let det = (x * x).sub_from(1.0) * (0.5 * 2.0) + a * a;
+    let inv00 = (x * x).sub_from(1.0) * 2.0 / det;
     let inv02 = a / det;
     let inv20 = -a / det;
-    let inv22 = 0.5 / det;
-    let inv11 = 1.0 / (2.0 * (1.0 + x * x));
+    let inv22 = det.div_from(0.5);
+    let inv11 = ((x * x + 1.0) * 2.0).div_from(1.0);
+    let o = S::zero();
     [
-        [v_t * inv00, 0.0, v_t * inv02],
-        [0.0, v_m * inv11, 0.0],
-        [v_m * inv20, 0.0, v_m * inv22],
+        [v_t * inv00, o, v_t * inv02],
+        [o, v_m * inv11, o],
+        [v_m * inv20, o, v_m * inv22],
     ]
 }
 

@@ -13,6 +13,8 @@
 //! the thrust). The inflow is solved in trim and is quasi-static in the
 //! dynamics.
 
+use crate::ad::Scalar;
+
 /// Tail-rotor parameters in the model's form.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TailRotorModel {
@@ -26,34 +28,57 @@ pub struct TailRotorModel {
 
 /// Thrust and torque coefficients with their inflow.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TailRotorState {
-    pub ct: f64,
-    pub cq: f64,
+pub struct TailRotorState<S = f64> {
+    pub ct: S,
+    pub cq: S,
     /// Total inflow ratio λ = λ_c + λ_i.
-    pub lambda: f64,
+    pub lambda: S,
 }
 
 impl TailRotorModel {
     /// Blade-element thrust coefficient at total inflow λ and pitch θ_0.75.
-    pub fn thrust_coefficient(&self, theta75: f64, mu: f64, lambda: f64) -> f64 {
+    #[inline]
+    pub fn thrust_coefficient<S: Scalar>(&self, theta75: S, mu: S, lambda: S) -> S {
         let b = self.tip_loss;
         let root = theta75 - 0.75 * self.twist;
-        0.5 * self.solidity
-            * self.lift_slope
-            * (root * (b.powi(3) / 3.0 + mu * mu * b / 2.0)
-                + self.twist * (b.powi(4) / 4.0 + mu * mu * b * b / 4.0)
-                - lambda * b * b / 2.0)
+        (root * (mu * mu * b / 2.0 + b.powi(3) / 3.0)
+            + (mu * mu * b * b / 4.0 + b.powi(4) / 4.0) * self.twist
+            - lambda * b * b / 2.0)
+            * (0.5 * self.solidity * self.lift_slope)
+    }
+
+    /// The momentum-theory residual R(λ) = λ − λ_c − C_T/(2√(μ² + λ²)) of the
+    /// uniform inflow, and dR/dλ.
+    fn inflow_residual<S: Scalar>(&self, theta75: S, mu: S, lambda_c: S, l: S) -> (S, S) {
+        let ct = self.thrust_coefficient(theta75, mu, l);
+        let root = (mu * mu + l * l).sqrt();
+        let b = self.tip_loss;
+        let dct = -(0.5 * self.solidity * self.lift_slope) * b * b / 2.0;
+        let residual = l - lambda_c - ct / (root * 2.0).max_value(1e-9);
+        let slope = if (root * 2.0).value() > 1e-9 {
+            // d/dλ [C_T/(2r)] = C_T′/(2r) − C_T λ/(2r³)
+            (ct * l / (root * root * root * 2.0) - (root * 2.0).div_from(dct)) + 1.0
+        } else {
+            S::constant(1.0 - dct / 1e-9)
+        };
+        (residual, slope)
     }
 
     /// Solves the uniform inflow by Newton's method (the residual is smooth and
-    /// monotone in λ for the thrusts of interest).
-    pub fn solve(&self, theta75: f64, mu: f64, lambda_c: f64) -> TailRotorState {
+    /// monotone in λ for the thrusts of interest). The iteration runs on the
+    /// values; a scalar that carries derivatives then gets them by the
+    /// implicit-function theorem, two Newton steps in its own arithmetic from
+    /// the converged value (each step doubles the order of the derivatives
+    /// that are exact, so second derivatives are exact too) with the value
+    /// itself left as solved.
+    pub fn solve<S: Scalar>(&self, theta75: S, mu: S, lambda_c: S) -> TailRotorState<S> {
+        let (th, m, lc) = (theta75.value(), mu.value(), lambda_c.value());
         let residual = |l: f64| {
-            let ct = self.thrust_coefficient(theta75, mu, l);
-            l - lambda_c - ct / (2.0 * (mu * mu + l * l).sqrt().max(1e-9))
+            let ct = self.thrust_coefficient(th, m, l);
+            l - lc - ct / (2.0 * (m * m + l * l).sqrt().max(1e-9))
         };
-        let ct0 = self.thrust_coefficient(theta75, mu, lambda_c);
-        let mut lambda = lambda_c + (ct0.abs() / 2.0).sqrt().copysign(ct0).clamp(-0.2, 0.2);
+        let ct0 = self.thrust_coefficient(th, m, lc);
+        let mut lambda = lc + (ct0.abs() / 2.0).sqrt().copysign(ct0).clamp(-0.2, 0.2);
         if lambda.abs() < 1e-6 {
             lambda = 1e-3;
         }
@@ -66,9 +91,17 @@ impl TailRotorModel {
                 break;
             }
         }
-        let ct = self.thrust_coefficient(theta75, mu, lambda);
-        let cq = self.solidity * self.cd0 * (1.0 + 4.65 * mu * mu) / 8.0 + lambda * ct;
-        TailRotorState { ct, cq, lambda }
+        let mut l = S::constant(lambda);
+        if S::DERIVATIVES {
+            for _ in 0..2 {
+                let (r, slope) = self.inflow_residual(theta75, mu, lambda_c, l);
+                // the value part of the correction is dropped: λ stays as solved
+                l -= (r - r.value()) / slope;
+            }
+        }
+        let ct = self.thrust_coefficient(theta75, mu, l);
+        let cq = (mu * 4.65 * mu + 1.0) * (self.solidity * self.cd0) / 8.0 + l * ct;
+        TailRotorState { ct, cq, lambda: l }
     }
 }
 

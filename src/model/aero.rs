@@ -9,27 +9,70 @@
 //! quasi-steady pitch damping. Generalised forces by virtual work at the
 //! aerodynamic centre.
 
+use crate::ad::Scalar;
+use crate::aero::airfoil::TableCoefficients;
 use crate::blade::discretization::Element;
 use crate::blade::residual::AppliedSectionLoads;
 use crate::blade::section::{SectionLoads, SectionMotion, cross, dot};
 
 /// Section coefficients (c_l, c_d, c_m about the aerodynamic centre) versus
-/// angle of attack (rad) and Mach number.
+/// angle of attack (rad) and Mach number, given near a point as functions a
+/// dual number can be carried through ([`LocalCoefficients`]).
 pub trait Airfoil: Send + Sync {
-    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3];
+    /// The coefficients near (α, M) (values), exact in a neighbourhood of the point.
+    fn local(&self, alpha: f64, mach: f64) -> LocalCoefficients;
+
+    /// (c_l, c_d, c_m) at (α, M).
+    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3] {
+        self.local(alpha, mach).evaluate(alpha, mach)
+    }
+}
+
+/// An airfoil's coefficients near one point, for evaluation in any scalar.
+// returned by value at every section look-up: boxing the large variant would allocate
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LocalCoefficients {
+    /// A C81 table's cells (bilinear in α and M).
+    Table(TableCoefficients),
+    /// c_l = aα, constant c_d and c_m.
+    Linear { lift_slope: f64, cd0: f64, cm0: f64 },
+}
+
+impl LocalCoefficients {
+    /// (c_l, c_d, c_m) at α (rad) and M.
+    #[inline]
+    pub fn evaluate<S: Scalar>(&self, alpha: S, mach: S) -> [S; 3] {
+        match self {
+            LocalCoefficients::Table(t) => t.evaluate(alpha, mach),
+            LocalCoefficients::Linear {
+                lift_slope,
+                cd0,
+                cm0,
+            } => [alpha * *lift_slope, S::constant(*cd0), S::constant(*cm0)],
+        }
+    }
+}
+
+/// (c_l, c_d, c_m) of `airfoil` at (α, M) in any scalar: located at the
+/// values, then evaluated in `S` (the branch taken carries its derivative).
+#[inline]
+pub fn section_coefficients<S: Scalar>(airfoil: &dyn Airfoil, alpha: S, mach: S) -> [S; 3] {
+    airfoil
+        .local(alpha.value(), mach.value())
+        .evaluate(alpha, mach)
 }
 
 impl Airfoil for crate::aero::airfoil::AirfoilTable {
-    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3] {
-        let (cl, cd, cm) = crate::aero::airfoil::AirfoilTable::coefficients(self, alpha, mach);
-        [cl, cd, cm]
+    fn local(&self, alpha: f64, mach: f64) -> LocalCoefficients {
+        LocalCoefficients::Table(self.local_coefficients(alpha, mach))
     }
 }
 
 /// A shared table (one parsed C81 file serving a baseline and its perturbed re-analyses).
 impl<T: Airfoil + ?Sized> Airfoil for std::sync::Arc<T> {
-    fn coefficients(&self, alpha: f64, mach: f64) -> [f64; 3] {
-        (**self).coefficients(alpha, mach)
+    fn local(&self, alpha: f64, mach: f64) -> LocalCoefficients {
+        (**self).local(alpha, mach)
     }
 }
 
@@ -43,8 +86,12 @@ pub struct ThinAirfoil {
 }
 
 impl Airfoil for ThinAirfoil {
-    fn coefficients(&self, alpha: f64, _mach: f64) -> [f64; 3] {
-        [self.lift_slope * alpha, self.cd0, self.cm0]
+    fn local(&self, _alpha: f64, _mach: f64) -> LocalCoefficients {
+        LocalCoefficients::Linear {
+            lift_slope: self.lift_slope,
+            cd0: self.cd0,
+            cm0: self.cm0,
+        }
     }
 }
 
@@ -57,7 +104,7 @@ pub fn isa(altitude_m: f64) -> (f64, f64) {
 
 /// Blade-element aerodynamics of one blade at one instant: the applied
 /// section loads for the blade residual.
-pub struct BladeAerodynamics<'a> {
+pub struct BladeAerodynamics<'a, S = f64> {
     pub airfoil: &'a dyn Airfoil,
     pub density: f64,
     pub speed_of_sound: f64,
@@ -70,7 +117,7 @@ pub struct BladeAerodynamics<'a> {
     /// Aerodynamic centre ahead of the elastic axis, fraction of chord.
     pub ac_offset_chord: f64,
     /// Pitt–Peters inflow (ν₀, ν_s, ν_c) and this blade's azimuth.
-    pub inflow: [f64; 3],
+    pub inflow: [S; 3],
     pub azimuth: f64,
     /// (sin, cos) of `azimuth`, formed once per blade evaluation rather than
     /// at every section.
@@ -79,14 +126,14 @@ pub struct BladeAerodynamics<'a> {
     pub shaft_axis: [f64; 3],
 }
 
-impl AppliedSectionLoads for BladeAerodynamics<'_> {
+impl<S: Scalar> AppliedSectionLoads<S> for BladeAerodynamics<'_, S> {
     fn section_loads(
         &mut self,
         _e: usize,
         g: usize,
         el: &Element,
-        m: &SectionMotion,
-    ) -> SectionLoads {
+        m: &SectionMotion<S>,
+    ) -> SectionLoads<S> {
         let r = el.gauss_x(g) / self.radius;
         if r < self.cutout {
             return SectionLoads::default();
@@ -96,45 +143,45 @@ impl AppliedSectionLoads for BladeAerodynamics<'_> {
         let eta_34 = eta_ac - 0.5 * chord;
         // induced inflow, positive down along the shaft: the air moves with −λ_i ΩR z_H
         let (s, c) = self.azimuth_sin_cos;
-        let lambda_i = self.inflow[0] + r * (self.inflow[1] * s + self.inflow[2] * c);
-        let rel: [f64; 3] = std::array::from_fn(|i| {
+        let lambda_i = self.inflow[0] + (self.inflow[1] * s + self.inflow[2] * c) * r;
+        let rel: [S; 3] = std::array::from_fn(|i| {
             m.velocity[i]
-                + eta_34 * m.velocity_eta[i]
+                + m.velocity_eta[i] * eta_34
                 + lambda_i * self.tip_speed * self.shaft_axis[i]
         });
         let ut = dot(&rel, &m.e_eta);
         let up = -dot(&rel, &m.e_zeta);
         let u2 = ut * ut + up * up;
-        if u2 < 1e-12 {
+        if u2.value() < 1e-12 {
             return SectionLoads::default();
         }
         let u = u2.sqrt();
         let alpha = up.atan2(ut);
-        let [mut cl, cd, cm] = self.airfoil.coefficients(alpha, u / self.speed_of_sound);
+        let [mut cl, cd, cm] = section_coefficients(self.airfoil, alpha, u / self.speed_of_sound);
         if r > self.tip_loss {
-            cl = 0.0;
+            cl = S::zero();
         }
-        let q = 0.5 * self.density * u2;
+        let q = u2 * (0.5 * self.density);
         // quasi-steady pitch damping of thin-airfoil theory about the quarter
         // chord (the non-circulatory term of Theodorsen's moment with C(k) = 1):
         // Δc_m = −(π/4)·c·θ̇/U, θ̇ the section's nose-up rotation rate
         let pitch_rate = dot(&m.velocity_eta, &m.e_zeta);
-        let cm = cm - std::f64::consts::FRAC_PI_4 * chord * pitch_rate / u;
+        let cm = cm - pitch_rate * (std::f64::consts::FRAC_PI_4 * chord) / u;
         // lift ⟂ to the relative flow, drag along it, in (η, ζ)
         let f_eta = q * chord * (cl * up - cd * ut) / u;
         let f_zeta = q * chord * (cl * ut + cd * up) / u;
-        let force: [f64; 3] = std::array::from_fn(|i| f_eta * m.e_eta[i] + f_zeta * m.e_zeta[i]);
+        let force: [S; 3] = std::array::from_fn(|i| f_eta * m.e_eta[i] + f_zeta * m.e_zeta[i]);
         let pitch_moment = q * chord * chord * cm;
         // virtual work at the aerodynamic centre r0 + η_ac e_η, moment on δφ
         let (d0, d_eta, _) = m.virtual_displacements();
-        let mut generalized: [f64; 5] = std::array::from_fn(|k| {
-            let d: [f64; 3] = std::array::from_fn(|i| d0[k][i] + eta_ac * d_eta[k][i]);
+        let mut generalized: [S; 5] = std::array::from_fn(|k| {
+            let d: [S; 3] = std::array::from_fn(|i| d0[k][i] + d_eta[k][i] * eta_ac);
             dot(&force, &d)
         });
         generalized[4] += pitch_moment;
-        let r_ac: [f64; 3] = std::array::from_fn(|i| m.r0[i] + eta_ac * m.e_eta[i]);
+        let r_ac: [S; 3] = std::array::from_fn(|i| m.r0[i] + m.e_eta[i] * eta_ac);
         let arm = cross(&r_ac, &force);
-        let axis = [1.0, m.vp, m.wp];
+        let axis = [S::constant(1.0), m.vp, m.wp];
         let moment = std::array::from_fn(|i| arm[i] + pitch_moment * axis[i]);
         SectionLoads {
             generalized,

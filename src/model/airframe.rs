@@ -6,19 +6,21 @@
 //! Everything in body axes about the CG; still air (the helicopter's velocity
 //! is its velocity relative to the air).
 
-use super::frames::cross;
+use super::frames::{cross_const, cross_with_const};
+use crate::ad::Scalar;
 use crate::config::{FuselageAero, Surface, TailRotor};
 use crate::inflow::tail_rotor::{TailRotorModel, TailRotorState};
 
 /// A force and a moment about the CG, body axes.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Loads {
-    pub force: [f64; 3],
-    pub moment: [f64; 3],
+pub struct Loads<S = f64> {
+    pub force: [S; 3],
+    pub moment: [S; 3],
 }
 
-impl Loads {
-    pub fn add(&mut self, o: &Loads) {
+impl<S: Scalar> Loads<S> {
+    #[inline]
+    pub fn add(&mut self, o: &Loads<S>) {
         for i in 0..3 {
             self.force[i] += o.force[i];
             self.moment[i] += o.moment[i];
@@ -26,38 +28,49 @@ impl Loads {
     }
 
     /// A force applied at `point` (body axes from the CG).
-    pub fn at(point: &[f64; 3], force: [f64; 3]) -> Loads {
+    #[inline]
+    pub fn at(point: &[f64; 3], force: [S; 3]) -> Loads<S> {
         Loads {
             force,
-            moment: cross(point, &force),
+            moment: cross_const(point, &force),
+        }
+    }
+
+    /// The value parts.
+    pub fn values(&self) -> Loads {
+        Loads {
+            force: self.force.map(S::value),
+            moment: self.moment.map(S::value),
         }
     }
 }
 
 /// Linear interpolation in a table, clamped at its ends.
-pub fn interpolate(x: &[f64], y: &[f64], at: f64) -> f64 {
+#[inline]
+pub fn interpolate<S: Scalar>(x: &[f64], y: &[f64], at: S) -> S {
     let n = x.len();
-    if at <= x[0] {
-        return y[0];
+    let v = at.value();
+    if v <= x[0] {
+        return S::constant(y[0]);
     }
-    if at >= x[n - 1] {
-        return y[n - 1];
+    if v >= x[n - 1] {
+        return S::constant(y[n - 1]);
     }
-    let i = x.partition_point(|v| *v <= at).clamp(1, n - 1);
+    let i = x.partition_point(|xi| *xi <= v).clamp(1, n - 1);
     let t = (at - x[i - 1]) / (x[i] - x[i - 1]);
-    y[i - 1] + t * (y[i] - y[i - 1])
+    t * (y[i] - y[i - 1]) + y[i - 1]
 }
 
 /// Fuselage aerodynamic loads at body velocity `v` (relative to the air).
-pub fn fuselage_loads(aero: &FuselageAero, v: [f64; 3], density: f64) -> Loads {
+pub fn fuselage_loads<S: Scalar>(aero: &FuselageAero, v: [S; 3], density: f64) -> Loads<S> {
     let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    if speed2 < 1e-10 {
+    if speed2.value() < 1e-10 {
         return Loads::default();
     }
     let speed = speed2.sqrt();
-    let q = 0.5 * density * speed2;
+    let q = speed2 * (0.5 * density);
     let alpha = v[2].atan2(v[0]);
-    let beta = (v[1] / speed).clamp(-1.0, 1.0).asin();
+    let beta = (v[1] / speed).clamp_value(-1.0, 1.0).asin();
     let (ad, bd) = (alpha.to_degrees(), beta.to_degrees());
     let drag = q * interpolate(&aero.alpha_deg, &aero.drag_m2, ad);
     let lift = q * interpolate(&aero.alpha_deg, &aero.lift_m2, ad);
@@ -89,41 +102,41 @@ pub enum SurfaceKind {
 }
 
 /// Loads of an empennage surface with body velocity `v` and rates `omega`.
-pub fn surface_loads(
+pub fn surface_loads<S: Scalar>(
     s: &Surface,
     kind: SurfaceKind,
-    v: [f64; 3],
-    omega: [f64; 3],
+    v: [S; 3],
+    omega: [S; 3],
     density: f64,
-) -> Loads {
-    let wxr = cross(&omega, &s.position_m);
+) -> Loads<S> {
+    let wxr = cross_with_const(&omega, &s.position_m);
     let local = [v[0] + wxr[0], v[1] + wxr[1], v[2] + wxr[2]];
     let (normal, n_idx) = match kind {
         SurfaceKind::Horizontal => (local[2], 2),
         SurfaceKind::Vertical => (local[1], 1),
     };
     let plane2 = local[0] * local[0] + normal * normal;
-    if plane2 < 1e-10 {
+    if plane2.value() < 1e-10 {
         return Loads::default();
     }
     let u = plane2.sqrt();
     let alpha = normal.atan2(local[0]) + s.incidence_deg.to_radians();
-    let q = 0.5 * density * plane2 * s.area_m2;
+    let q = plane2 * (0.5 * density) * s.area_m2;
     let cl = interpolate(&s.alpha_deg, &s.cl, alpha.to_degrees());
     // lift ⟂ to the in-plane flow, opposing the normal velocity; drag along −flow
     let (fl_x, fl_n) = (normal / u, -local[0] / u);
-    let mut force = [0.0; 3];
-    force[0] = q * (cl * fl_x - s.cd0 * local[0] / u);
-    force[n_idx] = q * (cl * fl_n - s.cd0 * normal / u);
+    let mut force = [S::zero(); 3];
+    force[0] = q * (cl * fl_x - local[0] * s.cd0 / u);
+    force[n_idx] = q * (cl * fl_n - normal * s.cd0 / u);
     Loads::at(&s.position_m, force)
 }
 
 /// Tail-rotor loads: thrust along the canted thrust axis.
-pub struct TailRotorLoads {
-    pub loads: Loads,
-    pub state: TailRotorState,
+pub struct TailRotorLoads<S = f64> {
+    pub loads: Loads<S>,
+    pub state: TailRotorState<S>,
     /// Shaft power, W.
-    pub power: f64,
+    pub power: S,
 }
 
 /// The tail-rotor model of a configuration.
@@ -144,16 +157,16 @@ pub fn tail_rotor_axis(t: &TailRotor) -> [f64; 3] {
     [0.0, side * c, -s]
 }
 
-pub fn tail_rotor_loads(
+pub fn tail_rotor_loads<S: Scalar>(
     t: &TailRotor,
     model: &TailRotorModel,
-    theta75: f64,
-    v: [f64; 3],
-    omega: [f64; 3],
+    theta75: S,
+    v: [S; 3],
+    omega: [S; 3],
     density: f64,
-) -> TailRotorLoads {
+) -> TailRotorLoads<S> {
     let n = tail_rotor_axis(t);
-    let wxr = cross(&omega, &t.position_m);
+    let wxr = cross_with_const(&omega, &t.position_m);
     let local = [v[0] + wxr[0], v[1] + wxr[1], v[2] + wxr[2]];
     let tip_speed = t.omega_rad_s * t.radius_m;
     let vn = local[0] * n[0] + local[1] * n[1] + local[2] * n[2];

@@ -5,24 +5,65 @@
 //! second-order jets: attitude C(τ) = C₀(I + [ω×]τ + ½([ω̇×] + [ω×]²)τ²) and
 //! CG displacement C₀(Vτ + ½(V̇ + ω×V)τ²).
 
-use crate::blade::jet::{Jet, JetMat, JetVec, jmat_const, jmat_mul, jmat_vec, jvec_add, rot_z};
+use crate::ad::Scalar;
+use crate::blade::jet::{
+    Jet, JetMat, JetVec, jmat_const, jmat_lift, jmat_mul, jmat_vec, jvec_add, rot_z,
+};
 use crate::blade::section::FrameMotion;
 
-pub type Mat3 = [[f64; 3]; 3];
+pub type Mat3<S = f64> = [[S; 3]; 3];
 
-pub fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+#[inline]
+pub fn mat_mul<S: Scalar>(a: &Mat3<S>, b: &Mat3<S>) -> Mat3<S> {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j])
+    })
 }
 
-pub fn mat_vec(a: &Mat3, x: &[f64; 3]) -> [f64; 3] {
+#[inline]
+pub fn mat_vec<S: Scalar>(a: &Mat3<S>, x: &[S; 3]) -> [S; 3] {
     std::array::from_fn(|i| a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2])
 }
 
-pub fn mat_t_vec(a: &Mat3, x: &[f64; 3]) -> [f64; 3] {
+/// A constant matrix times a vector.
+#[inline]
+pub fn mat_vec_const<S: Scalar>(a: &Mat3, x: &[S; 3]) -> [S; 3] {
+    std::array::from_fn(|i| x[0] * a[i][0] + x[1] * a[i][1] + x[2] * a[i][2])
+}
+
+#[inline]
+pub fn mat_t_vec<S: Scalar>(a: &Mat3<S>, x: &[S; 3]) -> [S; 3] {
     std::array::from_fn(|j| a[0][j] * x[0] + a[1][j] * x[1] + a[2][j] * x[2])
 }
 
-pub fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+/// The transpose of a constant matrix times a vector.
+#[inline]
+pub fn mat_t_vec_const<S: Scalar>(a: &Mat3, x: &[S; 3]) -> [S; 3] {
+    std::array::from_fn(|j| x[0] * a[0][j] + x[1] * a[1][j] + x[2] * a[2][j])
+}
+
+#[inline]
+pub fn cross<S: Scalar>(a: &[S; 3], b: &[S; 3]) -> [S; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// A constant vector crossed with a vector.
+#[inline]
+pub fn cross_const<S: Scalar>(a: &[f64; 3], b: &[S; 3]) -> [S; 3] {
+    [
+        b[2] * a[1] - b[1] * a[2],
+        b[0] * a[2] - b[2] * a[0],
+        b[1] * a[0] - b[0] * a[1],
+    ]
+}
+
+/// A vector crossed with a constant vector.
+#[inline]
+pub fn cross_with_const<S: Scalar>(a: &[S; 3], b: &[f64; 3]) -> [S; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -32,7 +73,7 @@ pub fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 
 /// Body → inertial (NED) direction cosines for Euler angles 3-2-1 (ψ, θ, φ):
 /// C = R_z(ψ) R_y(θ) R_x(φ).
-pub fn body_to_inertial(phi: f64, theta: f64, psi: f64) -> Mat3 {
+pub fn body_to_inertial<S: Scalar>(phi: S, theta: S, psi: S) -> Mat3<S> {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = psi.sin_cos();
@@ -44,7 +85,7 @@ pub fn body_to_inertial(phi: f64, theta: f64, psi: f64) -> Mat3 {
 }
 
 /// Euler-angle rates from body rates: (φ̇, θ̇, ψ̇) = E(φ, θ)(p, q, r).
-pub fn euler_rates(phi: f64, theta: f64, omega: [f64; 3]) -> [f64; 3] {
+pub fn euler_rates<S: Scalar>(phi: S, theta: S, omega: [S; 3]) -> [S; 3] {
     let (sf, cf) = phi.sin_cos();
     let (p, q, r) = (omega[0], omega[1], omega[2]);
     let k = q * sf + r * cf;
@@ -66,24 +107,25 @@ pub fn precone_matrix(precone: f64) -> Mat3 {
 
 /// The rigid-body motion of the fuselage at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodyMotion {
+pub struct BodyMotion<S = f64> {
     /// Body → inertial attitude C₀.
-    pub attitude: Mat3,
+    pub attitude: Mat3<S>,
     /// Body-axis velocity of the CG (u, v, w) relative to still air.
-    pub velocity: [f64; 3],
+    pub velocity: [S; 3],
     /// Body rates (p, q, r).
-    pub rates: [f64; 3],
-    pub velocity_dot: [f64; 3],
-    pub rates_dot: [f64; 3],
+    pub rates: [S; 3],
+    pub velocity_dot: [S; 3],
+    pub rates_dot: [S; 3],
 }
 
-fn skew(w: &[f64; 3]) -> Mat3 {
-    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
+fn skew<S: Scalar>(w: &[S; 3]) -> Mat3<S> {
+    let o = S::zero();
+    [[o, -w[2], w[1]], [w[2], o, -w[0]], [-w[1], w[0], o]]
 }
 
-impl BodyMotion {
+impl<S: Scalar> BodyMotion<S> {
     /// CG position (relative to its current position) and attitude as jets.
-    pub fn jets(&self) -> (JetVec, JetMat) {
+    pub fn jets(&self) -> (JetVec<S>, JetMat<S>) {
         let c0 = &self.attitude;
         let w = skew(&self.rates);
         let wd = skew(&self.rates_dot);
@@ -93,32 +135,32 @@ impl BodyMotion {
             c0,
             &std::array::from_fn(|i| std::array::from_fn(|j| wd[i][j] + w2[i][j])),
         );
-        let rotation: JetMat = std::array::from_fn(|i| {
+        let rotation: JetMat<S> = std::array::from_fn(|i| {
             std::array::from_fn(|j| Jet::new(c0[i][j], c1[i][j], c2[i][j]))
         });
         let v1 = mat_vec(c0, &self.velocity);
         let wxv = cross(&self.rates, &self.velocity);
         let a = mat_vec(c0, &std::array::from_fn(|i| self.velocity_dot[i] + wxv[i]));
-        let origin = std::array::from_fn(|i| Jet::new(0.0, v1[i], a[i]));
+        let origin = std::array::from_fn(|i| Jet::new(S::zero(), v1[i], a[i]));
         (origin, rotation)
     }
 }
 
 /// Blade k's rotating frame: hub at `hub_position` (body axes from the CG),
 /// azimuth ψ_k advancing at Ω, precone; gravity `g` down in NED.
-pub fn blade_frame(
-    body: &BodyMotion,
+pub fn blade_frame<S: Scalar>(
+    body: &BodyMotion<S>,
     hub_position: [f64; 3],
     hub_to_body: &Mat3,
     psi_k: f64,
     omega: f64,
     precone: &Mat3,
     gravity: f64,
-) -> FrameMotion {
+) -> FrameMotion<S> {
     let (cg, attitude) = body.jets();
     let hub_offset = jmat_vec(
         &attitude,
-        &[0, 1, 2].map(|i| Jet::constant(hub_position[i])),
+        &[0, 1, 2].map(|i| Jet::constant(S::constant(hub_position[i]))),
     );
     let spin = jmat_mul(
         &jmat_const(*hub_to_body),
@@ -126,7 +168,7 @@ pub fn blade_frame(
     );
     FrameMotion {
         origin: jvec_add(&cg, &hub_offset),
-        rotation: jmat_mul(&attitude, &spin),
+        rotation: jmat_mul(&attitude, &jmat_lift(&spin)),
         gravity: [0.0, 0.0, gravity],
     }
 }

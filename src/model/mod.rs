@@ -17,6 +17,7 @@ pub mod airframe;
 pub mod frames;
 pub mod layout;
 
+use crate::ad::Scalar;
 use crate::blade::discretization::Blade;
 use crate::blade::jet::Jet;
 use crate::blade::modes::blade_modes;
@@ -30,8 +31,8 @@ use airframe::{
     Loads, SurfaceKind, fuselage_loads, surface_loads, tail_rotor_loads, tail_rotor_model,
 };
 use frames::{
-    BodyMotion, Mat3, blade_frame, blade_to_body, body_to_inertial, cross, euler_rates,
-    hub_to_body, mat_t_vec, mat_vec, precone_matrix,
+    BodyMotion, Mat3, blade_frame, blade_to_body, body_to_inertial, cross, cross_const,
+    cross_with_const, euler_rates, hub_to_body, mat_t_vec_const, mat_vec_const, precone_matrix,
 };
 
 pub use layout::{
@@ -76,15 +77,15 @@ pub struct Helicopter {
     pub shaft_in_blade: [f64; 3],
 }
 
-/// Per-thread scratch for residual evaluations.
-pub struct ModelWorkspace {
-    blade: ResidualWorkspace,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    qdd: Vec<f64>,
-    out: Vec<f64>,
+/// Per-thread scratch for residual evaluations (in the scalar `S` they run in).
+pub struct ModelWorkspace<S = f64> {
+    blade: ResidualWorkspace<S>,
+    q: Vec<S>,
+    qd: Vec<S>,
+    qdd: Vec<S>,
+    out: Vec<S>,
     /// The blades' contributions of [`Helicopter::residual`].
-    blades: Vec<BladeContribution>,
+    blades: Vec<BladeContribution<S>>,
 }
 
 /// Most blade modes the coupled model keeps (the modal residual of a blade
@@ -93,14 +94,14 @@ pub const MAX_MODES: usize = 32;
 
 /// What one blade contributes at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BladeContribution {
+pub struct BladeContribution<S = f64> {
     /// Φᵀ F: the modal residual of the blade equations (the first
     /// `n_modes` entries; the rest zero).
-    pub modal: [f64; MAX_MODES],
+    pub modal: [S; MAX_MODES],
     /// Force and moment of the blade on the fuselage (body axes, about the CG).
-    pub on_body: Loads,
+    pub on_body: Loads<S>,
     /// Aerodynamic force and moment of the blade about the hub centre, hub axes.
-    pub aero_hub: Loads,
+    pub aero_hub: Loads<S>,
 }
 
 /// Derived rotor-level quantities at one instant (for reports and inflow).
@@ -188,14 +189,15 @@ impl Helicopter {
         })
     }
 
-    pub fn workspace(&self) -> ModelWorkspace {
+    /// Scratch for residual evaluations in the scalar `S`.
+    pub fn workspace<S: Scalar>(&self) -> ModelWorkspace<S> {
         let n = self.blade.dof_count();
         ModelWorkspace {
             blade: ResidualWorkspace::new(&self.blade),
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            qdd: vec![0.0; n],
-            out: vec![0.0; n],
+            q: vec![S::zero(); n],
+            qd: vec![S::zero(); n],
+            qdd: vec![S::zero(); n],
+            out: vec![S::zero(); n],
             blades: Vec::with_capacity(self.layout.n_blades()),
         }
     }
@@ -210,34 +212,63 @@ impl Helicopter {
     /// Φᵀ F + 2ζ_s ω_j η̇_j: the structural damping acts on the modal
     /// equations only (it is internal to the blade, so it adds no hub load).
     #[allow(clippy::too_many_arguments)]
-    pub fn blade_contribution(
+    pub fn blade_contribution<S: Scalar>(
         &self,
-        body: &BodyMotion,
-        inflow: [f64; 3],
-        controls: &[f64; 4],
+        body: &BodyMotion<S>,
+        inflow: [S; 3],
+        controls: &[S; 4],
         psi_k: f64,
-        eta: &[f64],
-        eta_d: &[f64],
-        eta_dd: &[f64],
-        ws: &mut ModelWorkspace,
-    ) -> BladeContribution {
+        eta: &[S],
+        eta_d: &[S],
+        eta_dd: &[S],
+        ws: &mut ModelWorkspace<S>,
+    ) -> BladeContribution<S> {
+        self.blade_contribution_in(
+            &self.modes,
+            body,
+            inflow,
+            controls,
+            psi_k,
+            eta,
+            eta_d,
+            eta_dd,
+            ws,
+        )
+    }
+
+    /// [`Self::blade_contribution`] on a given modal basis `modes` (Φ, one
+    /// vector over the blade's DOFs per mode; its entries plain numbers or
+    /// scalars of `S`, e.g. a basis moving along a direction).
+    #[allow(clippy::too_many_arguments)]
+    pub fn blade_contribution_in<S: Scalar, P: ModeEntry<S>>(
+        &self,
+        modes: &[Vec<P>],
+        body: &BodyMotion<S>,
+        inflow: [S; 3],
+        controls: &[S; 4],
+        psi_k: f64,
+        eta: &[S],
+        eta_d: &[S],
+        eta_dd: &[S],
+        ws: &mut ModelWorkspace<S>,
+    ) -> BladeContribution<S> {
         let n = self.blade.dof_count();
         for v in [&mut ws.q, &mut ws.qd, &mut ws.qdd, &mut ws.out] {
-            v.iter_mut().for_each(|x| *x = 0.0);
+            v.iter_mut().for_each(|x| *x = S::zero());
         }
-        for (j, phi) in self.modes.iter().enumerate() {
+        for (j, phi) in modes.iter().enumerate() {
             for d in 0..n {
-                ws.q[d] += phi[d] * eta[j];
-                ws.qd[d] += phi[d] * eta_d[j];
-                ws.qdd[d] += phi[d] * eta_dd[j];
+                ws.q[d] += phi[d].times(eta[j]);
+                ws.qd[d] += phi[d].times(eta_d[j]);
+                ws.qdd[d] += phi[d].times(eta_dd[j]);
             }
         }
         let (s, c) = psi_k.sin_cos();
         let om = self.omega;
         let theta = Jet::new(
             controls[0] + controls[1] * c + controls[2] * s,
-            om * (-controls[1] * s + controls[2] * c),
-            -om * om * (controls[1] * c + controls[2] * s),
+            (-controls[1] * s + controls[2] * c) * om,
+            (controls[1] * c + controls[2] * s) * (-om * om),
         );
         let frame = blade_frame(
             body,
@@ -277,26 +308,29 @@ impl Helicopter {
             &mut ws.blade,
             &mut ws.out,
         );
-        let mut modal = [0.0; MAX_MODES];
+        let mut modal = [S::zero(); MAX_MODES];
         for (((m, phi), &c), &rate) in modal
             .iter_mut()
-            .zip(&self.modes)
+            .zip(modes)
             .zip(&self.modal_damping)
             .zip(eta_d)
         {
-            let projected: f64 = phi.iter().zip(&ws.out).map(|(a, b)| a * b).sum();
+            let mut projected = phi[0].times(ws.out[0]);
+            for d in 1..n {
+                projected += phi[d].times(ws.out[d]);
+            }
             // skipped at ζ_s = 0 so that the undamped model is reproduced bit for bit
             *m = if c == 0.0 {
                 projected
             } else {
-                projected + c * rate
+                projected + rate * c
             };
         }
         let to_body = blade_to_body(&self.hub_to_body, psi_k, &self.precone);
         let hub = self.config.rotor.hub_position_m;
-        let force = mat_vec(&to_body, &loads.force).map(|x| -x);
-        let moment_hub = mat_vec(&to_body, &loads.moment).map(|x| -x);
-        let arm = cross(&hub, &force);
+        let force = mat_vec_const(&to_body, &loads.force).map(|x| -x);
+        let moment_hub = mat_vec_const(&to_body, &loads.moment).map(|x| -x);
+        let arm = cross_const(&hub, &force);
         let on_body = Loads {
             force,
             moment: std::array::from_fn(|i| moment_hub[i] + arm[i]),
@@ -308,8 +342,8 @@ impl Helicopter {
             &self.precone,
         );
         let aero_hub = Loads {
-            force: mat_vec(&to_hub, &loads.applied_force),
-            moment: mat_vec(&to_hub, &loads.applied_moment),
+            force: mat_vec_const(&to_hub, &loads.applied_force),
+            moment: mat_vec_const(&to_hub, &loads.applied_moment),
         };
         BladeContribution {
             modal,
@@ -319,15 +353,15 @@ impl Helicopter {
     }
 
     /// Flow through the main-rotor disc from the body motion.
-    pub fn disc_flow(&self, velocity: [f64; 3], rates: [f64; 3]) -> DiscFlow {
+    pub fn disc_flow<S: Scalar>(&self, velocity: [S; 3], rates: [S; 3]) -> DiscFlow<S> {
         let hub = self.config.rotor.hub_position_m;
-        let wxr = cross(&rates, &hub);
+        let wxr = cross_with_const(&rates, &hub);
         let v = [
             velocity[0] + wxr[0],
             velocity[1] + wxr[1],
             velocity[2] + wxr[2],
         ];
-        let vh = mat_t_vec(&self.hub_to_body, &v);
+        let vh = mat_t_vec_const(&self.hub_to_body, &v);
         let tip = self.omega * self.radius;
         DiscFlow {
             mu: (vh[0] * vh[0] + vh[1] * vh[1]).sqrt() / tip,
@@ -336,7 +370,7 @@ impl Helicopter {
     }
 
     /// Pitt–Peters forcing {C_T, C_L, C_M} from the rotor's aerodynamic hub loads (hub axes).
-    pub fn inflow_forcing(&self, aero_hub: &Loads) -> [f64; 3] {
+    pub fn inflow_forcing<S: Scalar>(&self, aero_hub: &Loads<S>) -> [S; 3] {
         let tip = self.omega * self.radius;
         let norm = self.density * std::f64::consts::PI * self.radius * self.radius * tip * tip;
         [
@@ -348,13 +382,13 @@ impl Helicopter {
 
     /// Loads of everything but the main rotor on the fuselage (body axes, CG),
     /// including the fuselage's weight (blades weigh through their own loads).
-    pub fn airframe_loads(
+    pub fn airframe_loads<S: Scalar>(
         &self,
-        attitude: &Mat3,
-        velocity: [f64; 3],
-        rates: [f64; 3],
-        theta_tr: f64,
-    ) -> (Loads, f64) {
+        attitude: &Mat3<S>,
+        velocity: [S; 3],
+        rates: [S; 3],
+        theta_tr: S,
+    ) -> (Loads<S>, S) {
         let c = &self.config;
         let rho = self.density;
         let mut total = fuselage_loads(&c.fuselage.aero, velocity, rho);
@@ -381,7 +415,10 @@ impl Helicopter {
             rho,
         );
         total.add(&tr.loads);
-        let weight = mat_t_vec(attitude, &[0.0, 0.0, c.fuselage.mass_kg * self.gravity]);
+        let mg = c.fuselage.mass_kg * self.gravity;
+        let weight: [S; 3] = std::array::from_fn(|j| {
+            attitude[0][j] * 0.0 + attitude[1][j] * 0.0 + attitude[2][j] * mg
+        });
         for i in 0..3 {
             total.force[i] += weight[i];
         }
@@ -389,7 +426,7 @@ impl Helicopter {
     }
 
     /// The body motion encoded in (x, ẋ).
-    pub fn body_motion(x: &[f64], xdot: &[f64]) -> BodyMotion {
+    pub fn body_motion<S: Scalar>(x: &[S], xdot: &[S]) -> BodyMotion<S> {
         BodyMotion {
             attitude: body_to_inertial(x[6], x[7], x[8]),
             velocity: [x[0], x[1], x[2]],
@@ -400,20 +437,20 @@ impl Helicopter {
     }
 
     /// Blade k's contribution at state (x, ẋ), controls u, blade 1 at ψ.
-    pub fn contribution_of(
+    pub fn contribution_of<S: Scalar>(
         &self,
-        x: &[f64],
-        xdot: &[f64],
-        u: &[f64; 4],
+        x: &[S],
+        xdot: &[S],
+        u: &[S; 4],
         psi: f64,
         k: usize,
-        ws: &mut ModelWorkspace,
-    ) -> BladeContribution {
+        ws: &mut ModelWorkspace<S>,
+    ) -> BladeContribution<S> {
         let lay = &self.layout;
         let nm = lay.n_modes();
-        let mut eta = [0.0; MAX_MODES];
-        let mut eta_d = [0.0; MAX_MODES];
-        let mut eta_dd = [0.0; MAX_MODES];
+        let mut eta = [S::zero(); MAX_MODES];
+        let mut eta_d = [S::zero(); MAX_MODES];
+        let mut eta_dd = [S::zero(); MAX_MODES];
         for j in 0..nm {
             eta[j] = x[lay.blade_position(k, j)];
             eta_d[j] = x[lay.blade_rate(k, j)];
@@ -433,14 +470,14 @@ impl Helicopter {
     }
 
     /// Every blade's contribution.
-    pub fn contributions(
+    pub fn contributions<S: Scalar>(
         &self,
-        x: &[f64],
-        xdot: &[f64],
-        u: &[f64; 4],
+        x: &[S],
+        xdot: &[S],
+        u: &[S; 4],
         psi: f64,
-        ws: &mut ModelWorkspace,
-    ) -> Vec<BladeContribution> {
+        ws: &mut ModelWorkspace<S>,
+    ) -> Vec<BladeContribution<S>> {
         (0..self.layout.n_blades())
             .map(|k| self.contribution_of(x, xdot, u, psi, k, ws))
             .collect()
@@ -448,13 +485,13 @@ impl Helicopter {
 
     /// The residual rows from the blades' contributions: blade kinematics and
     /// dynamics, fuselage equilibrium and kinematics, inflow.
-    pub fn assemble(
+    pub fn assemble<S: Scalar>(
         &self,
-        x: &[f64],
-        xdot: &[f64],
-        u: &[f64; 4],
-        blades: &[BladeContribution],
-        f: &mut [f64],
+        x: &[S],
+        xdot: &[S],
+        u: &[S; 4],
+        blades: &[BladeContribution<S>],
+        f: &mut [S],
     ) {
         let lay = &self.layout;
         let nm = lay.n_modes();
@@ -483,11 +520,11 @@ impl Helicopter {
             [0.0, fus.iyy_kgm2, 0.0],
             [-fus.ixz_kgm2, 0.0, fus.izz_kgm2],
         ];
-        let iw = mat_vec(&inertia, &rates);
-        let iwd = mat_vec(&inertia, &[xdot[3], xdot[4], xdot[5]]);
+        let iw = mat_vec_const(&inertia, &rates);
+        let iwd = mat_vec_const(&inertia, &[xdot[3], xdot[4], xdot[5]]);
         let wxiw = cross(&rates, &iw);
         for i in 0..3 {
-            f[i] = m * (xdot[i] + wxv[i]) - on_body.force[i];
+            f[i] = (xdot[i] + wxv[i]) * m - on_body.force[i];
             f[3 + i] = iwd[i] + wxiw[i] - on_body.moment[i];
         }
         let e = euler_rates(x[6], x[7], rates);
@@ -499,7 +536,7 @@ impl Helicopter {
         let li = inverse_l(flow, inflow[0]);
         let rhs = [forcing[0], -forcing[1], -forcing[2]];
         for i in 0..3 {
-            f[9 + i] = APPARENT_MASS[i] * xdot[9 + i] / self.omega
+            f[9 + i] = xdot[9 + i] * APPARENT_MASS[i] / self.omega
                 + li[i][0] * inflow[0]
                 + li[i][1] * inflow[1]
                 + li[i][2] * inflow[2]
@@ -508,14 +545,14 @@ impl Helicopter {
     }
 
     /// Residual f(x, ẋ, u; ψ) of the whole helicopter with blade 1 at azimuth ψ.
-    pub fn residual(
+    pub fn residual<S: Scalar>(
         &self,
-        x: &[f64],
-        xdot: &[f64],
-        u: &[f64; 4],
+        x: &[S],
+        xdot: &[S],
+        u: &[S; 4],
         psi: f64,
-        ws: &mut ModelWorkspace,
-        f: &mut [f64],
+        ws: &mut ModelWorkspace<S>,
+        f: &mut [S],
     ) {
         let mut blades = std::mem::take(&mut ws.blades);
         blades.clear();
@@ -524,5 +561,26 @@ impl Helicopter {
         }
         self.assemble(x, xdot, u, &blades, f);
         ws.blades = blades;
+    }
+}
+
+/// An entry of a modal basis: a plain number or a scalar of `S` (a basis
+/// that moves with the derivative directions).
+pub trait ModeEntry<S: Scalar>: Copy {
+    /// self · x.
+    fn times(self, x: S) -> S;
+}
+
+impl<S: Scalar> ModeEntry<S> for f64 {
+    #[inline(always)]
+    fn times(self, x: S) -> S {
+        x * self
+    }
+}
+
+impl<const N: usize, T: Scalar> ModeEntry<crate::ad::Dual<N, T>> for crate::ad::Dual<N, T> {
+    #[inline(always)]
+    fn times(self, x: crate::ad::Dual<N, T>) -> crate::ad::Dual<N, T> {
+        self * x
     }
 }

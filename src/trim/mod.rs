@@ -15,9 +15,10 @@
 
 pub mod sensitivity;
 
+use crate::ad::Scalar;
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
-use crate::model::frames::{BodyMotion, body_to_inertial, mat_t_vec};
+use crate::model::frames::{BodyMotion, body_to_inertial};
 use crate::model::{Helicopter, MAX_MODES, ModelWorkspace};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -206,15 +207,15 @@ impl TrimSolution {
 }
 
 /// η(ψ), dη/dψ, d²η/dψ² of a harmonic series [a0, a1c, a1s, …].
-fn harmonic_series(a: &[f64], psi: f64) -> [f64; 3] {
-    let mut out = [a[0], 0.0, 0.0];
+pub(crate) fn harmonic_series<S: Scalar>(a: &[S], psi: f64) -> [S; 3] {
+    let mut out = [a[0], S::zero(), S::zero()];
     for n in 1..=(a.len() - 1) / 2 {
         let (s, c) = (n as f64 * psi).sin_cos();
         let (ac, as_) = (a[2 * n - 1], a[2 * n]);
         let nf = n as f64;
         out[0] += ac * c + as_ * s;
-        out[1] += nf * (-ac * s + as_ * c);
-        out[2] += -nf * nf * (ac * c + as_ * s);
+        out[1] += (-ac * s + as_ * c) * nf;
+        out[2] += (ac * c + as_ * s) * (-nf * nf);
     }
     out
 }
@@ -250,9 +251,9 @@ pub struct TrimProblem<'a> {
 }
 
 /// Azimuth-averaged totals at a candidate trim (for reports).
-struct Averages {
-    aero_hub: Loads,
-    power: f64,
+struct Averages<S = f64> {
+    aero_hub: Loads<S>,
+    power: S,
 }
 
 impl<'a> TrimProblem<'a> {
@@ -358,13 +359,16 @@ impl<'a> TrimProblem<'a> {
         self.evaluate(z, ws, r).power
     }
 
-    fn velocity(&self, pitch: f64, roll: f64) -> [f64; 3] {
+    fn velocity<S: Scalar>(&self, pitch: S, roll: S) -> [S; 3] {
         let v = self.condition.speed_kt * KNOT;
-        let c0 = body_to_inertial(roll, pitch, 0.0);
-        mat_t_vec(&c0, &[v, 0.0, -self.condition.climb_rate_m_s])
+        let c0 = body_to_inertial(roll, pitch, S::zero());
+        let w = [v, 0.0, -self.condition.climb_rate_m_s];
+        std::array::from_fn(|j| c0[0][j] * w[0] + c0[1][j] * w[1] + c0[2][j] * w[2])
     }
 
-    fn evaluate(&self, z: &[f64], ws: &mut ModelWorkspace, r: &mut [f64]) -> Averages {
+    /// The scaled residual R(z) and the averages, in any scalar (the trim's
+    /// exact Jacobian is this in dual numbers).
+    fn evaluate<S: Scalar>(&self, z: &[S], ws: &mut ModelWorkspace<S>, r: &mut [S]) -> Averages<S> {
         let h = self.heli;
         let uk = &self.unknowns;
         let nm = uk.modes;
@@ -377,32 +381,36 @@ impl<'a> TrimProblem<'a> {
             z[uk.controls() + 3],
         ];
         let (pitch, roll) = (z[uk.attitude()], z[uk.attitude() + 1]);
-        let attitude = body_to_inertial(roll, pitch, 0.0);
+        let attitude = body_to_inertial(roll, pitch, S::zero());
         let velocity = self.velocity(pitch, roll);
+        let zero = [S::zero(); 3];
         let body = BodyMotion {
             attitude,
             velocity,
-            rates: [0.0; 3],
-            velocity_dot: [0.0; 3],
-            rates_dot: [0.0; 3],
+            rates: zero,
+            velocity_dot: zero,
+            rates_dot: zero,
         };
-        r.iter_mut().for_each(|x| *x = 0.0);
+        r.iter_mut().for_each(|x| *x = S::zero());
         let n_psi = self.options.azimuths;
         let nb = h.layout.n_blades() as f64;
         let om = h.omega;
-        let (mut eta, mut eta_d, mut eta_dd) =
-            ([0.0; MAX_MODES], [0.0; MAX_MODES], [0.0; MAX_MODES]);
+        let (mut eta, mut eta_d, mut eta_dd) = (
+            [S::zero(); MAX_MODES],
+            [S::zero(); MAX_MODES],
+            [S::zero(); MAX_MODES],
+        );
         let mut on_body = Loads::default();
         let mut aero_hub = Loads::default();
-        let mut torque = 0.0;
+        let mut torque = S::zero();
         let modal_scale = self.modal_scale();
         for i in 0..n_psi {
             let psi = 2.0 * PI * i as f64 / n_psi as f64;
             for j in 0..nm {
                 let s = harmonic_series(&z[j * np..(j + 1) * np], psi);
                 eta[j] = s[0];
-                eta_d[j] = om * s[1];
-                eta_dd[j] = om * om * s[2];
+                eta_d[j] = s[1] * om;
+                eta_dd[j] = s[2] * (om * om);
             }
             let b = h.blade_contribution(
                 &body,
@@ -419,25 +427,25 @@ impl<'a> TrimProblem<'a> {
                 r[j * np] += q;
                 for n in 1..=self.options.harmonics {
                     let (s, c) = (n as f64 * psi).sin_cos();
-                    r[j * np + 2 * n - 1] += 2.0 * q * c;
-                    r[j * np + 2 * n] += 2.0 * q * s;
+                    r[j * np + 2 * n - 1] += q * 2.0 * c;
+                    r[j * np + 2 * n] += q * 2.0 * s;
                 }
             }
             // the hub loads of the rotor: N_b times the reference blade, averaged
             let w = nb / n_psi as f64;
             for k in 0..3 {
-                on_body.force[k] += w * b.on_body.force[k];
-                on_body.moment[k] += w * b.on_body.moment[k];
-                aero_hub.force[k] += w * b.aero_hub.force[k];
-                aero_hub.moment[k] += w * b.aero_hub.moment[k];
+                on_body.force[k] += b.on_body.force[k] * w;
+                on_body.moment[k] += b.on_body.moment[k] * w;
+                aero_hub.force[k] += b.aero_hub.force[k] * w;
+                aero_hub.moment[k] += b.aero_hub.moment[k] * w;
             }
-            torque -= w * b.aero_hub.moment[2];
+            torque -= b.aero_hub.moment[2] * w;
         }
-        let (airframe, tail_power) = h.airframe_loads(&attitude, velocity, [0.0; 3], controls[3]);
+        let (airframe, tail_power) = h.airframe_loads(&attitude, velocity, zero, controls[3]);
         on_body.add(&airframe);
         // steady inflow: L⁻¹ν − {C_T, −C_L, −C_M}
-        let forcing = h.inflow_forcing(&aero_hub);
-        let flow: DiscFlow = h.disc_flow(velocity, [0.0; 3]);
+        let forcing: [S; 3] = h.inflow_forcing(&aero_hub);
+        let flow: DiscFlow<S> = h.disc_flow(velocity, zero);
         let li = inverse_l(flow, inflow[0]);
         let rhs = [forcing[0], -forcing[1], -forcing[2]];
         for k in 0..3 {
