@@ -26,6 +26,18 @@ impl<const N: usize, T: Scalar> Default for Dual<N, T> {
 }
 
 impl<const N: usize, T: Scalar> Dual<N, T> {
+    /// A value with its derivatives.
+    #[inline]
+    pub fn new(re: T, eps: [T; N]) -> Self {
+        Dual { re, eps }
+    }
+
+    /// The derivatives along the N directions.
+    #[inline]
+    pub fn eps(&self) -> &[T; N] {
+        &self.eps
+    }
+
     /// The value `re` moving along direction `lane` at unit rate.
     #[inline]
     pub fn variable(re: T, lane: usize) -> Self {

@@ -12,6 +12,8 @@
 //! `f64` instantiation is the same arithmetic, operation for operation, as
 //! the model written for `f64` alone (bit-identical results).
 
+#[cfg(feature = "ad-comparison")]
+pub mod comparison;
 pub mod dual;
 
 pub use dual::Dual;

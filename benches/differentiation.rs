@@ -1,0 +1,243 @@
+//! The differentiation spike (docs/total-sensitivities.md, "What one
+//! derivative costs"): one evaluation of the real blade contribution
+//! (`Helicopter::contribution_of`, BO-105 trimmed at 80 kt, blade 1 at
+//! ψ = 0.3 rad) in each scalar the residual path is written over:
+//!
+//! - `f64`, the plain evaluation;
+//! - the project's forward duals `Dual<N>` with N = 1, 4, 8, 16, 32 and 38
+//!   lanes (38: every input the blade contribution reads — its modal
+//!   positions, rates and accelerations, the body's velocity, rates,
+//!   attitude and accelerations, the inflow and the controls — so one
+//!   evaluation gives its whole Jacobian);
+//! - second order: `Dual<1, Dual<1>>` (a hyper-dual number) and
+//!   `Dual<38, Dual<1>>` (the Jacobian's derivative along one direction: what
+//!   a direction of the total sensitivities needs per blade azimuth);
+//! - with `--features ad-comparison`: num-dual's `Dual64`, `DualSVec64<N>`,
+//!   `HyperDual64` and echidna's `Reverse<f64>` (gradient and
+//!   forward-over-reverse HVP), behind the same scalar trait.
+//!
+//! `cargo bench --bench differentiation` (`--features ad-comparison` for the
+//! other crates). Report ratios to the `f64` row of the same run.
+use divan::{Bencher, black_box};
+use rotorsweep::ad::{Dual, Scalar};
+use rotorsweep::config;
+use rotorsweep::model::{Helicopter, ModelWorkspace};
+use rotorsweep::pipeline::{PipelineOptions, load_airfoil, model_stage, modes_stage, trim_stage};
+use rotorsweep::trim::{FlightCondition, periodic_state};
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    divan::main();
+}
+
+const PSI: f64 = 0.3;
+
+struct Case {
+    heli: Helicopter,
+    x: Vec<f64>,
+    xd: Vec<f64>,
+    u: [f64; 4],
+    /// The inputs blade 1's contribution reads: (in ẋ?, index) of x / ẋ, or u.
+    inputs: Vec<Input>,
+}
+
+#[derive(Clone, Copy)]
+enum Input {
+    State(usize),
+    Rate(usize),
+    Control(usize),
+}
+
+fn case() -> Case {
+    let cfg = config::load("bo105", &[]).unwrap();
+    let opts = PipelineOptions::default();
+    let m = modes_stage(&cfg, opts.modes).unwrap();
+    let heli = model_stage(&cfg, m.blade, &m.modes, &load_airfoil(&cfg).unwrap()).unwrap();
+    let cond = FlightCondition {
+        speed_kt: 80.0,
+        climb_rate_m_s: 0.0,
+    };
+    let sol = trim_stage(&heli, cond, opts.trim).unwrap();
+    let (x, xd, u) = periodic_state(&heli, &sol, PSI);
+    let lay = &heli.layout;
+    let mut inputs: Vec<Input> = (0..12).filter(|&i| i != 8).map(Input::State).collect();
+    inputs.extend((0..6).map(Input::Rate));
+    for j in 0..lay.n_modes() {
+        inputs.push(Input::State(lay.blade_position(0, j)));
+        inputs.push(Input::State(lay.blade_rate(0, j)));
+        inputs.push(Input::Rate(lay.blade_rate(0, j)));
+    }
+    inputs.extend((0..3).map(Input::Control));
+    Case {
+        heli,
+        x,
+        xd,
+        u,
+        inputs,
+    }
+}
+
+/// The case's state with input k seeded by `seed(k, value)`.
+fn lifted<S: Scalar>(c: &Case, mut seed: impl FnMut(usize, f64) -> S) -> (Vec<S>, Vec<S>, [S; 4]) {
+    let mut x: Vec<S> = c.x.iter().map(|v| S::constant(*v)).collect();
+    let mut xd: Vec<S> = c.xd.iter().map(|v| S::constant(*v)).collect();
+    let mut u: [S; 4] = c.u.map(S::constant);
+    for (k, input) in c.inputs.iter().enumerate() {
+        match *input {
+            Input::State(i) => x[i] = seed(k, c.x[i]),
+            Input::Rate(i) => xd[i] = seed(k, c.xd[i]),
+            Input::Control(i) => u[i] = seed(k, c.u[i]),
+        }
+    }
+    (x, xd, u)
+}
+
+fn contribution<S: Scalar>(
+    c: &Case,
+    x: &[S],
+    xd: &[S],
+    u: &[S; 4],
+    ws: &mut ModelWorkspace<S>,
+) -> S {
+    let b = c.heli.contribution_of(x, xd, u, PSI, 0, ws);
+    b.modal[0] + b.on_body.force[2]
+}
+
+#[divan::bench]
+fn plain_f64(b: Bencher) {
+    let c = case();
+    let mut ws = c.heli.workspace();
+    b.bench_local(|| contribution(&c, black_box(&c.x), &c.xd, &c.u, &mut ws));
+}
+
+fn forward<const N: usize>(b: Bencher) {
+    let c = case();
+    let (x, xd, u) = lifted(&c, |k, v| Dual::<N>::variable(v, k % N));
+    let mut ws = c.heli.workspace();
+    b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+}
+
+#[divan::bench(consts = [1, 4, 8, 16, 32, 38])]
+fn dual<const N: usize>(b: Bencher) {
+    forward::<N>(b)
+}
+
+/// Value and first derivative along one direction, each with N lanes of
+/// their own derivatives: the outer lane is the direction.
+fn second_order<const N: usize>(b: Bencher) {
+    let c = case();
+    let (x, xd, u) = lifted(&c, |k, v| {
+        Dual::<N, Dual<1>>::new(
+            Dual::new(v, [0.01 * (k as f64 + 1.0)]),
+            std::array::from_fn(|i| Dual::constant(if i == k % N { 1.0 } else { 0.0 })),
+        )
+    });
+    let mut ws = c.heli.workspace();
+    b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+}
+
+#[divan::bench(consts = [1, 38])]
+fn dual_of_dual<const N: usize>(b: Bencher) {
+    second_order::<N>(b)
+}
+
+#[cfg(feature = "ad-comparison")]
+mod other_crates {
+    use super::*;
+    use rotorsweep::ad::comparison::Other;
+
+    #[divan::bench]
+    fn num_dual_dual64(b: Bencher) {
+        let c = case();
+        let (x, xd, u) = lifted(&c, |k, v| {
+            Other(num_dual::Dual64::new(v, if k == 0 { 1.0 } else { 0.0 }))
+        });
+        let mut ws = c.heli.workspace();
+        b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+    }
+
+    fn num_dual_vec<const N: usize>(b: Bencher) {
+        let c = case();
+        let (x, xd, u) = lifted(&c, |k, v| {
+            Other(num_dual::DualSVec64::<N>::from_re(v).derivative(k % N))
+        });
+        let mut ws = c.heli.workspace();
+        b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+    }
+
+    #[divan::bench(consts = [4, 8, 16, 32])]
+    fn num_dual_dualsvec64<const N: usize>(b: Bencher) {
+        num_dual_vec::<N>(b)
+    }
+
+    #[divan::bench]
+    fn num_dual_hyperdual64(b: Bencher) {
+        let c = case();
+        let (x, xd, u) = lifted(&c, |k, v| {
+            Other(num_dual::HyperDual64::new(
+                v,
+                if k == 0 { 1.0 } else { 0.0 },
+                0.01 * (k as f64 + 1.0),
+                0.0,
+            ))
+        });
+        let mut ws = c.heli.workspace();
+        b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+    }
+
+    type Rev = Other<echidna::Reverse<f64>>;
+
+    /// Records one evaluation on a fresh echidna tape with every input a
+    /// variable, and returns the tape's gradient of the output.
+    fn echidna_gradient(c: &Case) -> Vec<f64> {
+        let mut tape = echidna::tape::Tape::<f64>::new();
+        let guard = echidna::tape::TapeGuard::new(&mut tape);
+        let mut ids = Vec::new();
+        let (x, xd, u) = lifted(c, |_, v| {
+            let (i, v) = echidna::tape::with_active_tape(|t: &mut echidna::tape::Tape<f64>| {
+                t.new_variable(v)
+            });
+            ids.push(i);
+            Other(echidna::Reverse::from_tape(v, i))
+        });
+        let mut ws: ModelWorkspace<Rev> = c.heli.workspace();
+        let out = contribution(c, &x, &xd, &u, &mut ws);
+        drop(guard);
+        let adj = tape.reverse(out.0.index());
+        ids.iter().map(|&i| adj[i as usize]).collect()
+    }
+
+    #[divan::bench]
+    fn echidna_reverse_gradient(b: Bencher) {
+        let c = case();
+        b.bench_local(|| echidna_gradient(black_box(&c)));
+    }
+
+    /// Forward-over-reverse: the tangent along one direction carried in a
+    /// dual whose parts are echidna variables, then one reverse sweep of the
+    /// tangent output: a Hessian–vector product.
+    #[divan::bench]
+    fn echidna_forward_over_reverse_hvp(b: Bencher) {
+        let c = case();
+        b.bench_local(|| {
+            let mut tape = echidna::tape::Tape::<f64>::new();
+            let guard = echidna::tape::TapeGuard::new(&mut tape);
+            let mut ids = Vec::new();
+            let (x, xd, u) = lifted(black_box(&c), |k, v| {
+                let (i, v) = echidna::tape::with_active_tape(|t: &mut echidna::tape::Tape<f64>| {
+                    t.new_variable(v)
+                });
+                ids.push(i);
+                Dual::<1, Rev>::new(
+                    Other(echidna::Reverse::from_tape(v, i)),
+                    [Rev::constant(0.01 * (k as f64 + 1.0))],
+                )
+            });
+            let mut ws: ModelWorkspace<Dual<1, Rev>> = c.heli.workspace();
+            let out = contribution(&c, &x, &xd, &u, &mut ws);
+            drop(guard);
+            let adj = tape.reverse(out.eps()[0].0.index());
+            ids.iter().map(|&i| adj[i as usize]).sum::<f64>()
+        });
+    }
+}
