@@ -2,7 +2,8 @@
 //! helicopter, one full trim of each shipped configuration at 0 and 80 kt,
 //! and the linear-model chain of `bo105` at 80 kt, per phase and whole:
 //! - `linearize_rotating_frame` (rotating-frame Jacobians at N_ψ = 8, with the
-//!   blade-relabelling / heading / tail-rotor shortcuts) and
+//!   blade-relabelling / heading / tail-rotor shortcuts; exact by dual numbers
+//!   and by finite differences) and
 //!   `linearize_rotating_reference` (every column at every azimuth, the
 //!   former method, for comparison);
 //! - `multiblade_average` (Eq. 13-14 average of the 8 rotating-frame models);
@@ -22,7 +23,7 @@ use rotorsweep::hq::{
     evaluate_channel,
 };
 use rotorsweep::linear::linearize::{
-    LinearizeOptions, linearize_rotating, linearize_rotating_reference,
+    LinearizationMethod, LinearizeOptions, linearize_rotating, linearize_rotating_reference,
 };
 use rotorsweep::linear::{Frame, Poles, multiblade_transform};
 use rotorsweep::model::Helicopter;
@@ -74,11 +75,18 @@ fn full_trim(b: Bencher, (name, v): (&str, f64)) {
     b.bench(|| trimmed(black_box(&h), v));
 }
 
-#[divan::bench(args = ["bo105"], sample_count = 20)]
-fn linearize_rotating_frame(b: Bencher, name: &str) {
+/// The rotating-frame Jacobians by each method (`exact`: dual numbers, the
+/// default; `finite_difference`: central differences): their ratio is the
+/// exact linearization's cost.
+#[divan::bench(args = [("bo105", "exact"), ("bo105", "finite_difference"), ("uh60", "exact"), ("uh60", "finite_difference")], sample_count = 20)]
+fn linearize_rotating_frame(b: Bencher, (name, method): (&str, &str)) {
     let h = helicopter(name);
     let s = trimmed(&h, 80.0);
-    b.bench(|| linearize_rotating(&h, &s, LinearizeOptions::default()).unwrap());
+    let options = LinearizeOptions {
+        method: LinearizationMethod::from_name(method).unwrap(),
+        ..LinearizeOptions::default()
+    };
+    b.bench(|| linearize_rotating(&h, &s, options).unwrap());
 }
 
 #[divan::bench(args = ["bo105"], sample_count = 10)]

@@ -290,7 +290,7 @@ fn linearize_writes_the_library_model() {
         TrimOptions::default(),
     )
     .unwrap();
-    let lin = linearize(&h, &sol, LinearizeOptions { azimuths: 8 }).unwrap();
+    let lin = linearize(&h, &sol, LinearizeOptions::at(8)).unwrap();
     let states = h.layout.state_names(Frame::Multiblade);
     let controls = h.layout.control_names();
     let n = states.len();

@@ -98,7 +98,7 @@ fn hover_inflow_poles_match_the_pitt_peters_closed_form() {
             TrimOptions::default(),
         )
         .unwrap();
-        let lin = linearize(&h, &sol, LinearizeOptions { azimuths: 8 }).unwrap();
+        let lin = linearize(&h, &sol, LinearizeOptions::at(8)).unwrap();
         let nu0 = sol.inflow[0];
         // the model's thrust derivative against the stand-alone blade-element
         // integral (constant chord on both blades; the elastic twist, tip-loss

@@ -19,7 +19,7 @@ fn model(name: &str, speed_kt: f64, modes: usize, azimuths: usize) -> (Helicopte
     c.flight.speed_kt = speed_kt;
     let pipeline = BaselinePipeline::new(PipelineOptions {
         modes,
-        linearize: LinearizeOptions { azimuths },
+        linearize: LinearizeOptions::at(azimuths),
         ..PipelineOptions::default()
     });
     let run = pipeline.run(&c, Stage::Linear).unwrap();

@@ -166,7 +166,7 @@ fn compare(
 fn blade_relabelling_matches_every_azimuth() {
     for (name, speed, azimuths) in [("bo105", 80.0, 8), ("uh60", 0.0, 8), ("bo105", 80.0, 6)] {
         let (h, s) = trimmed(name, speed);
-        let options = LinearizeOptions { azimuths };
+        let options = LinearizeOptions::at(azimuths);
         let fast = linearize_rotating(&h, &s, options).unwrap();
         let reference = linearize_rotating_reference(&h, &s, options).unwrap();
         let (worst, heading) = compare(&fast, &reference);

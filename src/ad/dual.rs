@@ -32,6 +32,12 @@ impl<const N: usize, T: Scalar> Dual<N, T> {
         Dual { re, eps }
     }
 
+    /// The value.
+    #[inline]
+    pub fn re(&self) -> T {
+        self.re
+    }
+
     /// The derivatives along the N directions.
     #[inline]
     pub fn eps(&self) -> &[T; N] {
@@ -241,16 +247,27 @@ impl<const N: usize, T: Scalar> Scalar for Dual<N, T> {
         let t = self.re.tan();
         self.chain(t, t * t + 1.0)
     }
+    /// At 0 (a norm at the origin, e.g. the in-plane flow of a rotor in
+    /// hover) the derivative is taken as 0: the kink's symmetric difference.
     #[inline]
     fn sqrt(self) -> Self {
         let r = self.re.sqrt();
+        if r.value() == 0.0 {
+            return self.chain(r, T::zero());
+        }
         self.chain(r, (r * 2.0).div_from(1.0))
     }
     #[inline]
     fn atan2(self, x: Self) -> Self {
         // d atan2(y, x) = (x dy − y dx) / (x² + y²)
         let (y, xr) = (self.re, x.re);
-        let inv = (xr * xr + y * y).div_from(1.0);
+        let r2 = xr * xr + y * y;
+        // at the origin the angle has no derivative: taken as 0 (module header)
+        let inv = if r2.value() == 0.0 {
+            T::zero()
+        } else {
+            r2.div_from(1.0)
+        };
         let (gy, gx) = (xr * inv, -(y * inv));
         let mut eps = [T::default(); N];
         for i in 0..N {

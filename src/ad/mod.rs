@@ -8,6 +8,10 @@
 //! on the value ([`Scalar::value`]). A branch the physics takes on a value
 //! (a table cell, reverse flow, a clamp) carries the derivative of the branch
 //! taken: that is what `max_value`, `clamp_value` and the table look-ups do.
+//! Where a function has no derivative at all — √ at 0 (the norm of a flow
+//! that vanishes, e.g. a rotor's in-plane flow in hover), atan2 at the
+//! origin — the derivative is taken as 0, the symmetric difference across
+//! the kink (what a central difference gives there).
 //! The `f64` implementation calls the standard library's own functions, so the
 //! `f64` instantiation is the same arithmetic, operation for operation, as
 //! the model written for `f64` alone (bit-identical results).

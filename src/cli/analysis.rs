@@ -423,6 +423,10 @@ pub struct LinearizeArgs {
     /// Azimuth samples N_ψ of the linearization (1 to 360).
     #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = super::args::linearization_azimuths)]
     pub azimuths: usize,
+    /// How the Jacobians are formed: `exact` (dual numbers) or
+    /// `finite_difference` (central differences).
+    #[arg(long, default_value = "exact", value_parser = ["exact", "finite_difference"])]
+    pub linearization: String,
 }
 
 /// The configuration at another level-flight speed.
@@ -457,6 +461,10 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
         },
         linearize: LinearizeOptions {
             azimuths: args.azimuths,
+            method: rotorsweep::linear::linearize::LinearizationMethod::from_name(
+                &args.linearization,
+            )
+            .expect("clap checked the name"),
         },
         ..PipelineOptions::default()
     });

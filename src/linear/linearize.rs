@@ -41,10 +41,42 @@ use super::LinearError;
 use super::layout::StateLayout;
 use super::multiblade::multiblade_transform;
 use crate::inflow::pitt_peters::APPARENT_MASS;
+use crate::model::jacobian::residual_jacobians;
 use crate::model::{BladeContribution, Helicopter};
 use crate::trim::{TrimSolution, periodic_state};
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
+
+/// How the Jacobians ∂f/∂x, ∂f/∂ẋ, ∂f/∂u are formed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinearizationMethod {
+    /// Forward-mode dual numbers (`model::jacobian`): exact to rounding.
+    #[default]
+    Exact,
+    /// Central differences with the steps of the module header (the
+    /// paper's method, kept as a comparator).
+    FiniteDifference,
+}
+
+impl LinearizationMethod {
+    /// The spec's and CLI's name (`exact`, `finite_difference`).
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearizationMethod::Exact => "exact",
+            LinearizationMethod::FiniteDifference => "finite_difference",
+        }
+    }
+
+    /// The method of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "exact" => Some(LinearizationMethod::Exact),
+            "finite_difference" => Some(LinearizationMethod::FiniteDifference),
+            _ => None,
+        }
+    }
+}
 
 /// Numerical settings of the linearization.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,11 +84,26 @@ pub struct LinearizeOptions {
     /// Azimuth samples N_ψ of blade 1 over one revolution (8: the paper's
     /// averaged model is converged in N_ψ for a 4-blade rotor at 8).
     pub azimuths: usize,
+    /// How the Jacobians are formed.
+    pub method: LinearizationMethod,
 }
 
 impl Default for LinearizeOptions {
     fn default() -> Self {
-        LinearizeOptions { azimuths: 8 }
+        LinearizeOptions {
+            azimuths: 8,
+            method: LinearizationMethod::default(),
+        }
+    }
+}
+
+impl LinearizeOptions {
+    /// The default method at `azimuths` azimuths.
+    pub fn at(azimuths: usize) -> Self {
+        LinearizeOptions {
+            azimuths,
+            ..Default::default()
+        }
     }
 }
 
@@ -169,7 +216,23 @@ pub fn linearize_rotating(
     sol: &TrimSolution,
     options: LinearizeOptions,
 ) -> Result<RotatingFrameLinearization, LinearizeError> {
-    linearize_rotating_with(heli, sol, options, true)
+    linearize_rotating_with(heli, sol, options, true, 1.0)
+}
+
+/// The finite-difference linearization with every step of the module header
+/// scaled by `step_scale`: for measuring its truncation against the exact
+/// one (tests/linearize_exact.rs).
+pub fn linearize_rotating_finite_difference(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    azimuths: usize,
+    step_scale: f64,
+) -> Result<RotatingFrameLinearization, LinearizeError> {
+    let options = LinearizeOptions {
+        azimuths,
+        method: LinearizationMethod::FiniteDifference,
+    };
+    linearize_rotating_with(heli, sol, options, true, step_scale)
 }
 
 /// The reference for [`linearize_rotating`]'s shortcuts: every column
@@ -181,7 +244,7 @@ pub fn linearize_rotating_reference(
     sol: &TrimSolution,
     options: LinearizeOptions,
 ) -> Result<RotatingFrameLinearization, LinearizeError> {
-    linearize_rotating_with(heli, sol, options, false)
+    linearize_rotating_with(heli, sol, options, false, 1.0)
 }
 
 fn linearize_rotating_with(
@@ -189,6 +252,7 @@ fn linearize_rotating_with(
     sol: &TrimSolution,
     options: LinearizeOptions,
     shortcuts: bool,
+    step_scale: f64,
 ) -> Result<RotatingFrameLinearization, LinearizeError> {
     let lay = &heli.layout;
     let n = lay.n_states();
@@ -204,8 +268,7 @@ fn linearize_rotating_with(
         relabelled: Vec::new(),
         evaluations: 0.0,
     };
-    let mut fp = vec![0.0; n];
-    let mut fm = vec![0.0; n];
+    let mut jws = heli.jacobian_workspace::<f64>();
     // ∂f/∂ẋ of the representative azimuths (their factorizations are kept)
     let mut mass: Vec<Mat<f64>> = Vec::new();
     // azimuth i = r + q·period is representative r shifted by 2πq/g = 2π·q(N_b/g)/N_b
@@ -231,84 +294,27 @@ fn linearize_rotating_with(
             continue;
         }
         let (x0, xd0, u0) = periodic_state(heli, sol, psi);
-        let base = heli.contributions(&x0, &xd0, &u0, psi, &mut ws);
-        let mut f0 = vec![0.0; n];
-        heli.assemble(&x0, &xd0, &u0, &base, &mut f0);
-        out.evaluations += 1.0;
-        // f at a perturbed (x, ẋ, u): blade-owned perturbations re-evaluate that blade only
-        let mut blades: Vec<BladeContribution> = base.clone();
-        let mut evaluate = |x: &[f64],
-                            xd: &[f64],
-                            u: &[f64; 4],
-                            blade: Option<usize>,
-                            f: &mut [f64],
-                            evals: &mut f64| {
-            match blade {
-                Some(k) => {
-                    blades.copy_from_slice(&base);
-                    blades[k] = heli.contribution_of(x, xd, u, psi, k, &mut ws);
-                    heli.assemble(x, xd, u, &blades, f);
-                    *evals += 1.0 / nb as f64;
-                }
-                None => {
-                    heli.residual(x, xd, u, psi, &mut ws, f);
-                    *evals += 1.0;
-                }
-            }
+        let (dfdx, dfdxd, dfdu) = if shortcuts && options.method == LinearizationMethod::Exact {
+            let j = residual_jacobians(heli, &x0, &xd0, &u0, psi, &mut jws);
+            out.evaluations += j.dual_evaluations as f64 / nb as f64;
+            (
+                Mat::from_fn(n, n, |r, c| j.df_dx[c * n + r]),
+                Mat::from_fn(n, n, |r, c| j.df_dxdot[c * n + r]),
+                Mat::from_fn(n, 4, |r, c| j.df_du[c * n + r]),
+            )
+        } else {
+            finite_difference_jacobians(
+                heli,
+                &x0,
+                &xd0,
+                &u0,
+                psi,
+                shortcuts,
+                step_scale,
+                &mut ws,
+                &mut out.evaluations,
+            )
         };
-        let mut dfdx = Mat::<f64>::zeros(n, n);
-        let mut dfdxd = Mat::<f64>::zeros(n, n);
-        let mut dfdu = Mat::<f64>::zeros(n, 4);
-        let mut x = x0.clone();
-        let mut xd = xd0.clone();
-        for c in 0..n {
-            let h = state_step(lay, heli.omega, c);
-            let blade = owner(lay, c);
-            if !(shortcuts && c == HEADING) {
-                x[c] = x0[c] + h;
-                evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
-                x[c] = x0[c] - h;
-                evaluate(&x, &xd, &u0, blade, &mut fm, &mut out.evaluations);
-                x[c] = x0[c];
-                for r in 0..n {
-                    dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
-                }
-            }
-            // affine in ẋ: one-sided with a unit step is exact. The Euler
-            // angles, inflow and blade positions enter only their own
-            // kinematic / inflow rows, with known coefficients.
-            if (6..9).contains(&c) || (StateLayout::ROTOR_OFFSET..lay.rate_offset()).contains(&c) {
-                dfdxd[(c, c)] = 1.0;
-            } else if (9..12).contains(&c) {
-                dfdxd[(c, c)] = APPARENT_MASS[c - 9] / heli.omega;
-            } else {
-                xd[c] = xd0[c] + 1.0;
-                evaluate(&x, &xd, &u0, blade, &mut fp, &mut out.evaluations);
-                xd[c] = xd0[c];
-                for r in 0..n {
-                    dfdxd[(r, c)] = fp[r] - f0[r];
-                }
-            }
-        }
-        for c in 0..4 {
-            let h = 1e-4;
-            let mut u = u0;
-            if shortcuts && c == TAIL_ROTOR_COLLECTIVE {
-                // the blades do not read θ0_TR: reuse their baseline contributions
-                u[c] = u0[c] + h;
-                heli.assemble(&x, &xd, &u, &base, &mut fp);
-                u[c] = u0[c] - h;
-                heli.assemble(&x, &xd, &u, &base, &mut fm);
-            } else {
-                u[c] = u0[c] + h;
-                evaluate(&x, &xd, &u, None, &mut fp, &mut out.evaluations);
-                u[c] = u0[c] - h;
-                evaluate(&x, &xd, &u, None, &mut fm, &mut out.evaluations);
-            }
-            for r in 0..n {
-                dfdu[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
-            }
-        }
         let azimuth_deg = psi.to_degrees();
         let lu = dfdxd.partial_piv_lu();
         let a = lu.solve(&dfdx) * -1.0;
@@ -332,6 +338,106 @@ fn linearize_rotating_with(
         mass.push(dfdxd);
     }
     Ok(out)
+}
+
+/// ∂f/∂x, ∂f/∂ẋ, ∂f/∂u at (x0, ẋ0, u0) by central differences (module
+/// header), counting residual evaluations into `evaluations`.
+#[allow(clippy::too_many_arguments)]
+fn finite_difference_jacobians(
+    heli: &Helicopter,
+    x0: &[f64],
+    xd0: &[f64],
+    u0: &[f64; 4],
+    psi: f64,
+    shortcuts: bool,
+    step_scale: f64,
+    ws: &mut crate::model::ModelWorkspace,
+    evaluations: &mut f64,
+) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let lay = &heli.layout;
+    let n = lay.n_states();
+    let nb = lay.n_blades();
+    let mut fp = vec![0.0; n];
+    let mut fm = vec![0.0; n];
+    let base = heli.contributions(x0, xd0, u0, psi, ws);
+    let mut f0 = vec![0.0; n];
+    heli.assemble(x0, xd0, u0, &base, &mut f0);
+    *evaluations += 1.0;
+    // f at a perturbed (x, ẋ, u): blade-owned perturbations re-evaluate that blade only
+    let mut blades: Vec<BladeContribution> = base.clone();
+    let mut evaluate = |x: &[f64],
+                        xd: &[f64],
+                        u: &[f64; 4],
+                        blade: Option<usize>,
+                        f: &mut [f64],
+                        evals: &mut f64| {
+        match blade {
+            Some(k) => {
+                blades.copy_from_slice(&base);
+                blades[k] = heli.contribution_of(x, xd, u, psi, k, ws);
+                heli.assemble(x, xd, u, &blades, f);
+                *evals += 1.0 / nb as f64;
+            }
+            None => {
+                heli.residual(x, xd, u, psi, ws, f);
+                *evals += 1.0;
+            }
+        }
+    };
+    let mut dfdx = Mat::<f64>::zeros(n, n);
+    let mut dfdxd = Mat::<f64>::zeros(n, n);
+    let mut dfdu = Mat::<f64>::zeros(n, 4);
+    let mut x = x0.to_vec();
+    let mut xd = xd0.to_vec();
+    for c in 0..n {
+        let h = step_scale * state_step(lay, heli.omega, c);
+        let blade = owner(lay, c);
+        if !(shortcuts && c == HEADING) {
+            x[c] = x0[c] + h;
+            evaluate(&x, &xd, u0, blade, &mut fp, &mut *evaluations);
+            x[c] = x0[c] - h;
+            evaluate(&x, &xd, u0, blade, &mut fm, &mut *evaluations);
+            x[c] = x0[c];
+            for r in 0..n {
+                dfdx[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+            }
+        }
+        // affine in ẋ: one-sided with a unit step is exact. The Euler
+        // angles, inflow and blade positions enter only their own
+        // kinematic / inflow rows, with known coefficients.
+        if (6..9).contains(&c) || (StateLayout::ROTOR_OFFSET..lay.rate_offset()).contains(&c) {
+            dfdxd[(c, c)] = 1.0;
+        } else if (9..12).contains(&c) {
+            dfdxd[(c, c)] = APPARENT_MASS[c - 9] / heli.omega;
+        } else {
+            xd[c] = xd0[c] + 1.0;
+            evaluate(&x, &xd, u0, blade, &mut fp, &mut *evaluations);
+            xd[c] = xd0[c];
+            for r in 0..n {
+                dfdxd[(r, c)] = fp[r] - f0[r];
+            }
+        }
+    }
+    for c in 0..4 {
+        let h = step_scale * 1e-4;
+        let mut u = *u0;
+        if shortcuts && c == TAIL_ROTOR_COLLECTIVE {
+            // the blades do not read θ0_TR: reuse their baseline contributions
+            u[c] = u0[c] + h;
+            heli.assemble(&x, &xd, &u, &base, &mut fp);
+            u[c] = u0[c] - h;
+            heli.assemble(&x, &xd, &u, &base, &mut fm);
+        } else {
+            u[c] = u0[c] + h;
+            evaluate(&x, &xd, &u, None, &mut fp, &mut *evaluations);
+            u[c] = u0[c] - h;
+            evaluate(&x, &xd, &u, None, &mut fm, &mut *evaluations);
+        }
+        for r in 0..n {
+            dfdu[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    (dfdx, dfdxd, dfdu)
 }
 
 /// The feedback gain matrix K (controls × states) of the configuration.

@@ -15,6 +15,7 @@
 pub mod aero;
 pub mod airframe;
 pub mod frames;
+pub mod jacobian;
 pub mod layout;
 
 use crate::ad::Scalar;

@@ -449,7 +449,7 @@ impl<'a> TotalPlan<'a> {
 
         // the trim
         let t = Instant::now();
-        let jac = eq.jacobian_with(&y, run);
+        let jac = eq.jacobian(&y);
         timings.trim_jacobian = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let r_el = eq.stiffness_derivatives(&y);

@@ -234,6 +234,7 @@ pub fn analysis_options(settings: &AnalysisSettings) -> PipelineOptions {
         },
         linearize: LinearizeOptions {
             azimuths: settings.azimuths,
+            method: settings.linearization,
         },
         hq: HqStageOptions::default(),
     }

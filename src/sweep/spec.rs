@@ -145,6 +145,10 @@ pub struct AnalysisSettings {
     /// column's norm), besides a Newton step below 1e-9 (default 1e-8).
     #[serde(default = "default_trim_tolerance")]
     pub trim_tolerance: f64,
+    /// How the linearization's Jacobians are formed: `exact` (dual numbers,
+    /// the default) or `finite_difference` (central differences).
+    #[serde(default)]
+    pub linearization: crate::linear::linearize::LinearizationMethod,
 }
 
 fn default_warm_start() -> bool {
@@ -186,6 +190,7 @@ impl Default for AnalysisSettings {
             through: Step::default(),
             warm_start: default_warm_start(),
             trim_tolerance: default_trim_tolerance(),
+            linearization: Default::default(),
         }
     }
 }
@@ -1074,6 +1079,7 @@ mod tests {
                 through: Step::Sensitivities,
                 warm_start: true,
                 trim_tolerance: 1e-8,
+                linearization: crate::linear::linearize::LinearizationMethod::Exact,
             }
         );
         assert_eq!(

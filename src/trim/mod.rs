@@ -19,7 +19,7 @@ use crate::ad::Scalar;
 use crate::inflow::pitt_peters::{DiscFlow, inverse_l};
 use crate::model::airframe::Loads;
 use crate::model::frames::{BodyMotion, body_to_inertial};
-use crate::model::{Helicopter, MAX_MODES, ModelWorkspace};
+use crate::model::{BladeContribution, Helicopter, MAX_MODES, ModelWorkspace};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use serde::Serialize;
@@ -250,8 +250,21 @@ pub struct TrimProblem<'a> {
     unknowns: Unknowns,
 }
 
+/// What the reference blade's contribution reads at one trim azimuth.
+pub(crate) struct TrimBladeInputs<'a, S> {
+    pub psi: f64,
+    pub pitch: S,
+    pub roll: S,
+    pub body: &'a BodyMotion<S>,
+    pub inflow: [S; 3],
+    pub controls: [S; 4],
+    pub eta: &'a [S],
+    pub eta_d: &'a [S],
+    pub eta_dd: &'a [S],
+}
+
 /// Azimuth-averaged totals at a candidate trim (for reports).
-struct Averages<S = f64> {
+pub(crate) struct Averages<S = f64> {
     aero_hub: Loads<S>,
     power: S,
 }
@@ -310,6 +323,147 @@ impl<'a> TrimProblem<'a> {
         j
     }
 
+    /// The exact Jacobian ∂R/∂y of [`Self::residual`] and the power gradient
+    /// ∂P/∂y at `z` (docs/model.md §4): at each trim azimuth the reference
+    /// blade's contribution is differentiated in dual numbers with respect to
+    /// what it reads there (its modal coordinates and their ψ-derivatives,
+    /// pitch, roll, the inflow and the three main-rotor controls: 3·N_m + 8
+    /// variables, [`crate::model::jacobian::LANES`] at a time); then the
+    /// residual is evaluated once per chunk of unknowns in duals with each
+    /// azimuth's contribution replaced by that Jacobian applied to the
+    /// chunk's lanes (the chain rule through the harmonic series, the body
+    /// motion and the airframe, done by the residual's own arithmetic).
+    /// Returns the Jacobian, the power gradient and the number of dual
+    /// blade-contribution evaluations.
+    pub fn exact_jacobian(&self, z: &[f64]) -> (Mat<f64>, Vec<f64>, usize) {
+        use crate::ad::Dual;
+        use crate::model::jacobian::{LANES, Lanes, contribution_outputs, flatten, unflatten};
+        let h = self.heli;
+        let uk = &self.unknowns;
+        let (nm, np, n) = (uk.modes, uk.per_mode, uk.len());
+        let n_out = contribution_outputs(nm);
+        let n_var = 3 * nm + 8;
+        let om = h.omega;
+        let n_psi = self.options.azimuths;
+        // 1. each azimuth's contribution and its Jacobian in the local variables
+        // (η, η̇, η̈, pitch, roll, ν₀, ν_s, ν_c, θ0, θ1c, θ1s)
+        let mut ws: ModelWorkspace<Lanes<f64>> = h.workspace();
+        let mut values = vec![vec![0.0; n_out]; n_psi];
+        let mut local = vec![vec![0.0; n_out * n_var]; n_psi];
+        let mut flat = vec![Lanes::<f64>::default(); n_out];
+        let mut evaluations = 0;
+        for i in 0..n_psi {
+            let psi = 2.0 * PI * i as f64 / n_psi as f64;
+            let mut vars = vec![0.0; n_var];
+            for j in 0..nm {
+                let s = harmonic_series(&z[j * np..(j + 1) * np], psi);
+                vars[j] = s[0];
+                vars[nm + j] = s[1] * om;
+                vars[2 * nm + j] = s[2] * (om * om);
+            }
+            vars[3 * nm] = z[uk.attitude()];
+            vars[3 * nm + 1] = z[uk.attitude() + 1];
+            vars[3 * nm + 2..3 * nm + 5].copy_from_slice(&z[uk.inflow()..uk.inflow() + 3]);
+            vars[3 * nm + 5..3 * nm + 8].copy_from_slice(&z[uk.controls()..uk.controls() + 3]);
+            for start in (0..n_var).step_by(LANES) {
+                let end = (start + LANES).min(n_var);
+                let v: Vec<Lanes<f64>> = (0..n_var)
+                    .map(|k| {
+                        if (start..end).contains(&k) {
+                            Dual::variable(vars[k], k - start)
+                        } else {
+                            Dual::lift(vars[k])
+                        }
+                    })
+                    .collect();
+                let (pitch, roll) = (v[3 * nm], v[3 * nm + 1]);
+                let zero = [Lanes::<f64>::zero(); 3];
+                let body = BodyMotion {
+                    attitude: body_to_inertial(roll, pitch, Lanes::zero()),
+                    velocity: self.velocity(pitch, roll),
+                    rates: zero,
+                    velocity_dot: zero,
+                    rates_dot: zero,
+                };
+                let controls = [
+                    v[3 * nm + 5],
+                    v[3 * nm + 6],
+                    v[3 * nm + 7],
+                    Lanes::constant(z[uk.controls() + 3]),
+                ];
+                let b = h.blade_contribution(
+                    &body,
+                    [v[3 * nm + 2], v[3 * nm + 3], v[3 * nm + 4]],
+                    &controls,
+                    psi,
+                    &v[..nm],
+                    &v[nm..2 * nm],
+                    &v[2 * nm..3 * nm],
+                    &mut ws,
+                );
+                evaluations += 1;
+                flatten(&b, nm, &mut flat);
+                for (o, d) in flat.iter().enumerate() {
+                    values[i][o] = d.re();
+                    for k in start..end {
+                        local[i][o * n_var + k] = d.eps()[k - start];
+                    }
+                }
+            }
+        }
+        // 2. the residual in duals over chunks of unknowns, each contribution
+        // its Jacobian applied to the lanes of what it reads
+        let mut jac = Mat::<f64>::zeros(n, n);
+        let mut power = vec![0.0; n];
+        let mut r = vec![Lanes::<f64>::default(); n];
+        for start in (0..n).step_by(LANES) {
+            let end = (start + LANES).min(n);
+            let zl: Vec<Lanes<f64>> = z
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    if (start..end).contains(&k) {
+                        Dual::variable(v, k - start)
+                    } else {
+                        Dual::lift(v)
+                    }
+                })
+                .collect();
+            let avg = self.evaluate_with(&zl, &mut r, |i, input| {
+                let read: Vec<&Lanes<f64>> = input
+                    .eta
+                    .iter()
+                    .chain(input.eta_d)
+                    .chain(input.eta_dd)
+                    .chain([&input.pitch, &input.roll])
+                    .chain(&input.inflow)
+                    .chain(&input.controls[..3])
+                    .collect();
+                let mut out = vec![Lanes::<f64>::default(); n_out];
+                for (o, slot) in out.iter_mut().enumerate() {
+                    let row = &local[i][o * n_var..(o + 1) * n_var];
+                    let mut eps = [0.0; LANES];
+                    for (d, x) in row.iter().zip(&read) {
+                        if *d != 0.0 {
+                            for (e, xe) in eps.iter_mut().zip(x.eps()) {
+                                *e += d * xe;
+                            }
+                        }
+                    }
+                    *slot = Dual::new(values[i][o], eps);
+                }
+                unflatten(&out, nm)
+            });
+            for c in start..end {
+                for (row, ri) in r.iter().enumerate() {
+                    jac[(row, c)] = ri.eps()[c - start];
+                }
+                power[c] = avg.power.eps()[c - start];
+            }
+        }
+        (jac, power, evaluations)
+    }
+
     /// Moves a Jacobian taken for a blade with modal frequencies `omega_from`
     /// and damping coefficients `damping_from` to this problem's blade: the
     /// modal residual's linear terms ω_j² η_j + c_j η̇_j project on the
@@ -366,9 +520,33 @@ impl<'a> TrimProblem<'a> {
         std::array::from_fn(|j| c0[0][j] * w[0] + c0[1][j] * w[1] + c0[2][j] * w[2])
     }
 
-    /// The scaled residual R(z) and the averages, in any scalar (the trim's
-    /// exact Jacobian is this in dual numbers).
+    /// The scaled residual R(z) and the averages, in any scalar.
     fn evaluate<S: Scalar>(&self, z: &[S], ws: &mut ModelWorkspace<S>, r: &mut [S]) -> Averages<S> {
+        let h = self.heli;
+        self.evaluate_with(z, r, |_, input| {
+            h.blade_contribution(
+                input.body,
+                input.inflow,
+                &input.controls,
+                input.psi,
+                input.eta,
+                input.eta_d,
+                input.eta_dd,
+                ws,
+            )
+        })
+    }
+
+    /// [`Self::evaluate`] with the reference blade's contribution at each
+    /// trim azimuth given by `blade(i, inputs)` (the exact Jacobian passes a
+    /// linearized contribution, the shape derivatives a contribution on a
+    /// moving modal basis).
+    pub(crate) fn evaluate_with<S: Scalar>(
+        &self,
+        z: &[S],
+        r: &mut [S],
+        mut blade: impl FnMut(usize, &TrimBladeInputs<'_, S>) -> BladeContribution<S>,
+    ) -> Averages<S> {
         let h = self.heli;
         let uk = &self.unknowns;
         let nm = uk.modes;
@@ -412,15 +590,19 @@ impl<'a> TrimProblem<'a> {
                 eta_d[j] = s[1] * om;
                 eta_dd[j] = s[2] * (om * om);
             }
-            let b = h.blade_contribution(
-                &body,
-                inflow,
-                &controls,
-                psi,
-                &eta[..nm],
-                &eta_d[..nm],
-                &eta_dd[..nm],
-                ws,
+            let b = blade(
+                i,
+                &TrimBladeInputs {
+                    psi,
+                    pitch,
+                    roll,
+                    body: &body,
+                    inflow,
+                    controls,
+                    eta: &eta[..nm],
+                    eta_d: &eta_d[..nm],
+                    eta_dd: &eta_dd[..nm],
+                },
             );
             for j in 0..nm {
                 let q = b.modal[j] * modal_scale / n_psi as f64;

@@ -18,15 +18,17 @@
 use super::{FlightCondition, TrimOptions, TrimProblem, TrimSolution, Unknowns, harmonic_series};
 use crate::blade::shape::ELEMENT_DOFS;
 use crate::blade::structure::{StiffnessProperty, structural_parts};
-use crate::independent::{InOrder, Independent};
+use crate::independent::Independent;
 use crate::model::Helicopter;
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use std::f64::consts::PI;
 
-/// Relative central-difference step of the trim Jacobian: h_c = STEP·max(|y_c|, 1e-2).
-/// Truncation O(h²) ≈ 1e-10 relative, rounding ≈ 1e-16/h ≈ 1e-9 of the residual
-/// scale: both far below the 1e-6 the sensitivities need.
+/// Relative central-difference step of the finite-difference trim Jacobian
+/// (the comparator): h_c = STEP·max(|y_c|, 1e-2). Truncation O(h²), rounding
+/// ≈ 1e-16/h ≈ 1e-9 of the residual scale; measured against the exact
+/// Jacobian it leaves up to 1.6e-6 of a column's scale (UH-60 hover,
+/// tests/trim_jacobian.rs).
 pub const JACOBIAN_STEP: f64 = 1e-5;
 
 /// The trim equations of one helicopter and flight condition as a function
@@ -42,7 +44,8 @@ pub struct TrimJacobian {
     /// ∂P/∂y of the total power (W per unit unknown).
     pub power_gradient: Vec<f64>,
     lu: PartialPivLu<f64>,
-    /// Residual evaluations spent.
+    /// Residual evaluations spent (finite differences), or dual evaluations
+    /// of the reference blade's contribution (exact).
     pub evaluations: usize,
 }
 
@@ -123,19 +126,34 @@ impl<'a> TrimEquations<'a> {
         super::solution(&self.problem, y, 0, 0, norm, &mut ws)
     }
 
-    /// R_y and P_y by central differences at y ([`JACOBIAN_STEP`]), factored.
+    /// R_y and P_y at y, exact (dual numbers, [`TrimProblem::exact_jacobian`]), factored.
     pub fn jacobian(&self, y: &[f64]) -> TrimJacobian {
-        self.jacobian_with(y, &InOrder)
+        let (jac, power_gradient, evaluations) = self.problem.exact_jacobian(y);
+        let lu = jac.partial_piv_lu();
+        TrimJacobian {
+            jacobian: jac,
+            power_gradient,
+            lu,
+            evaluations,
+        }
     }
 
-    /// [`Self::jacobian`] with its columns (independent) run by `run`.
-    pub fn jacobian_with(&self, y: &[f64], run: &impl Independent) -> TrimJacobian {
+    /// R_y and P_y by central differences at y, factored, with the relative
+    /// step `step` (h_c = step·max(|y_c|, 1e-2); [`JACOBIAN_STEP`] the former
+    /// default), the columns (independent) run by `run`: the comparator of
+    /// [`Self::jacobian`].
+    pub fn jacobian_finite_difference(
+        &self,
+        y: &[f64],
+        step: f64,
+        run: &impl Independent,
+    ) -> TrimJacobian {
         let n = self.len();
         let columns = run.map(n, |c| {
             let mut ws = self.problem.heli.workspace();
             let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
             let mut z = y.to_vec();
-            let h = JACOBIAN_STEP * y[c].abs().max(1e-2);
+            let h = step * y[c].abs().max(1e-2);
             z[c] = y[c] + h;
             let pp = self.problem.residual_and_power(&z, &mut ws, &mut rp);
             z[c] = y[c] - h;
