@@ -64,7 +64,7 @@ fn direction_errors(
     let (x, xd, u) = periodic_state(h, s, psi);
     let n = x.len();
     let mut jws = h.jacobian_workspace::<f64>();
-    let j = residual_jacobians(h, &x, &xd, &u, psi, &mut jws);
+    let j = residual_jacobians(h, &h.modes, &x, &xd, &u, psi, &mut jws);
     let mut ws = h.workspace();
     let mut f0 = vec![0.0; n];
     h.residual(&x, &xd, &u, psi, &mut ws, &mut f0);

@@ -44,6 +44,19 @@ impl<const N: usize, T: Scalar> Dual<N, T> {
         &self.eps
     }
 
+    /// The dual times a scalar of its parts' type (value and every lane).
+    #[inline]
+    pub fn scale_by(self, k: T) -> Self {
+        let mut eps = self.eps;
+        for e in eps.iter_mut() {
+            *e = *e * k;
+        }
+        Dual {
+            re: self.re * k,
+            eps,
+        }
+    }
+
     /// The value `re` moving along direction `lane` at unit rate.
     #[inline]
     pub fn variable(re: T, lane: usize) -> Self {

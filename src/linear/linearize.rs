@@ -203,7 +203,7 @@ fn blade_shift(layout: &StateLayout, s: usize) -> Vec<usize> {
 
 /// The azimuth-i model from the one at a representative azimuth whose blades
 /// are relabelled by `sigma` (see [`blade_shift`]).
-fn permuted(m: &Mat<f64>, sigma: &[usize], columns_too: bool) -> Mat<f64> {
+pub(crate) fn permuted(m: &Mat<f64>, sigma: &[usize], columns_too: bool) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |r, c| {
         m[(sigma[r], if columns_too { sigma[c] } else { c })]
     })
@@ -295,7 +295,7 @@ fn linearize_rotating_with(
         }
         let (x0, xd0, u0) = periodic_state(heli, sol, psi);
         let (dfdx, dfdxd, dfdu) = if shortcuts && options.method == LinearizationMethod::Exact {
-            let j = residual_jacobians(heli, &x0, &xd0, &u0, psi, &mut jws);
+            let j = residual_jacobians(heli, &heli.modes, &x0, &xd0, &u0, psi, &mut jws);
             out.evaluations += j.dual_evaluations as f64 / nb as f64;
             (
                 Mat::from_fn(n, n, |r, c| j.df_dx[c * n + r]),

@@ -20,7 +20,7 @@
 //! operating point (the change of the linearization a direction of the
 //! total sensitivities needs), the direction carried in the inputs' parts.
 
-use super::{BladeContribution, Helicopter, MAX_MODES, ModelWorkspace};
+use super::{BladeContribution, Helicopter, MAX_MODES, ModeEntry, ModelWorkspace};
 use crate::ad::{Dual, Scalar};
 
 /// Derivative lanes per dual evaluation. A dual of 19 lanes (20 numbers)
@@ -161,11 +161,14 @@ impl<T: Scalar> ContributionJacobian<T> {
     }
 }
 
-/// Blade k's contribution at (x, ẋ, u), blade 1 at ψ, with its Jacobian
-/// with respect to `variables` (one dual evaluation per chunk of [`LANES`]).
+/// Blade k's contribution at (x, ẋ, u), blade 1 at ψ, on the modal basis
+/// `modes` (the helicopter's own, or one moving with `T`'s parts), with its
+/// Jacobian with respect to `variables` (one dual evaluation per chunk of
+/// [`LANES`]).
 #[allow(clippy::too_many_arguments)]
-pub fn contribution_jacobian<T: Scalar>(
+pub fn contribution_jacobian<T: Scalar, P: ModeEntry<Lanes<T>>>(
     heli: &Helicopter,
+    modes: &[Vec<P>],
     x: &[T],
     xd: &[T],
     u: &[T; 4],
@@ -188,7 +191,7 @@ pub fn contribution_jacobian<T: Scalar>(
         for (lane, &v) in chunk.iter().enumerate() {
             seed(v, &mut xl, &mut xdl, &mut ul, Some(lane));
         }
-        let b = heli.contribution_of(&xl, &xdl, &ul, psi, k, ws);
+        let b = heli.contribution_of_in(modes, &xl, &xdl, &ul, psi, k, ws);
         flatten(&b, nm, &mut outputs);
         for (o, d) in outputs.iter().enumerate() {
             value[o] = d.re();
@@ -233,9 +236,11 @@ impl Helicopter {
     }
 }
 
-/// The residual's Jacobians at (x, ẋ, u), blade 1 at ψ (module header).
-pub fn residual_jacobians<T: Scalar>(
+/// The residual's Jacobians at (x, ẋ, u), blade 1 at ψ (module header), on
+/// the modal basis `modes` (see [`contribution_jacobian`]).
+pub fn residual_jacobians<T: Scalar, P: ModeEntry<Lanes<T>>>(
     heli: &Helicopter,
+    modes: &[Vec<P>],
     x: &[T],
     xd: &[T],
     u: &[T; 4],
@@ -250,7 +255,7 @@ pub fn residual_jacobians<T: Scalar>(
         .map(|k| {
             let vars = blade_variables(heli, k);
             evaluations += vars.len().div_ceil(LANES);
-            contribution_jacobian(heli, x, xd, u, psi, k, &vars, &mut ws.blade)
+            contribution_jacobian(heli, modes, x, xd, u, psi, k, &vars, &mut ws.blade)
         })
         .collect();
     // columns of each blade's variables in the stacked (x, ẋ, u)

@@ -447,6 +447,21 @@ impl Helicopter {
         k: usize,
         ws: &mut ModelWorkspace<S>,
     ) -> BladeContribution<S> {
+        self.contribution_of_in(&self.modes, x, xdot, u, psi, k, ws)
+    }
+
+    /// [`Self::contribution_of`] on the modal basis `modes`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn contribution_of_in<S: Scalar, P: ModeEntry<S>>(
+        &self,
+        modes: &[Vec<P>],
+        x: &[S],
+        xdot: &[S],
+        u: &[S; 4],
+        psi: f64,
+        k: usize,
+        ws: &mut ModelWorkspace<S>,
+    ) -> BladeContribution<S> {
         let lay = &self.layout;
         let nm = lay.n_modes();
         let mut eta = [S::zero(); MAX_MODES];
@@ -458,7 +473,8 @@ impl Helicopter {
             eta_dd[j] = xdot[lay.blade_rate(k, j)];
         }
         let body = Self::body_motion(x, xdot);
-        self.blade_contribution(
+        self.blade_contribution_in(
+            modes,
             &body,
             [x[9], x[10], x[11]],
             u,
@@ -576,6 +592,20 @@ impl<S: Scalar> ModeEntry<S> for f64 {
     #[inline(always)]
     fn times(self, x: S) -> S {
         x * self
+    }
+}
+
+/// A basis moving along M directions, in a dual whose parts carry them (a
+/// linearization's lanes over a basis that moves: its derivative).
+impl<const N: usize, const M: usize> ModeEntry<crate::ad::Dual<N, crate::ad::Dual<M>>>
+    for crate::ad::Dual<M>
+{
+    #[inline(always)]
+    fn times(
+        self,
+        x: crate::ad::Dual<N, crate::ad::Dual<M>>,
+    ) -> crate::ad::Dual<N, crate::ad::Dual<M>> {
+        x.scale_by(self)
     }
 }
 

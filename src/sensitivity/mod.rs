@@ -53,6 +53,7 @@
 //! modes, re-linearized with the perturbed stiffness) and `fd_retrim` (new
 //! modes, new trim, new linearization), central differences with relative
 //! steps.
+pub mod direction;
 pub mod finite_difference;
 pub mod outputs;
 pub mod total;

@@ -16,6 +16,7 @@
 //!   modal equation j carries c_j η̇_j, whose projection on cos nψ and sin nψ
 //!   is Ω n a_ns and −Ω n a_nc (exact at the trim's N_ψ ≥ 2H + 1).
 use super::{FlightCondition, TrimOptions, TrimProblem, TrimSolution, Unknowns, harmonic_series};
+use crate::ad::Scalar;
 use crate::blade::shape::ELEMENT_DOFS;
 use crate::blade::structure::{StiffnessProperty, structural_parts};
 use crate::independent::Independent;
@@ -30,6 +31,9 @@ use std::f64::consts::PI;
 /// Jacobian it leaves up to 1.6e-6 of a column's scale (UH-60 hover,
 /// tests/trim_jacobian.rs).
 pub const JACOBIAN_STEP: f64 = 1e-5;
+
+/// Modal-basis changes per dual evaluation of [`TrimEquations::shape_derivatives`].
+pub const SHAPE_LANES: usize = 8;
 
 /// The trim equations of one helicopter and flight condition as a function
 /// of the unknown vector y (layout: per mode j the harmonics a0, a1c, a1s,
@@ -106,6 +110,93 @@ impl<'a> TrimEquations<'a> {
         y[uk.attitude()] = sol.pitch;
         y[uk.attitude() + 1] = sol.roll;
         y
+    }
+
+    /// The trimmed periodic state (x, ẋ, u) of the whole model when blade 1
+    /// is at ψ, from the unknowns y in any scalar (with y = [`Self::unknowns`]
+    /// in f64 it is [`crate::trim::periodic_state`], bit for bit).
+    pub fn periodic_state_of<S: Scalar>(&self, y: &[S], psi: f64) -> (Vec<S>, Vec<S>, [S; 4]) {
+        let heli = self.problem.heli;
+        let uk = &self.problem.unknowns;
+        let lay = &heli.layout;
+        let mut x = vec![S::zero(); lay.n_states()];
+        let mut xdot = vec![S::zero(); lay.n_states()];
+        let (pitch, roll) = (y[uk.attitude()], y[uk.attitude() + 1]);
+        x[0..3].copy_from_slice(&self.problem.velocity(pitch, roll));
+        x[6] = roll;
+        x[7] = pitch;
+        x[9..12].copy_from_slice(&y[uk.inflow()..uk.inflow() + 3]);
+        let om = heli.omega;
+        let np = uk.per_mode;
+        for k in 0..lay.n_blades() {
+            let psi_k = heli.azimuth(psi, k);
+            for j in 0..lay.n_modes() {
+                let s = harmonic_series(&y[j * np..(j + 1) * np], psi_k);
+                x[lay.blade_position(k, j)] = s[0];
+                x[lay.blade_rate(k, j)] = s[1] * om;
+                xdot[lay.blade_position(k, j)] = s[1] * om;
+                xdot[lay.blade_rate(k, j)] = s[2] * (om * om);
+            }
+        }
+        let c = uk.controls();
+        (x, xdot, [y[c], y[c + 1], y[c + 2], y[c + 3]])
+    }
+
+    /// The trim residual's and the power's derivatives along modal-basis
+    /// changes (R_Φ·dΦ, P_Φ·dΦ at fixed unknowns y), exact: the residual in
+    /// dual numbers on the basis Φ + Σ_l ε_l dΦ_l, [`SHAPE_LANES`] changes at
+    /// a time. `changes[l][j]` is the change of mode j's shape (over the
+    /// blade's DOFs). Returns one column of ∂R per change and the power's.
+    pub fn shape_derivatives(&self, y: &[f64], changes: &[Vec<Vec<f64>>]) -> (Mat<f64>, Vec<f64>) {
+        use crate::ad::Dual;
+        const L: usize = SHAPE_LANES;
+        let heli = self.problem.heli;
+        let n = self.len();
+        let mut r_phi = Mat::<f64>::zeros(n, changes.len());
+        let mut p_phi = vec![0.0; changes.len()];
+        let yl: Vec<Dual<L>> = y.iter().map(|v| Dual::lift(*v)).collect();
+        let mut r = vec![Dual::<L>::default(); n];
+        let mut ws = heli.workspace::<Dual<L>>();
+        for (chunk_index, chunk) in changes.chunks(L).enumerate() {
+            let basis: Vec<Vec<Dual<L>>> = heli
+                .modes
+                .iter()
+                .enumerate()
+                .map(|(j, phi)| {
+                    phi.iter()
+                        .enumerate()
+                        .map(|(d, &v)| {
+                            let mut eps = [0.0; L];
+                            for (e, c) in eps.iter_mut().zip(chunk) {
+                                *e = c[j][d];
+                            }
+                            Dual::new(v, eps)
+                        })
+                        .collect()
+                })
+                .collect();
+            let avg = self.problem.evaluate_with(&yl, &mut r, |_, input| {
+                heli.blade_contribution_in(
+                    &basis,
+                    input.body,
+                    input.inflow,
+                    &input.controls,
+                    input.psi,
+                    input.eta,
+                    input.eta_d,
+                    input.eta_dd,
+                    &mut ws,
+                )
+            });
+            for l in 0..chunk.len() {
+                let c = chunk_index * L + l;
+                for (row, ri) in r.iter().enumerate() {
+                    r_phi[(row, c)] = ri.eps()[l];
+                }
+                p_phi[c] = avg.power.eps()[l];
+            }
+        }
+        (r_phi, p_phi)
     }
 
     /// R(y) into `r`; returns the total power at y.
