@@ -450,15 +450,31 @@ def ads33_section(ds: Dataset, hq: pl.DataFrame, bounds: list[dict]) -> str:
     return "".join(out)
 
 
-def fragile_section(hq: pl.DataFrame, hs: pl.DataFrame | None) -> str:
+def fragile_section(hq: pl.DataFrame, hs: pl.DataFrame | None, top: int = 40) -> str:
     if "smooth" not in hq.columns:
         return "<p class='none'>fragility flags not in this dataset (no column <code>smooth</code> in <code>hq</code>)</p>"
     f = hq.filter(pl.col("smooth") == False)  # noqa: E712
-    parts = [f"<p>{f.height} of {hq.height} hq rows have <code>smooth = false</code> (the metric sits near a "
-             "switch or branch change, so small design changes can move it by a step).</p>"]
+    margins = "switch_margin_rel" in hq.columns
+    parts = [f"<p>{f.height} of {hq.height} hq rows have <code>smooth = false</code> "
+             + ("(a switch of a metric lies within the sweep's own step, to first order from the sensitivities: "
+                "the metric can jump between this design and its neighbour).</p>" if margins else
+                "(the metric sits near a switch or branch change, so small design changes can move it by a step).</p>")]
     cols = ["configuration", "speed_kt", "axis", "baseline_key", "omega_bw_rad_s", "tau_p_s", "distance_level1",
             "level", "limited_by", "phase_fit"]
-    parts.append(table_html(f.select([c for c in cols if c in f.columns]).sort(["configuration", "speed_kt", "axis"])))
+    if margins:
+        # nearest switch first: the smallest relative change along a design scale of the sweep that reaches it
+        cols += ["switch_margin_scale_rel", "switch_margin_scale", "switch_margin_rel", "switch_margin_switch",
+                 "switch_margin_parameter", "switch_margin_element"]
+        key = pl.coalesce(pl.col("switch_margin_scale_rel"), pl.col("switch_margin_rel")).abs()
+        f = f.with_columns(_key=key).sort("_key", nulls_last=True)
+        n = f.height
+        if n > top:
+            parts.append(f"<p>The {top} nearest switches (smallest |switch_margin_scale_rel|, the relative change "
+                         f"of a design scale that reaches the switch); {n - top} more rows are not listed.</p>")
+        f = f.head(top)
+    else:
+        f = f.sort(["configuration", "speed_kt", "axis"])
+    parts.append(table_html(f.select([c for c in cols if c in f.columns])))
     if hs is not None and "smooth" in hs.columns:
         n = hs.filter(pl.col("smooth") == False).height  # noqa: E712
         parts.append(f"<p>{n} of {hs.height} semi-analytical hq_sensitivities rows have <code>smooth = false</code>; "

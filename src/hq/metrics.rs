@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use super::response::{Factors, FrequencyResponse};
 use super::state_space::ResponseType;
+use super::switch_margin::{SwitchCandidate, SwitchMeasure};
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -250,6 +251,11 @@ pub struct HqMetrics {
     pub fragile: Vec<FragileRoot>,
     /// Switches the metrics sit within the stated margin of (see [`Switch`]).
     pub near_switch: Vec<Switch>,
+    /// Unwrapped phases at the fit nodes ω180(1 + s_j) of `fit_rule` [rad] (empty without ω180).
+    pub fit_phases: Vec<f64>,
+    /// Every switch the metrics could reach, as a signed distance that changes sign there
+    /// (the candidates of the switch margins, [`super::switch_margin`]).
+    pub switch_candidates: Vec<SwitchCandidate>,
 }
 
 impl HqMetrics {
@@ -705,6 +711,8 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
         anchored_by_factors: anchor.by_factors,
         fragile: Vec::new(),
         near_switch: Vec::new(),
+        fit_phases: Vec::new(),
+        switch_candidates: Vec::new(),
     };
     out.omega_bw_phase = track.lowest_phase_crossing_from(from, -0.75 * PI, tol);
     out.omega_180 = track.lowest_phase_crossing_from(from, -PI, tol);
@@ -758,6 +766,7 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
             out.phase_nonlinearity_deg = Some(dev.to_degrees());
             let fit = fit_line(&out.fit_rule, &phases);
             out.fit = Some(fit);
+            out.fit_phases = phases;
             let ls_i = -(fit.q0 + fit.q1 + PI) / b;
             let ls_ii = -fit.q1 / b;
             out.tau_p_ls_fit_at_2w180 = Some(ls_i);
@@ -809,18 +818,43 @@ fn fragility<M: FrequencyResponse + ?Sized>(
     out: &mut HqMetrics,
 ) {
     let mut near = Vec::new();
+    let mut candidates = Vec::new();
     // gain ↔ phase limited
     if let (ResponseType::Rate, Some(p), Some(g)) =
         (out.response_type, out.omega_bw_phase, out.omega_bw_gain)
-        && (p - g).abs() <= options.bandwidth_switch_margin * p.max(g)
     {
-        near.push(Switch::GainPhase);
+        candidates.push(SwitchCandidate {
+            switch: Switch::GainPhase,
+            measure: SwitchMeasure::BandwidthGap,
+            distance: g - p,
+        });
+        if (p - g).abs() <= options.bandwidth_switch_margin * p.max(g) {
+            near.push(Switch::GainPhase);
+        }
     }
     // linear ↔ least squares
-    if let (PhaseFitRule::Auto, Some(dev)) = (options.phase_fit_rule, out.phase_nonlinearity_deg)
-        && (dev - options.nonlinearity_threshold_deg).abs() <= options.fit_switch_margin_deg
-    {
-        near.push(Switch::FitRule);
+    if let (PhaseFitRule::Auto, Some(dev), Some(pb)) = (
+        options.phase_fit_rule,
+        out.phase_nonlinearity_deg,
+        out.phase_2w180,
+    ) {
+        // the node of the largest deviation from the chord, and its side
+        let (node, sign) = out
+            .fit_rule
+            .iter()
+            .zip(&out.fit_phases)
+            .map(|((s, _), p)| p - (-PI + (pb + PI) * s))
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map_or((0, 1.0), |(j, d)| (j, d.signum()));
+        candidates.push(SwitchCandidate {
+            switch: Switch::FitRule,
+            measure: SwitchMeasure::Nonlinearity { node, sign },
+            distance: dev - options.nonlinearity_threshold_deg,
+        });
+        if (dev - options.nonlinearity_threshold_deg).abs() <= options.fit_switch_margin_deg {
+            near.push(Switch::FitRule);
+        }
     }
     // a crossing appearing or disappearing: a local extremum of the phase near −135° or
     // −180° (between the search start and 2ω180, or the whole track), or of the gain near
@@ -860,8 +894,15 @@ fn fragility<M: FrequencyResponse + ?Sized>(
         for (a, b) in [(grid[k - 1], grid[k]), (grid[k], grid[k + 1])] {
             if let Some(we) = extremum(0, a, b) {
                 let p = track.phase_at(we);
-                if [-0.75 * PI, -PI].iter().any(|t| (p - t).abs() <= margin) {
-                    crossing = true;
+                for t in [-0.75 * PI, -PI] {
+                    if (p - t).abs() <= margin {
+                        crossing = true;
+                        candidates.push(SwitchCandidate {
+                            switch: Switch::Crossing,
+                            measure: SwitchMeasure::PhaseExtremum { omega: we },
+                            distance: p - t,
+                        });
+                    }
                 }
             }
         }
@@ -887,6 +928,11 @@ fn fragility<M: FrequencyResponse + ?Sized>(
                     && (log_gain(model, we) - level).abs() <= gain_margin
                 {
                     crossing = true;
+                    candidates.push(SwitchCandidate {
+                        switch: Switch::Crossing,
+                        measure: SwitchMeasure::GainExtremum { omega: we },
+                        distance: log_gain(model, we) - level,
+                    });
                 }
             }
         }
@@ -911,11 +957,23 @@ fn fragility<M: FrequencyResponse + ?Sized>(
             if w >= w180 && w <= 2.0 * w180 && r.zeta() < z {
                 out.fragile.push(r);
             }
-            if r.zeta() < options.branch_zeta
-                && w >= anchor.search_from
-                && w <= 2.0 * w180 * (1.0 + options.bandwidth_switch_margin)
-            {
+            let in_band = w >= anchor.search_from
+                && w <= 2.0 * w180 * (1.0 + options.bandwidth_switch_margin);
+            if r.zeta() < options.branch_zeta && in_band {
                 branch = true;
+            }
+            // every lightly damped root in the band: its crossing of the imaginary axis
+            // (Re = 0) turns the phase above it by 360°
+            if in_band {
+                candidates.push(SwitchCandidate {
+                    switch: Switch::Branch,
+                    measure: if r.pole {
+                        SwitchMeasure::Pole(r.value)
+                    } else {
+                        SwitchMeasure::Zero(r.value)
+                    },
+                    distance: r.value.re,
+                });
             }
         }
         out.fragile
@@ -925,6 +983,27 @@ fn fragility<M: FrequencyResponse + ?Sized>(
         }
     }
     out.near_switch = near;
+    // of the crossing extrema, the nearest of each kind (phase, gain)
+    let nearest = |gain: bool| {
+        candidates
+            .iter()
+            .filter(|c| match c.measure {
+                SwitchMeasure::PhaseExtremum { .. } => !gain,
+                SwitchMeasure::GainExtremum { .. } => gain,
+                _ => false,
+            })
+            .min_by(|a, b| a.distance.abs().total_cmp(&b.distance.abs()))
+            .copied()
+    };
+    let extrema = [nearest(false), nearest(true)];
+    candidates.retain(|c| {
+        !matches!(
+            c.measure,
+            SwitchMeasure::PhaseExtremum { .. } | SwitchMeasure::GainExtremum { .. }
+        )
+    });
+    candidates.extend(extrema.into_iter().flatten());
+    out.switch_candidates = candidates;
 }
 
 /// ∂(unwrapped phase)/∂x and ∂(ln gain)/∂x from G and ∂G/∂x: Im and Re of (∂G/∂x)/G.

@@ -5,7 +5,8 @@
 //!
 //! Submodules: [`state_space`] (model + JSON reader), [`response`] (G(iω), Eq. 2-3),
 //! [`metrics`] (bandwidth, τp), [`boundary`] (Level boundaries, D, Eq. 5-6),
-//! [`sensitivity`] (metric derivatives).
+//! [`sensitivity`] (metric derivatives), [`switch_margin`] (how far a design is from the
+//! switches of its metrics, in design units).
 //!
 //! Entry points:
 //! - [`evaluate_channel`]: one channel of a [`StateSpace`] (decomposes A itself).
@@ -30,6 +31,7 @@ pub mod metrics;
 pub mod response;
 pub mod sensitivity;
 pub mod state_space;
+pub mod switch_margin;
 
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
@@ -58,6 +60,10 @@ pub use sensitivity::{
 };
 pub use state_space::{
     ResponseType, StateSpace, StateSpaceFile, parse_state_space_json, read_state_space_file,
+};
+pub use switch_margin::{
+    DEFAULT_SWITCH_STEP, DesignStep, SwitchCandidate, SwitchMargin, SwitchMeasure, ZeroSensitivity,
+    nearest_along, nearest_switch, switch_within,
 };
 
 /// Errors of the handling-qualities module.
@@ -136,7 +142,25 @@ pub struct HqRow {
     pub n_fragile_poles_zeros: i64,
     /// Switches within their margin, `;`-separated (empty: none).
     pub near_switch: String,
-    /// False when a metric sits within a stated margin of a switch.
+    /// Signed first-order relative change of `switch_margin_parameter` of
+    /// `switch_margin_element` that reaches the nearest switch ([`switch_margin`]); None
+    /// without sensitivities or without a switch the parameters move.
+    pub switch_margin_rel: Option<f64>,
+    /// That switch (`near_switch` spelling).
+    pub switch_margin_switch: Option<String>,
+    /// `GJ` | `EI_flap` | `EI_lag`.
+    pub switch_margin_parameter: Option<String>,
+    /// Element (0: the uniform change of the whole blade).
+    pub switch_margin_element: Option<i64>,
+    /// Sensitivity method of the derivatives (`total`, else `semi_analytical`).
+    pub switch_margin_method: Option<String>,
+    /// Signed first-order relative change of the design scale `switch_margin_scale` (one
+    /// the sweep varies) that reaches the nearest switch along it.
+    pub switch_margin_scale_rel: Option<f64>,
+    /// That scale's design column (`gj_scale`, `station2_ei_flap_scale`, …).
+    pub switch_margin_scale: Option<String>,
+    /// False when a switch lies within the sweep's step (with [`Self::switch_margin`]), or,
+    /// without sensitivities, when `near_switch` is not empty.
     pub smooth: bool,
     /// `ok`, or the notes (missing crossings, unverified boundaries) joined by `;`.
     pub status: String,
@@ -227,6 +251,13 @@ impl HqChannelEvaluation {
                     .map(|s| s.as_str())
                     .collect::<Vec<_>>()
                     .join(";"),
+                switch_margin_rel: None,
+                switch_margin_switch: None,
+                switch_margin_parameter: None,
+                switch_margin_element: None,
+                switch_margin_method: None,
+                switch_margin_scale_rel: None,
+                switch_margin_scale: None,
                 smooth: m.smooth(),
                 status: status.clone(),
             })

@@ -9,6 +9,9 @@
 //! * Least-squares τp: the fit q = Gram⁻¹ ∫₀¹ [1, s]ᵀ Φ(ω180(1 + s)) ds (Gauss–Legendre) is
 //!   differentiated under the integral: ∂Φ_j = Φ_p(ω_j) + Φ_ω(ω_j)(1 + s_j)·∂ω180/∂p.
 //! * D: Eq. 6 via [`BoundaryDistance::derivative`].
+//! * The distances to the switches ([`super::switch_margin`]): the phase nonlinearity at its
+//!   largest node j, ∂|Φ_j − chord_j| = ±(∂Φ_j − s_j·∂Φ(2ω180)); an extremum of the phase
+//!   (of the gain) at ω_e moves by Φ_p(ω_e) (L_p(ω_e)) alone, its slope being zero there.
 //!
 //! The state-space path ([`HqSensitivityContext`]) stores x = (iωI − A)⁻¹b and
 //! y = (iωI − A)⁻ᵀcᵀ at those frequencies once per baseline; each parameter then costs two real
@@ -21,6 +24,7 @@ use super::metrics::{
     BandwidthLimit, HqMetrics, LeastSquaresReading, PhaseFit, phase_and_log_gain_rates,
 };
 use super::response::{ChannelModel, FrequencyResponse};
+use super::switch_margin::SwitchMeasure;
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -34,10 +38,14 @@ pub struct SensitivityPlan {
     igain: Option<usize>,
     i2w: Option<usize>,
     ifit: Option<usize>,
+    /// The nearest phase and gain extrema of the `crossing` switch.
+    iphase_extremum: Option<usize>,
+    igain_extremum: Option<usize>,
 }
 
 impl SensitivityPlan {
-    /// The plan for these metrics: ω180, ω_BW,phase, ω_BW,gain, 2ω180 and the fit nodes.
+    /// The plan for these metrics: ω180, ω_BW,phase, ω_BW,gain, 2ω180, the fit nodes and
+    /// the nearest phase and gain extrema of the `crossing` switch.
     pub fn new(m: &HqMetrics) -> Self {
         let mut f = Vec::new();
         let push = |w: Option<f64>, f: &mut Vec<f64>| {
@@ -55,6 +63,21 @@ impl SensitivityPlan {
             f.extend(m.fit_rule.iter().map(|(s, _)| w * (1.0 + s)));
             start
         });
+        let nearest = |gain: bool| {
+            m.switch_candidates
+                .iter()
+                .filter_map(|c| match (c.measure, gain) {
+                    (SwitchMeasure::PhaseExtremum { omega }, false)
+                    | (SwitchMeasure::GainExtremum { omega }, true) => {
+                        Some((c.distance.abs(), omega))
+                    }
+                    _ => None,
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, w)| w)
+        };
+        let iphase_extremum = push(nearest(false), &mut f);
+        let igain_extremum = push(nearest(true), &mut f);
         SensitivityPlan {
             frequencies: f,
             i180,
@@ -62,6 +85,8 @@ impl SensitivityPlan {
             igain,
             i2w,
             ifit,
+            iphase_extremum,
+            igain_extremum,
         }
     }
 }
@@ -87,6 +112,12 @@ pub struct HqMetricDerivatives {
     pub d_tau_p_ls_half_slope: Option<f64>,
     /// ∂D/∂p (Eq. 6), when a distance was given.
     pub d_distance: Option<f64>,
+    /// ∂(phase nonlinearity)/∂p [deg] (the `fit_rule` switch; None unless the rule is `Auto`).
+    pub d_phase_nonlinearity_deg: Option<f64>,
+    /// ∂Φ(ω_e)/∂p [rad] at the nearest phase extremum of the `crossing` switch.
+    pub d_phase_extremum: Option<f64>,
+    /// ∂/∂p of ln|G(ω_e)| − ln|G(ω180)| at the nearest gain extremum of the `crossing` switch.
+    pub d_gain_extremum: Option<f64>,
 }
 
 /// Metric derivatives from samples at `plan.frequencies`: G, dG/dω and ∂G/∂p.
@@ -104,11 +135,15 @@ pub fn metric_derivatives_from_samples(
         let (pw, lw) = phase_and_log_gain_rates(g[k], g_omega[k]);
         (pp, lp, pw, lw)
     };
+    let lp_at = |k: usize| phase_and_log_gain_rates(g[k], dg[k]).1;
     let mut out = HqMetricDerivatives {
         d_omega_bw_phase: plan.iphase.map(|k| {
             let (pp, _, pw, _) = rates(k);
             -pp / pw
         }),
+        d_phase_extremum: plan
+            .iphase_extremum
+            .map(|k| phase_and_log_gain_rates(g[k], dg[k]).0),
         ..Default::default()
     };
     if let Some(k180) = plan.i180 {
@@ -125,6 +160,25 @@ pub fn metric_derivatives_from_samples(
         if let (Some(k2), Some(pb)) = (plan.i2w, m.phase_2w180) {
             let (pp2, _, pw2, _) = rates(k2);
             out.d_tau_p_two_point = Some(-(pp2 + pw2 * db) / b + (pb + PI) * db / (b * b));
+        }
+        let d_phase_2w = plan.i2w.map(|k2| {
+            let (pp2, _, pw2, _) = rates(k2);
+            pp2 + pw2 * db
+        });
+        out.d_gain_extremum = plan
+            .igain_extremum
+            .map(|ke| lp_at(ke) - lp180 - lw180 * dw180);
+        if let (Some(kf), Some(d2)) = (plan.ifit, d_phase_2w) {
+            out.d_phase_nonlinearity_deg =
+                m.switch_candidates.iter().find_map(|c| match c.measure {
+                    SwitchMeasure::Nonlinearity { node, sign } => {
+                        let (s, _) = m.fit_rule[node];
+                        let (pp, _, pw, _) = rates(kf + node);
+                        let d_phase = pp + pw * (1.0 + s) * dw180;
+                        Some((sign * (d_phase - s * d2)).to_degrees())
+                    }
+                    _ => None,
+                });
         }
         if let (Some(kf), Some(fit)) = (plan.ifit, m.fit) {
             let (mut dm0, mut dm1) = (0.0, 0.0);

@@ -3,6 +3,7 @@
 //! the tables it declares, plus a [`BaselineRecord`] (status, trim counters,
 //! timings) that the engine writes as the `baselines` row. The physics inside
 //! one baseline stays sequential; the engine runs baselines in parallel.
+use super::fragility::AxisFragility;
 use super::plan::Baseline;
 use super::pole_references::PoleReferences;
 use super::spec::{AnalysisSettings, HqAxis, Spec, Step};
@@ -337,11 +338,18 @@ impl BaselineAnalysis for StandardAnalysis {
             labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
             push_poles(b, &l.poles, &labels, out);
         }
-        if let Some((setup, evaluations)) = &run.hq {
-            push_hq(b, &job.spec.hq, setup, evaluations, out);
+        // the hq rows once their switch margins are known (after the sensitivities)
+        let push_hq_rows = |fragility: &[AxisFragility], out: &mut BaselineOutput| {
+            if let Some((setup, evaluations)) = &run.hq {
+                push_hq(b, &job.spec.hq, setup, evaluations, fragility, out);
+            }
+        };
+        if let Err(e) = result {
+            push_hq_rows(&[], out);
+            return Err(failure(e, &mut out.record));
         }
-        result.map_err(|e| failure(e, &mut out.record))?;
         if settings.through < Step::Sensitivities {
+            push_hq_rows(&[], out);
             return Ok(());
         }
 
@@ -350,7 +358,9 @@ impl BaselineAnalysis for StandardAnalysis {
         let inputs =
             super::sensitivities::SensitivityInputs::of_run(&run, &labels, &pipeline.options)
                 .expect("the pipeline ran through the hq stage");
-        let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
+        let outcome = super::sensitivities::push_sensitivity_rows(job, &inputs, out);
+        push_hq_rows(outcome.as_ref().map_or(&[], |o| &o.fragility), out);
+        let failures = outcome?.failures;
         out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
         if !failures.is_empty() {
             out.record.message = Some(format!("comparators failed: {}", failures.join("; ")));
@@ -436,20 +446,25 @@ fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &m
 }
 
 /// The `hq` rows of a baseline: one per axis with metrics; without D and Level where
-/// the regime has no boundary of the spec's class.
+/// the regime has no boundary of the spec's class; the switch margin and `smooth` of
+/// `fragility` where the sensitivities gave them (else `smooth` = `near_switch` empty).
 fn push_hq(
     b: usize,
     hq: &super::spec::HqSettings,
     setup: &HqSetup,
     evaluations: &[Option<AxisEvaluation>],
+    fragility: &[AxisFragility],
     out: &mut BaselineOutput,
 ) {
     let regime = setup.regime.as_str();
-    for (axis, e) in hq.axes.iter().zip(evaluations) {
+    for (a, (axis, e)) in hq.axes.iter().zip(evaluations).enumerate() {
         let Some(e) = e else { continue };
         let Some(mut r) = e.evaluation.rows().into_iter().next() else {
             continue;
         };
+        if let Some(f) = fragility.get(a) {
+            f.apply(&mut r);
+        }
         if !e.boundary_found {
             r.distance_level1 = None;
             r.level = None;
@@ -475,6 +490,21 @@ fn push_hq(
                 Cell::Str(&r.fragile_poles_zeros),
                 Cell::I64(r.n_fragile_poles_zeros),
                 Cell::Str(&r.near_switch),
+                opt_f(r.switch_margin_rel),
+                r.switch_margin_switch
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                r.switch_margin_parameter
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                r.switch_margin_element.map_or(Cell::Null, Cell::I64),
+                r.switch_margin_method
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                opt_f(r.switch_margin_scale_rel),
+                r.switch_margin_scale
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
                 Cell::Bool(r.smooth),
                 Cell::Str(&r.status),
             ],

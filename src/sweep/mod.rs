@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod dataset;
 pub mod execute;
+pub mod fragility;
 pub mod memory;
 pub mod plan;
 pub mod pole_references;

@@ -7,6 +7,7 @@
 //! leaves its rows out and is reported in the baseline's message; the
 //! semi-analytical rows are still written.
 use super::analysis::{BaselineFailure, BaselineJob, BaselineOutput};
+use super::fragility::{AxisFragility, axis_fragility};
 use super::spec::{SensitivityMethod, SensitivityParameter};
 use super::table::{self, Cell};
 use crate::blade::modes::BladeModes;
@@ -78,31 +79,27 @@ impl<'a> SensitivityInputs<'a> {
     }
 }
 
-/// Pushes the sensitivity rows of one baseline; returns the comparator
-/// failures (empty if none).
+/// What the sensitivity step returns besides its rows.
+pub struct SensitivityOutcome {
+    /// The comparator failures (empty if none).
+    pub failures: Vec<String>,
+    /// Per axis of the hq setup, the switch margin and `smooth` (empty without an
+    /// analytical method).
+    pub fragility: Vec<AxisFragility>,
+}
+
+/// Pushes the sensitivity rows of one baseline; returns the comparator failures and the
+/// switch margins of the `hq` rows.
 pub fn push_sensitivity_rows(
     job: &BaselineJob<'_>,
     inputs: &SensitivityInputs<'_>,
     out: &mut BaselineOutput,
-) -> Result<Vec<String>, BaselineFailure> {
+) -> Result<SensitivityOutcome, BaselineFailure> {
     let settings = &job.spec.sensitivities;
     let b = job.baseline.index;
     let heli = inputs.heli;
     let poles = inputs.poles;
     let n_el = heli.blade.elements.len();
-    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
-    let axes: Vec<(&str, bool)> = inputs
-        .setup
-        .axes
-        .iter()
-        .zip(inputs.evaluations)
-        .map(|(a, e)| {
-            (
-                a.as_str(),
-                e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
-            )
-        })
-        .collect();
 
     // every property × element (semi-analytical and total)
     let params: Vec<DesignParameter> = settings
@@ -133,16 +130,76 @@ pub fn push_sensitivity_rows(
         speed_kt: cfg.flight.speed_kt,
         climb_rate_m_s: cfg.flight.climb_rate_m_s,
     };
-    if settings
+    // the derivatives of both analytical methods first: the switch margins (and so the
+    // `smooth` flag every sensitivity row carries) take the total ones where asked for
+    let kernel = PoleDerivativeKernel::new(&poles.eigen);
+    let semi = if settings
         .methods
         .contains(&SensitivityMethod::SemiAnalytical)
     {
         let sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
-        let kernel = PoleDerivativeKernel::new(&poles.eigen);
         let all = sa
             .all_derivatives(&params, &kernel, &contexts)
             .map_err(BaselineFailure::error)?;
-        for s in &all {
+        Some((sa, all))
+    } else {
+        None
+    };
+    let total = if settings.methods.contains(&SensitivityMethod::Total) {
+        // the uniform changes are always included (extrapolation)
+        let mut total_params = params.clone();
+        for p in &settings.parameters {
+            let u = DesignParameter::new(property(*p), 0);
+            if !total_params.contains(&u) {
+                total_params.push(u);
+            }
+        }
+        let total = TotalSensitivity::new(
+            heli,
+            condition,
+            inputs.trim_options,
+            inputs.sol,
+            inputs.lin,
+            inputs.linearize_options,
+            &inputs.airfoil,
+            &total_params,
+            TotalOptions::default(),
+            &OnPool,
+        )
+        .map_err(BaselineFailure::error)?;
+        let all = total
+            .derivatives(&kernel, &contexts)
+            .map_err(BaselineFailure::error)?;
+        Some((total, total_params, all))
+    } else {
+        None
+    };
+    let fragility = match (&total, &semi) {
+        (Some((t, _, all)), _) => axis_fragility(job, inputs, &all[..params.len()], "total", |k| {
+            t.state_space_derivative(k)
+        }),
+        (None, Some((sa, all))) => axis_fragility(job, inputs, all, "semi_analytical", |k| {
+            sa.state_space_derivative(all[k].parameter)
+        }),
+        (None, None) => Vec::new(),
+    };
+    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
+    let axes: Vec<(&str, bool)> = inputs
+        .setup
+        .axes
+        .iter()
+        .zip(inputs.evaluations)
+        .enumerate()
+        .map(|(a, (axis, e))| {
+            let smooth = match fragility.get(a) {
+                Some(f) => f.smooth,
+                None => e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
+            };
+            (axis.as_str(), smooth)
+        })
+        .collect();
+    if let Some((sa, all)) = &semi {
+        for s in all {
             let extent = element_extent(heli, s.parameter.element);
             push_analytical_rows(
                 b,
@@ -175,32 +232,7 @@ pub fn push_sensitivity_rows(
     }
 
     // total: trim and modes moving with the design, plus the trim's own change
-    if settings.methods.contains(&SensitivityMethod::Total) {
-        // the uniform changes are always included (extrapolation)
-        let mut total_params = params.clone();
-        for p in &settings.parameters {
-            let u = DesignParameter::new(property(*p), 0);
-            if !total_params.contains(&u) {
-                total_params.push(u);
-            }
-        }
-        let total = TotalSensitivity::new(
-            heli,
-            condition,
-            inputs.trim_options,
-            inputs.sol,
-            inputs.lin,
-            inputs.linearize_options,
-            &inputs.airfoil,
-            &total_params,
-            TotalOptions::default(),
-            &OnPool,
-        )
-        .map_err(BaselineFailure::error)?;
-        let kernel = PoleDerivativeKernel::new(&poles.eigen);
-        let all = total
-            .derivatives(&kernel, &contexts)
-            .map_err(BaselineFailure::error)?;
+    if let Some((total, total_params, all)) = &total {
         for (k, s) in all.iter().enumerate().take(params.len()) {
             let extent = element_extent(heli, s.parameter.element);
             push_analytical_rows(
@@ -214,7 +246,7 @@ pub fn push_sensitivity_rows(
                 &readings,
                 out,
             );
-            push_trim_sensitivities(b, &total, k, extent, s.value, out);
+            push_trim_sensitivities(b, total, k, extent, s.value, out);
         }
         if !settings.extrapolation_steps.is_empty() {
             for p in &settings.parameters {
@@ -250,7 +282,10 @@ pub fn push_sensitivity_rows(
         })
         .collect();
     if comparators.is_empty() {
-        return Ok(failures);
+        return Ok(SensitivityOutcome {
+            failures,
+            fragility,
+        });
     }
     let base = Baseline {
         config: cfg,
@@ -293,7 +328,10 @@ pub fn push_sensitivity_rows(
             }
         }
     }
-    Ok(failures)
+    Ok(SensitivityOutcome {
+        failures,
+        fragility,
+    })
 }
 
 /// The poles of A + (∂A/∂p)Δ·p for every Δ of `steps` (Eq. 30-31), each

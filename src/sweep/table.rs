@@ -367,11 +367,53 @@ pub const HQ: TableDef = TableDef {
             "",
             "switches a metric sits within the stated margin of, `;`-separated: gain_phase, fit_rule, crossing, branch; empty: none",
         ),
+        nullable(
+            "switch_margin_rel",
+            F,
+            "-",
+            "signed first-order relative change of switch_margin_parameter of switch_margin_element that brings the nearest switch of a metric (gain_phase, fit_rule, crossing or branch) to zero, from the derivatives of switch_margin_method; null without sensitivities or without a switch the parameters move",
+        ),
+        nullable(
+            "switch_margin_switch",
+            S,
+            "",
+            "which switch switch_margin_rel reaches: gain_phase, fit_rule, crossing, branch",
+        ),
+        nullable(
+            "switch_margin_parameter",
+            S,
+            "",
+            "GJ / EI_flap / EI_lag: the parameter whose change reaches the switch first",
+        ),
+        nullable(
+            "switch_margin_element",
+            I,
+            "-",
+            "its element (1…N_E; 0 = uniform change of the whole blade)",
+        ),
+        nullable(
+            "switch_margin_method",
+            S,
+            "",
+            "sensitivity method of the derivatives: total where the spec asks for it, else semi_analytical",
+        ),
+        nullable(
+            "switch_margin_scale_rel",
+            F,
+            "-",
+            "signed first-order relative change of the design scale switch_margin_scale (one the sweep varies) that reaches the nearest switch along it; null where the sweep varies no design scale",
+        ),
+        nullable(
+            "switch_margin_scale",
+            S,
+            "",
+            "that scale's design column (gj_scale, station2_ei_flap_scale, …)",
+        ),
         col(
             "smooth",
             B,
             "",
-            "false when a metric sits within the stated margin of a switch (near_switch not empty): its value may jump between neighbouring designs and its derivative describes one side only",
+            "false when a switch of a metric lies within the sweep's own step along a design scale it varies (first order, from the sensitivities; ±10 % of every parameter where it varies none); without sensitivities, when near_switch is not empty. A non-smooth value may jump between neighbouring designs and its derivative describes one side only",
         ),
         col(
             "status",
@@ -525,7 +567,7 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             "smooth",
             B,
             "",
-            "the `smooth` flag of the axis' `hq` row: false when the metric sits within a stated margin of a switch, so a derivative describes one side only",
+            "the `smooth` flag of the axis' `hq` row: false when a switch of a metric lies within the sweep's step, so a derivative describes one side only",
         ),
     ],
 };
