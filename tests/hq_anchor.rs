@@ -350,3 +350,46 @@ fn shipped_configurations_are_start_independent() {
         }
     }
 }
+
+/// The anchor's rule ω_a = max(ω_c, 3·max|λ_low|) (`ANCHOR_FACTOR`) with roots just below
+/// the cut-off, where it matters: three real poles at 0.8, 0.9, 0.95 rad/s and a pair at
+/// 6 rad/s. At ω_c = 1 rad/s their phase is still 124° from the s-asymptotes the short-term
+/// phase takes for them (more than the 90° the branch rule tolerates, so the branch there
+/// is 360° off); at 3 × 0.95 rad/s it is 52°. The anchor sits at 2.85 rad/s and the metrics
+/// follow the closed-form phase −Σ atan(ω/a) − arg(pair): ω180 by bisection.
+#[test]
+fn anchor_of_low_roots_near_the_cut_off_is_three_times_the_fastest_and_picks_the_branch() {
+    let low = [0.8, 0.9, 0.95];
+    let (wn, z) = (6.0, 0.5);
+    let mut den = quad(wn, z).to_vec();
+    for a in low {
+        den = RationalDelay::poly_mul(&den, &[a, 1.0]);
+    }
+    let g = RationalDelay {
+        num: vec![10.0],
+        den,
+        delay: 0.0,
+    };
+    let m = hq_metrics(&g, ResponseType::Rate, &HqOptions::default());
+    let expected = ANCHOR_FACTOR * 0.95;
+    assert!(
+        (m.phase_anchor - expected).abs() < 1e-9,
+        "anchor {} rad/s, the rule gives {expected}",
+        m.phase_anchor
+    );
+    assert!(m.anchored_by_factors);
+    let phase = |w: f64| {
+        -low.iter().map(|a| (w / a).atan()).sum::<f64>() - (2.0 * z * wn * w).atan2(wn * wn - w * w)
+    };
+    let (mut lo, mut hi) = (1.0, 10.0);
+    assert!(phase(lo) > -PI && phase(hi) < -PI);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if phase(mid) > -PI { lo = mid } else { hi = mid }
+    }
+    let w180 = m.omega_180.expect("ω180 on the physical branch");
+    assert!(
+        rel(w180, lo) < 1e-9,
+        "ω180 {w180} against the closed form {lo}"
+    );
+}

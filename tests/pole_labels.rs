@@ -233,3 +233,60 @@ fn renumbered_and_sign_flipped_blade_modes_keep_the_labels() {
     // the participation labels alone would have renamed the rotor poles
     assert!(renamed >= 40, "{renamed}");
 }
+
+/// The unique-label rule (`linear::pole_tracking::unique_labels`) on a hand-made design:
+/// of the poles sharing a label, the one of highest priority (correlation with the
+/// reference) keeps the plain name and the others take `#2`, `#3` in decreasing priority;
+/// ties go by pole order; the lower member of a conjugate pair copies its partner's label
+/// and is not counted; without priorities the pole order decides.
+#[test]
+fn of_equal_labels_the_highest_priority_keeps_the_plain_name() {
+    use faer::c64;
+    use rotorsweep::linear::pole_tracking::unique_labels;
+    let labels: Vec<String> = [
+        "rotor.lag1.0",
+        "rotor.lag1.0",
+        "body.u",
+        "rotor.lag1.0",
+        "rotor.lag1.0",
+        "rotor.lag1.0",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    // poles 0-3 real, 4 and 5 a conjugate pair (5 the lower member)
+    let values = [
+        c64::new(-1.0, 0.0),
+        c64::new(-2.0, 0.0),
+        c64::new(-3.0, 0.0),
+        c64::new(-4.0, 0.0),
+        c64::new(-0.5, 7.0),
+        c64::new(-0.5, -7.0),
+    ];
+    let conjugate = [None, None, None, None, Some(5), Some(4)];
+    let priority = [0.2, 0.9, 0.1, 0.7, 0.7, 0.99];
+    let got = unique_labels(&labels, &values, &conjugate, Some(&priority));
+    // order of decreasing priority: 1 (0.9), then 3 and 4 tied at 0.7 (pole order), 0 (0.2);
+    // pole 5 (0.99) is the lower partner of 4 and takes its label
+    let want = [
+        "rotor.lag1.0#4",
+        "rotor.lag1.0",
+        "body.u",
+        "rotor.lag1.0#2",
+        "rotor.lag1.0#3",
+        "rotor.lag1.0#3",
+    ];
+    assert_eq!(got, want);
+    let plain = unique_labels(&labels, &values, &conjugate, None);
+    assert_eq!(
+        plain,
+        [
+            "rotor.lag1.0",
+            "rotor.lag1.0#2",
+            "body.u",
+            "rotor.lag1.0#3",
+            "rotor.lag1.0#4",
+            "rotor.lag1.0#4"
+        ]
+    );
+}

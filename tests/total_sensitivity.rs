@@ -895,3 +895,116 @@ fn total_derivatives_do_not_depend_on_the_request() {
     assert!(worst(&poles) <= 1e-12, "poles {}", worst(&poles));
     assert!(worst(&metrics) <= 1e-12, "metrics {}", worst(&metrics));
 }
+
+/// The chain rule as an exact identity: the uniform change of a property is the sum of
+/// its element changes (∂p_e/∂p₀ = 1 for every element, `DesignParameter::weights`),
+/// so its total derivative of every output — every pole, every ADS-33 metric of both
+/// axes, every trim unknown and the power — equals the sum of the element ones. It holds
+/// for any correct total method (a linear map of the parameter's load data), however the
+/// uniform change is expressed through the elements' directions; the BO-105 at 80 kt with
+/// non-uniform stations (elements 1-5 GJ ×1.2…0.9), GJ and EI_lag: worst 1.1e-12 of the
+/// terms' sizes (with `t[i] - tail` → `t[i] + tail` in the back-substitution of the
+/// uniform change: 1.9).
+#[test]
+fn total_of_the_uniform_change_is_the_sum_of_the_element_totals() {
+    use StiffnessProperty::{EiLag, Gj};
+    let multipliers: Vec<(StiffnessProperty, usize, f64)> = [1.2, 1.1, 1.0, 0.95, 0.9]
+        .iter()
+        .enumerate()
+        .map(|(e, f)| (Gj, e + 1, *f))
+        .collect();
+    let c = case_with("bo105", 80.0, &[], &multipliers);
+    let n_el = c.heli.blade.elements.len();
+    let mut worst = Vec::new();
+    for property in [Gj, EiLag] {
+        let mut params: Vec<DesignParameter> = (1..=n_el)
+            .map(|e| DesignParameter::new(property, e))
+            .collect();
+        params.push(DesignParameter::new(property, 0));
+        let t = c.total(&params, TotalOptions::default());
+        let d = c.derivatives(&t);
+        let (elements, uniform) = d.split_at(n_el);
+        let uniform = &uniform[0];
+        // (what, uniform, Σ elements, Σ |element|) per output
+        let mut outputs: Vec<(String, f64, f64, f64)> = Vec::new();
+        let mut push = |what: String, u: f64, parts: &mut dyn Iterator<Item = f64>| {
+            let (sum, abs) = parts.fold((0.0, 0.0), |(s, a), x| (s + x, a + x.abs()));
+            outputs.push((what, u, sum, abs));
+        };
+        for (i, dl) in uniform.d_lambda.iter().enumerate() {
+            push(
+                format!("pole {i} Re"),
+                dl.re,
+                &mut elements.iter().map(|s| s.d_lambda[i].re),
+            );
+            push(
+                format!("pole {i} Im"),
+                dl.im,
+                &mut elements.iter().map(|s| s.d_lambda[i].im),
+            );
+        }
+        for axis in 0..uniform.hq.len() {
+            let metric = |s: &ParameterSensitivities, k: usize| {
+                let d = s.hq[axis].expect("every parameter has the axis' metrics");
+                [
+                    d.d_omega_bw,
+                    d.d_omega_bw_phase,
+                    d.d_omega_bw_gain,
+                    d.d_omega_180,
+                    d.d_tau_p,
+                    d.d_tau_p_two_point,
+                    d.d_tau_p_ls_fit_at_2w180,
+                    d.d_distance,
+                ][k]
+            };
+            if uniform.hq[axis].is_none() {
+                continue;
+            }
+            for k in 0..8 {
+                let Some(u) = metric(uniform, k) else {
+                    continue;
+                };
+                push(
+                    format!("axis {axis} metric {k}"),
+                    u,
+                    &mut elements.iter().map(|s| metric(s, k).unwrap()),
+                );
+            }
+        }
+        let trim = &t.trim;
+        for row in 0..trim.d_unknowns.nrows() {
+            push(
+                format!("trim unknown {row}"),
+                trim.d_unknowns[(row, n_el)],
+                &mut (0..n_el).map(|k| trim.d_unknowns[(row, k)]),
+            );
+        }
+        push(
+            "power".into(),
+            trim.d_power[n_el],
+            &mut (0..n_el).map(|k| trim.d_power[k]),
+        );
+        for (what, u, sum, abs) in outputs {
+            // relative to the size of the terms summed: rounding in the sum and in the
+            // directions' coordinates
+            let scale = abs.max(u.abs());
+            if scale == 0.0 {
+                continue;
+            }
+            worst.push((
+                (u - sum).abs() / scale,
+                format!("{} {what}", property.name()),
+            ));
+        }
+    }
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    eprintln!("uniform vs Σ elements, worst: {:?}", &worst[..3]);
+    // today 1e-12 (the uniform change is a combination of the element directions); the bound
+    // leaves room for a method that differences the uniform change along its own direction
+    // (a sign error in its coordinates gives O(1))
+    assert!(
+        worst[0].0 <= 1e-6,
+        "total(uniform) ≠ Σ total(element): {:?}",
+        &worst[..3.min(worst.len())]
+    );
+}

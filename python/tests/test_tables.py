@@ -110,3 +110,25 @@ def test_analyze_many_equals_one_by_one_and_runs_in_parallel():
         for name in ("poles", "hq", "trim", "modes"):
             assert_frame_equal(a[name], b[name], check_exact=True)
     print(f"4 designs: one by one {t_one:.2f} s, analyze_many {t_many:.2f} s")
+
+
+def test_integer_station_elements_reach_the_spec_as_integers(binary, tmp_path):
+    """Python ints in a design dict (station elements, [sensitivities] elements) are
+    TOML integers: the package's tables equal those of the CLI on a spec written by
+    hand, the element change takes effect (the torsion mode moves) and only the asked
+    element has sensitivity rows. (Ints read as floats make `elements = [3.0, 4.0]`.)"""
+    design = {"station": [{"elements": [3, 4], "gj_scale": 0.8}]}
+    sens = {"parameters": ["GJ"], "elements": [3]}
+    mine = rotorsweep.analyze("bo105", 0.0, design=design, methods=["semi_analytical"], sensitivities=sens)
+    text = ('name = "ints"\nconfigurations = ["bo105"]\nspeeds_kt = [0.0]\n'
+            '[design]\n[[design.station]]\nelements = [3, 4]\ngj_scale = [0.8]\n'
+            '[sensitivities]\nparameters = ["GJ"]\nelements = [3]\nmethods = ["semi_analytical"]\n')
+    (tmp_path / "ints.toml").write_text(text)
+    subprocess.run([binary, "run", str(tmp_path / "ints.toml"), "--out", str(tmp_path), "--quiet"], check=True)
+    for name in ("modes", "poles", "hq", "pole_sensitivities", "hq_sensitivities"):
+        cli = pl.read_parquet(tmp_path / "ints" / name / "*.parquet")
+        assert_frame_equal(mine[name], cli, check_exact=True)
+    assert set(mine["pole_sensitivities"]["element"]) == {3}
+    nominal = rotorsweep.analyze("bo105", 0.0, methods=None, analysis={"through": "modes"})["modes"]
+    torsion = lambda m: m.filter(pl.col("kind") == "torsion")["frequency_per_rev"][0]  # noqa: E731
+    assert torsion(mine["modes"]) < torsion(nominal) - 1e-3
