@@ -32,9 +32,16 @@ def main(csv_path: str, png_path: str) -> None:
     fig, ax = plt.subplots(figsize=(7, 6))
     s = df["rotor_speed_fraction"]
     x = [0.0, float(s.max()) * 1.05]
+    ymax = float(df["omega_over_nominal"].max()) * 1.05
     for n in range(1, 7):
         ax.plot(x, [0, n * x[1]], color="0.8", lw=0.8, zorder=0)
-        ax.annotate(f"{n}/rev", (x[1], n * x[1]), fontsize=7, color="0.5")
+        # the label inside the frame, where the line leaves it: the right edge, or the top
+        if n * x[1] <= ymax:
+            ax.annotate(f"{n}/rev", (x[1], n * x[1]), xytext=(-2, 2), textcoords="offset points",
+                        ha="right", va="bottom", fontsize=7, color="0.5")
+        else:
+            ax.annotate(f"{n}/rev", (ymax / n, ymax), xytext=(-3, -2), textcoords="offset points",
+                        ha="right", va="top", fontsize=7, color="0.5")
     # `branch` follows one physical mode across rotor speeds (shape correlation)
     for branch in sorted(df["branch"].unique()):
         d = df.filter(pl.col("branch") == branch).sort("rotor_speed_fraction")
@@ -43,7 +50,6 @@ def main(csv_path: str, png_path: str) -> None:
         ax.plot(d["rotor_speed_fraction"], d["omega_over_nominal"], "-o", ms=2.5,
                 color=COLOURS.get(kind, "k"), label=f"{kind} (branch {branch})")
     ax.axvline(1.0, color="k", ls=":", lw=0.8)
-    ymax = float(df["omega_over_nominal"].max()) * 1.05
     ax.set_xlim(0, x[1])
     ax.set_ylim(0, ymax)
     ax.set_xlabel("rotor speed Ω / Ω₀")

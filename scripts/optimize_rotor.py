@@ -211,8 +211,10 @@ def plot(args, results: list[dict], target: float):
         ax[1, k].set_xlabel("driver evaluation")
         ax[0, k].legend(fontsize=7)
         ax[1, k].legend(fontsize=7)
-    ax[0, 0].set_ylabel("10³ (ζ − ζ_target), least-damped rotor mode")
-    ax[1, 0].set_ylabel("ADS-33 distance D (Level 1: D ≥ 0)")
+    # short labels on two lines: the long one ran into the lower row's and was clipped at the top
+    ax[0, 0].set_ylabel("10³ (ζ − ζ_target)\nleast-damped rotor mode")
+    ax[1, 0].set_ylabel("ADS-33 distance D\n(Level 1: D ≥ 0)")
+    fig.align_ylabels(ax[:, 0])
     fig.tight_layout()
     fig.savefig(args.out / "optimize_constraints.png", dpi=120)
 

@@ -168,15 +168,15 @@ def mark_switches(ax, g: pl.DataFrame, columns: list[str]) -> None:
 
 
 def mark_not_smooth(ax, g: pl.DataFrame, column: str) -> None:
-    """A red ring on every design whose `hq` row has `smooth = false`: the
-    metric sits within a stated margin of a switch (its `near_switch`), so it
-    may jump to its neighbour and its tangent describes one side only."""
+    """A red ring on every design whose `hq` row has `smooth = false`: a switch
+    of a metric lies within the sweep's step (its `switch_margin_*` columns),
+    so it may jump to its neighbour and its tangent describes one side only."""
     if "smooth" not in g.columns:
         return
     f = g.filter(~pl.col("smooth") & pl.col(column).is_not_null())
     if f.height:
         ax.scatter(f["gj_scale"], f[column], s=70, facecolor="none", edgecolor="tab:red", lw=1.2,
-                   zorder=5, label="not smooth (near a switch)")
+                   zorder=5, label="not smooth (switch within the step)")
 
 
 def save(fig, path: Path) -> Path:
@@ -317,8 +317,9 @@ def ads33_chart(hq: pl.DataFrame, bounds: list[dict], config: str, out: Path) ->
                             vmin=lo, vmax=hi, marker=markers[v[0]], edgecolor="k", lw=0.4, s=36,
                             label=f"{v[0]:g} kt")
         nominal = g.filter((pl.col("gj_scale") - 1.0).abs() < 1e-12)
-        ax.scatter(nominal["omega_bw_rad_s"], nominal["tau_p_s"], s=120, facecolor="none", edgecolor="r",
-                   lw=1.2, label="GJ0")
+        # nominal GJ: a black square (a red ring means "not smooth" in the other figures)
+        ax.scatter(nominal["omega_bw_rad_s"], nominal["tau_p_s"], s=120, marker="s", facecolor="none",
+                   edgecolor="k", lw=1.2, label="GJ0 (nominal)")
         if not seen:
             ax.text(0.5, 0.5, "no boundary for this\naxis / regime / MTE", transform=ax.transAxes,
                     ha="center", color="r")

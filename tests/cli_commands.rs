@@ -400,3 +400,36 @@ fn hq_of_an_analytic_plant_gives_the_closed_form_crossings() {
         }
     }
 }
+
+#[test]
+fn linearize_refuses_an_existing_file_unless_overwrite() {
+    let dir = temp_dir("cli-linearize-overwrite");
+    let args = |extra: &[&'static str]| {
+        let mut a = vec![
+            "linearize",
+            "--config",
+            "bo105",
+            "--speed-kt",
+            "0",
+            "--out",
+            "lin.parquet",
+        ];
+        a.extend_from_slice(extra);
+        a
+    };
+    std::fs::write(dir.join("lin.parquet"), b"an earlier file").unwrap();
+    let o = run(&dir, &args(&[]));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("lin.parquet") && e.contains("--overwrite"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("lin.parquet")).unwrap(),
+        b"an earlier file"
+    );
+    let o = run(&dir, &args(&["--overwrite"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!read_file(&dir.join("lin.parquet")).rows.is_empty());
+}

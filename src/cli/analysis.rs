@@ -397,9 +397,13 @@ pub struct LinearizeArgs {
     /// Level-flight speed(s), knots: `80`, `60,80` or `0:120:10` (each in [0, 250]).
     #[arg(long = "speed-kt", allow_hyphen_values = true, value_parser = super::args::speed_list)]
     pub speed_kt: String,
-    /// Parquet file to write (one row per matrix entry and speed).
+    /// Parquet file to write (one row per matrix entry and speed); an existing file is
+    /// refused (exit 2) unless `--overwrite`.
     #[arg(long)]
     pub out: std::path::PathBuf,
+    /// Replace an existing `--out` file.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Also write the per-azimuth rotating-frame matrices `A_rot`, `B_rot`.
     #[arg(long = "rotating-frame")]
     pub rotating_frame: bool,
@@ -436,6 +440,12 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
     use rotorsweep::linear::Frame;
     use rotorsweep::linear::linearize::LinearizeOptions;
     use rotorsweep::trim::TrimOptions;
+    if args.out.exists() && !args.overwrite {
+        return Err(CliError::bad_input(format!(
+            "{}: already exists; pass --overwrite to replace it",
+            args.out.display()
+        )));
+    }
     let cfg = load_config(&args.config, &args.set)?;
     super::args::check_modes(&cfg, args.modes)?;
     super::args::check_trim_resolution(args.harmonics, rotorsweep::sweep::spec::TRIM_AZIMUTHS)?;
