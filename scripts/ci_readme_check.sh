@@ -2,9 +2,10 @@
 # CI step: the README's set-up and tour, exactly as written, on a fresh clone.
 # Clones this repository's committed HEAD into a temporary folder, takes every
 # ```sh block of the README's "Set-up" and "A tour of the commands" sections in
-# order (so the check follows the README: edit the README, the check changes
-# with it), runs them line by line in one shell from the clone's root, each of
-# which must exit 0, and then requires `git status --porcelain` to be empty.
+# order, each up to its first ### subsection (so the check follows the README:
+# edit the README, the check changes with it), runs them line by line in one
+# shell from the clone's root, each of which must exit 0, and then requires
+# `git status --porcelain` to be empty.
 # The clone's `target/` is a link to this checkout's target directory, so the
 # dependencies are not rebuilt (rotorsweep itself is, for the clone's path).
 #
@@ -37,6 +38,9 @@ for sec in sections:
     title = sec.split("\n", 1)[0].strip()
     if title not in wanted:
         continue
+    # the section's own text, up to its first subsection (the tour is followed by
+    # reference subsections whose commands need other data, e.g. a night's datasets)
+    sec = re.split(r"^### ", sec, flags=re.M)[0]
     for block in re.findall(r"^```sh\n(.*?)^```", sec, flags=re.M | re.S):
         line = ""
         for raw in block.splitlines():
@@ -64,7 +68,10 @@ echo "== README: $n commands of the set-up and the tour, on a fresh clone"
     q=$(printf '%q' "$cmd")
     echo "t0=\$SECONDS"
     echo "printf '[%d/%d] %s\n' $k $n $q"
-    echo "{ $cmd ; } > \"\$2/step$k.log\" 2>&1 || { rc=\$?; echo \"README command failed (exit \$rc): \"$q; tail -n 20 \"\$2/step$k.log\"; exit 1; }"
+    # the command on a line of its own (a trailing comment ends with the line)
+    echo "{"
+    echo "$cmd"
+    echo "} > \"\$2/step$k.log\" 2>&1 || { rc=\$?; echo \"README command failed (exit \$rc): \"$q; tail -n 20 \"\$2/step$k.log\"; exit 1; }"
     echo "echo \"      ok, \$((SECONDS - t0)) s\""
   done < "$work/steps.txt"
 } > "$work/run.sh"

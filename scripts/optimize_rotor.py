@@ -40,12 +40,23 @@ import tempfile
 import time
 from pathlib import Path
 
+import warnings
+
 import numpy as np
 import openmdao.api as om
 import polars as pl
+from openmdao.utils.om_warnings import DerivativesWarning
 
 import rotorsweep
 from rotorsweep.openmdao import RotorsweepComponent, design_variable, hq_output, pole_output
+
+# Every run starts at s_k = 1, the minimum of the objective Σ w_k (s_k − 1)²: its gradient
+# is exactly zero there, and OpenMDAO's driver says so once per run ("f cannot be
+# impacted by the design variables ... at the current design point"). Expected, not a
+# fault: that one warning is silenced (any other zero row or column still warns).
+warnings.filterwarnings(
+    "ignore", category=DerivativesWarning,
+    message=r"(?s)The following constraints or objectives cannot be impacted .*:\n  f, inds=\[0\]\n?$")
 
 ELEMENTS = 10  # of the bo105 blade
 PROPERTIES = ("GJ", "EI_flap", "EI_lag")
@@ -255,6 +266,8 @@ def main(argv=None) -> int:
     print(f"mode {label}: target ζ ≥ {target:.6f} at {args.speeds} kt; D ≥ "
           + ", ".join(f"{a} {v:g} kt" for (v, a) in d_lower) + " (others unconstrained)"
           + f"; problem {args.problem}: {len(PROBLEMS[args.problem])} design variables")
+    print("start: every multiplier 1, the objective's minimum (its gradient there is zero: "
+          "OpenMDAO's warning about it is expected and silenced)")
     results = []
     for g in args.gradients:
         r = run_one(args, g, label, target, d_lower)

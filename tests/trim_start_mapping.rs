@@ -5,36 +5,20 @@
 //! finite-difference Jacobian of that residual (every element, sign included). The
 //! quasi-Newton updates of a warm-started trim hide a wrong sign of the Jacobian in
 //! every shipped sweep; this compares the matrix itself.
-use rotorsweep::aero::airfoil::load_airfoil;
-use rotorsweep::blade::Blade;
-use rotorsweep::blade::modes::{BladeModes, blade_modes};
+use rotorsweep::blade::modes::BladeModes;
 use rotorsweep::config;
-use rotorsweep::model::Helicopter;
-use rotorsweep::model::aero::Airfoil;
-use rotorsweep::trim::{FlightCondition, TrimOptions, TrimProblem, TrimStart, trim};
-use std::sync::Arc;
+use rotorsweep::pipeline::{flight_condition, load_airfoil, model_stage, modes_stage};
+use rotorsweep::trim::{TrimOptions, TrimProblem, TrimStart, trim};
 
 #[test]
 fn mapped_warm_start_is_the_trim_problem_in_swapped_and_negated_modes() {
     let mut cfg = config::load("bo105", &[]).unwrap();
     cfg.flight.speed_kt = 80.0;
-    let blade = Blade::from_config(&cfg);
-    let modes = blade_modes(
-        &blade,
-        cfg.rotor.omega_rad_s,
-        cfg.rotor.reference_collective_deg.to_radians(),
-        6,
-    )
-    .unwrap();
-    let airfoil: Arc<dyn Airfoil> =
-        Arc::new(load_airfoil(&cfg.blade.airfoil, cfg.source_dir.as_deref()).unwrap());
-    let heli = |m: &BladeModes| {
-        Helicopter::with_modes(&cfg, blade.clone(), m, Box::new(airfoil.clone())).unwrap()
-    };
-    let condition = FlightCondition {
-        speed_kt: 80.0,
-        climb_rate_m_s: 0.0,
-    };
+    let stage = modes_stage(&cfg, 6).unwrap();
+    let (blade, modes) = (stage.blade, stage.modes);
+    let airfoil = load_airfoil(&cfg).unwrap();
+    let heli = |m: &BladeModes| model_stage(&cfg, blade.clone(), m, &airfoil).unwrap();
+    let condition = flight_condition(&cfg);
     let options = TrimOptions::default();
     let original = heli(&modes);
     let sol = trim(&original, condition, options).unwrap();

@@ -7,7 +7,8 @@
 //! * `fit_rule`: s = phase nonlinearity − 5° (τp changes formula: a jump);
 //! * `crossing`: s = Φ(ω_e) − (−135° or −180°) at a local phase extremum ω_e, or
 //!   ln|G(ω_e)| − (ln|G(ω180)| + 6 dB) at a local gain extremum below ω180 (a crossing
-//!   appears or disappears: a jump); the nearest extremum of each kind;
+//!   appears or disappears: a jump); the nearest extremum of each kind among those the
+//!   `crossing` flag finds (within its margin);
 //! * `branch`: s = Re λ of a pole or zero with ζ < 0.05 between the search start and 2ω180
 //!   (its crossing of the imaginary axis turns the phase above it by 360°: a jump).
 //!
