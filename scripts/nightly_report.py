@@ -463,13 +463,13 @@ def fragile_section(hq: pl.DataFrame, hs: pl.DataFrame | None, top: int = 40) ->
             "level", "limited_by", "phase_fit"]
     if margins:
         # nearest switch first: the smallest relative change along a design scale of the sweep that reaches it
-        cols += ["switch_margin_scale_rel", "switch_margin_scale", "switch_margin_rel", "switch_margin_switch",
+        cols += ["switch_margin_design_rel", "switch_margin_design", "switch_margin_rel", "switch_margin_switch",
                  "switch_margin_parameter", "switch_margin_element"]
-        key = pl.coalesce(pl.col("switch_margin_scale_rel"), pl.col("switch_margin_rel")).abs()
+        key = pl.coalesce(pl.col("switch_margin_design_rel"), pl.col("switch_margin_rel")).abs()
         f = f.with_columns(_key=key).sort("_key", nulls_last=True)
         n = f.height
         if n > top:
-            parts.append(f"<p>The {top} nearest switches (smallest |switch_margin_scale_rel|, the relative change "
+            parts.append(f"<p>The {top} nearest switches (smallest |switch_margin_design_rel|, the relative change "
                          f"of a design scale that reaches the switch); {n - top} more rows are not listed.</p>")
         f = f.head(top)
     else:

@@ -462,10 +462,11 @@ link dominates the torsion frequency).
 
 ## Branch continuity along GJ: the `smooth` flag
 
-Each `hq` row says whether its metrics sit within a stated margin of a switch
-of their definitions (`near_switch`: `gain_phase`, `fit_rule`, `crossing`,
-`branch`; docs/model.md §6.1) and sets `smooth = false` if so; the figures ring
-those designs in red. The phase branch is anchored by the response's poles
+Each `hq` row names the switches of their definitions its metrics sit within
+a fixed margin of (`near_switch`: `gain_phase`, `fit_rule`, `crossing`,
+`branch`; docs/model.md §6.1), and sets `smooth = false` where, to first order
+from the sensitivities, a switch lies within the sweep's own GJ step (the
+switch margins, `switch_margin_*`); the figures ring those designs in red. The phase branch is anchored by the response's poles
 and zeros (docs/model.md §6.1, phase anchor), so no metric depends on the
 frequency the phase tracking starts from.
 

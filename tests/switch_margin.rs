@@ -268,13 +268,13 @@ fn bo105_hover_roll_margin_predicts_the_phase_delay_jump_along_gj_within_a_facto
         "sensitivities",
     ));
     let at = row(&rows, "roll", "gj_scale", 1.25);
-    assert_eq!(at["switch_margin_scale"].s(), "gj_scale");
+    assert_eq!(at["switch_margin_design"].s(), "gj_scale");
     assert_eq!(
         at["smooth"],
         Value::B(false),
         "the jump lies within the sweep's step"
     );
-    let delta = at["switch_margin_scale_rel"].f();
+    let delta = at["switch_margin_design_rel"].f();
     assert!(delta > 0.0 && delta < 0.2, "margin {delta} along gj_scale");
     let tau = at["tau_p_s"].f();
     // re-analyses at half and at twice the predicted change: τp has not jumped at the

@@ -154,11 +154,11 @@ pub struct HqRow {
     pub switch_margin_element: Option<i64>,
     /// Sensitivity method of the derivatives (`total`, else `semi_analytical`).
     pub switch_margin_method: Option<String>,
-    /// Signed first-order relative change of the design scale `switch_margin_scale` (one
+    /// Signed first-order relative change of the design scale `switch_margin_design` (one
     /// the sweep varies) that reaches the nearest switch along it.
-    pub switch_margin_scale_rel: Option<f64>,
+    pub switch_margin_design_rel: Option<f64>,
     /// That scale's design column (`gj_scale`, `station2_ei_flap_scale`, …).
-    pub switch_margin_scale: Option<String>,
+    pub switch_margin_design: Option<String>,
     /// False when a switch lies within the sweep's step (with [`Self::switch_margin`]), or,
     /// without sensitivities, when `near_switch` is not empty.
     pub smooth: bool,
@@ -256,8 +256,8 @@ impl HqChannelEvaluation {
                 switch_margin_parameter: None,
                 switch_margin_element: None,
                 switch_margin_method: None,
-                switch_margin_scale_rel: None,
-                switch_margin_scale: None,
+                switch_margin_design_rel: None,
+                switch_margin_design: None,
                 smooth: m.smooth(),
                 status: status.clone(),
             })

@@ -501,8 +501,8 @@ fn push_hq(
                 r.switch_margin_method
                     .as_deref()
                     .map_or(Cell::Null, Cell::Str),
-                opt_f(r.switch_margin_scale_rel),
-                r.switch_margin_scale
+                opt_f(r.switch_margin_design_rel),
+                r.switch_margin_design
                     .as_deref()
                     .map_or(Cell::Null, Cell::Str),
                 Cell::Bool(r.smooth),

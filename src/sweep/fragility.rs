@@ -36,8 +36,8 @@ impl AxisFragility {
             row.switch_margin_method = Some(method.into());
         }
         if let Some((relative, scale)) = &self.scale_margin {
-            row.switch_margin_scale_rel = Some(*relative);
-            row.switch_margin_scale = Some(scale.clone());
+            row.switch_margin_design_rel = Some(*relative);
+            row.switch_margin_design = Some(scale.clone());
         }
     }
 }

@@ -398,13 +398,13 @@ pub const HQ: TableDef = TableDef {
             "sensitivity method of the derivatives: total where the spec asks for it, else semi_analytical",
         ),
         nullable(
-            "switch_margin_scale_rel",
+            "switch_margin_design_rel",
             F,
             "-",
-            "signed first-order relative change of the design scale switch_margin_scale (one the sweep varies) that reaches the nearest switch along it; null where the sweep varies no design scale",
+            "signed first-order relative change of the design scale switch_margin_design (one the sweep varies) that reaches the nearest switch along it; null where the sweep varies no design scale",
         ),
         nullable(
-            "switch_margin_scale",
+            "switch_margin_design",
             S,
             "",
             "that scale's design column (gj_scale, station2_ei_flap_scale, …)",
