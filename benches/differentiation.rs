@@ -117,18 +117,22 @@ fn forward<const N: usize>(b: Bencher) {
     b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
 }
 
-#[divan::bench(consts = [1, 4, 8, 16, 32, 38])]
+#[divan::bench(consts = [1, 4, 8, 15, 16, 19, 32, 38])]
 fn dual<const N: usize>(b: Bencher) {
     forward::<N>(b)
 }
 
-/// Value and first derivative along one direction, each with N lanes of
-/// their own derivatives: the outer lane is the direction.
-fn second_order<const N: usize>(b: Bencher) {
+/// Value and first derivatives along K directions, each with N lanes of
+/// their own derivatives: the inner lanes are the directions (what one
+/// evaluation of `sensitivity::direction` costs per blade and chunk).
+fn second_order<const N: usize, const K: usize>(b: Bencher) {
     let c = case();
     let (x, xd, u) = lifted(&c, |k, v| {
-        Dual::<N, Dual<1>>::new(
-            Dual::new(v, [0.01 * (k as f64 + 1.0)]),
+        Dual::<N, Dual<K>>::new(
+            Dual::new(
+                v,
+                std::array::from_fn(|l| 0.01 * (k as f64 + 1.0 + l as f64)),
+            ),
             std::array::from_fn(|i| Dual::constant(if i == k % N { 1.0 } else { 0.0 })),
         )
     });
@@ -136,9 +140,40 @@ fn second_order<const N: usize>(b: Bencher) {
     b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
 }
 
-#[divan::bench(consts = [1, 38])]
+#[divan::bench(consts = [1, 19, 38])]
 fn dual_of_dual<const N: usize>(b: Bencher) {
-    second_order::<N>(b)
+    second_order::<N, 1>(b)
+}
+
+/// `Dual<K, Dual<19>>`: K directions outside, 19 Jacobian lanes inside
+/// (contiguous, so their operations vectorize).
+fn directions_over_jacobian_lanes<const K: usize>(b: Bencher) {
+    let c = case();
+    let (x, xd, u) = lifted(&c, |k, v| {
+        let lane = |x: f64| {
+            Dual::<19>::new(
+                x,
+                std::array::from_fn(|i| if i == k % 19 { 1.0 } else { 0.0 }),
+            )
+        };
+        Dual::<K, Dual<19>>::new(
+            lane(v),
+            std::array::from_fn(|l| Dual::constant(0.01 * (k as f64 + 1.0 + l as f64))),
+        )
+    });
+    let mut ws = c.heli.workspace();
+    b.bench_local(|| contribution(&c, black_box(&x), &xd, &u, &mut ws));
+}
+
+#[divan::bench(consts = [1, 2, 4])]
+fn directions_outside<const K: usize>(b: Bencher) {
+    directions_over_jacobian_lanes::<K>(b)
+}
+
+/// `Dual<19, Dual<K>>`: 19 Jacobian lanes, K directions.
+#[divan::bench(consts = [1, 2, 4, 8])]
+fn jacobian_lanes_over_directions<const K: usize>(b: Bencher) {
+    second_order::<19, K>(b)
 }
 
 #[cfg(feature = "ad-comparison")]

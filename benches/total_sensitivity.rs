@@ -1,11 +1,12 @@
-//! The cost of the total sensitivities as ratios measured in one run
-//! (issue 13): all total sensitivities (3 properties × every element plus
-//! the uniform change, all poles, both ADS-33 axes) against the baseline's
-//! linearization + multiblade transform + eigen-analysis + ADS-33 (the trim
-//! left out of the reference), and `fd_retrim` for the same parameter set;
-//! with the ranks used and the per-phase split; and the wall time with the
-//! independent loops (trim-Jacobian columns, shape residuals, direction
-//! linearizations) on a 2-thread pool, as the sweep runs them.
+//! The cost of the total sensitivities as ratios measured in one run: all
+//! total sensitivities (3 properties × every element plus the uniform
+//! change, all poles, both ADS-33 axes) against the reference — the
+//! baseline's finite-difference linearization + multiblade transform +
+//! eigen-analysis + ADS-33 (the trim left out; finite differences so that a
+//! faster linearization does not move the reference) — and `fd_retrim` for
+//! the same parameter set; with the per-phase split, the exact linearization
+//! the pipeline uses, and the wall time with the independent loops on a
+//! 2-thread pool, as the sweep runs them.
 //! Medians of interleaved repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
 //! (ELEMENTS overrides `blade.elements`; FD_REPS=0 skips fd_retrim).
 use rotorsweep::aero::airfoil::load_airfoil;
@@ -16,7 +17,7 @@ use rotorsweep::config::{self, Override};
 use rotorsweep::hq::Axis;
 use rotorsweep::independent::InOrder;
 use rotorsweep::linear::PoleDerivativeKernel;
-use rotorsweep::linear::linearize::{LinearizeOptions, linearize};
+use rotorsweep::linear::linearize::{LinearizationMethod, LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
 use rotorsweep::model::aero::Airfoil;
 use rotorsweep::sensitivity::DesignParameter;
@@ -80,6 +81,10 @@ fn main() {
         .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
         .collect();
     let opts = LinearizeOptions::default();
+    let fd_opts = LinearizeOptions {
+        method: LinearizationMethod::FiniteDifference,
+        ..opts
+    };
     let env = |k: &str, d: usize| {
         std::env::var(k)
             .ok()
@@ -88,6 +93,7 @@ fn main() {
     };
     let (reps, fd_reps) = (env("REPS", 7), env("FD_REPS", 1));
     let (mut t_lin, mut t_out, mut t_total) = (Vec::new(), Vec::new(), Vec::new());
+    let mut t_lin_exact = Vec::new();
     let mut t_fd = Vec::new();
     let mut t_parallel = Vec::new();
     let pool = rayon::ThreadPoolBuilder::new()
@@ -96,17 +102,14 @@ fn main() {
         .unwrap();
     let mut phases: Vec<TotalTimings> = Vec::new();
     let mut t_outputs = Vec::new();
-    let (mut rank, mut shape_rank, mut lins) = (0, 0, 0);
-    let options = TotalOptions {
-        rank_tolerance: std::env::var("TOTAL_TOL")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(TotalOptions::default().rank_tolerance),
-        ..TotalOptions::default()
-    };
+    let (mut directions, mut evaluations) = (0, 0);
+    let options = TotalOptions::default();
     for r in 0..reps {
         let t0 = Instant::now();
+        black_box(linearize(&heli, &sol, fd_opts).unwrap());
+        let t1 = Instant::now();
         let lin = linearize(&heli, &sol, opts).unwrap();
+        t_lin_exact.push(t1.elapsed().as_secs_f64());
         let t1 = Instant::now();
         let eval = evaluate_outputs(&heli, &lin, &setup).unwrap();
         let t2 = Instant::now();
@@ -116,8 +119,6 @@ fn main() {
             TrimOptions::default(),
             &sol,
             &lin,
-            opts,
-            &airfoil,
             &params,
             options,
             &InOrder,
@@ -137,7 +138,7 @@ fn main() {
         t_total.push((t4 - t2).as_secs_f64());
         t_outputs.push((t4 - t3).as_secs_f64());
         phases.push(total.timings);
-        (rank, shape_rank, lins) = (total.rank, total.shape_rank, total.linearizations);
+        (directions, evaluations) = (total.direction_count(), total.direction_evaluations);
         // the same with the independent loops on a 2-thread pool, as the
         // sweep runs them (wall time)
         let t6 = Instant::now();
@@ -148,8 +149,6 @@ fn main() {
                 TrimOptions::default(),
                 &sol,
                 &lin,
-                opts,
-                &airfoil,
                 &params,
                 options,
                 &OnPool,
@@ -191,24 +190,34 @@ fn main() {
         params.len(),
         heli.layout.n_states()
     );
-    println!("  baseline linearization + MBC        {:9.2} ms", 1e3 * lin);
-    println!("  baseline eigen + ADS-33             {:9.2} ms", 1e3 * out);
+    println!(
+        "  reference: finite-difference linearization + MBC {:9.2} ms",
+        1e3 * lin
+    );
+    println!(
+        "  reference: eigen + ADS-33                        {:9.2} ms",
+        1e3 * out
+    );
+    println!(
+        "  (the exact linearization + MBC the pipeline uses  {:9.2} ms = {:.2} × the finite-difference one)",
+        1e3 * median(&mut t_lin_exact),
+        median(&mut t_lin_exact) / lin
+    );
     println!(
         "  total sensitivities, all parameters {:9.2} ms = {:.2} × the baseline",
         1e3 * total,
         total / baseline
     );
     println!(
-        "    semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, trim sensitivities {:.2} ms, bases {:.2} ms",
+        "    semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms",
         phase(|t| t.semi_analytical_setup),
-        phase(|t| t.damping),
+        phase(|t| t.modes),
         phase(|t| t.trim_jacobian),
+        phase(|t| t.shape_residuals),
         phase(|t| t.trim_sensitivities),
-        phase(|t| t.basis),
     );
     println!(
-        "    mode-shape residuals {:.2} ms (rank {shape_rank}), linearized (joint trim + shape) directions {:.2} ms (rank {rank}), {lins} linearizations; outputs {:.2} ms",
-        phase(|t| t.mode_shapes),
+        "    {directions} exact directions {:.2} ms ({evaluations} dual blade evaluations); outputs {:.2} ms",
         phase(|t| t.directions),
         1e3 * median(&mut t_outputs),
     );

@@ -243,3 +243,102 @@ fn the_exact_linearization_is_the_limit_of_finite_differences() {
         assert!(w3 < w1 && w1 < 5e-5 && z1 < 2e-5, "{name} {v} kt");
     }
 }
+
+/// The helicopter on the basis Φ + h·dΦ.
+fn moved(h: &Helicopter, d_shapes: &[Vec<f64>], step: f64) -> Helicopter {
+    use rotorsweep::blade::{BladeMode, BladeModes, ModeKind};
+    let modes = BladeModes {
+        rotor_speed_rad_s: h.omega,
+        modes: h
+            .modes
+            .iter()
+            .zip(d_shapes)
+            .zip(&h.mode_frequencies_rad_s)
+            .map(|((phi, d), &w)| BladeMode {
+                frequency_rad_s: w,
+                frequency_per_rev: w / h.omega,
+                kind: ModeKind::Mixed,
+                participation_flap: 0.0,
+                participation_lag: 0.0,
+                participation_torsion: 0.0,
+                shape: phi.iter().zip(d).map(|(a, b)| a + step * b).collect(),
+            })
+            .collect(),
+    };
+    let table = rotorsweep::aero::airfoil::load_airfoil(&h.config.blade.airfoil, None).unwrap();
+    Helicopter::with_modes(&h.config, h.blade.clone(), &modes, Box::new(table)).unwrap()
+}
+
+/// The exact derivative of the averaged closed-loop A and of B along a
+/// direction of the trim unknowns and the mode shapes against central
+/// differences of the (exact) linear model at three steps: the error falls as
+/// h² (a tenth of the step, at most a thirtieth of the error) and the
+/// smallest step agrees to 1e-6 of ‖dA‖.
+#[test]
+fn exact_direction_derivative_of_a_matches_central_differences() {
+    use rotorsweep::linear::linearize::linearize;
+    use rotorsweep::sensitivity::direction::{ModelDirection, linear_model_derivatives};
+    use rotorsweep::trim::sensitivity::TrimEquations;
+    for (name, v) in [("bo105", 80.0), ("uh60", 0.0)] {
+        let (h, s) = trimmed(name, v, &[]);
+        let condition = FlightCondition {
+            speed_kt: v,
+            climb_rate_m_s: 0.0,
+        };
+        let eq = TrimEquations::new(&h, condition, TrimOptions::default());
+        let y = eq.unknowns(&s);
+        let mut rng = Lcg(3);
+        // a direction: unknowns by 1 % of their scale, shapes by 1 % of their norm
+        let d_unknowns: Vec<f64> = y
+            .iter()
+            .map(|v| 0.01 * v.abs().max(1e-3) * rng.uniform())
+            .collect();
+        let d_shapes: Vec<Vec<f64>> = h
+            .modes
+            .iter()
+            .map(|phi| {
+                let norm = phi.iter().map(|x| x * x).sum::<f64>().sqrt();
+                phi.iter()
+                    .map(|_| 0.01 * norm / (phi.len() as f64).sqrt() * rng.uniform())
+                    .collect()
+            })
+            .collect();
+        let lin = linearize(&h, &s, LinearizeOptions::at(8)).unwrap();
+        let direction = ModelDirection {
+            d_unknowns: d_unknowns.clone(),
+            d_shapes: d_shapes.clone(),
+        };
+        let exact = &linear_model_derivatives(&h, &eq, &y, &lin, &[direction]).unwrap()[0];
+        let norm = |m: &faer::Mat<f64>| m.norm_max();
+        let errors: Vec<(f64, f64)> = [1e-1, 1e-2, 1e-3]
+            .iter()
+            .map(|&step| {
+                let at = |sign: f64| {
+                    let hm = moved(&h, &d_shapes, sign * step);
+                    let z: Vec<f64> = y
+                        .iter()
+                        .zip(&d_unknowns)
+                        .map(|(a, b)| a + sign * step * b)
+                        .collect();
+                    let eqm = TrimEquations::new(&hm, condition, TrimOptions::default());
+                    linearize(&hm, &eqm.solution(&z), LinearizeOptions::at(8)).unwrap()
+                };
+                let (p, m) = (at(1.0), at(-1.0));
+                let fd_a = (&p.a - &m.a) * (1.0 / (2.0 * step));
+                let fd_b = (&p.b - &m.b) * (1.0 / (2.0 * step));
+                (
+                    norm(&(&fd_a - &exact.d_a)) / norm(&exact.d_a),
+                    norm(&(&fd_b - &exact.d_b)) / norm(&exact.d_b),
+                )
+            })
+            .collect();
+        eprintln!(
+            "{name} {v} kt: dA, dB relative errors of central differences at h = 1e-1, 1e-2, 1e-3: {errors:?}"
+        );
+        assert!(
+            errors[1].0 < errors[0].0 / 30.0 || errors[1].0 < 1e-8,
+            "{errors:?}"
+        );
+        assert!(errors[2].0 < 1e-6 && errors[2].1 < 1e-6, "{errors:?}");
+    }
+}

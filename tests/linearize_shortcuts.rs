@@ -6,8 +6,8 @@
 use faer::Mat;
 use rotorsweep::config;
 use rotorsweep::linear::linearize::{
-    LinearizeOptions, RotatingFrameLinearization, linearize, linearize_rotating,
-    linearize_rotating_reference,
+    LinearizationMethod, LinearizeOptions, RotatingFrameLinearization, linearize,
+    linearize_rotating, linearize_rotating_reference,
 };
 use rotorsweep::linear::multiblade_transform;
 use rotorsweep::model::Helicopter;
@@ -166,7 +166,12 @@ fn compare(
 fn blade_relabelling_matches_every_azimuth() {
     for (name, speed, azimuths) in [("bo105", 80.0, 8), ("uh60", 0.0, 8), ("bo105", 80.0, 6)] {
         let (h, s) = trimmed(name, speed);
-        let options = LinearizeOptions::at(azimuths);
+        // the shortcuts are the finite-difference route's (the exact one
+        // shares only the relabelling, tested in tests/linearize_exact.rs)
+        let options = LinearizeOptions {
+            method: LinearizationMethod::FiniteDifference,
+            ..LinearizeOptions::at(azimuths)
+        };
         let fast = linearize_rotating(&h, &s, options).unwrap();
         let reference = linearize_rotating_reference(&h, &s, options).unwrap();
         let (worst, heading) = compare(&fast, &reference);

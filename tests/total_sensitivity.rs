@@ -8,7 +8,7 @@
 //!   re-analysis (re-trim, re-linearize, baseline modes);
 //! * the total against `fd_retrim` (new modes, new trim, new linearization)
 //!   over configurations, speeds, properties, elements and blade counts:
-//!   p95 of the relative difference ≤ 2 %.
+//!   p95 of the relative difference ≤ 1 %.
 use rotorsweep::aero::airfoil::load_airfoil;
 use rotorsweep::blade::Blade;
 use rotorsweep::blade::modes::{BladeModes, blade_modes};
@@ -105,15 +105,13 @@ fn case_with(
 }
 
 impl Case {
-    fn total(&self, params: &[DesignParameter], options: TotalOptions) -> TotalSensitivity {
+    fn total(&self, params: &[DesignParameter], options: TotalOptions) -> TotalSensitivity<'_> {
         TotalSensitivity::new(
             &self.heli,
             self.condition,
             TrimOptions::default(),
             &self.sol,
             &self.lin,
-            LinearizeOptions::default(),
-            &self.airfoil,
             params,
             options,
             &InOrder,
@@ -425,14 +423,7 @@ fn total_power_derivative_matches_the_retrimmed_power() {
             .iter()
             .flat_map(|p| [0, n_el / 2, n_el].map(|e| DesignParameter::new(*p, e)))
             .collect();
-        let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-        let t = c.total(
-            &params,
-            TotalOptions {
-                shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
-                ..TotalOptions::default()
-            },
-        );
+        let t = c.total(&params, TotalOptions::default());
         let power = |p: DesignParameter, h: f64| {
             let blade = p.perturbed(&c.heli.blade, h);
             let modes = blade_modes(
@@ -463,21 +454,11 @@ fn total_power_derivative_matches_the_retrimmed_power() {
             let value = dp / h;
             let (a, b) = (t.trim.d_power[k] * value, fd * value);
             eprintln!("{name} {v} kt {p:?}: p·dP/dp total {a:.6e} W, retrim {b:.6e} W");
-            let agrees = (a - b).abs() <= 0.02 * b.abs().max(floor);
-            // Known and open (docs/total-sensitivities.md): the UH-60's hover
-            // power against the uniform GJ change, 9 % (4e-6 of the power)
-            // below the re-analysis; asserted to still differ, so that a fix
-            // shows here
-            let known =
-                name == "uh60" && v == 0.0 && p.element == 0 && p.property == StiffnessProperty::Gj;
-            if agrees == known {
+            // (the UH-60's hover power against the uniform GJ change was 9 %
+            // below the re-analysis with differenced directions; exact: 1.7 %)
+            if (a - b).abs() > 0.02 * b.abs().max(floor) {
                 bad.push(format!(
-                    "{name} {v} kt {p:?}: total {a:e} W, retrim {b:e} W{}",
-                    if known {
-                        " (known difference gone: update the test)"
-                    } else {
-                        ""
-                    }
+                    "{name} {v} kt {p:?}: total {a:e} W, retrim {b:e} W"
                 ));
             }
         }
@@ -498,7 +479,7 @@ fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
         ..TotalOptions::default()
     };
     let t = c.total(&params, options);
-    eprintln!("rank {} truncation {:.1e}", t.rank, t.truncation);
+    eprintln!("directions {}", t.direction_count());
     let d = c.derivatives(&t);
     let mut rel = Vec::new();
     for (p, s) in params.iter().zip(&d) {
@@ -514,7 +495,7 @@ fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
     assert!(p95 <= 0.02, "p95 {p95}");
 }
 
-/// Total vs fd_retrim for one case: p95 ≤ 2 %.
+/// Total vs fd_retrim for one case: p95 ≤ 1 %.
 fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
     let c = case(name, v, overrides);
     let n_el = c.heli.blade.elements.len();
@@ -523,14 +504,7 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         .flat_map(|p| [0, 1, n_el / 2, n_el].map(|e| DesignParameter::new(*p, e)))
         .collect();
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
-    let options = TotalOptions {
-        shape_step: env("TOTAL_SHAPE_STEP").unwrap_or(TotalOptions::default().shape_step),
-        rank_tolerance: env("TOTAL_TOL").unwrap_or(TotalOptions::default().rank_tolerance),
-        central: env("TOTAL_CENTRAL").map_or(TotalOptions::default().central, |x| x > 0.0),
-        direction_step: env("TOTAL_STEP").unwrap_or(TotalOptions::default().direction_step),
-        joint: env("TOTAL_JOINT").map_or(TotalOptions::default().joint, |x| x > 0.0),
-        ..TotalOptions::default()
-    };
+    let options = TotalOptions::default();
     let fd_step = env("TOTAL_FD_STEP").unwrap_or(FD_STEP);
     let t = c.total(&params, options);
     let d = c.derivatives(&t);
@@ -563,10 +537,12 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         );
     }
     eprintln!(
-        "{name} {v} kt {overrides:?}: linearized directions {} (truncation {:.1e}), shape residual directions {} ({:.1e}); total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
-        t.rank, t.truncation, t.shape_rank, t.shape_truncation, worst.0, worst.1
+        "{name} {v} kt {overrides:?}: directions {}; total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
+        t.direction_count(),
+        worst.0,
+        worst.1
     );
-    assert!(p95 <= 0.02, "{name} {v} kt: p95 {p95}");
+    assert!(p95 <= 0.01, "{name} {v} kt: p95 {p95}");
 }
 
 #[test]
@@ -669,7 +645,10 @@ fn breakdown_of_the_uniform_gj_derivatives() {
             c.derivatives(&c.total(&[p], o)).remove(0)
         };
         let (frozen, plus_trim, total) = (run(false, false), run(true, false), run(true, true));
-        let fd = fd_derivatives(&c.baseline(), Comparator::Retrim, p, FD_STEP).unwrap();
+        // the re-analysis at a relative step of 3e-4: at 1e-3 the BO-105's 40 kt
+        // roll τ_p derivative is 2.7e-3 below its limit (fd_retrim at 3e-4, 1e-3,
+        // 3e-3, 1e-2: 7.3774, 7.3572, 7.3708, 7.4145 e-3; the exact total 7.3774e-3)
+        let fd = fd_derivatives(&c.baseline(), Comparator::Retrim, p, 3e-4).unwrap();
         let value = total.value;
         for axis in 0..2 {
             let pick = |s: &ParameterSensitivities| {
@@ -780,7 +759,7 @@ fn the_direction_term_has_no_low_rank_shortcut() {
     })
     .unwrap();
     let (p, cm, rank) = captured.unwrap();
-    assert_eq!(rank, t.rank);
+    assert_eq!(rank, t.direction_count());
     let full = &p * &cm;
     let w: Vec<f64> = (0..p.nrows())
         .map(|i| {
@@ -870,7 +849,7 @@ fn total_derivatives_do_not_depend_on_the_request() {
     let two = [DesignParameter::new(Gj, 1), DesignParameter::new(Gj, 2)];
     let t_all = c.total(&all, TotalOptions::default());
     let t_two = c.total(&two, TotalOptions::default());
-    assert_eq!((t_all.rank, t_two.rank), (30, 2));
+    assert_eq!((t_all.direction_count(), t_two.direction_count()), (30, 2));
     let (d_all, d_two) = (c.derivatives(&t_all), c.derivatives(&t_two));
     let mut poles = Vec::new();
     let mut metrics = Vec::new();

@@ -49,7 +49,7 @@ impl<const N: usize, T: Scalar> Dual<N, T> {
     pub fn scale_by(self, k: T) -> Self {
         let mut eps = self.eps;
         for e in eps.iter_mut() {
-            *e = *e * k;
+            *e *= k;
         }
         Dual {
             re: self.re * k,

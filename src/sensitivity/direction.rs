@@ -26,7 +26,7 @@ use faer::Mat;
 use faer::linalg::solvers::Solve;
 
 /// Directions carried by one evaluation.
-pub const DIRECTION_LANES: usize = 4;
+pub const DIRECTION_LANES: usize = 1;
 
 /// A direction of the operating point and modal basis.
 #[derive(Debug, Clone)]

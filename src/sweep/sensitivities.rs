@@ -160,8 +160,6 @@ pub fn push_sensitivity_rows(
             inputs.trim_options,
             inputs.sol,
             inputs.lin,
-            inputs.linearize_options,
-            &inputs.airfoil,
             &total_params,
             TotalOptions::default(),
             &OnPool,
