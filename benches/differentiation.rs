@@ -12,6 +12,12 @@
 //! - second order: `Dual<1, Dual<1>>` (a hyper-dual number) and
 //!   `Dual<38, Dual<1>>` (the Jacobian's derivative along one direction: what
 //!   a direction of the total sensitivities needs per blade azimuth);
+//! - the project's reverse tape (`rotorsweep::ad::tape`): `tape_gradient`
+//!   (`Taped<0>`: recording and one reverse sweep, the gradient of the
+//!   output), `tape_hvp` (`Taped<L>`, L = 1 and 8 lanes: recording and one
+//!   reverse sweep seeded on the output's lanes, the gradient of its
+//!   directional derivatives: L Hessian–vector products) and
+//!   `tape_second_sweep` (one more reverse sweep of an existing recording);
 //! - with `--features ad-comparison`: num-dual's `Dual64`, `DualSVec64<N>`,
 //!   `HyperDual64` and echidna's `Reverse<f64>` (gradient and
 //!   forward-over-reverse HVP), behind the same scalar trait.
@@ -19,89 +25,17 @@
 //! `cargo bench --bench differentiation` (`--features ad-comparison` for the
 //! other crates). Report ratios to the `f64` row of the same run.
 use divan::{Bencher, black_box};
-use rotorsweep::ad::{Dual, Scalar};
-use rotorsweep::config;
-use rotorsweep::model::{Helicopter, ModelWorkspace};
-use rotorsweep::pipeline::{PipelineOptions, load_airfoil, model_stage, modes_stage, trim_stage};
-use rotorsweep::trim::{FlightCondition, periodic_state};
+use rotorsweep::ad::{Adjoint, Dual, Scalar, Tape, Taped};
+use rotorsweep::model::ModelWorkspace;
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     divan::main();
 }
 
-const PSI: f64 = 0.3;
-
-struct Case {
-    heli: Helicopter,
-    x: Vec<f64>,
-    xd: Vec<f64>,
-    u: [f64; 4],
-    /// The inputs blade 1's contribution reads: (in ẋ?, index) of x / ẋ, or u.
-    inputs: Vec<Input>,
-}
-
-#[derive(Clone, Copy)]
-enum Input {
-    State(usize),
-    Rate(usize),
-    Control(usize),
-}
-
-fn case() -> Case {
-    let cfg = config::load("bo105", &[]).unwrap();
-    let opts = PipelineOptions::default();
-    let m = modes_stage(&cfg, opts.modes).unwrap();
-    let heli = model_stage(&cfg, m.blade, &m.modes, &load_airfoil(&cfg).unwrap()).unwrap();
-    let cond = FlightCondition {
-        speed_kt: 80.0,
-        climb_rate_m_s: 0.0,
-    };
-    let sol = trim_stage(&heli, cond, opts.trim).unwrap();
-    let (x, xd, u) = periodic_state(&heli, &sol, PSI);
-    let lay = &heli.layout;
-    let mut inputs: Vec<Input> = (0..12).filter(|&i| i != 8).map(Input::State).collect();
-    inputs.extend((0..6).map(Input::Rate));
-    for j in 0..lay.n_modes() {
-        inputs.push(Input::State(lay.blade_position(0, j)));
-        inputs.push(Input::State(lay.blade_rate(0, j)));
-        inputs.push(Input::Rate(lay.blade_rate(0, j)));
-    }
-    inputs.extend((0..3).map(Input::Control));
-    Case {
-        heli,
-        x,
-        xd,
-        u,
-        inputs,
-    }
-}
-
-/// The case's state with input k seeded by `seed(k, value)`.
-fn lifted<S: Scalar>(c: &Case, mut seed: impl FnMut(usize, f64) -> S) -> (Vec<S>, Vec<S>, [S; 4]) {
-    let mut x: Vec<S> = c.x.iter().map(|v| S::constant(*v)).collect();
-    let mut xd: Vec<S> = c.xd.iter().map(|v| S::constant(*v)).collect();
-    let mut u: [S; 4] = c.u.map(S::constant);
-    for (k, input) in c.inputs.iter().enumerate() {
-        match *input {
-            Input::State(i) => x[i] = seed(k, c.x[i]),
-            Input::Rate(i) => xd[i] = seed(k, c.xd[i]),
-            Input::Control(i) => u[i] = seed(k, c.u[i]),
-        }
-    }
-    (x, xd, u)
-}
-
-fn contribution<S: Scalar>(
-    c: &Case,
-    x: &[S],
-    xd: &[S],
-    u: &[S; 4],
-    ws: &mut ModelWorkspace<S>,
-) -> S {
-    let b = c.heli.contribution_of(x, xd, u, PSI, 0, ws);
-    b.modal[0] + b.on_body.force[2]
-}
+#[path = "../tests/common/blade_case.rs"]
+mod blade_case;
+use blade_case::{Case, case, contribution, lifted};
 
 #[divan::bench]
 fn plain_f64(b: Bencher) {
@@ -139,6 +73,67 @@ fn second_order<const N: usize>(b: Bencher) {
 #[divan::bench(consts = [1, 38])]
 fn dual_of_dual<const N: usize>(b: Bencher) {
     second_order::<N>(b)
+}
+
+/// The case's inputs on `tape` as variables of L lanes (lane k % L of input
+/// k, as the `dual` rows) and the recorded output.
+fn record<const L: usize>(
+    c: &Case,
+    tape: &mut Tape<L>,
+    ws: &mut ModelWorkspace<Taped<L>>,
+) -> Taped<L> {
+    tape.record(|r| {
+        let (x, xd, u) = lifted(c, |k, v| {
+            r.variable(Dual::new(
+                v,
+                std::array::from_fn(|l| if l == k % L { 1.0 } else { 0.0 }),
+            ))
+        });
+        contribution(c, &x, &xd, &u, ws)
+    })
+}
+
+/// The seed of the reverse sweeps: every lane of the output (and its value
+/// part when there are no lanes).
+fn seed<const L: usize>() -> Adjoint<L> {
+    Adjoint {
+        value: if L == 0 { 1.0 } else { 0.0 },
+        lanes: [1.0; L],
+    }
+}
+
+/// Recording and one reverse sweep.
+fn record_and_sweep<const L: usize>(b: Bencher) {
+    let c = case();
+    let mut tape = Tape::<L>::new();
+    let mut ws = c.heli.workspace();
+    b.bench_local(|| {
+        let out = record(black_box(&c), &mut tape, &mut ws);
+        tape.reverse(&[(out, seed())]);
+        tape.input_adjoints().map(|a| a.value).sum::<f64>()
+    });
+}
+
+#[divan::bench]
+fn tape_gradient(b: Bencher) {
+    record_and_sweep::<0>(b)
+}
+
+#[divan::bench(consts = [1, 8])]
+fn tape_hvp<const L: usize>(b: Bencher) {
+    record_and_sweep::<L>(b)
+}
+
+#[divan::bench(consts = [0, 1, 8])]
+fn tape_second_sweep<const L: usize>(b: Bencher) {
+    let c = case();
+    let mut tape = Tape::<L>::new();
+    let mut ws = c.heli.workspace();
+    let out = record(&c, &mut tape, &mut ws);
+    b.bench_local(|| {
+        tape.reverse(&[(black_box(out), seed())]);
+        tape.input_adjoints().map(|a| a.value).sum::<f64>()
+    });
 }
 
 #[cfg(feature = "ad-comparison")]

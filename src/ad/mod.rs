@@ -1,6 +1,7 @@
 //! The scalar the model's residual path is written over (docs/model.md §6.6):
-//! one residual, instantiated for `f64` (the values every table holds) and for
-//! dual numbers (exact derivatives by forward mode, [`Dual`]).
+//! one residual, instantiated for `f64` (the values every table holds), for
+//! dual numbers (exact derivatives by forward mode, [`Dual`]) and for duals
+//! recorded on a tape ([`Taped`]: adjoints by reverse sweeps, [`tape`]).
 //!
 //! [`Scalar`] is the small set of operations the physics uses: arithmetic
 //! (also with plain `f64` constants, so a constant costs no derivative lanes),
@@ -15,8 +16,10 @@
 #[cfg(feature = "ad-comparison")]
 pub mod comparison;
 pub mod dual;
+pub mod tape;
 
 pub use dual::Dual;
+pub use tape::{Adjoint, Recorder, Tape, Taped};
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};

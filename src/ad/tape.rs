@@ -1,0 +1,1162 @@
+//! Reverse mode over the dual program: a tape records one evaluation in
+//! [`Taped<L>`] (a [`Dual<L>`] value, L tangent lanes, and its place on the
+//! tape), and a reverse sweep seeded on recorded values gives, at every
+//! input, the adjoint of its value part and of each lane.
+//!
+//! For an evaluation y = g(z) with lanes ż_l = δ_l (so ẏ_l = J δ_l, J = ∂g/∂z)
+//! and seeds (v̄, ω_l) on the outputs, the sweep differentiates
+//! s = v̄ᵀ y + Σ_l ω_lᵀ ẏ_l: the lane adjoints at the inputs are Jᵀ ω_l and the
+//! value-part adjoints are Jᵀ v̄ + ∇_z (Σ_l ω_lᵀ J δ_l), the contraction of the
+//! second derivatives of g with the directions and seeds (v̄ = 0 leaves only
+//! that). With L = 0 it is plain first-order reverse mode: the gradient of
+//! an `f64` function. Several sweeps with other seeds reuse one recording.
+//!
+//! Every operation is z = φ(a, b) of at most two operands, and its lanes are
+//! ż_l = φ_a ȧ_l + φ_b ḃ_l. A node stores what the sweep needs of it and
+//! nothing else: its operands by index, the first partials (φ_a, φ_b) and,
+//! with lanes, the second partials (φ_aa, φ_ab, φ_bb) and its own lanes ż
+//! (for the nodes it is an operand of), all formed when it is recorded. The
+//! sweep is then one loop without branches on the kind of operation:
+//!
+//!   ā_l += φ_a z̄_l,  ā += φ_a z̄ + φ_aa (z̄_l · ȧ_l) + φ_ab (z̄_l · ḃ_l)
+//!
+//! (and the same for b). Node 0 is a sink standing for every constant
+//! operand (no lanes, its adjoint never read), so a one-operand operation is
+//! a two-operand one with φ_b = 0. Linear operations with a constant record
+//! no node: a value plus a constant shares its operand's node (same lanes,
+//! same adjoint), and a value times a constant (a negation, a division by a
+//! constant, a change of units) is its operand's node with a scale k that
+//! the next recorded operation folds into its partials (φ_a k_a, φ_aa k_a²,
+//! φ_ab k_a k_b, ...). Operations whose operands are all constants, and
+//! products with a constant zero, record nothing.
+//!
+//! The value of every operation is `Dual<L>`'s own, so the value parts are
+//! bit for bit what `Dual<L>` computes.
+//!
+//! How operations reach the tape: through a thread-local that
+//! [`Tape::record`] sets for the duration of its closure (and restores on
+//! exit, also on a panic). Each value carries only its node index and the
+//! number of its recording (no pointer), so `Taped` stays a plain `Copy`,
+//! `Send` value and an operation costs one thread-local read. A value used
+//! outside its recording (after it, on another thread, in another recording)
+//! is a panic, never a silent wrong derivative. Memory is kept across
+//! recordings: in steady state recording and sweeping allocate nothing.
+
+use super::{Dual, Scalar};
+use std::cell::Cell;
+use std::marker::PhantomData;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// A `Dual<L>` evaluated on a tape (module header).
+#[derive(Debug, Clone, Copy)]
+pub struct Taped<const L: usize> {
+    value: Dual<L>,
+    /// The node holding this value's lanes and adjoint (0, the sink, for a constant).
+    index: u32,
+    /// The recording the node belongs to; 0 for a constant, on no tape.
+    recording: u32,
+    /// k of value = k · node (in lanes and adjoints): a scaling, a negation
+    /// is no node of its own. 0 for a constant.
+    scale: f64,
+}
+
+/// The adjoint of one `Dual<L>`: of its value part and of each lane. Also a
+/// seed of the reverse sweep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Adjoint<const L: usize> {
+    pub value: f64,
+    pub lanes: [f64; L],
+}
+
+impl<const L: usize> Default for Adjoint<L> {
+    fn default() -> Self {
+        Adjoint {
+            value: 0.0,
+            lanes: [0.0; L],
+        }
+    }
+}
+
+impl<const L: usize> Adjoint<L> {
+    /// A seed on the lanes only (the value part's seed zero).
+    pub fn lanes(lanes: [f64; L]) -> Self {
+        Adjoint { value: 0.0, lanes }
+    }
+
+    /// A seed on the value part only.
+    pub fn value(value: f64) -> Self {
+        Adjoint {
+            value,
+            lanes: [0.0; L],
+        }
+    }
+}
+
+/// One recorded operation z = φ(a, b): its operands and first partials.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    operands: [u32; 2],
+    /// φ_a, φ_b.
+    partials: [f64; 2],
+}
+
+/// What a second-order sweep needs of a node besides [`Node`] (L > 0 only).
+#[derive(Debug, Clone, Copy)]
+struct SecondOrder<const L: usize> {
+    /// φ_aa, φ_ab, φ_bb.
+    curvature: [f64; 3],
+    /// ż_l.
+    lanes: [f64; L],
+}
+
+/// The sink: node 0, the operand of every constant.
+const SINK: u32 = 0;
+
+/// One recording: what the operations append to.
+struct Recording<const L: usize> {
+    nodes: Vec<Node>,
+    /// One per node when L > 0, empty otherwise.
+    second: Vec<SecondOrder<L>>,
+    inputs: Vec<u32>,
+    id: u32,
+}
+
+impl<const L: usize> Recording<L> {
+    #[inline(always)]
+    fn push(
+        &mut self,
+        operands: [u32; 2],
+        partials: [f64; 2],
+        curvature: [f64; 3],
+        lanes: &[f64; L],
+    ) -> u32 {
+        let index = self.nodes.len();
+        assert!(index < u32::MAX as usize, "tape longer than 2³² − 1 nodes");
+        self.nodes.push(Node { operands, partials });
+        if L > 0 {
+            self.second.push(SecondOrder {
+                curvature,
+                lanes: *lanes,
+            });
+        }
+        index as u32
+    }
+}
+
+/// The recording operations append to on this thread (module header).
+#[derive(Clone, Copy)]
+struct Active {
+    recording: *mut (),
+    lanes: usize,
+    id: u32,
+}
+
+const INACTIVE: Active = Active {
+    recording: std::ptr::null_mut(),
+    lanes: 0,
+    id: 0,
+};
+
+thread_local! {
+    static ACTIVE: Cell<Active> = const { Cell::new(INACTIVE) };
+}
+
+/// Recording numbers, unique in the process (0 is never one).
+static NEXT_RECORDING: AtomicU32 = AtomicU32::new(1);
+
+fn next_recording() -> u32 {
+    loop {
+        let id = NEXT_RECORDING.fetch_add(1, Ordering::Relaxed);
+        if id != 0 {
+            return id;
+        }
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn outside_recording() -> ! {
+    panic!(
+        "a taped value was used outside its recording (after it ended, on another thread, or in another recording)"
+    )
+}
+
+/// Runs `f` on the active recording of this thread and its number, which
+/// `accept` must accept, with L lanes.
+#[inline(always)]
+fn on_active<const L: usize, R>(
+    accept: impl FnOnce(u32) -> bool,
+    f: impl FnOnce(&mut Recording<L>, u32) -> R,
+) -> R {
+    let active = ACTIVE.with(Cell::get);
+    if !accept(active.id) || active.lanes != L || active.recording.is_null() {
+        outside_recording();
+    }
+    // SAFETY: `active` was set by `Tape::record` from the `&mut Recording<L>`
+    // (L = `active.lanes`, checked above) of a tape it holds mutably borrowed
+    // until it restores the previous `Active` (its guard, also on unwinding),
+    // so the pointer is valid and nothing else reaches that recording while it
+    // is set: the closure of `record` gets no reference to the tape, only this
+    // thread reads this thread-local, and `f` (the appends of this module)
+    // calls no code that could reach `ACTIVE` again.
+    f(
+        unsafe { &mut *(active.recording as *mut Recording<L>) },
+        active.id,
+    )
+}
+
+/// Appends a node with operands `a`, `b` (each a value of the active
+/// recording or a constant, not both constants) to the active recording.
+#[inline(always)]
+fn record<const L: usize>(
+    a: &Taped<L>,
+    b: &Taped<L>,
+    value: Dual<L>,
+    partials: [f64; 2],
+    curvature: [f64; 3],
+) -> Taped<L> {
+    let on = |x: &Taped<L>, id: u32| x.recording == 0 || x.recording == id;
+    on_active(
+        |id| on(a, id) && on(b, id),
+        |r, id| record_on(r, id, a, b, value, partials, curvature),
+    )
+}
+
+#[inline(always)]
+fn record_on<const L: usize>(
+    r: &mut Recording<L>,
+    id: u32,
+    a: &Taped<L>,
+    b: &Taped<L>,
+    value: Dual<L>,
+    partials: [f64; 2],
+    curvature: [f64; 3],
+) -> Taped<L> {
+    let (ka, kb) = (a.scale, b.scale);
+    let index = r.push(
+        [a.index, b.index],
+        [partials[0] * ka, partials[1] * kb],
+        [
+            curvature[0] * ka * ka,
+            curvature[1] * ka * kb,
+            curvature[2] * kb * kb,
+        ],
+        &value.eps,
+    );
+    Taped {
+        value,
+        index,
+        recording: id,
+        scale: 1.0,
+    }
+}
+
+impl<const L: usize> Taped<L> {
+    /// The constant sink operand of a one-operand operation.
+    const NONE: Self = Taped {
+        value: Dual {
+            re: 0.0,
+            eps: [0.0; L],
+        },
+        index: SINK,
+        recording: 0,
+        scale: 0.0,
+    };
+
+    /// The value and its lanes.
+    #[inline]
+    pub fn dual(&self) -> Dual<L> {
+        self.value
+    }
+
+    /// Whether the value is on a tape (false for a constant).
+    #[inline]
+    pub fn is_recorded(&self) -> bool {
+        self.recording != 0
+    }
+
+    #[inline(always)]
+    fn constant_value(value: Dual<L>) -> Self {
+        Taped {
+            value,
+            index: SINK,
+            recording: 0,
+            scale: 0.0,
+        }
+    }
+
+    /// `value` on this value's node: the same lanes and adjoint (x ± k, |x|
+    /// for x ≥ 0, a clamp inside its bounds). A constant stays one.
+    #[inline(always)]
+    fn shared(self, value: Dual<L>) -> Self {
+        Taped { value, ..self }
+    }
+
+    /// `value` = φ(self) with φ′ and φ″ from `derivatives` (called only on a tape).
+    #[inline(always)]
+    fn unary(self, value: Dual<L>, derivatives: impl FnOnce() -> (f64, f64)) -> Self {
+        if self.recording == 0 {
+            return Self::constant_value(value);
+        }
+        let (d1, d2) = derivatives();
+        record(&self, &Self::NONE, value, [d1, 0.0], [d2, 0.0, 0.0])
+    }
+
+    /// `value` = self · k (plus a constant): this value's node, scaled.
+    #[inline(always)]
+    fn scaled(self, k: f64, value: Dual<L>) -> Self {
+        Taped {
+            value,
+            scale: self.scale * k,
+            ..self
+        }
+    }
+
+    /// `value` = φ(self, o) with the first and second partials from
+    /// `derivatives` (called only on a tape).
+    #[inline(always)]
+    fn binary(
+        self,
+        o: Self,
+        value: Dual<L>,
+        derivatives: impl FnOnce() -> ([f64; 2], [f64; 3]),
+    ) -> Self {
+        if self.recording == 0 && o.recording == 0 {
+            return Self::constant_value(value);
+        }
+        let (d1, d2) = derivatives();
+        record(&self, &o, value, d1, d2)
+    }
+
+    /// A constant whose value part is zero.
+    #[inline(always)]
+    fn is_constant_zero(&self) -> bool {
+        self.recording == 0 && self.value.re == 0.0
+    }
+}
+
+impl<const L: usize> PartialEq for Taped<L> {
+    /// Equal values (value part and lanes), as `Dual<L>` compares.
+    #[inline]
+    fn eq(&self, o: &Self) -> bool {
+        self.value == o.value
+    }
+}
+
+impl<const L: usize> Default for Taped<L> {
+    #[inline]
+    fn default() -> Self {
+        Self::constant(0.0)
+    }
+}
+
+impl<const L: usize> Add for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        let value = self.value + o.value;
+        if o.recording == 0 {
+            self.shared(value)
+        } else if self.recording == 0 {
+            o.shared(value)
+        } else {
+            record(&self, &o, value, [1.0, 1.0], [0.0; 3])
+        }
+    }
+}
+
+impl<const L: usize> Sub for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        let value = self.value - o.value;
+        if o.recording == 0 {
+            self.shared(value)
+        } else if self.recording == 0 {
+            o.scaled(-1.0, value)
+        } else {
+            record(&self, &o, value, [1.0, -1.0], [0.0; 3])
+        }
+    }
+}
+
+impl<const L: usize> Mul for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        let value = self.value * o.value;
+        let (a, b) = (self.value.re, o.value.re);
+        if self.recording == 0 {
+            if a == 0.0 {
+                Self::constant_value(value)
+            } else {
+                o.scaled(a, value)
+            }
+        } else if o.recording == 0 {
+            if b == 0.0 {
+                Self::constant_value(value)
+            } else {
+                self.scaled(b, value)
+            }
+        } else {
+            record(&self, &o, value, [b, a], [0.0, 1.0, 0.0])
+        }
+    }
+}
+
+impl<const L: usize> Div for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        let value = self.value / o.value;
+        if o.recording == 0 {
+            return self.scaled(1.0 / o.value.re, value);
+        }
+        if self.is_constant_zero() {
+            return Self::constant_value(value);
+        }
+        // ∂(a/b)/∂a = 1/b, ∂/∂b = −q/b; ∂²/∂a∂b = −1/b², ∂²/∂b² = 2q/b²
+        let (q, b) = (value.re, o.value.re);
+        let inv = 1.0 / b;
+        record(
+            &self,
+            &o,
+            value,
+            [inv, -q * inv],
+            [0.0, -inv * inv, 2.0 * q * inv * inv],
+        )
+    }
+}
+
+impl<const L: usize> Neg for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.scaled(-1.0, -self.value)
+    }
+}
+
+impl<const L: usize> AddAssign for Taped<L> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+
+impl<const L: usize> SubAssign for Taped<L> {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Self) {
+        *self = *self - o;
+    }
+}
+
+impl<const L: usize> MulAssign for Taped<L> {
+    #[inline(always)]
+    fn mul_assign(&mut self, o: Self) {
+        *self = *self * o;
+    }
+}
+
+impl<const L: usize> Add<f64> for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, k: f64) -> Self {
+        self.shared(self.value + k)
+    }
+}
+
+impl<const L: usize> Sub<f64> for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, k: f64) -> Self {
+        self.shared(self.value - k)
+    }
+}
+
+impl<const L: usize> Mul<f64> for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, k: f64) -> Self {
+        let value = self.value * k;
+        if k == 0.0 {
+            Self::constant_value(value)
+        } else {
+            self.scaled(k, value)
+        }
+    }
+}
+
+impl<const L: usize> Div<f64> for Taped<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, k: f64) -> Self {
+        self.scaled(1.0 / k, self.value / k)
+    }
+}
+
+impl<const L: usize> Scalar for Taped<L> {
+    const DERIVATIVES: bool = true;
+
+    #[inline]
+    fn constant(v: f64) -> Self {
+        Self::constant_value(Dual::constant(v))
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self.value.re
+    }
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        // sin″ = −sin, cos″ = −cos
+        let (s, c) = self.value.sin_cos();
+        (
+            self.unary(s, || (c.re, -s.re)),
+            self.unary(c, || (-s.re, -c.re)),
+        )
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        let s = self.value.sin();
+        let x = self.value.re;
+        self.unary(s, || (x.cos(), -s.re))
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        let c = self.value.cos();
+        let x = self.value.re;
+        self.unary(c, || (-x.sin(), -c.re))
+    }
+    #[inline]
+    fn tan(self) -> Self {
+        let t = self.value.tan();
+        self.unary(t, || {
+            let d1 = 1.0 + t.re * t.re;
+            (d1, 2.0 * t.re * d1)
+        })
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        // (√x)′ = 1/(2√x), (√x)″ = −(√x)′/(2x)
+        let r = self.value.sqrt();
+        let x = self.value.re;
+        self.unary(r, || {
+            let d1 = 0.5 / r.re;
+            (d1, -d1 / (2.0 * x))
+        })
+    }
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        // z = atan2(y, x): ∂z/∂y = x/r², ∂z/∂x = −y/r² (r² = x² + y²);
+        // ∂²z/∂y² = −m, ∂²z/∂y∂x = h, ∂²z/∂x² = m
+        let value = self.value.atan2(x.value);
+        let (yv, xv) = (self.value.re, x.value.re);
+        self.binary(x, value, || {
+            let inv = 1.0 / (xv * xv + yv * yv);
+            let m = 2.0 * xv * yv * inv * inv;
+            let h = (yv * yv - xv * xv) * inv * inv;
+            ([xv * inv, -yv * inv], [-m, h, m])
+        })
+    }
+    #[inline]
+    fn asin(self) -> Self {
+        // asin′ = (1 − x²)^(−1/2), asin″ = x (1 − x²)^(−3/2)
+        let x = self.value.re;
+        self.unary(self.value.asin(), || {
+            let d1 = 1.0 / (1.0 - x * x).sqrt();
+            (d1, x * d1 * d1 * d1)
+        })
+    }
+    #[inline]
+    fn powi(self, n: i32) -> Self {
+        let x = self.value.re;
+        self.unary(self.value.powi(n), || match n {
+            0 => (0.0, 0.0),
+            1 => (1.0, 0.0),
+            2 => (2.0 * x, 2.0),
+            _ => (
+                n as f64 * x.powi(n - 1),
+                n as f64 * (n - 1) as f64 * x.powi(n - 2),
+            ),
+        })
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        let value = self.value.abs();
+        if self.value.re < 0.0 {
+            self.scaled(-1.0, value)
+        } else {
+            self.shared(value)
+        }
+    }
+    #[inline]
+    fn to_degrees(self) -> Self {
+        self.scaled(180.0 / std::f64::consts::PI, self.value.to_degrees())
+    }
+    #[inline]
+    fn to_radians(self) -> Self {
+        self.scaled(std::f64::consts::PI / 180.0, self.value.to_radians())
+    }
+    #[inline]
+    fn max_value(self, c: f64) -> Self {
+        let value = self.value.max_value(c);
+        if self.value.re >= c || c.is_nan() {
+            self.shared(value)
+        } else {
+            Self::constant_value(value)
+        }
+    }
+    #[inline]
+    fn clamp_value(self, lo: f64, hi: f64) -> Self {
+        let value = self.value.clamp_value(lo, hi);
+        let v = self.value.re;
+        if v < lo || v > hi {
+            Self::constant_value(value)
+        } else {
+            self.shared(value)
+        }
+    }
+    #[inline]
+    fn sub_from(self, k: f64) -> Self {
+        self.scaled(-1.0, self.value.sub_from(k))
+    }
+    #[inline]
+    fn div_from(self, k: f64) -> Self {
+        // z = k/x: z′ = −z/x, z″ = 2z/x² = −2z′/x
+        let value = self.value.div_from(k);
+        let x = self.value.re;
+        self.unary(value, || {
+            let d1 = -value.re / x;
+            (d1, -2.0 * d1 / x)
+        })
+    }
+}
+
+/// Permission to register inputs, inside [`Tape::record`].
+pub struct Recorder<const L: usize> {
+    id: u32,
+    /// Not `Send`: inputs are registered on the recording thread.
+    _thread: PhantomData<*const ()>,
+}
+
+impl<const L: usize> Recorder<L> {
+    /// Registers an input with its value and lanes (the tangent directions).
+    pub fn variable(&self, value: Dual<L>) -> Taped<L> {
+        on_active(
+            |id| id == self.id,
+            |r: &mut Recording<L>, id| {
+                // its own operand with φ_a = 1: the sweep, which clears every
+                // adjoint it has passed on, leaves an input's in place
+                let index = r.nodes.len() as u32;
+                r.push([index, SINK], [1.0, 0.0], [0.0; 3], &value.eps);
+                r.inputs.push(index);
+                Taped {
+                    value,
+                    index,
+                    recording: id,
+                    scale: 1.0,
+                }
+            },
+        )
+    }
+}
+
+/// Restores the previously active recording when dropped.
+struct Activation {
+    previous: Active,
+}
+
+impl Drop for Activation {
+    fn drop(&mut self) {
+        ACTIVE.with(|a| a.set(self.previous));
+    }
+}
+
+/// A tape: records evaluations in [`Taped<L>`] and sweeps them in reverse
+/// (module header). Its memory is kept from one recording to the next.
+pub struct Tape<const L: usize> {
+    recording: Recording<L>,
+    /// One per node after a sweep; zero but at the inputs and the sink
+    /// between sweeps (the sweep clears what it has passed on), so a sweep
+    /// needs no clearing pass over the nodes.
+    adjoints: Vec<Adjoint<L>>,
+    /// Whether `adjoints` holds a sweep of the current recording.
+    swept: bool,
+    /// Whether a sweep was left unfinished (a panic): `adjoints` must be cleared.
+    dirty: bool,
+}
+
+impl<const L: usize> Default for Tape<L> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const L: usize> Tape<L> {
+    pub fn new() -> Self {
+        Tape {
+            recording: Recording {
+                nodes: Vec::new(),
+                second: Vec::new(),
+                inputs: Vec::new(),
+                id: 0,
+            },
+            adjoints: Vec::new(),
+            swept: false,
+            dirty: false,
+        }
+    }
+
+    /// Clears the tape and records the evaluation `f` runs: inputs come from
+    /// [`Recorder::variable`], every operation on them is recorded, and the
+    /// values `f` returns can seed [`Tape::reverse`] afterwards. Values of an
+    /// earlier recording are invalid from here on.
+    pub fn record<R>(&mut self, f: impl FnOnce(&Recorder<L>) -> R) -> R {
+        self.clear_adjoints();
+        let r = &mut self.recording;
+        r.nodes.clear();
+        r.second.clear();
+        r.inputs.clear();
+        r.id = next_recording();
+        r.push([SINK; 2], [0.0; 2], [0.0; 3], &[0.0; L]);
+        self.swept = false;
+        let id = r.id;
+        let active = Active {
+            recording: r as *mut Recording<L> as *mut (),
+            lanes: L,
+            id,
+        };
+        let _restore = Activation {
+            previous: ACTIVE.with(|a| a.replace(active)),
+        };
+        f(&Recorder {
+            id,
+            _thread: PhantomData,
+        })
+    }
+
+    /// Operations and inputs recorded in the last recording.
+    pub fn len(&self) -> usize {
+        self.recording.nodes.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// One reverse sweep of the last recording, seeded with `seeds` (a
+    /// constant's seed is ignored; a value seeded twice gets both). Replaces
+    /// the adjoints of an earlier sweep.
+    pub fn reverse(&mut self, seeds: &[(Taped<L>, Adjoint<L>)]) {
+        for (x, _) in seeds {
+            assert!(
+                x.recording == 0 || x.recording == self.recording.id,
+                "a taped value of another recording given to this tape"
+            );
+        }
+        self.clear_adjoints();
+        self.adjoints
+            .resize(self.recording.nodes.len(), Adjoint::default());
+        self.dirty = true;
+        for (x, seed) in seeds {
+            if x.recording == 0 {
+                continue;
+            }
+            let a = &mut self.adjoints[x.index as usize];
+            a.value += seed.value * x.scale;
+            for l in 0..L {
+                a.lanes[l] += seed.lanes[l] * x.scale;
+            }
+        }
+        sweep(&self.recording, &mut self.adjoints);
+        self.dirty = false;
+        self.swept = true;
+    }
+
+    /// Makes every adjoint zero: the inputs' and the sink's after a sweep,
+    /// all of them after an unfinished one.
+    fn clear_adjoints(&mut self) {
+        if self.dirty {
+            self.adjoints.fill(Adjoint::default());
+            self.dirty = false;
+        } else {
+            for &i in self.recording.inputs.iter().chain(&[SINK]) {
+                if let Some(a) = self.adjoints.get_mut(i as usize) {
+                    *a = Adjoint::default();
+                }
+            }
+        }
+    }
+
+    /// The adjoints of the inputs after [`Tape::reverse`], in the order they
+    /// were registered.
+    pub fn input_adjoints(&self) -> impl ExactSizeIterator<Item = Adjoint<L>> + '_ {
+        assert!(self.swept, "no reverse sweep of this recording yet");
+        self.recording
+            .inputs
+            .iter()
+            .map(|&i| self.adjoints[i as usize])
+    }
+}
+
+/// Σ_l a_l b_l.
+#[inline(always)]
+fn lane_dot<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
+    let mut s = 0.0;
+    for l in 0..L {
+        s += a[l] * b[l];
+    }
+    s
+}
+
+/// The reverse sweep (module header): every node's adjoint to its
+/// operands, last node first, leaving it zero (an input, its own operand,
+/// gets its adjoint back; the sink's collects what constants would get and
+/// is never read).
+fn sweep<const L: usize>(r: &Recording<L>, adj: &mut [Adjoint<L>]) {
+    for i in (1..r.nodes.len()).rev() {
+        let Node {
+            operands: [a, b],
+            partials: [fa, fb],
+        } = r.nodes[i];
+        let (a, b) = (a as usize, b as usize);
+        let zbar = std::mem::take(&mut adj[i]);
+        if L == 0 {
+            adj[a].value += fa * zbar.value;
+            adj[b].value += fb * zbar.value;
+            continue;
+        }
+        let [caa, cab, cbb] = r.second[i].curvature;
+        let ta = lane_dot(&zbar.lanes, &r.second[a].lanes);
+        let tb = lane_dot(&zbar.lanes, &r.second[b].lanes);
+        let xa = &mut adj[a];
+        xa.value += fa * zbar.value + caa * ta + cab * tb;
+        for l in 0..L {
+            xa.lanes[l] += fa * zbar.lanes[l];
+        }
+        let xb = &mut adj[b];
+        xb.value += fb * zbar.value + cab * ta + cbb * tb;
+        for l in 0..L {
+            xb.lanes[l] += fb * zbar.lanes[l];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Small functions of (x, y), each built around one operation (or its
+    /// forms with a constant operand), with products around it so that
+    /// second derivatives flow through it.
+    const CASES: [&str; 26] = [
+        "add",
+        "add_const",
+        "sub",
+        "mul",
+        "div",
+        "div_const",
+        "neg",
+        "assign",
+        "f64_ops",
+        "sin",
+        "cos",
+        "sin_cos",
+        "tan",
+        "sqrt",
+        "atan2",
+        "atan2_const_x",
+        "atan2_const_y",
+        "asin",
+        "powi",
+        "abs",
+        "degrees_radians",
+        "max_value",
+        "clamp_value",
+        "sub_from",
+        "div_from",
+        "constants",
+    ];
+
+    fn f<S: Scalar>(case: &str, x: S, y: S) -> S {
+        let c = S::constant(0.7);
+        let xy = x * y;
+        match case {
+            "add" => (xy + x * x) * y,
+            "add_const" => (c + xy) * (xy + c),
+            "sub" => (x * x - xy) * y + (c - xy) * (xy - c),
+            "mul" => xy * x + (c * x) * (y * c),
+            "div" => (x * x) / (y * y + 1.0) + x / y,
+            "div_const" => (xy / c) * x + c / (xy + 2.0),
+            "neg" => -xy * x,
+            "assign" => {
+                let mut a = x;
+                a += xy;
+                a -= y * y;
+                a *= x + y;
+                a
+            }
+            "f64_ops" => ((xy + 1.5) - 0.25) * 3.0 / 7.0 * x,
+            "sin" => xy.sin() * x,
+            "cos" => xy.cos() * x,
+            "sin_cos" => {
+                let (s, co) = (xy + x).sin_cos();
+                s * co + s * y
+            }
+            "tan" => xy.tan() * y,
+            "sqrt" => (x * x + y * y).sqrt() * x,
+            "atan2" => xy.atan2(x + y * y),
+            "atan2_const_x" => xy.atan2(c) * y,
+            "atan2_const_y" => c.atan2(xy + 1.0) * x,
+            "asin" => xy.asin() * x,
+            "powi" => {
+                xy.powi(3) + (x + y).powi(-2) + x.powi(0) * y + xy.powi(1) * x + (xy * 2.0).powi(2)
+            }
+            "abs" => xy.abs() * x + (x * x).abs() * y,
+            "degrees_radians" => xy.to_degrees() * x + (y * y).to_radians() * x,
+            "max_value" => xy.max_value(-1.0) * x + xy.max_value(5.0) * y,
+            "clamp_value" => {
+                xy.clamp_value(-1.0, 1.0) * x
+                    + xy.clamp_value(0.5, 1.0) * y
+                    + (x * x).clamp_value(-1.0, 0.1) * y
+            }
+            "sub_from" => xy.sub_from(2.0) * x,
+            "div_from" => xy.div_from(2.0) * x,
+            "constants" => (c.sin() * 2.0 + c.sqrt()).div_from(1.0) * xy + c * c,
+            _ => unreachable!("{case}"),
+        }
+    }
+
+    /// Points on either side of the branches (abs, clamp) inside every domain.
+    const POINTS: [(f64, f64); 2] = [(0.6, -0.35), (-0.45, 0.8)];
+    /// The direction of the second-order checks.
+    const DIRECTION: [f64; 2] = [0.8, -1.3];
+
+    fn close(a: f64, b: f64, what: &str) {
+        assert!(
+            (a - b).abs() <= 1e-13 * b.abs().max(1.0),
+            "{what}: tape {a:e}, forward {b:e}"
+        );
+    }
+
+    /// Taped<0>: the gradient by one reverse sweep against forward duals.
+    #[test]
+    fn gradients_match_forward_duals() {
+        let mut tape = Tape::<0>::new();
+        for case in CASES {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    f(
+                        case,
+                        r.variable(Dual::new(x0, [])),
+                        r.variable(Dual::new(y0, [])),
+                    )
+                });
+                tape.reverse(&[(out, Adjoint::value(1.0))]);
+                let fwd = f(case, Dual::<2>::variable(x0, 0), Dual::variable(y0, 1));
+                assert_eq!(out.value(), fwd.re, "{case}: value");
+                for (j, g) in tape.input_adjoints().enumerate() {
+                    close(
+                        g.value,
+                        fwd.eps[j],
+                        &format!("{case} at ({x0}, {y0}): ∂/∂z{j}"),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Taped<1> with the direction in its lane, seeded on the lane (and on
+    /// the value): the value-part adjoints are the Hessian times the
+    /// direction (plus the gradient times the value seed), the lane adjoints
+    /// the gradient, against the second derivatives of Dual<2, Dual<1>>.
+    #[test]
+    fn second_order_adjoints_match_nested_duals() {
+        let mut tape = Tape::<1>::new();
+        let [dx, dy] = DIRECTION;
+        let (value_seed, lane_seed) = (0.7, 1.3);
+        for case in CASES {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    f(
+                        case,
+                        r.variable(Dual::new(x0, [dx])),
+                        r.variable(Dual::new(y0, [dy])),
+                    )
+                });
+                let seed = Adjoint {
+                    value: value_seed,
+                    lanes: [lane_seed],
+                };
+                tape.reverse(&[(out, seed)]);
+                let lift = |v: f64, d: f64, j: usize| {
+                    Dual::<2, Dual<1>>::new(
+                        Dual::new(v, [d]),
+                        std::array::from_fn(|i| Dual::constant(if i == j { 1.0 } else { 0.0 })),
+                    )
+                };
+                let nested = f(case, lift(x0, dx, 0), lift(y0, dy, 1));
+                for (j, adj) in tape.input_adjoints().enumerate() {
+                    let (gradient, hessian_direction) = (nested.eps[j].re, nested.eps[j].eps[0]);
+                    let what = format!("{case} at ({x0}, {y0}), z{j}");
+                    close(adj.lanes[0], lane_seed * gradient, &format!("{what}: lane"));
+                    close(
+                        adj.value,
+                        value_seed * gradient + lane_seed * hessian_direction,
+                        &format!("{what}: value"),
+                    );
+                }
+            }
+        }
+    }
+
+    /// The value parts (value and lanes) are Dual's own, bit for bit.
+    #[test]
+    fn values_are_bit_identical_to_dual() {
+        let mut tape = Tape::<2>::new();
+        for case in CASES {
+            for (x0, y0) in POINTS {
+                let (dx, dy) = ([0.3, -1.1], [2.0, 0.4]);
+                let out = tape.record(|r| {
+                    f(
+                        case,
+                        r.variable(Dual::new(x0, dx)),
+                        r.variable(Dual::new(y0, dy)),
+                    )
+                });
+                let fwd = f(case, Dual::new(x0, dx), Dual::new(y0, dy));
+                let bits = |d: Dual<2>| [d.re, d.eps[0], d.eps[1]].map(f64::to_bits);
+                assert_eq!(bits(out.dual()), bits(fwd), "{case} at ({x0}, {y0})");
+            }
+        }
+    }
+
+    /// Operations between constants record nothing, on the tape or off it.
+    #[test]
+    fn constants_record_nothing() {
+        let c = Taped::<1>::constant(0.7);
+        let off = (c.sin() * 2.0 + c.sqrt()).div_from(1.0).atan2(c) * c;
+        assert!(!off.is_recorded());
+        let mut tape = Tape::<1>::new();
+        let (inside, x) = tape.record(|r| {
+            let x = r.variable(Dual::new(0.3, [1.0]));
+            ((c.sin() * 2.0 + c.sqrt()).div_from(1.0).atan2(c) * c, x)
+        });
+        assert_eq!(tape.len(), 1, "the input alone");
+        assert!(!inside.is_recorded() && x.is_recorded());
+        assert_eq!(inside.dual(), off.dual());
+    }
+
+    /// Seeds add up: a value seeded twice, two outputs seeded at once.
+    #[test]
+    fn seeds_add_up() {
+        let mut tape = Tape::<0>::new();
+        let (a, b) = tape.record(|r| {
+            let x = r.variable(Dual::new(0.4, []));
+            (x * x, x.sin())
+        });
+        let one = Adjoint::value(1.0);
+        tape.reverse(&[(a, one), (a, one), (b, Adjoint::value(3.0))]);
+        let g = tape.input_adjoints().next().unwrap().value;
+        close(g, 2.0 * 0.8 + 3.0 * 0.4f64.cos(), "seeds");
+    }
+
+    /// A second recording of the same evaluation reuses the first one's
+    /// memory: nothing is reallocated in steady state.
+    #[test]
+    fn recording_again_reuses_the_memory() {
+        let mut tape = Tape::<3>::new();
+        let run = |tape: &mut Tape<3>| {
+            let out = tape.record(|r| {
+                let x = r.variable(Dual::new(0.2, [1.0, 0.0, 0.5]));
+                let mut s = x;
+                for k in 0..1000 {
+                    s = (s * x + k as f64).sin() * 0.5 + x.cos();
+                }
+                s
+            });
+            tape.reverse(&[(out, Adjoint::lanes([1.0, 1.0, 1.0]))]);
+            let r = &tape.recording;
+            (r.nodes.as_ptr(), r.second.as_ptr(), tape.adjoints.as_ptr())
+        };
+        let first = run(&mut tape);
+        let len = tape.len();
+        assert!(len > 3000, "{len} nodes");
+        assert_eq!(run(&mut tape), first);
+        assert_eq!(tape.len(), len);
+    }
+
+    /// Sweeps of recordings of other lengths in between (the adjoints the
+    /// sweeps leave behind are cleared, not the whole array) change nothing.
+    #[test]
+    fn sweeps_after_other_recordings_match_a_fresh_tape() {
+        let short = |tape: &mut Tape<2>| {
+            let out = tape.record(|r| {
+                let x = r.variable(Dual::new(0.3, [1.0, -0.5]));
+                let y = r.variable(Dual::new(-1.2, [0.25, 2.0]));
+                (x * y).sin() * x - y / x
+            });
+            tape.reverse(&[(
+                out,
+                Adjoint {
+                    value: 0.5,
+                    lanes: [1.0, -2.0],
+                },
+            )]);
+            tape.input_adjoints().collect::<Vec<_>>()
+        };
+        let long = |tape: &mut Tape<2>| {
+            let out = tape.record(|r| {
+                let x = r.variable(Dual::new(0.7, [0.5, 1.0]));
+                (0..200).fold(x, |s, k| (s * x).cos() + k as f64)
+            });
+            tape.reverse(&[(
+                out,
+                Adjoint {
+                    value: 1.0,
+                    lanes: [3.0, 1.0],
+                },
+            )]);
+            tape.reverse(&[(
+                out,
+                Adjoint {
+                    value: -1.0,
+                    lanes: [1.0, 1.0],
+                },
+            )]);
+        };
+        let fresh = short(&mut Tape::new());
+        let mut tape = Tape::new();
+        long(&mut tape);
+        assert_eq!(short(&mut tape), fresh);
+        assert_eq!(short(&mut tape), fresh, "twice");
+        long(&mut tape);
+        assert_eq!(short(&mut tape), fresh, "after a longer one again");
+    }
+
+    #[test]
+    #[should_panic(expected = "outside its recording")]
+    fn a_value_used_after_its_recording_panics() {
+        let mut tape = Tape::<0>::new();
+        let x = tape.record(|r| r.variable(Dual::new(1.0, [])));
+        let _ = x * x;
+    }
+
+    #[test]
+    #[should_panic(expected = "outside its recording")]
+    fn a_value_of_another_recording_panics() {
+        let mut first = Tape::<0>::new();
+        let x = first.record(|r| r.variable(Dual::new(1.0, [])));
+        let mut second = Tape::<0>::new();
+        second.record(|r| r.variable(Dual::new(2.0, [])) * x);
+    }
+
+    #[test]
+    #[should_panic(expected = "another recording")]
+    fn seeding_a_value_of_an_earlier_recording_panics() {
+        let mut tape = Tape::<0>::new();
+        let x = tape.record(|r| r.variable(Dual::new(1.0, [])));
+        tape.record(|r| r.variable(Dual::new(1.0, [])));
+        tape.reverse(&[(x, Adjoint::value(1.0))]);
+    }
+}
