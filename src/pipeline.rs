@@ -9,7 +9,8 @@
 //! 3. **trim** ([`trim_stage`]): the harmonic-balance periodic trim;
 //! 4. **linear** ([`linearize_stage`], [`poles_stage`]): linearization at N_ψ azimuths,
 //!    multiblade transform and average (Eq. 13-14), poles with left and right
-//!    eigenvectors;
+//!    eigenvectors; with `stability` `floquet` or `both` also the Floquet exponents of
+//!    the periodic model ([`floquet_stage`], docs/model.md §5.4);
 //! 5. **hq** ([`hq_stage`]): ADS-33 metrics of the attitude axes (Eq. 2-6) from the
 //!    poles' eigen-decomposition.
 //!
@@ -28,6 +29,9 @@ use crate::config::Configuration;
 use crate::hq::{
     Axis, EvaluationOptions, HqChannelEvaluation, HqError, ResponseType, attitude_channel,
     attitude_modal_model, evaluate_modal_channel,
+};
+use crate::linear::floquet::{
+    FloquetAnalysis, FloquetError, FloquetOptions, Stability, floquet_analysis,
 };
 use crate::linear::linearize::{LinearModel, LinearizeError, LinearizeOptions, linearize};
 use crate::linear::{EigenAnalysis, Frame, LinearError, Poles};
@@ -106,6 +110,11 @@ pub struct PipelineOptions {
     pub linearize: LinearizeOptions,
     /// ADS-33 metrics of the hq stage.
     pub hq: HqStageOptions,
+    /// Which stability model the linear stage reports (default averaged: the Floquet
+    /// analysis does not run).
+    pub stability: Stability,
+    /// Samples and steps of the Floquet analysis.
+    pub floquet: FloquetOptions,
 }
 
 impl Default for PipelineOptions {
@@ -115,6 +124,8 @@ impl Default for PipelineOptions {
             trim: TrimOptions::default(),
             linearize: LinearizeOptions::default(),
             hq: HqStageOptions::default(),
+            stability: Stability::default(),
+            floquet: FloquetOptions::default(),
         }
     }
 }
@@ -137,6 +148,8 @@ pub struct StageTimings {
     pub model_s: Option<f64>,
     pub trim_s: Option<f64>,
     pub linear_s: Option<f64>,
+    /// The Floquet analysis (its linearization, monodromy and exponents).
+    pub floquet_s: Option<f64>,
     pub hq_s: Option<f64>,
 }
 
@@ -157,6 +170,8 @@ pub enum PipelineError {
     #[error(transparent)]
     Poles(#[from] LinearError),
     #[error(transparent)]
+    Floquet(#[from] FloquetError),
+    #[error(transparent)]
     Hq(#[from] OutputsError),
 }
 
@@ -170,6 +185,7 @@ impl PipelineError {
             PipelineError::Trim(_) => "trim",
             PipelineError::Linearize(_) => "linearization",
             PipelineError::Poles(_) => "poles",
+            PipelineError::Floquet(_) => "floquet",
             PipelineError::Hq(_) => "hq",
         }
     }
@@ -306,6 +322,16 @@ pub fn linear_stage(
     Ok(LinearStage { lin, poles })
 }
 
+/// Linear stage, Floquet part: the exponents of the periodic model about the trim
+/// (its own linearization at M·N_b azimuths, docs/model.md §5.4).
+pub fn floquet_stage(
+    heli: &Helicopter,
+    sol: &TrimSolution,
+    options: FloquetOptions,
+) -> Result<FloquetAnalysis, FloquetError> {
+    floquet_analysis(heli, sol, options)
+}
+
 /// Hq stage: ADS-33 metrics (rate response, bare airframe) of every axis of `setup`,
 /// θ/θ1s and φ/(−θ1c), sharing the eigen-decomposition `eigen` of A (the poles').
 /// An axis without a boundary of the requested class for the regime gets its metrics
@@ -360,6 +386,8 @@ pub struct BaselineRun {
     pub model: Option<ModelStage>,
     pub trim: Option<TrimSolution>,
     pub linear: Option<LinearStage>,
+    /// The Floquet analysis, when the options' stability includes it.
+    pub floquet: Option<FloquetAnalysis>,
     /// The hq stage's setup and its per-axis evaluations.
     pub hq: Option<(HqSetup, Vec<Option<AxisEvaluation>>)>,
     pub timings: StageTimings,
@@ -457,6 +485,12 @@ impl BaselinePipeline {
             linear_stage(heli, sol, o.linearize)
         })?;
         let linear = run.linear.insert(linear);
+        if o.stability.floquet() {
+            let floquet = timed(&mut t.floquet_s, false, || {
+                Ok(floquet_stage(heli, sol, o.floquet)?)
+            })?;
+            run.floquet = Some(floquet);
+        }
         if through < Stage::Hq {
             return Ok(());
         }

@@ -294,3 +294,44 @@ fn plan_runs_nothing_and_bad_shards_are_bad_input() {
     assert!(!dir.join("out").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn stability_keys_are_checked() {
+    // line 5 of each spec is the `[analysis]` key; columns counted from its first character
+    let spec = |line: &str| format!("{HEAD}[analysis]\n{line}\n");
+    let out = plan("stability", &spec("stability = \"floquat\""), &[]);
+    assert_bad_input(
+        &out,
+        "5:13",
+        "analysis.stability",
+        "did you mean `floquet`?",
+    );
+    let out = plan("floquet-samples-0", &spec("floquet_samples = 0"), &[]);
+    assert_bad_input(&out, "5:19", "analysis.floquet_samples", "at least 1");
+    let out = plan("floquet-samples-big", &spec("floquet_samples = 100"), &[]);
+    assert_bad_input(
+        &out,
+        "5:19",
+        "analysis.floquet_samples",
+        "400 linearization azimuths for the 4 blades of `bo105`; at most 360",
+    );
+    // extrapolation is of the averaged poles, which `floquet` alone does not report:
+    // line 7 is `extrapolation_steps = …`
+    let text = format!(
+        "{HEAD}[analysis]\nstability = \"floquet\"\n[sensitivities]\nextrapolation_steps = [0.1]\n"
+    );
+    let out = plan("floquet-extrapolation", &text, &[]);
+    assert_bad_input(
+        &out,
+        "7:1",
+        "sensitivities.extrapolation_steps",
+        "use \"both\"",
+    );
+    let out = plan("stability-both", &spec("stability = \"both\""), &[]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

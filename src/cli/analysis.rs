@@ -423,6 +423,15 @@ pub struct LinearizeArgs {
     /// Azimuth samples N_ψ of the linearization (1 to 360).
     #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = super::args::linearization_azimuths)]
     pub azimuths: usize,
+    /// `averaged`, `floquet` or `both`: with `floquet` or `both` also the Floquet
+    /// analysis of the periodic model (docs/model.md §5.4), its linearization at
+    /// M·N_b azimuths (M = --floquet-samples): the monodromy matrix `monodromy` is
+    /// written, and --rotating-frame writes A_rot, B_rot at its azimuths too.
+    #[arg(long, default_value = "averaged", value_parser = super::args::stability)]
+    pub stability: rotorsweep::linear::floquet::Stability,
+    /// Azimuth samples M per blade passage of the Floquet analysis (M·N_b ≤ 360).
+    #[arg(long = "floquet-samples", default_value_t = rotorsweep::linear::floquet::DEFAULT_FLOQUET_SAMPLES, allow_negative_numbers = true, value_parser = super::args::floquet_samples)]
+    pub floquet_samples: usize,
 }
 
 /// The configuration at another level-flight speed.
@@ -458,8 +467,19 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
         linearize: LinearizeOptions {
             azimuths: args.azimuths,
         },
+        stability: args.stability,
+        floquet: rotorsweep::linear::floquet::FloquetOptions::with_samples(args.floquet_samples),
         ..PipelineOptions::default()
     });
+    if args.stability.floquet() && args.floquet_samples * cfg.rotor.blades > 360 {
+        return Err(CliError::bad_input(format!(
+            "--floquet-samples {}: {} azimuths for the {} blades of `{}`, at most 360",
+            args.floquet_samples,
+            args.floquet_samples * cfg.rotor.blades,
+            cfg.rotor.blades,
+            cfg.name
+        )));
+    }
     if let Some(dir) = &args.state_space_out {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::failed(format!("{}: {e}", dir.display())))?;
@@ -487,25 +507,40 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
         shape = (states_nr.len(), controls.len());
         table.push(speed_kt, "A", None, &lin.a, &states_nr, &states_nr);
         table.push(speed_kt, "B", None, &lin.b, &states_nr, &controls);
+        if let Some(f) = &run.floquet {
+            let m = &f.monodromy.matrix;
+            table.push(speed_kt, "monodromy", None, m, &states_nr, &states_nr);
+            let e = &f.exponents;
+            eprintln!(
+                "rotorsweep: {speed_kt} kt: Floquet analysis at {} azimuths, period {:.6} s, least-damped exponent {}",
+                f.rotating.azimuths.len(),
+                e.period_s,
+                e.poles
+                    .poles
+                    .iter()
+                    .filter(|p| p.lambda.im >= 0.0)
+                    .max_by(|a, b| a.lambda.re.total_cmp(&b.lambda.re))
+                    .map(|p| format!("{:.6}{:+.6}i rad/s", p.lambda.re, p.lambda.im))
+                    .unwrap_or_default()
+            );
+        }
         if args.rotating_frame {
-            for (i, psi) in lin.rotating.azimuths.iter().enumerate() {
+            // the averaged model's azimuths and the Floquet analysis', each once
+            let mut frames: Vec<(f64, &faer::Mat<f64>, &faer::Mat<f64>)> = Vec::new();
+            let sets =
+                std::iter::once(&lin.rotating).chain(run.floquet.iter().map(|f| &f.rotating));
+            for r in sets {
+                for (i, &psi) in r.azimuths.iter().enumerate() {
+                    if !frames.iter().any(|(p, _, _)| (p - psi).abs() < 1e-12) {
+                        frames.push((psi, &r.a[i], &r.b[i]));
+                    }
+                }
+            }
+            frames.sort_by(|x, y| x.0.total_cmp(&y.0));
+            for (psi, a, b) in frames {
                 let deg = Some(psi.to_degrees());
-                table.push(
-                    speed_kt,
-                    "A_rot",
-                    deg,
-                    &lin.rotating.a[i],
-                    &states_rot,
-                    &states_rot,
-                );
-                table.push(
-                    speed_kt,
-                    "B_rot",
-                    deg,
-                    &lin.rotating.b[i],
-                    &states_rot,
-                    &controls,
-                );
+                table.push(speed_kt, "A_rot", deg, a, &states_rot, &states_rot);
+                table.push(speed_kt, "B_rot", deg, b, &states_rot, &controls);
             }
         }
         if let Some(dir) = &args.state_space_out {
@@ -628,7 +663,7 @@ impl LongMatrixTable {
                 "matrix",
                 DataType::Utf8,
                 false,
-                "A, B (averaged non-rotating model, multiblade states) or A_rot, B_rot (rotating frame at one azimuth)",
+                "A, B (averaged non-rotating model, multiblade states), A_rot, B_rot (rotating frame at one azimuth) or monodromy (Floquet monodromy matrix over one blade passage, multiblade states)",
             ),
             described(
                 "azimuth_deg",

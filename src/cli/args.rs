@@ -68,6 +68,26 @@ pub fn linearization_azimuths(s: &str) -> Result<usize, String> {
     )
 }
 
+/// `linearize --stability`: `averaged`, `floquet` or `both`.
+pub fn stability(s: &str) -> Result<rotorsweep::linear::floquet::Stability, String> {
+    use rotorsweep::linear::floquet::Stability;
+    [Stability::Averaged, Stability::Floquet, Stability::Both]
+        .into_iter()
+        .find(|x| x.as_str() == s.trim())
+        .ok_or_else(|| format!("must be averaged, floquet or both, got `{s}`"))
+}
+
+/// `linearize --floquet-samples`: samples per blade passage (M·N_b ≤ 360 is checked
+/// against the configuration).
+pub fn floquet_samples(s: &str) -> Result<usize, String> {
+    integer_in(
+        s,
+        1,
+        MAX_LINEARIZATION_AZIMUTHS / 3,
+        "azimuth samples per blade passage of the Floquet analysis; samples × blades ≤ 360",
+    )
+}
+
 /// `trim --speed-kt`, `linearize --speed-kt`: a list `80`, `0,40,80` or `0:120:10` of speeds in
 /// [0, 250] kt (kept as text; the command expands it).
 pub fn speed_list(s: &str) -> Result<String, String> {

@@ -17,6 +17,7 @@
 pub mod layout {
     pub use crate::model::layout::*;
 }
+pub mod floquet;
 pub mod labels;
 pub mod linearize;
 pub mod multiblade;

@@ -21,12 +21,13 @@ pub struct PoleDerivative {
     pub d_omega_rad_s: f64,
     /// d(ω/Ω)/dp.
     pub d_omega_per_rev: f64,
-    /// dζ/dp, ζ = −Re λ/|λ| (0 for a real root, NaN for λ = 0).
+    /// dζ/dp, ζ = −Re λ/|λ| (0 for a real root, λ = 0 included).
     pub d_zeta: f64,
 }
 
 /// dω = Re(λ̄ dλ)/|λ|, dζ = −dσ/|λ| + σ dω/|λ|² (σ = Re λ); for real λ these give
-/// dω = sign(σ) dσ and dζ = 0 exactly (ζ = ∓1 is constant).
+/// dω = sign(σ) dσ and dζ = 0 exactly (ζ = ∓1 is constant); at λ = 0, dω = |dλ| and
+/// dζ = 0 (a real root's ζ is piecewise constant).
 pub fn pole_derivative(lambda: c64, d_lambda: c64, omega_rotor: f64) -> PoleDerivative {
     let w = lambda.norm();
     let (d_omega, d_zeta) = if w > 0.0 {
@@ -38,7 +39,7 @@ pub fn pole_derivative(lambda: c64, d_lambda: c64, omega_rotor: f64) -> PoleDeri
         };
         (d_omega, d_zeta)
     } else {
-        (d_lambda.norm(), f64::NAN)
+        (d_lambda.norm(), 0.0)
     };
     PoleDerivative {
         d_lambda,

@@ -7,7 +7,8 @@
 //!   pair gives two adjacent poles, the one with Im λ > 0 first, with the same label. The
 //!   number of poles is the number of states, so it does not change when a pair splits
 //!   into two real roots along a sweep. Filter `imag_rad_s >= 0` for one row per pair.
-//! - ω = |λ|, ζ = −Re λ/|λ| (±1 for real roots; NaN for λ = 0 exactly), ω/Ω per rev.
+//! - ω = |λ|, ζ = −Re λ/|λ| (±1 for real roots; 0 for λ = 0 exactly, a neutral root such
+//!   as the heading's Floquet exponent), ω/Ω per rev.
 //! - Order: by ω, then Re λ, then |Im λ| (a documented order, *not* used for identity).
 //! - Right eigenvectors v have unit 2-norm and their largest component real positive; left
 //!   eigenvectors w (wᴴA = λwᴴ) are scaled so that wᴴv = 1.
@@ -277,10 +278,10 @@ pub struct Poles {
     pub frame: Frame,
 }
 
-/// ω and ζ of an eigenvalue (ζ NaN for λ = 0 exactly).
+/// ω and ζ of an eigenvalue (ζ = 0 for λ = 0 exactly: a neutral root).
 pub fn omega_zeta(lambda: c64) -> (f64, f64) {
     let w = lambda.norm();
-    let z = if w > 0.0 { -lambda.re / w } else { f64::NAN };
+    let z = if w > 0.0 { -lambda.re / w } else { 0.0 };
     (w, z)
 }
 
@@ -304,7 +305,26 @@ impl Poles {
                 found: format!("{}×{}", a.nrows(), a.ncols()),
             });
         }
-        let eigen = EigenAnalysis::new(a)?;
+        Ok(Self::from_eigen(
+            EigenAnalysis::new(a)?,
+            layout,
+            frame,
+            omega_rotor,
+        ))
+    }
+
+    /// Poles of an eigen-analysis made elsewhere (the Floquet exponents of
+    /// [`super::floquet`], whose eigenvalues are not those of a state matrix), in the
+    /// order of `eigen.values`, labelled from its eigenvectors as [`Poles::new`] does.
+    #[track_caller]
+    pub fn from_eigen(
+        eigen: EigenAnalysis,
+        layout: &StateLayout,
+        frame: Frame,
+        omega_rotor: f64,
+    ) -> Self {
+        let n = layout.n_states();
+        assert_eq!(eigen.len(), n, "one eigenvalue per state of the layout");
         let poles = (0..n)
             .map(|i| {
                 let lambda = eigen.values[i];
@@ -335,13 +355,13 @@ impl Poles {
                 }
             })
             .collect();
-        Ok(Self {
+        Self {
             poles,
             eigen,
             omega_rotor,
             layout: layout.clone(),
             frame,
-        })
+        }
     }
 
     /// Number of poles.

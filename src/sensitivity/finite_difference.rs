@@ -17,11 +17,14 @@ use super::outputs::{HqSetup, OutputsError, evaluate_outputs};
 use crate::blade::modes::{BladeModes, blade_modes};
 use crate::blade::{Blade, BladeError};
 use crate::config::Configuration;
+use crate::linear::floquet::{FloquetError, FloquetExponents, FloquetOptions};
 use crate::linear::linearize::{LinearizeError, LinearizeOptions};
 use crate::linear::{LinearError, Poles, match_poles};
 use crate::model::aero::Airfoil;
 use crate::model::{Helicopter, ModelError};
-use crate::pipeline::{linearize_stage, model_stage, reference_collective, trim_stage};
+use crate::pipeline::{
+    floquet_stage, linearize_stage, model_stage, reference_collective, trim_stage,
+};
 use crate::trim::{FlightCondition, TrimError, TrimOptions, TrimSolution};
 
 /// The comparators' outputs, owned by [`super::outputs`]; re-exported here under their
@@ -57,6 +60,8 @@ pub enum FdError {
     Linearize(#[from] LinearizeError),
     #[error("perturbed outputs: {0}")]
     Outputs(#[from] OutputsError),
+    #[error("perturbed Floquet analysis: {0}")]
+    Floquet(#[from] FloquetError),
     #[error(transparent)]
     Linear(#[from] LinearError),
 }
@@ -71,23 +76,110 @@ pub fn perturbed_outputs(
     param: DesignParameter,
     h: f64,
 ) -> Result<AnalysisOutputs, FdError> {
+    perturbed_design(base, comparator, param, h)?.outputs(base)
+}
+
+/// The changed blade's model and, for `fd_retrim`, its own modes and trim: what every
+/// output of a comparator is re-analysed from.
+pub struct PerturbedDesign {
+    pub heli: Helicopter,
+    /// The changed blade's trim (`fd_retrim`); `None`: the baseline's (`fd_no_retrim`).
+    pub trim: Option<TrimSolution>,
+}
+
+/// The perturbed design of `param` changed by the relative step `h`.
+pub fn perturbed_design(
+    base: &Baseline<'_>,
+    comparator: Comparator,
+    param: DesignParameter,
+    h: f64,
+) -> Result<PerturbedDesign, FdError> {
     let blade = param.perturbed(&base.heli.blade, h);
-    let (heli, own_trim) = match comparator {
-        Comparator::NoRetrim => (
-            model_stage(base.config, blade, base.modes, &base.airfoil)?,
-            None,
-        ),
+    Ok(match comparator {
+        Comparator::NoRetrim => PerturbedDesign {
+            heli: model_stage(base.config, blade, base.modes, &base.airfoil)?,
+            trim: None,
+        },
         Comparator::Retrim => {
             let theta = reference_collective(base.config);
             let modes = aligned_modes(&blade, base.heli.omega, theta, base.modes)?;
             let heli = model_stage(base.config, blade, &modes, &base.airfoil)?;
             let sol = trim_stage(&heli, base.condition, base.trim_options)?;
-            (heli, Some(sol))
+            PerturbedDesign {
+                heli,
+                trim: Some(sol),
+            }
         }
+    })
+}
+
+impl PerturbedDesign {
+    fn trim<'a>(&'a self, base: &'a Baseline<'_>) -> &'a TrimSolution {
+        self.trim.as_ref().unwrap_or(base.trim)
+    }
+
+    /// The averaged model's poles and ADS-33 metrics.
+    pub fn outputs(&self, base: &Baseline<'_>) -> Result<AnalysisOutputs, FdError> {
+        let lin = linearize_stage(&self.heli, self.trim(base), base.linearize_options)?;
+        Ok(evaluate_outputs(&self.heli, &lin, base.hq)?.outputs)
+    }
+
+    /// The Floquet exponents (docs/model.md §5.4).
+    pub fn floquet(
+        &self,
+        base: &Baseline<'_>,
+        options: FloquetOptions,
+    ) -> Result<FloquetExponents, FdError> {
+        Ok(floquet_stage(&self.heli, self.trim(base), options)?.exponents)
+    }
+}
+
+/// The comparator's central differences of the averaged outputs ([`fd_derivatives`])
+/// and, with `floquet` = (the baseline's exponents, options), of the Floquet exponents,
+/// from the same two perturbed designs (one re-trim each for both).
+pub fn fd_derivatives_with_floquet(
+    base: &Baseline<'_>,
+    comparator: Comparator,
+    param: DesignParameter,
+    h: f64,
+    floquet: Option<(&FloquetExponents, FloquetOptions)>,
+) -> Result<(FdDerivatives, Option<Vec<c64>>), FdError> {
+    let plus = perturbed_design(base, comparator, param, h)?;
+    let minus = perturbed_design(base, comparator, param, -h)?;
+    let dp = absolute_step(param, &base.heli.blade, h);
+    let averaged = central_difference(base.poles, &plus.outputs(base)?, &minus.outputs(base)?, dp)?;
+    let exponents = match floquet {
+        None => None,
+        Some((baseline, options)) => Some(floquet_central_difference(
+            baseline,
+            &plus.floquet(base, options)?,
+            &minus.floquet(base, options)?,
+            dp,
+        )?),
     };
-    let sol = own_trim.as_ref().unwrap_or(base.trim);
-    let lin = linearize_stage(&heli, sol, base.linearize_options)?;
-    Ok(evaluate_outputs(&heli, &lin, base.hq)?.outputs)
+    Ok((averaged, exponents))
+}
+
+/// dλ/dp of every baseline Floquet exponent, (λ₊ − λ₋)/(2Δp) with the perturbed
+/// exponents paired by eigenvector correlation ([`match_poles`]); the difference is
+/// taken modulo the branch unit ω_T/m of the exponents' frequencies, so that a branch
+/// chosen differently on the two sides cannot enter it.
+pub fn floquet_central_difference(
+    baseline: &FloquetExponents,
+    plus: &FloquetExponents,
+    minus: &FloquetExponents,
+    dp: f64,
+) -> Result<Vec<c64>, LinearError> {
+    let pp = match_poles(&baseline.poles, &plus.poles)?;
+    let pm = match_poles(&baseline.poles, &minus.poles)?;
+    let unit = baseline.branch_unit();
+    Ok((0..baseline.poles.len())
+        .map(|i| {
+            let mut d = plus.poles.poles[pp[i]].lambda - minus.poles.poles[pm[i]].lambda;
+            d.im -= unit * (d.im / unit).round();
+            d / (2.0 * dp)
+        })
+        .collect())
 }
 
 /// The comparator's central-difference derivatives of `param` at relative step `h`.

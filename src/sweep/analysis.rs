@@ -9,6 +9,7 @@ use super::spec::{AnalysisSettings, HqAxis, Spec, Step};
 use super::table::{self, Cell, Rows, TableDef};
 use crate::blade;
 use crate::config::Configuration;
+use crate::linear::floquet::{FloquetOptions, Stability, carry_averaged_labels};
 use crate::linear::linearize::LinearizeOptions;
 use crate::pipeline::{
     AxisEvaluation, BaselinePipeline, BaselineRun, HqSetup, HqStageOptions, PipelineError,
@@ -51,6 +52,7 @@ pub struct BaselineRecord {
     pub t_linearize_s: Option<f64>,
     pub t_hq_s: Option<f64>,
     pub t_sensitivities_s: Option<f64>,
+    pub t_floquet_s: Option<f64>,
 }
 
 impl Default for BaselineRecord {
@@ -66,6 +68,7 @@ impl Default for BaselineRecord {
             t_linearize_s: None,
             t_hq_s: None,
             t_sensitivities_s: None,
+            t_floquet_s: None,
         }
     }
 }
@@ -77,6 +80,7 @@ impl BaselineRecord {
         self.t_trim_s = t.trim_s.map(|s| s + t.model_s.unwrap_or(0.0));
         self.t_linearize_s = t.linear_s;
         self.t_hq_s = t.hq_s;
+        self.t_floquet_s = t.floquet_s;
     }
 
     /// The trim counters (of a converged trim, or of one that did not converge).
@@ -103,6 +107,7 @@ impl BaselineRecord {
                 f(self.t_linearize_s),
                 f(self.t_hq_s),
                 f(self.t_sensitivities_s),
+                f(self.t_floquet_s),
             ],
         );
     }
@@ -236,6 +241,8 @@ pub fn analysis_options(settings: &AnalysisSettings) -> PipelineOptions {
             azimuths: settings.azimuths,
         },
         hq: HqStageOptions::default(),
+        stability: settings.stability,
+        floquet: FloquetOptions::with_samples(settings.floquet_samples),
     }
 }
 
@@ -332,10 +339,24 @@ impl BaselineAnalysis for StandardAnalysis {
             push_trim(b, sol, out);
         }
         let mut labels = Vec::new();
+        let mut floquet_labels = Vec::new();
         if let (Some(m), Some(l)) = (&run.modes, &run.linear) {
             // carried from the nominal design by eigenvector correlation
             labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
-            push_poles(b, &l.poles, &labels, out);
+            if settings.stability.averaged() {
+                push_poles(b, &l.poles, &labels, Stability::Averaged, out);
+            }
+            if let Some(f) = &run.floquet {
+                // each exponent named after the averaged pole it continues
+                floquet_labels = floquet_labels_of(&f.exponents.poles, &l.poles, &labels, &m.modes);
+                push_poles(
+                    b,
+                    &f.exponents.poles,
+                    &floquet_labels,
+                    Stability::Floquet,
+                    out,
+                );
+            }
         }
         if let Some((setup, evaluations)) = &run.hq {
             push_hq(b, &job.spec.hq, setup, evaluations, out);
@@ -347,9 +368,13 @@ impl BaselineAnalysis for StandardAnalysis {
 
         // sensitivities: semi-analytical for every property × element, and the comparators
         let t0 = Instant::now();
-        let inputs =
-            super::sensitivities::SensitivityInputs::of_run(&run, &labels, &pipeline.options)
-                .expect("the pipeline ran through the hq stage");
+        let inputs = super::sensitivities::SensitivityInputs::of_run(
+            &run,
+            &labels,
+            &floquet_labels,
+            &pipeline.options,
+        )
+        .expect("the pipeline ran through the hq stage");
         let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
         out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
         if !failures.is_empty() {
@@ -416,8 +441,35 @@ fn push_trim(b: usize, sol: &crate::trim::TrimSolution, out: &mut BaselineOutput
     );
 }
 
-/// The `poles` rows of a baseline.
-fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &mut BaselineOutput) {
+/// The labels of the Floquet exponents: the averaged pole's each continues
+/// ([`carry_averaged_labels`]), else its own participation label with the blade modes'
+/// names.
+pub fn floquet_labels_of(
+    floquet: &crate::linear::Poles,
+    averaged: &crate::linear::Poles,
+    averaged_labels: &[String],
+    modes: &blade::BladeModes,
+) -> Vec<String> {
+    let names = blade_mode_names(modes);
+    let own: Vec<String> = floquet
+        .poles
+        .iter()
+        .map(|p| physical_label(&p.label, &names))
+        .collect();
+    carry_averaged_labels(floquet, averaged, averaged_labels, &own)
+        .into_iter()
+        .map(|c| c.label)
+        .collect()
+}
+
+/// The `poles` rows of a baseline for one stability model.
+fn push_poles(
+    b: usize,
+    poles: &crate::linear::Poles,
+    labels: &[String],
+    stability: Stability,
+    out: &mut BaselineOutput,
+) {
     let rows = out.rows(&table::POLES);
     for (i, (p, label)) in poles.poles.iter().zip(labels).enumerate() {
         rows.push(
@@ -430,6 +482,7 @@ fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &m
                 Cell::F64(p.omega_per_rev),
                 Cell::F64(p.zeta),
                 Cell::Str(label),
+                Cell::Str(stability.as_str()),
             ],
         );
     }

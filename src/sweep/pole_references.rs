@@ -176,7 +176,11 @@ fn compute_nominal(
     cfg: &Configuration,
     settings: &AnalysisSettings,
 ) -> (Result<PoleReference, String>, Option<TrimStart>) {
-    let pipeline = BaselinePipeline::new(analysis_options(settings));
+    // the labels are the averaged poles' (Floquet exponents take theirs from those)
+    let pipeline = BaselinePipeline::new(crate::pipeline::PipelineOptions {
+        stability: crate::linear::floquet::Stability::Averaged,
+        ..analysis_options(settings)
+    });
     let mut run = crate::pipeline::BaselineRun::default();
     let result = pipeline.run_into(cfg, Stage::Linear, &mut run);
     let start = match (&run.model, &run.trim) {

@@ -13,6 +13,7 @@ use crate::blade::modes::BladeModes;
 use crate::blade::structure::StiffnessProperty;
 use crate::hq::LeastSquaresReading;
 use crate::independent::Independent;
+use crate::linear::floquet::{FloquetExponents, FloquetOptions, Stability};
 use crate::linear::linearize::{LinearModel, LinearizeOptions};
 use crate::linear::{
     Frame, PoleDerivativeKernel, Poles, extrapolate_state_matrix, match_poles, pole_derivative,
@@ -20,7 +21,9 @@ use crate::linear::{
 use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
 use crate::pipeline::{BaselineRun, PipelineOptions};
-use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
+use crate::sensitivity::finite_difference::{
+    Baseline, Comparator, FdDerivatives, fd_derivatives_with_floquet,
+};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
 use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
@@ -49,6 +52,12 @@ pub struct SensitivityInputs<'a> {
     pub setup: &'a HqSetup,
     pub trim_options: TrimOptions,
     pub linearize_options: LinearizeOptions,
+    /// Which poles the baseline reports: the averaged ones' rows for every method, the
+    /// Floquet exponents' for the finite-difference comparators.
+    pub stability: Stability,
+    /// The baseline's Floquet exponents and labels (when `stability` includes them).
+    pub floquet: Option<(&'a FloquetExponents, &'a [String])>,
+    pub floquet_options: FloquetOptions,
 }
 
 impl<'a> SensitivityInputs<'a> {
@@ -57,6 +66,7 @@ impl<'a> SensitivityInputs<'a> {
     pub fn of_run(
         run: &'a BaselineRun,
         labels: &'a [String],
+        floquet_labels: &'a [String],
         options: &PipelineOptions,
     ) -> Option<SensitivityInputs<'a>> {
         let model = run.model.as_ref()?;
@@ -74,6 +84,9 @@ impl<'a> SensitivityInputs<'a> {
             setup,
             trim_options: options.trim,
             linearize_options: options.linearize,
+            stability: options.stability,
+            floquet: run.floquet.as_ref().map(|f| (&f.exponents, floquet_labels)),
+            floquet_options: options.floquet,
         })
     }
 }
@@ -149,8 +162,7 @@ pub fn push_sensitivity_rows(
                 "semi_analytical",
                 extent,
                 s,
-                poles,
-                inputs.labels,
+                inputs,
                 &axes,
                 &readings,
                 out,
@@ -203,17 +215,7 @@ pub fn push_sensitivity_rows(
             .map_err(BaselineFailure::error)?;
         for (k, s) in all.iter().enumerate().take(params.len()) {
             let extent = element_extent(heli, s.parameter.element);
-            push_analytical_rows(
-                b,
-                "total",
-                extent,
-                s,
-                poles,
-                inputs.labels,
-                &axes,
-                &readings,
-                out,
-            );
+            push_analytical_rows(b, "total", extent, s, inputs, &axes, &readings, out);
             push_trim_sensitivities(b, &total, k, extent, s.value, out);
         }
         if !settings.extrapolation_steps.is_empty() {
@@ -269,8 +271,11 @@ pub fn push_sensitivity_rows(
             for &e in &settings.fd_elements {
                 let param = DesignParameter::new(property(*p), e);
                 for &h in &settings.fd_steps {
-                    match fd_derivatives(&base, comparator, param, h) {
-                        Ok(fd) => push_fd(
+                    let floquet = inputs
+                        .floquet
+                        .map(|(exponents, _)| (exponents, inputs.floquet_options));
+                    match fd_derivatives_with_floquet(&base, comparator, param, h, floquet) {
+                        Ok((fd, d_floquet)) => push_fd(
                             b,
                             comparator,
                             param,
@@ -278,8 +283,8 @@ pub fn push_sensitivity_rows(
                             h,
                             param.value(&heli.blade),
                             &fd,
-                            poles,
-                            inputs.labels,
+                            d_floquet.as_deref(),
+                            inputs,
                             &axes,
                             out,
                         ),
@@ -369,8 +374,7 @@ fn push_pole_rows(
     extent: [f64; 2],
     value: f64,
     d_lambda: &[c64],
-    poles: &Poles,
-    labels: &[String],
+    (poles, labels, stability): (&Poles, &[String], Stability),
     out: &mut BaselineOutput,
 ) {
     let rows = out.rows(&table::POLE_SENSITIVITIES);
@@ -396,6 +400,7 @@ fn push_pole_rows(
                 Cell::F64(value * dl.im),
                 Cell::F64(value * d.d_omega_per_rev),
                 Cell::F64(value * d.d_zeta),
+                Cell::Str(stability.as_str()),
             ],
         );
     }
@@ -459,24 +464,24 @@ fn push_analytical_rows(
     method: &str,
     extent: [f64; 2],
     s: &ParameterSensitivities,
-    poles: &Poles,
-    labels: &[String],
+    inputs: &SensitivityInputs<'_>,
     axes: &[(&str, bool)],
     readings: &[Option<LeastSquaresReading>],
     out: &mut BaselineOutput,
 ) {
-    push_pole_rows(
-        b,
-        method,
-        None,
-        s.parameter,
-        extent,
-        s.value,
-        &s.d_lambda,
-        poles,
-        labels,
-        out,
-    );
+    if inputs.stability.averaged() {
+        push_pole_rows(
+            b,
+            method,
+            None,
+            s.parameter,
+            extent,
+            s.value,
+            &s.d_lambda,
+            (inputs.poles, inputs.labels, Stability::Averaged),
+            out,
+        );
+    }
     for ((&(axis, smooth), d), reading) in axes.iter().zip(&s.hq).zip(readings) {
         let Some(d) = d else { continue };
         let ls = match reading {
@@ -507,24 +512,38 @@ fn push_fd(
     step: f64,
     value: f64,
     fd: &FdDerivatives,
-    poles: &Poles,
-    labels: &[String],
+    d_floquet: Option<&[c64]>,
+    inputs: &SensitivityInputs<'_>,
     axes: &[(&str, bool)],
     out: &mut BaselineOutput,
 ) {
     let method = comparator.name();
-    push_pole_rows(
-        b,
-        method,
-        Some(step),
-        param,
-        extent,
-        value,
-        &fd.d_lambda,
-        poles,
-        labels,
-        out,
-    );
+    if inputs.stability.averaged() {
+        push_pole_rows(
+            b,
+            method,
+            Some(step),
+            param,
+            extent,
+            value,
+            &fd.d_lambda,
+            (inputs.poles, inputs.labels, Stability::Averaged),
+            out,
+        );
+    }
+    if let (Some(d), Some((exponents, labels))) = (d_floquet, inputs.floquet) {
+        push_pole_rows(
+            b,
+            method,
+            Some(step),
+            param,
+            extent,
+            value,
+            d,
+            (&exponents.poles, labels, Stability::Floquet),
+            out,
+        );
+    }
     for (&axis, d) in axes.iter().zip(&fd.hq) {
         let Some(d) = d else { continue };
         let m = MetricDerivatives {

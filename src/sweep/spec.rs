@@ -5,6 +5,7 @@
 //! what is wrong.
 use crate::config::locate;
 use crate::config::{self, Configuration};
+use crate::linear::floquet::{DEFAULT_FLOQUET_SAMPLES, Stability};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -145,6 +146,29 @@ pub struct AnalysisSettings {
     /// column's norm), besides a Newton step below 1e-9 (default 1e-8).
     #[serde(default = "default_trim_tolerance")]
     pub trim_tolerance: f64,
+    /// Which poles the `poles` table holds: `averaged` (default), `floquet` (the
+    /// Floquet exponents of the periodic model) or `both` (docs/model.md §5.4).
+    /// Left out of the serialized spec at its default, so that fingerprints of
+    /// earlier datasets are unchanged.
+    #[serde(default, skip_serializing_if = "is_averaged")]
+    pub stability: Stability,
+    /// Azimuth samples M per period (1/N_b rev) of the Floquet analysis (default
+    /// [`DEFAULT_FLOQUET_SAMPLES`]): its linearization runs at M·N_b azimuths.
+    #[serde(
+        default = "default_floquet_samples",
+        skip_serializing_if = "is_default_floquet_samples"
+    )]
+    pub floquet_samples: usize,
+}
+
+fn is_averaged(s: &Stability) -> bool {
+    *s == Stability::Averaged
+}
+fn default_floquet_samples() -> usize {
+    DEFAULT_FLOQUET_SAMPLES
+}
+fn is_default_floquet_samples(m: &usize) -> bool {
+    *m == DEFAULT_FLOQUET_SAMPLES
 }
 
 fn default_warm_start() -> bool {
@@ -186,6 +210,8 @@ impl Default for AnalysisSettings {
             through: Step::default(),
             warm_start: default_warm_start(),
             trim_tolerance: default_trim_tolerance(),
+            stability: Stability::default(),
+            floquet_samples: default_floquet_samples(),
         }
     }
 }
@@ -718,6 +744,30 @@ impl Validator<'_> {
             ));
         }
 
+        if a.floquet_samples == 0 {
+            return Err(self.invalid("analysis.floquet_samples", "must be at least 1"));
+        }
+        for c in &configurations {
+            let nb = c.config.rotor.blades;
+            if a.floquet_samples * nb > MAX_LINEARIZATION_AZIMUTHS {
+                return Err(self.invalid(
+                    "analysis.floquet_samples",
+                    format!(
+                        "{} samples per blade passage make {} linearization azimuths for the {nb} blades of `{}`; at most {MAX_LINEARIZATION_AZIMUTHS} (one per degree)",
+                        a.floquet_samples,
+                        a.floquet_samples * nb,
+                        c.name
+                    ),
+                ));
+            }
+        }
+        if a.stability == Stability::Floquet && !raw.sensitivities.extrapolation_steps.is_empty() {
+            return Err(self.invalid(
+                "sensitivities.extrapolation_steps",
+                "extrapolates the averaged model's poles, which analysis.stability = \"floquet\" does not report (use \"both\")",
+            ));
+        }
+
         let s = &raw.sensitivities;
         distinct(self, "sensitivities.parameters", &s.parameters)?;
         distinct(self, "sensitivities.methods", &s.methods)?;
@@ -1074,8 +1124,13 @@ mod tests {
                 through: Step::Sensitivities,
                 warm_start: true,
                 trim_tolerance: 1e-8,
+                stability: Stability::Averaged,
+                floquet_samples: 5,
             }
         );
+        // the defaults are left out of the serialized spec (fingerprints unchanged)
+        let json = serde_json::to_string(&s.analysis).unwrap();
+        assert!(!json.contains("stability") && !json.contains("floquet"), "{json}");
         assert_eq!(
             s.sensitivities.methods,
             vec![SensitivityMethod::SemiAnalytical]

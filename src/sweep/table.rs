@@ -139,6 +139,12 @@ pub const BASELINES: TableDef = TableDef {
             "s",
             "wall time of the sensitivities",
         ),
+        nullable(
+            "t_floquet_s",
+            F,
+            "s",
+            "wall time of the Floquet analysis (its linearization, monodromy and exponents; null when `[analysis] stability` is averaged)",
+        ),
     ],
 };
 
@@ -246,10 +252,11 @@ pub const TRIM: TableDef = TableDef {
     ],
 };
 
-/// `poles`: one row per baseline × eigenvalue of the averaged linear model.
+/// `poles`: one row per baseline × stability model × eigenvalue (the averaged linear
+/// model's, the Floquet exponents of the periodic one).
 pub const POLES: TableDef = TableDef {
     name: "poles",
-    one_row_per: "baseline × pole (each eigenvalue; a complex pair is two rows)",
+    one_row_per: "baseline × stability × pole (each eigenvalue or exponent; a complex pair is two rows)",
     columns: &[
         col(
             "pole",
@@ -277,6 +284,12 @@ pub const POLES: TableDef = TableDef {
             S,
             "",
             "mode name, the same physical mode at every design point: carried from the nominal design of the configuration and speed by eigenvector correlation, else from the participation; body.<states>, inflow.<state>, rotor.<blade mode>.<multiblade component>, #k for repeats",
+        ),
+        col(
+            "stability",
+            S,
+            "",
+            "averaged (eigenvalue of the averaged constant-coefficient model) or floquet (characteristic exponent of the periodic model, labelled after the averaged pole it continues)",
         ),
     ],
 };
@@ -385,7 +398,7 @@ pub const HQ: TableDef = TableDef {
 /// `pole_sensitivities`: derivatives of every pole (paper Eq. 10-11, 30).
 pub const POLE_SENSITIVITIES: TableDef = TableDef {
     name: "pole_sensitivities",
-    one_row_per: "baseline × pole × parameter × element × method × step",
+    one_row_per: "baseline × stability × pole × parameter × element × method × step",
     columns: &[
         col("pole", I, "-", "pole number of the `poles` table"),
         col("label", S, "", "the pole's label in the `poles` table"),
@@ -439,6 +452,12 @@ pub const POLE_SENSITIVITIES: TableDef = TableDef {
         col("d_imag_rel", F, "rad/s", "p·∂Im λ/∂p"),
         col("d_omega_per_rev_rel", F, "1/rev", "p·∂(ω/Ω)/∂p"),
         col("d_zeta_rel", F, "-", "p·∂ζ/∂p"),
+        col(
+            "stability",
+            S,
+            "",
+            "the pole's stability model in the `poles` table: averaged (every method) or floquet (fd_no_retrim and fd_retrim)",
+        ),
     ],
 };
 
