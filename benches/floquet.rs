@@ -11,7 +11,7 @@
 //! `cargo bench --bench floquet [-- CONFIG SPEED_KT [REPETITIONS]]` (default bo105 120 15).
 use rotorsweep::config;
 use rotorsweep::linear::floquet::{
-    FloquetExponents, FloquetOptions, PeriodicSystem, carry_averaged_labels,
+    FloquetExponents, FloquetOptions, PeriodicSystem, carry_averaged_labels, frequency_bound,
 };
 use rotorsweep::linear::linearize::{LinearizeOptions, feedback_matrix, linearize_rotating};
 use rotorsweep::linear::{Frame, blade_mode_names, physical_label};
@@ -106,6 +106,7 @@ fn main() {
     let (mut t_avg, mut t_flq) = (Vec::new(), Vec::new());
     let (mut t_lin, mut t_sys, mut t_mono, mut t_exp, mut t_lab) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut steps_taken = 0;
     for _ in 0..reps {
         let t0 = Instant::now();
         let avg = black_box(linear_stage(heli, sol, options.linearize).unwrap());
@@ -139,10 +140,13 @@ fn main() {
         )
         .unwrap();
         let t1 = Instant::now();
-        let sys = PeriodicSystem::multiblade(&rot, &heli.layout, heli.omega, &k).unwrap();
+        let sys = PeriodicSystem::multiblade(&rot, &heli.layout, heli.omega, &k)
+            .unwrap()
+            .with_frequency_bound(frequency_bound(heli));
         let t2 = Instant::now();
         let mono = sys.monodromy(fo.steps);
         let t3 = Instant::now();
+        steps_taken = mono.nodes.len() - 1;
         let e = FloquetExponents::new(&sys, &mono, &heli.layout, Frame::Multiblade).unwrap();
         let t4 = Instant::now();
         black_box(carry_averaged_labels(&e.poles, &avg.poles, &labels, &own));
@@ -158,7 +162,7 @@ fn main() {
         "cost, median of {reps}: averaged linear stage {:.2} ms; Floquet (M = {}, K = {} steps) {:.2} ms = {:.2}× the averaged",
         avg * 1e3,
         fo.samples,
-        fo.steps,
+        steps_taken,
         flq * 1e3,
         flq / avg
     );

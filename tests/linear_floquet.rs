@@ -507,9 +507,10 @@ fn floquet_finite_differences_equal_the_averaged_ones_where_both_models_agree() 
         eprintln!(
             "{param:?}: p·dλ/dp Floquet vs averaged within {worst:.2e} rad/s (largest {largest:.2e})"
         );
-        // each difference carries its re-linearization's noise (~1e-8 relative)
+        // the rounding of an exponent, ~1e-13·κ rad/s (κ ≤ 1e4 its eigenvalue condition
+        // number), over the step 2h = 2e-4: up to 5e-6 rad/s in p·dλ/dp
         assert!(largest > 1e-2, "the parameter moves the poles");
-        assert!(worst < 1e-7 * largest, "{param:?}: {worst} of {largest}");
+        assert!(worst < 1e-5, "{param:?}: {worst} of {largest}");
     }
 }
 

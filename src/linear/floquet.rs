@@ -23,11 +23,13 @@
 //! smooth one. In the multiblade kind the constant part dominates and an isotropic
 //! rotor in axial flight is exactly constant, so the interpolant is exact there.
 //!
-//! **Monodromy.** Φ(T) by K steps of the fourth-order Magnus integrator (two Gauss
-//! points per step, Ω₄ = h/2 (A₁ + A₂) + √3 h²/12 [A₂, A₁], Φ ← exp(Ω₄) Φ; exact for a
-//! constant A), exp by scaling and squaring with a Padé approximant (Higham 2005). The
-//! monodromy is M = Sᵀ Φ(T): its eigenvalues μ are the characteristic multipliers of
-//! one period, and M^m = Φ(mT).
+//! **Monodromy.** Φ(T) by K steps of the sixth-order Magnus integrator (three Gauss
+//! points, three commutators; exact for a constant A), each step's exponential by
+//! scaling and squaring with a Padé approximant (Higham 2005) of the balanced
+//! matrix. K is at least M, ⌈f·T/[`MAGNUS_PHASE_PER_STEP`]⌉ (f a bound of the modes'
+//! |λ|) and enough nodes for the frequency rule below. The monodromy is M = Sᵀ Φ(T):
+//! its eigenvalues μ are the characteristic multipliers of one period, and
+//! M^m = Φ(mT).
 //!
 //! **Exponents and the frequency rule.** A Floquet mode is x(t) = e^{λt} p(t) with
 //! e^{λT} = μ and p(t + T) = S p(t): p is periodic over the extended period mT, and λ
@@ -129,9 +131,15 @@ pub const DEFAULT_FLOQUET_SAMPLES: usize = 5;
 /// models), so one step per sample.
 pub const MAGNUS_STEPS_PER_SAMPLE: usize = 1;
 
+/// The largest f·h of a Magnus step, f the frequency bound of the system and h the
+/// step: the sixth-order steps then keep the characteristic multipliers of the shipped
+/// models within 2.4e-7 of the converged integration of the same interpolant up to
+/// 160 kt (docs/model.md §5.4; 7 steps, f·h ≈ 2, gave 6e-6 on the UH-60 at 140 kt).
+pub const MAGNUS_PHASE_PER_STEP: f64 = 1.2;
+
 /// Fewest nodes of the extended period mT (S^m = I) at which the periodic mode shapes
-/// are sampled for their dominant harmonic: the monodromy takes at least ⌈8/m⌉ steps,
-/// so that harmonics |h| ≤ 3 of ω_T/m are resolved.
+/// are sampled for their dominant harmonic (harmonics |h| ≤ 3 of ω_T/m; more when the
+/// frequencies need them, [`PeriodicSystem::monodromy`]).
 pub const MIN_HARMONIC_NODES: usize = 8;
 
 impl FloquetOptions {
@@ -283,6 +291,9 @@ pub struct PeriodicSystem {
     /// the step exponentials are taken of D⁻¹ Ω₄ D (the same matrix function, a
     /// smaller norm: fewer squarings).
     balance: Vec<f64>,
+    /// An upper bound of the modes' |λ|, rad/s, when known (it sets the Magnus steps
+    /// and the nodes of the harmonic rule; else the eigenvalues of the mean sample do).
+    frequency_bound: Option<f64>,
 }
 
 impl PeriodicSystem {
@@ -335,6 +346,7 @@ impl PeriodicSystem {
             shift,
             extended,
             balance,
+            frequency_bound: None,
         })
     }
 
@@ -396,6 +408,14 @@ impl PeriodicSystem {
         )
     }
 
+    /// The system with a known upper bound of its modes' |λ| (rad/s), which sets the
+    /// Magnus steps and the nodes of the harmonic rule instead of the eigenvalues of the
+    /// mean sample ([`Self::monodromy`]).
+    pub fn with_frequency_bound(mut self, bound: f64) -> Self {
+        self.frequency_bound = Some(bound);
+        self
+    }
+
     /// Number of states n.
     pub fn n_states(&self) -> usize {
         self.samples[0].nrows()
@@ -449,30 +469,74 @@ impl PeriodicSystem {
         w
     }
 
-    /// Φ over one period by `steps` Magnus steps (module documentation), at least
-    /// ⌈[`MIN_HARMONIC_NODES`]/m⌉.
+    /// Φ over one period by `steps` Magnus steps (module documentation), or more: at
+    /// least ⌈f·T/[`MAGNUS_PHASE_PER_STEP`]⌉, f the frequency bound, for the accuracy
+    /// of the integration, and ⌈L/m⌉ for the harmonic rule, L =
+    /// max([`MIN_HARMONIC_NODES`], 2h + 3), h = ⌈f / (ω_T/m)⌉. f is the bound of
+    /// [`Self::with_frequency_bound`], else the largest |λ̄| of the mean of the
+    /// extended samples (the averaged model of the same samples).
     pub fn monodromy(&self, steps: usize) -> Monodromy {
         let n = self.n_states();
         let m = self.extended.len() / self.samples.len();
-        let steps = steps.max(MIN_HARMONIC_NODES.div_ceil(m)).max(1);
+        let f = self.spectral_bound();
+        let base = TAU / (self.period_s() * m as f64);
+        let nodes_needed = MIN_HARMONIC_NODES.max(2 * (f / base).ceil() as usize + 3);
+        let accuracy = (f * self.period_s() / MAGNUS_PHASE_PER_STEP).ceil() as usize;
+        let steps = steps.max(nodes_needed.div_ceil(m)).max(accuracy).max(1);
         let h_psi = self.period / steps as f64;
         let h = h_psi / self.omega;
-        let g = 3f64.sqrt() / 6.0;
         let mut phi = Mat::<f64>::identity(n, n);
         let mut nodes = Vec::with_capacity(steps + 1);
         nodes.push(phi.clone());
         for k in 0..steps {
             let psi0 = k as f64 * h_psi;
-            let a1 = self.state_matrix(psi0 + (0.5 - g) * h_psi);
-            let a2 = self.state_matrix(psi0 + (0.5 + g) * h_psi);
-            let commutator = &a2 * &a1 - &a1 * &a2;
-            let omega4 = faer::Scale(0.5 * h) * (&a1 + &a2)
-                + faer::Scale(3f64.sqrt() / 12.0 * h * h) * &commutator;
-            phi = &self.exponential(&omega4) * &phi;
+            let omega6 = self.magnus_exponent(psi0, h_psi, h);
+            phi = &self.exponential(&omega6) * &phi;
             nodes.push(phi.clone());
         }
         let matrix = self.shift.transpose_times(&phi);
         Monodromy { matrix, nodes }
+    }
+
+    /// The sixth-order Magnus exponent Ω of one step from ψ0 (step h_ψ in azimuth, h in
+    /// time) with the three Gauss–Legendre points (Blanes, Casas & Ros 2000; Blanes,
+    /// Casas, Oteo & Ros 2009, Phys. Rep. 470, §5): A_i = A(ψ0 + c_i h_ψ),
+    /// c = ½ ∓ √15/10, ½; α1 = h A_2, α2 = (√15 h/3)(A_3 − A_1),
+    /// α3 = (10h/3)(A_3 − 2A_2 + A_1), C1 = [α1, α2], C2 = −[α1, 2α3 + C1]/60,
+    /// Ω = α1 + α3/12 + [−20α1 − α3 + C1, α2 + C2]/240. Exact for a constant A.
+    fn magnus_exponent(&self, psi0: f64, h_psi: f64, h: f64) -> Mat<f64> {
+        let r = 15f64.sqrt() / 10.0;
+        let a1 = self.state_matrix(psi0 + (0.5 - r) * h_psi);
+        let a2 = self.state_matrix(psi0 + 0.5 * h_psi);
+        let a3 = self.state_matrix(psi0 + (0.5 + r) * h_psi);
+        let alpha1 = faer::Scale(h) * &a2;
+        let alpha2 = faer::Scale(15f64.sqrt() * h / 3.0) * (&a3 - &a1);
+        let alpha3 = faer::Scale(10.0 * h / 3.0) * (&a3 - faer::Scale(2.0) * &a2 + &a1);
+        let bracket = |x: &Mat<f64>, y: &Mat<f64>| x * y - y * x;
+        let c1 = bracket(&alpha1, &alpha2);
+        let c2 = faer::Scale(-1.0 / 60.0) * bracket(&alpha1, &(faer::Scale(2.0) * &alpha3 + &c1));
+        let left = faer::Scale(-20.0) * &alpha1 - &alpha3 + &c1;
+        let right = &alpha2 + &c2;
+        &alpha1
+            + faer::Scale(1.0 / 12.0) * &alpha3
+            + faer::Scale(1.0 / 240.0) * bracket(&left, &right)
+    }
+
+    /// f of [`Self::monodromy`]: the frequency bound, or the largest |λ̄| of the mean
+    /// of the extended samples.
+    fn spectral_bound(&self) -> f64 {
+        if let Some(b) = self.frequency_bound {
+            return b;
+        }
+        let n = self.n_states();
+        let mut mean = Mat::<f64>::zeros(n, n);
+        for s in &self.extended {
+            mean += s;
+        }
+        let mean = mean * faer::Scale(1.0 / self.extended.len() as f64);
+        mean.eigenvalues()
+            .map(|v| v.iter().map(|l| l.norm()).fold(0.0, f64::max))
+            .unwrap_or(0.0)
     }
 
     /// e^X = D e^{D⁻¹XD} D⁻¹ with the system's balancing D.
@@ -653,19 +717,20 @@ impl FloquetExponents {
         let steps = monodromy.nodes.len() - 1;
         // p(t_j) = e^{−ρ t_j} Φ(t_j) v at the nodes of one period (without the factor),
         // extended over the m periods of S^m = I by p(t + T) = S p(t)
-        let right_re = Mat::from_fn(n, n, |r, c| eig.right[(r, c)].re);
-        let right_im = Mat::from_fn(n, n, |r, c| eig.right[(r, c)].im);
-        let mut at_nodes: Vec<(Mat<f64>, Mat<f64>)> = monodromy.nodes[..steps]
+        // the right eigenvectors packed into one real matrix: a real one in its column,
+        // a pair (Im μ > 0 first, adjacent) as (Re v, Im v) in its two columns
+        let packed = Mat::from_fn(n, n, |r, c| match eig.conjugate[c] {
+            Some(j) if j < c => eig.right[(r, j)].im,
+            _ => eig.right[(r, c)].re,
+        });
+        let mut at_nodes: Vec<Mat<f64>> = monodromy.nodes[..steps]
             .iter()
-            .map(|phi| (phi * &right_re, phi * &right_im))
+            .map(|phi| phi * &packed)
             .collect();
         let m = system.shift.order();
         for k in 1..m {
             let previous = &at_nodes[(k - 1) * steps..k * steps];
-            let next: Vec<(Mat<f64>, Mat<f64>)> = previous
-                .iter()
-                .map(|(re, im)| (system.shift.apply(re), system.shift.apply(im)))
-                .collect();
+            let next: Vec<Mat<f64>> = previous.iter().map(|x| system.shift.apply(x)).collect();
             at_nodes.extend(next);
         }
         let nodes = HarmonicNodes {
@@ -684,7 +749,8 @@ impl FloquetExponents {
             }
             let rho = c64::new(mu.norm().ln(), mu.arg()) / period_s;
             let weights: Vec<f64> = (0..n).map(|k| eig.left[(k, i)].norm()).collect();
-            let scores = nodes.scores(i, rho, &weights, &candidates);
+            let pair = eig.conjugate[i].is_some();
+            let scores = nodes.scores((i, pair), rho, &weights, &candidates);
             // the dominant harmonic; ties (within rounding) to the lower |Im λ|
             let im = |h: i64| rho.im + h as f64 * nodes.base;
             let best = (0..candidates.len())
@@ -707,7 +773,6 @@ impl FloquetExponents {
                 .expect("at least one harmonic");
             let harmonic = candidates[best];
             let mut lambda = c64::new(rho.re, im(harmonic));
-            let pair = eig.conjugate[i].is_some();
             if !pair {
                 // a real multiplier with a real eigenvector: its harmonics are symmetric
                 // about the real exponent, which it is when that one dominates; else the
@@ -783,31 +848,40 @@ impl FloquetExponents {
     }
 }
 
-/// The extended-period samples of Φ(t)V (re, im) at the L = mK nodes t_l = lT/K,
-/// l = kK + j (k < m the period, j < K the step), and the harmonic unit ω_T/m.
+/// The extended-period samples of Φ(t)V (V packed: a pair's Re v, Im v in adjacent
+/// columns) at the L = mK nodes t_l = lT/K, l = kK + j (k < m the period, j < K the
+/// step), and the harmonic unit ω_T/m.
 struct HarmonicNodes<'a> {
-    states: &'a [(Mat<f64>, Mat<f64>)],
+    states: &'a [Mat<f64>],
     steps: usize,
     period_s: f64,
     base: f64,
 }
 
 impl HarmonicNodes<'_> {
-    /// Σ_r |w_r| |c_{h,r}| of eigenvector i for every h of `candidates`:
+    /// Σ_r |w_r| |c_{h,r}| of eigenvector i (the first of a pair when `pair`) for every
+    /// h of `candidates`:
     /// c_h = (1/L) Σ_l e^{−2πi·hl/L} p(t_l) (a DFT: (ω_T/m)·t_l = 2πl/L), with
     /// p(t_j + kT) = S^k p(t_j) = e^{−ρ t_j} S^k Φ(t_j) v (the stored samples are
     /// S^k Φ(t_j) v).
-    fn scores(&self, i: usize, rho: c64, weights: &[f64], candidates: &[i64]) -> Vec<f64> {
+    fn scores(
+        &self,
+        (i, pair): (usize, bool),
+        rho: c64,
+        weights: &[f64],
+        candidates: &[i64],
+    ) -> Vec<f64> {
         let total = self.states.len();
         let n = weights.len();
         let zero = c64::new(0.0, 0.0);
         let mut p = vec![zero; n * total];
-        for (l, (re, im)) in self.states.iter().enumerate() {
+        for (l, x) in self.states.iter().enumerate() {
             let t_j = self.period_s * (l % self.steps) as f64 / self.steps as f64;
             let e = (-rho * t_j).exp();
-            let (cr, ci) = (re.col_as_slice(i), im.col_as_slice(i));
+            let re = x.col_as_slice(i);
+            let im = pair.then(|| x.col_as_slice(i + 1));
             for r in 0..n {
-                p[l * n + r] = e * c64::new(cr[r], ci[r]);
+                p[l * n + r] = e * c64::new(re[r], im.map_or(0.0, |c| c[r]));
             }
         }
         let roots: Vec<c64> = (0..total)
@@ -908,7 +982,8 @@ pub fn floquet_analysis(
         },
     )?;
     let system =
-        PeriodicSystem::multiblade(&rotating, &heli.layout, heli.omega, &feedback_matrix(heli))?;
+        PeriodicSystem::multiblade(&rotating, &heli.layout, heli.omega, &feedback_matrix(heli))?
+            .with_frequency_bound(frequency_bound(heli));
     let monodromy = system.monodromy(options.steps);
     let exponents = FloquetExponents::new(&system, &monodromy, &heli.layout, Frame::Multiblade)?;
     Ok(FloquetAnalysis {
@@ -917,6 +992,19 @@ pub fn floquet_analysis(
         monodromy,
         exponents,
     })
+}
+
+/// An upper bound of |λ| of the coupled model's modes in multiblade coordinates:
+/// 1.25 (ω_max + ⌊N_b/2⌋Ω), ω_max the highest rotating blade frequency in vacuum (a
+/// cyclic mode of harmonic n whirls at its rotating frequency ± nΩ; the air shifts and
+/// damps them by far less than the margin; body and inflow modes are slower).
+pub fn frequency_bound(heli: &Helicopter) -> f64 {
+    let highest = heli
+        .mode_frequencies_rad_s
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    1.25 * (highest + (heli.layout.n_blades() / 2) as f64 * heli.omega)
 }
 
 /// e^A by scaling and squaring with the diagonal Padé approximant of degree 3, 5, 7, 9

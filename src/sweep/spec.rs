@@ -1130,7 +1130,10 @@ mod tests {
         );
         // the defaults are left out of the serialized spec (fingerprints unchanged)
         let json = serde_json::to_string(&s.analysis).unwrap();
-        assert!(!json.contains("stability") && !json.contains("floquet"), "{json}");
+        assert!(
+            !json.contains("stability") && !json.contains("floquet"),
+            "{json}"
+        );
         assert_eq!(
             s.sensitivities.methods,
             vec![SensitivityMethod::SemiAnalytical]
