@@ -15,6 +15,9 @@ References used (none is the program's own output format alone):
 - modes are sorted by frequency within a baseline;
 - the tables of steps after the spec's `[analysis] through` are empty
   (and the others are not);
+- Floquet rows (`stability = floquet` in `poles` and `pole_sensitivities`, when the
+  spec asks for them): one exponent per averaged pole with its labels, ω and ζ of
+  λ, finite-difference sensitivity rows only, naming a pole of the table;
 - sensitivity tables (`pole_sensitivities`, `hq_sensitivities`, when
   present): parameters, methods, steps and elements as the spec asks (its
   documented defaults where a key is absent; N_E from the configuration),
@@ -41,6 +44,7 @@ from pathlib import Path
 import pandas as pd
 import polars as pl
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 ARROW_TYPES = {"float64": pa.float64(), "int64": pa.int64(), "string": pa.string(), "bool": pa.bool_()}
@@ -434,6 +438,10 @@ def main() -> int:
     )
     check(lp.schema["speed_kt"] == pl.Float64 and lp.schema["baseline"] == pl.Int64, "polars dtypes")
 
+    # Floquet rows (`[analysis] stability`): checked on their own, then the averaged
+    # rows go through the checks below as in a dataset without them
+    if "poles" in tables and "stability" in tables["poles"].schema.names:
+        tables = check_floquet(m, tables)
     sensitivity_tables = [t for t in SENSITIVITY_TABLES if t in tables]
     if sensitivity_tables:
         check_sensitivities(ds, m, tables, configs, sensitivity_tables)
@@ -443,6 +451,71 @@ def main() -> int:
 
     print(f"check_dataset {ds}: {passed} passed, {failed} failed")
     return 1 if failed else 0
+
+
+def check_floquet(m: dict, tables: dict) -> dict:
+    """The `stability` column of `poles` and `pole_sensitivities`: the spec's stability
+    models; one Floquet exponent per averaged pole with the same labels (`both`);
+    ω and ζ of the exponents; their sensitivity rows only for the finite-difference
+    comparators, one per exponent × parameter × fd element × method × step, naming a
+    pole of the table. Returns `tables` with `poles` and `pole_sensitivities` cut to the
+    averaged rows (dropped when there are none) for the other checks."""
+    spec = m["spec"]
+    stability = spec.get("analysis", {}).get("stability", "averaged")
+    want = {"averaged": {"averaged"}, "floquet": {"floquet"}, "both": {"averaged", "floquet"}}[stability]
+    poles = pl.from_arrow(tables["poles"])
+    ok = pl.from_arrow(tables["baselines"]).filter(pl.col("status") == "ok").select("baseline")
+    poles = poles.join(ok, on="baseline", how="semi")
+    check(set(poles["stability"].unique()) == want, f"poles: stability {sorted(want)} (spec: {stability})")
+    f = poles.filter(pl.col("stability") == "floquet")
+    a = poles.filter(pl.col("stability") == "averaged")
+    if f.height:
+        w = (f["real_rad_s"] ** 2 + f["imag_rad_s"] ** 2).sqrt()
+        check(bool(((w - f["omega_rad_s"]).abs() <= 1e-12 * w.max()).all()), "poles (floquet): omega = |λ|")
+        nz = f.filter(pl.col("omega_rad_s") > 0)
+        check(bool(((-nz["real_rad_s"] / nz["omega_rad_s"] - nz["zeta"]).abs() <= 1e-12).all()),
+              "poles (floquet): ζ = −Re λ/|λ|")
+        check(f.select("baseline", "pole").is_unique().all(), "poles (floquet): one row per baseline × pole")
+    if f.height and a.height:
+        # labels without their `#k`: a pair of one model may be two real roots of the other
+        base = pl.col("label").str.replace(r"#\d+$", "").sort()
+        na = a.group_by("baseline").agg(n=pl.len(), labels=base)
+        nf = f.group_by("baseline").agg(n=pl.len(), labels=base)
+        j = na.join(nf, on="baseline", how="full", suffix="_f")
+        check(bool((j["n"] == j["n_f"]).all()), "poles: one Floquet exponent per averaged pole")
+        same = sum(x == y for x, y in zip(j["labels"].to_list(), j["labels_f"].to_list()))
+        check(same == j.height, f"poles: the exponents carry the averaged poles' labels, #k aside ({same} of "
+                                f"{j.height} baselines)")
+    out = dict(tables)
+    if "pole_sensitivities" in tables:
+        s = pl.from_arrow(tables["pole_sensitivities"])
+        sf = s.filter(pl.col("stability") == "floquet")
+        if f.height:
+            sens = spec.get("sensitivities", {})
+            fd_methods = [x for x in sens.get("methods", ["semi_analytical"]) if x.startswith("fd_")]
+            n_fd = len(fd_methods) * len(sens.get("fd_steps", [1e-4])) * len(sens.get("fd_elements", [0])) \
+                * len(sens.get("parameters", PARAMETERS))
+            check(set(sf["method"].unique()) <= set(fd_methods), "pole_sensitivities (floquet): FD methods only")
+            rows = sf.group_by("baseline").agg(rows=pl.len())
+            exp = f.group_by("baseline").agg(n=pl.len()).join(rows, on="baseline", how="left")
+            check(bool((exp["rows"].fill_null(0) == exp["n"] * n_fd).all()),
+                  f"pole_sensitivities (floquet): {n_fd} rows per exponent")
+            j = sf.select("baseline", "pole", "label").unique().join(
+                f.select("baseline", "pole", "label"), on=["baseline", "pole"], how="left", suffix="_p")
+            check(j["label_p"].null_count() == 0 and bool((j["label"] == j["label_p"]).all()),
+                  "pole_sensitivities (floquet): (baseline, pole, label) as in poles")
+        else:
+            check(sf.height == 0, "pole_sensitivities: no Floquet rows without Floquet poles")
+        sa = s.filter(pl.col("stability") == "averaged")
+        if sa.height:
+            t = tables["pole_sensitivities"]
+            out["pole_sensitivities"] = t.filter(pc.equal(t["stability"], "averaged"))
+        else:
+            out.pop("pole_sensitivities")
+    if a.height:
+        t = tables["poles"]
+        out["poles"] = t.filter(pc.equal(t["stability"], "averaged"))
+    return out
 
 
 def check_extrapolated_poles(m: dict, tables: dict) -> None:

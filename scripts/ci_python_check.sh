@@ -10,7 +10,9 @@
 # scripts/malformed_inputs.py; writes the nightly report of the nightly shards
 # and checks it in headless Chromium (Debian's chromium, apt-get installed when
 # missing and root; skipped with the reason printed otherwise), and the
-# report's --against diff on two datasets that differ in one value.
+# report's --against diff on two datasets that differ in one value; the Floquet
+# analysis recomputed by SciPy from the exported rotating-frame matrices
+# (scripts/floquet_check.py), and the Floquet dataset, table and report section.
 #
 #   bash scripts/ci_python_check.sh
 # Environment: ROTORSWEEP_BIN (use this binary instead of building),
@@ -98,6 +100,18 @@ if command -v chromium > /dev/null; then
   fi
   grep "FAIL: browser decoded" "$work/broken.log"
 fi
+
+echo "== Floquet: the exported rotating-frame matrices integrated by SciPy (docs/model.md §5.4)"
+"$py" "$root/scripts/floquet_check.py" --binary "$bin" --config bo105 --speed-kt 120
+"$py" "$root/scripts/floquet_check.py" --binary "$bin" --config uh60 --speed-kt 140
+echo "== Floquet against averaged (sweeps/floquet.toml): dataset, table, report section"
+"$bin" run "$root/sweeps/floquet.toml" --out "$work/out" --quiet
+"$py" "$root/scripts/check_dataset.py" "$work/out/floquet" --binary "$bin"
+"$py" "$root/scripts/floquet_table.py" "$work/out/floquet" > "$work/floquet_table.txt"
+test -s "$work/floquet_table.txt"
+"$py" "$root/scripts/nightly_report.py" "$work/out/floquet" --out "$work/floquet.html"
+grep -q "<section id='floquet'><h2>Floquet against averaged poles</h2><figure>" "$work/floquet.html"
+browser "$work/floquet.html"
 
 echo "== nightly report --against: two datasets differing in one configuration value"
 t0=$SECONDS

@@ -17,7 +17,12 @@ Sections (docs/nightly-report.md describes each and its tolerance):
 - ω_BW against τp on the Level boundaries of data/ads33, and the design points
   whose metrics are flagged fragile (column `smooth` of `hq`, when present);
 - the least-damped rotor poles (ζ against ω) and the body poles (complex
-  plane) over the design grid, by label;
+  plane) over the design grid, by label (the averaged model's, when the
+  dataset also has Floquet exponents);
+- with `[analysis] stability = "both"`: the Floquet exponents against the
+  averaged poles (real-part difference against speed for the body and first
+  lag modes of the nominal design, ζ against ζ over the design grid, the
+  largest differences);
 - element-wise sensitivity maps (element × speed, per property) of the
   least-damped rotor mode's ζ and of each axis's ω_BW, τp and D, with the
   element's span, and a ranking of the most influential elements;
@@ -82,6 +87,7 @@ SECTIONS = [
     ("ads33", "Bandwidth and phase delay against the Level boundaries"),
     ("fragile", "Design points with fragile metrics"),
     ("poles", "Least-damped rotor poles and body poles"),
+    ("floquet", "Floquet against averaged poles"),
     ("sensitivities", "Element-wise sensitivity maps"),
     ("ranking", "Most influential elements"),
     ("changes", "Changes since the previous dataset"),
@@ -532,6 +538,76 @@ def poles_section(ds: Dataset, poles: pl.DataFrame) -> str:
     return "".join(out)
 
 
+def floquet_section(ds: Dataset, averaged: pl.DataFrame, floquet: pl.DataFrame) -> str:
+    """Floquet exponents against the averaged poles of the same baselines, matched
+    by label (the exponents carry the averaged poles' labels, docs/model.md §5.4)."""
+    if floquet.height == 0:
+        return ("<p class='none'>no Floquet exponents in this dataset (the spec's [analysis] stability is "
+                "averaged)</p>")
+    if averaged.height == 0:
+        return ("<p class='none'>Floquet exponents only ([analysis] stability = \"floquet\"): nothing to compare "
+                "them with; the other sections show them</p>")
+    on = ["baseline_key", "label"]
+    up = lambda p: p.filter(pl.col("imag_rad_s") >= 0)  # noqa: E731
+    j = up(averaged).join(up(floquet).select(*on, "real_rad_s", "imag_rad_s", "zeta", "omega_rad_s"), on=on,
+                          suffix="_f").with_columns(d_real=pl.col("real_rad_s_f") - pl.col("real_rad_s"))
+    out = []
+    nom = nominal_rows(j, ds.design_cols)
+    for config in sorted(j["configuration"].unique()):
+        c = nom.filter((pl.col("configuration") == config) & (pl.col("omega_rad_s") > 1e-6)
+                       & (pl.col("label").str.starts_with("body.") | pl.col("label").str.starts_with("rotor.lag1.")))
+        fig, grid, _w, _rect = panels(1, 2, 4.2, 2.6, left=0.8, right=2.2, bottom=0.55, top=0.3, wgap=2.4)
+        ax = grid[0][0]
+        for k, lab in enumerate(sorted(c["label"].unique())):
+            s = c.filter(pl.col("label") == lab).sort("speed_kt")
+            ax.plot(s["speed_kt"], s["d_real"], marker="os^Dv"[k // 10 % 5], ms=3, color=f"C{k % 10}", label=lab)
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.set_xlabel("speed (kt)")
+        ax.set_ylabel("Re λ Floquet − averaged (rad/s)")
+        ax.set_title(f"{config}: body and first lag modes, nominal design")
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=7)
+        ax.grid(True, alpha=0.3)
+        ax = grid[0][1]
+        a = j.filter((pl.col("configuration") == config) & (pl.col("omega_rad_s") > 1e-6))
+        sc = ax.scatter(a["zeta"], a["zeta_f"], c=a["speed_kt"], s=8, cmap="viridis")
+        lo, hi = float(min(a["zeta"].min(), a["zeta_f"].min())), float(max(a["zeta"].max(), a["zeta_f"].max()))
+        ax.plot([lo, hi], [lo, hi], color="0.5", lw=0.8)
+        ax.set_xlabel("ζ averaged (-)")
+        ax.set_ylabel("ζ Floquet (-)")
+        ax.set_title(f"{config}: every mode and design point")
+        fig.colorbar(sc, ax=ax, label="speed (kt)")
+        ax.grid(True, alpha=0.3)
+        caption = (f"{config}: left, the real-part difference Floquet − averaged of the body and first lag modes "
+                   "of the design closest to nominal against speed (positive: less damped in the periodic "
+                   "model); right, damping ratio of every mode (upper half plane) in the two models at every "
+                   "design point, coloured by speed; on the grey line they agree.")
+        out.append(figure_html(fig, caption, f"floquet {config}"))
+    worst = (j.with_columns(abs_d=pl.col("d_real").abs()).sort("abs_d", descending=True)
+             .group_by("configuration", "speed_kt", maintain_order=True).first()
+             .sort("configuration", "speed_kt")
+             .select("configuration", "speed_kt", "label", "baseline_key", pl.col("real_rad_s").alias("averaged"),
+                     pl.col("real_rad_s_f").alias("floquet"), "d_real"))
+    out.append("<p>Per configuration and speed, the mode and design point with the largest |Re λ| difference "
+               "between the two models (rad/s).</p>")
+    out.append(table_html(worst, headers=dict(speed_kt="speed (kt)", averaged="Re λ averaged",
+                                              floquet="Re λ Floquet", d_real="difference")))
+    return "".join(out)
+
+
+def nominal_rows(df: pl.DataFrame, cols: list[str]) -> pl.DataFrame:
+    """The rows of the design closest to nominal per configuration and speed (as
+    `nominal`, which picks one row of a frame)."""
+    if not cols:
+        return df
+    dist = pl.sum_horizontal([pl.col(c).log().abs() for c in cols])
+    d = df.with_columns(__d=dist)
+    best = d.group_by("configuration", "speed_kt").agg(pl.col("__d").min().alias("__m"),
+                                                       pl.col("baseline_key").filter(pl.col("__d") == pl.col("__d").min())
+                                                       .min().alias("__k"))
+    return d.join(best, on=["configuration", "speed_kt"]).filter(pl.col("baseline_key") == pl.col("__k")).drop(
+        "__d", "__m", "__k")
+
+
 def sensitivity_data(ds: Dataset, poles: pl.DataFrame) -> tuple[pl.DataFrame, int]:
     """Long table (configuration, speed_kt, output, parameter, element, r0, r1,
     median, n) of semi-analytical p·∂y/∂p medians over the design grid, and
@@ -541,6 +617,8 @@ def sensitivity_data(ds: Dataset, poles: pl.DataFrame) -> tuple[pl.DataFrame, in
     ld = least_damped_rotor(poles).select("baseline_key", "pole")
     lf = ds.scan("pole_sensitivities")
     if lf is not None:
+        if "stability" in lf.collect_schema().names():
+            lf = lf.filter(pl.col("stability") == "averaged")
         ps = (lf.filter((pl.col("method") == "semi_analytical") & (pl.col("element") > 0))
               .select("baseline_key", "configuration", "speed_kt", "pole", "parameter", "element",
                       "element_r_start", "element_r_end", "d_zeta_rel")
@@ -674,6 +752,15 @@ def _changes(new: pl.DataFrame, old: pl.DataFrame, on: list[str], item: str | No
     return pl.concat(frames) if frames else pl.DataFrame()
 
 
+def floquet_named(p: pl.DataFrame) -> pl.DataFrame:
+    """Floquet rows (`stability = floquet`) with ` (floquet)` appended to their label,
+    so that an exponent and the averaged pole of the same label are two items."""
+    if "stability" not in p.columns:
+        return p
+    return p.with_columns(label=pl.when(pl.col("stability") == "floquet")
+                          .then(pl.format("{} (floquet)", "label")).otherwise("label")).drop("stability")
+
+
 def pole_items(p: pl.DataFrame) -> pl.DataFrame:
     """Poles of the upper half plane (a complex pair is one item), one per
     (baseline_key, label): a label held by several such poles gets ` [k]`
@@ -721,7 +808,8 @@ def diff_data(new: Dataset, old: Dataset, rtol: float, atol: float) -> dict:
             pl.col("level").alias("new Level"), "distance_level1").sort(["configuration", "speed_kt", "axis"])
     a, b = pair("poles")
     if a is not None:
-        a, b = pole_items(a), pole_items(b)
+        # a Floquet exponent is its own item beside the averaged pole of its label
+        a, b = pole_items(floquet_named(a)), pole_items(floquet_named(b))
         changes.append(_changes(a, b, ["baseline_key", "label"], "label", "poles",
                                 ["real_rad_s", "imag_rad_s"], [], rtol, atol))
         for x, y, what in ((a, b, "pole label added"), (b, a, "pole label removed")):
@@ -828,7 +916,15 @@ def build(args) -> str:
     old = Dataset(args.against) if args.against else None
     hq = ds.read("hq")
     poles = ds.read("poles", ["baseline_key", "configuration", "speed_kt", *ds.design_cols, "pole", "label",
-                              "real_rad_s", "imag_rad_s", "omega_rad_s", "zeta"])
+                              "real_rad_s", "imag_rad_s", "omega_rad_s", "zeta", "stability"])
+    floquet = pl.DataFrame()
+    if poles is not None and "stability" in poles.columns:
+        floquet = poles.filter(pl.col("stability") == "floquet").drop("stability")
+        averaged = poles.filter(pl.col("stability") == "averaged").drop("stability")
+        # the other sections show the averaged poles, or the exponents when they are all there is
+        poles = averaged if averaged.height else floquet
+    else:
+        averaged = poles if poles is not None else pl.DataFrame()
     hs_cols = ["smooth"] if ds.has("hq_sensitivities") and "smooth" in pl.scan_parquet(
         table_glob(ds.folder, "hq_sensitivities")).collect_schema().names() else []
     hs = ds.read("hq_sensitivities", ["baseline_key", "smooth"]) if hs_cols else None
@@ -847,6 +943,7 @@ def build(args) -> str:
     else:
         body["poles"] = poles_section(ds, poles)
         agg, dropped = sensitivity_data(ds, poles)
+    body["floquet"] = floquet_section(ds, averaged, floquet)
     body["sensitivities"] = sensitivity_section(agg, dropped)
     body["ranking"] = ranking_section(agg)
     if old is not None:

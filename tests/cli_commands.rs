@@ -5,8 +5,8 @@
 //! physical mode across a crossing (the torsion mode crossing lag and flap
 //! modes stays torsion); `trim` rows have the physical signs and a printed
 //! residual; the Parquet of `linearize` has the layout's names and the poles
-//! of a library linearization; `hq` of an analytic plant gives the closed-form
-//! crossings.
+//! of a library linearization, and with `--stability floquet` its Floquet
+//! analysis' monodromy; `hq` of an analytic plant gives the closed-form crossings.
 
 mod sweep_dataset;
 
@@ -330,6 +330,85 @@ fn linearize_writes_the_library_model() {
         );
         assert_eq!(p.label, q.label);
     }
+}
+
+/// `linearize --stability floquet --rotating-frame`: the monodromy matrix of the
+/// library's Floquet analysis of the same point, bit for bit, and the rotating-frame
+/// matrices at the union of the averaged model's 8 and the Floquet analysis' 20
+/// azimuths (each once); a bad stability value is bad input naming the flag.
+#[test]
+fn linearize_writes_the_floquet_monodromy() {
+    use rotorsweep::linear::floquet::{FloquetOptions, floquet_analysis};
+    let dir = temp_dir("cli-linearize-floquet");
+    let args = [
+        "linearize",
+        "--config",
+        "bo105",
+        "--speed-kt",
+        "80",
+        "--out",
+        "lin.parquet",
+        "--stability",
+        "floquet",
+        "--rotating-frame",
+    ];
+    let o = run(&dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("Floquet analysis at 20 azimuths"),
+        "{}",
+        stderr(&o)
+    );
+    let t = read_file(&dir.join("lin.parquet"));
+    let c = config::load("bo105", &[]).unwrap();
+    let h = Helicopter::from_config(&c, 6).unwrap();
+    let sol = trim(
+        &h,
+        FlightCondition {
+            speed_kt: 80.0,
+            climb_rate_m_s: c.flight.climb_rate_m_s,
+        },
+        TrimOptions::default(),
+    )
+    .unwrap();
+    let f = floquet_analysis(&h, &sol, FloquetOptions::default()).unwrap();
+    let states = h.layout.state_names(Frame::Multiblade);
+    let mut entries = 0;
+    let mut azimuths = std::collections::BTreeSet::new();
+    for row in &t.rows {
+        let row = &row[1..];
+        match row[0].as_str() {
+            "monodromy" => {
+                let (i, j): (usize, usize) = (row[2].parse().unwrap(), row[3].parse().unwrap());
+                let v = f64::from_bits(u64::from_str_radix(&row[6], 16).unwrap());
+                assert_eq!((&row[4], &row[5]), (&states[i], &states[j]));
+                assert_eq!(v, f.monodromy.matrix[(i, j)], "({i}, {j})");
+                entries += 1;
+            }
+            "A_rot" => {
+                let deg = f64::from_bits(u64::from_str_radix(&row[1], 16).unwrap());
+                azimuths.insert((deg * 1e6).round() as i64);
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(entries, states.len() * states.len());
+    // 8 azimuths every 45°, 20 every 18°: 0, 90, 180 and 270° are shared
+    let want: std::collections::BTreeSet<i64> = (0..8)
+        .map(|i| 45.0 * i as f64)
+        .chain((0..20).map(|i| 18.0 * i as f64))
+        .map(|d| (d * 1e6).round() as i64)
+        .collect();
+    assert_eq!(azimuths, want);
+    let mut bad = args.to_vec();
+    bad[8] = "floket";
+    let o = run(&dir, &bad);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--stability") && stderr(&o).contains("floquet"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// G(s) = 10(20 − s)/(s(s + 10)(s + 20)): an integrator, a lag T = 0.1 s and

@@ -88,10 +88,13 @@ def build_spec(
     sensitivities: Mapping[str, Any] | None = None,
     hq: Mapping[str, Any] | None = None,
     name: str = "analyze",
+    stability: str | None = None,
 ) -> dict:
     """The sweep spec (as a dict of TOML keys) of one configuration, its speeds and
     one design. ``config`` is a shipped name (``shipped_configurations()``) or a
-    path to a configuration TOML (relative paths from the working directory)."""
+    path to a configuration TOML (relative paths from the working directory).
+    ``stability`` is ``[analysis] stability`` (``"averaged"``, ``"floquet"`` or
+    ``"both"``; ``None`` keeps ``analysis``'s or the default, averaged)."""
     spec: dict = {
         "name": name,
         "configurations": [str(config)],
@@ -100,8 +103,11 @@ def build_spec(
     d = _design(design)
     if d:
         spec["design"] = d
-    if analysis:
-        spec["analysis"] = dict(analysis)
+    a = dict(analysis or {})
+    if stability is not None:
+        a["stability"] = str(stability)
+    if a:
+        spec["analysis"] = a
     s = dict(sensitivities or {})
     if methods is not None:
         s.setdefault("methods", list(methods))
@@ -131,6 +137,7 @@ def analyze(
     sensitivities: Mapping[str, Any] | None = None,
     hq: Mapping[str, Any] | None = None,
     spec: Mapping[str, Any] | None = None,
+    stability: str | None = None,
 ) -> dict[str, pl.DataFrame]:
     """Analyses ``config`` at ``speed_kt`` with ``design`` applied and returns the
     sweep's tables as polars DataFrames keyed by table name (``modes``, ``trim``,
@@ -141,14 +148,16 @@ def analyze(
     ``design`` takes the spec's design keys: ``{"gj_scale": 1.1, "station":
     [{"elements": [3, 4], "gj_scale": 0.9}]}``. ``methods`` are the
     ``[sensitivities] methods``; ``analysis``, ``sensitivities`` and ``hq`` the
-    spec's sections. ``spec`` (a whole spec dict, e.g. from :func:`build_spec`)
+    spec's sections; ``stability="floquet"`` or ``"both"`` adds the Floquet
+    exponents of the periodic model to ``poles`` (column ``stability``) and their
+    finite-difference sensitivities. ``spec`` (a whole spec dict, e.g. from :func:`build_spec`)
     replaces the other arguments. A failing baseline is a ``baselines`` row with
     its status and message (as in a dataset); bad input raises
     :class:`RotorsweepError` with the reader's located message.
     """
     if spec is None:
         spec = build_spec(config, speed_kt, design, methods, analysis=analysis,
-                          sensitivities=sensitivities, hq=hq)
+                          sensitivities=sensitivities, hq=hq, stability=stability)
     return _frames(_native.analyze_spec(dict(spec)))
 
 
@@ -162,12 +171,13 @@ def analyze_many(
     sensitivities: Mapping[str, Any] | None = None,
     hq: Mapping[str, Any] | None = None,
     threads: int = 0,
+    stability: str | None = None,
 ) -> list[dict[str, pl.DataFrame]]:
     """:func:`analyze` of every design of ``designs``, run in parallel on the rayon
     pool (``threads`` workers, 0 = all cores) with the GIL released; one dict of
     tables per design, in order."""
     specs = [build_spec(config, speed_kt, d, methods, analysis=analysis,
-                        sensitivities=sensitivities, hq=hq) for d in designs]
+                        sensitivities=sensitivities, hq=hq, stability=stability) for d in designs]
     return [_frames(t) for t in _native.analyze_specs(specs, threads=threads)]
 
 

@@ -11,7 +11,7 @@ from polars.testing import assert_frame_equal
 import rotorsweep
 
 DESIGN = {"gj_scale": 1.1, "station": [{"elements": [3, 4], "gj_scale": 0.9, "ei_lag_scale": 1.2}]}
-TIMING = [c for c in ("t_modes_s", "t_trim_s", "t_linearize_s", "t_hq_s", "t_sensitivities_s")]
+TIMING = [c for c in ("t_modes_s", "t_trim_s", "t_linearize_s", "t_hq_s", "t_sensitivities_s", "t_floquet_s")]
 
 
 @pytest.fixture(scope="module")
@@ -110,3 +110,25 @@ def test_analyze_many_equals_one_by_one_and_runs_in_parallel():
         for name in ("poles", "hq", "trim", "modes"):
             assert_frame_equal(a[name], b[name], check_exact=True)
     print(f"4 designs: one by one {t_one:.2f} s, analyze_many {t_many:.2f} s")
+
+
+def test_floquet_rows_equal_the_cli_and_carry_the_averaged_labels(binary, tmp_path):
+    kw = dict(methods=["fd_retrim"], analysis={"through": "sensitivities"},
+              sensitivities={"parameters": ["GJ"]})
+    both = rotorsweep.analyze("bo105", 120.0, stability="both", **kw)
+    spec = rotorsweep.build_spec("bo105", 120.0, None, stability="both", **kw)
+    assert spec["analysis"]["stability"] == "both"
+    root = run_cli(binary, spec, tmp_path)
+    for name in ("poles", "pole_sensitivities"):
+        assert_frame_equal(both[name], pl.read_parquet(root / name / "*.parquet"), check_exact=True)
+    poles = both["poles"]
+    averaged = poles.filter(pl.col("stability") == "averaged")
+    floquet = poles.filter(pl.col("stability") == "floquet")
+    assert averaged.height == floquet.height > 0
+    assert sorted(averaged["label"]) == sorted(floquet["label"])
+    # the averaged rows are the default run's
+    default = rotorsweep.analyze("bo105", 120.0, **kw)["poles"]
+    assert_frame_equal(averaged, default, check_exact=True)
+    # fd_retrim of the exponents, one row per exponent
+    ps = both["pole_sensitivities"]
+    assert ps.filter(pl.col("stability") == "floquet").height == floquet.height

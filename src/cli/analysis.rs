@@ -669,7 +669,7 @@ impl LongMatrixTable {
                 "azimuth_deg",
                 DataType::Float64,
                 true,
-                "blade-1 azimuth of A_rot/B_rot, deg; null for A, B",
+                "blade-1 azimuth of A_rot/B_rot, deg; null for A, B, monodromy",
             ),
             described("row", DataType::Int64, false, "row index (state), 0-based"),
             described(

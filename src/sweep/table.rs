@@ -277,7 +277,7 @@ pub const POLES: TableDef = TableDef {
             "zeta",
             F,
             "-",
-            "damping ratio −Re λ/|λ| (±1 for real poles)",
+            "damping ratio −Re λ/|λ| (±1 for real poles, 0 for λ = 0 exactly)",
         ),
         col(
             "label",
