@@ -72,13 +72,7 @@ fn main() {
     for m in [2, 3, 4, 5, 6, 8, 10, 12] {
         let f = floquet_stage(heli, sol, FloquetOptions::with_samples(m)).unwrap();
         let (mut body, mut lag, mut all) = (0.0f64, 0.0f64, 0.0f64);
-        let own: Vec<String> = f
-            .exponents
-            .poles
-            .poles
-            .iter()
-            .map(|p| p.label.clone())
-            .collect();
+        let own = f.exponents.poles.labels();
         let named = carry_averaged_labels(&f.exponents.poles, averaged, &labels, &own);
         for (p, c) in f.exponents.poles.poles.iter().zip(&named) {
             let d = rv
@@ -114,13 +108,7 @@ fn main() {
 
         let t0 = Instant::now();
         let f = black_box(floquet_stage(heli, sol, fo).unwrap());
-        let own: Vec<String> = f
-            .exponents
-            .poles
-            .poles
-            .iter()
-            .map(|p| p.label.clone())
-            .collect();
+        let own = f.exponents.poles.labels();
         black_box(carry_averaged_labels(
             &f.exponents.poles,
             &avg.poles,

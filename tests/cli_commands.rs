@@ -248,6 +248,18 @@ fn trim_rows_have_physical_signs_and_a_visible_residual() {
     );
 }
 
+/// The library's 6-mode BO-105 trimmed at `speed_kt` (what `linearize` runs).
+fn bo105_trimmed(speed_kt: f64) -> (Helicopter, rotorsweep::trim::TrimSolution) {
+    let c = config::load("bo105", &[]).unwrap();
+    let h = Helicopter::from_config(&c, 6).unwrap();
+    let condition = FlightCondition {
+        speed_kt,
+        climb_rate_m_s: c.flight.climb_rate_m_s,
+    };
+    let sol = trim(&h, condition, TrimOptions::default()).unwrap();
+    (h, sol)
+}
+
 #[test]
 fn linearize_writes_the_library_model() {
     let dir = temp_dir("cli-linearize");
@@ -279,17 +291,7 @@ fn linearize_writes_the_library_model() {
         ]
     );
     // the library's model of the same point
-    let c = config::load("bo105", &[]).unwrap();
-    let h = Helicopter::from_config(&c, 6).unwrap();
-    let sol = trim(
-        &h,
-        FlightCondition {
-            speed_kt: 40.0,
-            climb_rate_m_s: c.flight.climb_rate_m_s,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap();
+    let (h, sol) = bo105_trimmed(40.0);
     let lin = linearize(&h, &sol, LinearizeOptions { azimuths: 8 }).unwrap();
     let states = h.layout.state_names(Frame::Multiblade);
     let controls = h.layout.control_names();
@@ -360,17 +362,7 @@ fn linearize_writes_the_floquet_monodromy() {
         stderr(&o)
     );
     let t = read_file(&dir.join("lin.parquet"));
-    let c = config::load("bo105", &[]).unwrap();
-    let h = Helicopter::from_config(&c, 6).unwrap();
-    let sol = trim(
-        &h,
-        FlightCondition {
-            speed_kt: 80.0,
-            climb_rate_m_s: c.flight.climb_rate_m_s,
-        },
-        TrimOptions::default(),
-    )
-    .unwrap();
+    let (h, sol) = bo105_trimmed(80.0);
     let f = floquet_analysis(&h, &sol, FloquetOptions::default()).unwrap();
     let states = h.layout.state_names(Frame::Multiblade);
     let mut entries = 0;

@@ -260,8 +260,8 @@ fn isotropic_synthetic_rotor_exponents_are_the_averaged_poles() {
         eprintln!("nb={nb}: |λ_F − λ_avg| ≤ {d:.2e} rad/s (|λ| ≤ {scale:.0})");
         assert!(d < 1e-10 * scale, "nb={nb}: {d}");
         // and the labels are the averaged poles' (one-to-one, full correlation)
-        let labels: Vec<String> = avg.poles.iter().map(|p| p.label.clone()).collect();
-        let own: Vec<String> = exps.poles.poles.iter().map(|p| p.label.clone()).collect();
+        let labels = avg.labels();
+        let own = exps.poles.labels();
         for (c, p) in carry_averaged_labels(&exps.poles, &avg, &labels, &own)
             .iter()
             .zip(&exps.poles.poles)
@@ -346,29 +346,14 @@ fn axisymmetric_hover_exponents_are_the_averaged_poles() {
         let run = BaselinePipeline::default().run(&cfg, Stage::Trim).unwrap();
         let heli = run.heli();
         let mut sol = run.trim.clone().unwrap();
-        sol.controls[1] = 0.0;
-        sol.controls[2] = 0.0;
-        sol.pitch = 0.0;
-        sol.roll = 0.0;
-        sol.velocity = [0.0; 3];
-        sol.inflow[1] = 0.0;
-        sol.inflow[2] = 0.0;
-        for h in &mut sol.harmonics {
-            h[1..].iter_mut().for_each(|x| *x = 0.0);
-        }
+        make_axisymmetric(&mut sol);
         let lin = linearize(heli, &sol, LinearizeOptions::default()).unwrap();
         let averaged =
             Poles::new(lin.a.as_ref(), &heli.layout, Frame::Multiblade, heli.omega).unwrap();
         let f = floquet_analysis(heli, &sol, FloquetOptions::default()).unwrap();
         let got = &f.exponents.poles.eigen.values;
-        let labels: Vec<String> = averaged.poles.iter().map(|p| p.label.clone()).collect();
-        let own: Vec<String> = f
-            .exponents
-            .poles
-            .poles
-            .iter()
-            .map(|p| p.label.clone())
-            .collect();
+        let labels = averaged.labels();
+        let own = f.exponents.poles.labels();
         let carried = carry_averaged_labels(&f.exponents.poles, &averaged, &labels, &own);
         let mut worst: f64 = 0.0;
         for (b, c) in carried.iter().enumerate() {
@@ -474,14 +459,8 @@ fn floquet_finite_differences_equal_the_averaged_ones_where_both_models_agree() 
     let base = case.baseline();
     let heli = case.run.heli();
     let floquet = floquet_analysis(heli, &case.sol, FloquetOptions::default()).unwrap();
-    let labels: Vec<String> = case.poles.poles.iter().map(|p| p.label.clone()).collect();
-    let own: Vec<String> = floquet
-        .exponents
-        .poles
-        .poles
-        .iter()
-        .map(|p| p.label.clone())
-        .collect();
+    let labels = case.poles.labels();
+    let own = floquet.exponents.poles.labels();
     let carried = carry_averaged_labels(&floquet.exponents.poles, &case.poles, &labels, &own);
     for param in [
         DesignParameter::new(StiffnessProperty::Gj, 0),
@@ -531,8 +510,8 @@ fn forward_flight_exponents_continue_the_averaged_poles() {
         let heli = case.run.heli();
         let floquet = floquet_analysis(heli, &case.sol, FloquetOptions::default()).unwrap();
         let e = &floquet.exponents;
-        let labels: Vec<String> = case.poles.poles.iter().map(|p| p.label.clone()).collect();
-        let own: Vec<String> = e.poles.poles.iter().map(|p| p.label.clone()).collect();
+        let labels = case.poles.labels();
+        let own = e.poles.labels();
         let carried = carry_averaged_labels(&e.poles, &case.poles, &labels, &own);
         let unit = e.branch_unit();
         let mut weakest: f64 = 1.0;

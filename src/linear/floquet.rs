@@ -363,19 +363,11 @@ impl PeriodicSystem {
         if nb < 3 {
             return Err(LinearError::TooFewBlades(nb).into());
         }
-        let m = samples_per_period(rotating, nb)?;
-        let samples = (0..m)
-            .map(|i| {
-                let psi = rotating.azimuths[i];
-                let closed = &rotating.a[i] + &rotating.b[i] * feedback;
-                Ok(multiblade_transform(
-                    &[closed],
-                    &[rotating.b[i].clone()],
-                    &[psi],
-                    omega,
-                    layout,
-                )?
-                .a)
+        let samples = first_passage(rotating, nb, feedback)?
+            .into_iter()
+            .map(|(i, closed)| {
+                let (psi, b) = (rotating.azimuths[i], rotating.b[i].clone());
+                Ok(multiblade_transform(&[closed], &[b], &[psi], omega, layout)?.a)
             })
             .collect::<Result<Vec<_>, LinearError>>()?;
         Self::new(
@@ -396,9 +388,9 @@ impl PeriodicSystem {
         feedback: &Mat<f64>,
     ) -> Result<Self, FloquetError> {
         let nb = layout.n_blades();
-        let m = samples_per_period(rotating, nb)?;
-        let samples = (0..m)
-            .map(|i| &rotating.a[i] + &rotating.b[i] * feedback)
+        let samples = first_passage(rotating, nb, feedback)?
+            .into_iter()
+            .map(|(_, closed)| closed)
             .collect();
         Self::new(
             omega,
@@ -625,6 +617,18 @@ fn balancing(samples: &[Mat<f64>], shift: &PeriodShift) -> Vec<f64> {
         }
     }
     out
+}
+
+/// (i, A(ψ_i) + B(ψ_i) K) at the M = N_ψ/N_b azimuths of the first blade passage.
+fn first_passage(
+    rotating: &RotatingFrameLinearization,
+    nb: usize,
+    feedback: &Mat<f64>,
+) -> Result<Vec<(usize, Mat<f64>)>, FloquetError> {
+    let m = samples_per_period(rotating, nb)?;
+    Ok((0..m)
+        .map(|i| (i, &rotating.a[i] + &rotating.b[i] * feedback))
+        .collect())
 }
 
 /// M = N_ψ / N_b of a rotating-frame linearization whose azimuths are 2πi/N_ψ.

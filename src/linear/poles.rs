@@ -374,6 +374,11 @@ impl Poles {
         self.poles.is_empty()
     }
 
+    /// The participation labels, in pole order.
+    pub fn labels(&self) -> Vec<String> {
+        self.poles.iter().map(|p| p.label.clone()).collect()
+    }
+
     /// Along a sweep: gives pole `perm[i]` of `self` the label of `previous` pole i
     /// (`perm` from [`match_poles`]), so a physical mode keeps its name through crossings.
     #[track_caller]

@@ -518,31 +518,18 @@ fn push_fd(
     out: &mut BaselineOutput,
 ) {
     let method = comparator.name();
-    if inputs.stability.averaged() {
-        push_pole_rows(
-            b,
-            method,
-            Some(step),
-            param,
-            extent,
-            value,
-            &fd.d_lambda,
-            (inputs.poles, inputs.labels, Stability::Averaged),
-            out,
-        );
-    }
-    if let (Some(d), Some((exponents, labels))) = (d_floquet, inputs.floquet) {
-        push_pole_rows(
-            b,
-            method,
-            Some(step),
-            param,
-            extent,
-            value,
-            d,
-            (&exponents.poles, labels, Stability::Floquet),
-            out,
-        );
+    let averaged = inputs.stability.averaged().then_some((
+        &fd.d_lambda[..],
+        inputs.poles,
+        inputs.labels,
+        Stability::Averaged,
+    ));
+    let floquet = d_floquet
+        .zip(inputs.floquet)
+        .map(|(d, (e, labels))| (d, &e.poles, labels, Stability::Floquet));
+    for (d, poles, labels, stability) in averaged.into_iter().chain(floquet) {
+        let rows = (poles, labels, stability);
+        push_pole_rows(b, method, Some(step), param, extent, value, d, rows, out);
     }
     for (&axis, d) in axes.iter().zip(&fd.hq) {
         let Some(d) = d else { continue };
