@@ -8,7 +8,8 @@ browser, and a screenshot that is not blank.
 
 1. Static checks of the HTML: every section id of the report (the list below,
    typed here, not read from the report; `changes` must hold its tables with
-   --against) is present and every figure section holds at least one <img>;
+   --against) is present and every figure section holds at least one <img>
+   (#floquet too with --floquet: a dataset with both stability models);
    every <img> src is a `data:image/...;base64,` URI; nothing refers outside
    the file (no `http:`/`https:`/`file:` URL, no <link>, no <script src>, no
    <iframe>/<object>/<embed>, no CSS url() or @import).
@@ -38,7 +39,7 @@ import time
 from html.parser import HTMLParser
 from pathlib import Path
 
-SECTIONS = ["summary", "levels", "ads33", "fragile", "poles", "sensitivities", "ranking", "changes"]
+SECTIONS = ["summary", "levels", "ads33", "fragile", "poles", "floquet", "sensitivities", "ranking", "changes"]
 FIGURE_SECTIONS = ["levels", "ads33", "poles", "sensitivities"]
 CHANGE_IDS = ["changes-new-fail", "changes-added", "changes-removed", "changes-fixed", "changes-level",
               "changes-moved"]
@@ -78,7 +79,7 @@ class Page(HTMLParser):
             self.section = None
 
 
-def static_checks(text: str, against: bool) -> tuple[list[str], int]:
+def static_checks(text: str, against: bool, floquet: bool = False) -> tuple[list[str], int]:
     page = Page()
     page.feed(text)
     problems = list(page.bad)
@@ -87,7 +88,7 @@ def static_checks(text: str, against: bool) -> tuple[list[str], int]:
             problems.append(f"section #{s} missing")
     if against:
         problems += [f"#{i} missing (run with --against?)" for i in CHANGE_IDS if i not in page.ids]
-    for s in FIGURE_SECTIONS:
+    for s in FIGURE_SECTIONS + (["floquet"] if floquet else []):
         if not any(sec == s for sec, _ in page.imgs):
             problems.append(f"section #{s} has no figure")
     for sec, src in page.imgs:
@@ -146,6 +147,8 @@ def main() -> int:
     p.add_argument("--screenshot", type=Path, help="PNG to write (default: REPORT with .png)")
     p.add_argument("--height", type=int, default=2400, help="screenshot height in px (default 2400)")
     p.add_argument("--against", action="store_true", help="the report was made with --against")
+    p.add_argument("--floquet", action="store_true",
+                   help="the dataset has Floquet and averaged poles: #floquet must hold a figure")
     p.add_argument("--install", action="store_true", help="apt-get install chromium if missing (root)")
     p.add_argument("--chromium", help="browser executable (default: chromium on the PATH)")
     args = p.parse_args()
@@ -153,7 +156,7 @@ def main() -> int:
         print(f"check_report_in_browser: {args.report}: no such file", file=sys.stderr)
         return 2
     text = args.report.read_text(encoding="utf-8")
-    problems, n_img = static_checks(text, args.against)
+    problems, n_img = static_checks(text, args.against, args.floquet)
     print(f"check_report_in_browser: {args.report}: {len(text.encode())} bytes, {n_img} figures, "
           f"{len(SECTIONS)} sections checked, {len(problems)} static problems")
     exe, why = find_chromium(args.chromium, args.install)

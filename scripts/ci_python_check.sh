@@ -111,7 +111,7 @@ echo "== Floquet against averaged (sweeps/floquet.toml): dataset, table, report 
 test -s "$work/floquet_table.txt"
 "$py" "$root/scripts/nightly_report.py" "$work/out/floquet" --out "$work/floquet.html"
 grep -q "<section id='floquet'><h2>Floquet against averaged poles</h2><figure>" "$work/floquet.html"
-browser "$work/floquet.html"
+browser "$work/floquet.html" --floquet
 
 echo "== nightly report --against: two datasets differing in one configuration value"
 t0=$SECONDS
