@@ -167,16 +167,16 @@ fn periodic_coordinates_of_a_constant_system_have_its_eigenvalues() {
             "M={m}: multipliers within {:.2e} (64 steps), {:.2e} (256)",
             errors[0], errors[1]
         );
-        // fourth order: 4× the steps, ≈ 256× smaller (R turns once per period, so the
+        // sixth order: 4× the steps, 4⁶ = 4096× smaller (R turns once per period, so the
         // coefficients vary by 100 % and need many steps)
         assert!(
-            errors[1] < 1e-8 && errors[0] / errors[1] > 100.0,
+            errors[1] < 1e-11 && errors[0] / errors[1] > 2000.0,
             "{errors:?}"
         );
         let exps = exponents_of(&sys, 256);
         let err = nearest_distance(&exps, &expected).max(nearest_distance(&expected, &exps));
         eprintln!("M={m}: exponents within {err:.2e} rad/s of the expected ones");
-        assert!(err < 1e-8 * omega_t, "M={m}: exponents off by {err}");
+        assert!(err < 1e-10 * omega_t, "M={m}: exponents off by {err}");
     }
 }
 
@@ -297,7 +297,7 @@ fn rk4_blade_shift_multipliers(r: &SyntheticRotor, steps: usize) -> Vec<c64> {
 /// periodic system's multipliers against an RK4 monodromy of the analytic
 /// rotating-frame ODE (no interpolation: A(ψ) evaluated where RK4 asks), and the
 /// rotating-frame kind (blade relabelling as the shift) against the multiblade kind
-/// (the differential collective's sign as the shift): both within 1e-9 at 160 steps.
+/// (the differential collective's sign as the shift): both within 1e-11 at 160 steps.
 #[test]
 fn periodic_synthetic_rotor_multipliers_match_rk4() {
     for nb in [3, 4] {
@@ -319,10 +319,10 @@ fn periodic_synthetic_rotor_multipliers_match_rk4() {
             eprintln!(
                 "nb={nb} M={m} K={steps}: multipliers vs RK4: multiblade {e_mbc:.2e}, rotating {e_rot:.2e}"
             );
-            // RK4 with 4000/N_b steps: (|λ|h)⁴ ≈ (250·0.0393/4000·N_b)⁴·… ≲ 1e-9
-            // the interpolant is exact (the coefficients' harmonics are resolved at M = 5),
-            // Magnus is fourth order: 40 → 160 steps divides the error by ≈ 256
-            let bound = if steps == 160 { 1e-9 } else { 1e-7 };
+            // the interpolant is exact (the coefficients' harmonics are resolved at M = 5)
+            // and Magnus sixth order: at 160 steps the agreement is RK4's own accuracy
+            // (4000/N_b steps: (|λ|h)⁴/120 per step, ≲ 1e-12 over the period)
+            let bound = if steps == 160 { 1e-11 } else { 1e-9 };
             assert!(
                 e_mbc < bound && e_rot < bound,
                 "nb={nb} M={m} K={steps}: {e_mbc}, {e_rot}"
