@@ -472,7 +472,8 @@ impl PeriodicSystem {
         let m = self.extended.len() / self.samples.len();
         let f = self.spectral_bound();
         let base = TAU / (self.period_s() * m as f64);
-        let nodes_needed = MIN_HARMONIC_NODES.max(2 * (f / base).ceil() as usize + 3);
+        let harmonics = (f / base).ceil() as usize + 1;
+        let nodes_needed = MIN_HARMONIC_NODES.max(2 * harmonics + 1);
         let accuracy = (f * self.period_s() / MAGNUS_PHASE_PER_STEP).ceil() as usize;
         let steps = steps.max(nodes_needed.div_ceil(m)).max(accuracy).max(1);
         let h_psi = self.period / steps as f64;
@@ -487,7 +488,11 @@ impl PeriodicSystem {
             nodes.push(phi.clone());
         }
         let matrix = self.shift.transpose_times(&phi);
-        Monodromy { matrix, nodes }
+        Monodromy {
+            matrix,
+            nodes,
+            harmonics,
+        }
     }
 
     /// The sixth-order Magnus exponent Ω of one step from ψ0 (step h_ψ in azimuth, h in
@@ -660,6 +665,9 @@ pub struct Monodromy {
     pub matrix: Mat<f64>,
     /// Φ(jT/K), j = 0…K (Φ(0) = I).
     pub nodes: Vec<Mat<f64>>,
+    /// The harmonics |h| of ω_T/m the frequency rule considers (⌈f/(ω_T/m)⌉ + 1, f the
+    /// frequency bound), all resolved by the nodes.
+    pub harmonics: usize,
 }
 
 /// The characteristic exponents of a periodic system as [`Poles`] (λ, ω, ζ,
@@ -744,7 +752,14 @@ impl FloquetExponents {
             base: omega_t / m as f64,
         };
         let count = (m * steps) as i64;
-        let candidates: Vec<i64> = (-(count - 1) / 2..=count / 2).collect();
+        let reach = monodromy.harmonics as i64;
+        let candidates: Vec<i64> =
+            ((-(count - 1) / 2).max(-reach)..=(count / 2).min(reach)).collect();
+        // the DFT rows of the candidates, e^{−2πi·hl/L}/L
+        let twiddles = Mat::<c64>::from_fn(candidates.len(), count as usize, |a, l| {
+            let k = (candidates[a] * l as i64).rem_euclid(count);
+            c64::cis(-TAU * k as f64 / count as f64) / count as f64
+        });
         let mut units = Vec::with_capacity(n);
         for i in 0..n {
             let mu = eig.values[i];
@@ -754,7 +769,7 @@ impl FloquetExponents {
             let rho = c64::new(mu.norm().ln(), mu.arg()) / period_s;
             let weights: Vec<f64> = (0..n).map(|k| eig.left[(k, i)].norm()).collect();
             let pair = eig.conjugate[i].is_some();
-            let scores = nodes.scores((i, pair), rho, &weights, &candidates);
+            let scores = nodes.scores((i, pair), rho, &weights, &twiddles);
             // the dominant harmonic; ties (within rounding) to the lower |Im λ|
             let im = |h: i64| rho.im + h as f64 * nodes.base;
             let best = (0..candidates.len())
@@ -864,7 +879,7 @@ struct HarmonicNodes<'a> {
 
 impl HarmonicNodes<'_> {
     /// Σ_r |w_r| |c_{h,r}| of eigenvector i (the first of a pair when `pair`) for every
-    /// h of `candidates`:
+    /// h of the candidates whose DFT rows are `twiddles`:
     /// c_h = (1/L) Σ_l e^{−2πi·hl/L} p(t_l) (a DFT: (ω_T/m)·t_l = 2πl/L), with
     /// p(t_j + kT) = S^k p(t_j) = e^{−ρ t_j} S^k Φ(t_j) v (the stored samples are
     /// S^k Φ(t_j) v).
@@ -873,37 +888,20 @@ impl HarmonicNodes<'_> {
         (i, pair): (usize, bool),
         rho: c64,
         weights: &[f64],
-        candidates: &[i64],
+        twiddles: &Mat<c64>,
     ) -> Vec<f64> {
-        let total = self.states.len();
         let n = weights.len();
-        let zero = c64::new(0.0, 0.0);
-        let mut p = vec![zero; n * total];
-        for (l, x) in self.states.iter().enumerate() {
-            let t_j = self.period_s * (l % self.steps) as f64 / self.steps as f64;
-            let e = (-rho * t_j).exp();
-            let re = x.col_as_slice(i);
-            let im = pair.then(|| x.col_as_slice(i + 1));
-            for r in 0..n {
-                p[l * n + r] = e * c64::new(re[r], im.map_or(0.0, |c| c[r]));
-            }
-        }
-        let roots: Vec<c64> = (0..total)
-            .map(|k| c64::cis(-TAU * k as f64 / total as f64) / total as f64)
+        let phase: Vec<c64> = (0..self.states.len())
+            .map(|l| (-rho * (self.period_s * (l % self.steps) as f64 / self.steps as f64)).exp())
             .collect();
-        let mut c = vec![zero; n];
-        candidates
-            .iter()
-            .map(|&h| {
-                c.fill(zero);
-                for l in 0..total {
-                    let tw = roots[(h * l as i64).rem_euclid(total as i64) as usize];
-                    for (x, y) in c.iter_mut().zip(&p[l * n..(l + 1) * n]) {
-                        *x += tw * y;
-                    }
-                }
-                c.iter().zip(weights).map(|(x, w)| x.norm() * w).sum()
-            })
+        let p = Mat::<c64>::from_fn(self.states.len(), n, |l, r| {
+            let x = &self.states[l];
+            let im = if pair { x[(r, i + 1)] } else { 0.0 };
+            phase[l] * c64::new(x[(r, i)], im)
+        });
+        let c = twiddles * &p;
+        (0..c.nrows())
+            .map(|h| (0..n).map(|r| c[(h, r)].norm() * weights[r]).sum())
             .collect()
     }
 }
