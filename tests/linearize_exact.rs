@@ -342,3 +342,63 @@ fn exact_direction_derivative_of_a_matches_central_differences() {
         assert!(errors[2].0 < 1e-6 && errors[2].1 < 1e-6, "{errors:?}");
     }
 }
+
+/// The two layouts of the Jacobians' directional derivatives — lanes outside
+/// (`Dual<19, Dual<2>>`, `residual_jacobians` over parts) and directions
+/// outside (`Dual<2, Dual<19>>`, `residual_jacobians_along`, what the total
+/// sensitivities use) — carry the same mixed second derivatives: they agree
+/// to rounding, on a moving basis and a moving operating point.
+#[test]
+fn both_layouts_of_the_direction_derivatives_agree() {
+    use rotorsweep::ad::Dual;
+    use rotorsweep::model::jacobian::{MovingEntry, residual_jacobians_along};
+    let (h, s) = trimmed("bo105", 80.0, &[]);
+    let psi = 0.7;
+    let (x, xd, u) = periodic_state(&h, &s, psi);
+    let mut rng = Lcg(7);
+    let mut moving =
+        |v: f64, scale: f64| Dual::<2>::new(v, [scale * rng.uniform(), scale * rng.uniform()]);
+    let xs: Vec<Dual<2>> = x.iter().map(|v| moving(*v, 1e-2)).collect();
+    let xds: Vec<Dual<2>> = xd.iter().map(|v| moving(*v, 1e-2)).collect();
+    let us: [Dual<2>; 4] = u.map(|v| moving(v, 1e-3));
+    let basis: Vec<Vec<Dual<2>>> = h
+        .modes
+        .iter()
+        .map(|phi| phi.iter().map(|v| moving(*v, 1e-2)).collect())
+        .collect();
+    let entries: Vec<Vec<MovingEntry<2>>> = basis
+        .iter()
+        .map(|phi| phi.iter().map(|v| MovingEntry(*v)).collect())
+        .collect();
+    let mut jws = h.jacobian_workspace::<Dual<2>>();
+    let inner = residual_jacobians(&h, &basis, &xs, &xds, &us, psi, &mut jws);
+    let mut aws = h.along_workspace::<2>();
+    let outer = residual_jacobians_along(&h, &entries, &xs, &xds, &us, psi, &mut aws);
+    let pairs = [
+        (&inner.residual, &outer.residual),
+        (&inner.df_dx, &outer.df_dx),
+        (&inner.df_dxdot, &outer.df_dxdot),
+        (&inner.df_du, &outer.df_du),
+    ];
+    let mut worst: f64 = 0.0;
+    let mut moved: f64 = 0.0;
+    for (a, b) in pairs {
+        let scale = a.iter().map(|v| v.re().abs()).fold(0.0, f64::max);
+        let dscale = a
+            .iter()
+            .flat_map(|v| v.eps().iter().map(|e| e.abs()))
+            .fold(0.0, f64::max);
+        moved = moved.max(dscale / scale);
+        for (p, q) in a.iter().zip(b.iter()) {
+            worst = worst.max((p.re() - q.re()).abs() / scale);
+            for l in 0..2 {
+                worst = worst.max((p.eps()[l] - q.eps()[l]).abs() / dscale);
+            }
+        }
+    }
+    println!(
+        "layouts differ by {worst:.1e} of each part's scale (derivative parts {moved:.1e} of the values)"
+    );
+    assert!(moved > 1e-4, "the directions move the Jacobians");
+    assert!(worst < 1e-12, "{worst}");
+}

@@ -247,17 +247,31 @@ pub fn residual_jacobians<T: Scalar, P: ModeEntry<Lanes<T>>>(
     psi: f64,
     ws: &mut JacobianWorkspace<T>,
 ) -> ResidualJacobians<T> {
-    let lay = &heli.layout;
-    let (n, nb, nm) = (lay.n_states(), lay.n_blades(), lay.n_modes());
-    let n_out = contribution_outputs(nm);
     let mut evaluations = 0;
-    let blades: Vec<ContributionJacobian<T>> = (0..nb)
+    let blades: Vec<ContributionJacobian<T>> = (0..heli.layout.n_blades())
         .map(|k| {
             let vars = blade_variables(heli, k);
             evaluations += vars.len().div_ceil(LANES);
             contribution_jacobian(heli, modes, x, xd, u, psi, k, &vars, &mut ws.blade)
         })
         .collect();
+    assemble_jacobians(heli, &blades, x, xd, u, evaluations)
+}
+
+/// The residual's Jacobians from its blades' contribution Jacobians: the
+/// assembly carried in duals whose lanes are each blade's Jacobian applied to
+/// a chunk of state columns (module header).
+fn assemble_jacobians<T: Scalar>(
+    heli: &Helicopter,
+    blades: &[ContributionJacobian<T>],
+    x: &[T],
+    xd: &[T],
+    u: &[T; 4],
+    evaluations: usize,
+) -> ResidualJacobians<T> {
+    let lay = &heli.layout;
+    let (n, nb, nm) = (lay.n_states(), lay.n_blades(), lay.n_modes());
+    let n_out = contribution_outputs(nm);
     // columns of each blade's variables in the stacked (x, ẋ, u)
     let columns: Vec<Vec<usize>> = blades
         .iter()
@@ -322,4 +336,121 @@ pub fn residual_jacobians<T: Scalar, P: ModeEntry<Lanes<T>>>(
         }
     }
     out
+}
+
+/// A basis entry moving along K directions (its value and K derivatives), as
+/// the directions-outside layout reads it: [`residual_jacobians_along`].
+#[derive(Debug, Clone, Copy)]
+pub struct MovingEntry<const K: usize>(pub Dual<K>);
+
+/// The directions-outside dual: K direction parts around a value whose lanes
+/// are the Jacobian's.
+pub type Along<const K: usize> = Dual<K, Lanes<f64>>;
+
+impl<const K: usize> ModeEntry<Along<K>> for MovingEntry<K> {
+    #[inline(always)]
+    fn times(self, x: Along<K>) -> Along<K> {
+        let (a, da) = (self.0.re(), self.0.eps());
+        let re = x.re();
+        let mut eps = *x.eps();
+        for (e, d) in eps.iter_mut().zip(da) {
+            *e = *e * a + re * *d;
+        }
+        Dual::new(re * a, eps)
+    }
+}
+
+/// Scratch for [`residual_jacobians_along`].
+pub struct AlongWorkspace<const K: usize> {
+    blade: ModelWorkspace<Along<K>>,
+}
+
+impl Helicopter {
+    /// Scratch for [`residual_jacobians_along`].
+    pub fn along_workspace<const K: usize>(&self) -> AlongWorkspace<K> {
+        AlongWorkspace {
+            blade: self.workspace(),
+        }
+    }
+}
+
+/// [`residual_jacobians`] with parts `Dual<K>` (the Jacobians' derivatives
+/// along K directions carried by the inputs and the basis), each blade
+/// evaluated with the directions outside the Jacobian's lanes
+/// (`Dual<K, Dual<LANES>>`): the same numbers to rounding, and cheaper than
+/// `Dual<LANES, Dual<K>>` (benches/differentiation.rs, `directions_outside`
+/// against `jacobian_lanes_over_directions`: 0.79 against 1.34 ms per
+/// direction and chunk at K = 2), the dual of 19 lanes being the one the
+/// arithmetic vectorizes.
+#[allow(clippy::too_many_arguments)]
+pub fn residual_jacobians_along<const K: usize>(
+    heli: &Helicopter,
+    modes: &[Vec<MovingEntry<K>>],
+    x: &[Dual<K>],
+    xd: &[Dual<K>],
+    u: &[Dual<K>; 4],
+    psi: f64,
+    ws: &mut AlongWorkspace<K>,
+) -> ResidualJacobians<Dual<K>> {
+    let nm = heli.layout.n_modes();
+    let n_out = contribution_outputs(nm);
+    let lift = |v: &Dual<K>| -> Along<K> { Dual::new(Dual::lift(v.re()), v.eps().map(Dual::lift)) };
+    let mut xl: Vec<Along<K>> = x.iter().map(lift).collect();
+    let mut xdl: Vec<Along<K>> = xd.iter().map(lift).collect();
+    let mut ul: [Along<K>; 4] = [lift(&u[0]), lift(&u[1]), lift(&u[2]), lift(&u[3])];
+    let mut outputs = vec![Along::<K>::default(); n_out];
+    let mut evaluations = 0;
+    let mut blades = Vec::with_capacity(heli.layout.n_blades());
+    for k in 0..heli.layout.n_blades() {
+        let variables = blade_variables(heli, k);
+        let nv = variables.len();
+        let mut value = vec![Dual::<K>::zero(); n_out];
+        let mut derivative = vec![Dual::<K>::zero(); n_out * nv];
+        for start in (0..nv).step_by(LANES) {
+            let chunk = &variables[start..(start + LANES).min(nv)];
+            for (lane, &v) in chunk.iter().enumerate() {
+                seed_along(v, &mut xl, &mut xdl, &mut ul, Some(lane));
+            }
+            let b = heli.contribution_of_in(modes, &xl, &xdl, &ul, psi, k, &mut ws.blade);
+            evaluations += 1;
+            flatten(&b, nm, &mut outputs);
+            for (o, d) in outputs.iter().enumerate() {
+                value[o] = Dual::new(d.re().re(), d.eps().map(|e| e.re()));
+                for lane in 0..chunk.len() {
+                    derivative[o * nv + start + lane] =
+                        Dual::new(d.re().eps()[lane], d.eps().map(|e| e.eps()[lane]));
+                }
+            }
+            for &v in chunk {
+                seed_along(v, &mut xl, &mut xdl, &mut ul, None);
+            }
+        }
+        blades.push(ContributionJacobian {
+            value,
+            derivative,
+            variables,
+        });
+    }
+    assemble_jacobians(heli, &blades, x, xd, u, evaluations)
+}
+
+/// [`seed`] for the directions-outside layout: the value's lanes only.
+fn seed_along<const K: usize>(
+    v: Variable,
+    x: &mut [Along<K>],
+    xd: &mut [Along<K>],
+    u: &mut [Along<K>; 4],
+    lane: Option<usize>,
+) {
+    let slot = match v {
+        Variable::State(i) => &mut x[i],
+        Variable::Rate(i) => &mut xd[i],
+        Variable::Control(i) => &mut u[i],
+    };
+    let re = slot.re().re();
+    let value = match lane {
+        Some(l) => Dual::variable(re, l),
+        None => Dual::lift(re),
+    };
+    *slot = Dual::new(value, *slot.eps());
 }

@@ -20,13 +20,13 @@ use crate::linear::LinearError;
 use crate::linear::linearize::{LinearModel, permuted};
 use crate::linear::multiblade::MultibladeTransform;
 use crate::model::Helicopter;
-use crate::model::jacobian::residual_jacobians;
+use crate::model::jacobian::{MovingEntry, residual_jacobians_along};
 use crate::trim::sensitivity::TrimEquations;
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
 /// Directions carried by one evaluation.
-pub const DIRECTION_LANES: usize = 1;
+pub const DIRECTION_LANES: usize = 2;
 
 /// A direction of the operating point and modal basis.
 #[derive(Debug, Clone)]
@@ -52,7 +52,7 @@ pub fn linear_model_derivatives(
     let nd = directions.len();
     let mut da_rot: Vec<Vec<Mat<f64>>> = vec![Vec::with_capacity(rot.azimuths.len()); nd];
     let mut db_rot: Vec<Vec<Mat<f64>>> = vec![Vec::with_capacity(rot.azimuths.len()); nd];
-    let mut jws = heli.jacobian_workspace::<Dual<K>>();
+    let mut jws = heli.along_workspace::<K>();
     for (i, &psi) in rot.azimuths.iter().enumerate() {
         if let Some((r, sigma)) = &rot.relabelled[i] {
             for l in 0..nd {
@@ -74,7 +74,7 @@ pub fn linear_model_derivatives(
                 })
                 .collect();
             let (x, xd, u) = eq.periodic_state_of(&y_dir, psi);
-            let basis: Vec<Vec<Dual<K>>> = heli
+            let basis: Vec<Vec<MovingEntry<K>>> = heli
                 .modes
                 .iter()
                 .enumerate()
@@ -86,12 +86,12 @@ pub fn linear_model_derivatives(
                             for (e, d) in eps.iter_mut().zip(group) {
                                 *e = d.d_shapes[j][dof];
                             }
-                            Dual::new(v, eps)
+                            MovingEntry(Dual::new(v, eps))
                         })
                         .collect()
                 })
                 .collect();
-            let j = residual_jacobians(heli, &basis, &x, &xd, &u, psi, &mut jws);
+            let j = residual_jacobians_along(heli, &basis, &x, &xd, &u, psi, &mut jws);
             let lu = &rot.df_dxdot[i];
             for l in 0..group.len() {
                 let part = |m: &[Dual<K>], cols: usize| {

@@ -30,7 +30,7 @@
 //! response: yᵀ∂A x + g·yᵀ∂B e_in), so per direction the outputs are formed
 //! once and every parameter's total is the frozen value plus their
 //! combination.
-use super::direction::{ModelDirection, linear_model_derivatives};
+use super::direction::{DIRECTION_LANES, ModelDirection, linear_model_derivatives};
 use super::{
     BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
     property_index,
@@ -270,19 +270,15 @@ impl<'a> TotalSensitivity<'a> {
             let dirs: Vec<ModelDirection> = (0..total.own.len())
                 .map(|d| total.direction_of(total.own[d]))
                 .collect();
-            let results = run.map(dirs.len(), |d| {
-                linear_model_derivatives(
-                    heli,
-                    &total.eq,
-                    &total.y,
-                    lin,
-                    std::slice::from_ref(&dirs[d]),
-                )
+            // DIRECTION_LANES directions per evaluation, the groups independent
+            let groups: Vec<&[ModelDirection]> = dirs.chunks(DIRECTION_LANES).collect();
+            let results = run.map(groups.len(), |g| {
+                linear_model_derivatives(heli, &total.eq, &total.y, lin, groups[g])
             });
             for r in results {
                 total.directions.extend(r?);
             }
-            total.direction_evaluations = dirs.len() * directional_evaluations(heli, lin);
+            total.direction_evaluations = groups.len() * directional_evaluations(heli, lin);
             total.timings.directions = t.elapsed().as_secs_f64();
         }
         Ok(total)
