@@ -1,6 +1,7 @@
 //! ADS-33 metrics against analytic plants (docs/data-provenance.md §4.1 table and closed
-//! forms), the least-squares branch against an independent dense least-squares fit, and state-space
-//! realisations against their analytic transfer functions.
+//! forms), the least-squares branch against an independent dense least-squares fit, state-space
+//! realisations against their analytic transfer functions, and the gain bandwidth below
+//! 1 rad/s found from every start frequency (or said unresolved below the search floor).
 
 use faer::{Mat, c64};
 use rotorsweep::hq::*;
@@ -341,5 +342,112 @@ fn defective_matrix_falls_back() {
         let s = c64::new(0.0, w);
         let g = (s * s).inv() + (s + 2.0).inv();
         assert!((m.response(w) - g).norm() < 1e-13 * g.norm());
+    }
+}
+
+/// |G(iω)| of [`plant`] in closed form.
+fn gain_closed_form(w: f64, t: f64, second: Option<(f64, f64)>) -> f64 {
+    let mut g = 1.0 / (w * (1.0 + (w * t).powi(2)).sqrt());
+    if let Some((wn, z)) = second {
+        g *= wn * wn / ((wn * wn - w * w).powi(2) + (2.0 * z * wn * w).powi(2)).sqrt();
+    }
+    g
+}
+
+/// ω_min values spanning (0, 1], below and above the gain search's floor.
+const GAIN_STARTS: [f64; 9] = [1e-6, 1e-4, 1e-3, 3e-3, 1e-2, 0.03, 0.1, 0.3, 1.0];
+
+fn rate_metrics_from(g: &RationalDelay, omega_min: f64) -> HqMetrics {
+    hq_metrics(
+        g,
+        ResponseType::Rate,
+        &HqOptions {
+            omega_min,
+            ..HqOptions::default()
+        },
+    )
+}
+
+/// Issue 25: a lightly damped mode at ω180 (ωn = 4 rad/s, ζ = 0.05) lifts
+/// gain(ω180), so gain(ω180) + 6 dB is reached below 1 rad/s. Every ω_min in
+/// (0, 1] gives the crossing of the closed-form gain (bisection), and the
+/// gain-limited bandwidth.
+#[test]
+fn a_gain_crossing_below_one_rad_s_is_found_from_every_start() {
+    let (t, tau, second) = (0.1, 0.02, Some((4.0, 0.05)));
+    let w180 = bisect(|w| phase_closed_form(w, t, tau, second) + PI, 1.0, 4.0);
+    let phase_bw = bisect(
+        |w| phase_closed_form(w, t, tau, second) + 0.75 * PI,
+        1.0,
+        w180,
+    );
+    let level = gain_closed_form(w180, t, second) * 10f64.powf(6.0 / 20.0);
+    let gain_bw = bisect(|w| gain_closed_form(w, t, second) - level, 1e-3, 1.0);
+    assert!(
+        gain_bw < 1.0,
+        "the plant must put the crossing below 1 rad/s: {gain_bw}"
+    );
+    let g = plant(t, tau, second);
+    for w in GAIN_STARTS {
+        let m = rate_metrics_from(&g, w);
+        let what = format!("ω_min {w}");
+        assert!(rel(m.omega_180.expect("ω180"), w180) < 1e-9, "{what}");
+        assert!(
+            rel(m.omega_bw_phase.expect("phase bw"), phase_bw) < 1e-9,
+            "{what}"
+        );
+        let got = m.omega_bw_gain.expect("gain bandwidth found");
+        assert!(rel(got, gain_bw) < 1e-9, "{what}: {got} vs {gain_bw}");
+        assert_eq!(m.limited_by, Some(BandwidthLimit::Gain), "{what}");
+        assert_eq!(m.omega_bw, Some(got), "{what}");
+        assert!(m.notes.is_empty(), "{what}: {:?}", m.notes);
+    }
+}
+
+/// ζ = 1e-4: the resonance lifts gain(ω180) so high that the integrator's
+/// gain reaches it + 6 dB only below the search floor: the row says so and a
+/// rate response has no ω_BW (never the phase bandwidth in silence).
+#[test]
+fn a_gain_crossing_below_the_search_floor_is_said_so_in_the_row() {
+    let (t, tau, second) = (0.1, 0.02, Some((4.0, 1e-4)));
+    let w180 = bisect(|w| phase_closed_form(w, t, tau, second) + PI, 1.0, 4.0);
+    let level = gain_closed_form(w180, t, second) * 10f64.powf(6.0 / 20.0);
+    assert!(gain_closed_form(GAIN_SEARCH_FLOOR_RAD_S, t, second) < level);
+    let g = plant(t, tau, second);
+    for w in GAIN_STARTS {
+        let m = rate_metrics_from(&g, w);
+        assert_eq!(m.omega_bw_gain, None, "ω_min {w}");
+        assert!(
+            m.notes.contains(&HqNote::GainBandwidthBelowFloor),
+            "ω_min {w}: {:?}",
+            m.notes
+        );
+        assert_eq!((m.omega_bw, m.limited_by), (None, None), "ω_min {w}");
+    }
+    assert_eq!(
+        HqNote::GainBandwidthBelowFloor.to_string(),
+        "gain_bandwidth_below_search_floor"
+    );
+}
+
+/// Without the integrator (1/(s + 1) instead of 1/s) the gain is flat below
+/// the lag and never reaches gain(ω180) + 6 dB: no gain crossing, and the
+/// bandwidth is the phase bandwidth, from every start.
+#[test]
+fn a_plant_whose_gain_never_reaches_the_level_is_phase_limited() {
+    let integrator_free = RationalDelay {
+        num: vec![16.0],
+        den: RationalDelay::poly_mul(
+            &RationalDelay::poly_mul(&[1.0, 1.0], &[1.0, 0.1]),
+            &[16.0, 0.4, 1.0],
+        ),
+        delay: 0.02,
+    };
+    for w in GAIN_STARTS {
+        let m = rate_metrics_from(&integrator_free, w);
+        assert_eq!(m.omega_bw_gain, None, "ω_min {w}");
+        assert_eq!(m.notes, vec![HqNote::NoGainBandwidth], "ω_min {w}");
+        assert_eq!(m.limited_by, Some(BandwidthLimit::Phase), "ω_min {w}");
+        assert_eq!(m.omega_bw, m.omega_bw_phase, "ω_min {w}");
     }
 }

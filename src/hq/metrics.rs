@@ -15,7 +15,13 @@
 //!   [`HqOptions::phase_reference_deg`] (default −90°). From there the phase is continuous.
 //! * ω180: lowest frequency with unwrapped phase −180°. ω_BW,phase: lowest frequency with phase
 //!   −135°. ω_BW,gain: the highest frequency below ω180 where the gain is gain(ω180) + 6 dB
-//!   (6 dB = factor 10^(6/20) = 1.99526, exactly).
+//!   (6 dB = factor 10^(6/20) = 1.99526, exactly), searched from ω180 down to
+//!   [`GAIN_SEARCH_FLOOR_RAD_S`] whatever `omega_min` (the gain has no branch). Not found
+//!   there: when the gain still rises toward lower frequencies below the floor (more poles
+//!   than zeros within 10× the floor, or without the factored form a log-log slope steeper than
+//!   −1/2 at the floor) the crossing may lie below it — [`HqNote::GainBandwidthBelowFloor`],
+//!   and a rate response's ω_BW is then unknown (null), never the phase bandwidth in silence;
+//!   otherwise there is none ([`HqNote::NoGainBandwidth`], ω_BW = ω_BW,phase).
 //! * τp two-point: τp = −(Φ(2ω180) + π)/(2ω180) with Φ in rad — the ADS-33 formula
 //!   Δφ/(57.3·2ω180) with 57.3 read as 180/π exactly (the rounded 57.3 shifts τp by 5e-5 relative).
 //! * Nonlinearity criterion: max |Φ(ω) − chord(ω)| over [ω180, 2ω180] (chord through
@@ -135,6 +141,11 @@ pub struct HqOptions {
 /// Default short-term cut-off ω_c of the phase anchor [rad/s] ([`HqOptions::short_term_cutoff`]).
 pub const DEFAULT_SHORT_TERM_CUTOFF_RAD_S: f64 = 1.0;
 
+/// Lowest frequency of the gain-bandwidth search [rad/s], whatever `omega_min`: a thousand
+/// times below the short-term band, a period of 100 minutes. A crossing below it is reported
+/// as [`HqNote::GainBandwidthBelowFloor`].
+pub const GAIN_SEARCH_FLOOR_RAD_S: f64 = 1e-3;
+
 /// The phase anchor ω_a = max(ω_c, [`ANCHOR_FACTOR`]·max |λ_low|) over the low-frequency
 /// poles and zeros λ_low (|λ| < ω_c): three times above the fastest of them, where each
 /// one's phase is within 18.5° of its s-asymptote.
@@ -180,6 +191,10 @@ pub enum HqNote {
     NoPhaseBandwidth,
     /// No gain crossing of gain(ω180) + 6 dB below ω180.
     NoGainBandwidth,
+    /// No gain crossing between [`GAIN_SEARCH_FLOOR_RAD_S`] and ω180, but the gain still rises
+    /// toward lower frequencies there: the gain bandwidth may lie below the floor, so a rate
+    /// response's ω_BW is unknown.
+    GainBandwidthBelowFloor,
 }
 
 impl std::fmt::Display for HqNote {
@@ -188,6 +203,7 @@ impl std::fmt::Display for HqNote {
             HqNote::NoOmega180 => "no_omega_180_in_range",
             HqNote::NoPhaseBandwidth => "no_phase_bandwidth_crossing",
             HqNote::NoGainBandwidth => "no_gain_bandwidth_crossing",
+            HqNote::GainBandwidthBelowFloor => "gain_bandwidth_below_search_floor",
         })
     }
 }
@@ -716,15 +732,32 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
         Some(w180) => {
             let l180 = log_gain(model, w180);
             out.gain_180_db = Some(20.0 * l180 / std::f64::consts::LN_10);
-            // Gain bandwidth: highest crossing of ln|G| = ln|G(ω180)| + 6 dB below ω180.
+            // Gain bandwidth: highest crossing of ln|G| = ln|G(ω180)| + 6 dB below ω180, on
+            // the track from ω180 down to the floor and, below the track's start, on a grid of
+            // its own (refined like the track where the phase turns fast)
             let target = l180 + 0.3 * std::f64::consts::LN_10;
+            let floor = GAIN_SEARCH_FLOOR_RAD_S.min(w180);
             let (grid, _) = track.grid();
-            let mut hi = (w180, l180 - target);
-            // (the whole track: the gain has no branch; a crossing below omega_min is not found)
             let below = grid.partition_point(|w| *w < w180);
+            let lowest = grid.partition_point(|w| *w < floor).min(below);
+            let start = grid.get(lowest).copied().unwrap_or(w180);
+            let mut points: Vec<f64> = if start > floor * (1.0 + 1e-12) {
+                let lower = HqOptions {
+                    omega_min: floor,
+                    omega_max: start,
+                    ..*options
+                };
+                let extension = PhaseTrack::with_points(model, &lower, &[]);
+                let (w, _) = extension.grid();
+                w.iter().copied().filter(|x| *x < start).collect()
+            } else {
+                Vec::new()
+            };
+            points.extend_from_slice(&grid[lowest..below]);
+            let mut hi = (w180, l180 - target);
             let f = |w: f64| log_gain(model, w) - target;
-            for k in (0..below).rev() {
-                let lo = (grid[k], model.response_coarse(grid[k]).norm().ln() - target);
+            for &w in points.iter().rev() {
+                let lo = (w, model.response_coarse(w).norm().ln() - target);
                 if lo.1 * hi.1 <= 0.0 {
                     let (e0, e1) = (f(lo.0), f(hi.0));
                     if e0 * e1 <= 0.0 {
@@ -735,7 +768,23 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
                 hi = lo;
             }
             if out.omega_bw_gain.is_none() {
-                out.notes.push(HqNote::NoGainBandwidth);
+                // below the floor the gain can still rise to the level only if it grows
+                // toward ω → 0: more poles than zeros within 10× the floor (an integrator);
+                // without the factored form, a log-log slope steeper than −1/2 there
+                let rising = match factors.as_ref() {
+                    Some(fs) => {
+                        let near = |roots: &[c64]| {
+                            roots.iter().filter(|l| l.norm() < 10.0 * floor).count()
+                        };
+                        near(&fs.poles) > near(&fs.zeros)
+                    }
+                    None => floor * (model.response_slope(floor) / model.response(floor)).re < -0.5,
+                };
+                out.notes.push(if rising {
+                    HqNote::GainBandwidthBelowFloor
+                } else {
+                    HqNote::NoGainBandwidth
+                });
             }
             // Phase delay.
             let b = 2.0 * w180;
@@ -779,8 +828,11 @@ pub fn hq_metrics<M: FrequencyResponse + ?Sized>(
             }
         }
     }
-    // Response-type rule.
+    // Response-type rule (a rate response whose gain bandwidth may lie below the search
+    // floor has no known ω_BW).
+    let gain_unknown = out.notes.contains(&HqNote::GainBandwidthBelowFloor);
     match (response_type, out.omega_bw_phase, out.omega_bw_gain) {
+        (ResponseType::Rate, _, None) if gain_unknown => {}
         (ResponseType::Rate, Some(p), Some(g)) if g < p => {
             out.omega_bw = Some(g);
             out.limited_by = Some(BandwidthLimit::Gain);

@@ -44,9 +44,9 @@ pub use boundary::{
 };
 pub use metrics::{
     ANCHOR_FACTOR, Anchor, BandwidthLimit, DEFAULT_BRANCH_ZETA, DEFAULT_FRAGILE_ZETA,
-    DEFAULT_OMEGA_MIN_RAD_S, DEFAULT_SHORT_TERM_CUTOFF_RAD_S, FragileRoot, HqMetrics, HqNote,
-    HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule, Switch, anchor_of, anchor_phase,
-    hq_metrics, short_term_phase,
+    DEFAULT_OMEGA_MIN_RAD_S, DEFAULT_SHORT_TERM_CUTOFF_RAD_S, FragileRoot, GAIN_SEARCH_FLOOR_RAD_S,
+    HqMetrics, HqNote, HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule, Switch, anchor_of,
+    anchor_phase, hq_metrics, short_term_phase,
 };
 pub use response::{
     ChannelModel, Factors, FnResponse, FrequencyResponse, MARKOV_ZERO_TOL, ModalOptions,
