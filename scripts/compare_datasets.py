@@ -8,7 +8,8 @@ option sets differ.
     python scripts/compare_datasets.py A B --tables poles hq
 
 Every table folder of either dataset is read whole (all Parquet parts, as
-polars reads them), timing columns (`t_*_s`) are dropped, and the rows are put
+polars reads them; `_records/`, the chunk records `rotorsweep verify` checks,
+is not a table), timing columns (`t_*_s`) are dropped, and the rows are put
 in one order: sorted by the key-like columns (strings, integers, `speed_kt`,
 `step` and the design scales), so that thread counts and shards, which change
 the order of rows and parts, do not matter. Then every column is compared:
@@ -39,7 +40,8 @@ def read_table(folder: Path) -> pl.DataFrame:
 
 
 def tables_of(dataset: Path) -> dict[str, Path]:
-    return {p.name: p for p in sorted(dataset.iterdir()) if p.is_dir()}
+    """Table folders (not `_records/`, the chunk records, nor hidden ones)."""
+    return {p.name: p for p in sorted(dataset.iterdir()) if p.is_dir() and not p.name.startswith(("_", "."))}
 
 
 def is_float(dtype: pl.DataType) -> bool:

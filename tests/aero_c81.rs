@@ -251,9 +251,16 @@ fn awkward_table() -> AirfoilTable {
             .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
+    // a negative scale draws values of both signs; drag coefficients are ≥ 0 (the reader
+    // refuses negative ones)
     let mut grid = |alpha: Vec<f64>, mach: Vec<f64>, scale: f64| {
         let v = Array2::from_shape_fn((alpha.len(), mach.len()), |_| {
-            scale * (2.0 * next() - 1.0) * 10f64.powf(-3.0 * next())
+            let x = (2.0 * next() - 1.0) * 10f64.powf(-3.0 * next());
+            if scale < 0.0 {
+                -scale * x.abs()
+            } else {
+                scale * x
+            }
         });
         CoefficientGrid::new(alpha, mach, v).unwrap()
     };
@@ -263,7 +270,7 @@ fn awkward_table() -> AirfoilTable {
     let cd = grid(
         vec![-180.0, -172.5, -10.25, 0.0, 3.125, 180.0],
         (0..9).map(|k| k as f64 / 10.0).collect(),
-        2.0,
+        -2.0,
     );
     let cm = grid(alpha, vec![0.2, 0.45, 0.7, 0.95], 0.3);
     AirfoilTable::new("ROUND TRIP TABLE", cl, cd, cm)

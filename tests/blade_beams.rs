@@ -375,3 +375,65 @@ fn banded_matrices_and_lowest_modes_match_the_dense_computation() {
     }
     println!("assembled against DOF-by-DOF matrices: frequencies within {worst_change:.1e}");
 }
+
+/// The range of element stiffness the configuration check accepts
+/// (`config::STIFFNESS_RATIO_COMPUTABLE`, issue 25) is where the finite
+/// elements stay right: at Ω = 1 (unit length and mass) a stiffness is its own
+/// ratio to m·Ω²·R⁴, and over the range the torsion closed form
+/// ω² = (π/2)²·GJ/(m k_m²) + Ω²(k_m2² − k_m1²)/k_m² and the identity
+/// ω_lag² = ω_flap² − Ω² hold to 1e-3 at every decade (measured: they still do
+/// from 1e-30 to 1e290; the coupled model's end of the range is checked in
+/// `tests/input_limits.rs`).
+#[test]
+fn the_computable_stiffness_range_is_where_the_closed_forms_hold() {
+    let (lo, hi) = rotorsweep::config::STIFFNESS_RATIO_COMPUTABLE;
+    let (k1, k2) = (1e-3, 1e-2);
+    let first = |beam: Beam, kind: ModeKind| {
+        beam.modes(1.0)
+            .modes
+            .iter()
+            .find(|m| m.kind == kind)
+            .map(|m| m.frequency_rad_s)
+    };
+    let flap_beam = |r: f64| Beam {
+        ei_flap: r,
+        ei_lag: 1e4 * r,
+        gj: 1e6 * r,
+        k_m1: k1,
+        k_m2: k2,
+        ..Beam::default()
+    };
+    for e in (lo.log10().round() as i32)..=(hi.log10().round() as i32) {
+        let r = 10f64.powi(e);
+        let f = first(flap_beam(r), ModeKind::Flap).expect("flap mode");
+        let lag_beam = Beam {
+            ei_flap: 1e4 * r,
+            ei_lag: r,
+            gj: 1e6 * r,
+            k_m1: 1e-4,
+            k_m2: 1e-3,
+            ..Beam::default()
+        };
+        let l = first(lag_beam, ModeKind::Lag).expect("lag mode");
+        assert_rel(
+            l,
+            (f * f - 1.0).sqrt(),
+            1e-3,
+            &format!("lag at ratio 1e{e}"),
+        );
+        let stiff = 1e4 * r.max(1.0);
+        let torsion_beam = Beam {
+            ei_flap: stiff,
+            ei_lag: 10.0 * stiff,
+            gj: r,
+            k_m1: k1,
+            k_m2: k2,
+            ..Beam::default()
+        };
+        let ip = k1 * k1 + k2 * k2;
+        let closed =
+            (std::f64::consts::FRAC_PI_2.powi(2) * r / ip + (k2 * k2 - k1 * k1) / ip).sqrt();
+        let t = first(torsion_beam, ModeKind::Torsion).expect("torsion mode");
+        assert_rel(t, closed, 1e-3, &format!("torsion at ratio 1e{e}"));
+    }
+}

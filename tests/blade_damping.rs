@@ -270,5 +270,9 @@ fn structural_damping_ratio_is_validated_at_its_line() {
     let o = Override::parse("blade.structural_damping_ratio=-0.01").unwrap();
     let err = config::load("bo105", &[o]).expect_err("negative ζ_s must be rejected");
     assert_eq!(err.key(), Some("blade.structural_damping_ratio"));
-    assert!(err.to_string().contains("(from --set)"), "{err}");
+    assert!(
+        err.to_string()
+            .contains("(from --set blade.structural_damping_ratio=-0.01)"),
+        "{err}"
+    );
 }

@@ -10,12 +10,6 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 use sweep_dataset::*;
 
-fn bo105() -> String {
-    rotorsweep::config::shipped_text("bo105")
-        .unwrap()
-        .to_string()
-}
-
 /// 1-based (line, column) of the first occurrence of `needle` in `text`.
 fn position(text: &str, needle: &str) -> (usize, usize) {
     let at = text
@@ -24,17 +18,6 @@ fn position(text: &str, needle: &str) -> (usize, usize) {
     let line = text[..at].matches('\n').count() + 1;
     let column = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
     (line, column)
-}
-
-/// Exit code 2, one line, no panic, containing every piece of `expect`.
-fn assert_bad(o: &Output, expect: &[&str]) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    for piece in expect {
-        assert!(err.contains(piece), "`{piece}` missing from: {err}");
-    }
 }
 
 /// `rotorsweep modes --config heli.toml` on `text`; the file name and the
@@ -95,12 +78,14 @@ fn absurd_rotor_speed_and_stiffness_are_refused_with_the_bound() {
     // Ω·R = 444 × 4.91 m/s: supersonic tip
     let text = bo105().replace("omega_rad_s = 44.4 ", "omega_rad_s = 444.0 ");
     config_error("omega", &text, "444.0", "rotor.omega_rad_s", "tip speed");
-    // GJ 1e12 N·m²: 1.6e5·m·Ω²·R⁴ at m = 5.57 kg/m, Ω = 44.4 rad/s, R = 4.91 m
-    let text = bo105().replacen("gj_nm2 = 4572.0", "gj_nm2 = 1e12", 1);
+    // GJ 1e20 N·m²: 1.6e13·m·Ω²·R⁴ at m = 5.57 kg/m, Ω = 44.4 rad/s, R = 4.91 m,
+    // beyond the computable 1e12 (1.6e5, merely unusual, is a warning:
+    // tests/input_limits.rs)
+    let text = bo105().replacen("gj_nm2 = 4572.0", "gj_nm2 = 1e20", 1);
     config_error(
         "stiffness",
         &text,
-        "1e12",
+        "1e20",
         "blade.station[0].gj_nm2",
         "m·Ω²·R⁴",
     );
@@ -113,12 +98,12 @@ fn absurd_rotor_speed_and_stiffness_are_refused_with_the_bound() {
         "design.gj_scale[1]",
         "m·Ω²·R⁴",
     );
-    // station-wise scales too: ×1e9 on element 2 of the BO-105 (EI_lag 9e-3·m·Ω²·R⁴)
+    // station-wise scales too: ×1e15 on element 2 of the BO-105 (EI_lag 9e-3·m·Ω²·R⁴)
     plan_error(
         "spec-station-scale",
-        &format!("{HEAD}[[design.station]]\nelements = [2]\nei_lag_scale = [1.0, 1e9]\n"),
+        &format!("{HEAD}[[design.station]]\nelements = [2]\nei_lag_scale = [1.0, 1e15]\n"),
         &[],
-        "1e9",
+        "1e15",
         "design.station[0].ei_lag_scale[1]",
         "element 2",
     );

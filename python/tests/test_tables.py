@@ -29,7 +29,8 @@ def run_cli(binary, spec, tmp_path):
 def test_tables_equal_the_cli_dataset_bit_for_bit(binary, tmp_path, package_tables):
     spec = rotorsweep.build_spec("bo105", 80.0, DESIGN, ["total", "semi_analytical"])
     root = run_cli(binary, spec, tmp_path)
-    written = sorted(p.name for p in root.iterdir() if p.is_dir())
+    # table folders (not `_records/`, the dataset's record of its parts)
+    written = sorted(p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith("_"))
     nonempty = sorted(k for k, v in package_tables.items() if v.height)
     assert written == nonempty, (written, nonempty)
     for name in written:

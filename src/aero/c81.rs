@@ -32,7 +32,9 @@
 //! Rejected with an error naming file, line and column: tab characters (fixed columns cannot
 //! survive tabs), non-ASCII characters outside the title, a row with too few or too many
 //! values, a continuation line with a non-blank α field, non-increasing α or Mach, content
-//! after the CM block.
+//! after the CM block; and values no airfoil has: a negative Mach number, a negative drag
+//! coefficient (a section pulled forward by the air). Text quoted in a message is cut to
+//! [`QUOTE_CHARS`] characters.
 //!
 //! # What the writer produces
 //! Standard C81: the header, then each block's Mach row and α rows, 9 values per line and
@@ -57,6 +59,12 @@ pub const VALUES_PER_LINE: usize = 9;
 const FIXED_END: usize = FIELD_WIDTH * (1 + VALUES_PER_LINE);
 /// Width of the title field (A30).
 const TITLE_WIDTH: usize = 30;
+/// Most characters of the file's text quoted in an error message.
+pub const QUOTE_CHARS: usize = 80;
+
+fn quote(text: &str) -> String {
+    crate::config::excerpt(text, QUOTE_CHARS)
+}
 
 /// C81 read or write failure. Reader errors name the file (or source), the 1-based line and,
 /// where it applies, the 1-based column.
@@ -139,6 +147,15 @@ pub enum C81Error {
         column: usize,
         character: char,
     },
+    /// A value no airfoil has (a negative Mach number or drag coefficient).
+    #[error("{file}:{line}: {context}: {value} {reason}")]
+    Unphysical {
+        file: String,
+        line: usize,
+        context: String,
+        value: f64,
+        reason: &'static str,
+    },
     /// Non-blank content after the CM block.
     #[error("{file}:{line}: unexpected content after the CM block: '{text}'")]
     TrailingContent {
@@ -163,10 +180,12 @@ pub enum C81Error {
 /// Read a C81 file from disk. The file's path is used as the source name in errors.
 pub fn read_c81_file(path: &Path) -> Result<AirfoilTable, C81Error> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| C81Error::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let text = crate::config::read_text_limited(path, crate::config::MAX_INPUT_BYTES).map_err(
+        |source| C81Error::Io {
+            file: file.clone(),
+            source,
+        },
+    )?;
     parse_c81(&text, &file)
 }
 
@@ -186,7 +205,7 @@ pub fn parse_c81(text: &str, source: &str) -> Result<AirfoilTable, C81Error> {
         return Err(C81Error::TrailingContent {
             file: source.to_string(),
             line,
-            text: text.trim().to_string(),
+            text: quote(text.trim()),
         });
     }
     Ok(AirfoilTable::new(title, cl, cd, cm))
@@ -317,6 +336,15 @@ impl<'a> LineReader<'a> {
         let context = format!("{name} block Mach row");
         let (mach_line, _, mach) = self.row(n_mach, &context, false)?;
         check_increasing(self.file, &mach, &context)?;
+        if let Some(&(line, value)) = mach.iter().find(|(_, m)| *m < 0.0) {
+            return Err(C81Error::Unphysical {
+                file: self.err_file(),
+                line,
+                context,
+                value,
+                reason: "is a negative Mach number (a speed over the speed of sound is ≥ 0)",
+            });
+        }
         let mut alpha = Vec::with_capacity(n_alpha);
         let mut values = Array2::zeros((n_alpha, n_mach));
         for r in 0..n_alpha {
@@ -335,6 +363,17 @@ impl<'a> LineReader<'a> {
                 });
             }
             alpha.push(a);
+            if name == "CD"
+                && let Some(&(line, value)) = row.iter().find(|(_, v)| *v < 0.0)
+            {
+                return Err(C81Error::Unphysical {
+                    file: self.err_file(),
+                    line,
+                    context,
+                    value,
+                    reason: "is a negative drag coefficient: the air would pull the section forward, which no airfoil does",
+                });
+            }
             for (c, v) in row.into_iter().enumerate() {
                 values[[r, c]] = v.1;
             }
@@ -385,7 +424,7 @@ impl<'a> LineReader<'a> {
                     line: number,
                     context: context.to_string(),
                     missing: n - values.len(),
-                    text: line.trim().to_string(),
+                    text: quote(line.trim()),
                 });
             }
             self.values_of_line(number, line, context, &mut values)?;
@@ -455,7 +494,7 @@ impl<'a> LineReader<'a> {
             file: self.err_file(),
             line,
             column,
-            text: text.to_string(),
+            text: quote(text),
             context: context.to_string(),
         }
     }

@@ -47,17 +47,26 @@ pub fn configs(args: &ConfigsArgs) -> Result<i32, CliError> {
     Ok(EXIT_OK)
 }
 
-/// A configuration by name or path with `--set KEY=VALUE` overrides applied.
+/// A configuration by name or path with `--set KEY=VALUE` overrides applied,
+/// its warnings printed on stderr.
 fn load_config(name_or_path: &str, set: &[String]) -> Result<config::Configuration, CliError> {
     let overrides = set
         .iter()
         .map(|s| config::Override::parse(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(CliError::bad_input)?;
-    config::load(name_or_path, &overrides).map_err(|e| match e {
-        config::ConfigError::Unknown { .. } => CliError::bad_input(format!("--config {e}")),
-        e => CliError::bad_input(e),
-    })
+    let (c, warnings) =
+        config::load_with_warnings(name_or_path, &overrides).map_err(|e| match e {
+            config::ConfigError::Unknown { .. } => CliError::bad_input(format!("--config {e}")),
+            e => CliError::bad_input(e),
+        })?;
+    for w in warnings {
+        eprintln!(
+            "rotorsweep: warning: {}",
+            super::one_line_excerpt(&w.to_string())
+        );
+    }
+    Ok(c)
 }
 
 #[derive(Args, Debug)]
@@ -384,7 +393,21 @@ pub fn hq(args: &HqArgs) -> Result<i32, CliError> {
     }
     options.metrics.omega_min = args.omega_min;
     let rows = evaluate_state_space_file(&args.state_space, axis, args.mte.as_deref(), &options)
-        .map_err(CliError::bad_input)?;
+        .map_err(|e| match e {
+            // which flags asked for the missing boundary, and where it was looked for
+            rotorsweep::hq::HqError::NoBoundary { .. } => CliError::bad_input(format!(
+                "--axis {}{}{}: {e}",
+                axis.as_str(),
+                args.mte
+                    .as_deref()
+                    .map_or(String::new(), |m| format!(" --mte {m}")),
+                args.boundaries.as_deref().map_or(
+                    " (shipped boundaries)".to_string(),
+                    |b| format!(" --boundaries {}", b.display())
+                ),
+            )),
+            e => CliError::bad_input(e),
+        })?;
     write_rows(&rows, args.format).map_err(CliError::failed)?;
     Ok(EXIT_OK)
 }
@@ -425,6 +448,20 @@ pub struct LinearizeArgs {
     pub azimuths: usize,
 }
 
+/// `--out FILE`: its folder exists and takes files, and FILE is not a folder
+/// (checked by creating the temporary file the output is written through).
+fn check_output_file(path: &std::path::Path) -> Result<(), CliError> {
+    let bad =
+        |e: &dyn std::fmt::Display| CliError::bad_input(format!("--out {}: {e}", path.display()));
+    if path.is_dir() {
+        return Err(bad(&"is a folder; give a file name, e.g. lin.parquet"));
+    }
+    let tmp = path.with_extension("parquet.tmp");
+    std::fs::File::create(&tmp).map_err(|e| bad(&e))?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(())
+}
+
 /// The configuration at another level-flight speed.
 fn at_speed(cfg: &config::Configuration, speed_kt: f64) -> config::Configuration {
     let mut c = cfg.clone();
@@ -460,10 +497,14 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
         },
         ..PipelineOptions::default()
     });
+    // the output paths are inputs: a problem with them is bad input, found
+    // before the analysis runs
     if let Some(dir) = &args.state_space_out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::failed(format!("{}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|e| {
+            CliError::bad_input(format!("--state-space-out {}: {e}", dir.display()))
+        })?;
     }
+    check_output_file(&args.out)?;
     let mut table = LongMatrixTable::default();
     let mut written = Vec::new();
     let mut shape = (0, 0);
@@ -513,15 +554,16 @@ pub fn linearize(args: &LinearizeArgs) -> Result<i32, CliError> {
                 let path = dir.join(format!("{}-{speed_kt}kt-{}.json", cfg.name, axis.as_str()));
                 let text = attitude_state_space_json(lin, axis, speed_kt)
                     .map_err(|e| CliError::failed(format!("{}: {e}", path.display())))?;
-                std::fs::write(&path, text)
-                    .map_err(|e| CliError::failed(format!("{}: {e}", path.display())))?;
+                std::fs::write(&path, text).map_err(|e| {
+                    CliError::bad_input(format!("--state-space-out {}: {e}", path.display()))
+                })?;
                 written.push(path);
             }
         }
     }
     table
         .write(&args.out)
-        .map_err(|e| CliError::failed(format!("{}: {e}", args.out.display())))?;
+        .map_err(|e| CliError::bad_input(format!("--out {}: {e}", args.out.display())))?;
     eprintln!(
         "rotorsweep: wrote {} entries ({} states, {} controls) to {}",
         table.value.len(),

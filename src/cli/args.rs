@@ -135,6 +135,16 @@ pub fn chunk_baselines(s: &str) -> Result<usize, String> {
     integer_in(s, 1, 1_000_000, "baselines per Parquet part file")
 }
 
+/// `run --max-baselines`, `plan --max-baselines`.
+pub fn max_baselines(s: &str) -> Result<usize, String> {
+    integer_in(
+        s,
+        1,
+        rotorsweep::sweep::spec::MAX_BASELINES,
+        "baselines a plan may have",
+    )
+}
+
 /// `run --buffer-mib`.
 pub fn buffer_mib(s: &str) -> Result<usize, String> {
     integer_in(s, 1, 65_536, "MiB of buffered rows")

@@ -31,6 +31,9 @@ pub enum Command {
     Run(sweep::RunArgs),
     /// Expand a sweep spec and print its baselines without running anything.
     Plan(sweep::PlanArgs),
+    /// Check a dataset folder: every part's checksum and rows per baseline
+    /// against its record, parts no record lists, missing baselines, the manifest.
+    Verify(sweep::VerifyArgs),
     /// List the shipped configurations, or print one as TOML.
     Configs(analysis::ConfigsArgs),
     /// Rotating blade natural frequencies and mode kinds (fan plot with --rotor-speed).
@@ -92,6 +95,7 @@ pub fn main() -> i32 {
     let result = match &cli.command {
         Command::Run(a) => sweep::run(a),
         Command::Plan(a) => sweep::plan(a),
+        Command::Verify(a) => sweep::verify(a),
         Command::Configs(a) => analysis::configs(a),
         Command::Modes(a) => analysis::modes(a),
         Command::Trim(a) => analysis::trim(a),
@@ -101,8 +105,22 @@ pub fn main() -> i32 {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("rotorsweep: error: {}", e.message);
+            eprintln!("rotorsweep: error: {}", one_line_excerpt(&e.message));
             e.code
         }
     }
+}
+
+/// Longest message printed (characters): an error quoting a 100 MB line
+/// quotes its start.
+const MAX_MESSAGE_CHARS: usize = 2000;
+
+/// A message as one line (line breaks become blanks) of at most
+/// [`MAX_MESSAGE_CHARS`] characters.
+pub fn one_line_excerpt(message: &str) -> String {
+    let line: String = message
+        .chars()
+        .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
+        .collect();
+    rotorsweep::config::excerpt(&line, MAX_MESSAGE_CHARS)
 }

@@ -37,7 +37,7 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
                 "{}",
                 header
                     .iter()
-                    .map(|s| s.as_str())
+                    .map(|s| csv_field(s))
                     .collect::<Vec<_>>()
                     .join(",")
             )?;
@@ -85,12 +85,20 @@ pub fn write_rows<T: Serialize>(rows: &[T], format: Format) -> std::io::Result<(
     }
 }
 
+/// A CSV field (RFC 4180): quoted when it holds a comma, a quote or a line
+/// break, quotes doubled.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 fn cell(v: &serde_json::Value, csv: bool) -> String {
     match v {
         serde_json::Value::Null => String::new(),
-        serde_json::Value::String(s) if csv && (s.contains(',') || s.contains('"')) => {
-            format!("\"{}\"", s.replace('"', "\"\""))
-        }
+        serde_json::Value::String(s) if csv => csv_field(s),
         serde_json::Value::String(s) => s.clone(),
         serde_json::Value::Number(n) if !csv => match n.as_f64() {
             Some(x) if n.is_f64() => fixed_or_scientific(x),
@@ -134,7 +142,23 @@ fn fixed_or_scientific(x: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::fixed_or_scientific;
+    use super::{csv_field, fixed_or_scientific};
+
+    #[test]
+    fn csv_fields_read_back_as_written() {
+        // RFC 4180 read back by hand: a quoted field ends at a quote not doubled
+        for s in ["plain", "a,b", "say \"hi\"", "two\nlines", "cr\rhere", ""] {
+            let f = csv_field(s);
+            let back = match f.strip_prefix('"').and_then(|f| f.strip_suffix('"')) {
+                Some(inner) => inner.replace("\"\"", "\""),
+                None => {
+                    assert!(!f.contains([',', '"', '\n', '\r']), "{f:?}");
+                    f.clone()
+                }
+            };
+            assert_eq!(back, s, "{f:?}");
+        }
+    }
 
     #[test]
     fn small_and_large_values_keep_their_digits() {

@@ -1,13 +1,15 @@
-//! `rotorsweep run` and `rotorsweep plan`: the sweep engine behind a command
-//! line — progress bar on a terminal, a one-line summary, exit code 1 when a
-//! baseline failed, 2 for bad input (spec, flags, an output folder that holds
-//! another sweep).
+//! `rotorsweep run`, `rotorsweep plan` and `rotorsweep verify`: the sweep
+//! engine behind a command line — progress bar on a terminal, warnings on
+//! stderr, a one-line summary, exit code 1 when a baseline failed (or, for
+//! `verify`, when the dataset has a problem), 2 for bad input (spec, flags,
+//! an output folder that holds another sweep or cannot be written).
 use super::output::Format;
 use super::{CliError, EXIT_FAILED, EXIT_OK};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rotorsweep::sweep::{
-    self, NoProgress, Plan, Progress, RunOptions, Shard, Spec, StandardAnalysis, SweepError,
+    self, BaselineStream, Limits, Plan, Progress, RunOptions, Shard, Spec, StandardAnalysis,
+    SweepError,
 };
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -47,6 +49,10 @@ pub struct RunArgs {
     /// (1 to 65536): the bound on the writer's memory.
     #[arg(long, default_value_t = rotorsweep::sweep::execute::DEFAULT_BUFFER_MIB, value_name = "MIB", allow_negative_numbers = true, value_parser = super::args::buffer_mib)]
     pub buffer_mib: usize,
+    /// Most baselines the plan may have (1 to 4294967295); a bigger spec is refused
+    /// before anything is expanded.
+    #[arg(long, default_value_t = rotorsweep::sweep::spec::DEFAULT_MAX_BASELINES, value_name = "N", allow_negative_numbers = true, value_parser = super::args::max_baselines)]
+    pub max_baselines: usize,
 }
 
 #[derive(Args, Debug)]
@@ -58,6 +64,15 @@ pub struct PlanArgs {
     pub shard: Option<String>,
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
+    /// Most baselines the plan may have (1 to 4294967295).
+    #[arg(long, default_value_t = rotorsweep::sweep::spec::DEFAULT_MAX_BASELINES, value_name = "N", allow_negative_numbers = true, value_parser = super::args::max_baselines)]
+    pub max_baselines: usize,
+}
+
+#[derive(Args, Debug)]
+pub struct VerifyArgs {
+    /// The dataset folder (OUT/NAME).
+    pub dir: PathBuf,
 }
 
 fn parse_shard(s: &Option<String>) -> Result<Shard, CliError> {
@@ -66,25 +81,42 @@ fn parse_shard(s: &Option<String>) -> Result<Shard, CliError> {
     })
 }
 
-fn load(spec: &std::path::Path) -> Result<(Spec, Plan), CliError> {
-    let spec = Spec::load(spec).map_err(CliError::bad_input)?;
-    let plan = Plan::new(&spec);
-    Ok((spec, plan))
+/// The validated spec, its warnings printed on stderr.
+fn load(spec: &std::path::Path, max_baselines: usize) -> Result<Spec, CliError> {
+    let spec = Spec::load_with(spec, Limits { max_baselines }).map_err(CliError::bad_input)?;
+    for w in &spec.warnings {
+        eprintln!("rotorsweep: warning: {w}");
+    }
+    Ok(spec)
 }
 
-/// An indicatif bar with ETA on stderr.
-struct Bar(ProgressBar);
+/// Progress on stderr: an indicatif bar with ETA on a terminal (none with
+/// `--quiet` or off a terminal), warnings always.
+struct Bar(Option<ProgressBar>);
 
 impl Progress for Bar {
     fn start(&self, total: u64) {
-        self.0.set_length(total);
-        self.0.reset_eta();
+        if let Some(b) = &self.0 {
+            b.set_length(total);
+            b.reset_eta();
+        }
     }
     fn advance(&self, ok: u64, failed: u64) {
-        self.0.inc(ok + failed);
+        if let Some(b) = &self.0 {
+            b.inc(ok + failed);
+        }
     }
     fn finish(&self) {
-        self.0.finish_and_clear();
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
+    }
+    fn warn(&self, message: &str) {
+        let line = || eprintln!("rotorsweep: warning: {}", super::one_line_excerpt(message));
+        match &self.0 {
+            Some(b) => b.suspend(line),
+            None => line(),
+        }
     }
 }
 
@@ -93,7 +125,8 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
     if args.flush_seconds.is_nan() || args.flush_seconds < 0.0 {
         return Err(CliError::bad_input("--flush-seconds must be ≥ 0"));
     }
-    let (spec, plan) = load(&args.spec)?;
+    let spec = load(&args.spec, args.max_baselines)?;
+    let plan = Plan::new(&spec);
     let options = RunOptions {
         threads: args.threads,
         shard,
@@ -106,23 +139,27 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
     };
     let show_bar =
         !args.quiet && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
-    let bar = Bar(ProgressBar::with_draw_target(
-        Some(0),
-        ProgressDrawTarget::stderr(),
-    ));
-    if show_bar {
-        bar.0.set_style(
+    let bar = Bar(show_bar.then(|| {
+        let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+        bar.set_style(
             ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {pos}/{len} baselines  {per_sec}  ETA {eta}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-    }
-    let progress: &dyn Progress = if show_bar { &bar } else { &NoProgress };
+        bar
+    }));
+    let progress: &dyn Progress = &bar;
     let summary = sweep::run_sweep(&spec, &plan, &StandardAnalysis::new(), &options, progress)
         .map_err(|e| match e {
+            // the output folder is an input: one that holds another sweep,
+            // damage it cannot repair, or a file-system problem (not a
+            // folder, read-only, full) is bad input
             SweepError::Conflict { .. } => CliError::bad_input(e),
+            SweepError::Dataset(_) => {
+                CliError::bad_input(format!("--out {}: {e}", args.out.display()))
+            }
             e => CliError::failed(e),
         })?;
     if !args.quiet {
@@ -162,7 +199,7 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
 
 pub fn plan(args: &PlanArgs) -> Result<i32, CliError> {
     let shard = parse_shard(&args.shard)?;
-    let (spec, plan) = load(&args.spec)?;
+    let spec = load(&args.spec, args.max_baselines)?;
     let d = &spec.design;
     let design_points: usize = [
         d.gj_scale.len(),
@@ -195,140 +232,181 @@ pub fn plan(args: &PlanArgs) -> Result<i32, CliError> {
             header.push(format!("station{b}_{what}_scale"));
         }
     }
-    let selected: Vec<&sweep::Baseline> = plan.shard(shard).collect();
+    let total = spec.baseline_count();
+    // baselines i < total with i mod N = K
+    let in_shard = if shard.index < total {
+        (total - shard.index).div_ceil(shard.count)
+    } else {
+        0
+    };
     let summary = format!(
         "{}: {} baselines = {} configuration(s) × {} speed(s) × {} design point(s){}",
         spec.name,
-        plan.baselines.len(),
+        total,
         spec.configurations.len(),
         spec.speeds_kt.len(),
         design_points,
         if shard.count > 1 {
             format!(
                 "; shard {}/{}: {} baselines",
-                shard.index,
-                shard.count,
-                selected.len()
+                shard.index, shard.count, in_shard
             )
         } else {
             String::new()
         }
     );
     let stdout = std::io::stdout();
-    let mut out = stdout.lock();
+    let mut out = std::io::BufWriter::new(stdout.lock());
     let io = |e: std::io::Error| CliError::failed(format!("writing the plan: {e}"));
-    match write_plan(&mut out, args.format, &summary, &header, &selected, &plan) {
+    let selected = || BaselineStream::new(&spec).filter(|b| shard.contains(b.index));
+    let names: Vec<&str> = spec
+        .configurations
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let written = write_plan(
+        &mut out,
+        args.format,
+        &summary,
+        &header,
+        in_shard,
+        &selected,
+        &names,
+    )
+    .and_then(|()| out.flush());
+    match written {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(EXIT_OK),
         Err(e) => Err(io(e)),
         Ok(()) => Ok(EXIT_OK),
     }
 }
 
-fn write_plan(
+/// The cells of one baseline's plan row.
+fn plan_cells(b: &sweep::Baseline, names: &[&str]) -> Vec<String> {
+    let mut r = vec![
+        b.index.to_string(),
+        b.key.clone(),
+        names[b.configuration].to_string(),
+    ];
+    r.extend(
+        [b.speed_kt, b.gj_scale, b.ei_flap_scale, b.ei_lag_scale]
+            .iter()
+            .chain(b.stations.iter().flatten())
+            .map(|x| x.to_string()),
+    );
+    r
+}
+
+/// Writes the plan's rows as they are made: JSON and CSV in one pass, the
+/// aligned table in two (the column widths first), so memory does not grow
+/// with the plan.
+fn write_plan<I: Iterator<Item = sweep::Baseline>>(
     out: &mut impl Write,
     format: Format,
     summary: &str,
     header: &[String],
-    selected: &[&sweep::Baseline],
-    plan: &Plan,
+    count: usize,
+    selected: &dyn Fn() -> I,
+    names: &[&str],
 ) -> std::io::Result<()> {
-    let io = |e: std::io::Error| e;
     match format {
         Format::Json => {
-            let rows: Vec<serde_json::Value> = selected
-                .iter()
-                .map(|b| {
-                    let mut m = serde_json::Map::new();
-                    m.insert("baseline".into(), b.index.into());
-                    m.insert("baseline_key".into(), b.key.clone().into());
-                    m.insert(
-                        "configuration".into(),
-                        plan.configuration_names[b.configuration].clone().into(),
-                    );
-                    for (k, v) in [
-                        ("speed_kt", b.speed_kt),
-                        ("gj_scale", b.gj_scale),
-                        ("ei_flap_scale", b.ei_flap_scale),
-                        ("ei_lag_scale", b.ei_lag_scale),
-                    ] {
-                        m.insert(k.into(), v.into());
-                    }
-                    for (name, v) in header[7..].iter().zip(b.stations.iter().flatten()) {
-                        m.insert(name.clone(), (*v).into());
-                    }
-                    serde_json::Value::Object(m)
-                })
-                .collect();
-            let doc = serde_json::json!({"count": selected.len(), "rows": rows});
-            writeln!(out, "{doc}").map_err(io)?;
+            write!(out, "{{\"count\":{count},\"rows\":[")?;
+            for (i, b) in selected().enumerate() {
+                let mut m = serde_json::Map::new();
+                m.insert("baseline".into(), b.index.into());
+                m.insert("baseline_key".into(), b.key.clone().into());
+                m.insert(
+                    "configuration".into(),
+                    names[b.configuration].to_string().into(),
+                );
+                for (k, v) in [
+                    ("speed_kt", b.speed_kt),
+                    ("gj_scale", b.gj_scale),
+                    ("ei_flap_scale", b.ei_flap_scale),
+                    ("ei_lag_scale", b.ei_lag_scale),
+                ] {
+                    m.insert(k.into(), v.into());
+                }
+                for (name, v) in header[7..].iter().zip(b.stations.iter().flatten()) {
+                    m.insert(name.clone(), (*v).into());
+                }
+                if i > 0 {
+                    write!(out, ",")?;
+                }
+                write!(out, "{}", serde_json::Value::Object(m))?;
+            }
+            writeln!(out, "]}}")?;
         }
-        Format::Csv | Format::Table => {
-            let cells: Vec<Vec<String>> = selected
-                .iter()
-                .map(|b| {
-                    let mut r = vec![
-                        b.index.to_string(),
-                        b.key.clone(),
-                        plan.configuration_names[b.configuration].clone(),
-                    ];
-                    r.extend(
-                        [b.speed_kt, b.gj_scale, b.ei_flap_scale, b.ei_lag_scale]
-                            .iter()
-                            .chain(b.stations.iter().flatten())
-                            .map(|x| x.to_string()),
-                    );
-                    r
-                })
-                .collect();
-            if format == Format::Csv {
-                eprintln!("{summary}");
-                writeln!(out, "{}", header.join(",")).map_err(io)?;
-                for r in &cells {
-                    let quoted: Vec<String> = r
-                        .iter()
-                        .map(|c| {
-                            if c.contains([',', '"']) {
-                                format!("\"{}\"", c.replace('"', "\"\""))
-                            } else {
-                                c.clone()
-                            }
-                        })
-                        .collect();
-                    writeln!(out, "{}", quoted.join(",")).map_err(io)?;
-                }
-            } else {
-                writeln!(out, "{summary}").map_err(io)?;
-                let widths: Vec<usize> = (0..header.len())
-                    .map(|i| {
-                        cells
-                            .iter()
-                            .map(|r| r[i].len())
-                            .chain([header[i].len()])
-                            .max()
-                            .unwrap_or(0)
-                    })
+        Format::Csv => {
+            eprintln!("{summary}");
+            writeln!(out, "{}", header.join(","))?;
+            for b in selected() {
+                let quoted: Vec<String> = plan_cells(&b, names)
+                    .iter()
+                    .map(|c| super::output::csv_field(c))
                     .collect();
-                let line = |items: &[String]| {
-                    items
-                        .iter()
-                        .zip(&widths)
-                        .enumerate()
-                        .map(|(i, (s, w))| {
-                            if i == 1 || i == 2 {
-                                format!("{s:<w$}")
-                            } else {
-                                format!("{s:>w$}")
-                            }
-                        })
-                        .collect::<Vec<_>>()
-                        .join("  ")
-                };
-                writeln!(out, "{}", line(header)).map_err(io)?;
-                for r in &cells {
-                    writeln!(out, "{}", line(r)).map_err(io)?;
+                writeln!(out, "{}", quoted.join(","))?;
+            }
+        }
+        Format::Table => {
+            writeln!(out, "{summary}")?;
+            let mut widths: Vec<usize> = header.iter().map(|h| h.len()).collect();
+            for b in selected() {
+                for (w, c) in widths.iter_mut().zip(plan_cells(&b, names)) {
+                    *w = (*w).max(c.len());
                 }
+            }
+            let line = |items: &[String]| {
+                items
+                    .iter()
+                    .zip(&widths)
+                    .enumerate()
+                    .map(|(i, (s, w))| {
+                        if i == 1 || i == 2 {
+                            format!("{s:<w$}")
+                        } else {
+                            format!("{s:>w$}")
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            };
+            writeln!(out, "{}", line(header))?;
+            for b in selected() {
+                writeln!(out, "{}", line(&plan_cells(&b, names)))?;
             }
         }
     }
     Ok(())
+}
+
+/// `rotorsweep verify DIR`: every problem one line on stdout, then a summary;
+/// exit 0 when there is none, 1 otherwise, 2 when DIR is not a dataset.
+pub fn verify(args: &VerifyArgs) -> Result<i32, CliError> {
+    let v = sweep::verify(&args.dir).map_err(CliError::bad_input)?;
+    let dir = args.dir.display();
+    for p in &v.problems {
+        println!("{}", super::one_line_excerpt(p));
+    }
+    let planned = v
+        .baselines_planned
+        .map_or("?".to_string(), |n| n.to_string());
+    if v.problems.is_empty() {
+        println!(
+            "{dir}: ok: {} of {planned} baselines complete; {} tables, {} parts, {} rows, every checksum and row count as recorded",
+            v.baselines_complete,
+            v.tables.len(),
+            v.parts(),
+            v.rows()
+        );
+        Ok(EXIT_OK)
+    } else {
+        println!(
+            "{dir}: {} problem(s); {} of {planned} baselines complete and intact",
+            v.problems.len(),
+            v.baselines_complete
+        );
+        Ok(EXIT_FAILED)
+    }
 }

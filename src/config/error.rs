@@ -12,8 +12,9 @@ pub struct Location {
     pub key: String,
     /// 1-based line and column of the key or value, when known.
     pub line_column: Option<(usize, usize)>,
-    /// The value came from a `--set` override rather than the file.
-    pub from_override: bool,
+    /// The `--set KEY=VALUE` override the problem comes from (the value, or
+    /// one it depends on, was set on the command line, not in the file).
+    pub from_set: Option<String>,
 }
 
 impl fmt::Display for Location {
@@ -25,8 +26,8 @@ impl fmt::Display for Location {
         if !self.key.is_empty() {
             write!(f, ": key `{}`", self.key)?;
         }
-        if self.from_override {
-            write!(f, " (from --set)")?;
+        if let Some(set) = &self.from_set {
+            write!(f, " (from --set {set})")?;
         }
         Ok(())
     }
@@ -47,6 +48,20 @@ pub enum ConfigError {
     Unknown { name: String, known: String },
     #[error("--set `{assignment}`: {reason}")]
     BadOverride { assignment: String, reason: String },
+}
+
+/// Something merely unusual in a configuration: computed as given, reported
+/// on stderr and in the dataset's manifest.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConfigWarning {
+    pub location: Location,
+    pub reason: String,
+}
+
+impl fmt::Display for ConfigWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.location, self.reason)
+    }
 }
 
 impl ConfigError {

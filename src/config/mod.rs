@@ -9,14 +9,35 @@ pub mod locate;
 mod schema;
 mod validate;
 
-pub use error::{ConfigError, Location};
+pub use error::{ConfigError, ConfigWarning, Location};
 pub use locate::closest;
 pub use schema::*;
 pub use validate::{
-    MAX_BLADES, STIFFNESS_RATIO, TIP_SPEED_M_S, element_count, element_stiffness_ratios,
+    MAX_BLADES, MAX_ELEMENTS, STIFFNESS_RATIO, STIFFNESS_RATIO_COMPUTABLE, TIP_SPEED_M_S,
+    element_count, element_stiffness_ratios, excerpt, safe_name_problem,
 };
 
 use std::path::Path;
+
+/// Largest input text file read (configurations, specs, boundary and C81
+/// files are kilobytes): a bigger one is refused before it is parsed.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// Reads a text input file of at most `limit` bytes (the size is checked
+/// before anything is read).
+pub fn read_text_limited(path: &Path, limit: u64) -> std::io::Result<String> {
+    let size = std::fs::metadata(path)?.len();
+    if size > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "{size} bytes, more than the {} MiB an input file of this kind may have",
+                limit >> 20
+            ),
+        ));
+    }
+    std::fs::read_to_string(path)
+}
 
 /// Configurations embedded in the binary: (name, TOML text).
 const SHIPPED: &[(&str, &str)] = &[
@@ -63,7 +84,7 @@ impl Source {
                 known: shipped_names().join(", "),
             });
         }
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = read_text_limited(path, MAX_INPUT_BYTES).map_err(|source| ConfigError::Io {
             file: name_or_path.to_string(),
             source,
         })?;
@@ -146,12 +167,62 @@ fn check_key_path(key: &str) -> Result<(), String> {
 
 /// Loads a shipped configuration or file, applies overrides, validates.
 pub fn load(name_or_path: &str, overrides: &[Override]) -> Result<Configuration, ConfigError> {
+    load_with_warnings(name_or_path, overrides).map(|(c, _)| c)
+}
+
+/// [`load`] with the configuration's warnings (values outside every
+/// helicopter that the model still computes correctly).
+pub fn load_with_warnings(
+    name_or_path: &str,
+    overrides: &[Override],
+) -> Result<(Configuration, Vec<ConfigWarning>), ConfigError> {
     let source = Source::resolve(name_or_path)?;
-    from_source(&source, overrides)
+    from_source_with_warnings(&source, overrides)
 }
 
 /// Parses and validates configuration text.
 pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configuration, ConfigError> {
+    from_source_with_warnings(source, overrides).map(|(c, _)| c)
+}
+
+/// The override (the last one) a value of any of `keys` comes from: an
+/// override of the key itself, of a table or array holding it, or of a
+/// value inside it.
+fn override_of<'a>(overrides: &'a [Override], keys: &[&str]) -> Option<&'a Override> {
+    let within = |inner: &str, outer: &str| {
+        inner == outer
+            || inner
+                .strip_prefix(outer)
+                .is_some_and(|rest| rest.starts_with(['.', '[']))
+    };
+    overrides
+        .iter()
+        .rev()
+        .find(|o| keys.iter().any(|k| within(k, &o.key) || within(&o.key, k)))
+}
+
+/// Where a problem is reported: its key in the file (line and column), or
+/// the `--set` it comes from.
+fn problem_location(source: &Source, overrides: &[Override], p: &validate::Problem) -> Location {
+    let keys: Vec<&str> = p.keys().collect();
+    let set = override_of(overrides, &keys).map(|o| format!("{}={}", o.key, o.value));
+    Location {
+        file: source.label.clone(),
+        line_column: if set.is_some() {
+            None
+        } else {
+            locate::locate(&source.text, &p.key)
+        },
+        key: p.key.clone(),
+        from_set: set,
+    }
+}
+
+/// [`from_source`] with the configuration's warnings.
+pub fn from_source_with_warnings(
+    source: &Source,
+    overrides: &[Override],
+) -> Result<(Configuration, Vec<ConfigWarning>), ConfigError> {
     let parsed: Configuration = toml::from_str(&source.text)
         .map_err(|e| deserialize_error(&source.label, &source.text, &e, false))?;
     let config = if overrides.is_empty() {
@@ -170,20 +241,10 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
     };
     let mut config = config;
     config.source_dir = source.base_dir.clone();
-    let problems = validate::problems(&config);
+    let (problems, warnings) = validate::check(&config);
     if let Some(p) = problems.into_iter().next() {
-        let from_override = overrides.iter().any(|o| p.key.starts_with(&o.key));
         return Err(ConfigError::Invalid {
-            location: Location {
-                file: source.label.clone(),
-                line_column: if from_override {
-                    None
-                } else {
-                    locate::locate(&source.text, &p.key)
-                },
-                key: p.key,
-                from_override,
-            },
+            location: problem_location(source, overrides, &p),
             reason: p.reason,
         });
     }
@@ -191,22 +252,24 @@ pub fn from_source(source: &Source, overrides: &[Override]) -> Result<Configurat
     if let Err(e) =
         crate::aero::airfoil::load_airfoil(&config.blade.airfoil, config.source_dir.as_deref())
     {
-        let from_override = overrides.iter().any(|o| o.key == "blade.airfoil");
-        return Err(ConfigError::Invalid {
-            location: Location {
-                file: source.label.clone(),
-                line_column: if from_override {
-                    None
-                } else {
-                    locate::locate(&source.text, "blade.airfoil")
-                },
-                key: "blade.airfoil".into(),
-                from_override,
-            },
+        let airfoil = validate::Problem {
+            key: "blade.airfoil".into(),
+            also: Vec::new(),
             reason: e.to_string(),
+        };
+        return Err(ConfigError::Invalid {
+            location: problem_location(source, overrides, &airfoil),
+            reason: airfoil.reason,
         });
     }
-    Ok(config)
+    let warnings = warnings
+        .into_iter()
+        .map(|w| ConfigWarning {
+            location: problem_location(source, overrides, &w),
+            reason: w.reason,
+        })
+        .collect();
+    Ok((config, warnings))
 }
 
 /// A deserialization error after `--set` overrides: blamed on the override
@@ -248,7 +311,20 @@ fn override_error(
             assignment: format!("{}={}", o.key, o.value),
             reason: reason.clone(),
         },
-        None => located,
+        None => {
+            let mut location = location.clone();
+            location.from_set = Some(
+                overrides
+                    .iter()
+                    .map(|o| format!("{}={}", o.key, o.value))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            );
+            ConfigError::Invalid {
+                location,
+                reason: reason.clone(),
+            }
+        }
     }
 }
 
@@ -268,6 +344,8 @@ fn deserialize_error(
     } else {
         at.map(|p| locate::line_column(text, p))
     };
+    // the --set is named by the caller (`override_error`)
+    let from_set = None;
     let mut key = at.map(|p| locate::key_at(text, p)).unwrap_or_default();
     let mut reason = message.clone();
     if let Some(missing) = locate::missing_field(&message) {
@@ -291,7 +369,7 @@ fn deserialize_error(
             file: file.to_string(),
             key,
             line_column,
-            from_override,
+            from_set,
         },
         reason,
     }

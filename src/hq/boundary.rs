@@ -125,10 +125,12 @@ impl BoundarySet {
     /// Reads a user-supplied boundary file.
     pub fn from_path(path: &Path) -> Result<Self, HqError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| HqError::Io {
-            file: file.clone(),
-            reason: e.to_string(),
-        })?;
+        let text = crate::config::read_text_limited(path, crate::config::MAX_INPUT_BYTES).map_err(
+            |e| HqError::Io {
+                file: file.clone(),
+                reason: e.to_string(),
+            },
+        )?;
         Self::from_toml(&text, &file)
     }
 
@@ -204,6 +206,50 @@ impl BoundarySet {
                 {
                     return Err(err(key(""), format!("duplicates boundary[{k}]")));
                 }
+            }
+        }
+        // Level 1 inside Level 2: every corner of the Level 1 boundary in the closed Level 2
+        // region and no corner of the Level 2 boundary strictly inside the Level 1 region (two
+        // polylines cross only where a corner of one lies on the wrong side of the other)
+        for (i, b1) in self
+            .boundaries
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.level == 1)
+        {
+            let Some((j, b2)) = self.boundaries.iter().enumerate().find(|(_, b)| {
+                b.level == 2 && b.axis == b1.axis && b.regime == b1.regime && b.mte == b1.mte
+            }) else {
+                continue;
+            };
+            let outside = b1
+                .points
+                .iter()
+                .position(|p| !b2.contains_closed(p.omega, p.tau_p));
+            let inside = b2.points.iter().position(|p| b1.contains(p.omega, p.tau_p));
+            if outside.is_some() || inside.is_some() {
+                let corner = match (outside, inside) {
+                    (Some(k), _) => format!(
+                        "its point {k} (ω {}, τp {}) lies outside the Level 2 region of boundary[{j}]",
+                        b1.points[k].omega, b1.points[k].tau_p
+                    ),
+                    (None, Some(k)) => format!(
+                        "point {k} of the Level 2 boundary[{j}] (ω {}, τp {}) lies inside its Level 1 region",
+                        b2.points[k].omega, b2.points[k].tau_p
+                    ),
+                    (None, None) => unreachable!(),
+                };
+                return Err(err(
+                    format!(
+                        "boundary[{i}] ({} {} {} level 1)",
+                        b1.axis.as_str(),
+                        b1.regime,
+                        b1.mte
+                    ),
+                    format!(
+                        "the Level 1 region must lie inside the Level 2 region (Level 1 is the better one: its boundary to the right of / below Level 2's), but {corner}; are the levels swapped?"
+                    ),
+                ));
             }
         }
         Ok(())
@@ -293,6 +339,38 @@ impl LevelBoundary {
             }
         }
         false
+    }
+
+    /// [`Self::contains`] including the boundary itself (to a relative 1e-12).
+    pub fn contains_closed(&self, omega: f64, tau_p: f64) -> bool {
+        let p = &self.points;
+        let tol = |x: f64| 1e-12 * x.abs().max(1e-12);
+        if omega < p[0].omega - tol(p[0].omega) {
+            return false;
+        }
+        if p.iter().any(|q| q.omega == omega && q.tau_p == tau_p) {
+            return true;
+        }
+        let last = p.last().unwrap();
+        if omega >= last.omega {
+            return tau_p <= last.tau_p + tol(last.tau_p);
+        }
+        // the highest τp of the chain at ω (a vertical step is part of the boundary)
+        let mut ceiling = f64::NEG_INFINITY;
+        for w in p.windows(2) {
+            if w[0].omega <= omega && omega <= w[1].omega {
+                let t = if w[1].omega > w[0].omega {
+                    (omega - w[0].omega) / (w[1].omega - w[0].omega)
+                } else {
+                    1.0
+                };
+                ceiling = ceiling.max(w[0].tau_p + t * (w[1].tau_p - w[0].tau_p));
+            }
+        }
+        if omega <= p[0].omega {
+            ceiling = ceiling.max(p[0].tau_p);
+        }
+        tau_p <= ceiling + tol(ceiling)
     }
 
     /// Signed distance from the boundary in scaled coordinates (Eq. 5), closest point kept.

@@ -394,7 +394,10 @@ fn evaluate_prepared(
             axis: axis.as_str().into(),
             regime: regime.into(),
             mte: "<any>".into(),
-            available: "none".into(),
+            available: format!(
+                "none: the boundary set(s) have no {} boundary for {regime}",
+                axis.as_str()
+            ),
         });
     }
     let mut found = Vec::with_capacity(wanted.len());
@@ -407,7 +410,14 @@ fn evaluate_prepared(
                 axis: axis.as_str().into(),
                 regime: regime.into(),
                 mte: name,
-                available: available.join(", "),
+                available: if available.is_empty() {
+                    format!(
+                        "none: the boundary set(s) have no {} boundary for {regime}",
+                        axis.as_str()
+                    )
+                } else {
+                    available.join(", ")
+                },
             });
         };
         found.push((name, set, l1, l2));

@@ -140,14 +140,102 @@ pub struct StateSpaceFile {
 
 const KNOWN_KEYS: [&str; 8] = ["a", "b", "c", "d", "input", "output", "response", "regime"];
 
+/// Largest state-space file read (a 2000-state model is about 80 MB of JSON).
+pub const MAX_STATE_SPACE_BYTES: u64 = 128 << 20;
+
+/// Most states of a model: the metrics decompose the n×n matrix A densely.
+pub const MAX_STATES: usize = 2000;
+
 /// Reads and validates a state-space JSON file; every error names the file, the key and why.
 pub fn read_state_space_file(path: &Path) -> Result<StateSpaceFile, HqError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| HqError::Io {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
+    let text =
+        crate::config::read_text_limited(path, MAX_STATE_SPACE_BYTES).map_err(|e| HqError::Io {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
     parse_state_space_json(&text, &file)
+}
+
+/// The path of the first key given twice in one JSON object of `text`, if any (serde_json
+/// keeps the last one silently). Walks the document once, keeping nothing but the keys of
+/// the objects open on the way.
+fn first_duplicate_key(text: &str) -> Result<Option<String>, serde_json::Error> {
+    use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
+    use std::cell::RefCell;
+    struct Walk<'a> {
+        path: String,
+        found: &'a RefCell<Option<String>>,
+    }
+    impl<'de> DeserializeSeed<'de> for Walk<'_> {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_any(self)
+        }
+    }
+    impl<'de> Visitor<'de> for Walk<'_> {
+        type Value = ();
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a JSON value")
+        }
+        fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_str<E>(self, _: &str) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_unit<E>(self) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let mut i = 0;
+            while seq
+                .next_element_seed(Walk {
+                    path: format!("{}[{i}]", self.path),
+                    found: self.found,
+                })?
+                .is_some()
+            {
+                i += 1;
+            }
+            Ok(())
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+            let mut seen = std::collections::HashSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let path = if self.path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{}.{key}", self.path)
+                };
+                if !seen.insert(key) && self.found.borrow().is_none() {
+                    *self.found.borrow_mut() = Some(path.clone());
+                }
+                map.next_value_seed(Walk {
+                    path,
+                    found: self.found,
+                })?;
+            }
+            Ok(())
+        }
+    }
+    let found = RefCell::new(None);
+    let mut de = serde_json::Deserializer::from_str(text);
+    Walk {
+        path: String::new(),
+        found: &found,
+    }
+    .deserialize(&mut de)?;
+    Ok(found.into_inner())
 }
 
 /// Parses the state-space JSON text; `file` is only used in error messages.
@@ -162,6 +250,12 @@ pub fn parse_state_space_json(text: &str, file: &str) -> Result<StateSpaceFile, 
         key: "<document>".into(),
         reason: format!("invalid JSON: {e}"),
     })?;
+    if let Ok(Some(key)) = first_duplicate_key(text) {
+        return Err(err(
+            &key,
+            "given twice: a JSON object's keys must be distinct (JSON readers differ in which one they keep)".into(),
+        ));
+    }
     let obj = root
         .as_object()
         .ok_or_else(|| err("<document>", "must be a JSON object".into()))?;
@@ -177,6 +271,15 @@ pub fn parse_state_space_json(text: &str, file: &str) -> Result<StateSpaceFile, 
     let b = matrix(obj, "b", file)?;
     let c = matrix(obj, "c", file)?;
     let d = matrix(obj, "d", file)?;
+    if a.nrows() > MAX_STATES {
+        return Err(err(
+            "a",
+            format!(
+                "{} states; at most {MAX_STATES} (the metrics decompose A densely)",
+                a.nrows()
+            ),
+        ));
+    }
     let model = StateSpace { a, b, c, d };
     model.validate(file)?;
     let index = |key: &str, bound: usize, what: &str| -> Result<usize, HqError> {

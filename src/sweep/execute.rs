@@ -10,7 +10,10 @@
 use super::analysis::{
     BaselineAnalysis, BaselineFailure, BaselineJob, BaselineOutput, BaselineRecord, Status,
 };
-use super::dataset::{Dataset, DatasetError, PartWriter, WriterSettings};
+use super::dataset::{
+    self, ChunkRecord, Dataset, DatasetError, Depth, IntegrityTimes, PartWriter, WriterSettings,
+    first_few, shard_words,
+};
 use super::plan::{Baseline, Plan, Shard, baseline_configuration};
 use super::spec::Spec;
 use super::table::{self, Rows, TableDef};
@@ -85,6 +88,9 @@ pub trait Progress {
     /// More baselines finished: `ok` of them ok, `failed` failed.
     fn advance(&self, _ok: u64, _failed: u64) {}
     fn finish(&self) {}
+    /// Something the user should know about the folder (a damaged chunk
+    /// re-run, a manifest rewritten), as it happens.
+    fn warn(&self, _message: &str) {}
 }
 
 /// No progress output.
@@ -107,6 +113,11 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// The first failure of this run: (baseline_key, status, message).
     pub first_failure: Option<(String, &'static str, String)>,
+    /// What the run found and repaired in the folder (also sent to
+    /// [`Progress::warn`]).
+    pub warnings: Vec<String>,
+    /// Seconds spent on the dataset's integrity checks.
+    pub integrity: IntegrityTimes,
 }
 
 impl RunSummary {
@@ -213,70 +224,144 @@ pub fn run_sweep(
             reason: c.reason,
         })?;
 
-    // Inspect and prepare the folder under its lock.
+    // Inspect, repair and prepare the folder under its lock.
+    let conflict = |reason: String| SweepError::Conflict {
+        folder: folder.clone(),
+        reason,
+    };
+    let mut warnings: Vec<String> = Vec::new();
+    let mut integrity = IntegrityTimes::default();
     let (done, run) = dataset.locked(|| -> Result<_, SweepError> {
         if options.overwrite {
             if options.shard.count > 1 {
-                return Err(SweepError::Conflict {
-                    folder: folder.clone(),
-                    reason: "--overwrite cannot be combined with --shard (shards would remove each other's results)"
+                return Err(conflict(
+                    "--overwrite cannot be combined with --shard (shards would remove each other's results)"
                         .into(),
-                });
+                ));
             }
-            dataset.remove_all(&tables)?;
+            dataset.begin_overwrite()?;
+        } else if dataset.overwrite_unfinished() {
+            warnings.push(format!(
+                "{}: an --overwrite of this folder was stopped before it had removed the previous results; the removal is finished now",
+                root.join(dataset::OVERWRITE_MARKER).display()
+            ));
+            dataset.begin_overwrite()?;
         }
-        if let Ok(text) = std::fs::read_to_string(dataset.manifest_path()) {
-            let manifest = serde_json::from_str::<serde_json::Value>(&text).ok();
-            if let Some(reason) = manifest.as_ref().and_then(|m| changed_input(m, spec)) {
-                return Err(SweepError::Conflict {
-                    folder: folder.clone(),
-                    reason,
-                });
+        let mut write_new_manifest = !dataset.manifest_path().exists();
+        match dataset.read_manifest() {
+            Ok(None) => {}
+            Ok(Some(manifest)) => {
+                let format = manifest.get("format").and_then(|f| f.as_str());
+                if format != Some(dataset::MANIFEST_FORMAT) {
+                    return Err(conflict(format!(
+                        "{}: format {}, not {}: written by another version of rotorsweep, without the records of its parts that a run checks; \
+                         choose another --out or pass --overwrite",
+                        dataset.manifest_path().display(),
+                        format.map_or("missing".to_string(), |f| format!("`{f}`")),
+                        dataset::MANIFEST_FORMAT
+                    )));
+                }
+                if let Some(reason) = changed_input(&manifest, spec) {
+                    return Err(conflict(reason));
+                }
+                let theirs = manifest.get("plan_fingerprint").and_then(|f| f.as_str());
+                if theirs != Some(fingerprint.as_str()) {
+                    return Err(conflict(different_sweep(&manifest, spec)));
+                }
             }
-            let theirs = manifest
-                .and_then(|m| m.get("plan_fingerprint").and_then(|f| f.as_str()).map(str::to_string));
-            if theirs.as_deref() != Some(fingerprint.as_str()) {
-                return Err(SweepError::Conflict {
-                    folder: folder.clone(),
-                    reason: "holds the results of a different sweep (its plan, settings, configurations or tables differ from this spec's); \
-                             choose another --out or pass --overwrite"
-                        .into(),
-                });
+            Err(reason) => {
+                warnings.push(format!(
+                    "{}: {reason}; written again from this spec (the chunk records carry the plan fingerprint, checked below)",
+                    dataset.manifest_path().display()
+                ));
+                write_new_manifest = true;
             }
         }
-        dataset.clean(&tables, &tag)?;
-        let done = dataset.completed()?;
-        let mine = plan.shard(options.shard).filter(|b| done.status.contains_key(&b.key)).count();
+        dataset.remove_stale_temporaries(&tag)?;
+        let t0 = Instant::now();
+        let survey = dataset.survey(Depth::Checksums)?;
+        integrity.survey_s += t0.elapsed().as_secs_f64();
+        refuse_what_was_not_written_here(&survey, &fingerprint).map_err(&conflict)?;
+
+        let mut done = vec![false; plan.baselines.len()];
+        let mut repair = Vec::new();
+        let mut mine = 0;
+        for c in &survey.chunks {
+            if let Some(b) = c.record.baselines.iter().find(|b| **b >= done.len()) {
+                return Err(conflict(format!(
+                    "{}: holds baseline {b}, beyond this plan's {} (an edited record?); remove it and its chunk's parts, or pass --overwrite",
+                    c.path.display(),
+                    done.len()
+                )));
+            }
+            let in_shard = c
+                .record
+                .baselines
+                .iter()
+                .filter(|b| options.shard.contains(**b))
+                .count();
+            mine += in_shard;
+            if c.problems.is_empty() {
+                for &b in &c.record.baselines {
+                    done[b] = true;
+                }
+            } else if in_shard == c.record.baselines.len() {
+                repair.push(c);
+            } else if in_shard > 0 {
+                return Err(conflict(format!(
+                    "{}; its chunk ({}) also holds baselines of other shards, so {} cannot re-run it alone: an unsharded `--resume` re-runs it",
+                    c.problems[0],
+                    c.path.display(),
+                    shard_words(options.shard)
+                )));
+            } else {
+                warnings.push(format!(
+                    "{}; a `--resume` of the shard that wrote it re-runs its baselines",
+                    c.problems[0]
+                ));
+            }
+        }
         // results of this slice, complete or not, need --resume (keep and
         // finish them; nothing to do when complete) or --overwrite
         let total = plan.shard(options.shard).count();
         if mine > 0 && !options.resume {
             let what = if options.shard.count > 1 { "shard" } else { "sweep" };
-            return Err(SweepError::Conflict {
-                folder: folder.clone(),
-                reason: if mine == total {
-                    format!(
-                        "already holds all {total} baselines of this {what} (complete); pass --resume to keep them \
-                         (nothing left to run), or --overwrite to start again"
-                    )
-                } else {
-                    format!(
-                        "already holds {mine} of the {total} baselines of this {what}; pass --resume to finish it, \
-                         or --overwrite to start again"
-                    )
-                },
-            });
+            return Err(conflict(if mine == total && repair.is_empty() {
+                format!(
+                    "already holds all {total} baselines of this {what} (complete); pass --resume to keep them \
+                     (nothing left to run), or --overwrite to start again"
+                )
+            } else {
+                format!(
+                    "already holds {mine} of the {total} baselines of this {what}; pass --resume to finish it, \
+                     or --overwrite to start again"
+                )
+            }));
         }
-        if !dataset.manifest_path().exists() {
-            write_manifest(&dataset, spec, plan, &tables)?;
+        for c in repair {
+            warnings.push(format!(
+                "{}; --resume runs the chunk's {} baseline(s) again",
+                first_few(&c.problems, 3),
+                c.record.baselines.len()
+            ));
+            dataset.remove_chunk(c)?;
         }
+        if write_new_manifest || options.overwrite {
+            let t0 = Instant::now();
+            write_manifest(&dataset, spec, plan, &tables, &fingerprint)?;
+            integrity.survey_s += t0.elapsed().as_secs_f64();
+        }
+        dataset.end_overwrite()?;
         let run = dataset.next_run(&tag)?;
         Ok((done, run))
     })??;
+    for w in &warnings {
+        progress.warn(w);
+    }
 
     let todo: Vec<&Baseline> = round_robin_by_condition(
         plan.shard(options.shard)
-            .filter(|b| !done.status.contains_key(&b.key))
+            .filter(|b| !done[b.index])
             .collect(),
     );
     let in_shard = plan.shard(options.shard).count();
@@ -294,7 +379,15 @@ pub fn run_sweep(
             message: e.to_string(),
         })?;
 
-    let mut writer = PartWriter::new(&dataset, plan, &tables, options.shard, run, options.writer)?;
+    let mut writer = PartWriter::new(
+        &dataset,
+        plan,
+        &tables,
+        options.shard,
+        run,
+        options.writer,
+        &fingerprint,
+    )?;
     let mut summary = RunSummary {
         dataset: root.clone(),
         threads,
@@ -305,6 +398,8 @@ pub fn run_sweep(
         failed: 0,
         wall_s: 0.0,
         first_failure: None,
+        warnings,
+        integrity,
     };
     progress.start(todo.len() as u64);
 
@@ -356,9 +451,13 @@ pub fn run_sweep(
         result
     });
     progress.finish();
+    summary.integrity.hashing_s += writer.integrity.hashing_s;
+    summary.integrity.records_s += writer.integrity.records_s;
     write_result?;
 
-    dataset.locked(|| write_manifest(&dataset, spec, plan, &tables))??;
+    let t0 = Instant::now();
+    dataset.locked(|| write_manifest(&dataset, spec, plan, &tables, &fingerprint))??;
+    summary.integrity.survey_s += t0.elapsed().as_secs_f64();
     summary.wall_s = started.elapsed().as_secs_f64();
     Ok(summary)
 }
@@ -437,6 +536,8 @@ fn write_all(
         }
         summary.ok += batch.ok;
         summary.failed += batch.failed;
+        chunk.ok += batch.ok;
+        chunk.failed += batch.failed;
         if summary.first_failure.is_none()
             && let Some((index, status, message)) = batch.first_failure
         {
@@ -448,14 +549,15 @@ fn write_all(
             || chunk_started.elapsed() >= max_age
             || buffered >= options.buffer_bytes.max(1);
         if full {
-            writer.commit(&mut chunk.rows)?;
+            writer.commit(&mut chunk.rows, chunk.ok, chunk.failed)?;
             chunk.rows.iter_mut().for_each(Rows::clear);
+            (chunk.ok, chunk.failed) = (0, 0);
             buffered = 0;
             chunk_started = Instant::now();
         }
     }
     if !chunk.rows[baselines].is_empty() {
-        writer.commit(&mut chunk.rows)?;
+        writer.commit(&mut chunk.rows, chunk.ok, chunk.failed)?;
     }
     Ok(())
 }
@@ -502,19 +604,120 @@ fn changed_input(manifest: &serde_json::Value, spec: &Spec) -> Option<String> {
     None
 }
 
-/// Writes `manifest.json`: the spec, the version, the plan, the schemas and
-/// the counts found in the folder (hold the lock).
+/// The spec's sections as the manifest records them (`spec`).
+fn spec_sections(spec: &Spec) -> serde_json::Value {
+    use serde_json::json;
+    json!({
+        "configurations": spec.configurations.iter().map(|c| json!({"name": c.name, "source": c.source})).collect::<Vec<_>>(),
+        "speeds_kt": spec.speeds_kt,
+        "design": spec.design,
+        "analysis": spec.analysis,
+        "sensitivities": spec.sensitivities,
+        "hq": spec.hq,
+    })
+}
+
+/// Why a folder whose manifest has another plan fingerprint is refused,
+/// naming the spec section that differs when one does.
+fn different_sweep(manifest: &serde_json::Value, spec: &Spec) -> String {
+    let ours = spec_sections(spec);
+    let theirs = manifest.get("spec");
+    let differing = ours
+        .as_object()
+        .into_iter()
+        .flatten()
+        .find_map(|(key, mine)| {
+            let other = theirs.and_then(|t| t.get(key));
+            (other != Some(mine)).then(|| {
+                let short = |v: Option<&serde_json::Value>| {
+                    let text = v.map_or("nothing".to_string(), |v| v.to_string());
+                    crate::config::excerpt(&text, 160)
+                };
+                format!(
+                    "`{key}` is {} there and {} in this spec",
+                    short(other),
+                    short(Some(mine))
+                )
+            })
+        });
+    let what = differing.unwrap_or_else(|| {
+        "its plan fingerprint differs (the configurations' content, a boundary file or the tables written)".into()
+    });
+    format!(
+        "holds the results of a different sweep under the same name: {what}; \
+         choose another --out or pass --overwrite"
+    )
+}
+
+/// Refuses what the folder holds that this sweep's runs did not write: part
+/// files no record lists, unreadable records, records of another plan,
+/// baselines recorded twice. Each reason names the files.
+fn refuse_what_was_not_written_here(
+    survey: &dataset::Survey,
+    fingerprint: &str,
+) -> Result<(), String> {
+    if !survey.strays.is_empty() {
+        let names: Vec<String> = survey
+            .strays
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        return Err(format!(
+            "{} not written by this dataset's runs (no chunk record lists {}; a copy, or a part of another dataset): \
+             remove or move {}, or pass --overwrite",
+            first_few(&names, 4),
+            if names.len() == 1 { "it" } else { "them" },
+            if names.len() == 1 { "it" } else { "them" },
+        ));
+    }
+    if let Some((path, reason)) = survey.bad_records.first() {
+        return Err(format!(
+            "{}: {reason}; `rotorsweep verify` lists every problem of the folder: remove the file (and the parts of its chunk), or pass --overwrite",
+            path.display()
+        ));
+    }
+    if let Some(c) = survey
+        .chunks
+        .iter()
+        .find(|c| c.record.plan_fingerprint != fingerprint)
+    {
+        return Err(format!(
+            "holds the results of a different sweep under the same name: {} has plan fingerprint {}, this spec {fingerprint}; \
+             choose another --out or pass --overwrite",
+            c.path.display(),
+            c.record.plan_fingerprint
+        ));
+    }
+    if let Some((b, records)) = survey.duplicates.first() {
+        let names: Vec<String> = records.iter().map(|p| p.display().to_string()).collect();
+        return Err(format!(
+            "baseline {b} is recorded by {} chunks ({}): a copied record? Remove the copy, or pass --overwrite",
+            names.len(),
+            names.join(", ")
+        ));
+    }
+    Ok(())
+}
+
+/// Writes `manifest.json`: the spec, the version, the plan, the schemas, the
+/// spec's warnings and the counts of the intact chunk records in the folder
+/// (hold the lock).
 pub fn write_manifest(
     dataset: &Dataset,
     spec: &Spec,
     plan: &Plan,
     tables: &[&'static TableDef],
+    fingerprint: &str,
 ) -> Result<(), DatasetError> {
     use serde_json::json;
-    let done = dataset.completed()?;
+    let (records, _) = dataset.records()?;
+    let records: Vec<&ChunkRecord> = records
+        .iter()
+        .map(|(_, r)| r)
+        .filter(|r| r.plan_fingerprint == fingerprint)
+        .collect();
     let mut all: Vec<&'static TableDef> = tables.to_vec();
     all.push(&table::BASELINES);
-    let parts = dataset.part_rows(&all)?;
     let keys = table::key_fields(plan);
     let mut table_docs = serde_json::Map::new();
     for t in &all {
@@ -525,7 +728,11 @@ pub fn write_manifest(
                 json!({"name": c.name, "type": c.ty.name(), "unit": c.unit, "description": c.description, "nullable": c.nullable})
             }))
             .collect();
-        let mine: Vec<_> = parts.iter().filter(|p| p.table == t.name).collect();
+        let mine: Vec<_> = records
+            .iter()
+            .flat_map(|r| r.parts.iter())
+            .filter(|p| p.table == t.name)
+            .collect();
         table_docs.insert(
             t.name.to_string(),
             json!({
@@ -548,31 +755,143 @@ pub fn write_manifest(
             })
         })
         .collect();
+    let complete: usize = records.iter().map(|r| r.baselines.len()).sum();
+    let ok: usize = records.iter().map(|r| r.ok).sum();
     let manifest = json!({
-        "format": "rotorsweep-dataset/1",
+        "format": dataset::MANIFEST_FORMAT,
         "rotorsweep_version": env!("CARGO_PKG_VERSION"),
         "name": spec.name,
         "spec_file": spec.file,
         "spec_text": spec.text,
-        "spec": {
-            "configurations": spec.configurations.iter().map(|c| json!({"name": c.name, "source": c.source})).collect::<Vec<_>>(),
-            "speeds_kt": spec.speeds_kt,
-            "design": spec.design,
-            "analysis": spec.analysis,
-            "sensitivities": spec.sensitivities,
-            "hq": spec.hq,
-        },
-        "plan_fingerprint": sweep_fingerprint(spec, plan, tables),
+        "spec": spec_sections(spec),
+        "plan_fingerprint": fingerprint,
         "inputs": spec.inputs,
+        "warnings": spec.warnings,
         "station_blocks": stations,
         "counts": {
             "baselines_planned": plan.baselines.len(),
-            "baselines_complete": done.status.len(),
-            "baselines_ok": done.ok(),
-            "baselines_failed": done.failed(),
+            "baselines_complete": complete,
+            "baselines_ok": ok,
+            "baselines_failed": complete - ok,
         },
         "tables": table_docs,
     });
     let text = serde_json::to_string_pretty(&manifest).unwrap_or_default();
     dataset.write_atomic("manifest.json", &text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::analysis::StandardAnalysis;
+
+    const BASE: &str = "name = \"t\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [0, 40]\n\
+        [design]\ngj_scale = [0.9, 1.1]\n[analysis]\nmodes = 6\n";
+
+    fn fingerprint_of(text: &str, dir: Option<&std::path::Path>) -> String {
+        let spec = Spec::parse("t.toml", text, dir).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let plan = Plan::new(&spec);
+        sweep_fingerprint(&spec, &plan, &StandardAnalysis::new().tables(&spec))
+    }
+
+    /// Two runs share a folder only with equal fingerprints: every setting
+    /// that changes a number must change it, and nothing else may. The list
+    /// is every key of a spec (docs/interface.md), each changed once.
+    #[test]
+    fn every_setting_that_changes_a_result_changes_the_fingerprint() {
+        let base = fingerprint_of(BASE, None);
+        let changed = [
+            BASE.replace("speeds_kt = [0, 40]", "speeds_kt = [0, 41]"),
+            BASE.replace("gj_scale = [0.9, 1.1]", "gj_scale = [0.9, 1.2]"),
+            BASE.replace("gj_scale = [0.9, 1.1]", "gj_scale = [1.1, 0.9]"),
+            BASE.replace(
+                "gj_scale = [0.9, 1.1]\n",
+                "gj_scale = [0.9, 1.1]\nei_flap_scale = [1.1]\n",
+            ),
+            BASE.replace(
+                "gj_scale = [0.9, 1.1]\n",
+                "gj_scale = [0.9, 1.1]\nei_lag_scale = [1.1]\n",
+            ),
+            BASE.replace(
+                "configurations = [\"bo105\"]",
+                "configurations = [\"uh60\"]",
+            ),
+            BASE.replace("modes = 6", "modes = 5"),
+            format!("{BASE}harmonics = 3\n"),
+            format!("{BASE}azimuths = 9\n"),
+            format!("{BASE}warm_start = false\n"),
+            format!("{BASE}trim_tolerance = 1e-9\n"),
+            format!("{BASE}through = \"hq\"\n"),
+            format!("{BASE}[sensitivities]\nparameters = [\"GJ\"]\n"),
+            format!("{BASE}[sensitivities]\nmethods = [\"total\"]\n"),
+            format!("{BASE}[sensitivities]\nfd_steps = [2e-4]\n"),
+            format!("{BASE}[sensitivities]\nelements = [0, 1]\n"),
+            format!("{BASE}[sensitivities]\nfd_elements = [0, 1]\n"),
+            format!("{BASE}[sensitivities]\nextrapolation_steps = [0.1]\n"),
+            format!("{BASE}[hq]\naxes = [\"pitch\"]\n"),
+            format!("{BASE}[hq]\nmte = \"all_other_uce1_attended\"\n"),
+            format!("{BASE}[hq]\nomega_min_rad_s = 0.5\n"),
+            format!("{BASE}[[design.station]]\nelements = [2]\n"),
+        ];
+        let mut seen = vec![base.clone()];
+        for text in &changed {
+            let f = fingerprint_of(text, None);
+            assert!(
+                !seen.contains(&f),
+                "unchanged or repeated fingerprint for\n{text}"
+            );
+            seen.push(f);
+        }
+        // what changes no number: comments, blank lines, key order, number spelling
+        let same = [
+            format!("# a comment\n{BASE}"),
+            BASE.replace("\n[design]", "\n\n[design]"),
+            BASE.replace("gj_scale = [0.9, 1.1]", "gj_scale = [0.90, 1.10]"),
+            BASE.replace(
+                "configurations = [\"bo105\"]\nspeeds_kt = [0, 40]",
+                "speeds_kt = [0.0, 40.0]\nconfigurations = [\"bo105\"]",
+            ),
+            format!("{BASE}harmonics = 4\n"),
+        ];
+        for text in &same {
+            assert_eq!(fingerprint_of(text, None), base, "{text}");
+        }
+    }
+
+    #[test]
+    fn a_configuration_or_boundary_file_s_content_changes_the_fingerprint() {
+        let dir =
+            std::env::temp_dir().join(format!("rotorsweep-fingerprint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bo105 = crate::config::shipped_text("bo105").unwrap();
+        std::fs::write(
+            dir.join("heli.toml"),
+            bo105.replace("name = \"bo105\"", "name = \"heli\""),
+        )
+        .unwrap();
+        let boundaries = include_str!("../../data/ads33/hover_low_speed.toml");
+        std::fs::write(dir.join("b.toml"), boundaries).unwrap();
+        let text = "name = \"t\"\nconfigurations = [\"heli.toml\"]\nspeeds_kt = [0]\n[hq]\nboundaries = \"b.toml\"\n";
+        let base = fingerprint_of(text, Some(&dir));
+        // one configuration value
+        std::fs::write(
+            dir.join("heli.toml"),
+            bo105
+                .replace("name = \"bo105\"", "name = \"heli\"")
+                .replace("mass_kg = 2100.0", "mass_kg = 2101.0"),
+        )
+        .unwrap();
+        let config_changed = fingerprint_of(text, Some(&dir));
+        assert_ne!(config_changed, base);
+        // one boundary point
+        let moved = boundaries.replacen("tau_p = 0.12", "tau_p = 0.125", 1);
+        assert_ne!(
+            moved, boundaries,
+            "the shipped file has a point at tau_p = 0.12"
+        );
+        std::fs::write(dir.join("b.toml"), moved).unwrap();
+        let boundary_changed = fingerprint_of(text, Some(&dir));
+        assert_ne!(boundary_changed, config_changed);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

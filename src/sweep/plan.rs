@@ -75,11 +75,22 @@ impl Shard {
     }
 }
 
-impl Plan {
-    /// Expands `spec` into its baselines.
-    pub fn new(spec: &Spec) -> Plan {
+/// The baselines of a spec in plan order, made one at a time (nothing is
+/// kept): what `rotorsweep plan` prints, in memory that does not grow with
+/// the grid.
+pub struct BaselineStream<'a> {
+    spec: &'a Spec,
+    /// Dimension sizes, outermost first.
+    sizes: Vec<usize>,
+    digits: Vec<usize>,
+    index: usize,
+    total: usize,
+}
+
+impl<'a> BaselineStream<'a> {
+    /// The stream of a validated spec (its size is bounded by validation).
+    pub fn new(spec: &'a Spec) -> BaselineStream<'a> {
         let d = &spec.design;
-        // Dimension sizes, outermost first.
         let mut sizes = vec![
             spec.configurations.len(),
             spec.speeds_kt.len(),
@@ -94,48 +105,83 @@ impl Plan {
                 s.ei_lag_scale.len(),
             ]);
         }
-        let total: usize = sizes.iter().product();
-        let mut digits = vec![0usize; sizes.len()];
-        let mut baselines = Vec::with_capacity(total);
-        for index in 0..total {
-            let stations: Vec<[f64; 3]> = d
-                .stations
-                .iter()
-                .enumerate()
-                .map(|(b, s)| {
-                    let o = 5 + 3 * b;
-                    [
-                        s.gj_scale[digits[o]],
-                        s.ei_flap_scale[digits[o + 1]],
-                        s.ei_lag_scale[digits[o + 2]],
-                    ]
-                })
-                .collect();
-            let mut b = Baseline {
-                index,
-                key: String::new(),
-                configuration: digits[0],
-                speed_kt: spec.speeds_kt[digits[1]],
-                gj_scale: d.gj_scale[digits[2]],
-                ei_flap_scale: d.ei_flap_scale[digits[3]],
-                ei_lag_scale: d.ei_lag_scale[digits[4]],
-                stations,
-            };
-            b.key = baseline_key(&spec.configurations[b.configuration].name, &b, &d.stations);
-            baselines.push(b);
-            // Mixed-radix increment, last dimension fastest.
-            for pos in (0..digits.len()).rev() {
-                digits[pos] += 1;
-                if digits[pos] < sizes[pos] {
-                    break;
-                }
-                digits[pos] = 0;
-            }
+        BaselineStream {
+            spec,
+            digits: vec![0; sizes.len()],
+            total: spec.baseline_count(),
+            sizes,
+            index: 0,
         }
+    }
+
+    /// Baselines in the whole plan.
+    pub fn total(&self) -> usize {
+        self.total
+    }
+}
+
+impl Iterator for BaselineStream<'_> {
+    type Item = Baseline;
+
+    fn next(&mut self) -> Option<Baseline> {
+        if self.index >= self.total {
+            return None;
+        }
+        let (spec, digits) = (self.spec, &mut self.digits);
+        let d = &spec.design;
+        let stations: Vec<[f64; 3]> = d
+            .stations
+            .iter()
+            .enumerate()
+            .map(|(b, s)| {
+                let o = 5 + 3 * b;
+                [
+                    s.gj_scale[digits[o]],
+                    s.ei_flap_scale[digits[o + 1]],
+                    s.ei_lag_scale[digits[o + 2]],
+                ]
+            })
+            .collect();
+        let mut b = Baseline {
+            index: self.index,
+            key: String::new(),
+            configuration: digits[0],
+            speed_kt: spec.speeds_kt[digits[1]],
+            gj_scale: d.gj_scale[digits[2]],
+            ei_flap_scale: d.ei_flap_scale[digits[3]],
+            ei_lag_scale: d.ei_lag_scale[digits[4]],
+            stations,
+        };
+        b.key = baseline_key(&spec.configurations[b.configuration].name, &b, &d.stations);
+        // Mixed-radix increment, last dimension fastest.
+        for pos in (0..digits.len()).rev() {
+            digits[pos] += 1;
+            if digits[pos] < self.sizes[pos] {
+                break;
+            }
+            digits[pos] = 0;
+        }
+        self.index += 1;
+        Some(b)
+    }
+}
+
+impl Plan {
+    /// Expands `spec` into its baselines (the spec's validation bounded
+    /// their number, [`super::spec::Limits`]).
+    pub fn new(spec: &Spec) -> Plan {
+        let stream = BaselineStream::new(spec);
+        let mut baselines = Vec::with_capacity(stream.total());
+        baselines.extend(stream);
         Plan {
             baselines,
             configuration_names: spec.configurations.iter().map(|c| c.name.clone()).collect(),
-            station_elements: d.stations.iter().map(|s| s.elements.clone()).collect(),
+            station_elements: spec
+                .design
+                .stations
+                .iter()
+                .map(|s| s.elements.clone())
+                .collect(),
         }
     }
 
@@ -296,6 +342,37 @@ gj_scale = [0.9, 1.1]
         assert!(seen.iter().all(|&n| n == 1));
         assert!(Shard::parse("3/3").is_err());
         assert_eq!(Shard::parse("2/3"), Ok(Shard { index: 2, count: 3 }));
+    }
+
+    #[test]
+    fn a_shard_is_the_documented_slice() {
+        // docs/cluster.md: baseline i belongs to shard i mod N. A partition is
+        // not enough (any permutation is one): each shard must be exactly
+        // {K, K + N, K + 2N, …}, written out here without `contains`.
+        let p = Plan::new(&spec(TEXT));
+        for n in 1..=7 {
+            for k in 0..n {
+                let got: Vec<usize> = p
+                    .shard(Shard { index: k, count: n })
+                    .map(|b| b.index)
+                    .collect();
+                let want: Vec<usize> = (0..)
+                    .map(|j| k + j * n)
+                    .take_while(|i| *i < p.baselines.len())
+                    .collect();
+                assert_eq!(got, want, "shard {k}/{n}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_stream_is_the_plan_and_counts_its_size() {
+        let s = spec(TEXT);
+        let p = Plan::new(&s);
+        let streamed: Vec<Baseline> = BaselineStream::new(&s).collect();
+        assert_eq!(streamed, p.baselines);
+        assert_eq!(s.baseline_count(), 2 * 3 * 2 * 2 * 2);
+        assert_eq!(BaselineStream::new(&s).total(), streamed.len());
     }
 
     #[test]

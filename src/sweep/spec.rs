@@ -10,7 +10,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Where in a spec a problem is: file, dotted key, line and column (the
-/// configuration's location type; `from_override` is always false here).
+/// configuration's location type; `from_set` is always `None` here).
 pub type SpecLocation = config::Location;
 
 /// Errors reading or validating a sweep spec.
@@ -433,9 +433,46 @@ pub struct Spec {
     pub analysis: AnalysisSettings,
     pub sensitivities: SensitivitySettings,
     pub hq: HqSettings,
-    /// Every input file, by content (configurations, then their airfoils).
+    /// Every input file, by content (configurations, then their airfoils,
+    /// then a user's Level-boundary file).
     pub inputs: Vec<InputFile>,
+    /// What is merely unusual in the spec and its configurations (computed
+    /// as given): one located line each, printed by the CLI and kept in the
+    /// manifest.
+    pub warnings: Vec<String>,
 }
+
+/// Bounds of a plan checked before anything is expanded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Most baselines a plan may have (`--max-baselines`).
+    pub max_baselines: usize,
+}
+
+/// Default of `--max-baselines`: a plan of this many baselines takes about
+/// 200 MB before anything runs (one key and its design values per baseline).
+pub const DEFAULT_MAX_BASELINES: usize = 1_000_000;
+
+/// Most baselines any plan may have (the tables' row buffers number
+/// baselines in 32 bits).
+pub const MAX_BASELINES: usize = u32::MAX as usize;
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_baselines: DEFAULT_MAX_BASELINES,
+        }
+    }
+}
+
+/// Most values of `[sensitivities] fd_steps` and `extrapolation_steps`
+/// (each value multiplies every baseline's rows).
+pub const MAX_STEPS: usize = 64;
+
+/// Smallest relative finite-difference step: below it the perturbed
+/// stiffness differs from the nominal in its last few digits only, and the
+/// difference of outputs computed to about 1e-12 relative is rounding.
+pub const MIN_FD_STEP: f64 = 1e-10;
 
 /// Trim azimuths N_ψ of every baseline (the trim's default).
 pub const TRIM_AZIMUTHS: usize = 24;
@@ -486,25 +523,94 @@ impl Spec {
     /// Reads and validates a spec file. Relative configuration paths are
     /// looked up next to the spec first, then from the working directory.
     pub fn load(path: &Path) -> Result<Spec, SpecError> {
+        Spec::load_with(path, Limits::default())
+    }
+
+    /// [`Spec::load`] with other [`Limits`].
+    pub fn load_with(path: &Path, limits: Limits) -> Result<Spec, SpecError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io {
-            file: file.clone(),
-            source,
+        let text = config::read_text_limited(path, config::MAX_INPUT_BYTES).map_err(|source| {
+            SpecError::Io {
+                file: file.clone(),
+                source,
+            }
         })?;
-        Spec::parse(&file, &text, path.parent())
+        Spec::parse_with(&file, &text, path.parent(), limits)
     }
 
     /// Parses and validates spec text labelled `file`.
     pub fn parse(file: &str, text: &str, base_dir: Option<&Path>) -> Result<Spec, SpecError> {
+        Spec::parse_with(file, text, base_dir, Limits::default())
+    }
+
+    /// [`Spec::parse`] with other [`Limits`].
+    pub fn parse_with(
+        file: &str,
+        text: &str,
+        base_dir: Option<&Path>,
+        limits: Limits,
+    ) -> Result<Spec, SpecError> {
         let raw: RawSpec = toml::from_str(text).map_err(|e| deserialize_error(file, text, &e))?;
-        let mut v = Validator { file, text };
+        let mut v = Validator {
+            file,
+            text,
+            limits,
+            warnings: Vec::new(),
+        };
         v.check(raw, base_dir)
     }
+
+    /// The number of baselines (validated: at most [`Limits::max_baselines`]).
+    pub fn baseline_count(&self) -> usize {
+        grid_size(self.configurations.len(), &self.speeds_kt, &self.design).unwrap_or(usize::MAX)
+    }
 }
+
+/// The lists of a design grid, outermost first, with their keys.
+fn grid_lists<'a>(
+    gj: &'a [f64],
+    eif: &'a [f64],
+    eil: &'a [f64],
+    stations: impl Iterator<Item = [&'a [f64]; 3]>,
+) -> Vec<(String, usize)> {
+    let mut lists = vec![
+        ("design.gj_scale".to_string(), gj.len()),
+        ("design.ei_flap_scale".to_string(), eif.len()),
+        ("design.ei_lag_scale".to_string(), eil.len()),
+    ];
+    for (b, s) in stations.enumerate() {
+        for (name, list) in ["gj_scale", "ei_flap_scale", "ei_lag_scale"].iter().zip(s) {
+            lists.push((format!("design.station[{b}].{name}"), list.len()));
+        }
+    }
+    lists
+}
+
+/// Configurations × speeds × design points, `None` on overflow.
+fn grid_size(configurations: usize, speeds: &[f64], d: &DesignGrid) -> Option<usize> {
+    let lists = grid_lists(
+        &d.gj_scale,
+        &d.ei_flap_scale,
+        &d.ei_lag_scale,
+        d.stations
+            .iter()
+            .map(|s| [&s.gj_scale[..], &s.ei_flap_scale[..], &s.ei_lag_scale[..]]),
+    );
+    lists
+        .iter()
+        .try_fold(configurations.checked_mul(speeds.len())?, |n, (_, l)| {
+            n.checked_mul(*l)
+        })
+}
+
+impl Spec {}
 
 struct Validator<'a> {
     file: &'a str,
     text: &'a str,
+    limits: Limits,
+    /// Located warnings collected on the way.
+    warnings: Vec<String>,
 }
 
 impl Validator<'_> {
@@ -513,7 +619,7 @@ impl Validator<'_> {
             file: self.file.to_string(),
             key: key.to_string(),
             line_column: locate::locate(self.text, key),
-            from_override: false,
+            from_set: None,
         }
     }
 
@@ -524,7 +630,8 @@ impl Validator<'_> {
         }
     }
 
-    /// A non-empty list of distinct values, each satisfying `ok`.
+    /// A non-empty list of distinct values, each satisfying `ok` (the
+    /// repeats found by sorting: a list may be long).
     fn values(
         &self,
         key: &str,
@@ -539,14 +646,22 @@ impl Validator<'_> {
             if !x.is_finite() || !ok(x) {
                 return Err(self.invalid(&format!("{key}[{i}]"), format!("{x} is not {what}")));
             }
-            if values[..i].contains(&x) {
-                return Err(self.invalid(
-                    &format!("{key}[{i}]"),
-                    format!("{x} is listed twice (every value must be distinct)"),
-                ));
-            }
+        }
+        if let Some(i) = first_repeat(values) {
+            return Err(self.invalid(
+                &format!("{key}[{i}]"),
+                format!(
+                    "{} is listed twice (every value must be distinct)",
+                    values[i]
+                ),
+            ));
         }
         Ok(())
+    }
+
+    fn warn(&mut self, key: &str, reason: impl std::fmt::Display) {
+        let location = self.location(key);
+        self.warnings.push(format!("{location}: {reason}"));
     }
 
     fn scales(&self, key: &str, values: &[f64]) -> Result<(), SpecError> {
@@ -555,18 +670,16 @@ impl Validator<'_> {
 
     fn check(&mut self, mut raw: RawSpec, base_dir: Option<&Path>) -> Result<Spec, SpecError> {
         let name = raw.name.trim();
-        if name.is_empty()
-            || name == "."
-            || name == ".."
-            || name.contains(['/', '\\'])
-            || name.starts_with(['.', '_'])
-        {
+        if let Some(reason) = config::safe_name_problem(name) {
             return Err(self.invalid(
                 "name",
-                format!(
-                    "`{}` cannot be an output folder name (non-empty, no `/` or `\\`, not starting with `.` or `_`)",
-                    raw.name
-                ),
+                format!("cannot be the output folder name: {reason}"),
+            ));
+        }
+        if name.starts_with('_') {
+            return Err(self.invalid(
+                "name",
+                format!("`{name}` cannot be the output folder name: it starts with `_` (folders readers skip)"),
             ));
         }
 
@@ -587,22 +700,23 @@ impl Validator<'_> {
                 return Err(self.invalid(&key, format!("`{c}` is listed twice")));
             }
             let resolved = resolve_configuration(c, base_dir);
-            let config = config::load(&resolved, &[]).map_err(|source| match source {
-                config::ConfigError::Unknown { .. } => {
-                    let mut reason = format!(
-                        "unknown configuration `{c}`: not a shipped name ({}) and no such file",
-                        config::shipped_names().join(", ")
-                    );
-                    if let Some(s) = config::closest(c, config::shipped_names()) {
-                        reason.push_str(&format!("; did you mean `{s}`?"));
+            let (config, config_warnings) =
+                config::load_with_warnings(&resolved, &[]).map_err(|source| match source {
+                    config::ConfigError::Unknown { .. } => {
+                        let mut reason = format!(
+                            "unknown configuration `{c}`: not a shipped name ({}) and no such file",
+                            config::shipped_names().join(", ")
+                        );
+                        if let Some(s) = config::closest(c, config::shipped_names()) {
+                            reason.push_str(&format!("; did you mean `{s}`?"));
+                        }
+                        self.invalid(&key, reason)
                     }
-                    self.invalid(&key, reason)
-                }
-                source => SpecError::Configuration {
-                    location: self.location(&key),
-                    source: Box::new(source),
-                },
-            })?;
+                    source => SpecError::Configuration {
+                        location: self.location(&key),
+                        source: Box::new(source),
+                    },
+                })?;
             if let Some(other) = configurations.iter().position(|o| o.name == config.name) {
                 return Err(self.invalid(
                     &key,
@@ -612,6 +726,11 @@ impl Validator<'_> {
                     ),
                 ));
             }
+            self.warnings.extend(
+                config_warnings
+                    .iter()
+                    .map(|w| format!("{w} (configurations[{i}])")),
+            );
             inputs.extend(configuration_inputs(c, &resolved, &config));
             configurations.push(SpecConfiguration {
                 name: config.name.clone(),
@@ -667,6 +786,7 @@ impl Validator<'_> {
             });
         }
 
+        self.plan_size(configurations.len(), &raw.speeds_kt, d)?;
         self.stiffness_magnitudes(&configurations, d)?;
 
         let a = &raw.analysis;
@@ -734,6 +854,34 @@ impl Validator<'_> {
                 |x| x > 0.0 && x < 1.0,
                 "a relative step in (0, 1)",
             )?;
+            self.at_most(MAX_STEPS, "sensitivities.fd_steps", s.fd_steps.len())?;
+            for (i, &h) in s.fd_steps.iter().enumerate() {
+                if h < MIN_FD_STEP {
+                    return Err(self.invalid(
+                        &format!("sensitivities.fd_steps[{i}]"),
+                        format!(
+                            "{h:e} is below {MIN_FD_STEP:e}: the perturbed stiffness p·(1 ± {h:e}) differs from p in its last digits only, and the difference of outputs computed to about 1e-12 relative is rounding, not a derivative"
+                        ),
+                    ));
+                }
+            }
+            let tolerance = raw.analysis.trim_tolerance;
+            if s.methods.contains(&SensitivityMethod::FdRetrim)
+                && let Some((i, h)) = s
+                    .fd_steps
+                    .iter()
+                    .enumerate()
+                    .find(|(_, h)| tolerance / **h > 1e-3)
+            {
+                let h = *h;
+                self.warn(
+                    &format!("sensitivities.fd_steps[{i}]"),
+                    format!(
+                        "fd_retrim at step {h:e} with trim_tolerance {tolerance:e}: the differences carry the re-trims' residual noise, of order tolerance/step = {:.1e} relative; computed as given",
+                        tolerance / h
+                    ),
+                );
+            }
         }
 
         if !s.extrapolation_steps.is_empty() {
@@ -750,6 +898,11 @@ impl Validator<'_> {
                 &s.extrapolation_steps,
                 |x| x != 0.0 && x.abs() < 1.0,
                 "a nonzero relative change in (−1, 1)",
+            )?;
+            self.at_most(
+                MAX_STEPS,
+                "sensitivities.extrapolation_steps",
+                s.extrapolation_steps.len(),
             )?;
         }
 
@@ -787,6 +940,13 @@ impl Validator<'_> {
             }
             let set = crate::hq::BoundarySet::from_path(&path)
                 .map_err(|e| self.invalid("hq.boundaries", e.to_string()))?;
+            inputs.push(InputFile {
+                role: "Level-boundary file".into(),
+                file: path.display().to_string(),
+                fingerprint: std::fs::read(&path)
+                    .map(|b| content_fingerprint(&b))
+                    .unwrap_or_else(|e| format!("unreadable: {e}")),
+            });
             let mut names: Vec<String> = set
                 .boundaries
                 .iter()
@@ -799,10 +959,14 @@ impl Validator<'_> {
                 return Err(self.invalid(
                     "hq.mte",
                     format!(
-                        "`{}` has no boundary in {} (classes there: {})",
+                        "`{}` has no boundary in {} ({})",
                         raw.hq.mte,
                         path.display(),
-                        names.join(", ")
+                        if names.is_empty() {
+                            "it has no Level 1 boundary at all, so no class".to_string()
+                        } else {
+                            format!("classes there: {}", names.join(", "))
+                        }
                     ),
                 ));
             }
@@ -845,18 +1009,76 @@ impl Validator<'_> {
             sensitivities: raw.sensitivities,
             hq: raw.hq,
             inputs,
+            warnings: std::mem::take(&mut self.warnings),
         })
     }
 
-    /// Every element's stiffness at the extremes of the design grid against
-    /// the configuration bounds ([`config::STIFFNESS_RATIO`]), naming the
-    /// scale that takes an element outside.
-    fn stiffness_magnitudes(
+    /// At most `most` values in the list `key`.
+    fn at_most(&self, most: usize, key: &str, n: usize) -> Result<(), SpecError> {
+        if n > most {
+            return Err(self.invalid(
+                key,
+                format!("lists {n} values; at most {most} (each multiplies every baseline's rows)"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The plan's size, counted with overflow checks before anything is
+    /// expanded, against [`Limits::max_baselines`]; the error names the
+    /// longest list.
+    fn plan_size(
         &self,
+        configurations: usize,
+        speeds: &[f64],
+        d: &RawDesign,
+    ) -> Result<(), SpecError> {
+        let lists = grid_lists(
+            &d.gj_scale,
+            &d.ei_flap_scale,
+            &d.ei_lag_scale,
+            d.station
+                .iter()
+                .map(|s| [&s.gj_scale[..], &s.ei_flap_scale[..], &s.ei_lag_scale[..]]),
+        );
+        let points = lists.iter().try_fold(1usize, |n, (_, l)| n.checked_mul(*l));
+        let total = points.and_then(|p| p.checked_mul(configurations)?.checked_mul(speeds.len()));
+        let most = self.limits.max_baselines.min(MAX_BASELINES);
+        if total.is_some_and(|t| t <= most) {
+            return Ok(());
+        }
+        let (key, _) = lists
+            .iter()
+            .cloned()
+            .chain([("speeds_kt".to_string(), speeds.len())])
+            .max_by_key(|(_, n)| *n)
+            .expect("lists are never empty");
+        let count = |x: Option<usize>| x.map_or("more than 2^64".to_string(), |n| n.to_string());
+        Err(self.invalid(
+            &key,
+            format!(
+                "the plan has {} baselines = {configurations} configuration(s) × {} speed(s) × {} design point(s), more than the limit of {most}{}; shorten the longest list (this one) or split the sweep",
+                count(total),
+                speeds.len(),
+                count(points),
+                if most < MAX_BASELINES {
+                    format!(" (`--max-baselines` raises it, up to {MAX_BASELINES})")
+                } else {
+                    String::new()
+                }
+            ),
+        ))
+    }
+
+    /// Every element's stiffness at the extremes of the design grid against
+    /// the configuration bounds: outside [`config::STIFFNESS_RATIO_COMPUTABLE`]
+    /// an error, outside [`config::STIFFNESS_RATIO`] a warning (the first
+    /// one), naming the scale that takes an element outside.
+    fn stiffness_magnitudes(
+        &mut self,
         configurations: &[SpecConfiguration],
         d: &RawDesign,
     ) -> Result<(), SpecError> {
-        let (lo, hi) = config::STIFFNESS_RATIO;
         let names = ["GJ", "EI_flap", "EI_lag"];
         let keys = ["gj_scale", "ei_flap_scale", "ei_lag_scale"];
         let extremes = |v: &[f64]| -> [(usize, f64); 2] {
@@ -872,6 +1094,7 @@ impl Validator<'_> {
             }
             [(lo_i, v[lo_i]), (hi_i, v[hi_i])]
         };
+        let mut warned = false;
         for c in configurations {
             for (e, (ratios, reference)) in config::element_stiffness_ratios(&c.config)
                 .iter()
@@ -887,32 +1110,51 @@ impl Validator<'_> {
                         .map(|(b, s)| (b, [&s.gj_scale, &s.ei_flap_scale, &s.ei_lag_scale][p]))
                         .collect();
                     for end in 0..2 {
-                        let (ui, us) = extremes(uniform)[end];
-                        let mut scale = us;
-                        let mut key = format!("design.{}[{ui}]", keys[p]);
-                        let mut culprit_alone = !(lo..=hi).contains(&(ratios[p] * us));
-                        for (b, list) in &blocks {
-                            let (bi, bs) = extremes(list)[end];
-                            scale *= bs;
-                            if !culprit_alone && !(lo..=hi).contains(&(ratios[p] * scale)) {
-                                key = format!("design.station[{b}].{}[{bi}]", keys[p]);
-                                culprit_alone = true;
+                        for (range, error) in [
+                            (config::STIFFNESS_RATIO_COMPUTABLE, true),
+                            (config::STIFFNESS_RATIO, false),
+                        ] {
+                            let (lo, hi) = range;
+                            let (ui, us) = extremes(uniform)[end];
+                            let mut scale = us;
+                            let mut key = format!("design.{}[{ui}]", keys[p]);
+                            let mut culprit_alone = !(lo..=hi).contains(&(ratios[p] * us));
+                            for (b, list) in &blocks {
+                                let (bi, bs) = extremes(list)[end];
+                                scale *= bs;
+                                if !culprit_alone && !(lo..=hi).contains(&(ratios[p] * scale)) {
+                                    key = format!("design.station[{b}].{}[{bi}]", keys[p]);
+                                    culprit_alone = true;
+                                }
                             }
-                        }
-                        let ratio = ratios[p] * scale;
-                        if !(lo..=hi).contains(&ratio) {
-                            return Err(self.invalid(
+                            let ratio = ratios[p] * scale;
+                            if (lo..=hi).contains(&ratio) || (!error && warned) {
+                                continue;
+                            }
+                            let what = format!(
+                                "takes element {} of `{}` to {} = {:.4e} N·m² = {:.3e}·m·Ω²·R⁴ (m·Ω²·R⁴ = {:.4e} N·m²)",
+                                e + 1,
+                                c.name,
+                                names[p],
+                                ratio * reference,
+                                ratio,
+                                reference
+                            );
+                            if error {
+                                return Err(self.invalid(
+                                    &key,
+                                    format!(
+                                        "{what}, outside [{lo:e}, {hi:e}]·m·Ω²·R⁴, the range the model is measured to compute (beyond it a blade is rigid, or a string, to every digit; helicopter blades lie within about 1e-4 to 0.1)"
+                                    ),
+                                ));
+                            }
+                            warned = true;
+                            self.warn(
                                 &key,
                                 format!(
-                                    "takes element {} of `{}` to {} = {:.4e} N·m² = {:.3e}·m·Ω²·R⁴ (m·Ω²·R⁴ = {:.4e} N·m²), outside [{lo:e}, {hi}]·m·Ω²·R⁴; real blades lie within about 1e-4 to 0.1",
-                                    e + 1,
-                                    c.name,
-                                    names[p],
-                                    ratio * reference,
-                                    ratio,
-                                    reference
+                                    "{what}, outside [{lo:e}, {hi}]·m·Ω²·R⁴ where helicopter blades lie (about 1e-4 to 0.1; a wind-turbine blade reaches 100); computed as given"
                                 ),
-                            ));
+                            );
                         }
                     }
                 }
@@ -979,6 +1221,18 @@ fn configuration_inputs(entry: &str, resolved: &str, c: &Configuration) -> Vec<I
         }
     }
     out
+}
+
+/// The index of the first value equal to an earlier one (by bits, as the
+/// keys are built), found by sorting: O(n log n) for any length.
+fn first_repeat(values: &[f64]) -> Option<usize> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
+    order
+        .windows(2)
+        .filter(|w| values[w[0]] == values[w[1]])
+        .map(|w| w[1])
+        .min()
 }
 
 /// A non-empty list without repeats.
@@ -1049,7 +1303,7 @@ fn deserialize_error(file: &str, text: &str, e: &toml::de::Error) -> SpecError {
             file: file.to_string(),
             key,
             line_column,
-            from_override: false,
+            from_set: None,
         },
         reason,
     }

@@ -779,7 +779,11 @@ impl Rows {
         self.baseline.append(&mut other.baseline);
     }
 
-    /// Removes every row.
+    /// The plan index of the baseline of every row.
+    pub fn baselines(&self) -> &[u32] {
+        &self.baseline
+    }
+
     /// Heap bytes the buffered rows hold (lengths, not capacities; strings
     /// at their lengths): what a chunk of rows costs in memory, for the
     /// writer's buffer budget.
@@ -800,6 +804,7 @@ impl Rows {
         cells + self.baseline.len() * std::mem::size_of::<u32>()
     }
 
+    /// Removes every row.
     pub fn clear(&mut self) {
         for b in &mut self.buffers {
             match b {

@@ -59,6 +59,25 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Refused as bad input: exit code 2, one line, no panic, containing every
+/// piece of `expect`.
+pub fn assert_bad(o: &Output, expect: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for piece in expect {
+        assert!(err.contains(piece), "`{piece}` missing from: {err}");
+    }
+}
+
+/// The shipped BO-105 configuration's text.
+pub fn bo105() -> String {
+    rotorsweep::config::shipped_text("bo105")
+        .unwrap()
+        .to_string()
+}
+
 /// A table read back: column names and rows of cells rendered exactly
 /// (floats by their bits), for comparisons between runs.
 #[derive(Debug, Clone, PartialEq)]
