@@ -7,7 +7,18 @@
 //!    with the blade-modes analysis as it is, and with a 60×60 eigenvalue
 //!    problem per baseline standing in for the finite-element modes;
 //! 3. peak resident memory of the release binary on a 20 000-baseline modes
-//!    sweep (`/usr/bin/time -v`, else polling `/proc/PID/status` VmHWM).
+//!    sweep (`/usr/bin/time -v`, else polling `/proc/PID/status` VmHWM);
+//! 4. the cost of the dataset's integrity checks (checksums of the parts as
+//!    they are written, the chunk records, the survey of the folder before a
+//!    run; the manifest, written before the records existed too, apart) as a
+//!    share of the sweep's wall time, measured inside the run, for the main job
+//!    (`sweeps/bo105-gj.toml`), a 200-baseline blade-modes sweep and the
+//!    engine-only 20 000-baseline sweep (no physics: the worst case, where a
+//!    chunk record's fsync is not hidden behind any computation); and what a
+//!    `--resume` of the finished
+//!    main job (every part read back and checksummed) and a `rotorsweep
+//!    verify` of it (also every part's rows per baseline) cost against the
+//!    sweep that wrote it.
 use rotorsweep::blade::{ModeOptions, rotating_modes};
 use rotorsweep::sweep::table::{Cell, MODES, TableDef};
 use rotorsweep::sweep::*;
@@ -101,14 +112,37 @@ impl BaselineAnalysis for ComputeModes {
 }
 
 fn sweep(spec: &Spec, analysis: &dyn BaselineAnalysis, threads: usize, out: &Path) -> f64 {
+    sweep_summary(spec, analysis, threads, out).wall_s
+}
+
+fn sweep_summary(
+    spec: &Spec,
+    analysis: &dyn BaselineAnalysis,
+    threads: usize,
+    out: &Path,
+) -> RunSummary {
     let _ = std::fs::remove_dir_all(out);
     let plan = Plan::new(spec);
     let mut options = RunOptions::new(out);
     options.threads = threads;
-    let t0 = Instant::now();
     let s = run_sweep(spec, &plan, analysis, &options, &NoProgress).unwrap();
     assert_eq!(s.ok, plan.baselines.len());
-    t0.elapsed().as_secs_f64()
+    s
+}
+
+/// The integrity checks' share of a run, one line.
+fn integrity_line(label: &str, s: &RunSummary) {
+    let i = s.integrity;
+    println!(
+        "  {label}: {:.3} s wall; integrity checks {:.1} ms = {:.3} % (hashing {:.1} ms, records {:.1} ms, survey {:.1} ms); manifest {:.1} ms",
+        s.wall_s,
+        i.total_s() * 1e3,
+        100.0 * i.total_s() / s.wall_s,
+        i.hashing_s * 1e3,
+        i.records_s * 1e3,
+        i.survey_s * 1e3,
+        i.manifest_s * 1e3
+    );
 }
 
 fn best_of(n: usize, mut f: impl FnMut() -> f64) -> f64 {
@@ -239,6 +273,42 @@ fn main() {
         ),
         None => println!("20 000-baseline modes sweep: peak RSS not measurable here"),
     }
+    // 4. Integrity checks: their share of the main job and of the engine-only sweep.
+    println!("integrity checks (measured inside the run; target ≤ 2 % of the wall time):");
+    let main_job =
+        Spec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/bo105-gj.toml")).unwrap();
+    let s = sweep_summary(&main_job, &standard, 2, &dir.join("main"));
+    integrity_line("sweeps/bo105-gj.toml, 21 baselines, 2 threads", &s);
+    let resume = {
+        let plan = Plan::new(&main_job);
+        let mut options = RunOptions::new(dir.join("main"));
+        options.threads = 2;
+        options.resume = true;
+        let t0 = Instant::now();
+        let r = run_sweep(&main_job, &plan, &standard, &options, &NoProgress).unwrap();
+        assert_eq!(r.skipped, plan.baselines.len());
+        (t0.elapsed().as_secs_f64(), r.integrity.survey_s)
+    };
+    let t0 = Instant::now();
+    let v = verify(&dir.join("main").join("bo105-gj")).unwrap();
+    let t_verify = t0.elapsed().as_secs_f64();
+    assert!(v.problems.is_empty(), "{:?}", v.problems);
+    println!(
+        "  --resume of the finished main job: {:.1} ms ({:.1} ms checking {} parts) = {:.2} % of the sweep; verify {:.1} ms = {:.2} %",
+        resume.0 * 1e3,
+        resume.1 * 1e3,
+        v.parts(),
+        100.0 * resume.0 / s.wall_s,
+        t_verify * 1e3,
+        100.0 * t_verify / s.wall_s
+    );
+    let s = sweep_summary(&small, &standard, 2, &dir.join("t2"));
+    integrity_line("200 baselines through the blade modes, 2 threads", &s);
+    let s = sweep_summary(&big, &NullModes, 1, &dir.join("null"));
+    integrity_line(
+        "engine only (NullModes: no physics, the worst case), 20 000 baselines, 1 thread",
+        &s,
+    );
     println!("load average after: {}", load().trim());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -209,12 +209,17 @@ pub struct IntegrityTimes {
     pub hashing_s: f64,
     /// Writing, syncing and renaming the chunk records.
     pub records_s: f64,
-    /// Checking the folder before the run (every record, every part's size
-    /// and checksum) and the manifest's counts from the records after it.
+    /// Checking the folder before the run: every record, every part's size
+    /// and checksum.
     pub survey_s: f64,
+    /// Writing the manifest (from the records) before and after the run: not
+    /// a check, and written before the records existed too (then from every
+    /// part's footer); kept apart.
+    pub manifest_s: f64,
 }
 
 impl IntegrityTimes {
+    /// The checks: hashing, records and survey (not the manifest).
     pub fn total_s(&self) -> f64 {
         self.hashing_s + self.records_s + self.survey_s
     }
@@ -548,13 +553,10 @@ impl Dataset {
         Ok(next)
     }
 
-    /// Writes `text` to `name` in the folder atomically (temporary, sync,
-    /// rename).
+    /// Writes `text` to `name` in the folder atomically (temporary + rename).
     pub fn write_atomic(&self, name: &str, text: &str) -> Result<(), DatasetError> {
         let tmp = self.root.join(format!(".{name}.tmp{}", std::process::id()));
-        let mut file = File::create(&tmp).map_err(io_err(&tmp))?;
-        file.write_all(text.as_bytes()).map_err(io_err(&tmp))?;
-        file.sync_all().map_err(io_err(&tmp))?;
+        fs::write(&tmp, text).map_err(io_err(&tmp))?;
         let path = self.root.join(name);
         fs::rename(&tmp, &path).map_err(io_err(&path))
     }

@@ -349,7 +349,7 @@ pub fn run_sweep(
         if write_new_manifest || options.overwrite {
             let t0 = Instant::now();
             write_manifest(&dataset, spec, plan, &tables, &fingerprint)?;
-            integrity.survey_s += t0.elapsed().as_secs_f64();
+            integrity.manifest_s += t0.elapsed().as_secs_f64();
         }
         dataset.end_overwrite()?;
         let run = dataset.next_run(&tag)?;
@@ -457,7 +457,7 @@ pub fn run_sweep(
 
     let t0 = Instant::now();
     dataset.locked(|| write_manifest(&dataset, spec, plan, &tables, &fingerprint))??;
-    summary.integrity.survey_s += t0.elapsed().as_secs_f64();
+    summary.integrity.manifest_s += t0.elapsed().as_secs_f64();
     summary.wall_s = started.elapsed().as_secs_f64();
     Ok(summary)
 }
