@@ -6,8 +6,10 @@
 # concurrent shards — and checks schema and values with
 # scripts/check_dataset.py, then draws the example plots with polars and with
 # pandas, the paper's figures, the step study and an extrapolation table;
-# checks a dataset that stops at the trim and tries the malformed inputs of
-# scripts/malformed_inputs.py; writes the nightly report of the nightly shards
+# checks a dataset that stops at the trim and tries the malformed and unusual
+# inputs of scripts/malformed_inputs.py; kills runs at random moments and
+# resumes them (scripts/kill_resume_check.py); `rotorsweep verify`s the
+# datasets; writes the nightly report of the nightly shards
 # and checks it in headless Chromium (Debian's chromium, apt-get installed when
 # missing and root; skipped with the reason printed otherwise), and the
 # report's --against diff on two datasets that differ in one value.
@@ -33,6 +35,7 @@ py="$venv/bin/python"
 
 echo "== bo105-gj (the README's main job)"
 "$bin" run "$root/sweeps/bo105-gj.toml" --out "$work/out" --quiet
+"$bin" verify "$work/out/bo105-gj"
 "$py" "$root/scripts/check_dataset.py" "$work/out/bo105-gj" --binary "$bin"
 "$py" "$root/scripts/torsion_vs_gj_polars.py" "$work/out/bo105-gj" "$work/torsion_polars.png" > /dev/null
 "$py" "$root/scripts/torsion_vs_gj_pandas.py" "$work/out/bo105-gj" "$work/torsion_pandas.png" > /dev/null
@@ -56,8 +59,13 @@ printf 'name = "through-trim"\nconfigurations = ["bo105"]\nspeeds_kt = [0, 40]\n
 "$bin" run "$work/through-trim.toml" --out "$work/out" --quiet
 "$py" "$root/scripts/check_dataset.py" "$work/out/through-trim" --binary "$bin"
 
-echo "== malformed inputs (exit 2, one located line each)"
+echo "== malformed and unusual inputs (exit 2 with one located line, a warning, or a checked result)"
 "$py" "$root/scripts/malformed_inputs.py" --binary "$bin" | tail -1
+
+echo "== kill -9 at 20 random moments of run, run --overwrite, run --resume, then --resume"
+t0=$SECONDS
+"$py" "$root/scripts/kill_resume_check.py" --binary "$bin" --kills 20
+echo "kill check: $((SECONDS - t0)) s"
 
 echo "== nightly, three concurrent shards into one folder"
 pids=()
@@ -66,6 +74,7 @@ for k in 0 1 2; do
   pids+=("$!")
 done
 for p in "${pids[@]}"; do wait "$p"; done
+"$bin" verify "$work/out/nightly"
 "$py" "$root/scripts/check_dataset.py" "$work/out/nightly" --binary "$bin"
 
 echo "== nightly report (scripts/nightly_report.py) of those shards, in headless Chromium"
