@@ -36,8 +36,10 @@ fn cells(line: &str) -> Vec<String> {
 
 /// Table name → column → unit, as docs/interface.md's "Tables" section writes them.
 fn documented_units() -> HashMap<String, HashMap<String, String>> {
-    let doc =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/interface.md")).unwrap();
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/interface.md"),
+    )
+    .unwrap();
     let mut out: HashMap<String, HashMap<String, String>> = HashMap::new();
     let mut table: Option<String> = None;
     for line in doc.lines() {
