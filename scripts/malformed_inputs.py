@@ -196,7 +196,7 @@ def spec_variants() -> list[tuple[str, str]]:
         ("spec 100 fd steps", h + '[sensitivities]\nmethods = ["fd_retrim"]\nfd_steps = [' + ", ".join(f"{1e-4 * (1 + i)}" for i in range(100)) + "]\n"),
         ("spec name with a newline", 'name = "a\\nb"\nconfigurations = ["bo105"]\nspeeds_kt = [0]\n'),
         ("spec name of 1 MB", 'name = "' + "x" * (1 << 20) + '"\nconfigurations = ["bo105"]\nspeeds_kt = [0]\n'),
-        ("spec 1e6 speeds listed twice", 'name = "t"\nconfigurations = ["bo105"]\nspeeds_kt = [' + ", ".join(["1"] * 1000000) + "]\n"),
+        ("spec 5e5 speeds listed twice", 'name = "t"\nconfigurations = ["bo105"]\nspeeds_kt = [' + ", ".join(["1"] * 500000) + "]\n"),
         ("spec scale 1e20", h + "[design]\ngj_scale = [1e20]\n"),
         ("spec swapped boundary file", h + '[hq]\nboundaries = "swapped.toml"\n'),
     ]
@@ -279,6 +279,9 @@ def cli_variants() -> list[tuple[str, list[str]]]:
         ("plan --max-baselines 1", ["plan", "spec.toml", "--max-baselines", "1"]),
         ("plan --max-baselines 2^32", ["plan", "spec.toml", "--max-baselines", "4294967296"]),
         ("hq key given twice", ["hq", "--state-space", "twice.json"]),
+        ("hq 4e6 numbers", ["hq", "--state-space", "numbers.json"]),
+        ("plan a spec of 3 MB", ["plan", "spec3mb.toml"]),
+        ("modes a configuration of 3 MB", ["modes", "--config", "heli3mb.toml"]),
         ("hq swapped boundaries", ["hq", "--state-space", "plant.json", "--boundaries", "swapped.toml"]),
         ("hq no class for the axis", ["hq", "--state-space", "plant.json", "--boundaries", "pitch-only.toml",
                                       "--axis", "roll", "--mte", "target_acquisition"]),
@@ -372,6 +375,9 @@ def main() -> int:
         (d / "plant.json").write_text(companion_json([16.0], den))
         twice = json.loads((d / "plant.json").read_text())
         (d / "twice.json").write_text(json.dumps(twice)[:-1] + ', "input": 1}')
+        (d / "spec3mb.toml").write_text(SPEC_HEAD + "# " + "x" * (3 << 20) + "\n")
+        (d / "heli3mb.toml").write_text(base + "# " + "x" * (3 << 20) + "\n")
+        (d / "numbers.json").write_text('{"a": [[' + ",".join(["0"] * 4000000) + ']]}')
         (d / "warn-spec.toml").write_text(SPEC_HEAD + "[design]\ngj_scale = [1.0, 1e5]\n")
         (d / "warn-lag.toml").write_text(SPEC_HEAD + "[design]\nei_lag_scale = [1e6]\n")
         (d / "warn-station.toml").write_text(SPEC_HEAD + "[[design.station]]\nelements = [2]\ngj_scale = [1e9]\n")

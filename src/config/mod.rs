@@ -20,8 +20,11 @@ pub use validate::{
 use std::path::Path;
 
 /// Largest input text file read (configurations, specs, boundary and C81
-/// files are kilobytes): a bigger one is refused before it is parsed.
-pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+/// files are kilobytes; a C81 table of 99 × 99 values in three blocks is
+/// 200 kB): a bigger one is refused before it is parsed. A TOML document
+/// takes about 70 bytes of memory per value parsed, so this bounds a
+/// spec's parse at about 150 MB.
+pub const MAX_INPUT_BYTES: u64 = 2 << 20;
 
 /// Reads a text input file of at most `limit` bytes (the size is checked
 /// before anything is read).
@@ -31,7 +34,7 @@ pub fn read_text_limited(path: &Path, limit: u64) -> std::io::Result<String> {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             format!(
-                "{size} bytes, more than the {} MiB an input file of this kind may have",
+                "{size} bytes, more than the {} MiB an input file of this kind may have (it would be parsed whole)",
                 limit >> 20
             ),
         ));

@@ -140,11 +140,18 @@ pub struct StateSpaceFile {
 
 const KNOWN_KEYS: [&str; 8] = ["a", "b", "c", "d", "input", "output", "response", "regime"];
 
-/// Largest state-space file read (a 2000-state model is about 80 MB of JSON).
-pub const MAX_STATE_SPACE_BYTES: u64 = 128 << 20;
-
 /// Most states of a model: the metrics decompose the n×n matrix A densely.
-pub const MAX_STATES: usize = 2000;
+/// The largest model a configuration gives has 12 + 2·16·32 = 1036 (16
+/// blades, 32 modes).
+pub const MAX_STATES: usize = 1200;
+
+/// Most numbers a state-space file may hold: A and C (C = I as `linearize`
+/// writes it) of a [`MAX_STATES`]-state model, B and D of a few inputs. The
+/// parsed document takes about 32 bytes per number, so at most about 100 MB.
+pub const MAX_STATE_SPACE_NUMBERS: usize = 3_000_000;
+
+/// Largest state-space file read (a 1036-state model is about 45 MB of JSON).
+pub const MAX_STATE_SPACE_BYTES: u64 = 64 << 20;
 
 /// Reads and validates a state-space JSON file; every error names the file, the key and why.
 pub fn read_state_space_file(path: &Path) -> Result<StateSpaceFile, HqError> {
@@ -250,6 +257,16 @@ pub fn parse_state_space_json(text: &str, file: &str) -> Result<StateSpaceFile, 
         key: "<document>".into(),
         reason: format!("invalid JSON: {e}"),
     })?;
+    // bound the document before it is parsed: a number per separator at most
+    let separators = text.bytes().filter(|b| *b == b',').count();
+    if separators >= MAX_STATE_SPACE_NUMBERS {
+        return Err(err(
+            "<document>",
+            format!(
+                "holds about {separators} numbers, more than the {MAX_STATE_SPACE_NUMBERS} of a model of at most {MAX_STATES} states (the metrics decompose A densely)"
+            ),
+        ));
+    }
     if let Ok(Some(key)) = first_duplicate_key(text) {
         return Err(err(
             &key,
@@ -275,7 +292,7 @@ pub fn parse_state_space_json(text: &str, file: &str) -> Result<StateSpaceFile, 
         return Err(err(
             "a",
             format!(
-                "{} states; at most {MAX_STATES} (the metrics decompose A densely)",
+                "{} states; at most {MAX_STATES} (the metrics decompose A densely; a configuration gives at most 1036)",
                 a.nrows()
             ),
         ));
