@@ -15,6 +15,11 @@ fn out_text(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// The exit code of `rotorsweep verify root`.
+fn verify_code(dir: &Path, root: &Path) -> Option<i32> {
+    run(dir, &["verify", root.to_str().unwrap()]).status.code()
+}
+
 /// 2 configurations × 3 speeds × 2 GJ × 2 station GJ = 24 baselines (modes only).
 fn modes_spec() -> String {
     spec_text("t", 3, 2, 1)
@@ -328,18 +333,12 @@ fn damage_in_another_shard_is_left_to_that_shard() {
         stderr(&o),
         out_text(&o)
     );
-    assert_eq!(
-        run(&dir, &["verify", root.to_str().unwrap()]).status.code(),
-        Some(1)
-    );
+    assert_eq!(verify_code(&dir, &root), Some(1));
     // shard 1's repairs it
     let o = run(&dir, &["run", "s.toml", "--shard", "1/2", "--resume"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(content(&root, &["baselines", "modes"]), reference);
-    assert_eq!(
-        run(&dir, &["verify", root.to_str().unwrap()]).status.code(),
-        Some(0)
-    );
+    assert_eq!(verify_code(&dir, &root), Some(0));
     // a chunk of the unsharded run holds every shard's baselines: a shard
     // cannot re-run it alone and says so
     let dir = temp_dir("integrity-unsharded-chunk");
