@@ -278,6 +278,7 @@ def cli_variants() -> list[tuple[str, list[str]]]:
         ("run --max-baselines 0", ["run", "spec.toml", "--max-baselines", "0"]),
         ("plan --max-baselines 1", ["plan", "spec.toml", "--max-baselines", "1"]),
         ("plan --max-baselines 2^32", ["plan", "spec.toml", "--max-baselines", "4294967296"]),
+        ("run a plan of 4.3e9 baselines under --max-baselines 2^32-1", ["run", "ceiling.toml", "--max-baselines", "4294967295"]),
         ("hq key given twice", ["hq", "--state-space", "twice.json"]),
         ("hq 4e6 numbers", ["hq", "--state-space", "numbers.json"]),
         ("plan a spec of 3 MB", ["plan", "spec3mb.toml"]),
@@ -376,6 +377,9 @@ def main() -> int:
         twice = json.loads((d / "plant.json").read_text())
         (d / "twice.json").write_text(json.dumps(twice)[:-1] + ', "input": 1}')
         (d / "spec3mb.toml").write_text(SPEC_HEAD + "# " + "x" * (3 << 20) + "\n")
+        # 1625^3 = 4.29e9 baselines: within --max-baselines' ceiling, more than `run` can hold
+        (d / "ceiling.toml").write_text('name = "t"\nconfigurations = ["bo105"]\nspeeds_kt = [0]\n[design]\n'
+                                        + "".join(f"{k} = [{grid(1625)}]\n" for k in ("gj_scale", "ei_flap_scale", "ei_lag_scale")))
         (d / "heli3mb.toml").write_text(base + "# " + "x" * (3 << 20) + "\n")
         (d / "numbers.json").write_text('{"a": [[' + ",".join(["0"] * 4000000) + ']]}')
         (d / "warn-spec.toml").write_text(SPEC_HEAD + "[design]\ngj_scale = [1.0, 1e5]\n")

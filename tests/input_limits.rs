@@ -156,6 +156,37 @@ fn huge_plans_are_refused_at_once_without_memory() {
         );
         assert!(peak_kb < 200_000, "{command}: peak {peak_kb} kB");
     }
+    // --max-baselines raised to its ceiling: 1625^3 = 4.29e9 baselines pass the
+    // count, but `run` keeps its plan (about 660 GB here), more than any
+    // machine this runs on has available: refused before it is expanded
+    let text = format!(
+        "name = \"t\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [0]\n[design]\ngj_scale = [{g}]\nei_flap_scale = [{g}]\nei_lag_scale = [{g}]\n",
+        g = grid(1625)
+    );
+    std::fs::write(dir.join("ceiling.toml"), &text).unwrap();
+    let t0 = Instant::now();
+    let (o, peak_kb) = run_with_peak_memory(
+        &dir,
+        &[
+            "run",
+            "ceiling.toml",
+            "--quiet",
+            "--max-baselines",
+            "4294967295",
+        ],
+    );
+    assert_bad(
+        &o,
+        &[
+            "ceiling.toml",
+            "4291015625 baselines",
+            "MB in memory",
+            "split the sweep",
+        ],
+    );
+    assert!(t0.elapsed() < Duration::from_secs(20), "{:?}", t0.elapsed());
+    assert!(peak_kb < 200_000, "run at the ceiling: peak {peak_kb} kB");
+    assert!(!dir.join("out").exists(), "nothing is written");
     // 24^14 design points overflow a 64-bit count; --max-baselines stops at the 32-bit row index
     let mut text = "name = \"t\"\nconfigurations = [\"bo105\"]\nspeeds_kt = [0]\n".to_string();
     for _ in 0..14 {

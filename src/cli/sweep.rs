@@ -126,7 +126,8 @@ pub fn run(args: &RunArgs) -> Result<i32, CliError> {
         return Err(CliError::bad_input("--flush-seconds must be ≥ 0"));
     }
     let spec = load(&args.spec, args.max_baselines)?;
-    let plan = Plan::new(&spec);
+    let plan = Plan::try_new(&spec)
+        .map_err(|e| CliError::bad_input(format!("{}: {e}", args.spec.display())))?;
     let options = RunOptions {
         threads: args.threads,
         shard,

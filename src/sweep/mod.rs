@@ -30,7 +30,7 @@ pub use execute::{NoProgress, Progress, RunOptions, RunSummary, SweepError, run_
 pub use memory::{
     InMemoryError, LinearModelOut, analyse_in_memory, linear_model_in_memory, parquet_bytes,
 };
-pub use plan::{Baseline, BaselineStream, Plan, Shard};
+pub use plan::{Baseline, BaselineStream, Plan, PlanTooLarge, Shard};
 pub use pole_references::PoleReferences;
 pub use sensitivities::OnPool;
 pub use spec::{Limits, Spec, SpecError};

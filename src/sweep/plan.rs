@@ -166,6 +166,35 @@ impl Iterator for BaselineStream<'_> {
     }
 }
 
+/// A plan `run` cannot hold in memory (`--max-baselines` raised past what the
+/// machine has), found before any of it is expanded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "the plan's {baselines} baselines take about {need_mb} MB in memory before anything runs (a run keeps its plan), {}; split the sweep into smaller specs",
+    match .available_mb {
+        Some(a) => format!("more than half the {a} MB this machine has available"),
+        None => "more than can be allocated".to_string(),
+    }
+)]
+pub struct PlanTooLarge {
+    pub baselines: usize,
+    pub need_mb: u64,
+    /// `MemAvailable` of /proc/meminfo, where there is one.
+    pub available_mb: Option<u64>,
+}
+
+/// Memory the system can give without swapping (`MemAvailable`), in bytes.
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = (info.lines().find_map(|l| l.strip_prefix("MemAvailable:"))?)
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb * 1024)
+}
+
 impl Plan {
     /// Expands `spec` into its baselines (the spec's validation bounded
     /// their number, [`super::spec::Limits`]).
@@ -173,6 +202,42 @@ impl Plan {
         let stream = BaselineStream::new(spec);
         let mut baselines = Vec::with_capacity(stream.total());
         baselines.extend(stream);
+        Plan::of(spec, baselines)
+    }
+
+    /// [`Plan::new`], unless the expanded plan would take more than half the
+    /// memory available: its size is estimated from the first baseline (the
+    /// struct, its key and its station scales, 16 bytes of allocator overhead
+    /// per heap block) before anything else is allocated, and the list is
+    /// reserved with a fallible allocation.
+    pub fn try_new(spec: &Spec) -> Result<Plan, PlanTooLarge> {
+        let mut stream = BaselineStream::new(spec);
+        let total = stream.total();
+        let Some(first) = stream.next() else {
+            return Ok(Plan::of(spec, Vec::new()));
+        };
+        let per_baseline = std::mem::size_of::<Baseline>()
+            + first.key.capacity()
+            + first.stations.len() * std::mem::size_of::<[f64; 3]>()
+            + 32;
+        let need = (total as u64).saturating_mul(per_baseline as u64);
+        let available = available_memory();
+        let too_large = PlanTooLarge {
+            baselines: total,
+            need_mb: need.div_ceil(1 << 20),
+            available_mb: available.map(|a| a >> 20),
+        };
+        if available.is_some_and(|a| need > a / 2) {
+            return Err(too_large);
+        }
+        let mut baselines = Vec::new();
+        baselines.try_reserve_exact(total).map_err(|_| too_large)?;
+        baselines.push(first);
+        baselines.extend(stream);
+        Ok(Plan::of(spec, baselines))
+    }
+
+    fn of(spec: &Spec, baselines: Vec<Baseline>) -> Plan {
         Plan {
             baselines,
             configuration_names: spec.configurations.iter().map(|c| c.name.clone()).collect(),
@@ -304,6 +369,15 @@ gj_scale = [0.9, 1.1]
         // Last dimension fastest: the second baseline differs in the station GJ only.
         assert_eq!(p.baselines[1].stations[0][0], 1.1);
         assert_eq!(p.baselines[1].gj_scale, 0.5);
+    }
+
+    #[test]
+    fn a_plan_that_fits_is_the_same_through_try_new() {
+        let s = spec(TEXT);
+        let (p, q) = (Plan::new(&s), Plan::try_new(&s).unwrap());
+        assert_eq!(p.baselines, q.baselines);
+        assert_eq!(p.configuration_names, q.configuration_names);
+        assert_eq!(p.station_elements, q.station_elements);
     }
 
     #[test]
