@@ -243,6 +243,63 @@ fn a_killed_overwrite_is_finished_by_the_next_run() {
 }
 
 #[test]
+fn a_damaged_chunk_record_is_named() {
+    let dir = temp_dir("integrity-records");
+    let clean = clean_run(&dir, &modes_spec(), "clean", &[]);
+    let reference = content(&clean, &["baselines", "modes"]);
+    let first_record = |root: &Path| {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(root.join("_records"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        v.sort();
+        v.remove(0)
+    };
+    // unreadable: its parts are listed by no record because of it, so the
+    // refusal names the record itself
+    let root = dir.join("unreadable/t");
+    copy_dir(&clean, &root);
+    let record = first_record(&root);
+    std::fs::write(&record, "{\"format\": ").unwrap();
+    let v = run(&dir, &["verify", root.to_str().unwrap()]);
+    assert_eq!(v.status.code(), Some(1));
+    assert!(
+        out_text(&v).contains(&file_name(&record)),
+        "{}",
+        out_text(&v)
+    );
+    let o = run(&dir, &["run", "s.toml", "--out", "unreadable", "--resume"]);
+    assert_bad(
+        &o,
+        &[
+            "_records",
+            &file_name(&record),
+            "not a readable chunk record",
+        ],
+    );
+    // inconsistent (a row count edited): the warning names the record, the
+    // chunk is run again and the dataset is the clean run's
+    let root = dir.join("edited/t");
+    copy_dir(&clean, &root);
+    let record = first_record(&root);
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    let rows = &mut r["parts"][0]["rows"];
+    *rows = (rows.as_u64().unwrap() + 1).into();
+    std::fs::write(&record, r.to_string()).unwrap();
+    assert_eq!(verify_code(&dir, &root), Some(1));
+    let o = run(&dir, &["run", "s.toml", "--out", "edited", "--resume"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("{}: its rows per baseline", file_name(&record))),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(content(&root, &["baselines", "modes"]), reference);
+    assert_eq!(verify_code(&dir, &root), Some(0));
+}
+
+#[test]
 fn the_manifest_lost_or_corrupt() {
     let dir = temp_dir("integrity-manifest");
     let clean = clean_run(&dir, &modes_spec(), "clean", &[]);

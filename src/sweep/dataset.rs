@@ -482,7 +482,10 @@ impl Dataset {
         let mut listed: HashSet<PathBuf> = HashSet::new();
         let mut owners: BTreeMap<usize, Vec<PathBuf>> = BTreeMap::new();
         for (path, record) in records {
-            let mut problems = record_consistency(&record);
+            let mut problems: Vec<String> = record_consistency(&record)
+                .into_iter()
+                .map(|p| format!("{}: {p}", path.display()))
+                .collect();
             for part in &record.parts {
                 let file = self.table_dir(&part.table).join(&part.file);
                 listed.insert(file.clone());

@@ -656,6 +656,13 @@ fn refuse_what_was_not_written_here(
     survey: &dataset::Survey,
     fingerprint: &str,
 ) -> Result<(), String> {
+    // an unreadable record first: the parts it listed are strays because of it
+    if let Some((path, reason)) = survey.bad_records.first() {
+        return Err(format!(
+            "{}: {reason}; `rotorsweep verify` lists every problem of the folder: remove the file (and the parts of its chunk), or pass --overwrite",
+            path.display()
+        ));
+    }
     if !survey.strays.is_empty() {
         let names: Vec<String> = survey
             .strays
@@ -668,12 +675,6 @@ fn refuse_what_was_not_written_here(
             first_few(&names, 4),
             if names.len() == 1 { "it" } else { "them" },
             if names.len() == 1 { "it" } else { "them" },
-        ));
-    }
-    if let Some((path, reason)) = survey.bad_records.first() {
-        return Err(format!(
-            "{}: {reason}; `rotorsweep verify` lists every problem of the folder: remove the file (and the parts of its chunk), or pass --overwrite",
-            path.display()
         ));
     }
     if let Some(c) = survey
