@@ -8,8 +8,8 @@
 # pandas, the paper's figures, the step study and an extrapolation table;
 # checks a dataset that stops at the trim and tries the malformed and unusual
 # inputs of scripts/malformed_inputs.py; kills runs at random moments and
-# resumes them (scripts/kill_resume_check.py); `rotorsweep verify`s the
-# datasets; writes the nightly report of the nightly shards
+# resumes them (scripts/kill_resume_check.py, 6 kills of each command);
+# `rotorsweep verify`s the datasets; writes the nightly report of the nightly shards
 # and checks it in headless Chromium (Debian's chromium, apt-get installed when
 # missing and root; skipped with the reason printed otherwise), and the
 # report's --against diff on two datasets that differ in one value.
@@ -62,9 +62,10 @@ printf 'name = "through-trim"\nconfigurations = ["bo105"]\nspeeds_kt = [0, 40]\n
 echo "== malformed and unusual inputs (exit 2 with one located line, a warning, or a checked result)"
 "$py" "$root/scripts/malformed_inputs.py" --binary "$bin" | tail -1
 
-echo "== kill -9 at 20 random moments of run, run --overwrite, run --resume, then --resume"
+# CI kills 6 times each (about a minute); docs/cluster.md quotes the 20 x 3 run
+echo "== kill -9 at 6 random moments of run, run --overwrite, run --resume, then --resume"
 t0=$SECONDS
-"$py" "$root/scripts/kill_resume_check.py" --binary "$bin" --kills 20
+"$py" "$root/scripts/kill_resume_check.py" --binary "$bin" --kills 6
 echo "kill check: $((SECONDS - t0)) s"
 
 echo "== nightly, three concurrent shards into one folder"

@@ -8,8 +8,12 @@ timings aside) and pass `rotorsweep verify`.
 
 The spec is the engine's: 1600 baselines through the blade modes, committed
 in chunks of 7 with no flush delay, so that kills land in every phase of a
-commit (parts written, record renamed, parts renamed). The kill moments are
-uniform over the measured duration of the command killed. `run --overwrite`
+commit (parts written, record renamed, parts renamed). Half the kill moments
+are uniform over the measured duration of the command killed, the other half
+uniform over its first EARLY_S seconds, where the folder is surveyed (every
+recorded part checksummed), an overwrite removes the old results and the
+first chunks are committed: a uniform draw over the whole run lands there
+once in dozens of kills. `run --overwrite`
 overwrites a complete dataset; `run --resume` resumes one a kill left
 half-done. Prints one line per command with the counts (killed while
 running, finished before the kill, final datasets equal, verified) and exits
@@ -47,6 +51,9 @@ through = "modes"
 """
 
 RUN = ["run", "s.toml", "--quiet", "--chunk-baselines", "7", "--flush-seconds", "0"]
+
+# the start of a command (see the docstring)
+EARLY_S = 0.1
 
 
 def agree(a: Path, b: Path) -> bool:
@@ -96,7 +103,8 @@ def main() -> int:
     rotorsweep(RUN + ["--out", "clean"])
     duration = time.monotonic() - t0
     clean = work / "clean" / "t"
-    print(f"clean run: {duration:.2f} s; kill moments uniform in [0, duration of the command]; seed {a.seed}")
+    print(f"clean run: {duration:.2f} s; kill moments uniform in [0, duration of the command] "
+          f"and (every other one) in [0, {EARLY_S} s]; seed {a.seed}")
     # a half-done dataset to resume, left by a kill half-way
     killed_at(RUN + ["--out", "half"], 0.5 * duration)
     half = work / "half" / "t"
@@ -113,7 +121,8 @@ def main() -> int:
             shutil.rmtree(out, ignore_errors=True)
             if start is not None:
                 shutil.copytree(start, out / "t")
-            if killed_at(RUN + ["--out", str(out)] + extra, rng.uniform(0.0, length)):
+            moment = rng.uniform(0.0, length if i % 2 == 0 else min(length, EARLY_S))
+            if killed_at(RUN + ["--out", str(out)] + extra, moment):
                 killed += 1
             else:
                 finished += 1
