@@ -11,7 +11,7 @@ from polars.testing import assert_frame_equal
 import rotorsweep
 
 DESIGN = {"gj_scale": 1.1, "station": [{"elements": [3, 4], "gj_scale": 0.9, "ei_lag_scale": 1.2}]}
-TIMING = [c for c in ("t_modes_s", "t_trim_s", "t_linearize_s", "t_hq_s", "t_sensitivities_s")]
+TIMING = [c for c in ("t_modes_s", "t_trim_s", "t_linearize_s", "t_hq_s", "t_sensitivities_s", "t_floquet_s")]
 
 
 @pytest.fixture(scope="module")
@@ -111,3 +111,47 @@ def test_analyze_many_equals_one_by_one_and_runs_in_parallel():
         for name in ("poles", "hq", "trim", "modes"):
             assert_frame_equal(a[name], b[name], check_exact=True)
     print(f"4 designs: one by one {t_one:.2f} s, analyze_many {t_many:.2f} s")
+
+
+def test_integer_station_elements_reach_the_spec_as_integers(binary, tmp_path):
+    """Python ints in a design dict (station elements, [sensitivities] elements) are
+    TOML integers: the package's tables equal those of the CLI on a spec written by
+    hand, the element change takes effect (the torsion mode moves) and only the asked
+    element has sensitivity rows. (Ints read as floats make `elements = [3.0, 4.0]`.)"""
+    design = {"station": [{"elements": [3, 4], "gj_scale": 0.8}]}
+    sens = {"parameters": ["GJ"], "elements": [3]}
+    mine = rotorsweep.analyze("bo105", 0.0, design=design, methods=["semi_analytical"], sensitivities=sens)
+    text = ('name = "ints"\nconfigurations = ["bo105"]\nspeeds_kt = [0.0]\n'
+            '[design]\n[[design.station]]\nelements = [3, 4]\ngj_scale = [0.8]\n'
+            '[sensitivities]\nparameters = ["GJ"]\nelements = [3]\nmethods = ["semi_analytical"]\n')
+    (tmp_path / "ints.toml").write_text(text)
+    subprocess.run([binary, "run", str(tmp_path / "ints.toml"), "--out", str(tmp_path), "--quiet"], check=True)
+    for name in ("modes", "poles", "hq", "pole_sensitivities", "hq_sensitivities"):
+        cli = pl.read_parquet(tmp_path / "ints" / name / "*.parquet")
+        assert_frame_equal(mine[name], cli, check_exact=True)
+    assert set(mine["pole_sensitivities"]["element"]) == {3}
+    nominal = rotorsweep.analyze("bo105", 0.0, methods=None, analysis={"through": "modes"})["modes"]
+    torsion = lambda m: m.filter(pl.col("kind") == "torsion")["frequency_per_rev"][0]  # noqa: E731
+    assert torsion(mine["modes"]) < torsion(nominal) - 1e-3
+
+
+def test_floquet_rows_equal_the_cli_and_carry_the_averaged_labels(binary, tmp_path):
+    kw = dict(methods=["fd_retrim"], analysis={"through": "sensitivities"},
+              sensitivities={"parameters": ["GJ"]})
+    both = rotorsweep.analyze("bo105", 120.0, stability="both", **kw)
+    spec = rotorsweep.build_spec("bo105", 120.0, None, stability="both", **kw)
+    assert spec["analysis"]["stability"] == "both"
+    root = run_cli(binary, spec, tmp_path)
+    for name in ("poles", "pole_sensitivities"):
+        assert_frame_equal(both[name], pl.read_parquet(root / name / "*.parquet"), check_exact=True)
+    poles = both["poles"]
+    averaged = poles.filter(pl.col("stability") == "averaged")
+    floquet = poles.filter(pl.col("stability") == "floquet")
+    assert averaged.height == floquet.height > 0
+    assert sorted(averaged["label"]) == sorted(floquet["label"])
+    # the averaged rows are the default run's
+    default = rotorsweep.analyze("bo105", 120.0, **kw)["poles"]
+    assert_frame_equal(averaged, default, check_exact=True)
+    # fd_retrim of the exponents, one row per exponent
+    ps = both["pole_sensitivities"]
+    assert ps.filter(pl.col("stability") == "floquet").height == floquet.height

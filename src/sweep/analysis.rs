@@ -3,12 +3,14 @@
 //! the tables it declares, plus a [`BaselineRecord`] (status, trim counters,
 //! timings) that the engine writes as the `baselines` row. The physics inside
 //! one baseline stays sequential; the engine runs baselines in parallel.
+use super::fragility::AxisFragility;
 use super::plan::Baseline;
 use super::pole_references::PoleReferences;
 use super::spec::{AnalysisSettings, HqAxis, Spec, Step};
 use super::table::{self, Cell, Rows, TableDef};
 use crate::blade;
 use crate::config::Configuration;
+use crate::linear::floquet::{FloquetOptions, Stability, carry_averaged_labels};
 use crate::linear::linearize::LinearizeOptions;
 use crate::pipeline::{
     AxisEvaluation, BaselinePipeline, BaselineRun, HqSetup, HqStageOptions, PipelineError,
@@ -51,6 +53,7 @@ pub struct BaselineRecord {
     pub t_linearize_s: Option<f64>,
     pub t_hq_s: Option<f64>,
     pub t_sensitivities_s: Option<f64>,
+    pub t_floquet_s: Option<f64>,
 }
 
 impl Default for BaselineRecord {
@@ -66,6 +69,7 @@ impl Default for BaselineRecord {
             t_linearize_s: None,
             t_hq_s: None,
             t_sensitivities_s: None,
+            t_floquet_s: None,
         }
     }
 }
@@ -77,6 +81,7 @@ impl BaselineRecord {
         self.t_trim_s = t.trim_s.map(|s| s + t.model_s.unwrap_or(0.0));
         self.t_linearize_s = t.linear_s;
         self.t_hq_s = t.hq_s;
+        self.t_floquet_s = t.floquet_s;
     }
 
     /// The trim counters (of a converged trim, or of one that did not converge).
@@ -103,6 +108,7 @@ impl BaselineRecord {
                 f(self.t_linearize_s),
                 f(self.t_hq_s),
                 f(self.t_sensitivities_s),
+                f(self.t_floquet_s),
             ],
         );
     }
@@ -234,8 +240,14 @@ pub fn analysis_options(settings: &AnalysisSettings) -> PipelineOptions {
         },
         linearize: LinearizeOptions {
             azimuths: settings.azimuths,
+            method: settings.linearization,
         },
         hq: HqStageOptions::default(),
+        stability: settings.stability,
+        floquet: FloquetOptions {
+            method: settings.linearization,
+            ..FloquetOptions::with_samples(settings.floquet_samples)
+        },
     }
 }
 
@@ -332,25 +344,52 @@ impl BaselineAnalysis for StandardAnalysis {
             push_trim(b, sol, out);
         }
         let mut labels = Vec::new();
+        let mut floquet_labels = Vec::new();
         if let (Some(m), Some(l)) = (&run.modes, &run.linear) {
             // carried from the nominal design by eigenvector correlation
             labels = self.references.labels(cfg, settings, &m.modes, &l.poles);
-            push_poles(b, &l.poles, &labels, out);
+            if settings.stability.averaged() {
+                push_poles(b, &l.poles, &labels, Stability::Averaged, out);
+            }
+            if let Some(f) = &run.floquet {
+                // each exponent named after the averaged pole it continues
+                floquet_labels = floquet_labels_of(&f.exponents.poles, &l.poles, &labels, &m.modes);
+                push_poles(
+                    b,
+                    &f.exponents.poles,
+                    &floquet_labels,
+                    Stability::Floquet,
+                    out,
+                );
+            }
         }
-        if let Some((setup, evaluations)) = &run.hq {
-            push_hq(b, &job.spec.hq, setup, evaluations, out);
+        // the hq rows once their switch margins are known (after the sensitivities)
+        let push_hq_rows = |fragility: &[AxisFragility], out: &mut BaselineOutput| {
+            if let Some((setup, evaluations)) = &run.hq {
+                push_hq(b, &job.spec.hq, setup, evaluations, fragility, out);
+            }
+        };
+        if let Err(e) = result {
+            push_hq_rows(&[], out);
+            return Err(failure(e, &mut out.record));
         }
-        result.map_err(|e| failure(e, &mut out.record))?;
         if settings.through < Step::Sensitivities {
+            push_hq_rows(&[], out);
             return Ok(());
         }
 
         // sensitivities: semi-analytical for every property × element, and the comparators
         let t0 = Instant::now();
-        let inputs =
-            super::sensitivities::SensitivityInputs::of_run(&run, &labels, &pipeline.options)
-                .expect("the pipeline ran through the hq stage");
-        let failures = super::sensitivities::push_sensitivity_rows(job, &inputs, out)?;
+        let inputs = super::sensitivities::SensitivityInputs::of_run(
+            &run,
+            &labels,
+            &floquet_labels,
+            &pipeline.options,
+        )
+        .expect("the pipeline ran through the hq stage");
+        let outcome = super::sensitivities::push_sensitivity_rows(job, &inputs, out);
+        push_hq_rows(outcome.as_ref().map_or(&[], |o| &o.fragility), out);
+        let failures = outcome?.failures;
         out.record.t_sensitivities_s = Some(t0.elapsed().as_secs_f64());
         if !failures.is_empty() {
             out.record.message = Some(format!("comparators failed: {}", failures.join("; ")));
@@ -416,8 +455,35 @@ fn push_trim(b: usize, sol: &crate::trim::TrimSolution, out: &mut BaselineOutput
     );
 }
 
-/// The `poles` rows of a baseline.
-fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &mut BaselineOutput) {
+/// The labels of the Floquet exponents: the averaged pole's each continues
+/// ([`carry_averaged_labels`]), else its own participation label with the blade modes'
+/// names.
+pub fn floquet_labels_of(
+    floquet: &crate::linear::Poles,
+    averaged: &crate::linear::Poles,
+    averaged_labels: &[String],
+    modes: &blade::BladeModes,
+) -> Vec<String> {
+    let names = blade_mode_names(modes);
+    let own: Vec<String> = floquet
+        .poles
+        .iter()
+        .map(|p| physical_label(&p.label, &names))
+        .collect();
+    carry_averaged_labels(floquet, averaged, averaged_labels, &own)
+        .into_iter()
+        .map(|c| c.label)
+        .collect()
+}
+
+/// The `poles` rows of a baseline for one stability model.
+fn push_poles(
+    b: usize,
+    poles: &crate::linear::Poles,
+    labels: &[String],
+    stability: Stability,
+    out: &mut BaselineOutput,
+) {
     let rows = out.rows(&table::POLES);
     for (i, (p, label)) in poles.poles.iter().zip(labels).enumerate() {
         rows.push(
@@ -430,26 +496,32 @@ fn push_poles(b: usize, poles: &crate::linear::Poles, labels: &[String], out: &m
                 Cell::F64(p.omega_per_rev),
                 Cell::F64(p.zeta),
                 Cell::Str(label),
+                Cell::Str(stability.as_str()),
             ],
         );
     }
 }
 
 /// The `hq` rows of a baseline: one per axis with metrics; without D and Level where
-/// the regime has no boundary of the spec's class.
+/// the regime has no boundary of the spec's class; the switch margin and `smooth` of
+/// `fragility` where the sensitivities gave them (else `smooth` = `near_switch` empty).
 fn push_hq(
     b: usize,
     hq: &super::spec::HqSettings,
     setup: &HqSetup,
     evaluations: &[Option<AxisEvaluation>],
+    fragility: &[AxisFragility],
     out: &mut BaselineOutput,
 ) {
     let regime = setup.regime.as_str();
-    for (axis, e) in hq.axes.iter().zip(evaluations) {
+    for (a, (axis, e)) in hq.axes.iter().zip(evaluations).enumerate() {
         let Some(e) = e else { continue };
         let Some(mut r) = e.evaluation.rows().into_iter().next() else {
             continue;
         };
+        if let Some(f) = fragility.get(a) {
+            f.apply(&mut r);
+        }
         if !e.boundary_found {
             r.distance_level1 = None;
             r.level = None;
@@ -475,6 +547,21 @@ fn push_hq(
                 Cell::Str(&r.fragile_poles_zeros),
                 Cell::I64(r.n_fragile_poles_zeros),
                 Cell::Str(&r.near_switch),
+                opt_f(r.switch_margin_rel),
+                r.switch_margin_switch
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                r.switch_margin_parameter
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                r.switch_margin_element.map_or(Cell::Null, Cell::I64),
+                r.switch_margin_method
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
+                opt_f(r.switch_margin_design_rel),
+                r.switch_margin_design
+                    .as_deref()
+                    .map_or(Cell::Null, Cell::Str),
                 Cell::Bool(r.smooth),
                 Cell::Str(&r.status),
             ],

@@ -7,12 +7,14 @@
 //! leaves its rows out and is reported in the baseline's message; the
 //! semi-analytical rows are still written.
 use super::analysis::{BaselineFailure, BaselineJob, BaselineOutput};
+use super::fragility::{AxisFragility, axis_fragility};
 use super::spec::{SensitivityMethod, SensitivityParameter};
 use super::table::{self, Cell};
 use crate::blade::modes::BladeModes;
 use crate::blade::structure::StiffnessProperty;
 use crate::hq::LeastSquaresReading;
 use crate::independent::Independent;
+use crate::linear::floquet::{FloquetExponents, FloquetOptions, Stability};
 use crate::linear::linearize::{LinearModel, LinearizeOptions};
 use crate::linear::{
     Frame, PoleDerivativeKernel, Poles, extrapolate_state_matrix, match_poles, pole_derivative,
@@ -20,7 +22,9 @@ use crate::linear::{
 use crate::model::Helicopter;
 use crate::model::aero::Airfoil;
 use crate::pipeline::{BaselineRun, PipelineOptions};
-use crate::sensitivity::finite_difference::{Baseline, Comparator, FdDerivatives, fd_derivatives};
+use crate::sensitivity::finite_difference::{
+    Baseline, Comparator, FdDerivatives, fd_derivatives_with_floquet,
+};
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
 use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
@@ -49,6 +53,12 @@ pub struct SensitivityInputs<'a> {
     pub setup: &'a HqSetup,
     pub trim_options: TrimOptions,
     pub linearize_options: LinearizeOptions,
+    /// Which poles the baseline reports: the averaged ones' rows for every method, the
+    /// Floquet exponents' for the finite-difference comparators.
+    pub stability: Stability,
+    /// The baseline's Floquet exponents and labels (when `stability` includes them).
+    pub floquet: Option<(&'a FloquetExponents, &'a [String])>,
+    pub floquet_options: FloquetOptions,
 }
 
 impl<'a> SensitivityInputs<'a> {
@@ -57,6 +67,7 @@ impl<'a> SensitivityInputs<'a> {
     pub fn of_run(
         run: &'a BaselineRun,
         labels: &'a [String],
+        floquet_labels: &'a [String],
         options: &PipelineOptions,
     ) -> Option<SensitivityInputs<'a>> {
         let model = run.model.as_ref()?;
@@ -74,35 +85,34 @@ impl<'a> SensitivityInputs<'a> {
             setup,
             trim_options: options.trim,
             linearize_options: options.linearize,
+            stability: options.stability,
+            floquet: run.floquet.as_ref().map(|f| (&f.exponents, floquet_labels)),
+            floquet_options: options.floquet,
         })
     }
 }
 
-/// Pushes the sensitivity rows of one baseline; returns the comparator
-/// failures (empty if none).
+/// What the sensitivity step returns besides its rows.
+pub struct SensitivityOutcome {
+    /// The comparator failures (empty if none).
+    pub failures: Vec<String>,
+    /// Per axis of the hq setup, the switch margin and `smooth` (empty without an
+    /// analytical method).
+    pub fragility: Vec<AxisFragility>,
+}
+
+/// Pushes the sensitivity rows of one baseline; returns the comparator failures and the
+/// switch margins of the `hq` rows.
 pub fn push_sensitivity_rows(
     job: &BaselineJob<'_>,
     inputs: &SensitivityInputs<'_>,
     out: &mut BaselineOutput,
-) -> Result<Vec<String>, BaselineFailure> {
+) -> Result<SensitivityOutcome, BaselineFailure> {
     let settings = &job.spec.sensitivities;
     let b = job.baseline.index;
     let heli = inputs.heli;
     let poles = inputs.poles;
     let n_el = heli.blade.elements.len();
-    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
-    let axes: Vec<(&str, bool)> = inputs
-        .setup
-        .axes
-        .iter()
-        .zip(inputs.evaluations)
-        .map(|(a, e)| {
-            (
-                a.as_str(),
-                e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
-            )
-        })
-        .collect();
 
     // every property × element (semi-analytical and total)
     let params: Vec<DesignParameter> = settings
@@ -133,24 +143,81 @@ pub fn push_sensitivity_rows(
         speed_kt: cfg.flight.speed_kt,
         climb_rate_m_s: cfg.flight.climb_rate_m_s,
     };
-    if settings
+    // the derivatives of both analytical methods first: the switch margins (and so the
+    // `smooth` flag every sensitivity row carries) take the total ones where asked for
+    let kernel = PoleDerivativeKernel::new(&poles.eigen);
+    let semi = if settings
         .methods
         .contains(&SensitivityMethod::SemiAnalytical)
     {
         let sa = SemiAnalytical::new(heli, inputs.sol, inputs.lin);
-        let kernel = PoleDerivativeKernel::new(&poles.eigen);
         let all = sa
             .all_derivatives(&params, &kernel, &contexts)
             .map_err(BaselineFailure::error)?;
-        for s in &all {
+        Some((sa, all))
+    } else {
+        None
+    };
+    let total = if settings.methods.contains(&SensitivityMethod::Total) {
+        // the uniform changes are always included (extrapolation)
+        let mut total_params = params.clone();
+        for p in &settings.parameters {
+            let u = DesignParameter::new(property(*p), 0);
+            if !total_params.contains(&u) {
+                total_params.push(u);
+            }
+        }
+        let total = TotalSensitivity::new(
+            heli,
+            condition,
+            inputs.trim_options,
+            inputs.sol,
+            inputs.lin,
+            &total_params,
+            TotalOptions::default(),
+            &OnPool,
+        )
+        .map_err(BaselineFailure::error)?;
+        let all = total
+            .derivatives(&kernel, &contexts)
+            .map_err(BaselineFailure::error)?;
+        Some((total, total_params, all))
+    } else {
+        None
+    };
+    let fragility = match (&total, &semi) {
+        (Some((t, _, all)), _) => axis_fragility(job, inputs, &all[..params.len()], "total", |k| {
+            t.state_space_derivative(k)
+        }),
+        (None, Some((sa, all))) => axis_fragility(job, inputs, all, "semi_analytical", |k| {
+            sa.state_space_derivative(all[k].parameter)
+        }),
+        (None, None) => Vec::new(),
+    };
+    // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
+    let axes: Vec<(&str, bool)> = inputs
+        .setup
+        .axes
+        .iter()
+        .zip(inputs.evaluations)
+        .enumerate()
+        .map(|(a, (axis, e))| {
+            let smooth = match fragility.get(a) {
+                Some(f) => f.smooth,
+                None => e.as_ref().is_none_or(|e| e.evaluation.metrics.smooth()),
+            };
+            (axis.as_str(), smooth)
+        })
+        .collect();
+    if let Some((sa, all)) = &semi {
+        for s in all {
             let extent = element_extent(heli, s.parameter.element);
             push_analytical_rows(
                 b,
                 "semi_analytical",
                 extent,
                 s,
-                poles,
-                inputs.labels,
+                inputs,
                 &axes,
                 &readings,
                 out,
@@ -175,46 +242,11 @@ pub fn push_sensitivity_rows(
     }
 
     // total: trim and modes moving with the design, plus the trim's own change
-    if settings.methods.contains(&SensitivityMethod::Total) {
-        // the uniform changes are always included (extrapolation)
-        let mut total_params = params.clone();
-        for p in &settings.parameters {
-            let u = DesignParameter::new(property(*p), 0);
-            if !total_params.contains(&u) {
-                total_params.push(u);
-            }
-        }
-        let total = TotalSensitivity::new(
-            heli,
-            condition,
-            inputs.trim_options,
-            inputs.sol,
-            inputs.lin,
-            inputs.linearize_options,
-            &inputs.airfoil,
-            &total_params,
-            TotalOptions::default(),
-            &OnPool,
-        )
-        .map_err(BaselineFailure::error)?;
-        let kernel = PoleDerivativeKernel::new(&poles.eigen);
-        let all = total
-            .derivatives(&kernel, &contexts)
-            .map_err(BaselineFailure::error)?;
+    if let Some((total, total_params, all)) = &total {
         for (k, s) in all.iter().enumerate().take(params.len()) {
             let extent = element_extent(heli, s.parameter.element);
-            push_analytical_rows(
-                b,
-                "total",
-                extent,
-                s,
-                poles,
-                inputs.labels,
-                &axes,
-                &readings,
-                out,
-            );
-            push_trim_sensitivities(b, &total, k, extent, s.value, out);
+            push_analytical_rows(b, "total", extent, s, inputs, &axes, &readings, out);
+            push_trim_sensitivities(b, total, k, extent, s.value, out);
         }
         if !settings.extrapolation_steps.is_empty() {
             for p in &settings.parameters {
@@ -250,7 +282,10 @@ pub fn push_sensitivity_rows(
         })
         .collect();
     if comparators.is_empty() {
-        return Ok(failures);
+        return Ok(SensitivityOutcome {
+            failures,
+            fragility,
+        });
     }
     let base = Baseline {
         config: cfg,
@@ -269,8 +304,11 @@ pub fn push_sensitivity_rows(
             for &e in &settings.fd_elements {
                 let param = DesignParameter::new(property(*p), e);
                 for &h in &settings.fd_steps {
-                    match fd_derivatives(&base, comparator, param, h) {
-                        Ok(fd) => push_fd(
+                    let floquet = inputs
+                        .floquet
+                        .map(|(exponents, _)| (exponents, inputs.floquet_options));
+                    match fd_derivatives_with_floquet(&base, comparator, param, h, floquet) {
+                        Ok((fd, d_floquet)) => push_fd(
                             b,
                             comparator,
                             param,
@@ -278,8 +316,8 @@ pub fn push_sensitivity_rows(
                             h,
                             param.value(&heli.blade),
                             &fd,
-                            poles,
-                            inputs.labels,
+                            d_floquet.as_deref(),
+                            inputs,
                             &axes,
                             out,
                         ),
@@ -293,7 +331,10 @@ pub fn push_sensitivity_rows(
             }
         }
     }
-    Ok(failures)
+    Ok(SensitivityOutcome {
+        failures,
+        fragility,
+    })
 }
 
 /// The poles of A + (∂A/∂p)Δ·p for every Δ of `steps` (Eq. 30-31), each
@@ -369,8 +410,7 @@ fn push_pole_rows(
     extent: [f64; 2],
     value: f64,
     d_lambda: &[c64],
-    poles: &Poles,
-    labels: &[String],
+    (poles, labels, stability): (&Poles, &[String], Stability),
     out: &mut BaselineOutput,
 ) {
     let rows = out.rows(&table::POLE_SENSITIVITIES);
@@ -396,6 +436,7 @@ fn push_pole_rows(
                 Cell::F64(value * dl.im),
                 Cell::F64(value * d.d_omega_per_rev),
                 Cell::F64(value * d.d_zeta),
+                Cell::Str(stability.as_str()),
             ],
         );
     }
@@ -459,24 +500,24 @@ fn push_analytical_rows(
     method: &str,
     extent: [f64; 2],
     s: &ParameterSensitivities,
-    poles: &Poles,
-    labels: &[String],
+    inputs: &SensitivityInputs<'_>,
     axes: &[(&str, bool)],
     readings: &[Option<LeastSquaresReading>],
     out: &mut BaselineOutput,
 ) {
-    push_pole_rows(
-        b,
-        method,
-        None,
-        s.parameter,
-        extent,
-        s.value,
-        &s.d_lambda,
-        poles,
-        labels,
-        out,
-    );
+    if inputs.stability.averaged() {
+        push_pole_rows(
+            b,
+            method,
+            None,
+            s.parameter,
+            extent,
+            s.value,
+            &s.d_lambda,
+            (inputs.poles, inputs.labels, Stability::Averaged),
+            out,
+        );
+    }
     for ((&(axis, smooth), d), reading) in axes.iter().zip(&s.hq).zip(readings) {
         let Some(d) = d else { continue };
         let ls = match reading {
@@ -507,24 +548,25 @@ fn push_fd(
     step: f64,
     value: f64,
     fd: &FdDerivatives,
-    poles: &Poles,
-    labels: &[String],
+    d_floquet: Option<&[c64]>,
+    inputs: &SensitivityInputs<'_>,
     axes: &[(&str, bool)],
     out: &mut BaselineOutput,
 ) {
     let method = comparator.name();
-    push_pole_rows(
-        b,
-        method,
-        Some(step),
-        param,
-        extent,
-        value,
-        &fd.d_lambda,
-        poles,
-        labels,
-        out,
-    );
+    let averaged = inputs.stability.averaged().then_some((
+        &fd.d_lambda[..],
+        inputs.poles,
+        inputs.labels,
+        Stability::Averaged,
+    ));
+    let floquet = d_floquet
+        .zip(inputs.floquet)
+        .map(|(d, (e, labels))| (d, &e.poles, labels, Stability::Floquet));
+    for (d, poles, labels, stability) in averaged.into_iter().chain(floquet) {
+        let rows = (poles, labels, stability);
+        push_pole_rows(b, method, Some(step), param, extent, value, d, rows, out);
+    }
     for (&axis, d) in axes.iter().zip(&fd.hq) {
         let Some(d) = d else { continue };
         let m = MetricDerivatives {

@@ -139,6 +139,12 @@ pub const BASELINES: TableDef = TableDef {
             "s",
             "wall time of the sensitivities",
         ),
+        nullable(
+            "t_floquet_s",
+            F,
+            "s",
+            "wall time of the Floquet analysis (its linearization, monodromy and exponents; null when `[analysis] stability` is averaged)",
+        ),
     ],
 };
 
@@ -246,10 +252,11 @@ pub const TRIM: TableDef = TableDef {
     ],
 };
 
-/// `poles`: one row per baseline × eigenvalue of the averaged linear model.
+/// `poles`: one row per baseline × stability model × eigenvalue (the averaged linear
+/// model's, the Floquet exponents of the periodic one).
 pub const POLES: TableDef = TableDef {
     name: "poles",
-    one_row_per: "baseline × pole (each eigenvalue; a complex pair is two rows)",
+    one_row_per: "baseline × stability × pole (each eigenvalue or exponent; a complex pair is two rows)",
     columns: &[
         col(
             "pole",
@@ -270,13 +277,19 @@ pub const POLES: TableDef = TableDef {
             "zeta",
             F,
             "-",
-            "damping ratio −Re λ/|λ| (±1 for real poles)",
+            "damping ratio −Re λ/|λ| (±1 for real poles, 0 for λ = 0 exactly)",
         ),
         col(
             "label",
             S,
             "",
             "mode name, the same physical mode at every design point: carried from the nominal design of the configuration and speed by eigenvector correlation, else from the participation; body.<states>, inflow.<state>, rotor.<blade mode>.<multiblade component>, #k for repeats",
+        ),
+        col(
+            "stability",
+            S,
+            "",
+            "averaged (eigenvalue of the averaged constant-coefficient model) or floquet (characteristic exponent of the periodic model, labelled after the averaged pole it continues)",
         ),
     ],
 };
@@ -367,11 +380,53 @@ pub const HQ: TableDef = TableDef {
             "",
             "switches a metric sits within the stated margin of, `;`-separated: gain_phase, fit_rule, crossing, branch; empty: none",
         ),
+        nullable(
+            "switch_margin_rel",
+            F,
+            "-",
+            "signed first-order relative change of switch_margin_parameter of switch_margin_element that brings the nearest switch of a metric (gain_phase, fit_rule, crossing or branch) to zero, from the derivatives of switch_margin_method; null without sensitivities or without a switch the parameters move",
+        ),
+        nullable(
+            "switch_margin_switch",
+            S,
+            "",
+            "which switch switch_margin_rel reaches: gain_phase, fit_rule, crossing, branch",
+        ),
+        nullable(
+            "switch_margin_parameter",
+            S,
+            "",
+            "GJ / EI_flap / EI_lag: the parameter whose change reaches the switch first",
+        ),
+        nullable(
+            "switch_margin_element",
+            I,
+            "-",
+            "its element (1…N_E; 0 = uniform change of the whole blade)",
+        ),
+        nullable(
+            "switch_margin_method",
+            S,
+            "",
+            "sensitivity method of the derivatives: total where the spec asks for it, else semi_analytical",
+        ),
+        nullable(
+            "switch_margin_design_rel",
+            F,
+            "-",
+            "signed first-order relative change of the design scale switch_margin_design (one the sweep varies) that reaches the nearest switch along it; null where the sweep varies no design scale",
+        ),
+        nullable(
+            "switch_margin_design",
+            S,
+            "",
+            "that scale's design column (gj_scale, station2_ei_flap_scale, …)",
+        ),
         col(
             "smooth",
             B,
             "",
-            "false when a metric sits within the stated margin of a switch (near_switch not empty): its value may jump between neighbouring designs and its derivative describes one side only",
+            "false when a switch of a metric lies within the sweep's own step along a design scale it varies (first order, from the sensitivities; ±10 % of every parameter where it varies none); without sensitivities, when near_switch is not empty. A non-smooth value may jump between neighbouring designs and its derivative describes one side only",
         ),
         col(
             "status",
@@ -385,7 +440,7 @@ pub const HQ: TableDef = TableDef {
 /// `pole_sensitivities`: derivatives of every pole (paper Eq. 10-11, 30).
 pub const POLE_SENSITIVITIES: TableDef = TableDef {
     name: "pole_sensitivities",
-    one_row_per: "baseline × pole × parameter × element × method × step",
+    one_row_per: "baseline × stability × pole × parameter × element × method × step",
     columns: &[
         col("pole", I, "-", "pole number of the `poles` table"),
         col("label", S, "", "the pole's label in the `poles` table"),
@@ -439,6 +494,12 @@ pub const POLE_SENSITIVITIES: TableDef = TableDef {
         col("d_imag_rel", F, "rad/s", "p·∂Im λ/∂p"),
         col("d_omega_per_rev_rel", F, "1/rev", "p·∂(ω/Ω)/∂p"),
         col("d_zeta_rel", F, "-", "p·∂ζ/∂p"),
+        col(
+            "stability",
+            S,
+            "",
+            "the pole's stability model in the `poles` table: averaged (every method) or floquet (fd_no_retrim and fd_retrim)",
+        ),
     ],
 };
 
@@ -525,7 +586,7 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             "smooth",
             B,
             "",
-            "the `smooth` flag of the axis' `hq` row: false when the metric sits within a stated margin of a switch, so a derivative describes one side only",
+            "the `smooth` flag of the axis' `hq` row: false when a switch of a metric lies within the sweep's step, so a derivative describes one side only",
         ),
     ],
 };
