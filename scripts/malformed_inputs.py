@@ -282,6 +282,9 @@ def cli_variants() -> list[tuple[str, list[str]]]:
         ("hq key given twice", ["hq", "--state-space", "twice.json"]),
         ("hq 4e6 numbers", ["hq", "--state-space", "numbers.json"]),
         ("plan a spec of 3 MB", ["plan", "spec3mb.toml"]),
+        ("plan an endless spec", ["plan", "/dev/zero"]),
+        ("modes an endless configuration", ["modes", "--config", "/dev/zero"]),
+        ("hq an endless state space", ["hq", "--state-space", "/dev/zero"]),
         ("modes a configuration of 3 MB", ["modes", "--config", "heli3mb.toml"]),
         ("hq swapped boundaries", ["hq", "--state-space", "plant.json", "--boundaries", "swapped.toml"]),
         ("hq no class for the axis", ["hq", "--state-space", "plant.json", "--boundaries", "pitch-only.toml",
@@ -444,7 +447,7 @@ def main() -> int:
             (d / "bad.toml").write_text(text)
             refused(label, ["plan", "bad.toml"], ["bad.toml"], located=True)
         for label, argv in cli_variants():
-            flags = [a for a in argv if a.startswith("--")] + [a for a in argv if a.endswith(".toml") or a.endswith(".json")]
+            flags = [a for a in argv if a.startswith("--")] + [a for a in argv if a.endswith((".toml", ".json")) or a.startswith("/dev/")]
             names = flags + [argv[0], "--"] if flags else [argv[0], "subcommand"]
             if label == "set makes the tip supersonic":
                 names = ["(from --set rotor.radius_m=100)"]

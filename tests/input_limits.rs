@@ -206,6 +206,22 @@ fn huge_plans_are_refused_at_once_without_memory() {
 }
 
 #[test]
+fn endless_input_files_are_read_no_further_than_the_limit() {
+    // /dev/zero has no size beforehand: the read stops after the 2 MiB (or
+    // state-space 64 MiB) limit instead of filling the memory
+    let dir = temp_dir("endless");
+    for args in [
+        &["modes", "--config", "/dev/zero"][..],
+        &["plan", "/dev/zero"],
+        &["hq", "--state-space", "/dev/zero"],
+    ] {
+        let (o, peak_kb) = run_with_peak_memory(&dir, args);
+        assert_bad(&o, &["/dev/zero", "not at its end after", "MiB"]);
+        assert!(peak_kb < 200_000, "{args:?}: peak {peak_kb} kB");
+    }
+}
+
+#[test]
 fn plan_streams_its_rows() {
     // 2 configurations × 10 speeds × 100 × 100 = 200 000 baselines, against 200:
     // the peak memory must not grow with the plan (it printed every row)

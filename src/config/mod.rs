@@ -27,19 +27,36 @@ use std::path::Path;
 pub const MAX_INPUT_BYTES: u64 = 2 << 20;
 
 /// Reads a text input file of at most `limit` bytes (the size is checked
-/// before anything is read).
+/// before anything is read, and the read stops after `limit` bytes: a device
+/// or a pipe has no size beforehand).
 pub fn read_text_limited(path: &Path, limit: u64) -> std::io::Result<String> {
-    let size = std::fs::metadata(path)?.len();
-    if size > limit {
-        return Err(std::io::Error::new(
+    use std::io::Read;
+    let too_big = |what: String| {
+        std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             format!(
-                "{size} bytes, more than the {} MiB an input file of this kind may have (it would be parsed whole)",
+                "{what} the {} MiB an input file of this kind may have (it would be parsed whole)",
                 limit >> 20
             ),
-        ));
+        )
+    };
+    let size = std::fs::metadata(path)?.len();
+    if size > limit {
+        return Err(too_big(format!("{size} bytes, more than")));
     }
-    std::fs::read_to_string(path)
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big("not at its end after".into()));
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        )
+    })
 }
 
 /// Configurations embedded in the binary: (name, TOML text).
