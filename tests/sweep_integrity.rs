@@ -300,6 +300,25 @@ fn a_damaged_chunk_record_is_named() {
 }
 
 #[test]
+fn a_part_copied_into_a_folder_of_its_own_is_reported() {
+    let dir = temp_dir("integrity-foreign");
+    let clean = clean_run(&dir, &modes_spec(), "clean", &[]);
+    let copy = clean.join("modes-old");
+    std::fs::create_dir(&copy).unwrap();
+    let part = parts(&clean.join("modes")).remove(0);
+    std::fs::copy(&part, copy.join(part.file_name().unwrap())).unwrap();
+    let v = run(&dir, &["verify", clean.to_str().unwrap()]);
+    assert_eq!(v.status.code(), Some(1), "{}", out_text(&v));
+    assert!(
+        out_text(&v).contains("modes-old: 1 Parquet file(s) in a folder that is no table"),
+        "{}",
+        out_text(&v)
+    );
+    std::fs::remove_dir_all(&copy).unwrap();
+    assert_eq!(verify_code(&dir, &clean), Some(0));
+}
+
+#[test]
 fn the_manifest_lost_or_corrupt() {
     let dir = temp_dir("integrity-manifest");
     let clean = clean_run(&dir, &modes_spec(), "clean", &[]);

@@ -1069,6 +1069,37 @@ impl<'a> PartWriter<'a> {
     }
 }
 
+/// Folders of `root` that no table of rotorsweep has but that hold Parquet
+/// files: readers that take every folder of a dataset as a table would read
+/// them as one.
+fn foreign_tables(root: &Path) -> Result<Vec<String>, DatasetError> {
+    let mut problems = Vec::new();
+    for e in fs::read_dir(root).map_err(io_err(root))? {
+        let e = e.map_err(io_err(root))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.')
+            || name == RECORDS
+            || table::REGISTRY.iter().any(|t| t.name == name)
+            || !e.path().is_dir()
+        {
+            continue;
+        }
+        let parquet = fs::read_dir(e.path())
+            .map_err(io_err(&e.path()))?
+            .filter_map(Result::ok)
+            .filter(|f| f.file_name().to_string_lossy().ends_with(".parquet"))
+            .count();
+        if parquet > 0 {
+            problems.push(format!(
+                "{}: {parquet} Parquet file(s) in a folder that is no table of rotorsweep (a copy? readers that take every folder as a table read it as one)",
+                e.path().display()
+            ));
+        }
+    }
+    problems.sort();
+    Ok(problems)
+}
+
 /// What `rotorsweep verify` found in a dataset.
 #[derive(Debug, Clone, Default)]
 pub struct Verification {
@@ -1217,6 +1248,7 @@ pub fn verify(root: &Path) -> Result<Verification, DatasetError> {
             path.display()
         ));
     }
+    v.problems.extend(foreign_tables(root)?);
     for (b, records) in &survey.duplicates {
         let names: Vec<String> = records.iter().map(|p| p.display().to_string()).collect();
         v.problems.push(format!(
