@@ -46,9 +46,9 @@ pub use boundary::{
 };
 pub use metrics::{
     ANCHOR_FACTOR, Anchor, BandwidthLimit, DEFAULT_BRANCH_ZETA, DEFAULT_FRAGILE_ZETA,
-    DEFAULT_OMEGA_MIN_RAD_S, DEFAULT_SHORT_TERM_CUTOFF_RAD_S, FragileRoot, HqMetrics, HqNote,
-    HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule, Switch, anchor_of, anchor_phase,
-    hq_metrics, short_term_phase,
+    DEFAULT_OMEGA_MIN_RAD_S, DEFAULT_SHORT_TERM_CUTOFF_RAD_S, FragileRoot, GAIN_SEARCH_FLOOR_RAD_S,
+    HqMetrics, HqNote, HqOptions, LeastSquaresReading, PhaseFit, PhaseFitRule, Switch, anchor_of,
+    anchor_phase, hq_metrics, short_term_phase,
 };
 pub use response::{
     ChannelModel, Factors, FnResponse, FrequencyResponse, MARKOV_ZERO_TOL, ModalOptions,
@@ -425,7 +425,10 @@ fn evaluate_prepared(
             axis: axis.as_str().into(),
             regime: regime.into(),
             mte: "<any>".into(),
-            available: "none".into(),
+            available: format!(
+                "none: the boundary set(s) have no {} boundary for {regime}",
+                axis.as_str()
+            ),
         });
     }
     let mut found = Vec::with_capacity(wanted.len());
@@ -438,7 +441,14 @@ fn evaluate_prepared(
                 axis: axis.as_str().into(),
                 regime: regime.into(),
                 mte: name,
-                available: available.join(", "),
+                available: if available.is_empty() {
+                    format!(
+                        "none: the boundary set(s) have no {} boundary for {regime}",
+                        axis.as_str()
+                    )
+                } else {
+                    available.join(", ")
+                },
             });
         };
         found.push((name, set, l1, l2));
