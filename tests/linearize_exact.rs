@@ -402,3 +402,40 @@ fn both_layouts_of_the_direction_derivatives_agree() {
     assert!(moved > 1e-4, "the directions move the Jacobians");
     assert!(worst < 1e-12, "{worst}");
 }
+
+/// The shipped nightly grid's baseline where the exact and the default
+/// finite-difference linearizations differ most (of its 2592: 2.2e-3 of |λ|
+/// on the UH-60's phugoid at 120 kt, 8 modes; the median baseline 1.3e-5):
+/// the differences converge to the exact poles as their steps shrink, so the
+/// gap is the default steps' truncation, not the exact Jacobian.
+#[test]
+fn the_nightly_grid_worst_baseline_converges_to_the_exact_poles() {
+    use rotorsweep::sweep::Spec;
+    use rotorsweep::sweep::plan::{Plan, baseline_configuration};
+    let spec = Spec::load(std::path::Path::new("sweeps/nightly.toml")).unwrap();
+    let plan = Plan::new(&spec);
+    let key = "uh60/120kt/gj=1/eif=0.8/eil=1.2/s[1,2,3]:gj=1,eif=1,eil=1/s[4,5,6,7]:gj=1.25,eif=0.9,eil=1/s[8,9,10]:gj=0.8,eif=1,eil=1";
+    let b = plan.baselines.iter().find(|b| b.key == key).unwrap();
+    let c = baseline_configuration(&spec.configurations[b.configuration].config, &plan, b);
+    let h = Helicopter::from_config(&c, spec.analysis.modes).unwrap();
+    let flight = FlightCondition {
+        speed_kt: b.speed_kt,
+        climb_rate_m_s: 0.0,
+    };
+    let s = trim(&h, flight, TrimOptions::default()).unwrap();
+    let exact = poles_of(
+        &h,
+        linearize_rotating(&h, &s, LinearizeOptions::at(8)).unwrap(),
+    );
+    let fd = |scale| {
+        let rot = linearize_rotating_finite_difference(&h, &s, 8, scale).unwrap();
+        worst_difference(&exact, &poles_of(&h, rot))
+    };
+    let (w1, z1) = fd(1.0);
+    let (w3, _) = fd(0.3);
+    let (w10, z10) = fd(0.1);
+    eprintln!(
+        "nightly's worst baseline: exact vs steps ×1, ×0.3, ×0.1: ω {w1:.1e} {w3:.1e} {w10:.1e}, ζ {z1:.1e} … {z10:.1e}"
+    );
+    assert!(w3 < w1 && w10 < 1e-6 && z10 < 1e-6);
+}
