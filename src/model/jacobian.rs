@@ -87,6 +87,15 @@ pub fn blade_variables(heli: &Helicopter, k: usize) -> Vec<Variable> {
     v
 }
 
+/// The input that variable `v` names.
+fn input_of<'a, S>(v: Variable, x: &'a mut [S], xd: &'a mut [S], u: &'a mut [S; 4]) -> &'a mut S {
+    match v {
+        Variable::State(i) => &mut x[i],
+        Variable::Rate(i) => &mut xd[i],
+        Variable::Control(i) => &mut u[i],
+    }
+}
+
 /// Makes variable `v` of the lifted inputs the dual variable of `lane`
 /// (its value kept), or a constant again (`None`).
 fn seed<T: Scalar>(
@@ -96,11 +105,7 @@ fn seed<T: Scalar>(
     u: &mut [Lanes<T>; 4],
     lane: Option<usize>,
 ) {
-    let slot = match v {
-        Variable::State(i) => &mut x[i],
-        Variable::Rate(i) => &mut xd[i],
-        Variable::Control(i) => &mut u[i],
-    };
+    let slot = input_of(v, x, xd, u);
     let re = slot.re();
     *slot = match lane {
         Some(l) => Dual::variable(re, l),
@@ -442,11 +447,7 @@ fn seed_along<const K: usize>(
     u: &mut [Along<K>; 4],
     lane: Option<usize>,
 ) {
-    let slot = match v {
-        Variable::State(i) => &mut x[i],
-        Variable::Rate(i) => &mut xd[i],
-        Variable::Control(i) => &mut u[i],
-    };
+    let slot = input_of(v, x, xd, u);
     let re = slot.re().re();
     let value = match lane {
         Some(l) => Dual::variable(re, l),

@@ -595,6 +595,33 @@ impl<S: Scalar> ModeEntry<S> for f64 {
     }
 }
 
+impl Helicopter {
+    /// The modal basis moving along up to K changes of the mode shapes
+    /// (`changes[l][j][dof]`: change l of mode j), each entry a dual whose
+    /// lane l carries change l: the basis a shape derivative is evaluated on.
+    pub fn moving_basis<const K: usize>(
+        &self,
+        changes: &[&[Vec<f64>]],
+    ) -> Vec<Vec<crate::ad::Dual<K>>> {
+        self.modes
+            .iter()
+            .enumerate()
+            .map(|(j, phi)| {
+                phi.iter()
+                    .enumerate()
+                    .map(|(dof, &v)| {
+                        let mut eps = [0.0; K];
+                        for (e, c) in eps.iter_mut().zip(changes) {
+                            *e = c[j][dof];
+                        }
+                        crate::ad::Dual::new(v, eps)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
 /// A basis moving along M directions, in a dual whose parts carry them (a
 /// linearization's lanes over a basis that moves: its derivative).
 impl<const N: usize, const M: usize> ModeEntry<crate::ad::Dual<N, crate::ad::Dual<M>>>

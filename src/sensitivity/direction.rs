@@ -74,22 +74,11 @@ pub fn linear_model_derivatives(
                 })
                 .collect();
             let (x, xd, u) = eq.periodic_state_of(&y_dir, psi);
+            let shapes: Vec<&[Vec<f64>]> = group.iter().map(|d| d.d_shapes.as_slice()).collect();
             let basis: Vec<Vec<MovingEntry<K>>> = heli
-                .modes
-                .iter()
-                .enumerate()
-                .map(|(j, phi)| {
-                    phi.iter()
-                        .enumerate()
-                        .map(|(dof, &v)| {
-                            let mut eps = [0.0; K];
-                            for (e, d) in eps.iter_mut().zip(group) {
-                                *e = d.d_shapes[j][dof];
-                            }
-                            MovingEntry(Dual::new(v, eps))
-                        })
-                        .collect()
-                })
+                .moving_basis::<K>(&shapes)
+                .into_iter()
+                .map(|phi| phi.into_iter().map(MovingEntry).collect())
                 .collect();
             let j = residual_jacobians_along(heli, &basis, &x, &xd, &u, psi, &mut jws);
             let lu = &rot.df_dxdot[i];

@@ -158,23 +158,8 @@ impl<'a> TrimEquations<'a> {
         let mut r = vec![Dual::<L>::default(); n];
         let mut ws = heli.workspace::<Dual<L>>();
         for (chunk_index, chunk) in changes.chunks(L).enumerate() {
-            let basis: Vec<Vec<Dual<L>>> = heli
-                .modes
-                .iter()
-                .enumerate()
-                .map(|(j, phi)| {
-                    phi.iter()
-                        .enumerate()
-                        .map(|(d, &v)| {
-                            let mut eps = [0.0; L];
-                            for (e, c) in eps.iter_mut().zip(chunk) {
-                                *e = c[j][d];
-                            }
-                            Dual::new(v, eps)
-                        })
-                        .collect()
-                })
-                .collect();
+            let shapes: Vec<&[Vec<f64>]> = chunk.iter().map(|c| c.as_slice()).collect();
+            let basis: Vec<Vec<Dual<L>>> = heli.moving_basis(&shapes);
             let avg = self.problem.evaluate_with(&yl, &mut r, |_, input| {
                 heli.blade_contribution_in(
                     &basis,
