@@ -15,10 +15,13 @@
 //! rule done by the assembly's own arithmetic, exact for the fuselage,
 //! empennage, tail rotor and inflow rows too.
 //!
-//! The functions are generic over the dual's parts `T`: `T = f64` gives the
-//! Jacobians; `T = Dual<1>` their derivatives along one direction of the
-//! operating point (the change of the linearization a direction of the
-//! total sensitivities needs), the direction carried in the inputs' parts.
+//! [`residual_jacobians`] is generic over the dual's parts `T`: `T = f64`
+//! gives the Jacobians (the linearization); `T = Dual<K>` their derivatives
+//! along K directions carried in the inputs' parts. The total sensitivities'
+//! directions use [`residual_jacobians_along`] instead: the same numbers to
+//! rounding with the directions outside the lanes (`Dual<K, Dual<LANES>>`),
+//! cheaper per direction; `tests/linearize_exact.rs` checks one against the
+//! other.
 
 use super::{BladeContribution, Helicopter, MAX_MODES, ModeEntry, ModelWorkspace};
 use crate::ad::{Dual, Scalar};

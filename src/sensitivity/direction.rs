@@ -9,8 +9,9 @@
 //! with K = ∂f/∂x, M = ∂f/∂ẋ, U = ∂f/∂u (Eq. 9 differentiated) and dK, dM, dU
 //! their derivatives along the direction: the residual's Jacobians
 //! (`model::jacobian`) evaluated in duals whose parts carry the direction, at
-//! the periodic state of y + ε d_y on the basis Φ + ε d_Φ. Several directions
-//! ride in one evaluation (`Dual<K>` parts). The multiblade transform and the
+//! the periodic state of y + ε d_y on the basis Φ + ε d_Φ. [`DIRECTION_LANES`]
+//! directions ride in one evaluation, outside the Jacobian's lanes
+//! (`model::jacobian::residual_jacobians_along`). The multiblade transform and the
 //! average (Eq. 13-14) are linear, the feedback closes the loop:
 //! dA_cl = dA_nr + dB_nr K. No step: this is the derivative, not a difference.
 
@@ -25,7 +26,9 @@ use crate::trim::sensitivity::TrimEquations;
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
-/// Directions carried by one evaluation.
+/// Directions carried by one evaluation: two measured cheapest per direction
+/// (benches/differentiation.rs, `directions_outside`: 1.07, 1.59 and 3.77 ms
+/// for 1, 2 and 4 on the blade contribution).
 pub const DIRECTION_LANES: usize = 2;
 
 /// A direction of the operating point and modal basis.
