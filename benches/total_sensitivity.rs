@@ -106,6 +106,16 @@ fn main() {
         .iter()
         .flat_map(|p| (0..=n_el).map(|e| DesignParameter::new(*p, e)))
         .collect();
+    // five stations of equal element count (the worked optimization's design
+    // variables): one span per station and property
+    let stations: Vec<DesignParameter> = StiffnessProperty::ALL
+        .iter()
+        .flat_map(|p| {
+            let per = n_el.div_ceil(5);
+            (0..n_el.div_ceil(per))
+                .map(move |k| DesignParameter::span(*p, k * per + 1, ((k + 1) * per).min(n_el)))
+        })
+        .collect();
     let opts = LinearizeOptions::default();
     let fd_opts = LinearizeOptions {
         method: LinearizationMethod::FiniteDifference,
@@ -134,6 +144,7 @@ fn main() {
     let routes = [TotalMethod::Forward, TotalMethod::Adjoint];
     let mut t_route: Vec<Vec<f64>> = vec![Vec::new(); routes.len()];
     let mut t_hq_only = Vec::new();
+    let mut t_stations = Vec::new();
     let mut route_phases: Vec<Vec<TotalTimings>> = vec![Vec::new(); routes.len()];
     let mut chosen = None;
     let mut outputs_count = 0;
@@ -191,6 +202,10 @@ fn main() {
         let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
         black_box(t.hq_derivatives(&kernel, &contexts, &InOrder).unwrap());
         t_hq_only.push(t8.elapsed().as_secs_f64());
+        let t9 = Instant::now();
+        let t = build(&heli, condition, &sol, &lin, &stations, options, &InOrder);
+        black_box(t.derivatives(&kernel, &contexts).unwrap());
+        t_stations.push(t9.elapsed().as_secs_f64());
         if r < fd_reps {
             let base = Baseline {
                 config: &cfg,
@@ -302,5 +317,12 @@ fn main() {
         "  HQ metrics only (both axes), all parameters {:9.2} ms = {:.2} × the baseline",
         1e3 * hq,
         hq / baseline
+    );
+    let st = median(&mut t_stations);
+    println!(
+        "  all outputs, {} station spans (5 per property)  {:9.2} ms = {:.2} × the baseline",
+        stations.len(),
+        1e3 * st,
+        st / baseline
     );
 }

@@ -94,20 +94,34 @@ SENS_COLUMNS = {
                          **{f"d_{d}{r}": pa.float64() for d in HQ_D for r in ("", "_rel")}},
 }
 
-for _cols in SENS_COLUMNS.values():  # the element's spanwise extent, r/R
-    _cols.update(element_r_start=pa.float64(), element_r_end=pa.float64())
+for _cols in SENS_COLUMNS.values():  # a span's last element; the spanwise extent, r/R
+    _cols.update(element_last=pa.int64(), element_r_start=pa.float64(), element_r_end=pa.float64())
 
 
-def element_extent(config: dict, element: int) -> tuple[float, float]:
-    """[r/R start, r/R end] of element e (1-based) from `blade.elements` or
-    `blade.element_boundaries`; element 0 is the whole blade."""
+def element_entries(entries: list) -> list[tuple[int, int]]:
+    """`[sensitivities] elements` / `fd_elements` entries as sorted (first, last):
+    an integer e is (e, e), a span "a-b" is (a, b)."""
+    out = []
+    for x in entries:
+        if isinstance(x, str):
+            a, b = x.split("-")
+            out.append((int(a), int(b)))
+        else:
+            out.append((int(x), int(x)))
+    return sorted(out)
+
+
+def element_extent(config: dict, element: int, last: int | None = None) -> tuple[float, float]:
+    """[r/R start, r/R end] of element e (1-based; to element `last` for a span)
+    from `blade.elements` or `blade.element_boundaries`; element 0 is the whole
+    blade."""
     blade = config["blade"]
     if "element_boundaries" in blade:
         e = list(blade["element_boundaries"])
     else:
         r0, n = config["root"]["offset"], blade["elements"]
         e = [r0 + (1 - r0) * k / n for k in range(n + 1)]
-    return (e[0], e[-1]) if element == 0 else (e[element - 1], e[element])
+    return (e[0], e[-1]) if element == 0 else (e[element - 1], e[last or element])
 
 
 def element_midpoints(config: dict) -> list[float]:
@@ -164,7 +178,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
     analytic = [x for x in methods if x in ("semi_analytical", "total")]
     fd_methods = [x for x in methods if x not in analytic]
     steps = sorted(sens.get("fd_steps", [1e-4]))
-    fd_elements = sorted(sens.get("fd_elements", [0]))
+    fd_elements = element_entries(sens.get("fd_elements", [0]))
     blocks = m.get("station_blocks", [])
     b = pl.from_arrow(tables["baselines"])
     ok = b.filter(pl.col("status") == "ok")
@@ -196,16 +210,18 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
               f"{name}: no rows for failed baselines")
         # elements per configuration
         for config, ne in n_elements.items():
-            want_semi = sorted(sens["elements"]) if sens.get("elements") is not None else list(range(ne + 1))
-            got = sorted(semi.filter(pl.col("configuration") == config)["element"].unique().to_list())
+            want_semi = element_entries(sens["elements"]) if sens.get("elements") is not None \
+                else [(e, e) for e in range(ne + 1)]
+            spans = lambda d: sorted(set(zip(d["element"].to_list(), d["element_last"].to_list())))  # noqa: E731
+            got = spans(semi.filter(pl.col("configuration") == config))
             if analytic:
                 check(got == want_semi, f"{name}: {config} semi-analytical elements {got} = {want_semi}")
-            got = sorted(fd.filter(pl.col("configuration") == config)["element"].unique().to_list())
+            got = spans(fd.filter(pl.col("configuration") == config))
             if fd_methods:
                 check(got == fd_elements, f"{name}: {config} FD elements {got} = {fd_elements}")
         # one row per item × parameter × element × method × step
         item = "pole" if name == "pole_sensitivities" else "axis"
-        keys = ["baseline", item, "parameter", "element", "method", "step"]
+        keys = ["baseline", item, "parameter", "element", "element_last", "method", "step"]
         check(df.select(keys).is_unique().all(), f"{name}: one row per {' × '.join(keys)}")
         if item == "pole":
             items = pl.from_arrow(tables["poles"]).group_by("baseline").agg(n=pl.len())
@@ -240,10 +256,11 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
                 check(bool((err <= tol).all()), f"{name}: {r} = parameter_value·{a} "
                                                 f"({int((err > tol).sum())} rows differ)")
         if has_p and configs:
-            groups = df.select("baseline_key", "configuration", "parameter", "element", "parameter_value", *cs_scales(df)) \
-                .unique(subset=["baseline_key", "parameter", "element", "parameter_value"])
-            check(groups.select("baseline_key", "parameter", "element").is_unique().all(),
-                  f"{name}: one parameter_value per baseline × parameter × element")
+            groups = df.select("baseline_key", "configuration", "parameter", "element", "element_last",
+                               "parameter_value", *cs_scales(df)) \
+                .unique(subset=["baseline_key", "parameter", "element", "element_last", "parameter_value"])
+            check(groups.select("baseline_key", "parameter", "element", "element_last").is_unique().all(),
+                  f"{name}: one parameter_value per baseline × parameter × element (span)")
             worst, skipped, n = 0.0, 0, 0
             for row in groups.iter_rows(named=True):
                 cfg = configs.get(row["configuration"])
@@ -256,12 +273,12 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
             check(worst <= 1e-9, f"{name}: parameter_value = configuration value × design scales "
                                  f"(worst relative difference {worst:.3g} over {n}; {skipped} not checkable)")
         if configs and "element_r_start" in df.columns:
-            ext = df.select("configuration", "element", "element_r_start", "element_r_end").unique()
+            ext = df.select("configuration", "element", "element_last", "element_r_start", "element_r_end").unique()
             worst = 0.0
             for row in ext.iter_rows(named=True):
                 cfg = configs.get(row["configuration"])
                 if cfg is not None:
-                    lo, hi = element_extent(cfg, row["element"])
+                    lo, hi = element_extent(cfg, row["element"], row["element_last"])
                     worst = max(worst, abs(row["element_r_start"] - lo), abs(row["element_r_end"] - hi))
             check(worst <= 1e-12, f"{name}: element_r_start/element_r_end = the element's boundaries "
                                   f"(worst difference {worst:.3g})")
@@ -297,7 +314,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
             pj = s_ok.join(poles.drop("label"), on=["baseline", "pole"])
             up = pj.filter(pl.col("imag_rad_s") > 0)
             dn = pj.filter(pl.col("imag_rad_s") < 0).with_columns(imag_rad_s=-pl.col("imag_rad_s"))
-            on = ["baseline", "parameter", "element", "method", "real_rad_s", "imag_rad_s"]
+            on = ["baseline", "parameter", "element", "element_last", "method", "real_rad_s", "imag_rad_s"]
             pair = up.join(dn, on=on, suffix="_c", how="inner")
             scale = pair["d_real_rel"].abs() + pair["d_imag_rel"].abs() + 1e-12
             e1 = ((pair["d_real_rel"] - pair["d_real_rel_c"]).abs() / scale).max() or 0.0
@@ -327,7 +344,7 @@ def check_sensitivities(ds: Path, m: dict, tables: dict, configs: dict, present:
         # information only: FD no-retrim against semi-analytical (the paper's check of the method)
         if "fd_no_retrim" in methods and "semi_analytical" in methods:
             first = dcols[0] if item == "pole" else "omega_bw"
-            k = ["baseline", item, "parameter", "element"]
+            k = ["baseline", item, "parameter", "element", "element_last"]
             a = semi.select(*k, s=pl.col(f"d_{first}_rel")).join(
                 fd.filter(pl.col("method") == "fd_no_retrim").select(*k, "step", f=pl.col(f"d_{first}_rel")), on=k)
             a = a.filter(pl.col("s").abs() > 1e-12).with_columns(rel=((pl.col("f") - pl.col("s")) / pl.col("s")).abs())

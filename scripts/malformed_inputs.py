@@ -175,6 +175,8 @@ def spec_variants() -> list[tuple[str, str]]:
         ("spec fd step 2", h + '[sensitivities]\nmethods = ["fd_retrim"]\nfd_steps = [2.0]\n'),
         ("spec elements 11", h + "[sensitivities]\nelements = [11]\n"),
         ("spec fd elements 11", h + "[sensitivities]\nfd_elements = [11]\n"),
+        ("spec span reversed", h + '[sensitivities]\nelements = ["3-2"]\n'),
+        ("spec span past the tip", h + '[sensitivities]\nfd_elements = ["9-11"]\n'),
         ("spec extrapolation 0", h + "[sensitivities]\nextrapolation_steps = [0.0]\n"),
         ("spec extrapolation 1.5", h + "[sensitivities]\nextrapolation_steps = [1.5]\n"),
         ("spec mte typo", h + '[hq]\nmte = "target_aquisition"\n'),

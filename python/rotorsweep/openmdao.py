@@ -11,6 +11,14 @@ per-unit-relative-change derivatives g_e = p_e ∂f/∂p_e,
 
     ∂f/∂u = Σ_e g_e / u,        ∂f/∂s_b = Σ_{e in b} g_e / s_b.
 
+The sums are what a span row of the tables is (``[sensitivities] elements``
+entry ``"a-b"``: the same relative change on elements a…b), so the component
+asks for one span per variable whose elements are contiguous (the whole blade
+for a uniform one): one direction of the total method per variable rather
+than one per element. ``compute`` runs the analysis only (to the hq step);
+the sensitivities are computed when ``compute_partials`` asks for them, so
+the optimizer's line-search points cost an analysis each.
+
 ``gradient`` chooses where the derivatives come from: ``"total"`` (the trim and
 the blade modes move with the design), ``"semi_analytical"`` (trim and modes
 frozen: the paper's derivatives; trim outputs then have zero derivatives, which
@@ -210,12 +218,13 @@ class RotorsweepComponent(om.ExplicitComponent):
             design["station"] = [stations[b] for b in self._blocks]
         return design
 
-    def _specs(self, x: Mapping[str, float]) -> list[dict]:
+    def _specs(self, x: Mapping[str, float], partials: bool = True) -> list[dict]:
+        """The specs of one design: with the sensitivities when ``partials``."""
         grad = self.options["gradient"]
         analysis = dict(self.options["analysis"] or {})
         sens = None
         methods = None
-        if grad == "fd":
+        if grad == "fd" or not partials:
             analysis["through"] = "hq"
         else:
             methods = [grad]
@@ -243,41 +252,54 @@ class RotorsweepComponent(om.ExplicitComponent):
                 request.append(key)
         return request or ["trim"]
 
+    def _entries(self, d: dict) -> list[tuple[int, int]]:
+        """The (first, last) element spans a design variable's derivative sums:
+        one span of its elements when they are contiguous (the whole blade for a
+        uniform multiplier), else each of its elements."""
+        elements = sorted(d["elements"]) if d["elements"] is not None else list(range(1, self._n_elements + 1))
+        if elements == list(range(elements[0], elements[-1] + 1)):
+            return [(elements[0], elements[-1])]
+        return [(e, e) for e in elements]
+
     def _needed(self) -> dict[str, set]:
-        """The elements (1…N) whose derivatives each property's design variables
-        use: a group's elements, every element for a uniform multiplier (whose
-        derivative is the sum of the element derivatives)."""
-        everything = range(1, self._n_elements + 1)
+        """The spans (first, last) whose derivatives each property's design
+        variables use (``_entries``)."""
         need: dict[str, set] = {}
         for d in self._dvs:
-            need.setdefault(d["parameter"], set()).update(d["elements"] or everything)
+            need.setdefault(d["parameter"], set()).update(self._entries(d))
         return need
 
     def sensitivity_request(self) -> dict:
         """The spec's ``[sensitivities] parameters`` and ``elements``: the design
-        variables' properties on the elements they touch, never element 0 (the
-        constant increment along the span, which no multiplier is). The spec asks
-        for every pair of a parameter and an element, so properties on different
-        groups also get each other's elements (``sensitivity_pairs``)."""
+        variables' properties on the spans (``"a-b"``) or elements they use,
+        never element 0 (the constant increment along the span, which no
+        multiplier is). The spec asks for every pair of a parameter and an
+        entry, so properties on different groups also get each other's
+        (``sensitivity_pairs``)."""
         need = self._needed()
+        entries = sorted(set().union(*need.values()))
         return {"parameters": [p for p in PARAMETERS if p in need],
-                "elements": sorted(set().union(*need.values()))}
+                "elements": [a if a == b else f"{a}-{b}" for a, b in entries]}
 
     def sensitivity_pairs(self) -> tuple[int, int]:
-        """(used, requested) (parameter, element) pairs of one baseline."""
+        """(used, requested) (parameter, element or span) pairs of one baseline."""
         r = self.sensitivity_request()
         return sum(len(v) for v in self._needed().values()), len(r["parameters"]) * len(r["elements"])
 
-    def evaluate(self, x: Mapping[str, float]) -> _Result:
-        """Outputs (and partials unless gradient='fd') at design-variable values ``x``."""
+    def evaluate(self, x: Mapping[str, float], partials: bool = True) -> _Result:
+        """Outputs, and partials when ``partials`` (never for gradient='fd'), at
+        design-variable values ``x``."""
+        partials = partials and self.options["gradient"] != "fd"
         xs = np.array([float(x[d["name"]]) for d in self._dvs])
         key = xs.tobytes()
-        if key in self._cache:
-            return self._cache[key]
-        specs = self._specs(x)
+        cached = self._cache.get(key)
+        if cached is not None and (cached.partials or not partials):
+            return cached
+        specs = self._specs(x, partials)
         tables = analyze_specs(specs, threads=self.options["threads"])
         self.analyses += len(specs)
-        self.evaluations += 1
+        if cached is None:
+            self.evaluations += 1
         by_speed = dict(zip([float(v) for v in self.options["speeds_kt"]], tables))
         for speed, t in by_speed.items():
             b = t["baselines"]
@@ -295,12 +317,13 @@ class RotorsweepComponent(om.ExplicitComponent):
             if value is None:
                 raise om.AnalysisError(f"rotorsweep: output `{o.name}` is null (see the hq table's status)")
             r.values[o.name] = float(value)
-            if grad == "fd":
+            if not partials:
                 continue
             for d in self._dvs:
                 r.partials[(o.name, d["name"])] = self._partial(t, o, row, d, float(x[d["name"]]), grad)
         self._cache = {key: r}  # the last design: compute_partials follows compute
-        self.history.append({"x": xs.copy(), **r.values})
+        if cached is None:
+            self.history.append({"x": xs.copy(), **r.values})
         return r
 
     @staticmethod
@@ -327,10 +350,10 @@ class RotorsweepComponent(om.ExplicitComponent):
             s = t["pole_sensitivities"].filter((pl.col("pole") == row["pole"][0]) & (pl.col("method") == method))
         else:
             s = t["hq_sensitivities"].filter((pl.col("axis") == o.key) & (pl.col("method") == method))
-        s = s.filter((pl.col("parameter") == d["parameter"]) & (pl.col("element") > 0))
-        if d["elements"] is not None:
-            s = s.filter(pl.col("element").is_in(d["elements"]))
-        if s.height == 0:
+        s = s.filter(pl.col("parameter") == d["parameter"])
+        spans = self._entries(d)
+        s = s.filter(pl.any_horizontal([(pl.col("element") == a) & (pl.col("element_last") == b) for a, b in spans]))
+        if s.height != len(spans):
             raise RotorsweepError(f"no {method} sensitivities of `{o.name}` to {d['parameter']}")
         g = s[o.deriv_col]
         if g.null_count():
@@ -342,7 +365,7 @@ class RotorsweepComponent(om.ExplicitComponent):
         return {d["name"]: float(inputs[d["name"]][0]) for d in self._dvs}
 
     def compute(self, inputs, outputs):
-        r = self.evaluate(self._x(inputs))
+        r = self.evaluate(self._x(inputs), partials=False)
         for o in self._outs:
             outputs[o.name] = r.values[o.name]
 

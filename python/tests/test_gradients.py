@@ -76,13 +76,17 @@ def test_the_component_asks_for_the_pairs_its_variables_use():
         spec = c._specs({d["name"]: 1.0 for d in dvs})[0]
         return spec["sensitivities"], c.sensitivity_pairs()
 
+    # contiguous elements: one span each (a uniform multiplier: the whole blade)
     sens, pairs = request(DVS)
-    assert sens["parameters"] == ["GJ", "EI_lag"] and sens["elements"] == list(range(1, 11))
-    assert sens["methods"] == ["total"] and pairs == (10, 20)
+    assert sens["parameters"] == ["GJ", "EI_lag"] and sens["elements"] == ["1-5", "6-10"]
+    assert sens["methods"] == ["total"] and pairs == (2, 4)
     sens, pairs = request([design_variable("gj", "GJ", [3, 4]), design_variable("flap", "EI_flap", [3, 4])])
-    assert sens["parameters"] == ["GJ", "EI_flap"] and sens["elements"] == [3, 4] and pairs == (4, 4)
+    assert sens["parameters"] == ["GJ", "EI_flap"] and sens["elements"] == ["3-4"] and pairs == (2, 2)
     sens, pairs = request([design_variable("gj", "GJ"), design_variable("gj_tip", "GJ", [9, 10])])
-    assert sens["parameters"] == ["GJ"] and sens["elements"] == list(range(1, 11)) and pairs == (10, 10)
+    assert sens["parameters"] == ["GJ"] and sens["elements"] == ["1-10", "9-10"] and pairs == (2, 2)
+    # elements that are not contiguous: each element
+    sens, pairs = request([design_variable("gj", "GJ", [2, 5]), design_variable("gj_one", "GJ", [7])])
+    assert sens["elements"] == [2, 5, 7] and pairs == (3, 3)
     with pytest.raises(rotorsweep.RotorsweepError, match=r"elements \[11\] are outside the blade of `bo105`"):
         request([design_variable("gj", "GJ", [10, 11])])
 

@@ -47,7 +47,12 @@
 //! measured by its value at 75 % radius (paper: "+10 % GJ" = +0.1·GJ(0.75R)
 //! everywhere). By the chain rule its derivative is the sum of the element
 //! derivatives. Relative derivatives (`_rel`) are p·∂/∂p with p the element's
-//! value, or the 75 %-radius value for element 0.
+//! value, or the 75 %-radius value for element 0. A span of elements a…b
+//! ([`DesignParameter::span`]) is the same relative change of the property on
+//! each of them, p_e → p_e(1 + ε): a station multiplier's derivative, one
+//! direction where its elements would be b − a + 1; its `_rel` derivative is
+//! Σ_e p_e ∂/∂p_e, the sum of its elements' (p is the first element's value,
+//! the others moving in proportion).
 //!
 //! **Comparators** ([`finite_difference`]): `fd_no_retrim` (same trim, same
 //! modes, re-linearized with the perturbed stiffness) and `fd_retrim` (new
@@ -72,22 +77,45 @@ use faer::linalg::solvers::Solve;
 use faer::{Accum, Mat, Par};
 
 /// One design parameter: a stiffness property of one element (`element` ≥ 1,
-/// 1-based from the root) or of the whole blade (`element` = 0, uniform
+/// 1-based from the root), of a span of elements `element`…`last` (the same
+/// relative change on each), or of the whole blade (`element` = 0, uniform
 /// increment, see the module header).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DesignParameter {
     pub property: StiffnessProperty,
     pub element: usize,
+    /// The span's last element (`element` itself for one element or 0).
+    pub last: usize,
 }
 
 impl DesignParameter {
     pub fn new(property: StiffnessProperty, element: usize) -> Self {
-        DesignParameter { property, element }
+        DesignParameter {
+            property,
+            element,
+            last: element,
+        }
+    }
+
+    /// The same relative change of `property` on elements `first`…`last`
+    /// (1-based, `first` ≤ `last`; one element when equal).
+    pub fn span(property: StiffnessProperty, first: usize, last: usize) -> Self {
+        debug_assert!(1 <= first && first <= last);
+        DesignParameter {
+            property,
+            element: first,
+            last,
+        }
+    }
+
+    /// Whether the parameter moves more than one element in proportion.
+    pub fn is_span(&self) -> bool {
+        self.last > self.element
     }
 
     /// The parameter's SI value p on `blade` (the reference of `_rel` values
-    /// and of relative steps): element e's property, or for element 0 the
-    /// property of the element containing 75 % radius.
+    /// and of relative steps): element e's property (a span's first element),
+    /// or for element 0 the property of the element containing 75 % radius.
     pub fn value(&self, blade: &Blade) -> f64 {
         let e = match self.element {
             0 => element_at(blade, 0.75 * blade.radius),
@@ -96,10 +124,17 @@ impl DesignParameter {
         self.property.value(&blade.elements[e])
     }
 
-    /// ∂p_e/∂p for every element e (0-based) the parameter moves.
+    /// ∂p_e/∂p for every element e (0-based) the parameter moves: 1 for the
+    /// uniform change and one element, p_e/p on a span.
     pub fn weights(&self, blade: &Blade) -> Vec<(usize, f64)> {
         match self.element {
             0 => (0..blade.elements.len()).map(|e| (e, 1.0)).collect(),
+            e if self.is_span() => {
+                let p = self.value(blade);
+                (e - 1..self.last)
+                    .map(|i| (i, self.property.value(&blade.elements[i]) / p))
+                    .collect()
+            }
             e => vec![(e - 1, 1.0)],
         }
     }
@@ -122,7 +157,7 @@ impl DesignParameter {
 
     /// Whether the parameter exists on a blade of `n_elements` elements.
     pub fn is_valid(&self, n_elements: usize) -> bool {
-        self.element <= n_elements
+        self.element <= n_elements && self.last <= n_elements && self.element <= self.last
     }
 }
 

@@ -663,7 +663,7 @@ fn own_directions(params: &[DesignParameter], n_elements: usize) -> (Vec<usize>,
     let element_of = |p: DesignParameter, e: usize| {
         params
             .iter()
-            .position(|q| q.property == p.property && q.element == e)
+            .position(|q| q.property == p.property && q.element == e && !q.is_span())
     };
     let mut own = Vec::new();
     let mut combination: Vec<Option<Vec<usize>>> = vec![None; params.len()];

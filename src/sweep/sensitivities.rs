@@ -120,12 +120,7 @@ pub fn push_sensitivity_rows(
     let params: Vec<DesignParameter> = settings
         .parameters
         .iter()
-        .flat_map(|p| {
-            settings
-                .semi_analytical_elements(n_el)
-                .into_iter()
-                .map(move |e| DesignParameter::new(property(*p), e))
-        })
+        .flat_map(|p| settings.analytical_parameters(property(*p), n_el))
         .collect();
     let readings: Vec<_> = inputs
         .evaluations
@@ -165,9 +160,13 @@ pub fn push_sensitivity_rows(
         None
     };
     let total = if settings.methods.contains(&SensitivityMethod::Total) {
-        // the uniform changes are always included (extrapolation)
+        // the uniform changes are included for the extrapolation
         let mut total_params = params.clone();
-        for p in &settings.parameters {
+        for p in settings
+            .parameters
+            .iter()
+            .filter(|_| !settings.extrapolation_steps.is_empty())
+        {
             let u = DesignParameter::new(property(*p), 0);
             if !total_params.contains(&u) {
                 total_params.push(u);
@@ -277,7 +276,7 @@ pub fn push_sensitivity_rows(
         .collect();
     if let Some((sa, all)) = &semi {
         for s in all {
-            let extent = element_extent(heli, s.parameter.element);
+            let extent = element_extent(heli, s.parameter);
             push_analytical_rows(
                 b,
                 "semi_analytical",
@@ -311,7 +310,7 @@ pub fn push_sensitivity_rows(
     // total: trim and modes moving with the design, plus the trim's own change
     if let Some((total, total_params, all)) = &total {
         for (k, s) in all.iter().enumerate().take(params.len()) {
-            let extent = element_extent(heli, s.parameter.element);
+            let extent = element_extent(heli, s.parameter);
             push_analytical_rows(
                 b, "total", extent, s, inputs, &axes, &readings, &request, out,
             );
@@ -375,8 +374,9 @@ pub fn push_sensitivity_rows(
     };
     for comparator in comparators {
         for p in &settings.parameters {
-            for &e in &settings.fd_elements {
-                let param = DesignParameter::new(property(*p), e);
+            for entry in &settings.fd_elements {
+                let param = entry.parameter(property(*p));
+                let e = param.element;
                 for &h in &settings.fd_steps {
                     let floquet = inputs
                         .floquet
@@ -386,7 +386,7 @@ pub fn push_sensitivity_rows(
                             b,
                             comparator,
                             param,
-                            element_extent(heli, e),
+                            element_extent(heli, param),
                             h,
                             param.value(&heli.blade),
                             &fd,
@@ -426,7 +426,7 @@ fn push_extrapolated_poles(
 ) -> Result<(), crate::linear::LinearError> {
     let heli = inputs.heli;
     let value = param.value(&heli.blade);
-    let [r_start, r_end] = element_extent(heli, param.element);
+    let [r_start, r_end] = element_extent(heli, param);
     for &step in steps {
         let a = extrapolate_state_matrix(inputs.lin.a.as_ref(), d_a.as_ref(), step * value);
         let moved = Poles::new(
@@ -463,13 +463,14 @@ fn push_extrapolated_poles(
     Ok(())
 }
 
-/// Spanwise extent [r/R start, r/R end] of the element a parameter moves:
-/// element e (1-based) itself, or for element 0 the whole blade.
-fn element_extent(heli: &Helicopter, element: usize) -> [f64; 2] {
+/// Spanwise extent [r/R start, r/R end] of the elements a parameter moves:
+/// element e (1-based) itself, a span's elements, or for element 0 the whole
+/// blade.
+fn element_extent(heli: &Helicopter, param: DesignParameter) -> [f64; 2] {
     let els = &heli.blade.elements;
-    let (first, last) = match element {
+    let (first, last) = match param.element {
         0 => (&els[0], &els[els.len() - 1]),
-        e => (&els[e - 1], &els[e - 1]),
+        e => (&els[e - 1], &els[param.last - 1]),
     };
     [
         first.x_start / heli.radius,
@@ -507,6 +508,7 @@ fn push_pole_rows(
                 Cell::Str(&labels[i]),
                 Cell::Str(param.property.name()),
                 Cell::I64(param.element as i64),
+                Cell::I64(param.last as i64),
                 Cell::F64(extent[0]),
                 Cell::F64(extent[1]),
                 Cell::Str(method),
@@ -564,6 +566,7 @@ fn push_hq_row(
         Cell::Str(axis),
         Cell::Str(param.property.name()),
         Cell::I64(param.element as i64),
+        Cell::I64(param.last as i64),
         Cell::F64(extent[0]),
         Cell::F64(extent[1]),
         Cell::Str(method),
@@ -715,6 +718,7 @@ fn push_trim_sensitivities(
     let mut cells = vec![
         Cell::Str(param.property.name()),
         Cell::I64(param.element as i64),
+        Cell::I64(param.last as i64),
         Cell::F64(extent[0]),
         Cell::F64(extent[1]),
         Cell::F64(value),

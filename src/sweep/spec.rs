@@ -3,9 +3,11 @@
 //! errors, with the closest valid key suggested), then a validated [`Spec`]
 //! whose every error names the file, the key with its line and column, and
 //! what is wrong.
+use crate::blade::structure::StiffnessProperty;
 use crate::config::locate;
 use crate::config::{self, Configuration};
 use crate::linear::floquet::{DEFAULT_FLOQUET_SAMPLES, Stability};
+use crate::sensitivity::DesignParameter;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -297,14 +299,15 @@ pub struct SensitivitySettings {
     /// Relative steps of the finite-difference methods (default `[1e-4]`).
     #[serde(default = "default_steps")]
     pub fd_steps: Vec<f64>,
-    /// Elements of the semi-analytical sensitivities (1-based; 0 = the
-    /// spanwise-uniform change). Default: 0 and every element.
+    /// Elements of the analytical sensitivities (1-based; 0 = the
+    /// spanwise-uniform change; `"a-b"` a span, the same relative change on
+    /// elements a…b). Default: 0 and every element.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub elements: Option<Vec<usize>>,
-    /// Elements of the finite-difference comparators (default `[0]`: each
-    /// costs two re-analyses per step).
+    pub elements: Option<Vec<ElementEntry>>,
+    /// Elements of the finite-difference comparators, the same forms
+    /// (default `[0]`: each costs two re-analyses per step).
     #[serde(default = "default_fd_elements")]
-    pub fd_elements: Vec<usize>,
+    pub fd_elements: Vec<ElementEntry>,
     /// Relative changes Δ of the uniform change (element 0) of every
     /// parameter at which the poles are linearly extrapolated the paper's way,
     /// as the eigenvalues of A + (∂A/∂p)·Δ·p (Eq. 30-31; table
@@ -441,14 +444,60 @@ pub fn glob_match(pattern: &str, text: &str) -> bool {
     p[i..].iter().all(|&c| c == '*')
 }
 
-fn default_fd_elements() -> Vec<usize> {
-    vec![0]
+fn default_fd_elements() -> Vec<ElementEntry> {
+    vec![ElementEntry::Element(0)]
+}
+
+/// An entry of `[sensitivities] elements` or `fd_elements`: one element
+/// (1-based, 0 = the uniform change) or a span `"a-b"`, the same relative
+/// change of the property on elements a…b (a station multiplier's
+/// derivative: one direction of the total method for the whole span).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ElementEntry {
+    Element(usize),
+    Span(String),
+}
+
+impl ElementEntry {
+    /// (first, last) elements; `None` if a span's text is not `"a-b"` with
+    /// 1 ≤ a ≤ b.
+    pub fn bounds(&self) -> Option<(usize, usize)> {
+        match self {
+            ElementEntry::Element(e) => Some((*e, *e)),
+            ElementEntry::Span(text) => {
+                let (a, b) = text.split_once('-')?;
+                let (a, b) = (a.trim().parse().ok()?, b.trim().parse().ok()?);
+                (1 <= a && a <= b).then_some((a, b))
+            }
+        }
+    }
+
+    /// The design parameter of `property` this entry names (validated bounds).
+    pub fn parameter(&self, property: StiffnessProperty) -> DesignParameter {
+        let (first, last) = self
+            .bounds()
+            .expect("sensitivity elements validated with the spec");
+        if first == last {
+            DesignParameter::new(property, first)
+        } else {
+            DesignParameter::span(property, first, last)
+        }
+    }
 }
 
 impl SensitivitySettings {
-    /// The semi-analytical elements for a blade of `n` elements.
-    pub fn semi_analytical_elements(&self, n: usize) -> Vec<usize> {
-        self.elements.clone().unwrap_or_else(|| (0..=n).collect())
+    /// The analytical methods' parameters of `property` for a blade of `n`
+    /// elements (default: the uniform change and every element).
+    pub fn analytical_parameters(
+        &self,
+        property: StiffnessProperty,
+        n: usize,
+    ) -> Vec<DesignParameter> {
+        match &self.elements {
+            Some(list) => list.iter().map(|e| e.parameter(property)).collect(),
+            None => (0..=n).map(|e| DesignParameter::new(property, e)).collect(),
+        }
     }
 }
 
@@ -1111,7 +1160,18 @@ impl Validator<'_> {
                 return Err(self.invalid(key, "must list at least one element (0 = uniform)"));
             }
             distinct(self, key, list)?;
-            for (j, &e) in list.iter().enumerate() {
+            for (j, entry) in list.iter().enumerate() {
+                let Some((first, e)) = entry.bounds() else {
+                    return Err(self.invalid(
+                        &format!("{key}[{j}]"),
+                        format!(
+                            "{entry:?} is neither an element (an integer, 0 = the uniform change) nor a span \"a-b\" with 1 ≤ a ≤ b"
+                        ),
+                    ));
+                };
+                if list[..j].iter().any(|o| o.bounds() == Some((first, e))) {
+                    return Err(self.invalid(&format!("{key}[{j}]"), "listed twice"));
+                }
                 for c in &configurations {
                     let n = config::element_count(&c.config);
                     if e > n {

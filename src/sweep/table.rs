@@ -455,7 +455,13 @@ pub const POLE_SENSITIVITIES: TableDef = TableDef {
             "element",
             I,
             "-",
-            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+            "blade element (1 at the root), a span's first element; 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "element_last",
+            I,
+            "-",
+            "last element of a span (`[sensitivities] elements` entry \"a-b\": the same relative change on elements a…b); equal to `element` otherwise",
         ),
         col(
             "element_r_start",
@@ -520,7 +526,13 @@ pub const HQ_SENSITIVITIES: TableDef = TableDef {
             "element",
             I,
             "-",
-            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+            "blade element (1 at the root), a span's first element; 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "element_last",
+            I,
+            "-",
+            "last element of a span (`[sensitivities] elements` entry \"a-b\": the same relative change on elements a…b); equal to `element` otherwise",
         ),
         col(
             "element_r_start",
@@ -671,7 +683,13 @@ pub const TRIM_SENSITIVITIES: TableDef = TableDef {
             "element",
             I,
             "-",
-            "blade element (1 at the root); 0 = uniform increment of the property along the span",
+            "blade element (1 at the root), a span's first element; 0 = uniform increment of the property along the span",
+        ),
+        col(
+            "element_last",
+            I,
+            "-",
+            "last element of a span (`[sensitivities] elements` entry \"a-b\": the same relative change on elements a…b); equal to `element` otherwise",
         ),
         col(
             "element_r_start",
