@@ -14,7 +14,7 @@ use rotorsweep::blade::Blade;
 use rotorsweep::blade::modes::blade_modes;
 use rotorsweep::blade::structure::StiffnessProperty;
 use rotorsweep::config::{self, Override};
-use rotorsweep::hq::Axis;
+use rotorsweep::hq::{Axis, HqMetric};
 use rotorsweep::independent::{InOrder, Independent};
 use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{
@@ -145,6 +145,10 @@ fn main() {
     let mut t_route: Vec<Vec<f64>> = vec![Vec::new(); routes.len()];
     let mut t_hq_only = Vec::new();
     let mut t_stations = Vec::new();
+    let mut t_distance = Vec::new();
+    let mut distance_phases: Vec<TotalTimings> = Vec::new();
+    let mut distance_route = None;
+    let mut functionals = 0;
     let mut route_phases: Vec<Vec<TotalTimings>> = vec![Vec::new(); routes.len()];
     let mut chosen = None;
     let mut outputs_count = 0;
@@ -206,6 +210,22 @@ fn main() {
         let t = build(&heli, condition, &sol, &lin, &stations, options, &InOrder);
         black_box(t.derivatives(&kernel, &contexts).unwrap());
         t_stations.push(t9.elapsed().as_secs_f64());
+        // D of every axis alone: one functional per axis on the adjoint route
+        let none = vec![false; kernel.len()];
+        let distance: Vec<_> = contexts
+            .iter()
+            .map(|_| Some(vec![HqMetric::Distance]))
+            .collect();
+        functionals = contexts.iter().flatten().count();
+        let t10 = Instant::now();
+        let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
+        black_box(
+            t.derivatives_of_metrics(&kernel, &contexts, &distance, Some(&none), &InOrder)
+                .unwrap(),
+        );
+        t_distance.push(t10.elapsed().as_secs_f64());
+        distance_phases.push(t.timings());
+        distance_route = t.route();
         if r < fd_reps {
             let base = Baseline {
                 config: &cfg,
@@ -317,6 +337,23 @@ fn main() {
         "  HQ metrics only (both axes), all parameters {:9.2} ms = {:.2} × the baseline",
         1e3 * hq,
         hq / baseline
+    );
+    let dt = median(&mut t_distance);
+    let mut per_functional: Vec<f64> = distance_phases
+        .iter()
+        .map(|p| p.adjoint / functionals.max(1) as f64)
+        .collect();
+    let per_functional = median(&mut per_functional);
+    println!(
+        "  D of both axes alone, all parameters ({distance_route:?}) {:9.2} ms = {:.2} × the baseline",
+        1e3 * dt,
+        dt / baseline
+    );
+    println!(
+        "  functional / pass: {:.2} ms per functional ({functionals}) / {:.2} ms per output = {:.2}",
+        1e3 * per_functional,
+        1e3 * per_pass,
+        per_functional / per_pass
     );
     let st = median(&mut t_stations);
     println!(

@@ -135,6 +135,54 @@ fn asked_outputs_are_the_rows_written_with_the_full_runs_values() {
     assert!(!read_table(&all, "trim_sensitivities").rows.is_empty());
 }
 
+/// Metrics asked for alone (`"hq.pitch.distance"`): their columns equal the
+/// full run's (the total method then takes one adjoint functional per
+/// metric), every other metric column of the axis is null, and an axis not
+/// named has no rows.
+#[test]
+fn metrics_asked_alone_are_the_full_runs_and_the_others_null() {
+    let dir = temp_dir("sweep-outputs-metrics");
+    std::fs::write(dir.join("all.toml"), spec("all", None)).unwrap();
+    std::fs::write(
+        dir.join("d.toml"),
+        spec(
+            "d",
+            // one functional (about three passes) against 12 own directions:
+            // the adjoint route (`choose_method`)
+            Some("[\"hq.pitch.distance\"]"),
+        ),
+    )
+    .unwrap();
+    for s in ["all.toml", "d.toml"] {
+        let o = run(&dir, &["run", s, "--out", "out", "--quiet"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let keys = ["axis", "parameter", "element", "method"];
+    let asked = ["d_distance_rel"];
+    let others = ["d_tau_p_rel", "d_omega_bw_rel", "d_omega_180_rel"];
+    let full_t = read_table(&dir.join("out/all"), "hq_sensitivities");
+    let some_t = read_table(&dir.join("out/d"), "hq_sensitivities");
+    let full = keyed(&full_t, &keys, &asked);
+    let some = keyed(&some_t, &keys, &asked);
+    let nulls = keyed(&some_t, &keys, &others);
+    assert!(
+        !some.is_empty() && some.keys().all(|k| k[0] == "pitch"),
+        "pitch rows only"
+    );
+    for (k, v) in &some {
+        for (x, y) in v.iter().zip(&full[k]) {
+            assert!(
+                close(*x, *y, 1e-9 * y.abs().max(1e-12)),
+                "{k:?}: {x} against {y}"
+            );
+        }
+        assert!(
+            nulls[k].iter().all(|x| x.is_nan()),
+            "{k:?}: other metrics null"
+        );
+    }
+}
+
 #[test]
 fn a_request_naming_no_output_is_refused_with_its_key() {
     let dir = temp_dir("sweep-outputs-bad");
@@ -146,6 +194,14 @@ fn a_request_naming_no_output_is_refused_with_its_key() {
         (
             "[\"hq\", \"hq.yaw\"]",
             vec!["sensitivities.outputs[1]", "hq.pitch"],
+        ),
+        (
+            "[\"hq.pitch.bandwidth\"]",
+            vec!["sensitivities.outputs[0]", "omega_bw, omega_bw_phase"],
+        ),
+        (
+            "[\"hq.pitch.distance.x\"]",
+            vec!["sensitivities.outputs[0]", "hq.<axis>.<metric>"],
         ),
         ("[]", vec!["sensitivities.outputs", "at least one"]),
         (

@@ -1069,3 +1069,83 @@ fn adjoint_passes_equal_forward_directions() {
         assert!(worst <= 1e-6, "{name} {speed} kt: {worst:e}");
     }
 }
+
+/// ADS-33 metrics asked for alone (`derivatives_of_metrics`): on the adjoint
+/// route each axis' trim and shape term comes from one functional per
+/// independent metric (the metric as a linear functional of the plan
+/// frequencies' responses) instead of one pass per frequency. Against the
+/// forward route of the full request: every asked metric of every parameter
+/// within 1e-6 of the metric's scale (two exact methods), and the metrics
+/// not asked for are None.
+#[test]
+fn metric_functionals_equal_forward_directions() {
+    use rotorsweep::hq::HqMetric;
+    use rotorsweep::sensitivity::total::TotalMethod;
+    let c = case("bo105", 80.0, &[]);
+    let n_el = c.heli.blade.elements.len();
+    let mut params = Vec::new();
+    for property in StiffnessProperty::ALL {
+        params.extend((1..=n_el).map(|e| DesignParameter::new(property, e)));
+    }
+    let (kernel, contexts) = c.kernel_and_contexts();
+    let none = vec![false; kernel.len()];
+    let options = |method| TotalOptions {
+        method,
+        ..TotalOptions::default()
+    };
+    let forward = c.derivatives(&c.total(&params, options(TotalMethod::Forward)));
+    let asked = [HqMetric::Distance, HqMetric::TauP, HqMetric::OmegaBw];
+    let metrics: Vec<Option<Vec<HqMetric>>> =
+        contexts.iter().map(|_| Some(asked.to_vec())).collect();
+    let t = c.total(&params, options(TotalMethod::Adjoint));
+    let adjoint = t
+        .derivatives_of_metrics(&kernel, &contexts, &metrics, Some(&none), &InOrder)
+        .unwrap();
+    assert_eq!(t.route(), Some(TotalMethod::Adjoint));
+    // D alone on both axes: two functionals of 4.5 passes, fewer than the 30
+    // directions' worth: the route the choice takes
+    let t = c.total(&params, options(TotalMethod::Auto));
+    let distance: Vec<_> = contexts
+        .iter()
+        .map(|_| Some(vec![HqMetric::Distance]))
+        .collect();
+    t.derivatives_of_metrics(&kernel, &contexts, &distance, Some(&none), &InOrder)
+        .unwrap();
+    assert_eq!(
+        t.route(),
+        Some(TotalMethod::Adjoint),
+        "two functionals: the adjoint route"
+    );
+    let mut worst = 0.0f64;
+    let mut compared = 0;
+    for axis in 0..contexts.len() {
+        let field = |s: &ParameterSensitivities, m: usize| {
+            let h = s.hq[axis].expect("axis evaluated");
+            [h.d_distance, h.d_tau_p, h.d_omega_bw][m].map(|d| d * s.value)
+        };
+        for m in 0..asked.len() {
+            let scale = forward
+                .iter()
+                .filter_map(|f| field(f, m))
+                .fold(1e-12f64, |s, v| s.max(v.abs()));
+            for (f, a) in forward.iter().zip(&adjoint) {
+                let (Some(f), Some(a)) = (field(f, m), field(a, m)) else {
+                    assert_eq!(field(f, m).is_some(), field(a, m).is_some());
+                    continue;
+                };
+                worst = worst.max((f - a).abs() / scale);
+                compared += 1;
+            }
+        }
+        for a in &adjoint {
+            let h = a.hq[axis].unwrap();
+            assert!(h.d_omega_180.is_none() && h.d_omega_bw_phase.is_none());
+            assert!(h.d_phase_extremum.is_none() && h.d_tau_p_two_point.is_none());
+        }
+    }
+    println!(
+        "bo105 80 kt: {compared} metric derivatives by functionals, largest |functional − forward| / scale = {worst:.1e}"
+    );
+    assert!(compared >= 150, "{compared}");
+    assert!(worst <= 1e-6, "{worst:e}");
+}

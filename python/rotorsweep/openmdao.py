@@ -241,13 +241,16 @@ class RotorsweepComponent(om.ExplicitComponent):
 
     def output_request(self, speed_kt: float) -> list[str]:
         """``[sensitivities] outputs`` of one speed: the labels of its pole
-        outputs, ``hq.<axis>`` of its metric outputs, ``trim`` for its trim
-        outputs (or ``hq`` alone if it has none, the request being non-empty)."""
+        outputs, ``hq.<axis>.<metric>`` of its metric outputs (the metric
+        alone: on the adjoint route one functional, not one pass per plan
+        frequency), ``trim`` for its trim outputs (or ``trim`` alone if it has
+        none, the request being non-empty)."""
         request: list[str] = []
         for o in self._outs:
             if o.speed_kt != speed_kt:
                 continue
-            key = {"poles": o.key, "hq": f"hq.{o.key}"}.get(o.table, "trim")
+            metric = o.deriv_col.removeprefix("d_").removesuffix("_rel")
+            key = {"poles": o.key, "hq": f"hq.{o.key}.{metric}"}.get(o.table, "trim")
             if key not in request:
                 request.append(key)
         return request or ["trim"]

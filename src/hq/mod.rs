@@ -55,7 +55,7 @@ pub use response::{
     ModalStateSpace, RationalDelay, ResponseMethod, zeros_by_qz, zeros_by_reduction,
 };
 pub use sensitivity::{
-    HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,
+    HqMetric, HqMetricDerivatives, HqSensitivityContext, SensitivityPlan, hq_metric_derivatives,
     metric_derivatives_from_samples, metric_derivatives_with,
 };
 pub use state_space::{

@@ -91,6 +91,70 @@ impl SensitivityPlan {
     }
 }
 
+/// One metric of an axis whose derivative can be asked for alone
+/// (`[sensitivities] outputs = ["hq.pitch.distance"]`): the stems of the
+/// `hq_sensitivities` columns `d_<stem>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum HqMetric {
+    OmegaBw,
+    OmegaBwPhase,
+    OmegaBwGain,
+    Omega180,
+    TauP,
+    TauPTwoPoint,
+    TauPLeastSquares,
+    Distance,
+}
+
+impl HqMetric {
+    pub const ALL: [HqMetric; 8] = [
+        HqMetric::OmegaBw,
+        HqMetric::OmegaBwPhase,
+        HqMetric::OmegaBwGain,
+        HqMetric::Omega180,
+        HqMetric::TauP,
+        HqMetric::TauPTwoPoint,
+        HqMetric::TauPLeastSquares,
+        HqMetric::Distance,
+    ];
+
+    /// The stem of its `d_<stem>` column.
+    pub fn name(self) -> &'static str {
+        match self {
+            HqMetric::OmegaBw => "omega_bw",
+            HqMetric::OmegaBwPhase => "omega_bw_phase",
+            HqMetric::OmegaBwGain => "omega_bw_gain",
+            HqMetric::Omega180 => "omega_180",
+            HqMetric::TauP => "tau_p",
+            HqMetric::TauPTwoPoint => "tau_p_two_point",
+            HqMetric::TauPLeastSquares => "tau_p_least_squares",
+            HqMetric::Distance => "distance",
+        }
+    }
+
+    /// The metric of a stem.
+    pub fn parse(stem: &str) -> Option<HqMetric> {
+        HqMetric::ALL.into_iter().find(|m| m.name() == stem)
+    }
+
+    /// The fields of [`HqMetricDerivatives`] that carry it (the least-squares
+    /// phase delay: both readings, the row picks one).
+    fn fields(self, d: &mut HqMetricDerivatives) -> Vec<&mut Option<f64>> {
+        match self {
+            HqMetric::OmegaBw => vec![&mut d.d_omega_bw],
+            HqMetric::OmegaBwPhase => vec![&mut d.d_omega_bw_phase],
+            HqMetric::OmegaBwGain => vec![&mut d.d_omega_bw_gain],
+            HqMetric::Omega180 => vec![&mut d.d_omega_180],
+            HqMetric::TauP => vec![&mut d.d_tau_p],
+            HqMetric::TauPTwoPoint => vec![&mut d.d_tau_p_two_point],
+            HqMetric::TauPLeastSquares => {
+                vec![&mut d.d_tau_p_ls_fit_at_2w180, &mut d.d_tau_p_ls_half_slope]
+            }
+            HqMetric::Distance => vec![&mut d.d_distance],
+        }
+    }
+}
+
 /// Derivatives of the metrics with respect to one parameter (None where the metric is missing).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct HqMetricDerivatives {
@@ -118,6 +182,20 @@ pub struct HqMetricDerivatives {
     pub d_phase_extremum: Option<f64>,
     /// ∂/∂p of ln|G(ω_e)| − ln|G(ω180)| at the nearest gain extremum of the `crossing` switch.
     pub d_gain_extremum: Option<f64>,
+}
+
+impl HqMetricDerivatives {
+    /// The derivatives of `metrics` kept, every other field None (the
+    /// switch measures' too): what a request of those metrics writes.
+    pub fn keep_only(&mut self, metrics: &[HqMetric]) {
+        let mut kept = HqMetricDerivatives::default();
+        for m in metrics {
+            for (to, from) in m.fields(&mut kept).into_iter().zip(m.fields(self)) {
+                *to = *from;
+            }
+        }
+        *self = kept;
+    }
 }
 
 /// Metric derivatives from samples at `plan.frequencies`: G, dG/dω and ∂G/∂p.
@@ -332,6 +410,46 @@ impl HqSensitivityContext {
     /// that form ∂G/∂p = yᵀ(∂A/∂p)x + yᵀ(∂B/∂p)e_input themselves.
     pub fn resolvent_vectors(&self) -> [&Mat<f64>; 4] {
         [&self.xr, &self.xi, &self.yr, &self.yi]
+    }
+
+    /// The metrics `metrics` as linear functionals of ∂G at the plan
+    /// frequencies: one column per field carrying them (order of `metrics`,
+    /// [`HqMetric`]'s fields; a missing metric has none), each of 2K rows,
+    /// the coefficients of Re ∂G_k then of Im ∂G_k (K plan frequencies).
+    /// [`Self::derivatives_from_response`] is linear in ∂G, so a field's
+    /// derivative is its column's dot product with (Re ∂G, Im ∂G).
+    pub fn metric_functionals(&self, metrics: &[HqMetric]) -> Mat<f64> {
+        let k = self.plan.frequencies.len();
+        let zero = vec![c64::new(0.0, 0.0); k];
+        let unit: Vec<HqMetricDerivatives> = (0..2 * k)
+            .map(|r| {
+                let mut dg = zero.clone();
+                dg[r % k] = if r < k {
+                    c64::new(1.0, 0.0)
+                } else {
+                    c64::new(0.0, 1.0)
+                };
+                self.derivatives_from_response(&dg)
+            })
+            .collect();
+        let mut probe = self.derivatives_from_response(&zero);
+        let mut columns: Vec<Vec<f64>> = Vec::new();
+        for m in metrics {
+            for (f, field) in m.fields(&mut probe).into_iter().enumerate() {
+                if field.is_none() {
+                    continue;
+                }
+                columns.push(
+                    unit.iter()
+                        .map(|u| {
+                            let mut u = *u;
+                            m.fields(&mut u)[f].unwrap_or(0.0)
+                        })
+                        .collect(),
+                );
+            }
+        }
+        Mat::from_fn(2 * k, columns.len(), |r, c| columns[c][r])
     }
 
     /// Metric derivatives from ∂G/∂p at the plan frequencies.

@@ -32,6 +32,15 @@
 //! (dy/dp and dΦ/dp are the forward route's, solved once for all
 //! parameters): the same number as the forward directions
 //! ([`super::direction`]) to rounding.
+//!
+//! **Functionals.** A real combination of outputs, F = Σ_t c_t,re Re s_t +
+//! c_t,im Im s_t (an ADS-33 metric is one over its axis' plan frequencies,
+//! `HqSensitivityContext::metric_functionals`), is at each representative
+//! azimuth Σ_l ω_lᵀ J δ_l over all its terms' pairs, = tr(J W) with
+//! W = Σ_l δ_l ω_lᵀ. So it is carried by one lane per residual row k,
+//! δ'_k = W e_k seeded with e_k, however many terms it has; the rows whose
+//! Jacobian is constant (the blade modes' ẋ_q − q̇) are left out, their
+//! second derivatives being zero: [`AdjointPasses::functional_gradients`].
 
 use super::BilinearOutput;
 use crate::ad::{Dual, SecondOrderWork, Tape, Taped};
@@ -68,6 +77,14 @@ pub struct OutputGradient {
     pub im_shapes: Vec<f64>,
 }
 
+/// The gradient of one functional with respect to the trim unknowns and the
+/// modal basis (mode by mode over the blade's DOFs, flattened).
+#[derive(Debug, Clone)]
+pub struct FunctionalGradient {
+    pub unknowns: Vec<f64>,
+    pub shapes: Vec<f64>,
+}
+
 /// The recordings of a baseline's residual at its representative azimuths
 /// (module header), and what the passes need of its linear model.
 pub struct AdjointPasses {
@@ -79,6 +96,9 @@ pub struct AdjointPasses {
     transforms: Vec<(Mat<f64>, Mat<f64>)>,
     /// Operations recorded, over every azimuth.
     pub tape_length: usize,
+    /// Residual rows whose Jacobian is constant (the blade modes'
+    /// ẋ_q − q̇): no second derivatives, no lanes of a functional.
+    constant_rows: Vec<usize>,
 }
 
 /// Outputs one task of the passes takes in turn (its scratch reused).
@@ -86,6 +106,27 @@ const OUTPUTS_PER_TASK: usize = 8;
 
 /// The largest number of lanes a pass carries (2·N_b for 16 blades).
 const MAX_LANES: usize = 32;
+
+/// The most lanes of one replay of a functional: its rows are taken in
+/// the fewest replays of at most this many lanes (a replay's cost grows
+/// with its lanes, and so does its scratch: per recorded node 2·L + 1
+/// numbers).
+const FUNCTIONAL_LANES: usize = 20;
+
+/// One real functional of the outputs: (output index, c_re, c_im) terms,
+/// F = Σ c_re Re s + c_im Im s.
+pub type Functional = Vec<(usize, f64, f64)>;
+
+/// The (ŵ, δ) pairs of one output at one representative azimuth (module
+/// header), real and imaginary parts, in the representative's blade labels.
+struct MemberPairs {
+    /// ŵ per member: [Re, Im].
+    weights: Vec<[Mat<f64>; 2]>,
+    /// δ's x part per member: [Re, Im].
+    states: Vec<[Mat<f64>; 2]>,
+    /// γ = K b + g e_in: [Re, Im].
+    gamma: [Mat<f64>; 2],
+}
 
 impl AdjointPasses {
     /// Records the residual of `heli` at the representative azimuths of
@@ -142,6 +183,9 @@ impl AdjointPasses {
             n,
             transforms,
             tape_length,
+            constant_rows: (0..lay.n_blades())
+                .flat_map(|k| (0..lay.n_modes()).map(move |j| lay.blade_position(k, j)))
+                .collect(),
         })
     }
 
@@ -203,19 +247,7 @@ impl AdjointPasses {
     ) -> OutputGradient {
         let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
         let rot = &lin.rotating;
-        let n_psi = rot.azimuths.len() as f64;
-        let sign = if o.conjugate_a { -1.0 } else { 1.0 };
-        let a_re = Mat::from_fn(n, 1, |r, _| o.a_re[r]);
-        let a_im = Mat::from_fn(n, 1, |r, _| o.a_im.map_or(0.0, |v| sign * v[r]));
-        let b_re = Mat::from_fn(n, 1, |r, _| o.b_re[r]);
-        let b_im = Mat::from_fn(n, 1, |r, _| o.b_im.map_or(0.0, |v| v[r]));
         let complex = o.a_im.is_some() || o.b_im.is_some();
-        // γ = K b + g e_in
-        let mut gamma_re = &lin.feedback * &b_re;
-        let gamma_im = &lin.feedback * &b_im;
-        if let Some((i, g)) = o.input {
-            gamma_re[(i, 0)] += g;
-        }
         let mut out = OutputGradient {
             re_unknowns: vec![0.0; ny],
             re_shapes: vec![0.0; ns],
@@ -225,35 +257,11 @@ impl AdjointPasses {
         for rec in &self.azimuths {
             let r = rec.index;
             let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
-            // the (ŵ, δ) pairs, real and imaginary parts, in r's blade labels
-            let mut w: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
-            let mut dx: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
-            for (i, sigma) in &rec.members {
-                let (t, t_inv) = &self.transforms[*i];
-                // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
-                let scale = -1.0 / n_psi;
-                let alpha = [
-                    t_inv.transpose() * &a_re * scale,
-                    t_inv.transpose() * &a_im * scale,
-                ];
-                let beta = [t * &b_re, t * &b_im];
-                let relabel = |m: &Mat<f64>| match sigma {
-                    None => m.clone(),
-                    Some(s) => {
-                        let mut p = Mat::<f64>::zeros(n, 1);
-                        for q in 0..n {
-                            p[(s[q], 0)] = m[(q, 0)];
-                        }
-                        p
-                    }
-                };
-                let mut pair_w = alpha.map(|m| relabel(&m));
-                for m in &mut pair_w {
-                    rot.df_dxdot[r].solve_transpose_in_place(m.as_mut());
-                }
-                w.push(pair_w);
-                dx.push(beta.map(|m| relabel(&m)));
-            }
+            let MemberPairs {
+                weights: w,
+                states: dx,
+                gamma: [gamma_re, gamma_im],
+            } = self.member_pairs(lin, rec, o);
             // the inputs' lanes: none on y and Φ; δ on (x, ẋ, u)
             input_lanes.clear();
             input_lanes.resize(ny + ns, [0.0; L]);
@@ -307,6 +315,183 @@ impl AdjointPasses {
             }
         }
         out
+    }
+
+    /// Residual rows a functional carries lanes for (the others' Jacobian
+    /// is constant).
+    pub fn functional_rows(&self) -> usize {
+        self.n - self.constant_rows.len()
+    }
+
+    /// The gradient of each functional with respect to the trim unknowns and
+    /// the modal basis (module header, "Functionals"), in their order: per
+    /// representative azimuth its W = Σ_l δ_l ω_lᵀ over every term, then the
+    /// rows of W in the fewest replays of at most [`FUNCTIONAL_LANES`]
+    /// lanes, each a lane δ'_k = W e_k seeded with e_k on row k. The
+    /// functionals are independent.
+    pub(super) fn functional_gradients(
+        &self,
+        lin: &LinearModel,
+        outputs: &[BilinearOutput<'_>],
+        functionals: &[Functional],
+        run: &impl Independent,
+    ) -> Vec<FunctionalGradient> {
+        let rows = self.functional_rows().max(1);
+        let per = rows.div_ceil(rows.div_ceil(FUNCTIONAL_LANES));
+        macro_rules! dispatch {
+            ($($l:literal),*) => {
+                match per {
+                    $(l if l <= $l => self.functional_gradients_in::<$l>(lin, outputs, functionals, run),)*
+                    _ => unreachable!("at most FUNCTIONAL_LANES lanes per replay"),
+                }
+            };
+        }
+        dispatch!(4, 6, 8, 10, 12, 14, 16, 18, 20)
+    }
+
+    /// [`Self::functional_gradients`] with C lanes per replay.
+    fn functional_gradients_in<const C: usize>(
+        &self,
+        lin: &LinearModel,
+        outputs: &[BilinearOutput<'_>],
+        functionals: &[Functional],
+        run: &impl Independent,
+    ) -> Vec<FunctionalGradient> {
+        let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
+        let rot = &lin.rotating;
+        run.map(functionals.len(), |f| {
+            let mut work = SecondOrderWork::<C, 1>::default();
+            let mut input_lanes: Vec<[f64; C]> = Vec::new();
+            let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
+            let mut out = FunctionalGradient {
+                unknowns: vec![0.0; ny],
+                shapes: vec![0.0; ns],
+            };
+            for rec in &self.azimuths {
+                let r = rec.index;
+                let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
+                // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n
+                let mut w_all = Mat::<f64>::zeros(2 * n + 4, n);
+                for &(o, c_re, c_im) in &functionals[f] {
+                    let pairs = self.member_pairs(lin, rec, &outputs[o]);
+                    for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
+                        for part in 0..2 {
+                            // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
+                            let omega = if part == 0 {
+                                &pw[0] * c_re + &pw[1] * c_im
+                            } else {
+                                &pw[1] * -c_re + &pw[0] * c_im
+                            };
+                            let gamma = &pairs.gamma[part];
+                            let rate = a_r * &d[part] + b_r * gamma;
+                            for k in 0..n {
+                                let wk = omega[(k, 0)];
+                                if wk == 0.0 {
+                                    continue;
+                                }
+                                for q in 0..n {
+                                    w_all[(q, k)] += d[part][(q, 0)] * wk;
+                                    w_all[(n + q, k)] += rate[(q, 0)] * wk;
+                                }
+                                for c in 0..4 {
+                                    w_all[(2 * n + c, k)] += gamma[(c, 0)] * wk;
+                                }
+                            }
+                        }
+                    }
+                }
+                let rows: Vec<usize> = (0..n)
+                    .filter(|k| !self.constant_rows.contains(k))
+                    .filter(|&k| (0..2 * n + 4).any(|q| w_all[(q, k)] != 0.0))
+                    .collect();
+                for chunk in rows.chunks(C) {
+                    input_lanes.clear();
+                    input_lanes.resize(ny + ns, [0.0; C]);
+                    input_lanes.extend((0..2 * n + 4).map(|q| {
+                        let mut lane = [0.0; C];
+                        for (l, &k) in chunk.iter().enumerate() {
+                            lane[l] = w_all[(q, k)];
+                        }
+                        lane
+                    }));
+                    rec.tape.second_order(&input_lanes, &mut work);
+                    seeds.clear();
+                    seeds.extend(chunk.iter().enumerate().map(|(l, &k)| {
+                        let mut seed = [[0.0; C]; 1];
+                        seed[0][l] = 1.0;
+                        (rec.residual[k], seed)
+                    }));
+                    rec.tape.second_order_sweep(&seeds, &mut work);
+                    let g = work.input_adjoints(0);
+                    out.unknowns
+                        .iter_mut()
+                        .zip(&g[..ny])
+                        .for_each(|(a, b)| *a += b);
+                    out.shapes
+                        .iter_mut()
+                        .zip(&g[ny..ny + ns])
+                        .for_each(|(a, b)| *a += b);
+                }
+            }
+            out
+        })
+    }
+
+    /// An output's (ŵ, δ) pairs at the representative azimuth `rec`.
+    fn member_pairs(
+        &self,
+        lin: &LinearModel,
+        rec: &AzimuthRecording,
+        o: &BilinearOutput<'_>,
+    ) -> MemberPairs {
+        let n = self.n;
+        let rot = &lin.rotating;
+        let n_psi = rot.azimuths.len() as f64;
+        let sign = if o.conjugate_a { -1.0 } else { 1.0 };
+        let a_re = Mat::from_fn(n, 1, |r, _| o.a_re[r]);
+        let a_im = Mat::from_fn(n, 1, |r, _| o.a_im.map_or(0.0, |v| sign * v[r]));
+        let b_re = Mat::from_fn(n, 1, |r, _| o.b_re[r]);
+        let b_im = Mat::from_fn(n, 1, |r, _| o.b_im.map_or(0.0, |v| v[r]));
+        // γ = K b + g e_in
+        let mut gamma_re = &lin.feedback * &b_re;
+        let gamma_im = &lin.feedback * &b_im;
+        if let Some((i, g)) = o.input {
+            gamma_re[(i, 0)] += g;
+        }
+        let r = rec.index;
+        let mut w: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
+        let mut dx: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
+        for (i, sigma) in &rec.members {
+            let (t, t_inv) = &self.transforms[*i];
+            // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
+            let scale = -1.0 / n_psi;
+            let alpha = [
+                t_inv.transpose() * &a_re * scale,
+                t_inv.transpose() * &a_im * scale,
+            ];
+            let beta = [t * &b_re, t * &b_im];
+            let relabel = |m: &Mat<f64>| match sigma {
+                None => m.clone(),
+                Some(s) => {
+                    let mut p = Mat::<f64>::zeros(n, 1);
+                    for q in 0..n {
+                        p[(s[q], 0)] = m[(q, 0)];
+                    }
+                    p
+                }
+            };
+            let mut pair_w = alpha.map(|m| relabel(&m));
+            for m in &mut pair_w {
+                rot.df_dxdot[r].solve_transpose_in_place(m.as_mut());
+            }
+            w.push(pair_w);
+            dx.push(beta.map(|m| relabel(&m)));
+        }
+        MemberPairs {
+            weights: w,
+            states: dx,
+            gamma: [gamma_re, gamma_im],
+        }
     }
 }
 

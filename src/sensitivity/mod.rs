@@ -259,6 +259,7 @@ fn control_weight(ctrl: usize, (cos_beta, sin_beta): (f64, f64)) -> f64 {
 
 /// One output d = aᵀ ∂A_cl b + g·aᵀ ∂B e_in (see [`SemiAnalytical`]): real
 /// and imaginary parts of a and b (None: zero) and the direct input term.
+#[derive(Clone, Copy)]
 struct BilinearOutput<'a> {
     a_re: &'a [f64],
     /// Im a, negated when `conjugate_a` (a = conj(w) for a pole).

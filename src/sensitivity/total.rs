@@ -30,13 +30,14 @@
 //! response: yᵀ∂A x + g·yᵀ∂B e_in), so per direction the outputs are formed
 //! once and every parameter's total is the frozen value plus their
 //! combination.
-use super::adjoint::AdjointPasses;
+use super::adjoint::{AdjointPasses, Functional};
 use super::direction::{DIRECTION_LANES, ModelDirection, linear_model_derivatives};
 use super::{
     BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
     property_index,
 };
 use crate::blade::mode_sensitivity::ModeSensitivity;
+use crate::hq::{HqMetric, HqSensitivityContext};
 use crate::independent::Independent;
 use crate::linear::layout::StateLayout;
 use crate::linear::linearize::LinearModel;
@@ -96,10 +97,62 @@ pub enum TotalMethod {
 /// Both grow alike with the blade's size, so the ratio holds across models.
 pub const PASS_PER_DIRECTION: f64 = 2.0;
 
+/// One functional (an ADS-33 metric asked for alone) in passes of one
+/// output: a replay's cost is proportional to its lanes (measured, `cargo
+/// bench --bench total_sensitivity`: 3.1 ms per lane for both at 10
+/// elements; docs/total-sensitivities.md, "Two exact routes"), a pass has
+/// 2 per azimuth of its representative and a functional one per residual
+/// row whose Jacobian is not constant (36 at the BO-105: 4.5 passes).
+fn passes_per_functional(heli: &Helicopter, lin: &LinearModel) -> f64 {
+    let lay = &heli.layout;
+    let rot = &lin.rotating;
+    let representatives = rot.relabelled.iter().filter(|r| r.is_none()).count().max(1);
+    let pass_lanes = 2.0 * rot.azimuths.len() as f64 / representatives as f64;
+    (lay.n_states() - lay.n_blades() * lay.n_modes()) as f64 / pass_lanes
+}
+
+/// The metric functionals of one axis asked for alone: its plan
+/// frequencies' rows among the outputs and an orthonormal basis Q (2K × r)
+/// of the span of its metrics' coefficient columns
+/// (`HqSensitivityContext::metric_functionals`). Every metric in the span
+/// is exact from the r functionals Qᵀ(Re ∂G, Im ∂G): a metric c = Q Qᵀ c.
+struct AxisFunctionals {
+    start: usize,
+    basis: Mat<f64>,
+}
+
+/// An orthonormal basis of the columns of `c` (modified Gram–Schmidt; a
+/// column within 1e-10 of the span of the earlier ones adds nothing).
+fn orthonormal_basis(c: &Mat<f64>) -> Mat<f64> {
+    let mut q: Vec<Vec<f64>> = Vec::new();
+    let scale = (0..c.ncols())
+        .map(|j| c.col_as_slice(j).iter().map(|x| x * x).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    for j in 0..c.ncols() {
+        let mut v = c.col_as_slice(j).to_vec();
+        for b in &q {
+            let d: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
+            v.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+        }
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm > 1e-10 * scale {
+            v.iter_mut().for_each(|x| *x /= norm);
+            q.push(v);
+        }
+    }
+    Mat::from_fn(c.nrows(), q.len(), |r, j| q[j][r])
+}
+
 /// The cheaper route for `outputs` outputs and `directions` own
 /// directions: adjoint when the passes cost less than the directions.
 pub fn choose_method(outputs: usize, directions: usize) -> TotalMethod {
-    if (outputs as f64) * PASS_PER_DIRECTION < directions as f64 {
+    choose_for_passes(outputs as f64, directions)
+}
+
+/// [`choose_method`] for a cost of `passes` passes of one output (a
+/// functional counting `passes_per_functional`).
+fn choose_for_passes(passes: f64, directions: usize) -> TotalMethod {
+    if passes * PASS_PER_DIRECTION < directions as f64 {
         TotalMethod::Adjoint
     } else {
         TotalMethod::Forward
@@ -431,13 +484,14 @@ impl<'a> TotalSensitivity<'a> {
         &self,
         outputs: &[BilinearOutput<'_>],
         route: TotalMethod,
+        functionals: &[AxisFunctionals],
         run: &impl Independent,
     ) -> Result<Mat<f64>, LinearError> {
         let np = self.params.len();
         let mut out = Mat::<f64>::zeros(2 * outputs.len(), np);
         if self.moves() {
             match route {
-                TotalMethod::Adjoint => out += self.adjoint_term(outputs, run)?,
+                TotalMethod::Adjoint => out += self.adjoint_term(outputs, functionals, run)?,
                 _ => {
                     let d = self.forward_directions(run)?;
                     out += direction_values(d, outputs) * &self.coefficients;
@@ -451,15 +505,38 @@ impl<'a> TotalSensitivity<'a> {
     }
 
     /// The trim and shape term of every output by adjoint passes (module
-    /// header of [`super::adjoint`]): ∇_y s·dy/dp + ∇_Φ s·dΦ/dp.
+    /// header of [`super::adjoint`]): ∇_y s·dy/dp + ∇_Φ s·dΦ/dp; the
+    /// frequencies of an axis in `functionals` by its r functionals instead,
+    /// their values t mapped to the frequencies as Q t (exact for every
+    /// metric of the axis' span, [`AxisFunctionals`]).
     fn adjoint_term(
         &self,
         outputs: &[BilinearOutput<'_>],
+        functionals: &[AxisFunctionals],
         run: &impl Independent,
     ) -> Result<Mat<f64>, LinearError> {
         let passes = self.adjoint_passes()?;
         let t = Instant::now();
-        let gradients = passes.gradients(self.lin, outputs, run);
+        let in_functional = |r: usize| {
+            functionals
+                .iter()
+                .any(|f| (f.start..f.start + f.basis.nrows() / 2).contains(&r))
+        };
+        let alone: Vec<usize> = (0..outputs.len()).filter(|&r| !in_functional(r)).collect();
+        let alone_outputs: Vec<BilinearOutput<'_>> = alone.iter().map(|&r| outputs[r]).collect();
+        let gradients = passes.gradients(self.lin, &alone_outputs, run);
+        let terms: Vec<Functional> = functionals
+            .iter()
+            .flat_map(|f| {
+                let k = f.basis.nrows() / 2;
+                (0..f.basis.ncols()).map(move |j| {
+                    (0..k)
+                        .map(|i| (f.start + i, f.basis[(i, j)], f.basis[(k + i, j)]))
+                        .collect()
+                })
+            })
+            .collect();
+        let functional_gradients = passes.functional_gradients(self.lin, outputs, &terms, run);
         let (count, np) = (outputs.len(), self.params.len());
         let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
         let shapes = self.options.modes && self.options.mode_shapes && !self.d_shapes.is_empty();
@@ -469,7 +546,29 @@ impl<'a> TotalSensitivity<'a> {
             Vec::new()
         };
         let mut out = Mat::<f64>::zeros(2 * count, np);
-        for (r, g) in gradients.iter().enumerate() {
+        // the functionals' values, then Q t on their axes' frequencies
+        let mut j = 0;
+        for f in functionals {
+            let kf = f.basis.nrows() / 2;
+            for c in 0..f.basis.ncols() {
+                let g = &functional_gradients[j];
+                j += 1;
+                for k in 0..np {
+                    let mut t = 0.0;
+                    if self.options.trim {
+                        t += dot(&g.unknowns, self.trim.d_unknowns.col_as_slice(k));
+                    }
+                    if shapes {
+                        t += dot(&g.shapes, &flat_shapes[k]);
+                    }
+                    for i in 0..kf {
+                        out[(f.start + i, k)] += f.basis[(i, c)] * t;
+                        out[(count + f.start + i, k)] += f.basis[(kf + i, c)] * t;
+                    }
+                }
+            }
+        }
+        for (&r, g) in alone.iter().zip(&gradients) {
             for k in 0..np {
                 let mut re = 0.0;
                 let mut im = 0.0;
@@ -531,33 +630,76 @@ impl<'a> TotalSensitivity<'a> {
     pub fn derivatives_requested(
         &self,
         kernel: &PoleDerivativeKernel,
-        contexts: &[Option<crate::hq::HqSensitivityContext>],
+        contexts: &[Option<HqSensitivityContext>],
         poles: Option<&[bool]>,
         run: &impl Independent,
     ) -> Result<Vec<ParameterSensitivities>, LinearError> {
-        let route = match self.options.method {
-            TotalMethod::Auto => {
-                choose_method(super::output_count(kernel, contexts, poles), self.own.len())
+        let all = vec![None; contexts.len()];
+        self.derivatives_of_metrics(kernel, contexts, &all, poles, run)
+    }
+
+    /// [`Self::derivatives_requested`] with some axes' metrics asked for
+    /// alone (`metrics[a]`: Some(list) for axis a; None: every metric): the
+    /// other metrics of such an axis are None, and on the adjoint route its
+    /// trim and shape term costs one functional per independent metric
+    /// (module header of [`super::adjoint`]) instead of one pass per plan
+    /// frequency.
+    pub fn derivatives_of_metrics(
+        &self,
+        kernel: &PoleDerivativeKernel,
+        contexts: &[Option<HqSensitivityContext>],
+        metrics: &[Option<Vec<HqMetric>>],
+        poles: Option<&[bool]>,
+        run: &impl Independent,
+    ) -> Result<Vec<ParameterSensitivities>, LinearError> {
+        // the axes' rows among the outputs: the asked poles first, then every
+        // axis' plan frequencies in order (`bilinear_outputs`)
+        let mut start = super::output_count(kernel, &[], poles);
+        let mut functionals = Vec::new();
+        let mut cost = start as f64;
+        for (c, m) in contexts.iter().zip(metrics) {
+            let Some(c) = c else { continue };
+            let k = c.resolvent_vectors()[0].ncols();
+            match m {
+                Some(m) => {
+                    let basis = orthonormal_basis(&c.metric_functionals(m));
+                    cost += basis.ncols() as f64 * passes_per_functional(self.heli, self.lin);
+                    functionals.push(AxisFunctionals { start, basis });
+                }
+                None => cost += k as f64,
             }
+            start += k;
+        }
+        let route = match self.options.method {
+            TotalMethod::Auto => choose_for_passes(cost, self.own.len()),
             m => m,
         };
         let _ = self.route.set(route);
         let mut failure = None;
-        let out = self
-            .semi
-            .derivatives_plus(&self.params, kernel, contexts, poles, |outputs| match self
-                .term(outputs, route, run)
-            {
+        let mut out = self.semi.derivatives_plus(
+            &self.params,
+            kernel,
+            contexts,
+            poles,
+            |outputs| match self.term(outputs, route, &functionals, run) {
                 Ok(t) => Some(t),
                 Err(e) => {
                     failure = Some(e);
                     None
                 }
-            })?;
-        match failure {
-            Some(e) => Err(e),
-            None => Ok(out),
+            },
+        )?;
+        if let Some(e) = failure {
+            return Err(e);
         }
+        for s in &mut out {
+            for (d, m) in s.hq.iter_mut().zip(metrics) {
+                if let (Some(d), Some(m)) = (d, m) {
+                    d.keep_only(m);
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// [`Self::derivatives`] with the directions' term replaced by

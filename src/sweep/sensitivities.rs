@@ -12,6 +12,7 @@ use super::spec::{OutputRequest, SensitivityMethod, SensitivityParameter};
 use super::table::{self, Cell};
 use crate::blade::modes::BladeModes;
 use crate::blade::structure::StiffnessProperty;
+use crate::hq::HqMetric;
 use crate::hq::LeastSquaresReading;
 use crate::independent::Independent;
 use crate::linear::floquet::{FloquetExponents, FloquetOptions, Stability};
@@ -179,7 +180,7 @@ pub fn push_sensitivity_rows(
             .evaluations
             .iter()
             .zip(&inputs.setup.axes)
-            .filter(|(_, axis)| request.wants_axis_named(axis.as_str()))
+            .filter(|(_, axis)| request.wants_whole_axis(axis.as_str()))
             .filter_map(|(e, _)| e.as_ref())
             .flat_map(|e| &e.evaluation.metrics.switch_candidates)
             .any(|c| matches!(c.measure, crate::hq::SwitchMeasure::Zero(_)));
@@ -221,14 +222,23 @@ pub fn push_sensitivity_rows(
             let (Some(e), Some(_)) = (e, &asked[a]) else {
                 continue;
             };
+            if !request.wants_whole_axis(inputs.setup.axes[a].as_str()) {
+                continue; // an axis' metrics asked for alone: no switch margins
+            }
             for c in &e.evaluation.metrics.switch_candidates {
                 if let crate::hq::SwitchMeasure::Pole(l) = c.measure {
                     poles_asked[super::fragility::nearest_pole(inputs, l)] = true;
                 }
             }
         }
+        let metrics: Vec<_> = inputs
+            .setup
+            .axes
+            .iter()
+            .map(|axis| request.metrics_of(axis.as_str()).map(<[_]>::to_vec))
+            .collect();
         let all = total
-            .derivatives_requested(&kernel, &asked, Some(&poles_asked), &OnPool)
+            .derivatives_of_metrics(&kernel, &asked, &metrics, Some(&poles_asked), &OnPool)
             .map_err(BaselineFailure::error)?;
         Some((total, total_params, all))
     } else {
@@ -240,7 +250,7 @@ pub fn push_sensitivity_rows(
             inputs,
             &all[..params.len()],
             "total",
-            |axis| request.wants_axis_named(axis),
+            |axis| request.wants_whole_axis(axis),
             || t.state_space_derivatives(params.len(), &OnPool),
         ),
         (None, Some((sa, all))) => axis_fragility(
@@ -248,7 +258,7 @@ pub fn push_sensitivity_rows(
             inputs,
             all,
             "semi_analytical",
-            |axis| request.wants_axis_named(axis),
+            |axis| request.wants_whole_axis(axis),
             || {
                 Ok(all
                     .iter()
@@ -540,6 +550,25 @@ struct MetricDerivatives {
     distance: Option<f64>,
 }
 
+impl MetricDerivatives {
+    /// Only `metrics` kept (None: all), the others null: the columns a
+    /// request of some metrics of an axis writes.
+    fn restricted(self, metrics: Option<&[HqMetric]>) -> Self {
+        let Some(metrics) = metrics else { return self };
+        let keep = |m: HqMetric, v: Option<f64>| v.filter(|_| metrics.contains(&m));
+        MetricDerivatives {
+            omega_bw: keep(HqMetric::OmegaBw, self.omega_bw),
+            omega_bw_phase: keep(HqMetric::OmegaBwPhase, self.omega_bw_phase),
+            omega_bw_gain: keep(HqMetric::OmegaBwGain, self.omega_bw_gain),
+            omega_180: keep(HqMetric::Omega180, self.omega_180),
+            tau_p: keep(HqMetric::TauP, self.tau_p),
+            tau_p_two_point: keep(HqMetric::TauPTwoPoint, self.tau_p_two_point),
+            tau_p_least_squares: keep(HqMetric::TauPLeastSquares, self.tau_p_least_squares),
+            distance: keep(HqMetric::Distance, self.distance),
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn push_hq_row(
     b: usize,
@@ -627,6 +656,7 @@ fn push_analytical_rows(
             distance: d.d_distance,
         };
         let row = (axis, smooth);
+        let m = m.restricted(request.metrics_of(axis));
         push_hq_row(b, row, method, None, s.parameter, extent, s.value, &m, out);
     }
 }
@@ -685,7 +715,8 @@ fn push_fd(
             tau_p_two_point: d.tau_p_two_point,
             tau_p_least_squares: d.tau_p_least_squares,
             distance: d.distance,
-        };
+        }
+        .restricted(request.metrics_of(axis.0));
         push_hq_row(b, axis, method, Some(step), param, extent, value, &m, out);
     }
 }

@@ -6,6 +6,7 @@
 use crate::blade::structure::StiffnessProperty;
 use crate::config::locate;
 use crate::config::{self, Configuration};
+use crate::hq::HqMetric;
 use crate::linear::floquet::{DEFAULT_FLOQUET_SAMPLES, Stability};
 use crate::sensitivity::DesignParameter;
 use serde::{Deserialize, Serialize};
@@ -330,6 +331,10 @@ pub struct OutputRequest {
     pub poles: Vec<String>,
     /// Axes whose metrics are asked for (None: every axis of `[hq]`).
     pub axes: Option<Vec<HqAxis>>,
+    /// Axes of `axes` of which only some metrics are asked for
+    /// (`"hq.pitch.distance"`), with those metrics; an axis asked for whole
+    /// (`"hq.pitch"`, `"hq"`) is not here.
+    pub metrics: Vec<(HqAxis, Vec<HqMetric>)>,
     pub trim: bool,
     pub power: bool,
 }
@@ -340,6 +345,7 @@ impl OutputRequest {
         OutputRequest {
             poles: vec!["*".into()],
             axes: None,
+            metrics: Vec::new(),
             trim: true,
             power: true,
         }
@@ -355,31 +361,47 @@ impl OutputRequest {
         let mut r = OutputRequest {
             poles: Vec::new(),
             axes: Some(Vec::new()),
+            metrics: Vec::new(),
             trim: false,
             power: false,
         };
+        let mut whole: Vec<HqAxis> = Vec::new();
+        let axis_of = |name: &str| match name {
+            "pitch" => Some(HqAxis::Pitch),
+            "roll" => Some(HqAxis::Roll),
+            _ => None,
+        };
         for (i, o) in list.iter().enumerate() {
+            let mut parts = o.split('.');
+            let hq = (parts.next(), parts.next(), parts.next(), parts.next());
             match o.as_str() {
                 "hq" => r.axes = None,
-                "hq.pitch" | "hq.roll" => {
-                    let axis = if o == "hq.pitch" {
-                        HqAxis::Pitch
-                    } else {
-                        HqAxis::Roll
+                "trim" => r.trim = true,
+                "power" => r.power = true,
+                g if g.starts_with("hq") => {
+                    // (axis, Some(metric) alone or None for the whole axis)
+                    let (axis, metric) = match hq {
+                        (Some("hq"), Some(a), None, None) => (axis_of(a), Some(None)),
+                        (Some("hq"), Some(a), Some(m), None) => {
+                            (axis_of(a), HqMetric::parse(m).map(Some))
+                        }
+                        _ => (None, None),
+                    };
+                    let (Some(axis), Some(metric)) = (axis, metric) else {
+                        return Err((i, format!("{g:?}: {}", hq_outputs_help())));
                     };
                     if let Some(a) = &mut r.axes
                         && !a.contains(&axis)
                     {
                         a.push(axis);
                     }
-                }
-                "trim" => r.trim = true,
-                "power" => r.power = true,
-                g if g.starts_with("hq") => {
-                    return Err((
-                        i,
-                        format!("{g:?}: an hq output is \"hq\", \"hq.pitch\" or \"hq.roll\""),
-                    ));
+                    match metric {
+                        None => whole.push(axis),
+                        Some(m) => match r.metrics.iter_mut().find(|(a, _)| *a == axis) {
+                            Some((_, ms)) => ms.push(m),
+                            None => r.metrics.push((axis, vec![m])),
+                        },
+                    }
                 }
                 g if g.starts_with("body")
                     || g.starts_with("rotor")
@@ -393,13 +415,33 @@ impl OutputRequest {
                     return Err((
                         i,
                         format!(
-                            "{g:?} is not an output: pole labels (body.*, rotor.*, inflow.*, globs with * and ?), \"hq\", \"hq.pitch\", \"hq.roll\", \"trim\" or \"power\""
+                            "{g:?} is not an output: pole labels (body.*, rotor.*, inflow.*, globs with * and ?), \"hq\", \"hq.pitch\", \"hq.roll\", \"hq.<axis>.<metric>\", \"trim\" or \"power\""
                         ),
                     ));
                 }
             }
         }
+        if r.axes.is_none() {
+            r.metrics.clear();
+        } else {
+            r.metrics.retain(|(a, _)| !whole.contains(a));
+        }
         Ok(r)
+    }
+
+    /// The metrics of `axis` asked for alone (None: the whole axis, or not
+    /// asked for: see [`Self::wants_axis_named`]).
+    pub fn metrics_of(&self, axis: &str) -> Option<&[HqMetric]> {
+        self.metrics
+            .iter()
+            .find(|(a, _)| a.as_str() == axis)
+            .map(|(_, m)| m.as_slice())
+    }
+
+    /// Whether `axis` is asked for whole (every metric, and its switch
+    /// margins).
+    pub fn wants_whole_axis(&self, axis: &str) -> bool {
+        self.wants_axis_named(axis) && self.metrics_of(axis).is_none()
     }
 
     /// Whether the pole labelled `label` is asked for.
@@ -418,6 +460,15 @@ impl OutputRequest {
             .as_ref()
             .is_none_or(|a| a.iter().any(|x| x.as_str() == axis))
     }
+}
+
+/// What an hq output may be (the error of one that is not).
+fn hq_outputs_help() -> String {
+    let metrics: Vec<&str> = HqMetric::ALL.iter().map(|m| m.name()).collect();
+    format!(
+        "an hq output is \"hq\", \"hq.pitch\", \"hq.roll\" or \"hq.<axis>.<metric>\" with a metric of {}",
+        metrics.join(", ")
+    )
 }
 
 /// Whether `text` matches `pattern`, `*` any run of characters, `?` one.
