@@ -1001,7 +1001,7 @@ fn total_of_the_uniform_change_is_the_sum_of_the_element_totals() {
 #[test]
 fn adjoint_passes_equal_forward_directions() {
     use rotorsweep::sensitivity::total::TotalMethod;
-    for (name, speed) in [("bo105", 80.0), ("uh60", 120.0)] {
+    for (name, speed) in [("bo105", 0.0), ("bo105", 80.0), ("uh60", 120.0)] {
         let c = case(name, speed, &[]);
         let n_el = c.heli.blade.elements.len();
         let mut params = Vec::new();
@@ -1058,6 +1058,10 @@ fn adjoint_passes_equal_forward_directions() {
         for (o, floor) in &outputs {
             let scale = o.iter().fold(*floor, |s, (f, _)| s.max(f.abs()));
             for (f, a) in o {
+                assert!(
+                    f.is_finite() && a.is_finite(),
+                    "{name} {speed} kt: forward {f}, adjoint {a}"
+                );
                 worst = worst.max((f - a).abs() / scale);
                 compared += 1;
             }

@@ -534,10 +534,14 @@ impl<const L: usize> Scalar for Taped<L> {
     }
     #[inline]
     fn sqrt(self) -> Self {
-        // (√x)′ = 1/(2√x), (√x)″ = −(√x)′/(2x)
+        // (√x)′ = 1/(2√x), (√x)″ = −(√x)′/(2x); at 0 both taken as 0, as
+        // the forward duals take the first (`ad::dual`)
         let r = self.value.sqrt();
         let x = self.value.re;
         self.unary(r, || {
+            if r.re == 0.0 {
+                return (0.0, 0.0);
+            }
             let d1 = 0.5 / r.re;
             (d1, -d1 / (2.0 * x))
         })
@@ -549,7 +553,13 @@ impl<const L: usize> Scalar for Taped<L> {
         let value = self.value.atan2(x.value);
         let (yv, xv) = (self.value.re, x.value.re);
         self.binary(x, value, || {
-            let inv = 1.0 / (xv * xv + yv * yv);
+            // at the origin the angle has no derivative: taken as 0, as the
+            // forward duals take it
+            let r2 = xv * xv + yv * yv;
+            if r2 == 0.0 {
+                return ([0.0, 0.0], [0.0, 0.0, 0.0]);
+            }
+            let inv = 1.0 / r2;
             let m = 2.0 * xv * yv * inv * inv;
             let h = (yv * yv - xv * xv) * inv * inv;
             ([xv * inv, -yv * inv], [-m, h, m])
