@@ -98,9 +98,10 @@ pub enum TotalMethod {
 pub const PASS_PER_DIRECTION: f64 = 2.0;
 
 /// One functional (an ADS-33 metric asked for alone) in passes of one
-/// output: a replay's cost is proportional to its lanes (measured, `cargo
-/// bench --bench total_sensitivity`: 3.1 ms per lane for both at 10
-/// elements; docs/total-sensitivities.md, "Two exact routes"), a pass has
+/// output: a replay's cost is about proportional to its lanes (measured,
+/// `cargo bench --bench total_sensitivity`: 3.4 ms per lane for a pass, 3.8
+/// for a functional at 10 elements; docs/total-sensitivities.md, "Two exact
+/// routes"), a pass has
 /// 2 per azimuth of its representative and a functional one per residual
 /// row whose Jacobian is not constant (36 at the BO-105: 4.5 passes).
 fn passes_per_functional(heli: &Helicopter, lin: &LinearModel) -> f64 {
