@@ -117,6 +117,20 @@ const FUNCTIONAL_LANES: usize = 20;
 /// F = Σ c_re Re s + c_im Im s.
 pub type Functional = Vec<(usize, f64, f64)>;
 
+/// `$call` with the const `$c` the smallest of the literals that is at
+/// least `$lanes` (the replays' lane counts are compile-time constants).
+macro_rules! with_lanes {
+    ($lanes:expr, [$($l:literal),*], |$c:ident| $call:expr) => {
+        match $lanes {
+            $(x if x <= $l => {
+                const $c: usize = $l;
+                $call
+            })*
+            x => unreachable!("{x} lanes: more than any replay carries (checked before)"),
+        }
+    };
+}
+
 /// The (ŵ, δ) pairs of one output at one representative azimuth (module
 /// header), real and imaginary parts, in the representative's blade labels.
 struct MemberPairs {
@@ -202,15 +216,8 @@ impl AdjointPasses {
             .map(|a| a.members.len())
             .max()
             .unwrap_or(1);
-        macro_rules! dispatch {
-            ($($l:literal),*) => {
-                match lanes {
-                    $(l if l <= $l => self.gradients_in::<$l>(lin, outputs, run),)*
-                    _ => unreachable!("at most MAX_LANES lanes (checked when recorded)"),
-                }
-            };
-        }
-        dispatch!(2, 4, 6, 8, 10, 12, 16, 24, 32)
+        with_lanes!(lanes, [2, 4, 6, 8, 10, 12, 16, 24, 32], |L| self
+            .gradients_in::<L>(lin, outputs, run))
     }
 
     /// The outputs in groups of [`OUTPUTS_PER_TASK`], the groups independent.
@@ -338,15 +345,8 @@ impl AdjointPasses {
     ) -> Vec<FunctionalGradient> {
         let rows = self.functional_rows().max(1);
         let per = rows.div_ceil(rows.div_ceil(FUNCTIONAL_LANES));
-        macro_rules! dispatch {
-            ($($l:literal),*) => {
-                match per {
-                    $(l if l <= $l => self.functional_gradients_in::<$l>(lin, outputs, functionals, run),)*
-                    _ => unreachable!("at most FUNCTIONAL_LANES lanes per replay"),
-                }
-            };
-        }
-        dispatch!(4, 6, 8, 10, 12, 14, 16, 18, 20)
+        with_lanes!(per, [4, 6, 8, 10, 12, 14, 16, 18, 20], |C| self
+            .functional_gradients_in::<C>(lin, outputs, functionals, run))
     }
 
     /// [`Self::functional_gradients`] with C lanes per replay.
