@@ -119,7 +119,9 @@ def build_problem(args, gradient: str, label: str, target: float, d_lower: dict)
     for v in args.speeds:
         outputs.append(pole_output("zeta", v, label) | {"name": f"zeta_{v:g}kt"})
         for axis in ("pitch", "roll"):
-            outputs.append(hq_output("distance_level1", v, axis) | {"name": f"D_{axis}_{v:g}kt"})
+            # an unconstrained D is reported, not differentiated
+            outputs.append(hq_output("distance_level1", v, axis)
+                           | {"name": f"D_{axis}_{v:g}kt", "partials": (v, axis) in d_lower})
     prob = om.Problem(reports=False)
     comp = RotorsweepComponent(config=args.config, speeds_kt=list(args.speeds), design_vars=dvs,
                                outputs=outputs, gradient=gradient, threads=args.threads)

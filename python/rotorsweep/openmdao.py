@@ -112,6 +112,7 @@ class _Output:
     value_col: str = ""
     deriv_col: str = ""
     factor: float = 1.0
+    partials: bool = True
 
 
 @dataclass
@@ -125,7 +126,9 @@ class RotorsweepComponent(om.ExplicitComponent):
 
     Options: ``config`` (shipped name or path), ``speeds_kt``, ``design_vars``
     (:func:`design_variable` dicts), ``outputs`` (:func:`pole_output`,
-    :func:`hq_output`, :func:`trim_output` dicts, each with an optional ``name``),
+    :func:`hq_output`, :func:`trim_output` dicts, each with an optional ``name``
+    and ``partials``: False for an output only reported, whose derivatives are
+    then neither declared nor computed),
     ``gradient`` (``total``, ``semi_analytical`` or ``fd``), ``analysis`` and
     ``hq`` (spec sections), ``threads`` (the speeds run in parallel; 0 = all
     cores), ``fd_step`` (relative step of the ``fd`` gradient).
@@ -194,13 +197,15 @@ class RotorsweepComponent(om.ExplicitComponent):
             key = o.get("label") if table == "poles" else o.get("axis") if table == "hq" else None
             name = o.get("name") or _slug(f"{q}_{o['speed_kt']:g}kt" + (f"_{key}" if key else ""))
             v, dcol, f = catalogue[q]
-            self._outs.append(_Output(name, table, q, float(o["speed_kt"]), key, v, dcol, f))
+            self._outs.append(_Output(name, table, q, float(o["speed_kt"]), key, v, dcol, f,
+                                      bool(o.get("partials", True))))
             self.add_output(name, val=0.0)
-        if self.options["gradient"] == "fd":
-            self.declare_partials("*", "*", method="fd", step=self.options["fd_step"],
+        differentiated = [o.name for o in self._outs if o.partials]
+        if differentiated and self.options["gradient"] == "fd":
+            self.declare_partials(differentiated, "*", method="fd", step=self.options["fd_step"],
                                   step_calc="rel_avg", form="forward")
-        else:
-            self.declare_partials("*", "*")
+        elif differentiated:
+            self.declare_partials(differentiated, "*")
 
     # -- the analysis ----------------------------------------------------------
     def design(self, x: Mapping[str, float]) -> dict:
@@ -247,7 +252,7 @@ class RotorsweepComponent(om.ExplicitComponent):
         none, the request being non-empty)."""
         request: list[str] = []
         for o in self._outs:
-            if o.speed_kt != speed_kt:
+            if o.speed_kt != speed_kt or not o.partials:
                 continue
             metric = o.deriv_col.removeprefix("d_").removesuffix("_rel")
             key = {"poles": o.key, "hq": f"hq.{o.key}.{metric}"}.get(o.table, "trim")
@@ -320,7 +325,7 @@ class RotorsweepComponent(om.ExplicitComponent):
             if value is None:
                 raise om.AnalysisError(f"rotorsweep: output `{o.name}` is null (see the hq table's status)")
             r.values[o.name] = float(value)
-            if not partials:
+            if not partials or not o.partials:
                 continue
             for d in self._dvs:
                 r.partials[(o.name, d["name"])] = self._partial(t, o, row, d, float(x[d["name"]]), grad)

@@ -122,3 +122,23 @@ def test_check_partials_total_against_openmdao_fd():
     from openmdao.utils.assert_utils import assert_check_partials
     strict = {"rotor": {k: v for k, v in data["rotor"].items() if not k[0].startswith("power_kw")}}
     assert_check_partials(strict, atol=1e-6, rtol=5e-4)
+
+
+def test_an_output_only_reported_is_not_differentiated():
+    """``partials=False``: the output is computed, its derivatives neither
+    declared nor asked of the library (the request of its speed leaves it
+    out), so OpenMDAO's totals of it are zero while the others' are not."""
+    outputs = [pole_output("zeta", SPEED, LABEL) | {"name": "zeta"},
+               hq_output("distance_level1", SPEED, "roll") | {"name": "d_roll", "partials": False}]
+    c = RotorsweepComponent(config="bo105", speeds_kt=[SPEED], design_vars=DVS, outputs=outputs,
+                            gradient="total")
+    prob = om.Problem(reports=False)
+    prob.model.add_subsystem("rotor", c, promotes=["*"])
+    prob.setup()
+    assert c.output_request(SPEED) == [LABEL]
+    prob.run_model()
+    assert np.isfinite(prob.get_val("d_roll")[0])
+    totals = prob.compute_totals(of=["zeta", "d_roll"], wrt=[d["name"] for d in DVS])
+    for d in DVS:
+        assert totals["d_roll", d["name"]][0, 0] == 0.0
+        assert totals["zeta", d["name"]][0, 0] != 0.0
