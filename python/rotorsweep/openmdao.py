@@ -119,6 +119,7 @@ class _Output:
 class _Result:
     values: dict = field(default_factory=dict)
     partials: dict = field(default_factory=dict)  # (output, dv) -> float
+    with_partials: bool = False  # whether `partials` was computed
 
 
 class RotorsweepComponent(om.ExplicitComponent):
@@ -301,7 +302,7 @@ class RotorsweepComponent(om.ExplicitComponent):
         xs = np.array([float(x[d["name"]]) for d in self._dvs])
         key = xs.tobytes()
         cached = self._cache.get(key)
-        if cached is not None and (cached.partials or not partials):
+        if cached is not None and (cached.with_partials or not partials):
             return cached
         specs = self._specs(x, partials)
         tables = analyze_specs(specs, threads=self.options["threads"])
@@ -316,7 +317,7 @@ class RotorsweepComponent(om.ExplicitComponent):
                 raise om.AnalysisError(
                     f"rotorsweep: {self.options['config']} at {speed:g} kt, design {self.design(x)}: "
                     f"{bad['status'][0]}: {bad['message'][0]}")
-        r = _Result()
+        r = _Result(with_partials=partials)
         grad = self.options["gradient"]
         for o in self._outs:
             t = by_speed[o.speed_kt]

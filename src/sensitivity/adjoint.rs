@@ -197,9 +197,7 @@ impl AdjointPasses {
             n,
             transforms,
             tape_length,
-            constant_rows: (0..lay.n_blades())
-                .flat_map(|k| (0..lay.n_modes()).map(move |j| lay.blade_position(k, j)))
-                .collect(),
+            constant_rows: constant_rows(lay),
         })
     }
 
@@ -324,12 +322,6 @@ impl AdjointPasses {
         out
     }
 
-    /// Residual rows a functional carries lanes for (the others' Jacobian
-    /// is constant).
-    pub fn functional_rows(&self) -> usize {
-        self.n - self.constant_rows.len()
-    }
-
     /// The gradient of each functional with respect to the trim unknowns and
     /// the modal basis (module header, "Functionals"), in their order: per
     /// representative azimuth its W = Σ_l δ_l ω_lᵀ over every term, then the
@@ -343,7 +335,7 @@ impl AdjointPasses {
         functionals: &[Functional],
         run: &impl Independent,
     ) -> Vec<FunctionalGradient> {
-        let rows = self.functional_rows().max(1);
+        let rows = (self.n - self.constant_rows.len()).max(1);
         let per = rows.div_ceil(rows.div_ceil(FUNCTIONAL_LANES));
         with_lanes!(per, [4, 6, 8, 10, 12, 14, 16, 18, 20], |C| self
             .functional_gradients_in::<C>(lin, outputs, functionals, run))
@@ -359,6 +351,19 @@ impl AdjointPasses {
     ) -> Vec<FunctionalGradient> {
         let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
         let rot = &lin.rotating;
+        // every term's pairs once per azimuth (an axis' functionals share
+        // its frequencies)
+        let used: std::collections::BTreeSet<usize> =
+            functionals.iter().flatten().map(|t| t.0).collect();
+        let pairs: Vec<std::collections::BTreeMap<usize, MemberPairs>> = self
+            .azimuths
+            .iter()
+            .map(|rec| {
+                used.iter()
+                    .map(|&o| (o, self.member_pairs(lin, rec, &outputs[o])))
+                    .collect()
+            })
+            .collect();
         run.map(functionals.len(), |f| {
             let mut work = SecondOrderWork::<C, 1>::default();
             let mut input_lanes: Vec<[f64; C]> = Vec::new();
@@ -367,13 +372,13 @@ impl AdjointPasses {
                 unknowns: vec![0.0; ny],
                 shapes: vec![0.0; ns],
             };
-            for rec in &self.azimuths {
+            for (rec, rec_pairs) in self.azimuths.iter().zip(&pairs) {
                 let r = rec.index;
                 let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
                 // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n
                 let mut w_all = Mat::<f64>::zeros(2 * n + 4, n);
                 for &(o, c_re, c_im) in &functionals[f] {
-                    let pairs = self.member_pairs(lin, rec, &outputs[o]);
+                    let pairs = &rec_pairs[&o];
                     for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
                         for part in 0..2 {
                             // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
@@ -493,6 +498,14 @@ impl AdjointPasses {
             gamma: [gamma_re, gamma_im],
         }
     }
+}
+
+/// Residual rows whose Jacobian is constant, so that a functional carries no
+/// lanes for them: each blade mode's ẋ_q − q̇ (`Helicopter::assemble`).
+pub(super) fn constant_rows(lay: &crate::model::layout::StateLayout) -> Vec<usize> {
+    (0..lay.n_blades())
+        .flat_map(|k| (0..lay.n_modes()).map(move |j| lay.blade_position(k, j)))
+        .collect()
 }
 
 /// Records the residual at ψ from the trim unknowns and the modal basis as

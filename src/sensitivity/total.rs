@@ -30,7 +30,7 @@
 //! response: yᵀ∂A x + g·yᵀ∂B e_in), so per direction the outputs are formed
 //! once and every parameter's total is the frozen value plus their
 //! combination.
-use super::adjoint::{AdjointPasses, Functional};
+use super::adjoint::{AdjointPasses, Functional, constant_rows};
 use super::direction::{DIRECTION_LANES, ModelDirection, linear_model_derivatives};
 use super::{
     BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
@@ -109,7 +109,7 @@ fn passes_per_functional(heli: &Helicopter, lin: &LinearModel) -> f64 {
     let rot = &lin.rotating;
     let representatives = rot.relabelled.iter().filter(|r| r.is_none()).count().max(1);
     let pass_lanes = 2.0 * rot.azimuths.len() as f64 / representatives as f64;
-    (lay.n_states() - lay.n_blades() * lay.n_modes()) as f64 / pass_lanes
+    (lay.n_states() - constant_rows(lay).len()) as f64 / pass_lanes
 }
 
 /// The metric functionals of one axis asked for alone: its plan
@@ -546,6 +546,17 @@ impl<'a> TotalSensitivity<'a> {
         } else {
             Vec::new()
         };
+        // a gradient (∇_y, ∇_Φ) along parameter k's (dy/dp, dΦ/dp)
+        let along = |unknowns: &[f64], shapes_gradient: &[f64], k: usize| {
+            let mut t = 0.0;
+            if self.options.trim {
+                t += dot(unknowns, self.trim.d_unknowns.col_as_slice(k));
+            }
+            if shapes {
+                t += dot(shapes_gradient, &flat_shapes[k]);
+            }
+            t
+        };
         let mut out = Mat::<f64>::zeros(2 * count, np);
         // the functionals' values, then Q t on their axes' frequencies
         let mut j = 0;
@@ -555,13 +566,7 @@ impl<'a> TotalSensitivity<'a> {
                 let g = &functional_gradients[j];
                 j += 1;
                 for k in 0..np {
-                    let mut t = 0.0;
-                    if self.options.trim {
-                        t += dot(&g.unknowns, self.trim.d_unknowns.col_as_slice(k));
-                    }
-                    if shapes {
-                        t += dot(&g.shapes, &flat_shapes[k]);
-                    }
+                    let t = along(&g.unknowns, &g.shapes, k);
                     for i in 0..kf {
                         out[(f.start + i, k)] += f.basis[(i, c)] * t;
                         out[(count + f.start + i, k)] += f.basis[(kf + i, c)] * t;
@@ -571,19 +576,8 @@ impl<'a> TotalSensitivity<'a> {
         }
         for (&r, g) in alone.iter().zip(&gradients) {
             for k in 0..np {
-                let mut re = 0.0;
-                let mut im = 0.0;
-                if self.options.trim {
-                    let dy = self.trim.d_unknowns.col_as_slice(k);
-                    re += dot(&g.re_unknowns, dy);
-                    im += dot(&g.im_unknowns, dy);
-                }
-                if shapes {
-                    re += dot(&g.re_shapes, &flat_shapes[k]);
-                    im += dot(&g.im_shapes, &flat_shapes[k]);
-                }
-                out[(r, k)] = re;
-                out[(count + r, k)] = im;
+                out[(r, k)] = along(&g.re_unknowns, &g.re_shapes, k);
+                out[(count + r, k)] = along(&g.im_unknowns, &g.im_shapes, k);
             }
         }
         *self.pass_time.lock().unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();

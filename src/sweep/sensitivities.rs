@@ -218,13 +218,14 @@ pub fn push_sensitivity_rows(
             .iter()
             .map(|l| request.wants_pole(l))
             .collect();
-        for (a, e) in inputs.evaluations.iter().enumerate() {
-            let (Some(e), Some(_)) = (e, &asked[a]) else {
+        // (an axis' metrics asked for alone have no switch margins)
+        for (e, axis) in inputs.evaluations.iter().zip(&inputs.setup.axes) {
+            let Some(e) = e
+                .as_ref()
+                .filter(|_| request.wants_whole_axis(axis.as_str()))
+            else {
                 continue;
             };
-            if !request.wants_whole_axis(inputs.setup.axes[a].as_str()) {
-                continue; // an axis' metrics asked for alone: no switch margins
-            }
             for c in &e.evaluation.metrics.switch_candidates {
                 if let crate::hq::SwitchMeasure::Pole(l) = c.measure {
                     poles_asked[super::fragility::nearest_pole(inputs, l)] = true;

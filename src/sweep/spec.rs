@@ -1210,16 +1210,20 @@ impl Validator<'_> {
             if list.is_empty() {
                 return Err(self.invalid(key, "must list at least one element (0 = uniform)"));
             }
-            distinct(self, key, list)?;
             for (j, entry) in list.iter().enumerate() {
                 let Some((first, e)) = entry.bounds() else {
+                    let text = match entry {
+                        ElementEntry::Span(t) => format!("{t:?}"),
+                        ElementEntry::Element(e) => e.to_string(),
+                    };
                     return Err(self.invalid(
                         &format!("{key}[{j}]"),
                         format!(
-                            "{entry:?} is neither an element (an integer, 0 = the uniform change) nor a span \"a-b\" with 1 ≤ a ≤ b"
+                            "{text} is neither an element (an integer, 0 = the uniform change) nor a span \"a-b\" with 1 ≤ a ≤ b"
                         ),
                     ));
                 };
+                // (3 and "3-3" are one entry)
                 if list[..j].iter().any(|o| o.bounds() == Some((first, e))) {
                     return Err(self.invalid(&format!("{key}[{j}]"), "listed twice"));
                 }
