@@ -9,7 +9,10 @@
 //!   derivative along δ_l), to 1e-10 relative;
 //! - the value parts bit for bit those of `Dual<8>` (and of `f64` for
 //!   `Taped<0>`);
-//! - two sweeps of one recording equal to two recordings.
+//! - two sweeps of one recording equal to two recordings;
+//! - one scratch carried from a recording to a smaller and back to the
+//!   first (as the adjoint passes keep theirs, one per thread) gives bit for
+//!   bit what a fresh scratch gives.
 #[path = "common/blade_case.rs"]
 mod blade_case;
 
@@ -48,6 +51,13 @@ fn uniform(state: &mut u64) -> f64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// `count` sets of L deterministic lanes in [−1, 1).
+fn random_lanes(count: usize, rng: &mut u64) -> Vec<[f64; L]> {
+    (0..count)
+        .map(|_| std::array::from_fn(|_| uniform(rng)))
+        .collect()
 }
 
 /// Records the outputs on `tape` with input k a variable of lanes `lanes(k)`.
@@ -111,15 +121,10 @@ fn gradient_matches_the_forward_jacobian() {
 fn second_order_adjoint_matches_nested_duals() {
     let c = &*CASE;
     let mut rng = 11;
-    let directions: Vec<[f64; L]> = (0..Z)
-        .map(|_| std::array::from_fn(|_| uniform(&mut rng)))
-        .collect();
+    let directions = random_lanes(Z, &mut rng);
     let mut tape = Tape::<L>::new();
     let out = recorded(c, &mut tape, |k| directions[k]);
-    let omega: Vec<[f64; L]> = out
-        .iter()
-        .map(|_| std::array::from_fn(|_| uniform(&mut rng)))
-        .collect();
+    let omega = random_lanes(out.len(), &mut rng);
     let seeds: Vec<_> = out
         .iter()
         .zip(&omega)
@@ -173,15 +178,10 @@ fn nested_terms(
 fn lanes_replayed_on_a_plain_recording_match_nested_duals() {
     let c = &*CASE;
     let mut rng = 11;
-    let directions: Vec<[f64; L]> = (0..Z)
-        .map(|_| std::array::from_fn(|_| uniform(&mut rng)))
-        .collect();
+    let directions = random_lanes(Z, &mut rng);
     let mut tape = Tape::<0>::new();
     let out = recorded(c, &mut tape, |_| []);
-    let omega: Vec<[f64; L]> = out
-        .iter()
-        .map(|_| std::array::from_fn(|_| uniform(&mut rng)))
-        .collect();
+    let omega = random_lanes(out.len(), &mut rng);
     let seeds: Vec<(Taped<0>, [[f64; L]; 1])> =
         out.iter().zip(&omega).map(|(g, w)| (*g, [*w])).collect();
     let mut work = SecondOrderWork::<L>::default();
@@ -220,6 +220,59 @@ fn lanes_replayed_on_a_plain_recording_match_nested_duals() {
             "{a} against {b}/2"
         );
     }
+}
+
+/// A scratch reused from one recording to another (the passes keep one per
+/// thread, `with_scratch` in `src/sensitivity/adjoint.rs`) leaves nothing
+/// behind: a sweep of the blade, then of a small function of its first two
+/// inputs, then of the blade again, each equal bit for bit to the same
+/// sweep on a fresh scratch.
+#[test]
+fn a_reused_scratch_gives_what_a_fresh_one_gives() {
+    let c = &*CASE;
+    let mut rng = 5;
+    let directions = random_lanes(Z, &mut rng);
+    let mut blade = Tape::<0>::new();
+    let out = recorded(c, &mut blade, |_| []);
+    let seeds: Vec<(Taped<0>, [[f64; L]; 1])> = out
+        .iter()
+        .zip(random_lanes(out.len(), &mut rng))
+        .map(|(g, w)| (*g, [w]))
+        .collect();
+    let mut small = Tape::<0>::new();
+    let small_out = small.record(|r| {
+        let x = r.variable(Dual::new(0.7, []));
+        let y = r.variable(Dual::new(-0.4, []));
+        [(x * y * x).sin() + y * y, x.atan2(y) * x]
+    });
+    let small_seeds: Vec<(Taped<0>, [[f64; L]; 1])> = small_out
+        .iter()
+        .zip(random_lanes(small_out.len(), &mut rng))
+        .map(|(g, w)| (*g, [w]))
+        .collect();
+    let sweep = |tape: &Tape<0>,
+                 lanes: &[[f64; L]],
+                 seeds: &[(Taped<0>, [[f64; L]; 1])],
+                 work: &mut SecondOrderWork<L>| {
+        tape.second_order(lanes, work);
+        tape.second_order_sweep(seeds, work);
+        work.input_adjoints(0)
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let fresh = |tape: &Tape<0>, lanes: &[[f64; L]], seeds: &[(Taped<0>, [[f64; L]; 1])]| {
+        sweep(tape, lanes, seeds, &mut SecondOrderWork::default())
+    };
+    let mut kept = SecondOrderWork::<L>::default();
+    let blade_fresh = fresh(&blade, &directions, &seeds);
+    assert_eq!(sweep(&blade, &directions, &seeds, &mut kept), blade_fresh);
+    let small_lanes = &directions[..2];
+    assert_eq!(
+        sweep(&small, small_lanes, &small_seeds, &mut kept),
+        fresh(&small, small_lanes, &small_seeds)
+    );
+    assert_eq!(sweep(&blade, &directions, &seeds, &mut kept), blade_fresh);
 }
 
 #[test]

@@ -859,6 +859,15 @@ fn sweep_seeds<const L: usize, const G: usize>(
             curvature: [caa, cab, cbb],
         } = nodes[i];
         let (a, b) = (a as usize, b as usize);
+        if i >= PREFETCH_AHEAD {
+            let [pa, pb] = nodes[i - PREFETCH_AHEAD].operands;
+            if L > 0 {
+                prefetch(&lanes[pa as usize]);
+                prefetch(&lanes[pb as usize]);
+            }
+            prefetch(&adj[pa as usize]);
+            prefetch(&adj[pb as usize]);
+        }
         let zbar = std::mem::take(&mut adj[i]);
         // no lanes are stored without lanes (a first-order recording)
         let none = [0.0; L];
@@ -890,6 +899,33 @@ fn sweep_seeds<const L: usize, const G: usize>(
             }
         }
     }
+}
+
+/// How many nodes ahead of a sweep their operands' lanes and adjoints are
+/// fetched into the cache. A node's operands are often far back on the tape
+/// (a state or a frame quantity read by every section), and a sweep that
+/// waits for each in turn is bound by the memory's latency, not by its
+/// arithmetic; fetched ahead, the reads overlap.
+const PREFETCH_AHEAD: usize = 16;
+
+/// A hint to bring `x` (every cache line of it) into the cache.
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let p = x as *const T as *const i8;
+        for k in 0..std::mem::size_of::<T>().div_ceil(64) {
+            // SAFETY: a prefetch is a hint: it never faults and changes no
+            // value. Every address is within the live `&T`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    p.wrapping_add(64 * k),
+                )
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Scratch of [`Tape::second_order`] with L lanes and G seeds per sweep:
@@ -952,6 +988,10 @@ impl Tape<0> {
                 partials: [fa, fb],
                 ..
             } = r.nodes[i];
+            if let Some(ahead) = r.nodes.get(i + PREFETCH_AHEAD) {
+                prefetch(&lanes[ahead.operands[0] as usize]);
+                prefetch(&lanes[ahead.operands[1] as usize]);
+            }
             if a as usize == i {
                 continue; // an input: its lanes are given
             }

@@ -227,13 +227,14 @@ impl AdjointPasses {
     ) -> Vec<OutputGradient> {
         let groups: Vec<&[BilinearOutput<'_>]> = outputs.chunks(OUTPUTS_PER_TASK).collect();
         run.map(groups.len(), |g| {
-            let mut work = SecondOrderWork::<L, 2>::default();
-            let mut input_lanes: Vec<[f64; L]> = Vec::new();
-            let mut seeds: Vec<(Taped<0>, [[f64; L]; 2])> = Vec::new();
-            groups[g]
-                .iter()
-                .map(|o| self.gradient::<L>(lin, o, &mut work, &mut input_lanes, &mut seeds))
-                .collect::<Vec<_>>()
+            with_scratch(|work: &mut SecondOrderWork<L, 2>| {
+                let mut input_lanes: Vec<[f64; L]> = Vec::new();
+                let mut seeds: Vec<(Taped<0>, [[f64; L]; 2])> = Vec::new();
+                groups[g]
+                    .iter()
+                    .map(|o| self.gradient::<L>(lin, o, work, &mut input_lanes, &mut seeds))
+                    .collect::<Vec<_>>()
+            })
         })
         .into_iter()
         .flatten()
@@ -349,8 +350,6 @@ impl AdjointPasses {
         functionals: &[Functional],
         run: &impl Independent,
     ) -> Vec<FunctionalGradient> {
-        let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
-        let rot = &lin.rotating;
         // every term's pairs once per azimuth (an axis' functionals share
         // its frequencies)
         let used: std::collections::BTreeSet<usize> =
@@ -365,81 +364,94 @@ impl AdjointPasses {
             })
             .collect();
         run.map(functionals.len(), |f| {
-            let mut work = SecondOrderWork::<C, 1>::default();
-            let mut input_lanes: Vec<[f64; C]> = Vec::new();
-            let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
-            let mut out = FunctionalGradient {
-                unknowns: vec![0.0; ny],
-                shapes: vec![0.0; ns],
-            };
-            for (rec, rec_pairs) in self.azimuths.iter().zip(&pairs) {
-                let r = rec.index;
-                let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
-                // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n
-                let mut w_all = Mat::<f64>::zeros(2 * n + 4, n);
-                for &(o, c_re, c_im) in &functionals[f] {
-                    let pairs = &rec_pairs[&o];
-                    for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
-                        for part in 0..2 {
-                            // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
-                            let omega = if part == 0 {
-                                &pw[0] * c_re + &pw[1] * c_im
-                            } else {
-                                &pw[1] * -c_re + &pw[0] * c_im
-                            };
-                            let gamma = &pairs.gamma[part];
-                            let rate = a_r * &d[part] + b_r * gamma;
-                            for k in 0..n {
-                                let wk = omega[(k, 0)];
-                                if wk == 0.0 {
-                                    continue;
-                                }
-                                for q in 0..n {
-                                    w_all[(q, k)] += d[part][(q, 0)] * wk;
-                                    w_all[(n + q, k)] += rate[(q, 0)] * wk;
-                                }
-                                for c in 0..4 {
-                                    w_all[(2 * n + c, k)] += gamma[(c, 0)] * wk;
-                                }
+            with_scratch(|work| self.functional_gradient::<C>(lin, &pairs, &functionals[f], work))
+        })
+    }
+
+    /// One functional's gradient ([`Self::functional_gradients`]) from its
+    /// terms' pairs at each representative azimuth.
+    fn functional_gradient<const C: usize>(
+        &self,
+        lin: &LinearModel,
+        pairs: &[std::collections::BTreeMap<usize, MemberPairs>],
+        functional: &Functional,
+        work: &mut SecondOrderWork<C, 1>,
+    ) -> FunctionalGradient {
+        let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
+        let rot = &lin.rotating;
+        let mut input_lanes: Vec<[f64; C]> = Vec::new();
+        let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
+        let mut out = FunctionalGradient {
+            unknowns: vec![0.0; ny],
+            shapes: vec![0.0; ns],
+        };
+        for (rec, rec_pairs) in self.azimuths.iter().zip(pairs) {
+            let r = rec.index;
+            let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
+            // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n
+            let mut w_all = Mat::<f64>::zeros(2 * n + 4, n);
+            for &(o, c_re, c_im) in functional {
+                let pairs = &rec_pairs[&o];
+                for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
+                    for part in 0..2 {
+                        // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
+                        let omega = if part == 0 {
+                            &pw[0] * c_re + &pw[1] * c_im
+                        } else {
+                            &pw[1] * -c_re + &pw[0] * c_im
+                        };
+                        let gamma = &pairs.gamma[part];
+                        let rate = a_r * &d[part] + b_r * gamma;
+                        for k in 0..n {
+                            let wk = omega[(k, 0)];
+                            if wk == 0.0 {
+                                continue;
+                            }
+                            for q in 0..n {
+                                w_all[(q, k)] += d[part][(q, 0)] * wk;
+                                w_all[(n + q, k)] += rate[(q, 0)] * wk;
+                            }
+                            for c in 0..4 {
+                                w_all[(2 * n + c, k)] += gamma[(c, 0)] * wk;
                             }
                         }
                     }
                 }
-                let rows: Vec<usize> = (0..n)
-                    .filter(|k| !self.constant_rows.contains(k))
-                    .filter(|&k| (0..2 * n + 4).any(|q| w_all[(q, k)] != 0.0))
-                    .collect();
-                for chunk in rows.chunks(C) {
-                    input_lanes.clear();
-                    input_lanes.resize(ny + ns, [0.0; C]);
-                    input_lanes.extend((0..2 * n + 4).map(|q| {
-                        let mut lane = [0.0; C];
-                        for (l, &k) in chunk.iter().enumerate() {
-                            lane[l] = w_all[(q, k)];
-                        }
-                        lane
-                    }));
-                    rec.tape.second_order(&input_lanes, &mut work);
-                    seeds.clear();
-                    seeds.extend(chunk.iter().enumerate().map(|(l, &k)| {
-                        let mut seed = [[0.0; C]; 1];
-                        seed[0][l] = 1.0;
-                        (rec.residual[k], seed)
-                    }));
-                    rec.tape.second_order_sweep(&seeds, &mut work);
-                    let g = work.input_adjoints(0);
-                    out.unknowns
-                        .iter_mut()
-                        .zip(&g[..ny])
-                        .for_each(|(a, b)| *a += b);
-                    out.shapes
-                        .iter_mut()
-                        .zip(&g[ny..ny + ns])
-                        .for_each(|(a, b)| *a += b);
-                }
             }
-            out
-        })
+            let rows: Vec<usize> = (0..n)
+                .filter(|k| !self.constant_rows.contains(k))
+                .filter(|&k| (0..2 * n + 4).any(|q| w_all[(q, k)] != 0.0))
+                .collect();
+            for chunk in rows.chunks(C) {
+                input_lanes.clear();
+                input_lanes.resize(ny + ns, [0.0; C]);
+                input_lanes.extend((0..2 * n + 4).map(|q| {
+                    let mut lane = [0.0; C];
+                    for (l, &k) in chunk.iter().enumerate() {
+                        lane[l] = w_all[(q, k)];
+                    }
+                    lane
+                }));
+                rec.tape.second_order(&input_lanes, work);
+                seeds.clear();
+                seeds.extend(chunk.iter().enumerate().map(|(l, &k)| {
+                    let mut seed = [[0.0; C]; 1];
+                    seed[0][l] = 1.0;
+                    (rec.residual[k], seed)
+                }));
+                rec.tape.second_order_sweep(&seeds, work);
+                let g = work.input_adjoints(0);
+                out.unknowns
+                    .iter_mut()
+                    .zip(&g[..ny])
+                    .for_each(|(a, b)| *a += b);
+                out.shapes
+                    .iter_mut()
+                    .zip(&g[ny..ny + ns])
+                    .for_each(|(a, b)| *a += b);
+            }
+        }
+        out
     }
 
     /// An output's (ŵ, δ) pairs at the representative azimuth `rec`.
@@ -498,6 +510,32 @@ impl AdjointPasses {
             gamma: [gamma_re, gamma_im],
         }
     }
+}
+
+thread_local! {
+    /// The passes' scratch on this thread, one of each kind, kept from one
+    /// pass (and baseline) to the next. A sweep's scratch is tens of MB (per
+    /// recorded node its lanes and adjoints: 64 MB for a functional of the
+    /// 10-element BO-105), and fresh memory is faulted in page by page on
+    /// its first touch — 50 ms there, more than the functional's own sweeps.
+    static SCRATCH: std::cell::RefCell<Vec<Box<dyn std::any::Any>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `f` on this thread's scratch of kind `W` ([`SCRATCH`]), a fresh one if
+/// there is none (or it is in use further up this thread's stack).
+fn with_scratch<W: Default + 'static, R>(f: impl FnOnce(&mut W) -> R) -> R {
+    let kept = SCRATCH.with(|s| {
+        let mut s = s.borrow_mut();
+        let at = s.iter().position(|w| w.is::<W>())?;
+        Some(s.swap_remove(at))
+    });
+    let mut work = kept.unwrap_or_else(|| Box::new(W::default()));
+    let out = f(work
+        .downcast_mut::<W>()
+        .expect("the scratch taken is of this kind"));
+    SCRATCH.with(|s| s.borrow_mut().push(work));
+    out
 }
 
 /// Residual rows whose Jacobian is constant, so that a functional carries no

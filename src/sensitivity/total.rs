@@ -92,18 +92,18 @@ pub enum TotalMethod {
 
 /// Cost of one adjoint pass (one output) over that of one forward
 /// direction of the same model: the bench's `pass / direction` line
-/// (`cargo bench --bench total_sensitivity`, BO-105 at 80 kt: 1.90 at 10
-/// elements, 2.02 at 40; docs/total-sensitivities.md, "Two exact routes").
-/// Both grow alike with the blade's size, so the ratio holds across models.
-pub const PASS_PER_DIRECTION: f64 = 2.0;
+/// (`cargo bench --bench total_sensitivity`, BO-105 at 80 kt: 1.06 at 10
+/// elements, median of 3 runs, and 1.14 at 40; docs/total-sensitivities.md,
+/// "Two exact routes"). Both grow alike with the blade's size, so the ratio
+/// holds across models.
+pub const PASS_PER_DIRECTION: f64 = 1.1;
 
 /// One functional (an ADS-33 metric asked for alone) in passes of one
-/// output: a replay's cost is about proportional to its lanes (measured,
-/// `cargo bench --bench total_sensitivity`: 3.4 ms per lane for a pass, 3.8
-/// for a functional at 10 elements; docs/total-sensitivities.md, "Two exact
-/// routes"), a pass has
+/// output: a replay's cost is about proportional to its lanes, a pass has
 /// 2 per azimuth of its representative and a functional one per residual
-/// row whose Jacobian is not constant (36 at the BO-105: 4.5 passes).
+/// row whose Jacobian is not constant (36 at the BO-105: 4.5 passes; the
+/// bench's `functional / pass` line measures 4.2-4.8 at 10 elements and
+/// 4.5 at 40, docs/total-sensitivities.md, "Two exact routes").
 fn passes_per_functional(heli: &Helicopter, lin: &LinearModel) -> f64 {
     let lay = &heli.layout;
     let rot = &lin.rotating;
