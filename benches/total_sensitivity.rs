@@ -144,6 +144,10 @@ fn main() {
     let routes = [TotalMethod::Forward, TotalMethod::Adjoint];
     let mut t_route: Vec<Vec<f64>> = vec![Vec::new(); routes.len()];
     let mut t_hq_only = Vec::new();
+    let mut hq_route = None;
+    // the poles alone on the adjoint route: one pass each
+    let mut pole_passes: Vec<f64> = Vec::new();
+    let mut pole_count = 0;
     let mut t_stations = Vec::new();
     let mut t_distance = Vec::new();
     let mut distance_phases: Vec<TotalTimings> = Vec::new();
@@ -206,6 +210,23 @@ fn main() {
         let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
         black_box(t.hq_derivatives(&kernel, &contexts, &InOrder).unwrap());
         t_hq_only.push(t8.elapsed().as_secs_f64());
+        hq_route = t.route();
+        let no_axes: Vec<_> = contexts.iter().map(|_| None).collect();
+        pole_count = rotorsweep::sensitivity::output_count(&kernel, &no_axes, None);
+        let t = build(
+            &heli,
+            condition,
+            &sol,
+            &lin,
+            &params,
+            TotalOptions {
+                method: TotalMethod::Adjoint,
+                ..options
+            },
+            &InOrder,
+        );
+        black_box(t.derivatives(&kernel, &no_axes).unwrap());
+        pole_passes.push(t.timings().adjoint / pole_count.max(1) as f64);
         let t9 = Instant::now();
         let t = build(&heli, condition, &sol, &lin, &stations, options, &InOrder);
         black_box(t.derivatives(&kernel, &contexts).unwrap());
@@ -325,16 +346,17 @@ fn main() {
             .collect();
         median(&mut d) / count as f64
     };
-    let (per_direction, per_pass) = (per(0, directions), per(1, outputs_count));
+    let (per_direction, per_pass) = (per(0, directions), median(&mut pole_passes));
     println!(
-        "  pass / direction: {:.2} ms per output ({outputs_count} outputs) / {:.2} ms per direction ({directions}) = {:.2}",
+        "  pass / direction: {:.2} ms per pass (the {pole_count} poles alone, adjoint; all {outputs_count} outputs {:.2} ms each) / {:.2} ms per direction ({directions}) = {:.2}",
         1e3 * per_pass,
+        1e3 * per(1, outputs_count),
         1e3 * per_direction,
         per_pass / per_direction
     );
     let hq = median(&mut t_hq_only);
     println!(
-        "  HQ metrics only (both axes), all parameters {:9.2} ms = {:.2} × the baseline",
+        "  HQ metrics only (both axes), all parameters ({hq_route:?}) {:9.2} ms = {:.2} × the baseline",
         1e3 * hq,
         hq / baseline
     );

@@ -1035,27 +1035,36 @@ fn adjoint_passes_equal_forward_directions() {
                 outputs.push((values, floor));
             }
         }
-        for (axis, base) in c.eval.outputs.hq.iter().enumerate() {
-            let Some(base) = base else { continue };
-            let metric = |s: &ParameterSensitivities, m: usize| -> Option<f64> {
-                let h = s.hq[axis]?;
-                [h.d_omega_bw, h.d_omega_180, h.d_tau_p, h.d_distance][m].map(|d| d * s.value)
-            };
-            let bases = [base.omega_bw, base.omega_180, base.tau_p, base.distance];
-            for (m, b) in bases.iter().enumerate() {
-                let values: Option<Vec<(f64, f64)>> = forward
+        // every derivative field of each axis (the metrics and the switch
+        // measures; on the adjoint route all from the axis' functionals)
+        let poles_only = outputs.len();
+        for axis in 0..c.eval.outputs.hq.len() {
+            for field in 0..12 {
+                let value = |s: &ParameterSensitivities| -> Option<f64> {
+                    s.hq[axis]?.values()[field].map(|d| d * s.value)
+                };
+                let values: Vec<(f64, f64)> = forward
                     .iter()
                     .zip(&adjoint)
-                    .map(|(f, a)| Some((metric(f, m)?, metric(a, m)?)))
+                    .filter_map(|(f, a)| {
+                        assert_eq!(
+                            value(f).is_some(),
+                            value(a).is_some(),
+                            "{name} field {field}"
+                        );
+                        Some((value(f)?, value(a)?))
+                    })
                     .collect();
-                if let (Some(values), Some(b)) = (values, b) {
-                    outputs.push((values, (1e-4 * b.abs()).max(1e-12)));
+                if !values.is_empty() {
+                    outputs.push((values, 1e-12));
                 }
             }
         }
+        assert!(outputs.len() > poles_only + 8, "the metrics compared too");
         let mut worst = 0.0f64;
+        let mut worst_hq = 0.0f64;
         let mut compared = 0;
-        for (o, floor) in &outputs {
+        for (k, (o, floor)) in outputs.iter().enumerate() {
             let scale = o.iter().fold(*floor, |s, (f, _)| s.max(f.abs()));
             for (f, a) in o {
                 assert!(
@@ -1063,11 +1072,14 @@ fn adjoint_passes_equal_forward_directions() {
                     "{name} {speed} kt: forward {f}, adjoint {a}"
                 );
                 worst = worst.max((f - a).abs() / scale);
+                if k >= poles_only {
+                    worst_hq = worst_hq.max((f - a).abs() / scale);
+                }
                 compared += 1;
             }
         }
         println!(
-            "{name} {speed} kt: {compared} derivatives, largest |adjoint − forward| / output scale = {worst:.1e}"
+            "{name} {speed} kt: {compared} derivatives, largest |adjoint − forward| / output scale = {worst:.1e} (ADS-33 fields: {worst_hq:.1e})"
         );
         assert!(compared > 1000, "{compared}");
         assert!(worst <= 1e-6, "{name} {speed} kt: {worst:e}");

@@ -185,6 +185,24 @@ pub struct HqMetricDerivatives {
 }
 
 impl HqMetricDerivatives {
+    /// Every field, in the order declared.
+    pub fn values(&self) -> [Option<f64>; 12] {
+        [
+            self.d_omega_180,
+            self.d_omega_bw_phase,
+            self.d_omega_bw_gain,
+            self.d_omega_bw,
+            self.d_tau_p,
+            self.d_tau_p_two_point,
+            self.d_tau_p_ls_fit_at_2w180,
+            self.d_tau_p_ls_half_slope,
+            self.d_distance,
+            self.d_phase_nonlinearity_deg,
+            self.d_phase_extremum,
+            self.d_gain_extremum,
+        ]
+    }
+
     /// The derivatives of `metrics` kept, every other field None (the
     /// switch measures' too): what a request of those metrics writes.
     pub fn keep_only(&mut self, metrics: &[HqMetric]) {
@@ -419,9 +437,33 @@ impl HqSensitivityContext {
     /// [`Self::derivatives_from_response`] is linear in ∂G, so a field's
     /// derivative is its column's dot product with (Re ∂G, Im ∂G).
     pub fn metric_functionals(&self, metrics: &[HqMetric]) -> Mat<f64> {
+        self.functionals_of(|d| {
+            metrics
+                .iter()
+                .flat_map(|m| {
+                    let mut d = *d;
+                    m.fields(&mut d).into_iter().map(|f| *f).collect::<Vec<_>>()
+                })
+                .collect()
+        })
+    }
+
+    /// Every field of [`HqMetricDerivatives`] (the switch measures too) as
+    /// a linear functional of ∂G, as [`Self::metric_functionals`]: what a
+    /// request of the axis' every derivative needs.
+    pub fn every_field_functionals(&self) -> Mat<f64> {
+        self.functionals_of(|d| d.values().to_vec())
+    }
+
+    /// The columns of the fields `select` reads ([`Self::metric_functionals`]),
+    /// those of a field missing at zero ∂G left out.
+    fn functionals_of(
+        &self,
+        select: impl Fn(&HqMetricDerivatives) -> Vec<Option<f64>>,
+    ) -> Mat<f64> {
         let k = self.plan.frequencies.len();
         let zero = vec![c64::new(0.0, 0.0); k];
-        let unit: Vec<HqMetricDerivatives> = (0..2 * k)
+        let unit: Vec<Vec<Option<f64>>> = (0..2 * k)
             .map(|r| {
                 let mut dg = zero.clone();
                 dg[r % k] = if r < k {
@@ -429,26 +471,14 @@ impl HqSensitivityContext {
                 } else {
                     c64::new(0.0, 1.0)
                 };
-                self.derivatives_from_response(&dg)
+                select(&self.derivatives_from_response(&dg))
             })
             .collect();
-        let mut probe = self.derivatives_from_response(&zero);
-        let mut columns: Vec<Vec<f64>> = Vec::new();
-        for m in metrics {
-            for (f, field) in m.fields(&mut probe).into_iter().enumerate() {
-                if field.is_none() {
-                    continue;
-                }
-                columns.push(
-                    unit.iter()
-                        .map(|u| {
-                            let mut u = *u;
-                            m.fields(&mut u)[f].unwrap_or(0.0)
-                        })
-                        .collect(),
-                );
-            }
-        }
+        let probe = select(&self.derivatives_from_response(&zero));
+        let columns: Vec<Vec<f64>> = (0..probe.len())
+            .filter(|&f| probe[f].is_some())
+            .map(|f| unit.iter().map(|u| u[f].unwrap_or(0.0)).collect())
+            .collect();
         Mat::from_fn(2 * k, columns.len(), |r, c| columns[c][r])
     }
 

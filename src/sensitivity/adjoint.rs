@@ -37,10 +37,16 @@
 //! c_t,im Im s_t (an ADS-33 metric is one over its axis' plan frequencies,
 //! `HqSensitivityContext::metric_functionals`), is at each representative
 //! azimuth Σ_l ω_lᵀ J δ_l over all its terms' pairs, = tr(J W) with
-//! W = Σ_l δ_l ω_lᵀ. So it is carried by one lane per residual row k,
-//! δ'_k = W e_k seeded with e_k, however many terms it has; the rows whose
-//! Jacobian is constant (the blade modes' ẋ_q − q̇) are left out, their
-//! second derivatives being zero: [`AdjointPasses::functional_gradients`].
+//! W = Σ_l δ_l ω_lᵀ, its columns of the rows whose Jacobian is constant (the
+//! blade modes' ẋ_q − q̇) left out, their second derivatives being zero. W
+//! is factored to its rank, W = Σ_i l_i s_iᵀ ([`FunctionalFactors`]), so
+//! tr(J W) = Σ_i s_iᵀ J l_i: one lane l_i per product, seeded with s_i on
+//! the residual rows, however many terms F has. The rank is far below W's
+//! nonzero columns (14-16 of 36 at the BO-105, 2-4 at the UH-60): the
+//! resolvent vectors of neighbouring frequencies are nearly parallel.
+//! [`PassPlan::functional_lanes`] factors, [`AdjointPasses::functional_gradients`]
+//! sweeps; the route choice counts a functional's lanes before anything is
+//! recorded.
 
 use super::BilinearOutput;
 use crate::ad::{Dual, SecondOrderWork, Tape, Taped};
@@ -53,17 +59,23 @@ use crate::trim::sensitivity::TrimEquations;
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
-/// The residual at one representative azimuth, recorded.
-struct AzimuthRecording {
+/// A representative azimuth: a sample whose model is linearized, and the
+/// samples whose model is its own with the blades relabelled.
+#[derive(Clone)]
+struct Representative {
     /// Index of the azimuth sample.
     index: usize,
     psi: f64,
-    tape: Tape<0>,
-    /// The residual's rows on the tape.
-    residual: Vec<Taped<0>>,
     /// The azimuth samples whose model is this one's: (sample, σ) with
     /// J_i[a, b] = J_r[σ(a), σ(b)], σ = None for this sample itself.
     members: Vec<(usize, Option<Vec<usize>>)>,
+}
+
+/// The residual at one representative azimuth, recorded.
+struct AzimuthRecording {
+    tape: Tape<0>,
+    /// The residual's rows on the tape.
+    residual: Vec<Taped<0>>,
 }
 
 /// The gradient of one output's real and imaginary part with respect to
@@ -85,20 +97,57 @@ pub struct FunctionalGradient {
     pub shapes: Vec<f64>,
 }
 
-/// The recordings of a baseline's residual at its representative azimuths
-/// (module header), and what the passes need of its linear model.
-pub struct AdjointPasses {
-    azimuths: Vec<AzimuthRecording>,
-    n_unknowns: usize,
-    n_shapes: usize,
+/// What the passes need of a baseline's linear model, before anything is
+/// recorded: its representative azimuths and the multiblade transforms.
+/// From it alone an output's (ŵ, δ) pairs and a functional's lanes are
+/// known, and so what the adjoint route would cost.
+#[derive(Clone)]
+pub struct PassPlan {
+    representatives: Vec<Representative>,
     n: usize,
     /// 𝒯_i and 𝒯_i⁻¹ per azimuth sample.
     transforms: Vec<(Mat<f64>, Mat<f64>)>,
-    /// Operations recorded, over every azimuth.
-    pub tape_length: usize,
     /// Residual rows whose Jacobian is constant (the blade modes'
     /// ẋ_q − q̇): no second derivatives, no lanes of a functional.
     constant_rows: Vec<usize>,
+}
+
+/// The recordings of a baseline's residual at its representative azimuths
+/// (module header), with the plan they follow.
+pub struct AdjointPasses {
+    plan: PassPlan,
+    /// One per representative, in the plan's order.
+    azimuths: Vec<AzimuthRecording>,
+    n_unknowns: usize,
+    n_shapes: usize,
+    /// Operations recorded, over every azimuth.
+    pub tape_length: usize,
+}
+
+/// The lanes of some functionals at every representative azimuth
+/// ([`PassPlan::functional_lanes`]), in the order of the functionals.
+pub struct FunctionalLanes {
+    factors: Vec<Vec<FunctionalFactors>>,
+    /// Lanes of one pass, over every representative.
+    pass_lanes: usize,
+}
+
+impl FunctionalLanes {
+    /// No functionals.
+    pub fn none() -> FunctionalLanes {
+        FunctionalLanes {
+            factors: Vec::new(),
+            pass_lanes: 0,
+        }
+    }
+
+    /// What the functionals cost in passes of one output: a replay's cost
+    /// is about proportional to its lanes (docs/total-sensitivities.md,
+    /// "Two exact routes").
+    pub fn passes(&self) -> f64 {
+        let lanes: usize = self.factors.iter().flatten().map(|f| f.lanes.ncols()).sum();
+        lanes as f64 / self.pass_lanes.max(1) as f64
+    }
 }
 
 /// Outputs one task of the passes takes in turn (its scratch reused).
@@ -142,42 +191,108 @@ struct MemberPairs {
     gamma: [Mat<f64>; 2],
 }
 
-impl AdjointPasses {
-    /// Records the residual of `heli` at the representative azimuths of
-    /// `lin`, trimmed at the unknowns `y` of `eq`.
-    pub fn record(
-        heli: &Helicopter,
-        eq: &TrimEquations<'_>,
-        y: &[f64],
-        lin: &LinearModel,
-    ) -> Result<AdjointPasses, LinearError> {
+/// A functional's W at one representative azimuth as a sum of as few
+/// products as its rank: W = Σ_i l_i s_iᵀ, from its thin singular value
+/// decomposition U Σ Vᵀ (l_i = σ_i u_i, s_i = v_i), the singular values
+/// below [`RANK_TOLERANCE`] × the largest left out. Then
+/// tr(J W) = Σ_i s_iᵀ J l_i: one lane l_i on (x, ẋ, u) per product, its
+/// seed s_i on the residual rows. W sums 2·N_b pairs per plan frequency
+/// (224 of 36 nonzero columns for an axis of the BO-105), but its rank
+/// is 12-16: the resolvent vectors of neighbouring frequencies are nearly
+/// parallel.
+struct FunctionalFactors {
+    /// l_i, one column each: (2n + 4) × rank.
+    lanes: Mat<f64>,
+    /// s_i, one column each: n × rank.
+    seeds: Mat<f64>,
+}
+
+/// The singular values of a functional's W that [`FunctionalFactors`]
+/// keeps: above this fraction of the largest. W's own rounding is about
+/// ε·√(terms)·|W|; what is left out changes the functional's gradient by
+/// at most this fraction of its scale.
+const RANK_TOLERANCE: f64 = 1e-13;
+
+impl FunctionalFactors {
+    fn of(w: faer::MatRef<'_, f64>) -> FunctionalFactors {
+        let (m, n) = w.shape();
+        let size = m.min(n);
+        // rows and columns scaled to a largest entry of one (R⁻¹ W C⁻¹):
+        // the decomposition's rounding is then relative to each row's and
+        // column's own size, as the lanes' would be without it
+        let scale = |v: f64| if v > 0.0 { v } else { 1.0 };
+        let row: Vec<f64> = (0..m)
+            .map(|q| scale((0..n).fold(0.0f64, |a, k| a.max(w[(q, k)].abs()))))
+            .collect();
+        let col: Vec<f64> = (0..n)
+            .map(|k| scale((0..m).fold(0.0f64, |a, q| a.max((w[(q, k)] / row[q]).abs()))))
+            .collect();
+        let scaled = Mat::from_fn(m, n, |q, k| w[(q, k)] / row[q] / col[k]);
+        let w = scaled.as_ref();
+        let mut s = faer::diag::Diag::<f64>::zeros(size);
+        let mut u = Mat::<f64>::zeros(m, size);
+        let mut v = Mat::<f64>::zeros(n, size);
+        let par = faer::Par::Seq;
+        let thin = faer::linalg::svd::ComputeSvdVectors::Thin;
+        let req = faer::linalg::svd::svd_scratch::<f64>(m, n, thin, thin, par, Default::default());
+        let mut buf = faer::dyn_stack::MemBuffer::new(req);
+        let stack = faer::dyn_stack::MemStack::new(&mut buf);
+        let converged = faer::linalg::svd::svd(
+            w,
+            s.as_mut(),
+            Some(u.as_mut()),
+            Some(v.as_mut()),
+            par,
+            stack,
+            Default::default(),
+        );
+        if converged.is_err() {
+            // every column of W as its own product (exact, only more lanes)
+            return FunctionalFactors {
+                lanes: Mat::from_fn(m, n, |q, k| row[q] * w[(q, k)] * col[k]),
+                seeds: Mat::identity(n, n),
+            };
+        }
+        let largest = if size > 0 { s[0] } else { 0.0 };
+        let rank = (0..size)
+            .take_while(|&i| s[i] > RANK_TOLERANCE * largest)
+            .count();
+        FunctionalFactors {
+            lanes: Mat::from_fn(m, rank, |q, i| row[q] * u[(q, i)] * s[i]),
+            seeds: Mat::from_fn(n, rank, |k, i| col[k] * v[(k, i)]),
+        }
+    }
+}
+
+impl PassPlan {
+    /// The plan of `heli`'s passes at the representative azimuths of `lin`.
+    pub fn new(heli: &Helicopter, lin: &LinearModel) -> Result<PassPlan, LinearError> {
         let rot = &lin.rotating;
         let lay = &heli.layout;
-        let n = lay.n_states();
-        let mut azimuths: Vec<AzimuthRecording> = Vec::new();
-        for (i, &psi) in rot.azimuths.iter().enumerate() {
-            if rot.relabelled[i].is_none() {
-                let mut tape = Tape::<0>::new();
-                let residual = record_residual(heli, eq, y, psi, &mut tape);
-                azimuths.push(AzimuthRecording {
-                    index: i,
-                    psi,
-                    tape,
-                    residual,
-                    members: vec![(i, None)],
-                });
-            }
-        }
+        let mut representatives: Vec<Representative> = rot
+            .azimuths
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| rot.relabelled[*i].is_none())
+            .map(|(i, &psi)| Representative {
+                index: i,
+                psi,
+                members: vec![(i, None)],
+            })
+            .collect();
         for (i, r) in rot.relabelled.iter().enumerate() {
             if let Some((r, sigma)) = r {
-                let rep = azimuths
+                let rep = representatives
                     .iter_mut()
                     .find(|a| a.index == *r)
                     .expect("a relabelled azimuth's representative is differenced");
                 rep.members.push((i, Some(sigma.clone())));
             }
         }
-        if let Some(a) = azimuths.iter().find(|a| 2 * a.members.len() > MAX_LANES) {
+        if let Some(a) = representatives
+            .iter()
+            .find(|a| 2 * a.members.len() > MAX_LANES)
+        {
             return Err(LinearError::DimensionMismatch {
                 what: "adjoint pass lanes",
                 expected: format!("at most {} azimuths per representative", MAX_LANES / 2),
@@ -188,17 +303,190 @@ impl AdjointPasses {
         let transforms = (0..rot.azimuths.len())
             .map(|i| transform.azimuth_transforms(i))
             .collect();
+        Ok(PassPlan {
+            representatives,
+            n: lay.n_states(),
+            transforms,
+            constant_rows: constant_rows(lay),
+        })
+    }
+
+    /// The lanes of each functional at every representative azimuth
+    /// (module header, "Functionals"): its W = Σ_l δ_l ω_lᵀ over every
+    /// term, factored to its rank ([`FunctionalFactors`]). The
+    /// functionals are independent.
+    pub(super) fn functional_lanes(
+        &self,
+        lin: &LinearModel,
+        outputs: &[BilinearOutput<'_>],
+        functionals: &[Functional],
+        run: &impl Independent,
+    ) -> FunctionalLanes {
+        // every term's pairs once per azimuth (an axis' functionals share
+        // its frequencies)
+        let used: std::collections::BTreeSet<usize> =
+            functionals.iter().flatten().map(|t| t.0).collect();
+        let pairs: Vec<std::collections::BTreeMap<usize, MemberPairs>> = self
+            .representatives
+            .iter()
+            .map(|rep| {
+                used.iter()
+                    .map(|&o| (o, self.member_pairs(lin, rep, &outputs[o])))
+                    .collect()
+            })
+            .collect();
+        let factors = run.map(functionals.len(), |f| {
+            self.representatives
+                .iter()
+                .zip(&pairs)
+                .map(|(rep, p)| self.functional_factors(lin, rep, p, &functionals[f]))
+                .collect()
+        });
+        FunctionalLanes {
+            factors,
+            pass_lanes: self
+                .representatives
+                .iter()
+                .map(|r| 2 * r.members.len())
+                .sum(),
+        }
+    }
+
+    /// A functional's W = Σ_l δ_l ω_lᵀ at the representative azimuth `rep`
+    /// from its terms' `pairs` there, factored to its rank.
+    fn functional_factors(
+        &self,
+        lin: &LinearModel,
+        rep: &Representative,
+        pairs: &std::collections::BTreeMap<usize, MemberPairs>,
+        functional: &Functional,
+    ) -> FunctionalFactors {
+        let n = self.n;
+        let rot = &lin.rotating;
+        let (a_r, b_r) = (&rot.a[rep.index], &rot.b[rep.index]);
+        let mut constant = vec![false; n];
+        for &k in &self.constant_rows {
+            constant[k] = true;
+        }
+        // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n; no column
+        // for a row whose Jacobian is constant
+        let mut w = Mat::<f64>::zeros(2 * n + 4, n);
+        for &(o, c_re, c_im) in functional {
+            let pairs = &pairs[&o];
+            for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
+                for part in 0..2 {
+                    // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
+                    let omega = if part == 0 {
+                        &pw[0] * c_re + &pw[1] * c_im
+                    } else {
+                        &pw[1] * -c_re + &pw[0] * c_im
+                    };
+                    let gamma = &pairs.gamma[part];
+                    let rate = a_r * &d[part] + b_r * gamma;
+                    for k in (0..n).filter(|&k| !constant[k]) {
+                        let wk = omega[(k, 0)];
+                        if wk == 0.0 {
+                            continue;
+                        }
+                        for q in 0..n {
+                            w[(q, k)] += d[part][(q, 0)] * wk;
+                            w[(n + q, k)] += rate[(q, 0)] * wk;
+                        }
+                        for c in 0..4 {
+                            w[(2 * n + c, k)] += gamma[(c, 0)] * wk;
+                        }
+                    }
+                }
+            }
+        }
+        FunctionalFactors::of(w.as_ref())
+    }
+
+    /// An output's (ŵ, δ) pairs at the representative azimuth `rec`.
+    fn member_pairs(
+        &self,
+        lin: &LinearModel,
+        rec: &Representative,
+        o: &BilinearOutput<'_>,
+    ) -> MemberPairs {
+        let n = self.n;
+        let rot = &lin.rotating;
+        let n_psi = rot.azimuths.len() as f64;
+        let sign = if o.conjugate_a { -1.0 } else { 1.0 };
+        let a_re = Mat::from_fn(n, 1, |r, _| o.a_re[r]);
+        let a_im = Mat::from_fn(n, 1, |r, _| o.a_im.map_or(0.0, |v| sign * v[r]));
+        let b_re = Mat::from_fn(n, 1, |r, _| o.b_re[r]);
+        let b_im = Mat::from_fn(n, 1, |r, _| o.b_im.map_or(0.0, |v| v[r]));
+        // γ = K b + g e_in
+        let mut gamma_re = &lin.feedback * &b_re;
+        let gamma_im = &lin.feedback * &b_im;
+        if let Some((i, g)) = o.input {
+            gamma_re[(i, 0)] += g;
+        }
+        let r = rec.index;
+        let mut w: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
+        let mut dx: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
+        for (i, sigma) in &rec.members {
+            let (t, t_inv) = &self.transforms[*i];
+            // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
+            let scale = -1.0 / n_psi;
+            let alpha = [
+                t_inv.transpose() * &a_re * scale,
+                t_inv.transpose() * &a_im * scale,
+            ];
+            let beta = [t * &b_re, t * &b_im];
+            let relabel = |m: &Mat<f64>| match sigma {
+                None => m.clone(),
+                Some(s) => {
+                    let mut p = Mat::<f64>::zeros(n, 1);
+                    for q in 0..n {
+                        p[(s[q], 0)] = m[(q, 0)];
+                    }
+                    p
+                }
+            };
+            let mut pair_w = alpha.map(|m| relabel(&m));
+            for m in &mut pair_w {
+                rot.df_dxdot[r].solve_transpose_in_place(m.as_mut());
+            }
+            w.push(pair_w);
+            dx.push(beta.map(|m| relabel(&m)));
+        }
+        MemberPairs {
+            weights: w,
+            states: dx,
+            gamma: [gamma_re, gamma_im],
+        }
+    }
+}
+
+impl AdjointPasses {
+    /// Records the residual of `heli` at the representative azimuths of
+    /// `plan`, trimmed at the unknowns `y` of `eq`.
+    pub fn record(
+        heli: &Helicopter,
+        eq: &TrimEquations<'_>,
+        y: &[f64],
+        plan: &PassPlan,
+    ) -> AdjointPasses {
+        let azimuths: Vec<AzimuthRecording> = plan
+            .representatives
+            .iter()
+            .map(|r| {
+                let mut tape = Tape::<0>::new();
+                let residual = record_residual(heli, eq, y, r.psi, &mut tape);
+                AzimuthRecording { tape, residual }
+            })
+            .collect();
         let n_shapes = heli.modes.iter().map(Vec::len).sum();
         let tape_length = azimuths.iter().map(|a| a.tape.len()).sum();
-        Ok(AdjointPasses {
+        AdjointPasses {
+            plan: plan.clone(),
             azimuths,
             n_unknowns: y.len(),
             n_shapes,
-            n,
-            transforms,
             tape_length,
-            constant_rows: constant_rows(lay),
-        })
+        }
     }
 
     /// The gradient of every output (module header), in their order.
@@ -209,7 +497,8 @@ impl AdjointPasses {
         run: &impl Independent,
     ) -> Vec<OutputGradient> {
         let lanes = 2 * self
-            .azimuths
+            .plan
+            .representatives
             .iter()
             .map(|a| a.members.len())
             .max()
@@ -251,7 +540,7 @@ impl AdjointPasses {
         input_lanes: &mut Vec<[f64; L]>,
         seeds: &mut Vec<(Taped<0>, [[f64; L]; 2])>,
     ) -> OutputGradient {
-        let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
+        let (n, ny, ns) = (self.plan.n, self.n_unknowns, self.n_shapes);
         let rot = &lin.rotating;
         let complex = o.a_im.is_some() || o.b_im.is_some();
         let mut out = OutputGradient {
@@ -260,14 +549,14 @@ impl AdjointPasses {
             im_unknowns: vec![0.0; if complex { ny } else { 0 }],
             im_shapes: vec![0.0; if complex { ns } else { 0 }],
         };
-        for rec in &self.azimuths {
-            let r = rec.index;
+        for (rep, rec) in self.plan.representatives.iter().zip(&self.azimuths) {
+            let r = rep.index;
             let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
             let MemberPairs {
                 weights: w,
                 states: dx,
                 gamma: [gamma_re, gamma_im],
-            } = self.member_pairs(lin, rec, o);
+            } = self.plan.member_pairs(lin, rep, o);
             // the inputs' lanes: none on y and Φ; δ on (x, ẋ, u)
             input_lanes.clear();
             input_lanes.resize(ny + ns, [0.0; L]);
@@ -324,120 +613,66 @@ impl AdjointPasses {
     }
 
     /// The gradient of each functional with respect to the trim unknowns and
-    /// the modal basis (module header, "Functionals"), in their order: per
-    /// representative azimuth its W = Σ_l δ_l ω_lᵀ over every term, then the
-    /// rows of W in the fewest replays of at most [`FUNCTIONAL_LANES`]
-    /// lanes, each a lane δ'_k = W e_k seeded with e_k on row k. The
-    /// functionals are independent.
+    /// the modal basis (module header, "Functionals"), in the order of
+    /// `lanes` ([`PassPlan::functional_lanes`]): per representative
+    /// azimuth its lanes in the fewest replays of at most
+    /// [`FUNCTIONAL_LANES`] lanes. The functionals are independent.
     pub(super) fn functional_gradients(
         &self,
-        lin: &LinearModel,
-        outputs: &[BilinearOutput<'_>],
-        functionals: &[Functional],
+        lanes: &FunctionalLanes,
         run: &impl Independent,
     ) -> Vec<FunctionalGradient> {
-        let rows = (self.n - self.constant_rows.len()).max(1);
-        let per = rows.div_ceil(rows.div_ceil(FUNCTIONAL_LANES));
-        with_lanes!(per, [4, 6, 8, 10, 12, 14, 16, 18, 20], |C| self
-            .functional_gradients_in::<C>(lin, outputs, functionals, run))
-    }
-
-    /// [`Self::functional_gradients`] with C lanes per replay.
-    fn functional_gradients_in<const C: usize>(
-        &self,
-        lin: &LinearModel,
-        outputs: &[BilinearOutput<'_>],
-        functionals: &[Functional],
-        run: &impl Independent,
-    ) -> Vec<FunctionalGradient> {
-        // every term's pairs once per azimuth (an axis' functionals share
-        // its frequencies)
-        let used: std::collections::BTreeSet<usize> =
-            functionals.iter().flatten().map(|t| t.0).collect();
-        let pairs: Vec<std::collections::BTreeMap<usize, MemberPairs>> = self
-            .azimuths
+        let factors = &lanes.factors;
+        let rank = factors
             .iter()
-            .map(|rec| {
-                used.iter()
-                    .map(|&o| (o, self.member_pairs(lin, rec, &outputs[o])))
-                    .collect()
-            })
-            .collect();
-        run.map(functionals.len(), |f| {
-            with_scratch(|work| self.functional_gradient::<C>(lin, &pairs, &functionals[f], work))
-        })
+            .flatten()
+            .map(|f| f.lanes.ncols())
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
+        with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| run
+            .map(factors.len(), |f| with_scratch(
+                |work| self.functional_gradient::<C>(&factors[f], work)
+            )))
     }
 
     /// One functional's gradient ([`Self::functional_gradients`]) from its
-    /// terms' pairs at each representative azimuth.
+    /// factors at each representative azimuth: per C of its lanes one
+    /// replay and one sweep.
     fn functional_gradient<const C: usize>(
         &self,
-        lin: &LinearModel,
-        pairs: &[std::collections::BTreeMap<usize, MemberPairs>],
-        functional: &Functional,
+        factors: &[FunctionalFactors],
         work: &mut SecondOrderWork<C, 1>,
     ) -> FunctionalGradient {
-        let (n, ny, ns) = (self.n, self.n_unknowns, self.n_shapes);
-        let rot = &lin.rotating;
+        let (ny, ns) = (self.n_unknowns, self.n_shapes);
         let mut input_lanes: Vec<[f64; C]> = Vec::new();
         let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
         let mut out = FunctionalGradient {
             unknowns: vec![0.0; ny],
             shapes: vec![0.0; ns],
         };
-        for (rec, rec_pairs) in self.azimuths.iter().zip(pairs) {
-            let r = rec.index;
-            let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
-            // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n
-            let mut w_all = Mat::<f64>::zeros(2 * n + 4, n);
-            for &(o, c_re, c_im) in functional {
-                let pairs = &rec_pairs[&o];
-                for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
-                    for part in 0..2 {
-                        // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
-                        let omega = if part == 0 {
-                            &pw[0] * c_re + &pw[1] * c_im
-                        } else {
-                            &pw[1] * -c_re + &pw[0] * c_im
-                        };
-                        let gamma = &pairs.gamma[part];
-                        let rate = a_r * &d[part] + b_r * gamma;
-                        for k in 0..n {
-                            let wk = omega[(k, 0)];
-                            if wk == 0.0 {
-                                continue;
-                            }
-                            for q in 0..n {
-                                w_all[(q, k)] += d[part][(q, 0)] * wk;
-                                w_all[(n + q, k)] += rate[(q, 0)] * wk;
-                            }
-                            for c in 0..4 {
-                                w_all[(2 * n + c, k)] += gamma[(c, 0)] * wk;
-                            }
-                        }
-                    }
-                }
-            }
-            let rows: Vec<usize> = (0..n)
-                .filter(|k| !self.constant_rows.contains(k))
-                .filter(|&k| (0..2 * n + 4).any(|q| w_all[(q, k)] != 0.0))
-                .collect();
-            for chunk in rows.chunks(C) {
+        for (rec, f) in self.azimuths.iter().zip(factors) {
+            let rank = f.lanes.ncols();
+            for first in (0..rank).step_by(C) {
+                let count = C.min(rank - first);
                 input_lanes.clear();
                 input_lanes.resize(ny + ns, [0.0; C]);
-                input_lanes.extend((0..2 * n + 4).map(|q| {
+                input_lanes.extend((0..f.lanes.nrows()).map(|q| {
                     let mut lane = [0.0; C];
-                    for (l, &k) in chunk.iter().enumerate() {
-                        lane[l] = w_all[(q, k)];
+                    for (l, v) in lane.iter_mut().take(count).enumerate() {
+                        *v = f.lanes[(q, first + l)];
                     }
                     lane
                 }));
                 rec.tape.second_order(&input_lanes, work);
                 seeds.clear();
-                seeds.extend(chunk.iter().enumerate().map(|(l, &k)| {
+                seeds.extend(rec.residual.iter().enumerate().map(|(k, &row)| {
                     let mut seed = [[0.0; C]; 1];
-                    seed[0][l] = 1.0;
-                    (rec.residual[k], seed)
+                    for (l, v) in seed[0].iter_mut().take(count).enumerate() {
+                        *v = f.seeds[(k, first + l)];
+                    }
+                    (row, seed)
                 }));
                 rec.tape.second_order_sweep(&seeds, work);
                 let g = work.input_adjoints(0);
@@ -452,63 +687,6 @@ impl AdjointPasses {
             }
         }
         out
-    }
-
-    /// An output's (ŵ, δ) pairs at the representative azimuth `rec`.
-    fn member_pairs(
-        &self,
-        lin: &LinearModel,
-        rec: &AzimuthRecording,
-        o: &BilinearOutput<'_>,
-    ) -> MemberPairs {
-        let n = self.n;
-        let rot = &lin.rotating;
-        let n_psi = rot.azimuths.len() as f64;
-        let sign = if o.conjugate_a { -1.0 } else { 1.0 };
-        let a_re = Mat::from_fn(n, 1, |r, _| o.a_re[r]);
-        let a_im = Mat::from_fn(n, 1, |r, _| o.a_im.map_or(0.0, |v| sign * v[r]));
-        let b_re = Mat::from_fn(n, 1, |r, _| o.b_re[r]);
-        let b_im = Mat::from_fn(n, 1, |r, _| o.b_im.map_or(0.0, |v| v[r]));
-        // γ = K b + g e_in
-        let mut gamma_re = &lin.feedback * &b_re;
-        let gamma_im = &lin.feedback * &b_im;
-        if let Some((i, g)) = o.input {
-            gamma_re[(i, 0)] += g;
-        }
-        let r = rec.index;
-        let mut w: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
-        let mut dx: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
-        for (i, sigma) in &rec.members {
-            let (t, t_inv) = &self.transforms[*i];
-            // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
-            let scale = -1.0 / n_psi;
-            let alpha = [
-                t_inv.transpose() * &a_re * scale,
-                t_inv.transpose() * &a_im * scale,
-            ];
-            let beta = [t * &b_re, t * &b_im];
-            let relabel = |m: &Mat<f64>| match sigma {
-                None => m.clone(),
-                Some(s) => {
-                    let mut p = Mat::<f64>::zeros(n, 1);
-                    for q in 0..n {
-                        p[(s[q], 0)] = m[(q, 0)];
-                    }
-                    p
-                }
-            };
-            let mut pair_w = alpha.map(|m| relabel(&m));
-            for m in &mut pair_w {
-                rot.df_dxdot[r].solve_transpose_in_place(m.as_mut());
-            }
-            w.push(pair_w);
-            dx.push(beta.map(|m| relabel(&m)));
-        }
-        MemberPairs {
-            weights: w,
-            states: dx,
-            gamma: [gamma_re, gamma_im],
-        }
     }
 }
 

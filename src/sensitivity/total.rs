@@ -30,7 +30,7 @@
 //! response: yᵀ∂A x + g·yᵀ∂B e_in), so per direction the outputs are formed
 //! once and every parameter's total is the frozen value plus their
 //! combination.
-use super::adjoint::{AdjointPasses, Functional, constant_rows};
+use super::adjoint::{AdjointPasses, Functional, FunctionalLanes, PassPlan};
 use super::direction::{DIRECTION_LANES, ModelDirection, linear_model_derivatives};
 use super::{
     BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
@@ -98,20 +98,6 @@ pub enum TotalMethod {
 /// holds across models.
 pub const PASS_PER_DIRECTION: f64 = 1.1;
 
-/// One functional (an ADS-33 metric asked for alone) in passes of one
-/// output: a replay's cost is about proportional to its lanes, a pass has
-/// 2 per azimuth of its representative and a functional one per residual
-/// row whose Jacobian is not constant (36 at the BO-105: 4.5 passes; the
-/// bench's `functional / pass` line measures 4.2-4.8 at 10 elements and
-/// 4.5 at 40, docs/total-sensitivities.md, "Two exact routes").
-fn passes_per_functional(heli: &Helicopter, lin: &LinearModel) -> f64 {
-    let lay = &heli.layout;
-    let rot = &lin.rotating;
-    let representatives = rot.relabelled.iter().filter(|r| r.is_none()).count().max(1);
-    let pass_lanes = 2.0 * rot.azimuths.len() as f64 / representatives as f64;
-    (lay.n_states() - constant_rows(lay).len()) as f64 / pass_lanes
-}
-
 /// The metric functionals of one axis asked for alone: its plan
 /// frequencies' rows among the outputs and an orthonormal basis Q (2K × r)
 /// of the span of its metrics' coefficient columns
@@ -122,21 +108,44 @@ struct AxisFunctionals {
     basis: Mat<f64>,
 }
 
+impl AxisFunctionals {
+    /// The axis' plan frequencies' rows among the outputs.
+    fn rows(&self) -> std::ops::Range<usize> {
+        self.start..self.start + self.basis.nrows() / 2
+    }
+}
+
+/// Every axis' functionals as terms over its frequencies' rows: the j-th
+/// of an axis is Σ_i Q_ij Re s_i + Q_(K+i)j Im s_i.
+fn functional_terms(functionals: &[AxisFunctionals]) -> Vec<Functional> {
+    functionals
+        .iter()
+        .flat_map(|f| {
+            let k = f.basis.nrows() / 2;
+            (0..f.basis.ncols()).map(move |j| {
+                (0..k)
+                    .map(|i| (f.start + i, f.basis[(i, j)], f.basis[(k + i, j)]))
+                    .collect()
+            })
+        })
+        .collect()
+}
+
 /// An orthonormal basis of the columns of `c` (modified Gram–Schmidt; a
-/// column within 1e-10 of the span of the earlier ones adds nothing).
+/// column within 1e-10 of its own norm of the span of the earlier ones adds
+/// nothing, so that a metric of small coefficients is kept as exactly as a
+/// large one).
 fn orthonormal_basis(c: &Mat<f64>) -> Mat<f64> {
     let mut q: Vec<Vec<f64>> = Vec::new();
-    let scale = (0..c.ncols())
-        .map(|j| c.col_as_slice(j).iter().map(|x| x * x).sum::<f64>().sqrt())
-        .fold(0.0, f64::max);
     for j in 0..c.ncols() {
         let mut v = c.col_as_slice(j).to_vec();
+        let own = v.iter().map(|x| x * x).sum::<f64>().sqrt();
         for b in &q {
             let d: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
             v.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
         }
         let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if norm > 1e-10 * scale {
+        if norm > 1e-10 * own {
             v.iter_mut().for_each(|x| *x /= norm);
             q.push(v);
         }
@@ -151,7 +160,7 @@ pub fn choose_method(outputs: usize, directions: usize) -> TotalMethod {
 }
 
 /// [`choose_method`] for a cost of `passes` passes of one output (a
-/// functional counting `passes_per_functional`).
+/// functional counting its lanes, `FunctionalLanes::passes`).
 fn choose_for_passes(passes: f64, directions: usize) -> TotalMethod {
     if passes * PASS_PER_DIRECTION < directions as f64 {
         TotalMethod::Adjoint
@@ -225,6 +234,8 @@ pub struct TotalSensitivity<'a> {
     /// The residual's recordings (adjoint route, made when first needed)
     /// and the time they took.
     passes: OnceLock<Result<(AdjointPasses, f64), LinearError>>,
+    /// The adjoint route's plan (what it would cost is counted from it).
+    plan: OnceLock<Result<PassPlan, LinearError>>,
     /// The route the first [`Self::derivatives`] took.
     route: OnceLock<TotalMethod>,
     /// Time in the adjoint passes so far, s.
@@ -366,6 +377,7 @@ impl<'a> TotalSensitivity<'a> {
             lin,
             directions: OnceLock::new(),
             passes: OnceLock::new(),
+            plan: OnceLock::new(),
             route: OnceLock::new(),
             pass_time: std::sync::Mutex::new(0.0),
             damping,
@@ -414,11 +426,19 @@ impl<'a> TotalSensitivity<'a> {
         }
     }
 
+    /// The adjoint route's plan, made on first use.
+    fn pass_plan(&self) -> Result<&PassPlan, LinearError> {
+        match self.plan.get_or_init(|| PassPlan::new(self.heli, self.lin)) {
+            Ok(p) => Ok(p),
+            Err(e) => Err(e.clone()),
+        }
+    }
+
     /// The residual's recordings (adjoint route), made on first use.
     fn adjoint_passes(&self) -> Result<&AdjointPasses, LinearError> {
         let r = self.passes.get_or_init(|| {
             let t = Instant::now();
-            let p = AdjointPasses::record(self.heli, &self.eq, &self.y, self.lin)?;
+            let p = AdjointPasses::record(self.heli, &self.eq, &self.y, self.pass_plan()?);
             Ok((p, t.elapsed().as_secs_f64()))
         });
         match r {
@@ -480,19 +500,50 @@ impl<'a> TotalSensitivity<'a> {
     }
 
     /// Every output's trim, shape and damping term (rows: Re, then Im; one
-    /// column per parameter), by `route`.
+    /// column per parameter), by the options' route ([`TotalMethod::Auto`]:
+    /// the cheaper, the functionals' cost counted from their lanes).
     fn term(
         &self,
         outputs: &[BilinearOutput<'_>],
-        route: TotalMethod,
         functionals: &[AxisFunctionals],
         run: &impl Independent,
     ) -> Result<Mat<f64>, LinearError> {
         let np = self.params.len();
         let mut out = Mat::<f64>::zeros(2 * outputs.len(), np);
+        let terms = functional_terms(functionals);
+        let alone = (0..outputs.len())
+            .filter(|&r| !functionals.iter().any(|f| f.rows().contains(&r)))
+            .count();
+        let t = Instant::now();
+        let lanes = match self.options.method {
+            TotalMethod::Forward => None,
+            _ if terms.is_empty() || !self.moves() => None,
+            _ => Some(
+                self.pass_plan()?
+                    .functional_lanes(self.lin, outputs, &terms, run),
+            ),
+        };
+        *self.pass_time.lock().unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();
+        let route = match self.options.method {
+            TotalMethod::Auto => {
+                let cost = alone as f64
+                    + lanes
+                        .as_ref()
+                        .map_or(terms.len() as f64, FunctionalLanes::passes);
+                choose_for_passes(cost, self.own.len())
+            }
+            m => m,
+        };
+        let _ = self.route.set(route);
         if self.moves() {
-            match route {
-                TotalMethod::Adjoint => out += self.adjoint_term(outputs, functionals, run)?,
+            match (route, lanes) {
+                (TotalMethod::Adjoint, Some(lanes)) => {
+                    out += self.adjoint_term(outputs, functionals, &lanes, run)?
+                }
+                (TotalMethod::Adjoint, None) => {
+                    let none = FunctionalLanes::none();
+                    out += self.adjoint_term(outputs, functionals, &none, run)?
+                }
                 _ => {
                     let d = self.forward_directions(run)?;
                     out += direction_values(d, outputs) * &self.coefficients;
@@ -507,37 +558,24 @@ impl<'a> TotalSensitivity<'a> {
 
     /// The trim and shape term of every output by adjoint passes (module
     /// header of [`super::adjoint`]): ∇_y s·dy/dp + ∇_Φ s·dΦ/dp; the
-    /// frequencies of an axis in `functionals` by its r functionals instead,
-    /// their values t mapped to the frequencies as Q t (exact for every
-    /// metric of the axis' span, [`AxisFunctionals`]).
+    /// frequencies of an axis in `functionals` by its r functionals instead
+    /// (their `lanes`), their values t mapped to the frequencies as Q t
+    /// (exact for every metric of the axis' span, [`AxisFunctionals`]).
     fn adjoint_term(
         &self,
         outputs: &[BilinearOutput<'_>],
         functionals: &[AxisFunctionals],
+        lanes: &FunctionalLanes,
         run: &impl Independent,
     ) -> Result<Mat<f64>, LinearError> {
         let passes = self.adjoint_passes()?;
         let t = Instant::now();
-        let in_functional = |r: usize| {
-            functionals
-                .iter()
-                .any(|f| (f.start..f.start + f.basis.nrows() / 2).contains(&r))
-        };
-        let alone: Vec<usize> = (0..outputs.len()).filter(|&r| !in_functional(r)).collect();
+        let alone: Vec<usize> = (0..outputs.len())
+            .filter(|&r| !functionals.iter().any(|f| f.rows().contains(&r)))
+            .collect();
         let alone_outputs: Vec<BilinearOutput<'_>> = alone.iter().map(|&r| outputs[r]).collect();
         let gradients = passes.gradients(self.lin, &alone_outputs, run);
-        let terms: Vec<Functional> = functionals
-            .iter()
-            .flat_map(|f| {
-                let k = f.basis.nrows() / 2;
-                (0..f.basis.ncols()).map(move |j| {
-                    (0..k)
-                        .map(|i| (f.start + i, f.basis[(i, j)], f.basis[(k + i, j)]))
-                        .collect()
-                })
-            })
-            .collect();
-        let functional_gradients = passes.functional_gradients(self.lin, outputs, &terms, run);
+        let functional_gradients = passes.functional_gradients(lanes, run);
         let (count, np) = (outputs.len(), self.params.len());
         let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
         let shapes = self.options.modes && self.options.mode_shapes && !self.d_shapes.is_empty();
@@ -651,32 +689,28 @@ impl<'a> TotalSensitivity<'a> {
         // axis' plan frequencies in order (`bilinear_outputs`)
         let mut start = super::output_count(kernel, &[], poles);
         let mut functionals = Vec::new();
-        let mut cost = start as f64;
         for (c, m) in contexts.iter().zip(metrics) {
             let Some(c) = c else { continue };
             let k = c.resolvent_vectors()[0].ncols();
-            match m {
-                Some(m) => {
-                    let basis = orthonormal_basis(&c.metric_functionals(m));
-                    cost += basis.ncols() as f64 * passes_per_functional(self.heli, self.lin);
-                    functionals.push(AxisFunctionals { start, basis });
-                }
-                None => cost += k as f64,
-            }
+            // an axis' every derivative (None) by the functionals of all its
+            // fields: exact for each (module header of `super::adjoint`)
+            let columns = match m {
+                Some(m) => c.metric_functionals(m),
+                None => c.every_field_functionals(),
+            };
+            functionals.push(AxisFunctionals {
+                start,
+                basis: orthonormal_basis(&columns),
+            });
             start += k;
         }
-        let route = match self.options.method {
-            TotalMethod::Auto => choose_for_passes(cost, self.own.len()),
-            m => m,
-        };
-        let _ = self.route.set(route);
         let mut failure = None;
         let mut out = self.semi.derivatives_plus(
             &self.params,
             kernel,
             contexts,
             poles,
-            |outputs| match self.term(outputs, route, &functionals, run) {
+            |outputs| match self.term(outputs, &functionals, run) {
                 Ok(t) => Some(t),
                 Err(e) => {
                     failure = Some(e);
