@@ -371,6 +371,19 @@ fn main() {
         1e3 * dt,
         dt / baseline
     );
+    let dphase = |f: fn(&TotalTimings) -> f64| {
+        let mut v: Vec<f64> = distance_phases.iter().map(f).collect();
+        1e3 * median(&mut v)
+    };
+    println!(
+        "    its phases: semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms, adjoint (recording, plan and passes) {:.2} ms",
+        dphase(|t| t.semi_analytical_setup),
+        dphase(|t| t.modes),
+        dphase(|t| t.trim_jacobian),
+        dphase(|t| t.shape_residuals),
+        dphase(|t| t.trim_sensitivities),
+        dphase(|t| t.adjoint),
+    );
     println!(
         "  functional / pass: {:.2} ms per functional ({functionals}) / {:.2} ms per output = {:.2}",
         1e3 * per_functional,
