@@ -25,7 +25,8 @@ pub struct ModeSensitivity {
     free: Vec<usize>,
     /// Global DOF → free index.
     free_of: Vec<Option<usize>>,
-    mass: Mat<f64>,
+    /// M φ_j over the free DOFs, per mode (the same for every parameter).
+    mass_shapes: Vec<Vec<f64>>,
     /// Mode shapes over the free DOFs (columns) and ω².
     shapes: Mat<f64>,
     eigenvalues: Vec<f64>,
@@ -81,10 +82,18 @@ impl ModeSensitivity {
             })
             .collect();
         let n_el = blade.elements.len();
+        let mass_shapes = (0..shapes.len())
+            .map(|j| {
+                let phi = phi.col_as_slice(j);
+                (0..nf)
+                    .map(|i| (0..nf).map(|c| m[(i, c)] * phi[c]).sum())
+                    .collect()
+            })
+            .collect();
         ModeSensitivity {
             free,
             free_of,
-            mass: m,
+            mass_shapes,
             shapes: phi,
             eigenvalues,
             systems,
@@ -123,9 +132,7 @@ impl ModeSensitivity {
                 }
             }
             let d_lambda: f64 = phi.iter().zip(&kphi).map(|(a, b)| a * b).sum();
-            let mphi: Vec<f64> = (0..nf)
-                .map(|i| (0..nf).map(|c| self.mass[(i, c)] * phi[c]).sum())
-                .collect();
+            let mphi = &self.mass_shapes[j];
             let (mi, lu) = &self.systems[j];
             let idx: Vec<usize> = (0..nf).filter(|i| i != mi).collect();
             let rhs = Mat::from_fn(nf - 1, 1, |r, _| {
