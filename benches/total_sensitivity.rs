@@ -61,6 +61,22 @@ fn build<'a>(
     .unwrap()
 }
 
+/// The medians of the phases every route pays (the fixed part), in ms.
+fn fixed_phases(phases: &[TotalTimings]) -> String {
+    let phase = |f: fn(&TotalTimings) -> f64| {
+        let mut v: Vec<f64> = phases.iter().map(f).collect();
+        1e3 * median(&mut v)
+    };
+    format!(
+        "semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms",
+        phase(|t| t.semi_analytical_setup),
+        phase(|t| t.modes),
+        phase(|t| t.trim_jacobian),
+        phase(|t| t.shape_residuals),
+        phase(|t| t.trim_sensitivities),
+    )
+}
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let args: Vec<String> = std::env::args()
@@ -298,14 +314,7 @@ fn main() {
         1e3 * total,
         total / baseline
     );
-    println!(
-        "    semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms",
-        phase(|t| t.semi_analytical_setup),
-        phase(|t| t.modes),
-        phase(|t| t.trim_jacobian),
-        phase(|t| t.shape_residuals),
-        phase(|t| t.trim_sensitivities),
-    );
+    println!("    {}", fixed_phases(&phases));
     println!(
         "    {directions} exact directions {:.2} ms ({evaluations} dual blade evaluations); outputs {:.2} ms",
         phase(|t| t.directions),
@@ -371,18 +380,11 @@ fn main() {
         1e3 * dt,
         dt / baseline
     );
-    let dphase = |f: fn(&TotalTimings) -> f64| {
-        let mut v: Vec<f64> = distance_phases.iter().map(f).collect();
-        1e3 * median(&mut v)
-    };
+    let mut adjoint: Vec<f64> = distance_phases.iter().map(|t| t.adjoint).collect();
     println!(
-        "    its phases: semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms, adjoint (recording, plan and passes) {:.2} ms",
-        dphase(|t| t.semi_analytical_setup),
-        dphase(|t| t.modes),
-        dphase(|t| t.trim_jacobian),
-        dphase(|t| t.shape_residuals),
-        dphase(|t| t.trim_sensitivities),
-        dphase(|t| t.adjoint),
+        "    its phases: {}, adjoint (recording, plan and passes) {:.2} ms",
+        fixed_phases(&distance_phases),
+        1e3 * median(&mut adjoint)
     );
     println!(
         "  functional / pass: {:.2} ms per functional ({functionals}) / {:.2} ms per output = {:.2}",
