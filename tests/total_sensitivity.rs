@@ -1163,5 +1163,8 @@ fn metric_functionals_equal_forward_directions() {
         "bo105 80 kt: {compared} metric derivatives by functionals, largest |functional − forward| / scale = {worst:.1e}"
     );
     assert!(compared >= 150, "{compared}");
-    assert!(worst <= 1e-6, "{worst:e}");
+    // two exact methods: rounding is the only difference (8.5e-14 measured;
+    // a functional's factors without their row and column scaling gave
+    // 3.6e-8, docs/total-sensitivities.md, "W factored to its rank")
+    assert!(worst <= 1e-10, "{worst:e}");
 }

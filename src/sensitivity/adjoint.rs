@@ -759,3 +759,58 @@ fn record_residual(
         f
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A W of known rank whose rows and columns differ in size by up to
+    /// 1e13 (as W's x, ẋ and u rows do), its small rows not in the span of
+    /// its large ones: the factors give every entry back to rounding of
+    /// its own row and column's size, with as many lanes as the rank, and
+    /// a zero W none. (What the scaling protects, the rounding of a
+    /// functional's sweep, `tests/total_sensitivity.rs` checks against the
+    /// forward route.)
+    #[test]
+    fn factors_give_back_a_badly_scaled_matrix_of_known_rank() {
+        let (m, n, half) = (40, 24, 3);
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // rows 0..20 from one rank-3 product, rows 20..40 from another
+        let a = Mat::from_fn(m, half, |_, _| next());
+        let b = [
+            Mat::from_fn(n, half, |_, _| next()),
+            Mat::from_fn(n, half, |_, _| next()),
+        ];
+        let row = |q: usize| {
+            if q < m / 2 {
+                1.0
+            } else {
+                10f64.powi(-6 - (q % 5) as i32)
+            }
+        };
+        let col = |k: usize| 10f64.powi(-((k % 4) as i32));
+        let w = Mat::from_fn(m, n, |q, k| {
+            let b = &b[usize::from(q >= m / 2)];
+            row(q) * col(k) * (0..half).map(|i| a[(q, i)] * b[(k, i)]).sum::<f64>()
+        });
+        let f = FunctionalFactors::of(w.as_ref());
+        assert_eq!(f.lanes.ncols(), 2 * half);
+        assert_eq!(f.seeds.ncols(), 2 * half);
+        let back = &f.lanes * f.seeds.transpose();
+        let mut worst = 0.0f64;
+        for q in 0..m {
+            for k in 0..n {
+                worst = worst.max((back[(q, k)] - w[(q, k)]).abs() / (row(q) * col(k)));
+            }
+        }
+        assert!(worst <= 1e-12, "{worst:e}");
+        let none = FunctionalFactors::of(Mat::<f64>::zeros(m, n).as_ref());
+        assert_eq!(none.lanes.ncols(), 0, "a zero W carries no lanes");
+    }
+}
