@@ -156,8 +156,8 @@ const OUTPUTS_PER_TASK: usize = 8;
 /// The largest number of lanes a pass carries (2·N_b for 16 blades).
 const MAX_LANES: usize = 32;
 
-/// The most lanes of one replay of a functional: its rows are taken in
-/// the fewest replays of at most this many lanes (a replay's cost grows
+/// The most lanes of one replay of a functional: its lanes are taken in
+/// the fewest replays of at most this many (a replay's cost grows
 /// with its lanes, and so does its scratch: per recorded node 2·L + 1
 /// numbers).
 const FUNCTIONAL_LANES: usize = 20;
@@ -193,13 +193,16 @@ struct MemberPairs {
 
 /// A functional's W at one representative azimuth as a sum of as few
 /// products as its rank: W = Σ_i l_i s_iᵀ, from its thin singular value
-/// decomposition U Σ Vᵀ (l_i = σ_i u_i, s_i = v_i), the singular values
-/// below [`RANK_TOLERANCE`] × the largest left out. Then
+/// decomposition U Σ Vᵀ (l_i = σ_i u_i, s_i = v_i) after its rows and
+/// columns are scaled to a largest entry of one, the singular values below
+/// [`RANK_TOLERANCE`] × the largest left out. Then
 /// tr(J W) = Σ_i s_iᵀ J l_i: one lane l_i on (x, ẋ, u) per product, its
 /// seed s_i on the residual rows. W sums 2·N_b pairs per plan frequency
-/// (224 of 36 nonzero columns for an axis of the BO-105), but its rank
-/// is 12-16: the resolvent vectors of neighbouring frequencies are nearly
-/// parallel.
+/// (224 into 36 nonzero columns for an axis of the BO-105), but its rank
+/// is 14-16: the resolvent vectors of neighbouring frequencies are nearly
+/// parallel. Unscaled, the sweeps' rounding on rows where W is small but
+/// the second derivatives large left 3.6e-8 of a metric's scale against
+/// the forward route; scaled, 1.2e-13.
 struct FunctionalFactors {
     /// l_i, one column each: (2n + 4) × rank.
     lanes: Mat<f64>,
@@ -208,9 +211,10 @@ struct FunctionalFactors {
 }
 
 /// The singular values of a functional's W that [`FunctionalFactors`]
-/// keeps: above this fraction of the largest. W's own rounding is about
-/// ε·√(terms)·|W|; what is left out changes the functional's gradient by
-/// at most this fraction of its scale.
+/// keeps: above this fraction of the largest, below the accuracy of the
+/// resolvent vectors W is made of. Measured at the BO-105, 80 kt, against
+/// the forward route: 8.5e-14 of the metrics' scales with ranks 14-16
+/// (every value kept: 1.2e-13 with 16-19; 1e-12: 2.0e-12 with 13-15).
 const RANK_TOLERANCE: f64 = 1e-13;
 
 impl FunctionalFactors {
