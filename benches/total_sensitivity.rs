@@ -207,9 +207,9 @@ fn main() {
         });
         t_parallel.push(t6.elapsed().as_secs_f64());
         chosen = total.route();
-        for (k, &method) in routes.iter().enumerate() {
-            let t7 = Instant::now();
-            let t = build(
+        // all parameters, in order, by one route
+        let by_route = |method| {
+            build(
                 &heli,
                 condition,
                 &sol,
@@ -217,7 +217,11 @@ fn main() {
                 &params,
                 TotalOptions { method, ..options },
                 &InOrder,
-            );
+            )
+        };
+        for (k, &method) in routes.iter().enumerate() {
+            let t7 = Instant::now();
+            let t = by_route(method);
             black_box(t.derivatives(&kernel, &contexts).unwrap());
             t_route[k].push(t7.elapsed().as_secs_f64());
             route_phases[k].push(t.timings());
@@ -229,18 +233,7 @@ fn main() {
         hq_route = t.route();
         let no_axes: Vec<_> = contexts.iter().map(|_| None).collect();
         pole_count = rotorsweep::sensitivity::output_count(&kernel, &no_axes, None);
-        let t = build(
-            &heli,
-            condition,
-            &sol,
-            &lin,
-            &params,
-            TotalOptions {
-                method: TotalMethod::Adjoint,
-                ..options
-            },
-            &InOrder,
-        );
+        let t = by_route(TotalMethod::Adjoint);
         black_box(t.derivatives(&kernel, &no_axes).unwrap());
         pole_passes.push(t.timings().adjoint / pole_count.max(1) as f64);
         let t9 = Instant::now();

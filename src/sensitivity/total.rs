@@ -115,6 +115,14 @@ impl AxisFunctionals {
     }
 }
 
+/// The rows of `count` outputs that no axis' functionals carry: one pass
+/// each on the adjoint route.
+fn rows_alone(count: usize, functionals: &[AxisFunctionals]) -> Vec<usize> {
+    (0..count)
+        .filter(|&r| !functionals.iter().any(|f| f.rows().contains(&r)))
+        .collect()
+}
+
 /// Every axis' functionals as terms over its frequencies' rows: the j-th
 /// of an axis is Σ_i Q_ij Re s_i + Q_(K+i)j Im s_i.
 fn functional_terms(functionals: &[AxisFunctionals]) -> Vec<Functional> {
@@ -511,9 +519,7 @@ impl<'a> TotalSensitivity<'a> {
         let np = self.params.len();
         let mut out = Mat::<f64>::zeros(2 * outputs.len(), np);
         let terms = functional_terms(functionals);
-        let alone = (0..outputs.len())
-            .filter(|&r| !functionals.iter().any(|f| f.rows().contains(&r)))
-            .count();
+        let alone = rows_alone(outputs.len(), functionals).len();
         let t = Instant::now();
         let lanes = match self.options.method {
             TotalMethod::Forward => None,
@@ -536,13 +542,10 @@ impl<'a> TotalSensitivity<'a> {
         };
         let _ = self.route.set(route);
         if self.moves() {
-            match (route, lanes) {
-                (TotalMethod::Adjoint, Some(lanes)) => {
+            match route {
+                TotalMethod::Adjoint => {
+                    let lanes = lanes.unwrap_or_else(FunctionalLanes::none);
                     out += self.adjoint_term(outputs, functionals, &lanes, run)?
-                }
-                (TotalMethod::Adjoint, None) => {
-                    let none = FunctionalLanes::none();
-                    out += self.adjoint_term(outputs, functionals, &none, run)?
                 }
                 _ => {
                     let d = self.forward_directions(run)?;
@@ -570,9 +573,7 @@ impl<'a> TotalSensitivity<'a> {
     ) -> Result<Mat<f64>, LinearError> {
         let passes = self.adjoint_passes()?;
         let t = Instant::now();
-        let alone: Vec<usize> = (0..outputs.len())
-            .filter(|&r| !functionals.iter().any(|f| f.rows().contains(&r)))
-            .collect();
+        let alone = rows_alone(outputs.len(), functionals);
         let alone_outputs: Vec<BilinearOutput<'_>> = alone.iter().map(|&r| outputs[r]).collect();
         let gradients = passes.gradients(self.lin, &alone_outputs, run);
         let functional_gradients = passes.functional_gradients(lanes, run);
