@@ -61,18 +61,21 @@ fn build<'a>(
     .unwrap()
 }
 
-/// The medians of the phases every route pays (the fixed part), in ms.
+/// The medians of the phases every route pays (the fixed part), in ms: the
+/// trim's shape term by the forward duals (shape residuals) or by the
+/// outputs' trim adjoints (λᵀR_Φ), whichever the route took.
 fn fixed_phases(phases: &[TotalTimings]) -> String {
     let phase = |f: fn(&TotalTimings) -> f64| {
         let mut v: Vec<f64> = phases.iter().map(f).collect();
         1e3 * median(&mut v)
     };
     format!(
-        "semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, trim sensitivities {:.2} ms",
+        "semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, λᵀR_Φ {:.2} ms, trim sensitivities {:.2} ms",
         phase(|t| t.semi_analytical_setup),
         phase(|t| t.modes),
         phase(|t| t.trim_jacobian),
         phase(|t| t.shape_residuals),
+        phase(|t| t.shape_adjoint),
         phase(|t| t.trim_sensitivities),
     )
 }

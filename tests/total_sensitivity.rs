@@ -383,9 +383,9 @@ fn trim_sensitivities_match_retrimmed_solutions() {
                 .zip(&ym)
                 .map(|(a, b)| (a - b) / (2.0 * dp))
                 .collect();
-            let a = t.trim.d_unknowns.col_as_slice(k);
+            let a = t.trim_sensitivities().d_unknowns.col_as_slice(k);
             // controls, attitudes, inflow: relative to the largest of them
-            let i0 = t.trim.inflow_index;
+            let i0 = t.trim_sensitivities().inflow_index;
             let scale = (i0..eq.len()).fold(0.0_f64, |m, i| m.max(fd[i].abs()));
             for i in i0..eq.len() {
                 assert!(
@@ -397,9 +397,10 @@ fn trim_sensitivities_match_retrimmed_solutions() {
             }
             let fd_power = (sp.power_w - sm.power_w) / (2.0 * dp);
             assert!(
-                (t.trim.d_power[k] - fd_power).abs() <= 1e-3 * fd_power.abs() + 1e-9,
+                (t.trim_sensitivities().d_power[k] - fd_power).abs()
+                    <= 1e-3 * fd_power.abs() + 1e-9,
                 "{name} {v} kt {p:?} power: ift {} retrim {fd_power}",
-                t.trim.d_power[k]
+                t.trim_sensitivities().d_power[k]
             );
         }
     }
@@ -452,7 +453,7 @@ fn total_power_derivative_matches_the_retrimmed_power() {
             let dp = absolute_step(*p, &c.heli.blade, h);
             let fd = (power(*p, h) - power(*p, -h)) / (2.0 * dp);
             let value = dp / h;
-            let (a, b) = (t.trim.d_power[k] * value, fd * value);
+            let (a, b) = (t.trim_sensitivities().d_power[k] * value, fd * value);
             eprintln!("{name} {v} kt {p:?}: p·dP/dp total {a:.6e} W, retrim {b:.6e} W");
             // (the UH-60's hover power against the uniform GJ change was 9 %
             // below the re-analysis with differenced directions; exact: 1.7 %)
@@ -495,7 +496,8 @@ fn frozen_mode_total_matches_the_frozen_mode_reanalysis() {
     assert!(p95 <= 0.02, "p95 {p95}");
 }
 
-/// Total vs fd_retrim for one case: p95 ≤ 1 %.
+/// Total vs fd_retrim for one case: p95 ≤ 1 %, on the default route and on
+/// the adjoint route with the trim's shape term by its adjoint.
 fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
     let c = case(name, v, overrides);
     let n_el = c.heli.blade.elements.len();
@@ -516,15 +518,27 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         };
         c.derivatives(&c.total(&params, o))
     };
+    // the adjoint route, the trim's shape term by its adjoint too
+    let adjoint = {
+        use rotorsweep::sensitivity::total::TotalMethod;
+        let o = TotalOptions {
+            method: TotalMethod::Adjoint,
+            trim_method: TotalMethod::Adjoint,
+            ..TotalOptions::default()
+        };
+        c.derivatives(&c.total(&params, o))
+    };
     let base = c.baseline();
-    let (mut rel, mut rel_frozen) = (Vec::new(), Vec::new());
-    for ((p, s), f) in params.iter().zip(&d).zip(&frozen) {
+    let (mut rel, mut rel_frozen, mut rel_adjoint) = (Vec::new(), Vec::new(), Vec::new());
+    for (((p, s), f), a) in params.iter().zip(&d).zip(&frozen).zip(&adjoint) {
         let fd = fd_derivatives(&base, Comparator::Retrim, *p, fd_step).unwrap();
         relative_differences(&c, s, &fd, &format!("{p:?}"), &mut rel);
         relative_differences(&c, f, &fd, &format!("{p:?}"), &mut rel_frozen);
+        relative_differences(&c, a, &fd, &format!("{p:?}"), &mut rel_adjoint);
     }
     let p95 = quantile(&mut rel, 0.95);
     let p95_frozen = quantile(&mut rel_frozen, 0.95);
+    let p95_adjoint = quantile(&mut rel_adjoint, 0.95);
     let worst = rel.last().unwrap().clone();
     if std::env::var("TOTAL_SENSITIVITY_WORST").is_ok() {
         for (r, what) in rel.iter().rev().take(25) {
@@ -537,12 +551,16 @@ fn check_against_fd_retrim(name: &str, v: f64, overrides: &[String]) {
         );
     }
     eprintln!(
-        "{name} {v} kt {overrides:?}: directions {}; total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; frozen p95 {p95_frozen:.2e}",
+        "{name} {v} kt {overrides:?}: directions {}; total vs fd_retrim p95 {p95:.2e} max {:.2e} [{}]; adjoint route p95 {p95_adjoint:.2e}; frozen p95 {p95_frozen:.2e}",
         t.direction_count(),
         worst.0,
         worst.1
     );
     assert!(p95 <= 0.01, "{name} {v} kt: p95 {p95}");
+    assert!(
+        p95_adjoint <= 0.01,
+        "{name} {v} kt: adjoint route p95 {p95_adjoint}"
+    );
 }
 
 #[test]
@@ -950,7 +968,7 @@ fn total_of_the_uniform_change_is_the_sum_of_the_element_totals() {
                 );
             }
         }
-        let trim = &t.trim;
+        let trim = t.trim_sensitivities();
         for row in 0..trim.d_unknowns.nrows() {
             push(
                 format!("trim unknown {row}"),
@@ -998,6 +1016,9 @@ fn total_of_the_uniform_change_is_the_sum_of_the_element_totals() {
 /// parameter within 1e-6 of that output's scale, its largest derivative
 /// over the parameters or, for an output that hardly moves, the floor of
 /// [`relative_differences`] (the heading pole at λ ≈ 0 moves by 1e-12).
+/// The adjoint route twice: the trim through dy/dp of every parameter, and
+/// through each output's trim adjoint with the shape term λᵀR_Φ by reverse
+/// passes of the trim residual.
 #[test]
 fn adjoint_passes_equal_forward_directions() {
     use rotorsweep::sensitivity::total::TotalMethod;
@@ -1009,80 +1030,93 @@ fn adjoint_passes_equal_forward_directions() {
             params.extend((1..=n_el).map(|e| DesignParameter::new(property, e)));
             params.push(DesignParameter::new(property, 0));
         }
-        let run = |method| {
+        let run = |method, trim_method| {
             let t = c.total(
                 &params,
                 TotalOptions {
                     method,
+                    trim_method,
                     ..TotalOptions::default()
                 },
             );
             let d = c.derivatives(&t);
             assert_eq!(t.route(), Some(method));
+            // the trim's shape term by the route asked for
+            let timings = t.timings();
+            if method == TotalMethod::Adjoint {
+                let by_adjoint = trim_method == TotalMethod::Adjoint;
+                assert_eq!(timings.shape_adjoint > 0.0, by_adjoint);
+                assert_eq!(timings.shape_residuals > 0.0, !by_adjoint);
+            }
             d
         };
-        let (forward, adjoint) = (run(TotalMethod::Forward), run(TotalMethod::Adjoint));
-        // every output over the parameters (forward, adjoint), with its floor
-        let mut outputs: Vec<(Vec<(f64, f64)>, f64)> = Vec::new();
-        for (i, pole) in c.eval.outputs.poles.poles.iter().enumerate() {
-            let floor = (1e-4 * pole.lambda.norm()).max(1e-4);
-            for part in [|z: faer::c64| z.re, |z: faer::c64| z.im] {
-                let values = forward
-                    .iter()
-                    .zip(&adjoint)
-                    .map(|(f, a)| (part(f.d_lambda[i]) * f.value, part(a.d_lambda[i]) * a.value))
-                    .collect();
-                outputs.push((values, floor));
-            }
-        }
-        // every derivative field of each axis (the metrics and the switch
-        // measures; on the adjoint route all from the axis' functionals)
-        let poles_only = outputs.len();
-        for axis in 0..c.eval.outputs.hq.len() {
-            for field in 0..12 {
-                let value = |s: &ParameterSensitivities| -> Option<f64> {
-                    s.hq[axis]?.values()[field].map(|d| d * s.value)
-                };
-                let values: Vec<(f64, f64)> = forward
-                    .iter()
-                    .zip(&adjoint)
-                    .filter_map(|(f, a)| {
-                        assert_eq!(
-                            value(f).is_some(),
-                            value(a).is_some(),
-                            "{name} field {field}"
-                        );
-                        Some((value(f)?, value(a)?))
-                    })
-                    .collect();
-                if !values.is_empty() {
-                    outputs.push((values, 1e-12));
+        let forward = run(TotalMethod::Forward, TotalMethod::Auto);
+        for trim_method in [TotalMethod::Forward, TotalMethod::Adjoint] {
+            let adjoint = run(TotalMethod::Adjoint, trim_method);
+            // every output over the parameters (forward, adjoint), with its floor
+            let mut outputs: Vec<(Vec<(f64, f64)>, f64)> = Vec::new();
+            for (i, pole) in c.eval.outputs.poles.poles.iter().enumerate() {
+                let floor = (1e-4 * pole.lambda.norm()).max(1e-4);
+                for part in [|z: faer::c64| z.re, |z: faer::c64| z.im] {
+                    let values = forward
+                        .iter()
+                        .zip(&adjoint)
+                        .map(|(f, a)| {
+                            (part(f.d_lambda[i]) * f.value, part(a.d_lambda[i]) * a.value)
+                        })
+                        .collect();
+                    outputs.push((values, floor));
                 }
             }
-        }
-        assert!(outputs.len() > poles_only + 8, "the metrics compared too");
-        let mut worst = 0.0f64;
-        let mut worst_hq = 0.0f64;
-        let mut compared = 0;
-        for (k, (o, floor)) in outputs.iter().enumerate() {
-            let scale = o.iter().fold(*floor, |s, (f, _)| s.max(f.abs()));
-            for (f, a) in o {
-                assert!(
-                    f.is_finite() && a.is_finite(),
-                    "{name} {speed} kt: forward {f}, adjoint {a}"
-                );
-                worst = worst.max((f - a).abs() / scale);
-                if k >= poles_only {
-                    worst_hq = worst_hq.max((f - a).abs() / scale);
+            // every derivative field of each axis (the metrics and the switch
+            // measures; on the adjoint route all from the axis' functionals)
+            let poles_only = outputs.len();
+            for axis in 0..c.eval.outputs.hq.len() {
+                for field in 0..12 {
+                    let value = |s: &ParameterSensitivities| -> Option<f64> {
+                        s.hq[axis]?.values()[field].map(|d| d * s.value)
+                    };
+                    let values: Vec<(f64, f64)> = forward
+                        .iter()
+                        .zip(&adjoint)
+                        .filter_map(|(f, a)| {
+                            assert_eq!(
+                                value(f).is_some(),
+                                value(a).is_some(),
+                                "{name} field {field}"
+                            );
+                            Some((value(f)?, value(a)?))
+                        })
+                        .collect();
+                    if !values.is_empty() {
+                        outputs.push((values, 1e-12));
+                    }
                 }
-                compared += 1;
             }
+            assert!(outputs.len() > poles_only + 8, "the metrics compared too");
+            let mut worst = 0.0f64;
+            let mut worst_hq = 0.0f64;
+            let mut compared = 0;
+            for (k, (o, floor)) in outputs.iter().enumerate() {
+                let scale = o.iter().fold(*floor, |s, (f, _)| s.max(f.abs()));
+                for (f, a) in o {
+                    assert!(
+                        f.is_finite() && a.is_finite(),
+                        "{name} {speed} kt: forward {f}, adjoint {a}"
+                    );
+                    worst = worst.max((f - a).abs() / scale);
+                    if k >= poles_only {
+                        worst_hq = worst_hq.max((f - a).abs() / scale);
+                    }
+                    compared += 1;
+                }
+            }
+            println!(
+                "{name} {speed} kt, the trim's shape term {trim_method:?}: {compared} derivatives, largest |adjoint − forward| / output scale = {worst:.1e} (ADS-33 fields: {worst_hq:.1e})"
+            );
+            assert!(compared > 1000, "{compared}");
+            assert!(worst <= 1e-6, "{name} {speed} kt: {worst:e}");
         }
-        println!(
-            "{name} {speed} kt: {compared} derivatives, largest |adjoint − forward| / output scale = {worst:.1e} (ADS-33 fields: {worst_hq:.1e})"
-        );
-        assert!(compared > 1000, "{compared}");
-        assert!(worst <= 1e-6, "{name} {speed} kt: {worst:e}");
     }
 }
 
@@ -1167,4 +1201,63 @@ fn metric_functionals_equal_forward_directions() {
     // a functional's factors without their row and column scaling gave
     // 3.6e-8, docs/total-sensitivities.md, "W factored to its rank")
     assert!(worst <= 1e-10, "{worst:e}");
+}
+
+/// λᵀR_Φ of the trim residual by reverse passes (`shape_gradients`, one
+/// recording per trim azimuth) against λᵀ(R_Φ dΦ) from the forward duals
+/// (`shape_derivatives`, the basis moving along dΦ), for pseudo-random
+/// weights λ and basis changes dΦ: two exact methods, equal to rounding.
+/// Nine weights, so that the seeds take two sweeps of eight; the BO-105 in
+/// forward flight, the UH-60 and a teetering two-bladed rotor (its teeter
+/// rows read the contribution too).
+#[test]
+fn trim_shape_gradients_equal_forward_shape_derivatives() {
+    let teetering = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/bo105-teetering.toml"
+    );
+    for (name, speed) in [("bo105", 80.0), ("uh60", 120.0), (teetering, 60.0)] {
+        let c = case(name, speed, &[]);
+        let eq = TrimEquations::new(&c.heli, c.condition, TrimOptions::default());
+        let y = eq.unknowns(&c.sol);
+        let mut state = 0x9e3779b97f4a7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let changes: Vec<Vec<Vec<f64>>> = (0..3)
+            .map(|_| {
+                c.heli
+                    .modes
+                    .iter()
+                    .map(|phi| phi.iter().map(|v| v * next()).collect())
+                    .collect()
+            })
+            .collect();
+        let weights: Vec<Vec<f64>> = (0..9)
+            .map(|_| (0..eq.len()).map(|_| next()).collect())
+            .collect();
+        let (r_phi, _) = eq.shape_derivatives(&y, &changes);
+        let gradients = eq.shape_gradients(&y, &weights);
+        let mut worst: f64 = 0.0;
+        for (w, g) in weights.iter().zip(&gradients) {
+            for (k, d) in changes.iter().enumerate() {
+                let forward: f64 = (0..eq.len()).map(|r| w[r] * r_phi[(r, k)]).sum();
+                let reverse: f64 = g.iter().zip(d.concat()).map(|(a, b)| a * b).sum();
+                // the scale: the sum of the terms' magnitudes
+                let scale: f64 = (0..eq.len()).map(|r| (w[r] * r_phi[(r, k)]).abs()).sum();
+                let e = (forward - reverse).abs() / scale;
+                assert!(
+                    e <= 1e-10,
+                    "{name} {speed} kt, weight set and change {k}: forward {forward:e}, reverse {reverse:e}"
+                );
+                worst = worst.max(e);
+            }
+        }
+        eprintln!(
+            "{name} {speed} kt: λᵀR_Φ dΦ reverse vs forward, worst {worst:.1e} of the terms' scale"
+        );
+    }
 }

@@ -23,7 +23,7 @@ pub mod dual;
 pub mod tape;
 
 pub use dual::Dual;
-pub use tape::{Adjoint, Recorder, SecondOrderWork, Tape, Taped};
+pub use tape::{Adjoint, ComplexSecondOrderWork, Recorder, SecondOrderWork, Tape, Taped};
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};

@@ -968,6 +968,14 @@ impl Tape<0> {
         input_lanes: &[[f64; L]],
         work: &mut SecondOrderWork<L, G>,
     ) {
+        self.replay_lanes(input_lanes, &mut work.lanes);
+        work.adjoints
+            .resize(self.recording.nodes.len(), Adjoints::default());
+    }
+
+    /// The lanes of every node from the inputs' `input_lanes` into `lanes`
+    /// ([`Tape::second_order`]).
+    fn replay_lanes<const L: usize>(&self, input_lanes: &[[f64; L]], lanes: &mut Vec<[f64; L]>) {
         let r = &self.recording;
         assert_eq!(
             input_lanes.len(),
@@ -976,7 +984,6 @@ impl Tape<0> {
         );
         // every node's lanes are written below (the sink's are zero), and
         // every sweep leaves the adjoints zero: no clearing pass over them
-        let lanes = &mut work.lanes;
         lanes.resize(r.nodes.len(), [0.0; L]);
         lanes[SINK as usize] = [0.0; L];
         for (&i, l) in r.inputs.iter().zip(input_lanes) {
@@ -1001,7 +1008,6 @@ impl Tape<0> {
                 z[l] = fa * la[l] + fb * lb[l];
             }
         }
-        work.adjoints.resize(r.nodes.len(), Adjoints::default());
     }
 
     /// One second-order reverse sweep of the lanes [`Tape::second_order`]
@@ -1052,6 +1058,207 @@ impl Tape<0> {
             }
         }
         adj[SINK as usize] = Adjoints::default();
+    }
+
+    /// A first-order reverse sweep of G seeds at once: `seeds` holds, per
+    /// value of this recording, its G adjoints (a constant's seed is
+    /// ignored; a value seeded twice gets both). The gradients at the
+    /// inputs, one per seed, are then [`SecondOrderWork::input_adjoints`].
+    /// One pass over the nodes for G gradients; the recording is kept for
+    /// further sweeps.
+    pub fn gradients<const G: usize>(
+        &self,
+        seeds: &[(Taped<0>, [f64; G])],
+        work: &mut SecondOrderWork<0, G>,
+    ) {
+        let r = &self.recording;
+        for (x, _) in seeds {
+            assert!(
+                x.recording == 0 || x.recording == r.id,
+                "a taped value of another recording given to this tape"
+            );
+        }
+        // every sweep leaves the adjoints zero: no clearing pass over them
+        let adj = &mut work.adjoints;
+        adj.resize(r.nodes.len(), Adjoints::default());
+        for (x, seed) in seeds {
+            if x.recording == 0 {
+                continue;
+            }
+            let a = &mut adj[x.index as usize];
+            for g in 0..G {
+                a.value[g] += seed[g] * x.scale;
+            }
+        }
+        sweep_seeds(&r.nodes, &[], adj);
+        for g in 0..G {
+            work.inputs[g].clear();
+        }
+        for &i in &r.inputs {
+            let a = std::mem::take(&mut adj[i as usize]);
+            for g in 0..G {
+                work.inputs[g].push(a.value[g]);
+            }
+        }
+        adj[SINK as usize] = Adjoints::default();
+    }
+
+    /// A second-order adjoint of one complex bilinear output
+    /// s = Σ_m ŵ_mᵀ J δ_m (complex ŵ_m, δ_m, no conjugate; a pole's pass,
+    /// `sensitivity::adjoint`), its real and imaginary parts at once: the
+    /// lanes of the L/2 directions δ_m replayed from `input_lanes` (lane 2m
+    /// the real part of δ_m, 2m + 1 the imaginary), then one sweep from
+    /// `seeds`, per value of this recording its ŵ_m the same way. The same
+    /// numbers as [`Tape::second_order_sweep`] with the two real seeds of
+    /// Re s and Im s ((Re ŵ, −Im ŵ) and (Im ŵ, Re ŵ) on each member's two
+    /// lanes), bit for bit: the tangent adjoints of those two seeds are each
+    /// other's up to sign and order, so one set of them is carried, L
+    /// numbers and a complex value per node instead of 2L + 2. The
+    /// value-part adjoints at the inputs, ∇ Re s and ∇ Im s, are then
+    /// [`ComplexSecondOrderWork::input_adjoints`].
+    pub fn complex_second_order<const L: usize>(
+        &self,
+        input_lanes: &[[f64; L]],
+        seeds: &[(Taped<0>, [f64; L])],
+        work: &mut ComplexSecondOrderWork<L>,
+    ) {
+        const { assert!(L.is_multiple_of(2), "complex lanes come in pairs") };
+        self.replay_lanes(input_lanes, &mut work.lanes);
+        let r = &self.recording;
+        for (x, _) in seeds {
+            assert!(
+                x.recording == 0 || x.recording == r.id,
+                "a taped value of another recording given to this tape"
+            );
+        }
+        // every sweep leaves the adjoints zero: no clearing pass over them
+        let adj = &mut work.adjoints;
+        adj.resize(r.nodes.len(), ComplexAdjoints::default());
+        for (x, seed) in seeds {
+            if x.recording == 0 {
+                continue;
+            }
+            let a = &mut adj[x.index as usize];
+            for l in 0..L {
+                a.lanes[l] += seed[l] * x.scale;
+            }
+        }
+        sweep_complex(&r.nodes, &work.lanes, adj);
+        for g in 0..2 {
+            work.inputs[g].clear();
+        }
+        for &i in &r.inputs {
+            let a = std::mem::take(&mut adj[i as usize]);
+            for g in 0..2 {
+                work.inputs[g].push(a.value[g]);
+            }
+        }
+        adj[SINK as usize] = ComplexAdjoints::default();
+    }
+}
+
+/// The adjoint of one node in a complex second-order sweep
+/// ([`Tape::complex_second_order`]): its complex value part and its L/2
+/// complex tangent adjoints (lane 2m real, 2m + 1 imaginary).
+#[derive(Debug, Clone, Copy)]
+struct ComplexAdjoints<const L: usize> {
+    value: [f64; 2],
+    lanes: [f64; L],
+}
+
+impl<const L: usize> Default for ComplexAdjoints<L> {
+    fn default() -> Self {
+        ComplexAdjoints {
+            value: [0.0; 2],
+            lanes: [0.0; L],
+        }
+    }
+}
+
+/// Σ_m λ_m ȧ_m of complex lanes (pairs), its real and imaginary parts
+/// summed in the order of [`lane_dot`] over the real seeds (Re ŵ, −Im ŵ)
+/// and (Im ŵ, Re ŵ), so that the sums are that sweep's bit for bit.
+#[inline(always)]
+fn complex_lane_dot<const L: usize>(lambda: &[f64; L], a: &[f64; L]) -> [f64; 2] {
+    let (mut re, mut im) = (0.0, 0.0);
+    for m in 0..L / 2 {
+        let (lr, li) = (lambda[2 * m], lambda[2 * m + 1]);
+        let (ar, ai) = (a[2 * m], a[2 * m + 1]);
+        re += lr * ar;
+        re += -li * ai;
+        im += li * ar;
+        im += lr * ai;
+    }
+    [re, im]
+}
+
+/// [`sweep_seeds`] of one complex seed ([`Tape::complex_second_order`]).
+fn sweep_complex<const L: usize>(
+    nodes: &[Node],
+    lanes: &[[f64; L]],
+    adj: &mut [ComplexAdjoints<L>],
+) {
+    for i in (1..nodes.len()).rev() {
+        let Node {
+            operands: [a, b],
+            partials: [fa, fb],
+            curvature: [caa, cab, cbb],
+        } = nodes[i];
+        let (a, b) = (a as usize, b as usize);
+        if i >= PREFETCH_AHEAD {
+            let [pa, pb] = nodes[i - PREFETCH_AHEAD].operands;
+            prefetch(&lanes[pa as usize]);
+            prefetch(&lanes[pb as usize]);
+            prefetch(&adj[pa as usize]);
+            prefetch(&adj[pb as usize]);
+        }
+        let zbar = std::mem::take(&mut adj[i]);
+        let ta = complex_lane_dot(&zbar.lanes, &lanes[a]);
+        let tb = complex_lane_dot(&zbar.lanes, &lanes[b]);
+        let xa = &mut adj[a];
+        for g in 0..2 {
+            xa.value[g] += fa * zbar.value[g] + caa * ta[g] + cab * tb[g];
+        }
+        for l in 0..L {
+            xa.lanes[l] += fa * zbar.lanes[l];
+        }
+        if fb != 0.0 || cab != 0.0 || cbb != 0.0 {
+            let xb = &mut adj[b];
+            for g in 0..2 {
+                xb.value[g] += fb * zbar.value[g] + cab * ta[g] + cbb * tb[g];
+            }
+            for l in 0..L {
+                xb.lanes[l] += fb * zbar.lanes[l];
+            }
+        }
+    }
+}
+
+/// Scratch of [`Tape::complex_second_order`]: every node's lanes and
+/// complex adjoint. Kept from one call to the next, it allocates nothing in
+/// steady state.
+pub struct ComplexSecondOrderWork<const L: usize> {
+    lanes: Vec<[f64; L]>,
+    adjoints: Vec<ComplexAdjoints<L>>,
+    inputs: [Vec<f64>; 2],
+}
+
+impl<const L: usize> Default for ComplexSecondOrderWork<L> {
+    fn default() -> Self {
+        ComplexSecondOrderWork {
+            lanes: Vec::new(),
+            adjoints: Vec::new(),
+            inputs: [Vec::new(), Vec::new()],
+        }
+    }
+}
+
+impl<const L: usize> ComplexSecondOrderWork<L> {
+    /// The value-part adjoints of the inputs after
+    /// [`Tape::complex_second_order`], in the order they were registered:
+    /// part 0 of Re s, part 1 of Im s.
+    pub fn input_adjoints(&self, part: usize) -> &[f64] {
+        &self.inputs[part]
     }
 }
 
@@ -1173,6 +1380,78 @@ mod tests {
                         g.value,
                         fwd.eps[j],
                         &format!("{case} at ({x0}, {y0}): ∂/∂z{j}"),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Two functions of (x, y) on one recording, swept with three seeds at
+    /// once (each function alone and a combination): each gradient is its
+    /// seeds' combination of the functions' forward-dual gradients.
+    #[test]
+    fn gradients_of_several_seeds_match_forward_duals() {
+        let mut tape = Tape::<0>::new();
+        let mut work = SecondOrderWork::<0, 3>::default();
+        let seeds = [[1.0, 0.0], [0.0, 1.0], [2.5, -0.75]];
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    [f(case, x, y), f(other, x, y)]
+                });
+                let taped: Vec<(Taped<0>, [f64; 3])> = (0..2)
+                    .map(|o| (out[o], std::array::from_fn(|g| seeds[g][o])))
+                    .collect();
+                tape.gradients(&taped, &mut work);
+                let fwd =
+                    [case, other].map(|c| f(c, Dual::<2>::variable(x0, 0), Dual::variable(y0, 1)));
+                for (g, w) in seeds.iter().enumerate() {
+                    for j in 0..2 {
+                        close(
+                            work.input_adjoints(g)[j],
+                            w[0] * fwd[0].eps[j] + w[1] * fwd[1].eps[j],
+                            &format!("{case}, {other} at ({x0}, {y0}), seed {g}: ∂/∂z{j}"),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// A complex second-order sweep (two members, four lanes) against the
+    /// real sweep of its two seeds, Re s and Im s: bit for bit, on every
+    /// case (two outputs, so that seeds meet on shared nodes).
+    #[test]
+    fn complex_sweep_is_the_real_sweep_of_its_two_parts() {
+        let tape = &mut Tape::<0>::new();
+        let mut real = SecondOrderWork::<4, 2>::default();
+        let mut complex = ComplexSecondOrderWork::<4>::default();
+        let lanes = [[0.3, -1.1, 0.7, 0.25], [-0.6, 0.4, 1.3, -0.9]];
+        // ŵ_m of each output: (Re, Im) of member 0, then of member 1
+        let w = [[0.8, -0.35, -1.2, 0.6], [0.45, 1.05, 0.2, -0.7]];
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    [f(case, x, y), f(other, x, y)]
+                });
+                tape.second_order(&lanes, &mut real);
+                let seeds: Vec<(Taped<0>, [[f64; 4]; 2])> = (0..2)
+                    .map(|o| {
+                        let [r0, i0, r1, i1] = w[o];
+                        (out[o], [[r0, -i0, r1, -i1], [i0, r0, i1, r1]])
+                    })
+                    .collect();
+                tape.second_order_sweep(&seeds, &mut real);
+                let seeds: Vec<(Taped<0>, [f64; 4])> = (0..2).map(|o| (out[o], w[o])).collect();
+                tape.complex_second_order(&lanes, &seeds, &mut complex);
+                for part in 0..2 {
+                    let (a, b) = (real.input_adjoints(part), complex.input_adjoints(part));
+                    assert_eq!(
+                        a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        "{case}, {other} at ({x0}, {y0}), part {part}: {a:?} against {b:?}"
                     );
                 }
             }

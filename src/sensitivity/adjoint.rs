@@ -49,7 +49,7 @@
 //! recorded.
 
 use super::BilinearOutput;
-use crate::ad::{Dual, SecondOrderWork, Tape, Taped};
+use crate::ad::{ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped};
 use crate::independent::Independent;
 use crate::linear::LinearError;
 use crate::linear::linearize::LinearModel;
@@ -520,9 +520,9 @@ impl AdjointPasses {
     ) -> Vec<OutputGradient> {
         let groups: Vec<&[BilinearOutput<'_>]> = outputs.chunks(OUTPUTS_PER_TASK).collect();
         run.map(groups.len(), |g| {
-            with_scratch(|work: &mut SecondOrderWork<L, 2>| {
+            with_scratch(|work: &mut ComplexSecondOrderWork<L>| {
                 let mut input_lanes: Vec<[f64; L]> = Vec::new();
-                let mut seeds: Vec<(Taped<0>, [[f64; L]; 2])> = Vec::new();
+                let mut seeds: Vec<(Taped<0>, [f64; L])> = Vec::new();
                 groups[g]
                     .iter()
                     .map(|o| self.gradient::<L>(lin, o, work, &mut input_lanes, &mut seeds))
@@ -540,9 +540,9 @@ impl AdjointPasses {
         &self,
         lin: &LinearModel,
         o: &BilinearOutput<'_>,
-        work: &mut SecondOrderWork<L, 2>,
+        work: &mut ComplexSecondOrderWork<L>,
         input_lanes: &mut Vec<[f64; L]>,
-        seeds: &mut Vec<(Taped<0>, [[f64; L]; 2])>,
+        seeds: &mut Vec<(Taped<0>, [f64; L])>,
     ) -> OutputGradient {
         let (n, ny, ns) = (self.plan.n, self.n_unknowns, self.n_shapes);
         let rot = &lin.rotating;
@@ -584,22 +584,19 @@ impl AdjointPasses {
             input_lanes.extend(lanes_x);
             input_lanes.extend(lanes_xd);
             input_lanes.extend(lanes_u);
-            rec.tape.second_order(input_lanes, work);
-            // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re:
-            // both seeds in one sweep
+            // s = Σ ŵᵀJδ over the members, complex (Re s = Σ ŵ_reᵀJδ_re −
+            // ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re): both parts in one
+            // replay and one sweep
             seeds.clear();
             for (row, f) in rec.residual.iter().enumerate() {
-                let mut s = [[0.0; L]; 2];
+                let mut s = [0.0; L];
                 for (j, pw) in w.iter().enumerate() {
-                    let (wr, wi) = (pw[0][(row, 0)], pw[1][(row, 0)]);
-                    s[0][2 * j] = wr;
-                    s[0][2 * j + 1] = -wi;
-                    s[1][2 * j] = wi;
-                    s[1][2 * j + 1] = wr;
+                    s[2 * j] = pw[0][(row, 0)];
+                    s[2 * j + 1] = pw[1][(row, 0)];
                 }
                 seeds.push((*f, s));
             }
-            rec.tape.second_order_sweep(seeds, work);
+            rec.tape.complex_second_order(input_lanes, seeds, work);
             for part in 0..if complex { 2 } else { 1 } {
                 let g = work.input_adjoints(part);
                 let (gu, gs) = if part == 0 {

@@ -44,7 +44,7 @@ use crate::linear::linearize::LinearModel;
 use crate::linear::multiblade::MultibladeTransform;
 use crate::linear::{LinearError, PoleDerivativeKernel};
 use crate::model::Helicopter;
-use crate::trim::sensitivity::TrimEquations;
+use crate::trim::sensitivity::{SHAPE_LANES, SHAPE_SEEDS, TrimEquations, TrimJacobian};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -63,6 +63,13 @@ pub struct TotalOptions {
     pub mode_shapes: bool,
     /// How the trim and shape term is computed.
     pub method: TotalMethod,
+    /// On the adjoint route, how an output's trim adjoint meets the shape
+    /// term of the trim (docs/total-sensitivities.md, "The trim by its
+    /// adjoint"): `Forward`, through dy/dp of every parameter (R_Φ dΦ/dp
+    /// in dual numbers, cost ∝ parameters); `Adjoint`, through λᵀR_Φ by
+    /// reverse passes of the trim residual (cost ∝ outputs); `Auto`, the
+    /// cheaper ([`shape_by_adjoint`]). Equal to rounding.
+    pub trim_method: TotalMethod,
 }
 
 impl Default for TotalOptions {
@@ -72,6 +79,7 @@ impl Default for TotalOptions {
             modes: true,
             mode_shapes: true,
             method: TotalMethod::Auto,
+            trim_method: TotalMethod::Auto,
         }
     }
 }
@@ -177,6 +185,38 @@ fn choose_for_passes(passes: f64, directions: usize) -> TotalMethod {
     }
 }
 
+/// The trim's shape term by its adjoint, λᵀR_Φ, costs one recording of
+/// the reference blade per trim azimuth and one sweep of it per
+/// [`SHAPE_SEEDS`] trim adjoints; by the forward duals, R_Φ dΦ/dp, one
+/// evaluation of the trim residual per [`SHAPE_LANES`] own directions.
+/// Measured (BO-105, 80 kt, `tests/total_sensitivity.rs`
+/// `trim_shape_gradients_equal_forward_shape_derivatives` timed): at 10
+/// elements 30 directions 12.9 ms, the adjoint of 1-8 outputs 16-17 ms and
+/// 64 outputs 48 ms; at 40 elements 120 directions 188-196 ms, 1-8 outputs
+/// 80-102 ms, 16 outputs 115-146 ms, 64 outputs 278-353 ms. In evaluations
+/// of the forward duals: a recording about 4, a sweep about 2.5.
+const SHAPE_RECORDING_COST: f64 = 4.0;
+const SHAPE_SWEEP_COST: f64 = 2.5;
+
+/// Whether the trim's shape term of `adjoints` trim adjoints is cheaper by
+/// reverse passes than by the forward duals of `directions` own directions.
+pub fn shape_by_adjoint(adjoints: usize, directions: usize) -> bool {
+    let reverse = SHAPE_RECORDING_COST + SHAPE_SWEEP_COST * adjoints.div_ceil(SHAPE_SEEDS) as f64;
+    reverse < directions.div_ceil(SHAPE_LANES) as f64
+}
+
+/// How an adjoint gradient's ∇_y s meets the trim's change
+/// ([`TotalSensitivity::adjoint_term`]).
+enum TrimTerm<'t> {
+    /// The trim frozen: no term.
+    Frozen,
+    /// ∇_y s · dy/dp, from dy/dp of every parameter.
+    Sensitivities(&'t Mat<f64>),
+    /// λᵀ R_p (the stiffness's and the damping's) with λ = −R_y⁻ᵀ ∇_y s,
+    /// one column per gradient; the shape term λᵀR_Φ joins ∇_Φ s.
+    Adjoint(Mat<f64>),
+}
+
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum TotalError {
@@ -201,6 +241,9 @@ pub struct TotalTimings {
     pub directions: f64,
     /// The residual's recordings and the outputs' passes (adjoint route).
     pub adjoint: f64,
+    /// λᵀR_Φ of the outputs' trim adjoints (adjoint route, the trim's
+    /// shape term by reverse passes: no `shape_residuals` then).
+    pub shape_adjoint: f64,
 }
 
 /// The trim's change per parameter (one column each).
@@ -225,7 +268,18 @@ pub struct TotalSensitivity<'a> {
     options: TotalOptions,
     semi: SemiAnalytical,
     params: Vec<DesignParameter>,
-    pub trim: TrimSensitivities,
+    /// R_y and P_y, factored.
+    jacobian: TrimJacobian,
+    /// ∂R/∂p of the stiffness (parameters by element and property) and
+    /// ∂R/∂c of the modal damping (with the modes).
+    stiffness_residuals: Mat<f64>,
+    damping_residuals: Option<Mat<f64>>,
+    /// R_p without the shape term: the stiffness's and the damping's.
+    explicit_residuals: Mat<f64>,
+    /// dy/dp and dP/dp (made when first needed: the adjoint route may
+    /// take the trim by its adjoint instead, [`Self::adjoint_term`]) and
+    /// the time of their shape residuals and of the rest.
+    trim: OnceLock<(TrimSensitivities, f64, f64)>,
     /// dc_j/dp (modes × parameters; zero without the mode term).
     pub d_damping: Mat<f64>,
     /// dΦ/dp: per parameter, per mode, over the blade's DOFs (empty without
@@ -248,6 +302,8 @@ pub struct TotalSensitivity<'a> {
     route: OnceLock<TotalMethod>,
     /// Time in the adjoint passes so far, s.
     pass_time: std::sync::Mutex<f64>,
+    /// Time in the trim's shape term by its adjoint so far, s.
+    shape_adjoint_time: std::sync::Mutex<f64>,
     /// ∂A_nr/∂c_j per mode (the damping term; empty when ζ_s = 0).
     damping: Vec<StateSpaceDerivative>,
     /// Dual evaluations of blade contributions the directions take.
@@ -327,52 +383,25 @@ impl<'a> TotalSensitivity<'a> {
         let jac = eq.jacobian(&y);
         timings.trim_jacobian = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let mut r_p = Mat::<f64>::zeros(eq.len(), np);
-        let mut p_shape = vec![0.0; np];
-        if shapes {
-            let changes: Vec<Vec<Vec<f64>>> = own.iter().map(|&k| d_shapes[k].clone()).collect();
-            let (r_own, p_own) = eq.shape_derivatives(&y, &changes);
-            let r_all = &r_own * &coefficients;
-            r_p += &r_all;
-            for k in 0..np {
-                p_shape[k] = (0..own.len())
-                    .map(|d| coefficients[(d, k)] * p_own[d])
-                    .sum();
-            }
-        }
-        timings.shape_residuals = t.elapsed().as_secs_f64();
-        let t = Instant::now();
         let r_el = eq.stiffness_derivatives(&y);
-        let n_el = heli.blade.elements.len();
-        for (k, p) in params.iter().enumerate() {
-            let pi = property_index(p.property);
-            let col = r_p.col_as_slice_mut(k);
-            for (e, w) in p.weights(&heli.blade) {
-                let src = r_el.col_as_slice(pi * n_el + e);
-                col.iter_mut().zip(src).for_each(|(a, b)| *a += w * b);
-            }
-        }
-        if options.modes {
-            r_p += eq.damping_derivatives(&y) * &d_damping;
-        }
-        let d_unknowns = jac.sensitivities(&r_p);
-        if !(0..np).all(|k| d_unknowns.col_as_slice(k).iter().all(|x| x.is_finite())) {
+        let r_damping = options.modes.then(|| eq.damping_derivatives(&y));
+        let rest =
+            Self::explicit_residuals(heli, params, &r_el, r_damping.as_ref(), &d_damping, None);
+        // R_y singular: every solve would say so (the shape term's included)
+        let d_rest = jac.sensitivities(&rest);
+        if !(0..np).all(|k| d_rest.col_as_slice(k).iter().all(|x| x.is_finite())) {
             return Err(TotalError::SingularTrimJacobian);
         }
-        let mut d_power = jac.power_sensitivities(&d_unknowns);
-        d_power.iter_mut().zip(&p_shape).for_each(|(d, p)| *d += p);
         timings.trim_sensitivities = t.elapsed().as_secs_f64();
 
         let own_count = own.len();
         let total = TotalSensitivity {
             heli,
-            trim: TrimSensitivities {
-                d_unknowns,
-                d_power,
-                controls_index: eq.controls_index(),
-                inflow_index: eq.inflow_index(),
-                attitude_index: eq.attitude_index(),
-            },
+            jacobian: jac,
+            stiffness_residuals: r_el,
+            damping_residuals: r_damping,
+            explicit_residuals: rest,
+            trim: OnceLock::new(),
             eq,
             y,
             options,
@@ -388,6 +417,7 @@ impl<'a> TotalSensitivity<'a> {
             plan: OnceLock::new(),
             route: OnceLock::new(),
             pass_time: std::sync::Mutex::new(0.0),
+            shape_adjoint_time: std::sync::Mutex::new(0.0),
             damping,
             direction_evaluations: own_count.div_ceil(DIRECTION_LANES)
                 * directional_evaluations(heli, lin),
@@ -458,6 +488,10 @@ impl<'a> TotalSensitivity<'a> {
     /// Wall time of each phase so far, s.
     pub fn timings(&self) -> TotalTimings {
         let mut t = self.timings;
+        if let Some((_, shape, solve)) = self.trim.get() {
+            t.shape_residuals = *shape;
+            t.trim_sensitivities += *solve;
+        }
         if let Some(Ok((_, s))) = self.directions.get() {
             t.directions = *s;
         }
@@ -465,12 +499,90 @@ impl<'a> TotalSensitivity<'a> {
             t.adjoint += *s;
         }
         t.adjoint += *self.pass_time.lock().unwrap_or_else(|e| e.into_inner());
+        t.shape_adjoint = *self
+            .shape_adjoint_time
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         t
     }
 
     /// The route the derivatives took (None before [`Self::derivatives`]).
     pub fn route(&self) -> Option<TotalMethod> {
         self.route.get().copied()
+    }
+
+    /// dy/dp and dP/dp of every parameter (one column each), made on first
+    /// use: R_p = R_Φ dΦ/dp (the trim residual in duals on the moving
+    /// basis) + the stiffness's + the damping's, dy/dp = −R_y⁻¹ R_p.
+    pub fn trim_sensitivities(&self) -> &TrimSensitivities {
+        &self
+            .trim
+            .get_or_init(|| {
+                let np = self.params.len();
+                let t = Instant::now();
+                let mut shape = None;
+                let mut p_shape = vec![0.0; np];
+                if !self.d_shapes.is_empty() {
+                    let changes: Vec<Vec<Vec<f64>>> =
+                        self.own.iter().map(|&k| self.d_shapes[k].clone()).collect();
+                    let (r_own, p_own) = self.eq.shape_derivatives(&self.y, &changes);
+                    shape = Some(&r_own * &self.coefficients);
+                    for (k, p) in p_shape.iter_mut().enumerate() {
+                        *p = (0..self.own.len())
+                            .map(|d| self.coefficients[(d, k)] * p_own[d])
+                            .sum();
+                    }
+                }
+                let t_shape = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let r_p = Self::explicit_residuals(
+                    self.heli,
+                    &self.params,
+                    &self.stiffness_residuals,
+                    self.damping_residuals.as_ref(),
+                    &self.d_damping,
+                    shape,
+                );
+                let d_unknowns = self.jacobian.sensitivities(&r_p);
+                let mut d_power = self.jacobian.power_sensitivities(&d_unknowns);
+                d_power.iter_mut().zip(&p_shape).for_each(|(d, p)| *d += p);
+                let trim = TrimSensitivities {
+                    d_unknowns,
+                    d_power,
+                    controls_index: self.eq.controls_index(),
+                    inflow_index: self.eq.inflow_index(),
+                    attitude_index: self.eq.attitude_index(),
+                };
+                (trim, t_shape, t.elapsed().as_secs_f64())
+            })
+            .0
+    }
+
+    /// R_p of `params` but its shape term, added to `shape` (R_Φ dΦ/dp)
+    /// when given: the stiffness's ∂R/∂p summed over each parameter's
+    /// elements, then the damping's ∂R/∂c · dc/dp.
+    fn explicit_residuals(
+        heli: &Helicopter,
+        params: &[DesignParameter],
+        r_el: &Mat<f64>,
+        r_damping: Option<&Mat<f64>>,
+        d_damping: &Mat<f64>,
+        shape: Option<Mat<f64>>,
+    ) -> Mat<f64> {
+        let n_el = heli.blade.elements.len();
+        let mut r_p = shape.unwrap_or_else(|| Mat::zeros(r_el.nrows(), params.len()));
+        for (k, p) in params.iter().enumerate() {
+            let pi = property_index(p.property);
+            let col = r_p.col_as_slice_mut(k);
+            for (e, w) in p.weights(&heli.blade) {
+                let src = r_el.col_as_slice(pi * n_el + e);
+                col.iter_mut().zip(src).for_each(|(a, b)| *a += w * b);
+            }
+        }
+        if let Some(r_c) = r_damping {
+            r_p += r_c * d_damping;
+        }
+        r_p
     }
 
     /// The joint change (dy/dp, dΦ/dp) of parameter `k`, as far as the
@@ -480,7 +592,10 @@ impl<'a> TotalSensitivity<'a> {
         let ndof = self.heli.blade.dof_count();
         ModelDirection {
             d_unknowns: if self.options.trim {
-                self.trim.d_unknowns.col_as_slice(k).to_vec()
+                self.trim_sensitivities()
+                    .d_unknowns
+                    .col_as_slice(k)
+                    .to_vec()
             } else {
                 vec![0.0; self.y.len()]
             },
@@ -585,14 +700,34 @@ impl<'a> TotalSensitivity<'a> {
         } else {
             Vec::new()
         };
-        // a gradient (∇_y, ∇_Φ) along parameter k's (dy/dp, dΦ/dp)
-        let along = |unknowns: &[f64], shapes_gradient: &[f64], k: usize| {
+        // every gradient (∇_y s, ∇_Φ s): the functionals', then each output
+        // alone's real and imaginary part
+        let mut grads: Vec<(&[f64], &[f64])> = functional_gradients
+            .iter()
+            .map(|g| (&g.unknowns[..], &g.shapes[..]))
+            .collect();
+        for g in &gradients {
+            grads.push((&g.re_unknowns, &g.re_shapes));
+            grads.push((&g.im_unknowns, &g.im_shapes));
+        }
+        let (trim, shape_terms) = self.trim_term(&grads, shapes);
+        // gradient i along parameter k's (dy/dp, dΦ/dp)
+        let along = |i: usize, k: usize| {
+            let (unknowns, shapes_gradient) = grads[i];
             let mut t = 0.0;
-            if self.options.trim {
-                t += dot(unknowns, self.trim.d_unknowns.col_as_slice(k));
+            match &trim {
+                TrimTerm::Frozen => {}
+                TrimTerm::Sensitivities(d) => t += dot(unknowns, d.col_as_slice(k)),
+                TrimTerm::Adjoint(lambda) => {
+                    t += dot(
+                        lambda.col_as_slice(i),
+                        self.explicit_residuals.col_as_slice(k),
+                    )
+                }
             }
             if shapes {
-                t += dot(shapes_gradient, &flat_shapes[k]);
+                let g = shape_terms.get(i).map_or(shapes_gradient, Vec::as_slice);
+                t += dot(g, &flat_shapes[k]);
             }
             t
         };
@@ -602,25 +737,81 @@ impl<'a> TotalSensitivity<'a> {
         for f in functionals {
             let kf = f.basis.nrows() / 2;
             for c in 0..f.basis.ncols() {
-                let g = &functional_gradients[j];
-                j += 1;
                 for k in 0..np {
-                    let t = along(&g.unknowns, &g.shapes, k);
+                    let t = along(j, k);
                     for i in 0..kf {
                         out[(f.start + i, k)] += f.basis[(i, c)] * t;
                         out[(count + f.start + i, k)] += f.basis[(kf + i, c)] * t;
                     }
                 }
+                j += 1;
             }
         }
-        for (&r, g) in alone.iter().zip(&gradients) {
+        for (a, &r) in alone.iter().enumerate() {
+            let i = functional_gradients.len() + 2 * a;
             for k in 0..np {
-                out[(r, k)] = along(&g.re_unknowns, &g.re_shapes, k);
-                out[(count + r, k)] = along(&g.im_unknowns, &g.im_shapes, k);
+                out[(r, k)] = along(i, k);
+                out[(count + r, k)] = along(i + 1, k);
             }
         }
         *self.pass_time.lock().unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();
         Ok(out)
+    }
+
+    /// How the gradients `grads` (∇_y s, ∇_Φ s) meet the trim's change
+    /// (docs/total-sensitivities.md, "The trim by its adjoint"), and, when
+    /// by their trim adjoints λ = −R_y⁻ᵀ ∇_y s, each one's ∇_Φ s + λᵀR_Φ
+    /// (otherwise none: ∇_Φ s as it is). dy/dp already made, or the
+    /// forward duals cheaper ([`shape_by_adjoint`]), or no shape term:
+    /// through dy/dp.
+    fn trim_term(&self, grads: &[(&[f64], &[f64])], shapes: bool) -> (TrimTerm<'_>, Vec<Vec<f64>>) {
+        if !self.options.trim {
+            return (TrimTerm::Frozen, Vec::new());
+        }
+        let adjoints = grads.iter().filter(|g| !g.0.is_empty()).count();
+        let by_adjoint = shapes
+            && self.trim.get().is_none()
+            && match self.options.trim_method {
+                TotalMethod::Forward => false,
+                TotalMethod::Adjoint => true,
+                TotalMethod::Auto => shape_by_adjoint(adjoints, self.own.len()),
+            };
+        if !by_adjoint {
+            return (
+                TrimTerm::Sensitivities(&self.trim_sensitivities().d_unknowns),
+                Vec::new(),
+            );
+        }
+        let t = Instant::now();
+        let ny = self.y.len();
+        // λ = −R_y⁻ᵀ ∇_y s (a gradient without parts, a real output's
+        // imaginary one, is zero)
+        let g_y = Mat::from_fn(ny, grads.len(), |r, i| {
+            grads[i].0.get(r).copied().unwrap_or(0.0)
+        });
+        let lambda = self.jacobian.adjoints(&g_y);
+        let weights: Vec<Vec<f64>> = (0..grads.len())
+            .filter(|&i| !grads[i].0.is_empty())
+            .map(|i| lambda.col_as_slice(i).to_vec())
+            .collect();
+        let mut shape = self.eq.shape_gradients(&self.y, &weights).into_iter();
+        let terms = grads
+            .iter()
+            .map(|(unknowns, shapes_gradient)| {
+                let mut g = shapes_gradient.to_vec();
+                if !unknowns.is_empty() {
+                    let h = shape.next().expect("one shape gradient per trim adjoint");
+                    g.resize(h.len(), 0.0);
+                    g.iter_mut().zip(&h).for_each(|(a, b)| *a += b);
+                }
+                g
+            })
+            .collect();
+        *self
+            .shape_adjoint_time
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();
+        (TrimTerm::Adjoint(lambda), terms)
     }
 
     /// Total pole and metric derivatives of every parameter (order of

@@ -731,7 +731,7 @@ fn push_trim_sensitivities(
     value: f64,
     out: &mut BaselineOutput,
 ) {
-    let t = &total.trim;
+    let t = total.trim_sensitivities();
     let param = total.parameters()[k];
     let dy = t.d_unknowns.col_as_slice(k);
     let (c, i, a) = (t.controls_index, t.inflow_index, t.attitude_index);

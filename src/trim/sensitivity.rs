@@ -15,12 +15,15 @@
 //! * R_c for the modal structural damping coefficients c_j = 2ζ_s ω_j: the
 //!   modal equation j carries c_j η̇_j, whose projection on cos nψ and sin nψ
 //!   is Ω n a_ns and −Ω n a_nc (exact at the trim's N_ψ ≥ 2H + 1).
-use super::{FlightCondition, TrimOptions, TrimProblem, TrimSolution, harmonic_series};
+use super::{
+    FlightCondition, TrimBladeInputs, TrimOptions, TrimProblem, TrimSolution, harmonic_series,
+};
 use crate::ad::Scalar;
 use crate::blade::shape::ELEMENT_DOFS;
 use crate::blade::structure::{StiffnessProperty, structural_parts};
 use crate::independent::Independent;
-use crate::model::Helicopter;
+use crate::model::frames::BodyMotion;
+use crate::model::{BladeContribution, Helicopter, ModeEntry, ModelWorkspace};
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use std::f64::consts::PI;
@@ -34,6 +37,91 @@ pub const JACOBIAN_STEP: f64 = 1e-5;
 
 /// Modal-basis changes per dual evaluation of [`TrimEquations::shape_derivatives`].
 pub const SHAPE_LANES: usize = 8;
+
+/// Weights of [`TrimEquations::shape_gradients`] per sweep.
+pub const SHAPE_SEEDS: usize = 8;
+
+/// What the reference blade's contribution reads at one trim azimuth
+/// ([`TrimBladeInputs`]), as values of their own.
+struct OwnedBladeInputs<S = f64> {
+    psi: f64,
+    body: BodyMotion<S>,
+    inflow: [S; 3],
+    controls: [S; 4],
+    eta: Vec<S>,
+    eta_d: Vec<S>,
+    eta_dd: Vec<S>,
+    teeter: [S; 3],
+}
+
+impl OwnedBladeInputs<f64> {
+    /// The values of `input`.
+    fn of<S: Scalar>(input: &TrimBladeInputs<'_, S>) -> Self {
+        let v = |x: &S| x.value();
+        let b = input.body;
+        OwnedBladeInputs {
+            psi: input.psi,
+            body: BodyMotion {
+                attitude: b.attitude.map(|r| r.map(|x| x.value())),
+                velocity: b.velocity.map(|x| x.value()),
+                rates: b.rates.map(|x| x.value()),
+                velocity_dot: b.velocity_dot.map(|x| x.value()),
+                rates_dot: b.rates_dot.map(|x| x.value()),
+            },
+            inflow: input.inflow.map(|x| x.value()),
+            controls: input.controls.map(|x| x.value()),
+            eta: input.eta.iter().map(v).collect(),
+            eta_d: input.eta_d.iter().map(v).collect(),
+            eta_dd: input.eta_dd.iter().map(v).collect(),
+            teeter: input.teeter.map(|x| x.value()),
+        }
+    }
+
+    /// The same values as constants of `S`.
+    fn lifted<S: Scalar>(&self) -> OwnedBladeInputs<S> {
+        let c = |x: &f64| S::constant(*x);
+        let b = &self.body;
+        OwnedBladeInputs {
+            psi: self.psi,
+            body: BodyMotion {
+                attitude: b.attitude.map(|r| r.map(S::constant)),
+                velocity: b.velocity.map(S::constant),
+                rates: b.rates.map(S::constant),
+                velocity_dot: b.velocity_dot.map(S::constant),
+                rates_dot: b.rates_dot.map(S::constant),
+            },
+            inflow: self.inflow.map(S::constant),
+            controls: self.controls.map(S::constant),
+            eta: self.eta.iter().map(c).collect(),
+            eta_d: self.eta_d.iter().map(c).collect(),
+            eta_dd: self.eta_dd.iter().map(c).collect(),
+            teeter: self.teeter.map(S::constant),
+        }
+    }
+}
+
+impl<S: Scalar> OwnedBladeInputs<S> {
+    /// The reference blade's contribution at these inputs on the basis `modes`.
+    fn contribution<P: ModeEntry<S>>(
+        &self,
+        heli: &Helicopter,
+        modes: &[Vec<P>],
+        ws: &mut ModelWorkspace<S>,
+    ) -> BladeContribution<S> {
+        heli.blade_contribution_in(
+            modes,
+            &self.body,
+            self.inflow,
+            &self.controls,
+            self.psi,
+            &self.eta,
+            &self.eta_d,
+            &self.eta_dd,
+            self.teeter,
+            ws,
+        )
+    }
+}
 
 /// The trim equations of one helicopter and flight condition as a function
 /// of the unknown vector y (layout: per mode j the harmonics a0, a1c, a1s,
@@ -170,6 +258,115 @@ impl<'a> TrimEquations<'a> {
             }
         }
         (r_phi, p_phi)
+    }
+
+    /// λ_gᵀ R_Φ for each of the `weights` λ_g on the trim residual's rows:
+    /// the gradient of λ_gᵀR with respect to the modal basis at y (mode by
+    /// mode over the blade's DOFs, flattened), an output's shape term of
+    /// the trim adjoint (docs/total-sensitivities.md, "The trim by its
+    /// adjoint"). At fixed y the residual reads the basis only through the
+    /// reference blade's contribution b_i at each trim azimuth, so one small
+    /// recording of the harmonic balance's accumulation, the b_i its inputs,
+    /// gives their seeds ∂(λ_gᵀR)/∂b_i, and per azimuth one recording of the
+    /// contribution on the taped basis, swept with them, its share. The
+    /// same numbers as λ_gᵀ([`Self::shape_derivatives`]) column by column,
+    /// to rounding, at a cost set by the weights, not by the changes.
+    pub fn shape_gradients(&self, y: &[f64], weights: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        use crate::ad::{Dual, SecondOrderWork, Tape, Taped};
+        use crate::model::jacobian::{contribution_outputs, flatten, unflatten};
+        const G: usize = SHAPE_SEEDS;
+        let heli = self.problem.heli;
+        let nm = self.problem.unknowns.modes;
+        let outputs = contribution_outputs(nm);
+        let n_shapes: usize = heli.modes.iter().map(Vec::len).sum();
+        let mut gradients = vec![vec![0.0; n_shapes]; weights.len()];
+        if weights.is_empty() {
+            return gradients;
+        }
+        // the accumulation, y constant, each azimuth's contribution an input
+        let mut accumulation = Tape::<0>::new();
+        let mut azimuths: Vec<OwnedBladeInputs> = Vec::new();
+        let mut ws = heli.workspace::<f64>();
+        let rows = accumulation.record(|rec| {
+            let z: Vec<Taped<0>> = y.iter().map(|&v| Taped::constant(v)).collect();
+            let mut r = vec![Taped::<0>::zero(); self.len()];
+            self.problem.evaluate_with(&z, &mut r, |_, input| {
+                let a = OwnedBladeInputs::of(input);
+                let b = a.contribution(heli, &heli.modes, &mut ws);
+                azimuths.push(a);
+                let mut flat = vec![0.0; outputs];
+                flatten(&b, nm, &mut flat);
+                let inputs: Vec<Taped<0>> = flat
+                    .iter()
+                    .map(|&v| rec.variable(Dual::new(v, [])))
+                    .collect();
+                unflatten(&inputs, nm)
+            });
+            r
+        });
+        let mut work = SecondOrderWork::<0, G>::default();
+        let groups: Vec<&[Vec<f64>]> = weights.chunks(G).collect();
+        // ∂(λ_gᵀR)/∂b_i: per group, per seed, the azimuths' outputs in turn
+        let contribution_seeds: Vec<Vec<Vec<f64>>> = groups
+            .iter()
+            .map(|group| {
+                let seeds: Vec<(Taped<0>, [f64; G])> = rows
+                    .iter()
+                    .enumerate()
+                    .map(|(row, &v)| {
+                        (
+                            v,
+                            std::array::from_fn(|g| group.get(g).map_or(0.0, |w| w[row])),
+                        )
+                    })
+                    .collect();
+                accumulation.gradients(&seeds, &mut work);
+                (0..group.len())
+                    .map(|g| work.input_adjoints(g).to_vec())
+                    .collect()
+            })
+            .collect();
+        // each azimuth's contribution on the taped basis, swept with its seeds
+        let mut tape = Tape::<0>::new();
+        let mut tws = heli.workspace::<Taped<0>>();
+        for (i, a) in azimuths.iter().enumerate() {
+            let flat = tape.record(|rec| {
+                let basis: Vec<Vec<Taped<0>>> = heli
+                    .modes
+                    .iter()
+                    .map(|phi| {
+                        phi.iter()
+                            .map(|&v| rec.variable(Dual::new(v, [])))
+                            .collect()
+                    })
+                    .collect();
+                let b = a.lifted().contribution(heli, &basis, &mut tws);
+                let mut flat = vec![Taped::<0>::zero(); outputs];
+                flatten(&b, nm, &mut flat);
+                flat
+            });
+            for (k, group) in groups.iter().enumerate() {
+                let seeds: Vec<(Taped<0>, [f64; G])> = flat
+                    .iter()
+                    .enumerate()
+                    .map(|(o, &v)| {
+                        let s = &contribution_seeds[k];
+                        (
+                            v,
+                            std::array::from_fn(|g| s.get(g).map_or(0.0, |s| s[i * outputs + o])),
+                        )
+                    })
+                    .collect();
+                tape.gradients(&seeds, &mut work);
+                for g in 0..group.len() {
+                    let out = &mut gradients[k * G + g];
+                    out.iter_mut()
+                        .zip(work.input_adjoints(g))
+                        .for_each(|(o, a)| *o += a);
+                }
+            }
+        }
+        gradients
     }
 
     /// R(y) into `r`; returns the total power at y.
@@ -319,6 +516,12 @@ impl TrimJacobian {
     /// dy/dp = −R_y⁻¹ R_p for every column of `r_p`.
     pub fn sensitivities(&self, r_p: &Mat<f64>) -> Mat<f64> {
         self.lu.solve(r_p) * -1.0
+    }
+
+    /// λ = −R_y⁻ᵀ g for every column g of `gradients` (∇_y of an output):
+    /// the trim adjoints, λᵀ R_p = g · dy/dp for every R_p.
+    pub fn adjoints(&self, gradients: &Mat<f64>) -> Mat<f64> {
+        self.lu.solve_transpose(gradients) * -1.0
     }
 
     /// dP/dp = P_y·dy/dp for every column of `d_unknowns` (the power does not
