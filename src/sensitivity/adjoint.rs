@@ -26,12 +26,14 @@
 //! unknowns y and the modal basis Φ is a second-order adjoint: the residual
 //! at each representative azimuth is recorded once on a reverse tape
 //! (`ad::tape`, from y and Φ through the periodic state), and per output its
-//! lanes are replayed from the directions and swept back from the weights
-//! (`Tape::second_order`). The output's trim and shape term of parameter p
-//! is then ∇_y s · dy/dp + ∇_Φ s · dΦ/dp, for every p from the one gradient
-//! (dy/dp and dΦ/dp are the forward route's, solved once for all
-//! parameters): the same number as the forward directions
-//! ([`super::direction`]) to rounding.
+//! lanes are replayed from the directions and swept back from the weights,
+//! the real and imaginary parts in one complex sweep
+//! (`Tape::complex_second_order`). The output's trim and shape term of
+//! parameter p is then ∇_y s · dy/dp + ∇_Φ s · dΦ/dp, for every p from the
+//! one gradient (dΦ/dp the forward route's; the trim through dy/dp or
+//! through the output's trim adjoint, `TotalSensitivity::adjoint_term`):
+//! the same number as the forward directions ([`super::direction`]) to
+//! rounding.
 //!
 //! **Functionals.** A real combination of outputs, F = Σ_t c_t,re Re s_t +
 //! c_t,im Im s_t (an ADS-33 metric is one over its axis' plan frequencies,

@@ -15,6 +15,9 @@
 //!   (dual numbers through the harmonic balance), R_p and R_c analytic, R_Φ
 //!   dΦ/dp exact (the trim residual in duals on the moving modal basis).
 //!   The power's derivative takes the same route: P_y dy/dp + P_Φ dΦ/dp.
+//!   On the adjoint route an output may take the trim by its adjoint
+//!   instead, λ = −R_y⁻ᵀ ∇_y s: λᵀR_p, with λᵀR_Φ by reverse passes of the
+//!   trim residual (`TrimEquations::shape_gradients`), dy/dp not made.
 //! * **Trim and shape terms of the linear model**: the change of the whole
 //!   linearization (∂f/∂x, ∂f/∂ẋ, ∂f/∂u at every azimuth, multiblade
 //!   transform, average, feedback) along each parameter's joint change

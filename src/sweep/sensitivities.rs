@@ -203,6 +203,11 @@ pub fn push_sensitivity_rows(
             &OnPool,
         )
         .map_err(BaselineFailure::error)?;
+        // the trim rows need dy/dp: made first, the outputs' trim terms use
+        // it rather than their trim adjoints
+        if request.trim || request.power {
+            total.trim_sensitivities();
+        }
         // the cost of the trim and shape term follows the outputs asked for
         // (and the poles the switch margins of the axes asked for read)
         let asked: Vec<_> = contexts
