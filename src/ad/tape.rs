@@ -901,6 +901,27 @@ fn sweep_seeds<const L: usize, const G: usize>(
     }
 }
 
+/// The value-part adjoints of the `inputs` (one list per seed, `value` of
+/// each node's adjoint) moved out of `adj` into `out`, and the sink's
+/// cleared: a sweep leaves every other adjoint zero.
+fn take_inputs<A: Default, const G: usize>(
+    inputs: &[u32],
+    adj: &mut [A],
+    value: impl Fn(&A) -> [f64; G],
+    out: &mut [Vec<f64>; G],
+) {
+    for o in out.iter_mut() {
+        o.clear();
+    }
+    for &i in inputs {
+        let v = value(&std::mem::take(&mut adj[i as usize]));
+        for (o, v) in out.iter_mut().zip(v) {
+            o.push(v);
+        }
+    }
+    adj[SINK as usize] = A::default();
+}
+
 /// How many nodes ahead of a sweep their operands' lanes and adjoints are
 /// fetched into the cache. A node's operands are often far back on the tape
 /// (a state or a frame quantity read by every section), and a sweep that
@@ -956,6 +977,16 @@ impl<const L: usize, const G: usize> SecondOrderWork<L, G> {
 }
 
 impl Tape<0> {
+    /// Panics unless every seeded value is a constant or of this recording.
+    fn assert_own<'s>(&self, seeds: impl IntoIterator<Item = &'s Taped<0>>) {
+        for x in seeds {
+            assert!(
+                x.recording == 0 || x.recording == self.recording.id,
+                "a taped value of another recording given to this tape"
+            );
+        }
+    }
+
     /// The lanes of a recording made without them (`Taped<0>`), replayed:
     /// ż = φ_a ȧ + φ_b ḃ at every node from the inputs' lanes `input_lanes`
     /// (one per input, in the order they were registered), into `work`. The
@@ -1028,12 +1059,7 @@ impl Tape<0> {
             r.nodes.len(),
             "second_order must replay this recording first"
         );
-        for (x, _) in seeds {
-            assert!(
-                x.recording == 0 || x.recording == r.id,
-                "a taped value of another recording given to this tape"
-            );
-        }
+        self.assert_own(seeds.iter().map(|(x, _)| x));
         let adj = &mut work.adjoints;
         for (x, seed) in seeds {
             if x.recording == 0 {
@@ -1047,17 +1073,7 @@ impl Tape<0> {
             }
         }
         sweep_seeds(&r.nodes, &work.lanes, adj);
-        for g in 0..G {
-            work.inputs[g].clear();
-        }
-        for &i in &r.inputs {
-            // the sweep leaves every adjoint zero but the inputs' and the sink's
-            let a = std::mem::take(&mut adj[i as usize]);
-            for g in 0..G {
-                work.inputs[g].push(a.value[g]);
-            }
-        }
-        adj[SINK as usize] = Adjoints::default();
+        take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
     /// A first-order reverse sweep of G seeds at once: `seeds` holds, per
@@ -1072,12 +1088,7 @@ impl Tape<0> {
         work: &mut SecondOrderWork<0, G>,
     ) {
         let r = &self.recording;
-        for (x, _) in seeds {
-            assert!(
-                x.recording == 0 || x.recording == r.id,
-                "a taped value of another recording given to this tape"
-            );
-        }
+        self.assert_own(seeds.iter().map(|(x, _)| x));
         // every sweep leaves the adjoints zero: no clearing pass over them
         let adj = &mut work.adjoints;
         adj.resize(r.nodes.len(), Adjoints::default());
@@ -1091,16 +1102,7 @@ impl Tape<0> {
             }
         }
         sweep_seeds(&r.nodes, &[], adj);
-        for g in 0..G {
-            work.inputs[g].clear();
-        }
-        for &i in &r.inputs {
-            let a = std::mem::take(&mut adj[i as usize]);
-            for g in 0..G {
-                work.inputs[g].push(a.value[g]);
-            }
-        }
-        adj[SINK as usize] = Adjoints::default();
+        take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
     /// A second-order adjoint of one complex bilinear output
@@ -1125,12 +1127,7 @@ impl Tape<0> {
         const { assert!(L.is_multiple_of(2), "complex lanes come in pairs") };
         self.replay_lanes(input_lanes, &mut work.lanes);
         let r = &self.recording;
-        for (x, _) in seeds {
-            assert!(
-                x.recording == 0 || x.recording == r.id,
-                "a taped value of another recording given to this tape"
-            );
-        }
+        self.assert_own(seeds.iter().map(|(x, _)| x));
         // every sweep leaves the adjoints zero: no clearing pass over them
         let adj = &mut work.adjoints;
         adj.resize(r.nodes.len(), ComplexAdjoints::default());
@@ -1144,16 +1141,7 @@ impl Tape<0> {
             }
         }
         sweep_complex(&r.nodes, &work.lanes, adj);
-        for g in 0..2 {
-            work.inputs[g].clear();
-        }
-        for &i in &r.inputs {
-            let a = std::mem::take(&mut adj[i as usize]);
-            for g in 0..2 {
-                work.inputs[g].push(a.value[g]);
-            }
-        }
-        adj[SINK as usize] = ComplexAdjoints::default();
+        take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 }
 
