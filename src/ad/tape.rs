@@ -842,15 +842,16 @@ impl<const L: usize, const G: usize> Default for Adjoints<L, G> {
 }
 
 /// The reverse sweep (module header) of `nodes` whose lanes are `lanes`
-/// (one per node, empty when L = 0), for G seeds at once (one pass over the
-/// nodes and their lanes, the memory traffic the sweep is bound by, for G
-/// gradients): every node's adjoint to its operands, last node first,
+/// (one per node, empty when L = 0), for the seeds the adjoints `A` carry
+/// at once (G real ones, [`Adjoints`], or one complex one,
+/// [`ComplexAdjoints`]: one pass over the nodes and their lanes, the memory
+/// traffic the sweep is bound by, for all of them): every node's adjoint to its operands, last node first,
 /// leaving it zero (an input, its own operand, gets its adjoint back; the
 /// sink's collects what constants would get and is never read).
-fn sweep_seeds<const L: usize, const G: usize>(
+fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
     nodes: &[Node],
     lanes: &[[f64; L]],
-    adj: &mut [Adjoints<L, G>],
+    adj: &mut [A],
 ) {
     for i in (1..nodes.len()).rev() {
         let Node {
@@ -876,26 +877,45 @@ fn sweep_seeds<const L: usize, const G: usize>(
         } else {
             (&lanes[a], &lanes[b])
         };
-        let mut ta = [0.0; G];
-        let mut tb = [0.0; G];
-        for g in 0..G {
-            ta[g] = lane_dot(&zbar.lanes[g], la);
-            tb[g] = lane_dot(&zbar.lanes[g], lb);
-        }
-        let xa = &mut adj[a];
-        for g in 0..G {
-            xa.value[g] += fa * zbar.value[g] + caa * ta[g] + cab * tb[g];
-            for l in 0..L {
-                xa.lanes[g][l] += fa * zbar.lanes[g][l];
-            }
-        }
+        let (ta, tb) = zbar.dots(la, lb);
+        zbar.pass(&mut adj[a], fa, caa, ta, cab, tb);
         if fb != 0.0 || cab != 0.0 || cbb != 0.0 {
-            let xb = &mut adj[b];
-            for g in 0..G {
-                xb.value[g] += fb * zbar.value[g] + cab * ta[g] + cbb * tb[g];
-                for l in 0..L {
-                    xb.lanes[g][l] += fb * zbar.lanes[g][l];
-                }
+            zbar.pass(&mut adj[b], fb, cab, ta, cbb, tb);
+        }
+    }
+}
+
+/// A node's adjoint in a sweep ([`sweep_seeds`]): its value parts and
+/// tangent adjoints, and what it passes to an operand.
+trait SweepAdjoint<const L: usize>: Default {
+    /// The contractions of the tangent adjoints with the operands' lanes,
+    /// one per value part.
+    type Dots: Copy;
+    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> (Self::Dots, Self::Dots);
+    /// To the operand's adjoint x: x += f z̄ (value parts and tangent
+    /// adjoints) + c₁ t₁ + c₂ t₂ (value parts), with f its first partial and
+    /// c₁, c₂ the second partials that meet the contractions t₁, t₂.
+    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: Self::Dots, c2: f64, t2: Self::Dots);
+}
+
+impl<const L: usize, const G: usize> SweepAdjoint<L> for Adjoints<L, G> {
+    type Dots = [f64; G];
+    #[inline(always)]
+    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> ([f64; G], [f64; G]) {
+        // both operands' sums side by side: two independent chains
+        let (mut ta, mut tb) = ([0.0; G], [0.0; G]);
+        for g in 0..G {
+            ta[g] = lane_dot(&self.lanes[g], la);
+            tb[g] = lane_dot(&self.lanes[g], lb);
+        }
+        (ta, tb)
+    }
+    #[inline(always)]
+    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: [f64; G], c2: f64, t2: [f64; G]) {
+        for g in 0..G {
+            x.value[g] += f * self.value[g] + c1 * t1[g] + c2 * t2[g];
+            for l in 0..L {
+                x.lanes[g][l] += f * self.lanes[g][l];
             }
         }
     }
@@ -977,6 +997,23 @@ impl<const L: usize, const G: usize> SecondOrderWork<L, G> {
 }
 
 impl Tape<0> {
+    /// `adj` sized to this recording's nodes (zero: every sweep leaves it
+    /// so, no clearing pass) with `seeds` added by `add(adjoint, seed, k)`
+    /// at their nodes, k the value's scale on its node; a constant's seed is
+    /// ignored, a value seeded twice gets both.
+    fn seeded<A: Default + Clone, S>(
+        &self,
+        seeds: &[(Taped<0>, S)],
+        adj: &mut Vec<A>,
+        add: impl Fn(&mut A, &S, f64),
+    ) {
+        self.assert_own(seeds.iter().map(|(x, _)| x));
+        adj.resize(self.recording.nodes.len(), A::default());
+        for (x, seed) in seeds.iter().filter(|(x, _)| x.recording != 0) {
+            add(&mut adj[x.index as usize], seed, x.scale);
+        }
+    }
+
     /// Panics unless every seeded value is a constant or of this recording.
     fn assert_own<'s>(&self, seeds: impl IntoIterator<Item = &'s Taped<0>>) {
         for x in seeds {
@@ -1059,19 +1096,14 @@ impl Tape<0> {
             r.nodes.len(),
             "second_order must replay this recording first"
         );
-        self.assert_own(seeds.iter().map(|(x, _)| x));
         let adj = &mut work.adjoints;
-        for (x, seed) in seeds {
-            if x.recording == 0 {
-                continue;
-            }
-            let a = &mut adj[x.index as usize];
+        self.seeded(seeds, adj, |a, seed, k| {
             for g in 0..G {
                 for l in 0..L {
-                    a.lanes[g][l] += seed[g][l] * x.scale;
+                    a.lanes[g][l] += seed[g][l] * k;
                 }
             }
-        }
+        });
         sweep_seeds(&r.nodes, &work.lanes, adj);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
@@ -1088,19 +1120,12 @@ impl Tape<0> {
         work: &mut SecondOrderWork<0, G>,
     ) {
         let r = &self.recording;
-        self.assert_own(seeds.iter().map(|(x, _)| x));
-        // every sweep leaves the adjoints zero: no clearing pass over them
         let adj = &mut work.adjoints;
-        adj.resize(r.nodes.len(), Adjoints::default());
-        for (x, seed) in seeds {
-            if x.recording == 0 {
-                continue;
-            }
-            let a = &mut adj[x.index as usize];
+        self.seeded(seeds, adj, |a, seed, k| {
             for g in 0..G {
-                a.value[g] += seed[g] * x.scale;
+                a.value[g] += seed[g] * k;
             }
-        }
+        });
         sweep_seeds(&r.nodes, &[], adj);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
@@ -1127,20 +1152,13 @@ impl Tape<0> {
         const { assert!(L.is_multiple_of(2), "complex lanes come in pairs") };
         self.replay_lanes(input_lanes, &mut work.lanes);
         let r = &self.recording;
-        self.assert_own(seeds.iter().map(|(x, _)| x));
-        // every sweep leaves the adjoints zero: no clearing pass over them
         let adj = &mut work.adjoints;
-        adj.resize(r.nodes.len(), ComplexAdjoints::default());
-        for (x, seed) in seeds {
-            if x.recording == 0 {
-                continue;
-            }
-            let a = &mut adj[x.index as usize];
+        self.seeded(seeds, adj, |a, seed, k| {
             for l in 0..L {
-                a.lanes[l] += seed[l] * x.scale;
+                a.lanes[l] += seed[l] * k;
             }
-        }
-        sweep_complex(&r.nodes, &work.lanes, adj);
+        });
+        sweep_seeds(&r.nodes, &work.lanes, adj);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 }
@@ -1180,44 +1198,24 @@ fn complex_lane_dot<const L: usize>(lambda: &[f64; L], a: &[f64; L]) -> [f64; 2]
     [re, im]
 }
 
-/// [`sweep_seeds`] of one complex seed ([`Tape::complex_second_order`]).
-fn sweep_complex<const L: usize>(
-    nodes: &[Node],
-    lanes: &[[f64; L]],
-    adj: &mut [ComplexAdjoints<L>],
-) {
-    for i in (1..nodes.len()).rev() {
-        let Node {
-            operands: [a, b],
-            partials: [fa, fb],
-            curvature: [caa, cab, cbb],
-        } = nodes[i];
-        let (a, b) = (a as usize, b as usize);
-        if i >= PREFETCH_AHEAD {
-            let [pa, pb] = nodes[i - PREFETCH_AHEAD].operands;
-            prefetch(&lanes[pa as usize]);
-            prefetch(&lanes[pb as usize]);
-            prefetch(&adj[pa as usize]);
-            prefetch(&adj[pb as usize]);
-        }
-        let zbar = std::mem::take(&mut adj[i]);
-        let ta = complex_lane_dot(&zbar.lanes, &lanes[a]);
-        let tb = complex_lane_dot(&zbar.lanes, &lanes[b]);
-        let xa = &mut adj[a];
+/// One complex seed ([`Tape::complex_second_order`]): the contractions
+/// are complex products of the lanes.
+impl<const L: usize> SweepAdjoint<L> for ComplexAdjoints<L> {
+    type Dots = [f64; 2];
+    #[inline(always)]
+    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> ([f64; 2], [f64; 2]) {
+        (
+            complex_lane_dot(&self.lanes, la),
+            complex_lane_dot(&self.lanes, lb),
+        )
+    }
+    #[inline(always)]
+    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: [f64; 2], c2: f64, t2: [f64; 2]) {
         for g in 0..2 {
-            xa.value[g] += fa * zbar.value[g] + caa * ta[g] + cab * tb[g];
+            x.value[g] += f * self.value[g] + c1 * t1[g] + c2 * t2[g];
         }
         for l in 0..L {
-            xa.lanes[l] += fa * zbar.lanes[l];
-        }
-        if fb != 0.0 || cab != 0.0 || cbb != 0.0 {
-            let xb = &mut adj[b];
-            for g in 0..2 {
-                xb.value[g] += fb * zbar.value[g] + cab * ta[g] + cbb * tb[g];
-            }
-            for l in 0..L {
-                xb.lanes[l] += fb * zbar.lanes[l];
-            }
+            x.lanes[l] += f * self.lanes[l];
         }
     }
 }
