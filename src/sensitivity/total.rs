@@ -216,8 +216,11 @@ enum TrimTerm<'t> {
     /// ∇_y s · dy/dp, from dy/dp of every parameter.
     Sensitivities(&'t Mat<f64>),
     /// λᵀ R_p (the stiffness's and the damping's) with λ = −R_y⁻ᵀ ∇_y s,
-    /// one column per gradient; the shape term λᵀR_Φ joins ∇_Φ s.
-    Adjoint(Mat<f64>),
+    /// one column per gradient, and each gradient's ∇_Φ s + λᵀR_Φ.
+    Adjoint {
+        lambda: Mat<f64>,
+        shapes: Vec<Vec<f64>>,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -713,24 +716,24 @@ impl<'a> TotalSensitivity<'a> {
             grads.push((&g.re_unknowns, &g.re_shapes));
             grads.push((&g.im_unknowns, &g.im_shapes));
         }
-        let (trim, shape_terms) = self.trim_term(&grads, shapes);
+        let trim = self.trim_term(&grads, shapes);
         // gradient i along parameter k's (dy/dp, dΦ/dp)
         let along = |i: usize, k: usize| {
-            let (unknowns, shapes_gradient) = grads[i];
+            let (unknowns, mut shapes_gradient) = grads[i];
             let mut t = 0.0;
             match &trim {
                 TrimTerm::Frozen => {}
                 TrimTerm::Sensitivities(d) => t += dot(unknowns, d.col_as_slice(k)),
-                TrimTerm::Adjoint(lambda) => {
+                TrimTerm::Adjoint { lambda, shapes } => {
                     t += dot(
                         lambda.col_as_slice(i),
                         self.explicit_residuals.col_as_slice(k),
-                    )
+                    );
+                    shapes_gradient = &shapes[i];
                 }
             }
             if shapes {
-                let g = shape_terms.get(i).map_or(shapes_gradient, Vec::as_slice);
-                t += dot(g, &flat_shapes[k]);
+                t += dot(shapes_gradient, &flat_shapes[k]);
             }
             t
         };
@@ -762,14 +765,13 @@ impl<'a> TotalSensitivity<'a> {
     }
 
     /// How the gradients `grads` (∇_y s, ∇_Φ s) meet the trim's change
-    /// (docs/total-sensitivities.md, "The trim by its adjoint"), and, when
-    /// by their trim adjoints λ = −R_y⁻ᵀ ∇_y s, each one's ∇_Φ s + λᵀR_Φ
-    /// (otherwise none: ∇_Φ s as it is). dy/dp already made, or the
-    /// forward duals cheaper ([`shape_by_adjoint`]), or no shape term:
+    /// (docs/total-sensitivities.md, "The trim by its adjoint"): by their
+    /// trim adjoints λ = −R_y⁻ᵀ ∇_y s, or, with dy/dp already made, the
+    /// forward duals cheaper ([`shape_by_adjoint`]) or no shape term,
     /// through dy/dp.
-    fn trim_term(&self, grads: &[(&[f64], &[f64])], shapes: bool) -> (TrimTerm<'_>, Vec<Vec<f64>>) {
+    fn trim_term(&self, grads: &[(&[f64], &[f64])], shapes: bool) -> TrimTerm<'_> {
         if !self.options.trim {
-            return (TrimTerm::Frozen, Vec::new());
+            return TrimTerm::Frozen;
         }
         let adjoints = grads.iter().filter(|g| !g.0.is_empty()).count();
         let by_adjoint = shapes
@@ -780,10 +782,7 @@ impl<'a> TotalSensitivity<'a> {
                 TotalMethod::Auto => shape_by_adjoint(adjoints, self.own.len()),
             };
         if !by_adjoint {
-            return (
-                TrimTerm::Sensitivities(&self.trim_sensitivities().d_unknowns),
-                Vec::new(),
-            );
+            return TrimTerm::Sensitivities(&self.trim_sensitivities().d_unknowns);
         }
         let t = Instant::now();
         let ny = self.y.len();
@@ -798,7 +797,7 @@ impl<'a> TotalSensitivity<'a> {
             .map(|i| lambda.col_as_slice(i).to_vec())
             .collect();
         let mut shape = self.eq.shape_gradients(&self.y, &weights).into_iter();
-        let terms = grads
+        let shapes = grads
             .iter()
             .map(|(unknowns, shapes_gradient)| {
                 let mut g = shapes_gradient.to_vec();
@@ -814,7 +813,7 @@ impl<'a> TotalSensitivity<'a> {
             .shape_adjoint_time
             .lock()
             .unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();
-        (TrimTerm::Adjoint(lambda), terms)
+        TrimTerm::Adjoint { lambda, shapes }
     }
 
     /// Total pole and metric derivatives of every parameter (order of

@@ -54,53 +54,43 @@ struct OwnedBladeInputs<S = f64> {
     teeter: [S; 3],
 }
 
-impl OwnedBladeInputs<f64> {
-    /// The values of `input`.
-    fn of<S: Scalar>(input: &TrimBladeInputs<'_, S>) -> Self {
-        let v = |x: &S| x.value();
-        let b = input.body;
+impl<S: Scalar> OwnedBladeInputs<S> {
+    /// A copy of `input`.
+    fn of(input: &TrimBladeInputs<'_, S>) -> Self {
         OwnedBladeInputs {
             psi: input.psi,
-            body: BodyMotion {
-                attitude: b.attitude.map(|r| r.map(|x| x.value())),
-                velocity: b.velocity.map(|x| x.value()),
-                rates: b.rates.map(|x| x.value()),
-                velocity_dot: b.velocity_dot.map(|x| x.value()),
-                rates_dot: b.rates_dot.map(|x| x.value()),
-            },
-            inflow: input.inflow.map(|x| x.value()),
-            controls: input.controls.map(|x| x.value()),
-            eta: input.eta.iter().map(v).collect(),
-            eta_d: input.eta_d.iter().map(v).collect(),
-            eta_dd: input.eta_dd.iter().map(v).collect(),
-            teeter: input.teeter.map(|x| x.value()),
+            body: *input.body,
+            inflow: input.inflow,
+            controls: input.controls,
+            eta: input.eta.to_vec(),
+            eta_d: input.eta_d.to_vec(),
+            eta_dd: input.eta_dd.to_vec(),
+            teeter: input.teeter,
         }
     }
 
-    /// The same values as constants of `S`.
-    fn lifted<S: Scalar>(&self) -> OwnedBladeInputs<S> {
-        let c = |x: &f64| S::constant(*x);
+    /// Every value through `f` (its values, or a lift to constants).
+    fn map<T: Scalar>(&self, f: impl Fn(S) -> T + Copy) -> OwnedBladeInputs<T> {
         let b = &self.body;
+        let all = |v: &[S]| v.iter().map(|&x| f(x)).collect();
         OwnedBladeInputs {
             psi: self.psi,
             body: BodyMotion {
-                attitude: b.attitude.map(|r| r.map(S::constant)),
-                velocity: b.velocity.map(S::constant),
-                rates: b.rates.map(S::constant),
-                velocity_dot: b.velocity_dot.map(S::constant),
-                rates_dot: b.rates_dot.map(S::constant),
+                attitude: b.attitude.map(|r| r.map(f)),
+                velocity: b.velocity.map(f),
+                rates: b.rates.map(f),
+                velocity_dot: b.velocity_dot.map(f),
+                rates_dot: b.rates_dot.map(f),
             },
-            inflow: self.inflow.map(S::constant),
-            controls: self.controls.map(S::constant),
-            eta: self.eta.iter().map(c).collect(),
-            eta_d: self.eta_d.iter().map(c).collect(),
-            eta_dd: self.eta_dd.iter().map(c).collect(),
-            teeter: self.teeter.map(S::constant),
+            inflow: self.inflow.map(f),
+            controls: self.controls.map(f),
+            eta: all(&self.eta),
+            eta_d: all(&self.eta_d),
+            eta_dd: all(&self.eta_dd),
+            teeter: self.teeter.map(f),
         }
     }
-}
 
-impl<S: Scalar> OwnedBladeInputs<S> {
     /// The reference blade's contribution at these inputs on the basis `modes`.
     fn contribution<P: ModeEntry<S>>(
         &self,
@@ -291,7 +281,7 @@ impl<'a> TrimEquations<'a> {
             let z: Vec<Taped<0>> = y.iter().map(|&v| Taped::constant(v)).collect();
             let mut r = vec![Taped::<0>::zero(); self.len()];
             self.problem.evaluate_with(&z, &mut r, |_, input| {
-                let a = OwnedBladeInputs::of(input);
+                let a = OwnedBladeInputs::of(input).map(Scalar::value);
                 let b = a.contribution(heli, &heli.modes, &mut ws);
                 azimuths.push(a);
                 let mut flat = vec![0.0; outputs];
@@ -340,7 +330,7 @@ impl<'a> TrimEquations<'a> {
                             .collect()
                     })
                     .collect();
-                let b = a.lifted().contribution(heli, &basis, &mut tws);
+                let b = a.map(Taped::constant).contribution(heli, &basis, &mut tws);
                 let mut flat = vec![Taped::<0>::zero(); outputs];
                 flatten(&b, nm, &mut flat);
                 flat
