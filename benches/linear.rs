@@ -9,21 +9,11 @@ use rotorsweep::linear::{
     EigenAnalysis, Frame, MultibladeTransform, PoleDerivativeKernel, Poles, StateLayout,
     blade_azimuth, multiblade_transform,
 };
+use rotorsweep::pseudo_random::Lcg;
 
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     divan::main();
-}
-
-struct Lcg(u64);
-impl Lcg {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
 }
 
 /// Rotating-frame matrices of a dense, isotropic-looking 60-state model.

@@ -16,6 +16,7 @@ pub mod inflow;
 pub mod linear;
 pub mod model;
 pub mod pipeline;
+pub mod pseudo_random;
 pub mod sensitivity;
 pub mod sweep;
 pub mod trim;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use ndarray::Array2;
 use rotorsweep::aero::airfoil::{AirfoilError, AirfoilTable, CoefficientGrid, load_airfoil};
 use rotorsweep::aero::c81::{self, C81Error, format_c81, parse_c81};
+use rotorsweep::pseudo_random::Lcg;
 
 fn fixture_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/airfoils/fixtures/naca0012_quirks.c81")
@@ -244,13 +245,8 @@ fn errors_name_file_line_and_problem() {
 /// A table with separate axes per coefficient, NM above, equal to and below 9 (so continuation
 /// lines are exercised), values spread over several decades.
 fn awkward_table() -> AirfoilTable {
-    let mut s = 1u64;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Lcg(1);
+    let mut next = move || rng.unit();
     // a negative scale draws values of both signs; drag coefficients are ≥ 0 (the reader
     // refuses negative ones)
     let mut grid = |alpha: Vec<f64>, mach: Vec<f64>, scale: f64| {

@@ -10,20 +10,7 @@
 use faer::Mat;
 use rotorsweep::linear::{StateLayout, blade_azimuth};
 
-/// Deterministic uniform numbers in [−1, 1) (64-bit LCG).
-pub struct Lcg(pub u64);
-impl Lcg {
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-    pub fn mat(&mut self, r: usize, c: usize, scale: f64) -> Mat<f64> {
-        Mat::from_fn(r, c, |_, _| scale * self.uniform())
-    }
-}
+pub use rotorsweep::pseudo_random::Lcg;
 
 pub struct SyntheticRotor {
     pub layout: StateLayout,

@@ -8,18 +8,7 @@ use rotorsweep::hq::{
     ChannelModel, HqOptions, ModalOptions, ResponseType, StateSpace, Switch, SwitchMeasure,
     ZeroSensitivity, hq_metrics,
 };
-
-/// Deterministic pseudo-random numbers in [−1, 1).
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
+use rotorsweep::pseudo_random::Lcg;
 
 fn channel(a: &Mat<f64>, b: &[f64], c: &[f64]) -> ChannelModel {
     let n = a.nrows();
@@ -49,15 +38,15 @@ fn zero_derivative_equals_a_central_difference_of_the_qz_zeros() {
         if i == j {
             -0.5 - 0.5 * i as f64
         } else if j > i {
-            r.next()
+            r.uniform()
         } else {
-            0.2 * r.next()
+            0.2 * r.uniform()
         }
     });
-    let b: Vec<f64> = (0..n).map(|_| r.next()).collect();
-    let c: Vec<f64> = (0..n).map(|_| r.next()).collect();
-    let d_a = Mat::from_fn(n, n, |_, _| r.next());
-    let d_b: Vec<f64> = (0..n).map(|_| r.next()).collect();
+    let b: Vec<f64> = (0..n).map(|_| r.uniform()).collect();
+    let c: Vec<f64> = (0..n).map(|_| r.uniform()).collect();
+    let d_a = Mat::from_fn(n, n, |_, _| r.uniform());
+    let d_b: Vec<f64> = (0..n).map(|_| r.uniform()).collect();
     let zeros = channel(&a, &b, &c).zeros_qz();
     assert_eq!(zeros.len(), n - 1, "relative degree 1: n − 1 finite zeros");
     let h = 1e-6;

@@ -20,6 +20,7 @@ use rotorsweep::linear::PoleDerivativeKernel;
 use rotorsweep::linear::linearize::{LinearModel, LinearizeOptions, linearize};
 use rotorsweep::model::Helicopter;
 use rotorsweep::model::aero::Airfoil;
+use rotorsweep::pseudo_random::Lcg;
 use rotorsweep::sensitivity::finite_difference::{
     AnalysisOutputs, Baseline, Comparator, FdDerivatives, absolute_step, central_difference,
     fd_derivatives,
@@ -1220,13 +1221,8 @@ fn trim_shape_gradients_equal_forward_shape_derivatives() {
         let c = case(name, speed, &[]);
         let eq = TrimEquations::new(&c.heli, c.condition, TrimOptions::default());
         let y = eq.unknowns(&c.sol);
-        let mut state = 0x9e3779b97f4a7c15u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = Lcg(0x9e3779b97f4a7c15);
+        let mut next = || rng.centered();
         let changes: Vec<Vec<Vec<f64>>> = (0..3)
             .map(|_| {
                 c.heli

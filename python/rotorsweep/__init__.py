@@ -183,8 +183,8 @@ def analyze_many(
     outputs: Sequence[str] | None = None,
 ) -> list[dict[str, pl.DataFrame]]:
     """:func:`analyze` of every design of ``designs``, run in parallel on the rayon
-    pool (``threads`` workers, 0 = all cores) with the GIL released; one dict of
-    tables per design, in order."""
+    pool (``threads`` workers, 0 = all cores; a pool of each size is kept for the
+    next call) with the GIL released; one dict of tables per design, in order."""
     specs = [build_spec(config, speed_kt, d, methods, analysis=analysis,
                         sensitivities=sensitivities, hq=hq, stability=stability, outputs=outputs)
              for d in designs]

@@ -11,8 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rayon::prelude::*;
 use rotorsweep::sweep::{self, Spec, StandardAnalysis, WriterSettings};
+use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::LazyLock;
+use std::sync::{Arc, LazyLock, Mutex};
 
 pyo3::create_exception!(
     _native,
@@ -24,6 +25,31 @@ pyo3::create_exception!(
 /// One analysis (and its cache of nominal designs: pole references and trim warm
 /// starts) for the life of the interpreter. Results do not depend on the cache.
 static ANALYSIS: LazyLock<StandardAnalysis> = LazyLock::new(StandardAnalysis::new);
+
+/// The worker pools of `analyze_specs` by thread count, kept for the life of the
+/// interpreter. A pool's threads keep the total sensitivities' scratch (each
+/// thread's replay buffers, `sensitivity::adjoint`) from one call to the next; a
+/// fresh pool per call had every page of it faulted in again. The BO-105's
+/// gradient of 15 station variables at 80 kt (`t_sensitivities_s`, calls after
+/// the first): 128-163 ms a call on a fresh pool of two threads, 73-89 ms on a
+/// kept one; one thread 133-165 against 104-124 ms.
+static POOLS: LazyLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> =
+    LazyLock::new(Default::default);
+
+/// The kept pool of `threads` workers (made on first use).
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, String> {
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&threads) {
+        return Ok(Arc::clone(p));
+    }
+    let p = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?;
+    let p = Arc::new(p);
+    pools.insert(threads, Arc::clone(&p));
+    Ok(p)
+}
 
 /// The label of the generated spec text in error messages.
 const SPEC_FILE: &str = "<rotorsweep.analyze spec>";
@@ -176,11 +202,7 @@ fn analyze_specs<'py>(
         if threads == 0 {
             all()
         } else {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| format!("cannot start {threads} worker threads: {e}"))?
-                .install(all)
+            pool(threads)?.install(all)
         }
     });
     let results = results.map_err(RotorsweepError::new_err)?;

@@ -848,6 +848,13 @@ impl<const L: usize, const G: usize> Default for Adjoints<L, G> {
 /// traffic the sweep is bound by, for all of them): every node's adjoint to its operands, last node first,
 /// leaving it zero (an input, its own operand, gets its adjoint back; the
 /// sink's collects what constants would get and is never read).
+///
+/// Kept out of line (as is [`Tape::replay_lanes`]): with the crate in one
+/// codegen unit it was inlined into its callers, and their sweeps of a
+/// functional at 40 elements measured 284-311 ms against 162-173 ms in the
+/// runs beside them; out of line, the hot loop is the same code wherever it
+/// is called from.
+#[inline(never)]
 fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
     nodes: &[Node],
     lanes: &[[f64; L]],
@@ -1043,6 +1050,7 @@ impl Tape<0> {
 
     /// The lanes of every node from the inputs' `input_lanes` into `lanes`
     /// ([`Tape::second_order`]).
+    #[inline(never)]
     fn replay_lanes<const L: usize>(&self, input_lanes: &[[f64; L]], lanes: &mut Vec<[f64; L]>) {
         let r = &self.recording;
         assert_eq!(

@@ -801,13 +801,8 @@ mod tests {
     /// values spread over 12 decades and both signs.
     #[test]
     fn f7_formatter_meets_its_precision_bound() {
-        let mut state = 3u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::pseudo_random::Lcg(3);
+        let mut next = || rng.unit();
         let mut cases = vec![
             0.0, -0.0, 1.0, -1.0, 0.008, -180.0, 172.5, 1e-7, -2.5e-9, 99999.0, -99999.4,
         ];

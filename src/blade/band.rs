@@ -13,6 +13,8 @@
 
 use faer::{Mat, Side};
 
+use crate::pseudo_random::Lcg;
+
 /// A symmetric matrix stored by its lower band: `band[i * (b + 1) + k]` =
 /// A[i, i − k] for k = 0…b.
 #[derive(Debug, Clone)]
@@ -271,13 +273,10 @@ pub fn lowest_eigenpairs(
     // start: M's diagonal over A's diagonal picks the DOFs of low modes; a
     // deterministic pseudo-random fill keeps the block independent
     let mut x = Mat::<f64>::zeros(n, p);
-    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut rng = Lcg(0x9E37_79B9_7F4A_7C15);
     for c in 0..p {
         for i in 0..n {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let noise = ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            let noise = rng.centered();
             let ratio = m.get(i, i) / a.get(i, i).max(f64::MIN_POSITIVE);
             x[(i, c)] = ratio * (1.0 + 0.5 * noise) * if (i + c) % 2 == 0 { 1.0 } else { -1.0 };
         }

@@ -1115,13 +1115,8 @@ mod tests {
     use super::*;
 
     fn random(n: usize, seed: u64, scale: f64) -> Mat<f64> {
-        let mut s = seed;
-        Mat::from_fn(n, n, |_, _| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            scale * (((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0)
-        })
+        let mut rng = crate::pseudo_random::Lcg(seed);
+        Mat::from_fn(n, n, |_, _| scale * rng.uniform())
     }
 
     /// Reference: e^A = V e^Λ V⁻¹ from the eigen-decomposition, for norms that take each

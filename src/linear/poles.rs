@@ -613,13 +613,8 @@ mod tests {
     #[test]
     fn hungarian_is_optimal() {
         let n = 5;
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::pseudo_random::Lcg(7);
+        let mut rnd = || rng.unit();
         for _ in 0..20 {
             let cost: Vec<f64> = (0..n * n).map(|_| rnd()).collect();
             let a = hungarian(&cost, n);

@@ -220,7 +220,17 @@ struct FunctionalFactors {
 const RANK_TOLERANCE: f64 = 1e-13;
 
 impl FunctionalFactors {
-    fn of(w: faer::MatRef<'_, f64>) -> FunctionalFactors {
+    /// Every column of W as its own product, l_k = W e_k and s_k = e_k:
+    /// exact, only more lanes (the decomposition's fallback).
+    fn every_column(w: faer::MatRef<'_, f64>) -> FunctionalFactors {
+        FunctionalFactors {
+            lanes: w.to_owned(),
+            seeds: Mat::identity(w.ncols(), w.ncols()),
+        }
+    }
+
+    fn of(w_unscaled: faer::MatRef<'_, f64>) -> FunctionalFactors {
+        let w = w_unscaled;
         let (m, n) = w.shape();
         let size = m.min(n);
         // rows and columns scaled to a largest entry of one (R⁻¹ W C⁻¹):
@@ -253,11 +263,7 @@ impl FunctionalFactors {
             Default::default(),
         );
         if converged.is_err() {
-            // every column of W as its own product (exact, only more lanes)
-            return FunctionalFactors {
-                lanes: Mat::from_fn(m, n, |q, k| row[q] * w[(q, k)] * col[k]),
-                seeds: Mat::identity(n, n),
-            };
+            return FunctionalFactors::every_column(w_unscaled);
         }
         let largest = if size > 0 { s[0] } else { 0.0 };
         let rank = (0..size)
@@ -777,13 +783,8 @@ mod tests {
     #[test]
     fn factors_give_back_a_badly_scaled_matrix_of_known_rank() {
         let (m, n, half) = (40, 24, 3);
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::pseudo_random::Lcg(12345);
+        let mut next = || rng.centered();
         // rows 0..20 from one rank-3 product, rows 20..40 from another
         let a = Mat::from_fn(m, half, |_, _| next());
         let b = [
@@ -815,5 +816,11 @@ mod tests {
         assert!(worst <= 1e-12, "{worst:e}");
         let none = FunctionalFactors::of(Mat::<f64>::zeros(m, n).as_ref());
         assert_eq!(none.lanes.ncols(), 0, "a zero W carries no lanes");
+        // the fallback when the decomposition does not converge: W back
+        // exactly (each product one column times a unit vector), one lane a
+        // column
+        let all = FunctionalFactors::every_column(w.as_ref());
+        assert_eq!(all.lanes.ncols(), n);
+        assert_eq!(&all.lanes * all.seeds.transpose(), w);
     }
 }
