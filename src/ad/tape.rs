@@ -931,11 +931,11 @@ impl<const L: usize, const G: usize> SweepAdjoint<L> for Adjoints<L, G> {
 /// The value-part adjoints of the `inputs` (one list per seed, `value` of
 /// each node's adjoint) moved out of `adj` into `out`, and the sink's
 /// cleared: a sweep leaves every other adjoint zero.
-fn take_inputs<A: Default, const G: usize>(
+fn take_inputs<A: Default, V: IntoIterator<Item = f64>>(
     inputs: &[u32],
     adj: &mut [A],
-    value: impl Fn(&A) -> [f64; G],
-    out: &mut [Vec<f64>; G],
+    value: impl Fn(&A) -> V,
+    out: &mut [Vec<f64>],
 ) {
     for o in out.iter_mut() {
         o.clear();
@@ -1151,13 +1151,24 @@ impl Tape<0> {
     /// numbers and a complex value per node instead of 2L + 2. The
     /// value-part adjoints at the inputs, ∇ Re s and ∇ Im s, are then
     /// [`ComplexSecondOrderWork::input_adjoints`].
-    pub fn complex_second_order<const L: usize>(
+    ///
+    /// P outputs share one replay and one sweep: output p's lanes and seeds
+    /// are the p-th L/P of each, and each output's numbers are bit for bit
+    /// those of its own sweep (its sums run over its own lanes in the same
+    /// order); the operands' lanes and adjoints the sweep waits for are then
+    /// fetched once for all P.
+    pub fn complex_second_order<const L: usize, const P: usize>(
         &self,
         input_lanes: &[[f64; L]],
         seeds: &[(Taped<0>, [f64; L])],
-        work: &mut ComplexSecondOrderWork<L>,
+        work: &mut ComplexSecondOrderWork<L, P>,
     ) {
-        const { assert!(L.is_multiple_of(2), "complex lanes come in pairs") };
+        const {
+            assert!(
+                P > 0 && L.is_multiple_of(2 * P),
+                "complex lanes come in pairs, the same number per output"
+            )
+        };
         self.replay_lanes(input_lanes, &mut work.lanes);
         let r = &self.recording;
         let adj = &mut work.adjoints;
@@ -1167,23 +1178,29 @@ impl Tape<0> {
             }
         });
         sweep_seeds(&r.nodes, &work.lanes, adj);
-        take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
+        take_inputs(
+            &r.inputs,
+            adj,
+            |a| a.value.into_iter().flatten(),
+            &mut work.inputs,
+        );
     }
 }
 
 /// The adjoint of one node in a complex second-order sweep
-/// ([`Tape::complex_second_order`]): its complex value part and its L/2
-/// complex tangent adjoints (lane 2m real, 2m + 1 imaginary).
+/// ([`Tape::complex_second_order`]) of P outputs: each one's complex value
+/// part and its L/(2P) complex tangent adjoints (lane 2m real, 2m + 1
+/// imaginary, output p's from lane p·L/P on).
 #[derive(Debug, Clone, Copy)]
-struct ComplexAdjoints<const L: usize> {
-    value: [f64; 2],
+struct ComplexAdjoints<const L: usize, const P: usize> {
+    value: [[f64; 2]; P],
     lanes: [f64; L],
 }
 
-impl<const L: usize> Default for ComplexAdjoints<L> {
+impl<const L: usize, const P: usize> Default for ComplexAdjoints<L, P> {
     fn default() -> Self {
         ComplexAdjoints {
-            value: [0.0; 2],
+            value: [[0.0; 2]; P],
             lanes: [0.0; L],
         }
     }
@@ -1192,12 +1209,19 @@ impl<const L: usize> Default for ComplexAdjoints<L> {
 /// Σ_m λ_m ȧ_m of complex lanes (pairs), its real and imaginary parts
 /// summed in the order of [`lane_dot`] over the real seeds (Re ŵ, −Im ŵ)
 /// and (Im ŵ, Re ŵ), so that the sums are that sweep's bit for bit.
+/// Over the `count` lanes from `first`.
 #[inline(always)]
-fn complex_lane_dot<const L: usize>(lambda: &[f64; L], a: &[f64; L]) -> [f64; 2] {
+fn complex_lane_dot<const L: usize>(
+    lambda: &[f64; L],
+    a: &[f64; L],
+    first: usize,
+    count: usize,
+) -> [f64; 2] {
     let (mut re, mut im) = (0.0, 0.0);
-    for m in 0..L / 2 {
-        let (lr, li) = (lambda[2 * m], lambda[2 * m + 1]);
-        let (ar, ai) = (a[2 * m], a[2 * m + 1]);
+    for m in 0..count / 2 {
+        let k = first + 2 * m;
+        let (lr, li) = (lambda[k], lambda[k + 1]);
+        let (ar, ai) = (a[k], a[k + 1]);
         re += lr * ar;
         re += -li * ai;
         im += li * ar;
@@ -1206,21 +1230,24 @@ fn complex_lane_dot<const L: usize>(lambda: &[f64; L], a: &[f64; L]) -> [f64; 2]
     [re, im]
 }
 
-/// One complex seed ([`Tape::complex_second_order`]): the contractions
-/// are complex products of the lanes.
-impl<const L: usize> SweepAdjoint<L> for ComplexAdjoints<L> {
-    type Dots = [f64; 2];
+/// P complex seeds ([`Tape::complex_second_order`]): the contractions
+/// are complex products of each output's own lanes.
+impl<const L: usize, const P: usize> SweepAdjoint<L> for ComplexAdjoints<L, P> {
+    type Dots = [[f64; 2]; P];
     #[inline(always)]
-    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> ([f64; 2], [f64; 2]) {
+    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> (Self::Dots, Self::Dots) {
+        let per = L / P;
         (
-            complex_lane_dot(&self.lanes, la),
-            complex_lane_dot(&self.lanes, lb),
+            std::array::from_fn(|p| complex_lane_dot(&self.lanes, la, p * per, per)),
+            std::array::from_fn(|p| complex_lane_dot(&self.lanes, lb, p * per, per)),
         )
     }
     #[inline(always)]
-    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: [f64; 2], c2: f64, t2: [f64; 2]) {
-        for g in 0..2 {
-            x.value[g] += f * self.value[g] + c1 * t1[g] + c2 * t2[g];
+    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: Self::Dots, c2: f64, t2: Self::Dots) {
+        for p in 0..P {
+            for g in 0..2 {
+                x.value[p][g] += f * self.value[p][g] + c1 * t1[p][g] + c2 * t2[p][g];
+            }
         }
         for l in 0..L {
             x.lanes[l] += f * self.lanes[l];
@@ -1228,31 +1255,37 @@ impl<const L: usize> SweepAdjoint<L> for ComplexAdjoints<L> {
     }
 }
 
-/// Scratch of [`Tape::complex_second_order`]: every node's lanes and
-/// complex adjoint. Kept from one call to the next, it allocates nothing in
-/// steady state.
-pub struct ComplexSecondOrderWork<const L: usize> {
+/// Scratch of [`Tape::complex_second_order`] for P outputs at once: every
+/// node's lanes and complex adjoints. Kept from one call to the next, it
+/// allocates nothing in steady state.
+pub struct ComplexSecondOrderWork<const L: usize, const P: usize = 1> {
     lanes: Vec<[f64; L]>,
-    adjoints: Vec<ComplexAdjoints<L>>,
-    inputs: [Vec<f64>; 2],
+    adjoints: Vec<ComplexAdjoints<L, P>>,
+    /// Per output its Re and Im parts: list 2p + part.
+    inputs: Vec<Vec<f64>>,
 }
 
-impl<const L: usize> Default for ComplexSecondOrderWork<L> {
+impl<const L: usize, const P: usize> Default for ComplexSecondOrderWork<L, P> {
     fn default() -> Self {
         ComplexSecondOrderWork {
             lanes: Vec::new(),
             adjoints: Vec::new(),
-            inputs: [Vec::new(), Vec::new()],
+            inputs: vec![Vec::new(); 2 * P],
         }
     }
 }
 
-impl<const L: usize> ComplexSecondOrderWork<L> {
+impl<const L: usize, const P: usize> ComplexSecondOrderWork<L, P> {
     /// The value-part adjoints of the inputs after
     /// [`Tape::complex_second_order`], in the order they were registered:
-    /// part 0 of Re s, part 1 of Im s.
+    /// part 0 of Re s, part 1 of Im s (of the first output).
     pub fn input_adjoints(&self, part: usize) -> &[f64] {
         &self.inputs[part]
+    }
+
+    /// [`Self::input_adjoints`] of output `p` of the P.
+    pub fn input_adjoints_of(&self, p: usize, part: usize) -> &[f64] {
+        &self.inputs[2 * p + part]
     }
 }
 
@@ -1447,6 +1480,57 @@ mod tests {
                         b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                         "{case}, {other} at ({x0}, {y0}), part {part}: {a:?} against {b:?}"
                     );
+                }
+            }
+        }
+    }
+
+    /// Two outputs in one complex sweep (P = 2) against each one's own
+    /// sweep: bit for bit, on every case, each output seeded on both
+    /// recorded values with weights of its own and replayed from lanes of
+    /// its own.
+    #[test]
+    fn paired_complex_sweeps_are_each_outputs_own() {
+        let tape = &mut Tape::<0>::new();
+        let mut single = ComplexSecondOrderWork::<4>::default();
+        let mut paired = ComplexSecondOrderWork::<8, 2>::default();
+        let lanes = [
+            [[0.3, -1.1, 0.7, 0.25], [-0.6, 0.4, 1.3, -0.9]],
+            [[-0.45, 0.9, 0.15, -1.3], [1.2, -0.2, -0.5, 0.65]],
+        ];
+        let w = [[0.8, -0.35, -1.2, 0.6], [0.45, 1.05, 0.2, -0.7]];
+        // output p weighs recorded value v with w[(p + v) % 2]
+        let weight = |p: usize, v: usize| w[(p + v) % 2];
+        let joined = |a: [f64; 4], b: [f64; 4]| {
+            std::array::from_fn::<f64, 8, _>(|l| if l < 4 { a[l] } else { b[l - 4] })
+        };
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    [f(case, x, y), f(other, x, y)]
+                });
+                let pair_lanes: Vec<[f64; 8]> =
+                    (0..2).map(|i| joined(lanes[0][i], lanes[1][i])).collect();
+                let seeds: Vec<(Taped<0>, [f64; 8])> = (0..2)
+                    .map(|v| (out[v], joined(weight(0, v), weight(1, v))))
+                    .collect();
+                tape.complex_second_order(&pair_lanes, &seeds, &mut paired);
+                for p in 0..2 {
+                    let seeds: Vec<(Taped<0>, [f64; 4])> =
+                        (0..2).map(|v| (out[v], weight(p, v))).collect();
+                    tape.complex_second_order(&lanes[p], &seeds, &mut single);
+                    for part in 0..2 {
+                        let (a, b) = (
+                            single.input_adjoints(part),
+                            paired.input_adjoints_of(p, part),
+                        );
+                        assert_eq!(
+                            a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            "{case}, {other} at ({x0}, {y0}), output {p}, part {part}: {a:?} against {b:?}"
+                        );
+                    }
                 }
             }
         }

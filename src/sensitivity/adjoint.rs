@@ -28,7 +28,8 @@
 //! (`ad::tape`, from y and Φ through the periodic state), and per output its
 //! lanes are replayed from the directions and swept back from the weights,
 //! the real and imaginary parts in one complex sweep
-//! (`Tape::complex_second_order`). The output's trim and shape term of
+//! (`Tape::complex_second_order`), two outputs to a sweep (each one's
+//! numbers those of its own sweep, bit for bit). The output's trim and shape term of
 //! parameter p is then ∇_y s · dy/dp + ∇_Φ s · dΦ/dp, for every p from the
 //! one gradient (dΦ/dp the forward route's; the trim through dy/dp or
 //! through the output's trim adjoint, `TotalSensitivity::adjoint_term`):
@@ -516,106 +517,117 @@ impl AdjointPasses {
             .max()
             .unwrap_or(1);
         with_lanes!(lanes, [2, 4, 6, 8, 10, 12, 16, 24, 32], |L| self
-            .gradients_in::<L>(lin, outputs, run))
+            .gradients_in::<L, { 2 * L }>(lin, outputs, run))
     }
 
-    /// The outputs in groups of [`OUTPUTS_PER_TASK`], the groups independent.
-    fn gradients_in<const L: usize>(
+    /// The outputs in groups of [`OUTPUTS_PER_TASK`], the groups
+    /// independent; in a group, two outputs share each replay and sweep
+    /// (L lanes each, L2 = 2·L together; an odd one out has its own).
+    fn gradients_in<const L: usize, const L2: usize>(
         &self,
         lin: &LinearModel,
         outputs: &[BilinearOutput<'_>],
         run: &impl Independent,
     ) -> Vec<OutputGradient> {
+        const { assert!(L2 == 2 * L, "a pair carries twice an output's lanes") };
         let groups: Vec<&[BilinearOutput<'_>]> = outputs.chunks(OUTPUTS_PER_TASK).collect();
         run.map(groups.len(), |g| {
-            with_scratch(|work: &mut ComplexSecondOrderWork<L>| {
-                let mut input_lanes: Vec<[f64; L]> = Vec::new();
-                let mut seeds: Vec<(Taped<0>, [f64; L])> = Vec::new();
-                groups[g]
-                    .iter()
-                    .map(|o| self.gradient::<L>(lin, o, work, &mut input_lanes, &mut seeds))
-                    .collect::<Vec<_>>()
-            })
+            let mut out = Vec::with_capacity(groups[g].len());
+            for pair in groups[g].chunks(2) {
+                match pair {
+                    [a, b] => with_scratch(|work: &mut ComplexSecondOrderWork<L2, 2>| {
+                        out.extend(self.gradient::<L2, 2>(lin, [a, b], work));
+                    }),
+                    [a] => with_scratch(|work: &mut ComplexSecondOrderWork<L, 1>| {
+                        out.extend(self.gradient::<L, 1>(lin, [a], work));
+                    }),
+                    _ => unreachable!("chunks of two"),
+                }
+            }
+            out
         })
         .into_iter()
         .flatten()
         .collect()
     }
 
-    /// One output's gradient: per representative azimuth one lane replay
-    /// and a sweep for each of the real and imaginary parts.
-    fn gradient<const L: usize>(
+    /// The gradients of P outputs: per representative azimuth one lane
+    /// replay and one sweep for the real and imaginary parts of all P
+    /// (output p on lanes p·LP/P onwards), each output's numbers those of
+    /// its own sweep bit for bit (`Tape::complex_second_order`).
+    fn gradient<const LP: usize, const P: usize>(
         &self,
         lin: &LinearModel,
-        o: &BilinearOutput<'_>,
-        work: &mut ComplexSecondOrderWork<L>,
-        input_lanes: &mut Vec<[f64; L]>,
-        seeds: &mut Vec<(Taped<0>, [f64; L])>,
-    ) -> OutputGradient {
+        outputs: [&BilinearOutput<'_>; P],
+        work: &mut ComplexSecondOrderWork<LP, P>,
+    ) -> [OutputGradient; P] {
         let (n, ny, ns) = (self.plan.n, self.n_unknowns, self.n_shapes);
+        let per = LP / P;
         let rot = &lin.rotating;
-        let complex = o.a_im.is_some() || o.b_im.is_some();
-        let mut out = OutputGradient {
+        let complex = outputs.map(|o| o.a_im.is_some() || o.b_im.is_some());
+        let mut out: [OutputGradient; P] = std::array::from_fn(|p| OutputGradient {
             re_unknowns: vec![0.0; ny],
             re_shapes: vec![0.0; ns],
-            im_unknowns: vec![0.0; if complex { ny } else { 0 }],
-            im_shapes: vec![0.0; if complex { ns } else { 0 }],
-        };
+            im_unknowns: vec![0.0; if complex[p] { ny } else { 0 }],
+            im_shapes: vec![0.0; if complex[p] { ns } else { 0 }],
+        });
+        let mut input_lanes: Vec<[f64; LP]> = Vec::new();
+        let mut seeds: Vec<(Taped<0>, [f64; LP])> = Vec::new();
         for (rep, rec) in self.plan.representatives.iter().zip(&self.azimuths) {
             let r = rep.index;
             let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
-            let MemberPairs {
-                weights: w,
-                states: dx,
-                gamma: [gamma_re, gamma_im],
-            } = self.plan.member_pairs(lin, rep, o);
             // the inputs' lanes: none on y and Φ; δ on (x, ẋ, u)
             input_lanes.clear();
-            input_lanes.resize(ny + ns, [0.0; L]);
-            let mut lanes_x = vec![[0.0; L]; n];
-            let mut lanes_xd = vec![[0.0; L]; n];
-            let mut lanes_u = [[0.0; L]; 4];
-            for (j, d) in dx.iter().enumerate() {
-                for part in 0..2 {
-                    let gamma = if part == 0 { &gamma_re } else { &gamma_im };
-                    let rate = a_r * &d[part] + b_r * gamma;
-                    let l = 2 * j + part;
-                    for q in 0..n {
-                        lanes_x[q][l] = d[part][(q, 0)];
-                        lanes_xd[q][l] = rate[(q, 0)];
-                    }
-                    for (c, lane) in lanes_u.iter_mut().enumerate() {
-                        lane[l] = gamma[(c, 0)];
-                    }
-                }
-            }
-            input_lanes.extend(lanes_x);
-            input_lanes.extend(lanes_xd);
-            input_lanes.extend(lanes_u);
+            input_lanes.resize(ny + ns + 2 * n + 4, [0.0; LP]);
             // s = Σ ŵᵀJδ over the members, complex (Re s = Σ ŵ_reᵀJδ_re −
             // ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re): both parts in one
             // replay and one sweep
             seeds.clear();
-            for (row, f) in rec.residual.iter().enumerate() {
-                let mut s = [0.0; L];
-                for (j, pw) in w.iter().enumerate() {
-                    s[2 * j] = pw[0][(row, 0)];
-                    s[2 * j + 1] = pw[1][(row, 0)];
+            seeds.extend(rec.residual.iter().map(|f| (*f, [0.0; LP])));
+            for (p, o) in outputs.iter().enumerate() {
+                let MemberPairs {
+                    weights: w,
+                    states: dx,
+                    gamma: [gamma_re, gamma_im],
+                } = self.plan.member_pairs(lin, rep, o);
+                let lanes = &mut input_lanes[ny + ns..];
+                let (lanes_x, rest) = lanes.split_at_mut(n);
+                let (lanes_xd, lanes_u) = rest.split_at_mut(n);
+                for (j, d) in dx.iter().enumerate() {
+                    for part in 0..2 {
+                        let gamma = if part == 0 { &gamma_re } else { &gamma_im };
+                        let rate = a_r * &d[part] + b_r * gamma;
+                        let l = p * per + 2 * j + part;
+                        for q in 0..n {
+                            lanes_x[q][l] = d[part][(q, 0)];
+                            lanes_xd[q][l] = rate[(q, 0)];
+                        }
+                        for (c, lane) in lanes_u.iter_mut().enumerate() {
+                            lane[l] = gamma[(c, 0)];
+                        }
+                    }
                 }
-                seeds.push((*f, s));
+                for (row, (_, s)) in seeds.iter_mut().enumerate() {
+                    for (j, pw) in w.iter().enumerate() {
+                        s[p * per + 2 * j] = pw[0][(row, 0)];
+                        s[p * per + 2 * j + 1] = pw[1][(row, 0)];
+                    }
+                }
             }
-            rec.tape.complex_second_order(input_lanes, seeds, work);
-            for part in 0..if complex { 2 } else { 1 } {
-                let g = work.input_adjoints(part);
-                let (gu, gs) = if part == 0 {
-                    (&mut out.re_unknowns, &mut out.re_shapes)
-                } else {
-                    (&mut out.im_unknowns, &mut out.im_shapes)
-                };
-                gu.iter_mut().zip(&g[..ny]).for_each(|(a, b)| *a += b);
-                gs.iter_mut()
-                    .zip(&g[ny..ny + ns])
-                    .for_each(|(a, b)| *a += b);
+            rec.tape.complex_second_order(&input_lanes, &seeds, work);
+            for (p, out) in out.iter_mut().enumerate() {
+                for part in 0..if complex[p] { 2 } else { 1 } {
+                    let g = work.input_adjoints_of(p, part);
+                    let (gu, gs) = if part == 0 {
+                        (&mut out.re_unknowns, &mut out.re_shapes)
+                    } else {
+                        (&mut out.im_unknowns, &mut out.im_shapes)
+                    };
+                    gu.iter_mut().zip(&g[..ny]).for_each(|(a, b)| *a += b);
+                    gs.iter_mut()
+                        .zip(&g[ny..ny + ns])
+                        .for_each(|(a, b)| *a += b);
+                }
             }
         }
         out
