@@ -1206,10 +1206,10 @@ impl<const L: usize, const P: usize> Default for ComplexAdjoints<L, P> {
     }
 }
 
-/// Σ_m λ_m ȧ_m of complex lanes (pairs), its real and imaginary parts
-/// summed in the order of [`lane_dot`] over the real seeds (Re ŵ, −Im ŵ)
-/// and (Im ŵ, Re ŵ), so that the sums are that sweep's bit for bit.
-/// Over the `count` lanes from `first`.
+/// Σ_m λ_m ȧ_m of the complex lanes (pairs) `first..first + count` (one
+/// output's), its real and imaginary parts summed in the order of
+/// [`lane_dot`] over the real seeds (Re ŵ, −Im ŵ) and (Im ŵ, Re ŵ), so
+/// that the sums are that sweep's bit for bit.
 #[inline(always)]
 fn complex_lane_dot<const L: usize>(
     lambda: &[f64; L],
@@ -1280,7 +1280,7 @@ impl<const L: usize, const P: usize> ComplexSecondOrderWork<L, P> {
     /// [`Tape::complex_second_order`], in the order they were registered:
     /// part 0 of Re s, part 1 of Im s (of the first output).
     pub fn input_adjoints(&self, part: usize) -> &[f64] {
-        &self.inputs[part]
+        self.input_adjoints_of(0, part)
     }
 
     /// [`Self::input_adjoints`] of output `p` of the P.

@@ -230,8 +230,7 @@ impl FunctionalFactors {
         }
     }
 
-    fn of(w_unscaled: faer::MatRef<'_, f64>) -> FunctionalFactors {
-        let w = w_unscaled;
+    fn of(w: faer::MatRef<'_, f64>) -> FunctionalFactors {
         let (m, n) = w.shape();
         let size = m.min(n);
         // rows and columns scaled to a largest entry of one (R⁻¹ W C⁻¹):
@@ -245,7 +244,6 @@ impl FunctionalFactors {
             .map(|k| scale((0..m).fold(0.0f64, |a, q| a.max((w[(q, k)] / row[q]).abs()))))
             .collect();
         let scaled = Mat::from_fn(m, n, |q, k| w[(q, k)] / row[q] / col[k]);
-        let w = scaled.as_ref();
         let mut s = faer::diag::Diag::<f64>::zeros(size);
         let mut u = Mat::<f64>::zeros(m, size);
         let mut v = Mat::<f64>::zeros(n, size);
@@ -255,7 +253,7 @@ impl FunctionalFactors {
         let mut buf = faer::dyn_stack::MemBuffer::new(req);
         let stack = faer::dyn_stack::MemStack::new(&mut buf);
         let converged = faer::linalg::svd::svd(
-            w,
+            scaled.as_ref(),
             s.as_mut(),
             Some(u.as_mut()),
             Some(v.as_mut()),
@@ -264,7 +262,7 @@ impl FunctionalFactors {
             Default::default(),
         );
         if converged.is_err() {
-            return FunctionalFactors::every_column(w_unscaled);
+            return FunctionalFactors::every_column(w);
         }
         let largest = if size > 0 { s[0] } else { 0.0 };
         let rank = (0..size)
