@@ -273,7 +273,9 @@ def main(argv=None) -> int:
     # SLSQP's tolerance on the scaled objective (100 × the change, about 11 at the
     # optimum): 1e-5 asks for 1e-6 of it
     ap.add_argument("--tol", type=float, default=1e-5)
-    ap.add_argument("--maxiter", type=int, default=40)
+    # SLSQP's iteration limit: the 120-variable problem's total run needs 41
+    # iterations (fd 39); the limit is a guard, not a stopping rule
+    ap.add_argument("--maxiter", type=int, default=100)
     ap.add_argument("--feas-tol", type=float, default=1e-6, help="constraint tolerance of the CLI check")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--binary", default=os.environ.get("ROTORSWEEP_BIN", str(root / "target/release/rotorsweep")))

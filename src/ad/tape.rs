@@ -691,6 +691,8 @@ pub struct Tape<const L: usize> {
     swept: bool,
     /// Whether a sweep was left unfinished (a panic): `adjoints` must be cleared.
     dirty: bool,
+    /// Each node's new index in [`Tape::retain_reaching`], its memory kept.
+    moved: Vec<u32>,
 }
 
 impl<const L: usize> Default for Tape<L> {
@@ -711,6 +713,7 @@ impl<const L: usize> Tape<L> {
             adjoints: Vec::new(),
             swept: false,
             dirty: false,
+            moved: Vec::new(),
         }
     }
 
@@ -740,6 +743,73 @@ impl<const L: usize> Tape<L> {
             id,
             _thread: PhantomData,
         })
+    }
+
+    /// Drops every operation of the last recording that no value of
+    /// `outputs` depends on (what the program computed besides them),
+    /// keeping the inputs and the order of the rest, and moves `outputs`
+    /// to the shorter recording. Every later sweep seeded on `outputs`
+    /// gives what it gave before, bit for bit (the zeros a dead operation
+    /// passed on, a sign of zero aside), and visits only the operations
+    /// that reach them. The shorter recording is a new one: any other value
+    /// of the old one is invalid from here on, a panic if given to a sweep.
+    pub fn retain_reaching(&mut self, outputs: &mut [Taped<L>]) {
+        self.clear_adjoints();
+        self.swept = false;
+        let r = &mut self.recording;
+        for x in outputs.iter() {
+            assert!(
+                x.recording == 0 || x.recording == r.id,
+                "a taped value of another recording given to this tape"
+            );
+        }
+        // live (DEAD when not): the sink, the inputs, the outputs and every
+        // operand of a live node; then each live node's new index
+        const DEAD: u32 = u32::MAX;
+        let n = r.nodes.len();
+        let moved = &mut self.moved;
+        moved.clear();
+        moved.resize(n, DEAD);
+        moved[SINK as usize] = SINK;
+        for &i in &r.inputs {
+            moved[i as usize] = SINK;
+        }
+        for x in outputs.iter().filter(|x| x.recording != 0) {
+            moved[x.index as usize] = SINK;
+        }
+        for i in (1..n).rev() {
+            if moved[i] != DEAD {
+                let [a, b] = r.nodes[i].operands;
+                moved[a as usize] = SINK;
+                moved[b as usize] = SINK;
+            }
+        }
+        // compacted in place, in order (an operand precedes its node, an
+        // input is its own operand)
+        let mut k = 0;
+        for i in 0..n {
+            if moved[i] == DEAD {
+                continue;
+            }
+            moved[i] = k as u32;
+            let mut node = r.nodes[i];
+            node.operands = node.operands.map(|o| moved[o as usize]);
+            r.nodes[k] = node;
+            if L > 0 {
+                r.second[k] = r.second[i];
+            }
+            k += 1;
+        }
+        r.nodes.truncate(k);
+        r.second.truncate(k);
+        for i in &mut r.inputs {
+            *i = moved[*i as usize];
+        }
+        r.id = next_recording();
+        for x in outputs.iter_mut().filter(|x| x.recording != 0) {
+            x.index = moved[x.index as usize];
+            x.recording = r.id;
+        }
     }
 
     /// Operations and inputs recorded in the last recording.
@@ -868,8 +938,10 @@ fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
         } = nodes[i];
         let (a, b) = (a as usize, b as usize);
         if i >= PREFETCH_AHEAD {
-            let [pa, pb] = nodes[i - PREFETCH_AHEAD].operands;
-            if L > 0 {
+            let ahead = &nodes[i - PREFETCH_AHEAD];
+            let [pa, pb] = ahead.operands;
+            // a linear operation reads no lanes (below)
+            if L > 0 && ahead.curvature != [0.0; 3] {
                 prefetch(&lanes[pa as usize]);
                 prefetch(&lanes[pb as usize]);
             }
@@ -877,6 +949,16 @@ fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
             prefetch(&adj[pb as usize]);
         }
         let zbar = std::mem::take(&mut adj[i]);
+        if L > 0 && caa == 0.0 && cab == 0.0 && cbb == 0.0 {
+            // linear in its operands (a sum, a difference, an input): no
+            // second derivatives, so the operands' lanes are not read (a
+            // first-order sweep, L = 0, reads none and takes no branch)
+            zbar.pass_linear(&mut adj[a], fa);
+            if fb != 0.0 {
+                zbar.pass_linear(&mut adj[b], fb);
+            }
+            continue;
+        }
         // no lanes are stored without lanes (a first-order recording)
         let none = [0.0; L];
         let (la, lb) = if L == 0 {
@@ -903,6 +985,10 @@ trait SweepAdjoint<const L: usize>: Default {
     /// adjoints) + c₁ t₁ + c₂ t₂ (value parts), with f its first partial and
     /// c₁, c₂ the second partials that meet the contractions t₁, t₂.
     fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: Self::Dots, c2: f64, t2: Self::Dots);
+    /// [`Self::pass`] of an operation without second derivatives (c₁ = c₂
+    /// = 0): x += f z̄, the same numbers (a sign of zero aside) without the
+    /// contractions.
+    fn pass_linear(&self, x: &mut Self, f: f64);
 }
 
 impl<const L: usize, const G: usize> SweepAdjoint<L> for Adjoints<L, G> {
@@ -921,6 +1007,15 @@ impl<const L: usize, const G: usize> SweepAdjoint<L> for Adjoints<L, G> {
     fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: [f64; G], c2: f64, t2: [f64; G]) {
         for g in 0..G {
             x.value[g] += f * self.value[g] + c1 * t1[g] + c2 * t2[g];
+            for l in 0..L {
+                x.lanes[g][l] += f * self.lanes[g][l];
+            }
+        }
+    }
+    #[inline(always)]
+    fn pass_linear(&self, x: &mut Self, f: f64) {
+        for g in 0..G {
+            x.value[g] += f * self.value[g];
             for l in 0..L {
                 x.lanes[g][l] += f * self.lanes[g][l];
             }
@@ -1253,6 +1348,17 @@ impl<const L: usize, const P: usize> SweepAdjoint<L> for ComplexAdjoints<L, P> {
             x.lanes[l] += f * self.lanes[l];
         }
     }
+    #[inline(always)]
+    fn pass_linear(&self, x: &mut Self, f: f64) {
+        for p in 0..P {
+            for g in 0..2 {
+                x.value[p][g] += f * self.value[p][g];
+            }
+        }
+        for l in 0..L {
+            x.lanes[l] += f * self.lanes[l];
+        }
+    }
 }
 
 /// Scratch of [`Tape::complex_second_order`] for P outputs at once: every
@@ -1532,6 +1638,106 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// A recording with operations that reach no output (consumers of the
+    /// live values among them), swept before and after they are dropped:
+    /// the same input adjoints bit for bit (a sign of zero aside) in a
+    /// second-order sweep of two seeds, a complex one and a first-order
+    /// reverse sweep with lanes; the dropped operations are gone from the
+    /// tape, and a value of the old recording is refused.
+    #[test]
+    fn dropping_what_reaches_no_output_changes_no_sweep() {
+        let bits = |v: &[f64]| v.iter().map(|x| (x + 0.0).to_bits()).collect::<Vec<_>>();
+        let (mut full, mut kept) = (Tape::<0>::new(), Tape::<0>::new());
+        let (mut real_full, mut real_kept) = (
+            SecondOrderWork::<2, 2>::default(),
+            SecondOrderWork::<2, 2>::default(),
+        );
+        let (mut cx_full, mut cx_kept) = (
+            ComplexSecondOrderWork::<2>::default(),
+            ComplexSecondOrderWork::<2>::default(),
+        );
+        let lanes = [[0.3, -1.1], [-0.6, 0.4]];
+        let w = [[0.8, -0.35], [0.45, 1.05]];
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                // outputs f(case) and f(other) · x; dead: what else uses them
+                let program = |r: &Recorder<0>| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    let (a, b) = (f(case, x, y), f(other, x, y) * x);
+                    let dead = f(other, a, y) * b + (a * 3.0).sin();
+                    ([a, b], dead)
+                };
+                let (out, _) = full.record(program);
+                let (mut out_kept, dead) = kept.record(program);
+                kept.retain_reaching(&mut out_kept);
+                assert!(kept.len() < full.len(), "{case}, {other}: nothing dropped");
+                let real_seeds = |o: [Taped<0>; 2]| -> Vec<(Taped<0>, [[f64; 2]; 2])> {
+                    (0..2).map(|v| (o[v], [w[v], w[1 - v]])).collect()
+                };
+                full.second_order(&lanes, &mut real_full);
+                full.second_order_sweep(&real_seeds(out), &mut real_full);
+                kept.second_order(&lanes, &mut real_kept);
+                kept.second_order_sweep(&real_seeds(out_kept), &mut real_kept);
+                let cx_seeds = |o: [Taped<0>; 2]| -> Vec<(Taped<0>, [f64; 2])> {
+                    (0..2).map(|v| (o[v], w[v])).collect()
+                };
+                full.complex_second_order(&lanes, &cx_seeds(out), &mut cx_full);
+                kept.complex_second_order(&lanes, &cx_seeds(out_kept), &mut cx_kept);
+                for g in 0..2 {
+                    assert_eq!(
+                        bits(real_full.input_adjoints(g)),
+                        bits(real_kept.input_adjoints(g)),
+                        "{case}, {other} at ({x0}, {y0}): real seed {g}"
+                    );
+                    assert_eq!(
+                        bits(cx_full.input_adjoints(g)),
+                        bits(cx_kept.input_adjoints(g)),
+                        "{case}, {other} at ({x0}, {y0}): complex part {g}"
+                    );
+                }
+                let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    kept.second_order_sweep(&[(dead, [[1.0; 2]; 2])], &mut real_kept)
+                }));
+                assert!(refused.is_err(), "a dropped value seeded a sweep");
+            }
+        }
+        // with lanes recorded (Tape<1>): the first-order sweep of value and lane
+        let (mut full, mut kept) = (Tape::<1>::new(), Tape::<1>::new());
+        let [dx, dy] = DIRECTION;
+        for case in CASES {
+            for (x0, y0) in POINTS {
+                let program = |r: &Recorder<1>| {
+                    let (x, y) = (
+                        r.variable(Dual::new(x0, [dx])),
+                        r.variable(Dual::new(y0, [dy])),
+                    );
+                    let a = f(case, x, y);
+                    let _dead = a * a + y;
+                    a * x
+                };
+                let out = full.record(program);
+                let mut out_kept = [kept.record(program)];
+                kept.retain_reaching(&mut out_kept);
+                let seed = Adjoint {
+                    value: 0.7,
+                    lanes: [1.3],
+                };
+                full.reverse(&[(out, seed)]);
+                kept.reverse(&[(out_kept[0], seed)]);
+                let values = |t: &Tape<1>| {
+                    t.input_adjoints()
+                        .flat_map(|a| [a.value, a.lanes[0]])
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(
+                    bits(&values(&full)),
+                    bits(&values(&kept)),
+                    "{case} at ({x0}, {y0})"
+                );
             }
         }
     }

@@ -192,6 +192,8 @@ struct MemberPairs {
     states: Vec<[Mat<f64>; 2]>,
     /// γ = K b + g e_in: [Re, Im].
     gamma: [Mat<f64>; 2],
+    /// δ's ẋ part per member, A_r δ_x + B_r γ: [Re, Im].
+    rates: Vec<[Mat<f64>; 2]>,
 }
 
 /// A functional's W at one representative azimuth as a sum of as few
@@ -347,10 +349,9 @@ impl PassPlan {
             })
             .collect();
         let factors = run.map(functionals.len(), |f| {
-            self.representatives
+            pairs
                 .iter()
-                .zip(&pairs)
-                .map(|(rep, p)| self.functional_factors(lin, rep, p, &functionals[f]))
+                .map(|p| self.functional_factors(p, &functionals[f]))
                 .collect()
         });
         FunctionalLanes {
@@ -363,48 +364,58 @@ impl PassPlan {
         }
     }
 
-    /// A functional's W = Σ_l δ_l ω_lᵀ at the representative azimuth `rep`
-    /// from its terms' `pairs` there, factored to its rank.
+    /// A functional's W = Σ_l δ_l ω_lᵀ at one representative azimuth from
+    /// its terms' `pairs` there, factored to its rank.
     fn functional_factors(
         &self,
-        lin: &LinearModel,
-        rep: &Representative,
         pairs: &std::collections::BTreeMap<usize, MemberPairs>,
         functional: &Functional,
     ) -> FunctionalFactors {
         let n = self.n;
-        let rot = &lin.rotating;
-        let (a_r, b_r) = (&rot.a[rep.index], &rot.b[rep.index]);
         let mut constant = vec![false; n];
         for &k in &self.constant_rows {
             constant[k] = true;
         }
+        let column = |m: &Mat<f64>| -> Vec<f64> { (0..m.nrows()).map(|q| m[(q, 0)]).collect() };
         // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n; no column
-        // for a row whose Jacobian is constant
+        // for a row whose Jacobian is constant. Each term added column by
+        // column, every entry in the terms' order
         let mut w = Mat::<f64>::zeros(2 * n + 4, n);
         for &(o, c_re, c_im) in functional {
             let pairs = &pairs[&o];
-            for (pw, d) in pairs.weights.iter().zip(&pairs.states) {
+            for ((pw, d), rate) in pairs.weights.iter().zip(&pairs.states).zip(&pairs.rates) {
+                let (w_re, w_im) = (column(&pw[0]), column(&pw[1]));
                 for part in 0..2 {
-                    // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
-                    let omega = if part == 0 {
-                        &pw[0] * c_re + &pw[1] * c_im
-                    } else {
-                        &pw[1] * -c_re + &pw[0] * c_im
-                    };
-                    let gamma = &pairs.gamma[part];
-                    let rate = a_r * &d[part] + b_r * gamma;
+                    let (dx, dxd, gamma) = (
+                        column(&d[part]),
+                        column(&rate[part]),
+                        column(&pairs.gamma[part]),
+                    );
                     for k in (0..n).filter(|&k| !constant[k]) {
-                        let wk = omega[(k, 0)];
+                        // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
+                        let wk = if part == 0 {
+                            w_re[k] * c_re + w_im[k] * c_im
+                        } else {
+                            w_im[k] * -c_re + w_re[k] * c_im
+                        };
                         if wk == 0.0 {
                             continue;
                         }
-                        for q in 0..n {
-                            w[(q, k)] += d[part][(q, 0)] * wk;
-                            w[(n + q, k)] += rate[(q, 0)] * wk;
+                        let col = w
+                            .col_mut(k)
+                            .try_as_col_major_mut()
+                            .expect("an owned column is contiguous")
+                            .as_slice_mut();
+                        let (cx, rest) = col.split_at_mut(n);
+                        let (cxd, cu) = rest.split_at_mut(n);
+                        for (c, v) in cx.iter_mut().zip(&dx) {
+                            *c += v * wk;
                         }
-                        for c in 0..4 {
-                            w[(2 * n + c, k)] += gamma[(c, 0)] * wk;
+                        for (c, v) in cxd.iter_mut().zip(&dxd) {
+                            *c += v * wk;
+                        }
+                        for (c, v) in cu.iter_mut().zip(&gamma) {
+                            *c += v * wk;
                         }
                     }
                 }
@@ -463,10 +474,17 @@ impl PassPlan {
             w.push(pair_w);
             dx.push(beta.map(|m| relabel(&m)));
         }
+        let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
+        let gamma = [gamma_re, gamma_im];
+        let rates = dx
+            .iter()
+            .map(|d| [0, 1].map(|part| a_r * &d[part] + b_r * &gamma[part]))
+            .collect();
         MemberPairs {
             weights: w,
             states: dx,
-            gamma: [gamma_re, gamma_im],
+            gamma,
+            rates,
         }
     }
 }
@@ -484,8 +502,11 @@ impl AdjointPasses {
             .representatives
             .iter()
             .map(|r| {
-                let mut tape = Tape::<0>::new();
-                let residual = record_residual(heli, eq, y, r.psi, &mut tape);
+                let mut tape = kept_tape();
+                let mut residual = record_residual(heli, eq, y, r.psi, &mut tape);
+                // what the evaluation computes besides the residual (14 % of
+                // the operations at the 10-element BO-105): swept by no pass
+                tape.retain_reaching(&mut residual);
                 AzimuthRecording { tape, residual }
             })
             .collect();
@@ -561,7 +582,6 @@ impl AdjointPasses {
     ) -> [OutputGradient; P] {
         let (n, ny, ns) = (self.plan.n, self.n_unknowns, self.n_shapes);
         let per = LP / P;
-        let rot = &lin.rotating;
         let complex = outputs.map(|o| o.a_im.is_some() || o.b_im.is_some());
         let mut out: [OutputGradient; P] = std::array::from_fn(|p| OutputGradient {
             re_unknowns: vec![0.0; ny],
@@ -572,8 +592,6 @@ impl AdjointPasses {
         let mut input_lanes: Vec<[f64; LP]> = Vec::new();
         let mut seeds: Vec<(Taped<0>, [f64; LP])> = Vec::new();
         for (rep, rec) in self.plan.representatives.iter().zip(&self.azimuths) {
-            let r = rep.index;
-            let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
             // the inputs' lanes: none on y and Φ; δ on (x, ẋ, u)
             input_lanes.clear();
             input_lanes.resize(ny + ns + 2 * n + 4, [0.0; LP]);
@@ -587,18 +605,18 @@ impl AdjointPasses {
                     weights: w,
                     states: dx,
                     gamma: [gamma_re, gamma_im],
+                    rates,
                 } = self.plan.member_pairs(lin, rep, o);
                 let lanes = &mut input_lanes[ny + ns..];
                 let (lanes_x, rest) = lanes.split_at_mut(n);
                 let (lanes_xd, lanes_u) = rest.split_at_mut(n);
-                for (j, d) in dx.iter().enumerate() {
+                for (j, (d, rate)) in dx.iter().zip(&rates).enumerate() {
                     for part in 0..2 {
                         let gamma = if part == 0 { &gamma_re } else { &gamma_im };
-                        let rate = a_r * &d[part] + b_r * gamma;
                         let l = p * per + 2 * j + part;
                         for q in 0..n {
                             lanes_x[q][l] = d[part][(q, 0)];
-                            lanes_xd[q][l] = rate[(q, 0)];
+                            lanes_xd[q][l] = rate[part][(q, 0)];
                         }
                         for (c, lane) in lanes_u.iter_mut().enumerate() {
                             lane[l] = gamma[(c, 0)];
@@ -707,6 +725,37 @@ impl AdjointPasses {
         }
         out
     }
+}
+
+impl Drop for AdjointPasses {
+    /// The recordings' tapes go back to this thread's [`TAPES`].
+    fn drop(&mut self) {
+        TAPES.with(|t| {
+            let mut t = t.borrow_mut();
+            for a in self.azimuths.drain(..) {
+                if t.len() < KEPT_TAPES {
+                    t.push(a.tape);
+                }
+            }
+        });
+    }
+}
+
+/// The most tapes [`TAPES`] keeps per thread: a baseline records one per
+/// representative azimuth, 1 in hover and 2 in forward flight at 4 blades
+/// and 8 azimuths (10 MB each at 10 elements, 41 MB at 40).
+const KEPT_TAPES: usize = 4;
+
+thread_local! {
+    /// Tapes of earlier baselines on this thread, their memory kept: a
+    /// recording's nodes (10 MB per azimuth at 10 elements, 40 MB at 40) in
+    /// fresh memory are faulted in page by page as they are written.
+    static TAPES: std::cell::RefCell<Vec<Tape<0>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A tape of [`TAPES`], or a new one.
+fn kept_tape() -> Tape<0> {
+    TAPES.with(|t| t.borrow_mut().pop()).unwrap_or_default()
 }
 
 thread_local! {
