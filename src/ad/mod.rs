@@ -20,6 +20,7 @@
 #[cfg(feature = "ad-comparison")]
 pub mod comparison;
 pub mod dual;
+pub mod kept;
 pub mod tape;
 
 pub use dual::Dual;

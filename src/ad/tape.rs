@@ -16,11 +16,15 @@
 //! nothing else: its operands by index, the first partials (φ_a, φ_b) and,
 //! with lanes, the second partials (φ_aa, φ_ab, φ_bb) and its own lanes ż
 //! (for the nodes it is an operand of), all formed when it is recorded. The
-//! sweep is then one loop without branches on the kind of operation:
+//! sweep is then one loop over the nodes, whatever their operation:
 //!
 //!   ā_l += φ_a z̄_l,  ā += φ_a z̄ + φ_aa (z̄_l · ȧ_l) + φ_ab (z̄_l · ḃ_l)
 //!
-//! (and the same for b). Node 0 is a sink standing for every constant
+//! (and the same for b), its one branch the nodes without second partials
+//! (sums, differences, inputs), whose contractions it skips with the
+//! operands' lanes they would read. What reaches none of a sweep's outputs
+//! can be dropped from a recording first ([`Tape::retain_reaching`]).
+//! Node 0 is a sink standing for every constant
 //! operand (no lanes, its adjoint never read), so a one-operand operation is
 //! a two-operand one with φ_b = 0. Linear operations with a constant record
 //! no node: a value plus a constant shares its operand's node (same lanes,

@@ -52,7 +52,7 @@
 //! recorded.
 
 use super::BilinearOutput;
-use crate::ad::{ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped};
+use crate::ad::{ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped, kept};
 use crate::independent::Independent;
 use crate::linear::LinearError;
 use crate::linear::linearize::LinearModel;
@@ -502,7 +502,7 @@ impl AdjointPasses {
             .representatives
             .iter()
             .map(|r| {
-                let mut tape = kept_tape();
+                let mut tape = kept::take::<Tape<0>>();
                 let mut residual = record_residual(heli, eq, y, r.psi, &mut tape);
                 // what the evaluation computes besides the residual (14 % of
                 // the operations at the 10-element BO-105): swept by no pass
@@ -554,10 +554,10 @@ impl AdjointPasses {
             let mut out = Vec::with_capacity(groups[g].len());
             for pair in groups[g].chunks(2) {
                 match pair {
-                    [a, b] => with_scratch(|work: &mut ComplexSecondOrderWork<L2, 2>| {
+                    [a, b] => kept::with_kept(|work: &mut ComplexSecondOrderWork<L2, 2>| {
                         out.extend(self.gradient::<L2, 2>(lin, [a, b], work));
                     }),
-                    [a] => with_scratch(|work: &mut ComplexSecondOrderWork<L, 1>| {
+                    [a] => kept::with_kept(|work: &mut ComplexSecondOrderWork<L, 1>| {
                         out.extend(self.gradient::<L, 1>(lin, [a], work));
                     }),
                     _ => unreachable!("chunks of two"),
@@ -669,7 +669,7 @@ impl AdjointPasses {
             .max(1);
         let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
         with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| run
-            .map(factors.len(), |f| with_scratch(
+            .map(factors.len(), |f| kept::with_kept(
                 |work| self.functional_gradient::<C>(&factors[f], work)
             )))
     }
@@ -728,60 +728,13 @@ impl AdjointPasses {
 }
 
 impl Drop for AdjointPasses {
-    /// The recordings' tapes go back to this thread's [`TAPES`].
+    /// The recordings' tapes are kept on this thread for the next
+    /// baseline's (`ad::kept`): 10 MB each at 10 elements, 41 MB at 40.
     fn drop(&mut self) {
-        TAPES.with(|t| {
-            let mut t = t.borrow_mut();
-            for a in self.azimuths.drain(..) {
-                if t.len() < KEPT_TAPES {
-                    t.push(a.tape);
-                }
-            }
-        });
+        for a in self.azimuths.drain(..) {
+            kept::keep(a.tape);
+        }
     }
-}
-
-/// The most tapes [`TAPES`] keeps per thread: a baseline records one per
-/// representative azimuth, 1 in hover and 2 in forward flight at 4 blades
-/// and 8 azimuths (10 MB each at 10 elements, 41 MB at 40).
-const KEPT_TAPES: usize = 4;
-
-thread_local! {
-    /// Tapes of earlier baselines on this thread, their memory kept: a
-    /// recording's nodes (10 MB per azimuth at 10 elements, 40 MB at 40) in
-    /// fresh memory are faulted in page by page as they are written.
-    static TAPES: std::cell::RefCell<Vec<Tape<0>>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// A tape of [`TAPES`], or a new one.
-fn kept_tape() -> Tape<0> {
-    TAPES.with(|t| t.borrow_mut().pop()).unwrap_or_default()
-}
-
-thread_local! {
-    /// The passes' scratch on this thread, one of each kind, kept from one
-    /// pass (and baseline) to the next. A sweep's scratch is tens of MB (per
-    /// recorded node its lanes and adjoints: 64 MB for a functional of the
-    /// 10-element BO-105), and fresh memory is faulted in page by page on
-    /// its first touch — 50 ms there, more than the functional's own sweeps.
-    static SCRATCH: std::cell::RefCell<Vec<Box<dyn std::any::Any>>> =
-        const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// `f` on this thread's scratch of kind `W` ([`SCRATCH`]), a fresh one if
-/// there is none (or it is in use further up this thread's stack).
-fn with_scratch<W: Default + 'static, R>(f: impl FnOnce(&mut W) -> R) -> R {
-    let kept = SCRATCH.with(|s| {
-        let mut s = s.borrow_mut();
-        let at = s.iter().position(|w| w.is::<W>())?;
-        Some(s.swap_remove(at))
-    });
-    let mut work = kept.unwrap_or_else(|| Box::new(W::default()));
-    let out = f(work
-        .downcast_mut::<W>()
-        .expect("the scratch taken is of this kind"));
-    SCRATCH.with(|s| s.borrow_mut().push(work));
-    out
 }
 
 /// Residual rows whose Jacobian is constant, so that a functional carries no

@@ -262,7 +262,7 @@ impl<'a> TrimEquations<'a> {
     /// same numbers as λ_gᵀ([`Self::shape_derivatives`]) column by column,
     /// to rounding, at a cost set by the weights, not by the changes.
     pub fn shape_gradients(&self, y: &[f64], weights: &[Vec<f64>]) -> Vec<Vec<f64>> {
-        use crate::ad::{Dual, SecondOrderWork, Tape, Taped};
+        use crate::ad::{Dual, SecondOrderWork, Tape, Taped, kept};
         use crate::model::jacobian::{contribution_outputs, flatten, unflatten};
         const G: usize = SHAPE_SEEDS;
         let heli = self.problem.heli;
@@ -274,7 +274,8 @@ impl<'a> TrimEquations<'a> {
             return gradients;
         }
         // the accumulation, y constant, each azimuth's contribution an input
-        let mut accumulation = Tape::<0>::new();
+        // the tapes and the scratch kept per thread (`ad::kept`)
+        let mut accumulation = kept::take::<Tape<0>>();
         let mut azimuths: Vec<OwnedBladeInputs> = Vec::new();
         let mut ws = heli.workspace::<f64>();
         let rows = accumulation.record(|rec| {
@@ -294,7 +295,7 @@ impl<'a> TrimEquations<'a> {
             });
             r
         });
-        let mut work = SecondOrderWork::<0, G>::default();
+        let mut work = kept::take::<SecondOrderWork<0, G>>();
         let groups: Vec<&[Vec<f64>]> = weights.chunks(G).collect();
         // ∂(λ_gᵀR)/∂b_i: per group, per seed, the azimuths' outputs in turn
         let contribution_seeds: Vec<Vec<Vec<f64>>> = groups
@@ -317,7 +318,7 @@ impl<'a> TrimEquations<'a> {
             })
             .collect();
         // each azimuth's contribution on the taped basis, swept with its seeds
-        let mut tape = Tape::<0>::new();
+        let mut tape = kept::take::<Tape<0>>();
         let mut tws = heli.workspace::<Taped<0>>();
         for (i, a) in azimuths.iter().enumerate() {
             let flat = tape.record(|rec| {
@@ -356,6 +357,9 @@ impl<'a> TrimEquations<'a> {
                 }
             }
         }
+        kept::keep(accumulation);
+        kept::keep(tape);
+        kept::keep(work);
         gradients
     }
 
