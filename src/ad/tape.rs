@@ -1486,6 +1486,11 @@ mod tests {
 
     /// Points on either side of the branches (abs, clamp) inside every domain.
     const POINTS: [(f64, f64); 2] = [(0.6, -0.35), (-0.45, 0.8)];
+
+    /// The bits of each number: a comparison that holds only bit for bit.
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
     /// The direction of the second-order checks.
     const DIRECTION: [f64; 2] = [0.8, -1.3];
 
@@ -1586,8 +1591,8 @@ mod tests {
                 for part in 0..2 {
                     let (a, b) = (real.input_adjoints(part), complex.input_adjoints(part));
                     assert_eq!(
-                        a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                        b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        bits(a),
+                        bits(b),
                         "{case}, {other} at ({x0}, {y0}), part {part}: {a:?} against {b:?}"
                     );
                 }
@@ -1636,8 +1641,8 @@ mod tests {
                             paired.input_adjoints_of(p, part),
                         );
                         assert_eq!(
-                            a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                            b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            bits(a),
+                            bits(b),
                             "{case}, {other} at ({x0}, {y0}), output {p}, part {part}: {a:?} against {b:?}"
                         );
                     }
@@ -1654,7 +1659,8 @@ mod tests {
     /// tape, and a value of the old recording is refused.
     #[test]
     fn dropping_what_reaches_no_output_changes_no_sweep() {
-        let bits = |v: &[f64]| v.iter().map(|x| (x + 0.0).to_bits()).collect::<Vec<_>>();
+        // −0 and +0 alike: a dropped operation passed on zeros
+        let bits = |v: &[f64]| bits(&v.iter().map(|x| x + 0.0).collect::<Vec<_>>());
         let (mut full, mut kept) = (Tape::<0>::new(), Tape::<0>::new());
         let (mut real_full, mut real_kept) = (
             SecondOrderWork::<2, 2>::default(),
