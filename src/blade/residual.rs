@@ -200,6 +200,7 @@ pub fn blade_residual<S: Scalar, A: AppliedSectionLoads<S> + ?Sized>(
 ) -> BladeLoads<S> {
     let mut loads = BladeLoads::default();
     let mut uf_start = Jet::zero();
+    let frame = frame.kinematics();
     for (e, el) in blade.elements.iter().enumerate() {
         let dofs = blade.element_dofs(e);
         let (q, qd, qdd) = (
@@ -230,7 +231,7 @@ pub fn blade_residual<S: Scalar, A: AppliedSectionLoads<S> + ?Sized>(
                 theta_g: theta_control + Jet::constant(S::constant(el.twist[g])),
                 uf: uf_start - partial.scale(0.5),
             };
-            let motion = section_motion(&jets, frame);
+            let motion = section_motion(&jets, &frame);
             let inertia = inertia_of_motion(&motion, &mass);
             let ext = applied.section_loads(e, g, el, &motion);
             let w = GAUSS_W[g] * l;
@@ -342,6 +343,7 @@ pub fn undeformed_element_matrices(
         );
         blade.elements.len()
     ];
+    let kinematics = frame.kinematics();
     let mut outboard = 0.0;
     for (e, el) in blade.elements.iter().enumerate().rev() {
         let l = el.length;
@@ -361,7 +363,7 @@ pub fn undeformed_element_matrices(
                 uf: Jet::ZERO,
             };
             let loads = |sigma: [Jet; 5]| {
-                inertia_of_motion(&section_motion(&at(sigma), frame), &mass).generalized
+                inertia_of_motion(&section_motion(&at(sigma), &kinematics), &mass).generalized
             };
             let base = loads([Jet::ZERO; 5]);
             // section derivatives, column m: ∂s/∂σ_m (with the tension) and ∂s/∂σ̈_m

@@ -11,7 +11,7 @@
 //! section for the section variables s = (v, v′, w, w′, φ); the foreshortening
 //! u_f's share goes through the axial force (see `residual`).
 
-use super::jet::{Jet, JetMat, JetVec, jmat_vec, jvec_add, second, value};
+use super::jet::{Jet, JetMat, JetVec, second, value};
 use crate::ad::Scalar;
 
 /// Motion of the blade frame: its origin's inertial position and its
@@ -145,35 +145,142 @@ impl<S: Scalar> SectionMotion<S> {
         ];
         (d0, d_eta, d_zeta)
     }
+
+    /// The nonzero parts of [`Self::virtual_displacements`]: the
+    /// elastic-axis point moves with v (along e_y) and w (e_z) alone, and
+    /// the axes turn with v′, w′ and φ alone (∂e_η/∂φ = e_ζ,
+    /// ∂e_ζ/∂φ = −e_η), so a load's products with those zeros and ones are
+    /// left out: the same numbers, fewer operations of the scalar.
+    #[inline]
+    pub fn virtual_rotations(&self) -> VirtualRotations<S> {
+        let (vp, wp) = (self.vp, self.wp);
+        let (sn, cs) = (self.sin_theta1, self.cos_theta1);
+        VirtualRotations {
+            eta_vp: [-cs, -vp * cs - wp * sn],
+            eta_wp: [-sn, -vp * sn, -wp * sn],
+            zeta_vp: [sn, vp * sn - wp * cs],
+            zeta_wp: [-cs, -vp * cs, -wp * cs],
+        }
+    }
+}
+
+/// ∂e_η/∂s and ∂e_ζ/∂s for s = v′ (their z parts are zero) and s = w′
+/// ([`SectionMotion::virtual_rotations`]).
+#[derive(Debug, Clone, Copy)]
+pub struct VirtualRotations<S = f64> {
+    pub eta_vp: [S; 2],
+    pub eta_wp: [S; 3],
+    pub zeta_vp: [S; 2],
+    pub zeta_wp: [S; 3],
+}
+
+/// a · b over the first two components (b's third is zero).
+#[inline]
+pub(crate) fn dot2<S: Scalar>(a: &[S; 3], b: &[S; 2]) -> S {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// The blade frame's motion in its own axes, what every section's kinematics
+/// needs of it (docs/model.md §3.3, step 3). With R(τ) the frame's
+/// orientation and o(τ) its origin, a point at r(τ) in blade axes is at
+/// p = o + R r, so in blade axes (R₀ᵀR₀ = I: R is a rotation for every state)
+///
+/// ```text
+/// R₀ᵀ p′     = R₀ᵀo′ + ω × r + r′
+/// R₀ᵀ(p″−g)  = R₀ᵀ(o″ − g) + (R₀ᵀR″) r + 2 ω × r′ + r″
+/// ```
+///
+/// with [ω×] = R₀ᵀR′ the frame's angular velocity in its own axes. Formed
+/// once per frame, these cost a section 57 products where rotating each
+/// point's jets into the inertial frame and back cost 207.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameKinematics<S = f64> {
+    /// ω: [ω×] = R₀ᵀR′, the skew part taken (R₀ᵀR′ is skew for a rotation).
+    pub angular_velocity: [S; 3],
+    /// 2ω, for the Coriolis term.
+    pub coriolis: [S; 3],
+    /// R₀ᵀR″ = [ω̇×] + [ω×]².
+    pub angular_acceleration: [[S; 3]; 3],
+    /// R₀ᵀo′: the origin's velocity.
+    pub origin_velocity: [S; 3],
+    /// R₀ᵀ(o″ − g): the origin's acceleration less gravity.
+    pub origin_acceleration: [S; 3],
+}
+
+impl<S: Scalar> FrameMotion<S> {
+    /// The frame's motion in blade axes ([`FrameKinematics`]).
+    pub fn kinematics(&self) -> FrameKinematics<S> {
+        let r = &self.rotation;
+        // R₀ᵀ M for M the τ-derivative parts of R
+        let rt_m = |part: fn(&Jet<S>) -> S| -> [[S; 3]; 3] {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    r[0][i].v * part(&r[0][j])
+                        + r[1][i].v * part(&r[1][j])
+                        + r[2][i].v * part(&r[2][j])
+                })
+            })
+        };
+        let rt = |a: [S; 3]| -> [S; 3] {
+            std::array::from_fn(|j| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2])
+        };
+        let w = rt_m(|j| j.d1);
+        let angular_velocity = [
+            (w[2][1] - w[1][2]) * 0.5,
+            (w[0][2] - w[2][0]) * 0.5,
+            (w[1][0] - w[0][1]) * 0.5,
+        ];
+        let o = &self.origin;
+        let g = self.gravity;
+        FrameKinematics {
+            angular_velocity,
+            coriolis: angular_velocity.map(|x| x * 2.0),
+            angular_acceleration: rt_m(|j| j.d2),
+            origin_velocity: rt([o[0].d1, o[1].d1, o[2].d1]),
+            origin_acceleration: rt([o[0].d2 - g[0], o[1].d2 - g[1], o[2].d2 - g[2]]),
+        }
+    }
+}
+
+impl<S: Scalar> FrameKinematics<S> {
+    /// Velocity of a point moving as `r` in blade axes, without the origin's.
+    #[inline]
+    fn velocity(&self, r: &JetVec<S>) -> [S; 3] {
+        let w = cross(&self.angular_velocity, &value(r));
+        [w[0] + r[0].d1, w[1] + r[1].d1, w[2] + r[2].d1]
+    }
+
+    /// Acceleration of a point moving as `r` in blade axes, without the origin's.
+    #[inline]
+    fn acceleration(&self, r: &JetVec<S>) -> [S; 3] {
+        let x = value(r);
+        let m = &self.angular_acceleration;
+        let c = cross(&self.coriolis, &[r[0].d1, r[1].d1, r[2].d1]);
+        let a = second(r);
+        std::array::from_fn(|i| m[i][0] * x[0] + m[i][1] * x[1] + m[i][2] * x[2] + c[i] + a[i])
+    }
 }
 
 /// Section kinematics from the jets and the frame motion (docs/model.md §3.3, steps 2-3).
 #[inline]
-pub fn section_motion<S: Scalar>(s: &SectionJets<S>, frame: &FrameMotion<S>) -> SectionMotion<S> {
+pub fn section_motion<S: Scalar>(
+    s: &SectionJets<S>,
+    frame: &FrameKinematics<S>,
+) -> SectionMotion<S> {
     let theta1 = s.theta_g + s.phi;
     let (sin_theta1, cos_theta1) = theta1.sin_cos();
     let (e_eta, e_zeta) = section_axes_of(s.vp, s.wp, sin_theta1, cos_theta1);
     let r0 = [Jet::constant(S::constant(s.x)) + s.uf, s.v, s.w];
-    let p0 = jvec_add(&frame.origin, &jmat_vec(&frame.rotation, &r0));
-    let p_eta = jmat_vec(&frame.rotation, &e_eta);
-    let p_zeta = jmat_vec(&frame.rotation, &e_zeta);
-    let r = &frame.rotation;
-    let rt = |a: [S; 3]| -> [S; 3] {
-        let column = |j: usize| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2];
-        [column(0), column(1), column(2)]
-    };
-    let first = |x: &JetVec<S>| [x[0].d1, x[1].d1, x[2].d1];
-    let a0_in = second(&p0);
-    let g = frame.gravity;
+    let add = |a: [S; 3], b: [S; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
     SectionMotion {
         r0: value(&r0),
         e_eta: value(&e_eta),
         e_zeta: value(&e_zeta),
-        a0: rt([a0_in[0] - g[0], a0_in[1] - g[1], a0_in[2] - g[2]]),
-        a_eta: rt(second(&p_eta)),
-        a_zeta: rt(second(&p_zeta)),
-        velocity: rt(first(&p0)),
-        velocity_eta: rt(first(&p_eta)),
+        a0: add(frame.origin_acceleration, frame.acceleration(&r0)),
+        a_eta: frame.acceleration(&e_eta),
+        a_zeta: frame.acceleration(&e_zeta),
+        velocity: add(frame.origin_velocity, frame.velocity(&r0)),
+        velocity_eta: frame.velocity(&e_eta),
         theta1: theta1.v,
         sin_theta1: sin_theta1.v,
         cos_theta1: cos_theta1.v,
@@ -215,24 +322,28 @@ pub fn section_inertia<S: Scalar>(
     mass: &SectionMass,
     frame: &FrameMotion<S>,
 ) -> SectionInertia<S> {
-    inertia_of_motion(&section_motion(s, frame), mass)
+    inertia_of_motion(&section_motion(s, &frame.kinematics()), mass)
 }
 
 /// Section inertia from precomputed kinematics.
 #[inline]
 pub fn inertia_of_motion<S: Scalar>(k: &SectionMotion<S>, mass: &SectionMass) -> SectionInertia<S> {
-    let (d0, d_eta, d_zeta) = k.virtual_displacements();
+    let t = k.virtual_rotations();
     let (a0, a_eta, a_zeta) = (k.a0, k.a_eta, k.a_zeta);
     let m = mass.mass;
     let me = m * mass.cg_offset;
     let m22 = m * mass.k_m2 * mass.k_m2;
     let m11 = m * mass.k_m1 * mass.k_m1;
-    let generalized = std::array::from_fn(|i| {
-        dot(&a0, &d0[i]) * m
-            + (dot(&a0, &d_eta[i]) + dot(&a_eta, &d0[i])) * me
-            + dot(&a_eta, &d_eta[i]) * m22
-            + dot(&a_zeta, &d_zeta[i]) * m11
-    });
+    // m a₀·d₀ + m e_g (a₀·d_η + a_η·d₀) + m k_m2² a_η·d_η + m k_m1² a_ζ·d_ζ
+    // over the nonzero parts (d₀ = e_y, e_z for v, w; d_η, d_ζ for v′, w′, φ)
+    let neg_eta = [-k.e_eta[0], -k.e_eta[1], -k.e_eta[2]];
+    let generalized = [
+        a0[1] * m + a_eta[1] * me,
+        dot2(&a0, &t.eta_vp) * me + dot2(&a_eta, &t.eta_vp) * m22 + dot2(&a_zeta, &t.zeta_vp) * m11,
+        a0[2] * m + a_eta[2] * me,
+        dot(&a0, &t.eta_wp) * me + dot(&a_eta, &t.eta_wp) * m22 + dot(&a_zeta, &t.zeta_wp) * m11,
+        dot(&a0, &k.e_zeta) * me + dot(&a_eta, &k.e_zeta) * m22 + dot(&a_zeta, &neg_eta) * m11,
+    ];
     let force = std::array::from_fn(|i| a0[i] * m + a_eta[i] * me);
     let c1 = cross(&k.r0, &a0);
     let c2 = cross(&k.r0, &a_eta);
@@ -279,6 +390,109 @@ mod tests {
         for i in 0..3 {
             assert!((a[i].v - t[1][i]).abs() < 1e-15);
             assert!((b[i].v - t[2][i]).abs() < 1e-15);
+        }
+    }
+
+    /// A general frame motion, three rotations (spin, flap, spin) each
+    /// moving with its own rate and acceleration and an accelerating
+    /// origin, and a deflected, twisting section: every jet part nonzero.
+    fn moving_frame_and_section() -> (FrameMotion, SectionJets) {
+        use super::super::jet::{jmat_mul, rot_flap, rot_z};
+        let rotation = jmat_mul(
+            &rot_z(Jet::new(0.7, 40.0, 3.0)),
+            &jmat_mul(
+                &rot_flap(Jet::new(0.04, 0.8, -20.0)),
+                &rot_z(Jet::new(-0.3, 2.0, 5.0)),
+            ),
+        );
+        let frame = FrameMotion {
+            origin: [
+                Jet::new(0.3, 60.0, 1.5),
+                Jet::new(-0.2, 2.0, -0.7),
+                Jet::new(1.1, -3.0, 9.0),
+            ],
+            rotation,
+            gravity: [0.0, 0.0, 9.81],
+        };
+        let section = SectionJets {
+            x: 3.1,
+            v: Jet::new(0.02, 0.5, -30.0),
+            vp: Jet::new(0.01, 0.2, -8.0),
+            w: Jet::new(0.15, -1.2, 50.0),
+            wp: Jet::new(0.06, -0.4, 12.0),
+            phi: Jet::new(-0.02, 0.9, -40.0),
+            theta_g: Jet::new(0.2, -0.3, 15.0),
+            uf: Jet::new(-0.004, 0.01, -0.3),
+        };
+        (frame, section)
+    }
+
+    /// The kinematics in blade axes against their definition: each point's
+    /// jets rotated into the inertial frame (P = o + R r, differentiated by
+    /// the jets' own arithmetic) and its velocity and acceleration less
+    /// gravity rotated back ([`moving_frame_and_section`]).
+    #[test]
+    fn kinematics_in_blade_axes_are_the_inertial_ones_rotated_back() {
+        use super::super::jet::{jmat_vec, jvec_add};
+        let (frame, s) = moving_frame_and_section();
+        let k = section_motion(&s, &frame.kinematics());
+        let r = &frame.rotation;
+        let rt = |a: [f64; 3]| -> [f64; 3] {
+            std::array::from_fn(|j| r[0][j].v * a[0] + r[1][j].v * a[1] + r[2][j].v * a[2])
+        };
+        let theta1 = s.theta_g + s.phi;
+        let (e_eta, e_zeta) = section_axes(s.vp, s.wp, theta1);
+        let r0 = [Jet::constant(s.x) + s.uf, s.v, s.w];
+        let p0 = jvec_add(&frame.origin, &jmat_vec(r, &r0));
+        let (p_eta, p_zeta) = (jmat_vec(r, &e_eta), jmat_vec(r, &e_zeta));
+        let first = |x: &JetVec| [x[0].d1, x[1].d1, x[2].d1];
+        let g = frame.gravity;
+        let a0 = second(&p0);
+        let expected = [
+            (k.a0, rt([a0[0] - g[0], a0[1] - g[1], a0[2] - g[2]]), "a0"),
+            (k.a_eta, rt(second(&p_eta)), "a_eta"),
+            (k.a_zeta, rt(second(&p_zeta)), "a_zeta"),
+            (k.velocity, rt(first(&p0)), "velocity"),
+            (k.velocity_eta, rt(first(&p_eta)), "velocity_eta"),
+        ];
+        for (got, want, what) in expected {
+            let scale = want.iter().fold(1.0f64, |a, x| a.max(x.abs()));
+            for i in 0..3 {
+                assert!(
+                    (got[i] - want[i]).abs() < 1e-13 * scale,
+                    "{what}[{i}]: {} against {}",
+                    got[i],
+                    want[i]
+                );
+            }
+        }
+    }
+
+    /// The inertial loads from the virtual displacements' nonzero parts are
+    /// those of the full ∂r/∂s, ∂e_η/∂s, ∂e_ζ/∂s, bit for bit: a product
+    /// with a structural 0 or 1 adds nothing.
+    #[test]
+    fn nonzero_parts_give_the_loads_of_the_full_virtual_displacements() {
+        let (frame, s) = moving_frame_and_section();
+        let k = section_motion(&s, &frame.kinematics());
+        let mass = SectionMass {
+            mass: 6.5,
+            cg_offset: 0.03,
+            k_m1: 0.012,
+            k_m2: 0.08,
+        };
+        let got = inertia_of_motion(&k, &mass).generalized;
+        let (d0, d_eta, d_zeta) = k.virtual_displacements();
+        let m = mass.mass;
+        let me = m * mass.cg_offset;
+        let m22 = m * mass.k_m2 * mass.k_m2;
+        let m11 = m * mass.k_m1 * mass.k_m1;
+        for i in 0..5 {
+            let full = dot(&k.a0, &d0[i]) * m
+                + (dot(&k.a0, &d_eta[i]) + dot(&k.a_eta, &d0[i])) * me
+                + dot(&k.a_eta, &d_eta[i]) * m22
+                + dot(&k.a_zeta, &d_zeta[i]) * m11;
+            assert_eq!(got[i].to_bits(), full.to_bits(), "generalized load {i}");
         }
     }
 

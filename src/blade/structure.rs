@@ -102,11 +102,16 @@ fn strains(el: &Element, xi: f64, q: &ElementVector) -> Strains {
 fn strains_of<S: Scalar>(shape: &ElementShape, q: &[S; ELEMENT_DOFS]) -> Strains<S> {
     let s = shape.interpolate(q);
     let mut b = [[0.0; ELEMENT_DOFS]; 5];
-    b[0][..4].copy_from_slice(&shape.hermite.ddh);
-    b[1][4..8].copy_from_slice(&shape.hermite.ddh);
-    b[2][8..].copy_from_slice(&shape.quadratic.n);
-    b[3][8..].copy_from_slice(&shape.quadratic.dn);
-    b[4][4..8].copy_from_slice(&shape.hermite.dh);
+    let rows: [&[f64]; 5] = [
+        &shape.hermite.ddh,
+        &shape.hermite.ddh,
+        &shape.quadratic.n,
+        &shape.quadratic.dn,
+        &shape.hermite.dh,
+    ];
+    for ((row, dofs), values) in b.iter_mut().zip(STRAIN_DOFS).zip(rows) {
+        row[dofs].copy_from_slice(values);
+    }
     Strains {
         e: [s.vpp, s.wpp, s.phi, s.phip, s.wp],
         b,
@@ -118,25 +123,31 @@ const EI_FLAP: usize = 1;
 const EI_LAG: usize = 2;
 
 /// The gradients of the three energy parts (order GJ, EI_flap, EI_lag) with
-/// respect to e = (v″, w″, φ, φ′, w′), with (sin θ₁, cos θ₁) of θ₁ = θ_G + φ.
+/// respect to e = (v″, w″, φ, φ′, w′), with (sin θ₁, cos θ₁) of θ₁ = θ_G + φ:
+/// their entries on [`GRADIENT_ROWS`] (the others are zero).
 #[inline]
-fn energy_gradient<S: Scalar>(e: &[S; 5], (s, c): (S, S)) -> [[S; 5]; 3] {
+fn energy_gradient<S: Scalar>(e: &[S; 5], (s, c): (S, S)) -> [[S; 3]; 3] {
     let [vpp, wpp, _phi, _phip, wp] = *e;
     let k2 = vpp * c + wpp * s;
     let k3 = wpp * c - vpp * s;
     let tau = e[3] + vpp * wp;
-    let (o, one) = (S::zero(), S::constant(1.0));
-    let dk2 = [c, s, k3, o, o];
-    let dk3 = [-s, c, -k2, o, o];
-    let dtau = [wp, o, o, one, vpp];
-    let mut grad = [[o; 5]; 3];
-    for i in 0..5 {
-        grad[EI_LAG][i] = k2 * dk2[i];
-        grad[EI_FLAP][i] = k3 * dk3[i];
-        grad[GJ][i] = tau * dtau[i];
-    }
+    let mut grad = [[S::zero(); 3]; 3];
+    // κ₂ = v″c + w″s: ∂κ₂/∂e = (c, s, κ₃, 0, 0); κ₃: (−s, c, −κ₂, 0, 0);
+    // τ = φ′ + v″w′: (w′, 0, 0, 1, v″)
+    grad[EI_LAG] = [k2 * c, k2 * s, k2 * k3];
+    grad[EI_FLAP] = [k3 * -s, k3 * c, k3 * -k2];
+    grad[GJ] = [tau * wp, tau, tau * vpp];
     grad
 }
+
+/// The strain measures each energy part's gradient has entries on
+/// (order GJ, EI_flap, EI_lag; [`energy_gradient`]).
+const GRADIENT_ROWS: [[usize; 3]; 3] = [[0, 3, 4], [0, 1, 2], [0, 1, 2]];
+
+/// The DOFs each strain measure's row of B has entries on ([`strains_of`]:
+/// v″ and w′ on the flap or lag Hermite DOFs, w″ on the flap ones, φ and φ′
+/// on the torsion DOFs).
+const STRAIN_DOFS: [std::ops::Range<usize>; 5] = [0..4, 4..8, 8..11, 8..11, 4..8];
 
 /// Hessians of the three energy parts (order GJ, EI_flap, EI_lag) with
 /// respect to e = (v″, w″, φ, φ′, w′) at pitch θ_G.
@@ -199,11 +210,14 @@ fn structural_parts_with<S: Scalar>(
         let st = strains_of(&shapes[g], q);
         let grad = energy_gradient(&st.e, angle(g, &st));
         let w = GAUSS_W[g] * el.length;
+        // Σ_i ∂U_k/∂e_i B_i over the nonzero entries of both (a product
+        // with a zero adds nothing)
         for (k, part) in parts.iter_mut().enumerate() {
-            for (i, row) in st.b.iter().enumerate() {
-                let gi = grad[k][i] * w;
+            for (&i, gradient) in GRADIENT_ROWS[k].iter().zip(&grad[k]) {
+                let gi = *gradient * w;
                 if gi != S::zero() {
-                    for (pj, bij) in part.iter_mut().zip(row) {
+                    let dofs = STRAIN_DOFS[i].clone();
+                    for (pj, bij) in part[dofs.clone()].iter_mut().zip(&st.b[i][dofs]) {
                         *pj += gi * *bij;
                     }
                 }

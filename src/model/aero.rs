@@ -13,7 +13,7 @@ use crate::ad::Scalar;
 use crate::aero::airfoil::TableCoefficients;
 use crate::blade::discretization::Element;
 use crate::blade::residual::AppliedSectionLoads;
-use crate::blade::section::{SectionLoads, SectionMotion, cross, dot};
+use crate::blade::section::{SectionLoads, SectionMotion, cross, dot, dot2};
 
 /// Section coefficients (c_l, c_d, c_m about the aerodynamic centre) versus
 /// angle of attack (rad) and Mach number, given near a point as functions a
@@ -173,16 +173,25 @@ impl<S: Scalar> AppliedSectionLoads<S> for BladeAerodynamics<'_, S> {
         let force: [S; 3] = std::array::from_fn(|i| f_eta * m.e_eta[i] + f_zeta * m.e_zeta[i]);
         let pitch_moment = q * chord * chord * cm;
         // virtual work at the aerodynamic centre r0 + η_ac e_η, moment on δφ
-        let (d0, d_eta, _) = m.virtual_displacements();
-        let mut generalized: [S; 5] = std::array::from_fn(|k| {
-            let d: [S; 3] = std::array::from_fn(|i| d0[k][i] + d_eta[k][i] * eta_ac);
-            dot(&force, &d)
-        });
-        generalized[4] += pitch_moment;
+        // (the nonzero parts of ∂r/∂s + η_ac ∂e_η/∂s: d₀ = e_y, e_z for v, w)
+        let t = m.virtual_rotations();
+        let at_ac2 = |d: &[S; 2]| [d[0] * eta_ac, d[1] * eta_ac];
+        let at_ac3 = |d: &[S; 3]| [d[0] * eta_ac, d[1] * eta_ac, d[2] * eta_ac];
+        let generalized = [
+            force[1],
+            dot2(&force, &at_ac2(&t.eta_vp)),
+            force[2],
+            dot(&force, &at_ac3(&t.eta_wp)),
+            dot(&force, &at_ac3(&m.e_zeta)) + pitch_moment,
+        ];
         let r_ac: [S; 3] = std::array::from_fn(|i| m.r0[i] + m.e_eta[i] * eta_ac);
         let arm = cross(&r_ac, &force);
-        let axis = [S::constant(1.0), m.vp, m.wp];
-        let moment = std::array::from_fn(|i| arm[i] + pitch_moment * axis[i]);
+        // the pitch moment about the deformed x axis (1, v′, w′)
+        let moment = [
+            arm[0] + pitch_moment,
+            arm[1] + pitch_moment * m.vp,
+            arm[2] + pitch_moment * m.wp,
+        ];
         SectionLoads {
             generalized,
             force,
