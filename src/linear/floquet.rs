@@ -1043,9 +1043,6 @@ pub fn expm(a: &Mat<f64>) -> Mat<f64> {
     const THETA_13: f64 = 5.371920351148152;
     let n = a.nrows();
     let norm = one_norm(a);
-    if std::env::var("FLQ_DEBUG").is_ok() {
-        eprintln!("expm norm {norm:.3}");
-    }
     let eye = Mat::<f64>::identity(n, n);
     for (m, theta) in THETA {
         if norm <= theta {

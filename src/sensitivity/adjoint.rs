@@ -660,70 +660,76 @@ impl AdjointPasses {
         run: &impl Independent,
     ) -> Vec<FunctionalGradient> {
         let factors = &lanes.factors;
-        let rank = factors
-            .iter()
-            .flatten()
-            .map(|f| f.lanes.ncols())
-            .max()
-            .unwrap_or(0)
-            .max(1);
-        let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
-        with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| run
-            .map(factors.len(), |f| kept::with_kept(
-                |work| self.functional_gradient::<C>(&factors[f], work)
-            )))
+        run.map(factors.len(), |f| self.functional_gradient(&factors[f]))
     }
 
     /// One functional's gradient ([`Self::functional_gradients`]) from its
-    /// factors at each representative azimuth: per C of its lanes one
-    /// replay and one sweep.
-    fn functional_gradient<const C: usize>(
-        &self,
-        factors: &[FunctionalFactors],
-        work: &mut SecondOrderWork<C, 1>,
-    ) -> FunctionalGradient {
-        let (ny, ns) = (self.n_unknowns, self.n_shapes);
-        let mut input_lanes: Vec<[f64; C]> = Vec::new();
-        let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
+    /// factors at each representative azimuth: per C of its lanes there one
+    /// replay and one sweep, C the fewest lanes that take its rank there
+    /// in as few replays (a replay and a sweep cost about as many lanes as
+    /// they carry, used or not: a rank-2 functional's replays carry 2).
+    fn functional_gradient(&self, factors: &[FunctionalFactors]) -> FunctionalGradient {
         let mut out = FunctionalGradient {
-            unknowns: vec![0.0; ny],
-            shapes: vec![0.0; ns],
+            unknowns: vec![0.0; self.n_unknowns],
+            shapes: vec![0.0; self.n_shapes],
         };
         for (rec, f) in self.azimuths.iter().zip(factors) {
             let rank = f.lanes.ncols();
-            for first in (0..rank).step_by(C) {
-                let count = C.min(rank - first);
-                input_lanes.clear();
-                input_lanes.resize(ny + ns, [0.0; C]);
-                input_lanes.extend((0..f.lanes.nrows()).map(|q| {
-                    let mut lane = [0.0; C];
-                    for (l, v) in lane.iter_mut().take(count).enumerate() {
-                        *v = f.lanes[(q, first + l)];
-                    }
-                    lane
-                }));
-                rec.tape.second_order(&input_lanes, work);
-                seeds.clear();
-                seeds.extend(rec.residual.iter().enumerate().map(|(k, &row)| {
-                    let mut seed = [[0.0; C]; 1];
-                    for (l, v) in seed[0].iter_mut().take(count).enumerate() {
-                        *v = f.seeds[(k, first + l)];
-                    }
-                    (row, seed)
-                }));
-                rec.tape.second_order_sweep(&seeds, work);
-                let g = work.input_adjoints(0);
-                out.unknowns
-                    .iter_mut()
-                    .zip(&g[..ny])
-                    .for_each(|(a, b)| *a += b);
-                out.shapes
-                    .iter_mut()
-                    .zip(&g[ny..ny + ns])
-                    .for_each(|(a, b)| *a += b);
+            if rank == 0 {
+                continue;
             }
+            let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
+            with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| {
+                kept::with_kept(|work| self.add_functional_gradient::<C>(rec, f, work, &mut out))
+            })
         }
         out
+    }
+
+    /// Adds to `out` the gradient of a functional's products at one
+    /// representative azimuth, its factors there `f`, C lanes a replay.
+    fn add_functional_gradient<const C: usize>(
+        &self,
+        rec: &AzimuthRecording,
+        f: &FunctionalFactors,
+        work: &mut SecondOrderWork<C, 1>,
+        out: &mut FunctionalGradient,
+    ) {
+        let (ny, ns) = (self.n_unknowns, self.n_shapes);
+        let mut input_lanes: Vec<[f64; C]> = Vec::new();
+        let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
+        let rank = f.lanes.ncols();
+        for first in (0..rank).step_by(C) {
+            let count = C.min(rank - first);
+            input_lanes.clear();
+            input_lanes.resize(ny + ns, [0.0; C]);
+            input_lanes.extend((0..f.lanes.nrows()).map(|q| {
+                let mut lane = [0.0; C];
+                for (l, v) in lane.iter_mut().take(count).enumerate() {
+                    *v = f.lanes[(q, first + l)];
+                }
+                lane
+            }));
+            rec.tape.second_order(&input_lanes, work);
+            seeds.clear();
+            seeds.extend(rec.residual.iter().enumerate().map(|(k, &row)| {
+                let mut seed = [[0.0; C]; 1];
+                for (l, v) in seed[0].iter_mut().take(count).enumerate() {
+                    *v = f.seeds[(k, first + l)];
+                }
+                (row, seed)
+            }));
+            rec.tape.second_order_sweep(&seeds, work);
+            let g = work.input_adjoints(0);
+            out.unknowns
+                .iter_mut()
+                .zip(&g[..ny])
+                .for_each(|(a, b)| *a += b);
+            out.shapes
+                .iter_mut()
+                .zip(&g[ny..ny + ns])
+                .for_each(|(a, b)| *a += b);
+        }
     }
 }
 
