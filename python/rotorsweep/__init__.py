@@ -130,7 +130,7 @@ def spec_toml(spec: Mapping[str, Any]) -> str:
 
 
 def _frames(tables) -> dict[str, pl.DataFrame]:
-    return {name: pl.read_parquet(io.BytesIO(data)) for name, data in tables}
+    return {name: pl.read_ipc_stream(io.BytesIO(data)) for name, data in tables}
 
 
 def analyze(

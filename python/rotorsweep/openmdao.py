@@ -328,8 +328,7 @@ class RotorsweepComponent(om.ExplicitComponent):
             r.values[o.name] = float(value)
             if not partials or not o.partials:
                 continue
-            for d in self._dvs:
-                r.partials[(o.name, d["name"])] = self._partial(t, o, row, d, float(x[d["name"]]), grad)
+            r.partials.update(self._partials(t, o, row, x, grad))
         self._cache = {key: r}  # the last design: compute_partials follows compute
         if cached is None:
             self.history.append({"x": xs.copy(), **r.values})
@@ -350,24 +349,34 @@ class RotorsweepComponent(om.ExplicitComponent):
             row = t["trim"]
         return row
 
-    def _partial(self, t: dict, o: _Output, row: pl.DataFrame, d: dict, scale: float, method: str) -> float:
+    def _partials(self, t: dict, o: _Output, row: pl.DataFrame, x: Mapping[str, float],
+                  method: str) -> dict[tuple[str, str], float]:
+        """∂o/∂s of every design variable s: the rows of output ``o`` in its
+        sensitivity table, selected once, then each variable's span sum."""
         if o.table == "trim":
             if method == "semi_analytical":
-                return 0.0  # the semi-analytical derivatives freeze the trim
+                # the semi-analytical derivatives freeze the trim
+                return {(o.name, d["name"]): 0.0 for d in self._dvs}
             s = t["trim_sensitivities"]
         elif o.table == "poles":
             s = t["pole_sensitivities"].filter((pl.col("pole") == row["pole"][0]) & (pl.col("method") == method))
         else:
             s = t["hq_sensitivities"].filter((pl.col("axis") == o.key) & (pl.col("method") == method))
-        s = s.filter(pl.col("parameter") == d["parameter"])
-        spans = self._entries(d)
-        s = s.filter(pl.any_horizontal([(pl.col("element") == a) & (pl.col("element_last") == b) for a, b in spans]))
-        if s.height != len(spans):
-            raise RotorsweepError(f"no {method} sensitivities of `{o.name}` to {d['parameter']}")
-        g = s[o.deriv_col]
-        if g.null_count():
-            raise om.AnalysisError(f"rotorsweep: a {method} derivative of `{o.name}` is null")
-        return float(g.sum()) * o.factor / scale
+        # (parameter, element, element_last) -> [(row, derivative)], in table order
+        rows: dict[tuple, list] = {}
+        columns = (s[c].to_list() for c in ("parameter", "element", "element_last", o.deriv_col))
+        for i, (p, a, b, g) in enumerate(zip(*columns)):
+            rows.setdefault((p, a, b), []).append((i, g))
+        partials = {}
+        for d in self._dvs:
+            spans = self._entries(d)
+            found = sorted(e for a, b in spans for e in rows.get((d["parameter"], a, b), []))
+            if len(found) != len(spans):
+                raise RotorsweepError(f"no {method} sensitivities of `{o.name}` to {d['parameter']}")
+            if any(g is None for _, g in found):
+                raise om.AnalysisError(f"rotorsweep: a {method} derivative of `{o.name}` is null")
+            partials[(o.name, d["name"])] = sum(g for _, g in found) * o.factor / float(x[d["name"]])
+        return partials
 
     # -- OpenMDAO --------------------------------------------------------------
     def _x(self, inputs) -> dict:

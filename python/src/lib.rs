@@ -2,15 +2,16 @@
 //! as a Python dict (the keys of a TOML spec, docs/interface.md "Sweep spec"), writes
 //! it as TOML, validates it with the library's own reader ([`Spec::parse`], so every
 //! check and error message is the CLI's) and runs it with the sweep's in-memory entry
-//! point ([`sweep::analyse_in_memory`]): the tables come back as the bytes of Parquet
-//! files written with the dataset's writer properties, which the Python side reads
-//! with polars. The GIL is released while the analysis runs; `analyze_specs` runs
+//! point ([`sweep::analyse_in_memory`]): the tables come back as Arrow IPC streams
+//! (the record batches as they are, uncompressed), which the Python side reads with
+//! polars. A Parquet file per table cost about 1 ms to write and read again, more
+//! than the analysis itself for a call that stops at the hq step. The GIL is released while the analysis runs; `analyze_specs` runs
 //! several specs on the rayon pool in parallel.
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rayon::prelude::*;
-use rotorsweep::sweep::{self, Spec, StandardAnalysis, WriterSettings};
+use rotorsweep::sweep::{self, Spec, StandardAnalysis};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::{Arc, LazyLock, Mutex};
@@ -23,8 +24,16 @@ pyo3::create_exception!(
 );
 
 /// One analysis (and its cache of nominal designs: pole references and trim warm
-/// starts) for the life of the interpreter. Results do not depend on the cache.
-static ANALYSIS: LazyLock<StandardAnalysis> = LazyLock::new(StandardAnalysis::new);
+/// starts) for the life of the interpreter. Results do not depend on the cache. It
+/// keeps the pipeline runs of the last [`RECENT_RUNS`] baselines: an optimizer asks
+/// for a design's values, then for its gradient, and the second call reuses the
+/// first one's trim, linearization and ADS-33 metrics
+/// ([`StandardAnalysis::keeping_recent_runs`]).
+static ANALYSIS: LazyLock<StandardAnalysis> =
+    LazyLock::new(|| StandardAnalysis::keeping_recent_runs(RECENT_RUNS));
+
+/// Baselines whose runs the binding keeps: the speeds of a few designs.
+const RECENT_RUNS: usize = 8;
 
 /// The worker pools of `analyze_specs` by thread count, kept for the life of the
 /// interpreter. A pool's threads keep the total sensitivities' scratch (each
@@ -139,12 +148,16 @@ fn run(spec: &Spec) -> Result<Tables, String> {
     let tables = sweep::analyse_in_memory(spec, &*ANALYSIS).map_err(|e| e.to_string())?;
     tables
         .iter()
-        .map(|(name, batch)| {
-            sweep::parquet_bytes(name, batch, WriterSettings::default())
-                .map(|b| (*name, b))
-                .map_err(|e| e.to_string())
-        })
+        .map(|(name, batch)| ipc_stream(batch).map(|b| (*name, b)))
         .collect()
+}
+
+/// `batch` as the bytes of an Arrow IPC stream (schema, one batch, end).
+fn ipc_stream(batch: &arrow_array::RecordBatch) -> Result<Vec<u8>, String> {
+    let mut writer = arrow_ipc::writer::StreamWriter::try_new(Vec::new(), &batch.schema())
+        .map_err(|e| e.to_string())?;
+    writer.write(batch).map_err(|e| e.to_string())?;
+    writer.into_inner().map_err(|e| e.to_string())
 }
 
 fn to_python<'py>(py: Python<'py>, tables: Tables) -> PyResult<Bound<'py, PyList>> {
@@ -169,7 +182,7 @@ fn spec_toml(spec: &Bound<'_, PyAny>) -> PyResult<String> {
     spec_text(spec)
 }
 
-/// Runs every baseline of a spec dict; returns `[(table, parquet_bytes), …]`, the
+/// Runs every baseline of a spec dict; returns `[(table, arrow_ipc_stream), …]`, the
 /// analysis' tables then `baselines`.
 #[pyfunction]
 #[pyo3(signature = (spec, base_dir=None))]

@@ -17,6 +17,9 @@ use crate::pipeline::{
     PipelineOptions, Stage, StageTimings,
 };
 use crate::trim::TrimOptions;
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Outcome of a baseline (the `status` column).
@@ -193,15 +196,44 @@ pub trait BaselineAnalysis: Sync {
 /// speed ([`PoleReferences`]), which the analysis computes on first use and
 /// keeps (keyed by the nominal configuration and the analysis settings, so one
 /// `StandardAnalysis` may serve several runs).
+///
+/// An analysis made by [`StandardAnalysis::keeping_recent_runs`] also keeps the
+/// pipeline runs of its last baselines ([`RecentRuns`]) and reuses one when the same
+/// baseline comes again with the same settings.
 #[derive(Debug, Default)]
 pub struct StandardAnalysis {
     references: PoleReferences,
+    recent: Option<RecentRuns>,
 }
 
 impl StandardAnalysis {
     /// A standard analysis with an empty reference cache.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A standard analysis that keeps the pipeline runs (modes through the hq stage)
+    /// of its last `capacity` baselines and reuses one, instead of running the
+    /// pipeline again, when a baseline with the same configuration, design and
+    /// pipeline options is analysed again. That is what an optimizer does: it asks
+    /// for the values of a design (a spec through `hq`), then for the gradient of
+    /// the same design (through `sensitivities`), and the second call's trim,
+    /// linearization and ADS-33 metrics are the first one's. The tables are the
+    /// same as without the store, the stage timings of a reused run included
+    /// (they are those of the call that ran it). The Python binding uses it; a
+    /// sweep, whose baselines are all different, does not.
+    pub fn keeping_recent_runs(capacity: usize) -> Self {
+        StandardAnalysis {
+            references: PoleReferences::default(),
+            recent: Some(RecentRuns::new(capacity)),
+        }
+    }
+
+    /// How many baselines reused a kept run (0 without the store).
+    pub fn runs_reused(&self) -> usize {
+        self.recent
+            .as_ref()
+            .map_or(0, |r| r.reused.load(Ordering::Relaxed))
     }
 
     /// The run of a baseline through the linear stage by the steps of
@@ -218,6 +250,74 @@ impl StandardAnalysis {
         };
         pipeline.run_into_from(job.config, Stage::Linear, &mut run, start.as_deref())?;
         Ok(run)
+    }
+}
+
+/// The pipeline runs of the last baselines of a [`StandardAnalysis`], newest last,
+/// keyed by everything a run depends on: the configuration with its speed and design
+/// (as its file would be written, and the folder its tables are read from), the
+/// pipeline options, the trim warm start and the last stage.
+pub struct RecentRuns {
+    capacity: usize,
+    runs: Mutex<VecDeque<(String, Arc<BaselineRun>)>>,
+    reused: AtomicUsize,
+}
+
+impl std::fmt::Debug for RecentRuns {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.runs.lock().map(|r| r.len()).unwrap_or(0);
+        f.debug_struct("RecentRuns")
+            .field("capacity", &self.capacity)
+            .field("kept", &n)
+            .field("reused", &self.reused.load(Ordering::Relaxed))
+            .finish()
+    }
+}
+
+impl RecentRuns {
+    fn new(capacity: usize) -> Self {
+        RecentRuns {
+            capacity,
+            runs: Mutex::new(VecDeque::with_capacity(capacity)),
+            reused: AtomicUsize::new(0),
+        }
+    }
+
+    fn key(
+        config: &Configuration,
+        options: &PipelineOptions,
+        settings: &AnalysisSettings,
+        stage: Stage,
+    ) -> String {
+        format!(
+            "{}|{:?}|{options:?}|warm_start={}|{stage:?}",
+            serde_json::to_string(config).unwrap_or_default(),
+            config.source_dir,
+            settings.warm_start
+        )
+    }
+
+    /// The kept run of `key` (counted as reused).
+    fn get(&self, key: &str) -> Option<Arc<BaselineRun>> {
+        let runs = self.runs.lock().unwrap_or_else(|e| e.into_inner());
+        let run = runs.iter().find(|(k, _)| k == key).map(|(_, r)| r.clone());
+        if run.is_some() {
+            self.reused.fetch_add(1, Ordering::Relaxed);
+        }
+        run
+    }
+
+    /// Keeps `run` as the newest, dropping the oldest beyond the capacity.
+    fn keep(&self, key: String, run: Arc<BaselineRun>) {
+        if self.capacity == 0 {
+            return;
+        }
+        let mut runs = self.runs.lock().unwrap_or_else(|e| e.into_inner());
+        runs.retain(|(k, _)| *k != key);
+        while runs.len() >= self.capacity {
+            runs.pop_front();
+        }
+        runs.push_back((key, run));
     }
 }
 
@@ -319,20 +419,30 @@ impl BaselineAnalysis for StandardAnalysis {
         let settings = &job.spec.analysis;
         let (cfg, b) = (job.config, job.baseline.index);
         let pipeline = BaselinePipeline::new(pipeline_options(job.spec));
-        let mut run = BaselineRun::default();
-        // the nominal design's converged trim, shared by every design of this
-        // configuration and speed (the same start whatever the thread or shard)
-        let start = if settings.warm_start && settings.through >= Step::Trim {
-            self.references.trim_start(cfg, settings)
-        } else {
-            None
+        let stage = last_stage(settings.through);
+        let recent = self
+            .recent
+            .as_ref()
+            .map(|r| (r, RecentRuns::key(cfg, &pipeline.options, settings, stage)));
+        let (run, result) = match recent.as_ref().and_then(|(r, key)| r.get(key)) {
+            Some(run) => (run, Ok(())),
+            None => {
+                let mut run = BaselineRun::default();
+                // the nominal design's converged trim, shared by every design of this
+                // configuration and speed (the same start whatever the thread or shard)
+                let start = if settings.warm_start && settings.through >= Step::Trim {
+                    self.references.trim_start(cfg, settings)
+                } else {
+                    None
+                };
+                let result = pipeline.run_into_from(cfg, stage, &mut run, start.as_deref());
+                let run = Arc::new(run);
+                if let (Some((r, key)), Ok(())) = (recent, &result) {
+                    r.keep(key, run.clone());
+                }
+                (run, result)
+            }
         };
-        let result = pipeline.run_into_from(
-            cfg,
-            last_stage(settings.through),
-            &mut run,
-            start.as_deref(),
-        );
         // rows of every stage that completed, also when a later one failed
         out.record.set_timings(&run.timings);
         if let Some(m) = &run.modes {
