@@ -1257,3 +1257,120 @@ fn trim_shape_gradients_equal_forward_shape_derivatives() {
         );
     }
 }
+
+/// A transmission zero of a switch margin as an output of the sensitivities (a
+/// bilinear form of the model's change, `derivatives_with_forms`): on the adjoint
+/// route one pass, like a pole. Against an independent computation, its rate from
+/// the forward route's ∂A and ∂B of every parameter (`state_space_derivatives`,
+/// `ZeroSensitivity::rate`): every parameter of the BO-105 at 80 kt and the UH-60 at
+/// 120 kt within 1e-6 of the zero's scale (its largest rate over the parameters),
+/// on both routes; and the frozen (semi-analytical) form against the frozen ∂A, ∂B.
+/// The zeros are the axes' own switch candidates and, so that every axis has
+/// some, the channel's zero-like points z = −1 ± 2i (any z gives a bilinear form).
+#[test]
+fn transmission_zero_forms_equal_their_rates_from_the_state_space_derivatives() {
+    use rotorsweep::hq::{SwitchMeasure, ZeroSensitivity, attitude_channel, attitude_input_sign};
+    use rotorsweep::sensitivity::total::TotalMethod;
+    use rotorsweep::sensitivity::{BilinearForm, SemiAnalytical};
+    for (name, speed) in [("bo105", 80.0), ("uh60", 120.0)] {
+        let c = case(name, speed, &[]);
+        let n_el = c.heli.blade.elements.len();
+        let params: Vec<DesignParameter> = StiffnessProperty::ALL
+            .iter()
+            .flat_map(|&p| (1..=n_el).map(move |e| DesignParameter::new(p, e)))
+            .collect();
+        let n = c.lin.a.nrows();
+        let (mut zeros, mut forms, mut genuine) = (Vec::new(), Vec::new(), 0);
+        for (axis, e) in c.setup.axes.iter().zip(&c.eval.evaluations) {
+            let (input, output) = attitude_channel(*axis);
+            let sign = attitude_input_sign(input);
+            let b: Vec<f64> = (0..n).map(|i| sign * c.lin.b[(i, input)]).collect();
+            let out: Vec<f64> = (0..n).map(|i| f64::from(i == output)).collect();
+            let mut points = vec![faer::c64::new(-1.0, 2.0), faer::c64::new(-1.0, -2.0)];
+            for cand in &e.as_ref().unwrap().evaluation.metrics.switch_candidates {
+                if let SwitchMeasure::Zero(z) = cand.measure {
+                    points.push(z);
+                    genuine += 1;
+                }
+            }
+            for z in points {
+                let zero = ZeroSensitivity::new(c.lin.a.as_ref(), &b, &out, z);
+                let (a, x) = zero.form_vectors();
+                forms.push(BilinearForm::new(&a, &x, Some((input, sign))));
+                zeros.push((zero, input, sign));
+            }
+        }
+        let rate = |(zero, input, sign): &(ZeroSensitivity, usize, f64),
+                    d: &rotorsweep::sensitivity::StateSpaceDerivative| {
+            let db: Vec<f64> = (0..n).map(|i| sign * d.d_b[(i, *input)]).collect();
+            zero.rate(d.d_a.as_ref(), &db)
+        };
+        let (kernel, contexts) = c.kernel_and_contexts();
+        let all_metrics = vec![None; contexts.len()];
+        let largest = |expected: &[Vec<faer::c64>], got: &dyn Fn(usize, usize) -> faer::c64| {
+            let mut worst = 0.0f64;
+            for (z, e) in expected.iter().enumerate() {
+                let scale = e.iter().fold(0.0f64, |s, r| s.max(r.norm()));
+                assert!(scale > 0.0, "{name}: zero {z} does not move");
+                for (k, r) in e.iter().enumerate() {
+                    let g = got(z, k);
+                    assert!(g.re.is_finite() && g.im.is_finite());
+                    worst = worst.max((g - r).norm() / scale);
+                }
+            }
+            worst
+        };
+        // total: the forward route's ∂A, ∂B, then each route's forms
+        let forward = c.total(
+            &params,
+            TotalOptions {
+                method: TotalMethod::Forward,
+                ..TotalOptions::default()
+            },
+        );
+        let d = forward
+            .state_space_derivatives(params.len(), &InOrder)
+            .unwrap();
+        let expected: Vec<Vec<faer::c64>> = zeros
+            .iter()
+            .map(|z| d.iter().map(|d| rate(z, d)).collect())
+            .collect();
+        for method in [TotalMethod::Forward, TotalMethod::Adjoint] {
+            let t = c.total(
+                &params,
+                TotalOptions {
+                    method,
+                    ..TotalOptions::default()
+                },
+            );
+            let s = t
+                .derivatives_with_forms(&kernel, &contexts, &all_metrics, None, &forms, &InOrder)
+                .unwrap();
+            assert_eq!(t.route(), Some(method));
+            let worst = largest(&expected, &|z, k| s[k].d_forms[z]);
+            println!(
+                "{name} {speed} kt, {method:?}: {} zeros ({genuine} switch candidates) × {} parameters, largest |form − rate| / scale = {worst:.1e}",
+                forms.len(),
+                params.len()
+            );
+            assert!(worst <= 1e-6, "{name} {method:?}: {worst:e}");
+        }
+        // frozen
+        let sa = SemiAnalytical::new(&c.heli, &c.sol, &c.lin);
+        let s = sa
+            .derivatives_with_forms(&params, &kernel, &contexts, &forms)
+            .unwrap();
+        let expected: Vec<Vec<faer::c64>> = zeros
+            .iter()
+            .map(|z| {
+                params
+                    .iter()
+                    .map(|p| rate(z, &sa.state_space_derivative(*p)))
+                    .collect()
+            })
+            .collect();
+        let worst = largest(&expected, &|z, k| s[k].d_forms[z]);
+        println!("{name} {speed} kt, semi-analytical: largest |form − rate| / scale = {worst:.1e}");
+        assert!(worst <= 1e-9, "{name} semi-analytical: {worst:e}");
+    }
+}

@@ -118,6 +118,12 @@ impl ZeroSensitivity {
         ZeroSensitivity { x, y, yx }
     }
 
+    /// The vectors of dz/dp = aᵀ(∂A b + ∂b): a = y/(yᵀx) and b = x (an adjoint
+    /// output, `crate::sensitivity::BilinearForm`).
+    pub fn form_vectors(&self) -> (Vec<c64>, Vec<c64>) {
+        (self.y.iter().map(|y| y / self.yx).collect(), self.x.clone())
+    }
+
     /// dz/dp for ∂A/∂p = `d_a` and ∂b/∂p = `d_b`.
     pub fn rate(&self, d_a: MatRef<'_, f64>, d_b: &[f64]) -> c64 {
         let mut num = c64::new(0.0, 0.0);

@@ -648,6 +648,66 @@ pub struct ParameterSensitivities {
     pub value: f64,
     pub d_lambda: Vec<faer::c64>,
     pub hq: Vec<Option<crate::hq::HqMetricDerivatives>>,
+    /// The derivatives of the bilinear forms asked for beside the poles and
+    /// metrics ([`BilinearForm`]: a transmission zero of a switch margin), in
+    /// their order; empty when none were.
+    pub d_forms: Vec<faer::c64>,
+}
+
+/// An output given by its vectors, beside the poles and metrics: the complex
+/// bilinear form d = aᵀ ∂A_cl b + g·aᵀ ∂B e_in of the model's change (no
+/// conjugate on a). A transmission zero z of a channel (A, b, c) is one:
+/// dz = yᵀ(∂A x + ∂b)/(yᵀx) with x = (zI − A)⁻¹b, y = (zI − A)⁻ᵀcᵀ, so
+/// a = y/(yᵀx), b = x and ∂b = g ∂B e_in (`crate::hq::ZeroSensitivity`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BilinearForm {
+    pub a_re: Vec<f64>,
+    pub a_im: Vec<f64>,
+    pub b_re: Vec<f64>,
+    pub b_im: Vec<f64>,
+    /// (input, g) of the ∂B term; None: no ∂B term.
+    pub input: Option<(usize, f64)>,
+}
+
+impl BilinearForm {
+    /// The form of complex vectors `a` and `b`.
+    pub fn new(a: &[faer::c64], b: &[faer::c64], input: Option<(usize, f64)>) -> BilinearForm {
+        BilinearForm {
+            a_re: a.iter().map(|v| v.re).collect(),
+            a_im: a.iter().map(|v| v.im).collect(),
+            b_re: b.iter().map(|v| v.re).collect(),
+            b_im: b.iter().map(|v| v.im).collect(),
+            input,
+        }
+    }
+
+    /// Its value for the changes `d_a` (closed loop) and `d_b`.
+    pub fn value(&self, d_a: faer::MatRef<'_, f64>, d_b: faer::MatRef<'_, f64>) -> faer::c64 {
+        let n = self.a_re.len();
+        let mut d = faer::c64::new(0.0, 0.0);
+        for i in 0..n {
+            let mut row = faer::c64::new(0.0, 0.0);
+            for j in 0..n {
+                row += faer::c64::new(self.b_re[j], self.b_im[j]) * d_a[(i, j)];
+            }
+            if let Some((input, g)) = self.input {
+                row += faer::c64::new(g * d_b[(i, input)], 0.0);
+            }
+            d += faer::c64::new(self.a_re[i], self.a_im[i]) * row;
+        }
+        d
+    }
+
+    fn output(&self) -> BilinearOutput<'_> {
+        BilinearOutput {
+            a_re: &self.a_re,
+            a_im: Some(&self.a_im),
+            conjugate_a: false,
+            b_re: &self.b_re,
+            b_im: Some(&self.b_im),
+            input: self.input,
+        }
+    }
 }
 
 impl SemiAnalytical {
@@ -665,7 +725,19 @@ impl SemiAnalytical {
         kernel: &crate::linear::PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
     ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
-        self.derivatives_plus(params, kernel, contexts, None, |_| None)
+        self.derivatives_plus(params, kernel, contexts, None, &[], |_| None)
+    }
+
+    /// [`Self::all_derivatives`] with the bilinear forms `forms` too
+    /// ([`ParameterSensitivities::d_forms`]).
+    pub fn derivatives_with_forms(
+        &self,
+        params: &[DesignParameter],
+        kernel: &crate::linear::PoleDerivativeKernel,
+        contexts: &[Option<crate::hq::HqSensitivityContext>],
+        forms: &[BilinearForm],
+    ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
+        self.derivatives_plus(params, kernel, contexts, None, forms, |_| None)
     }
 
     /// [`Self::all_derivatives`] with an additive term per output and
@@ -673,13 +745,15 @@ impl SemiAnalytical {
     /// matrix (Re rows, then Im rows) added to the frozen values before the
     /// metric derivatives are formed (the total sensitivities' trim and mode
     /// terms, [`total`]). `poles`: which poles' derivatives to form (None:
-    /// all; the others are NaN).
+    /// all; the others are NaN); `forms` are outputs after every axis'
+    /// frequencies.
     fn derivatives_plus(
         &self,
         params: &[DesignParameter],
         kernel: &crate::linear::PoleDerivativeKernel,
         contexts: &[Option<crate::hq::HqSensitivityContext>],
         poles: Option<&[bool]>,
+        forms: &[BilinearForm],
         extra: impl FnOnce(&[BilinearOutput<'_>]) -> Option<Mat<f64>>,
     ) -> Result<Vec<ParameterSensitivities>, crate::linear::LinearError> {
         let n = self.layout.n_states();
@@ -692,7 +766,10 @@ impl SemiAnalytical {
         }
         let wanted = poles;
         let poles = requested_poles(kernel, wanted);
-        let (outputs, axis_counts) = bilinear_outputs(&poles, contexts);
+        let (mut outputs, axis_counts) = bilinear_outputs(&poles, contexts);
+        // the forms last, after every axis' frequencies
+        let forms_start = outputs.len();
+        outputs.extend(forms.iter().map(BilinearForm::output));
         // L of every parameter (rows of L × n_params)
         let mut param_loads = Mat::<f64>::zeros(self.loads.nrows(), params.len());
         for (k, p) in params.iter().enumerate() {
@@ -751,6 +828,7 @@ impl SemiAnalytical {
                 value: p.value(&self.blade),
                 d_lambda,
                 hq,
+                d_forms: (forms_start..count).map(|row| value(k, row)).collect(),
             });
         }
         Ok(out)

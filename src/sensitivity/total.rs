@@ -36,8 +36,8 @@
 use super::adjoint::{AdjointPasses, Functional, FunctionalLanes, PassPlan};
 use super::direction::{DIRECTION_LANES, ModelDirection, linear_model_derivatives};
 use super::{
-    BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical, StateSpaceDerivative,
-    property_index,
+    BilinearForm, BilinearOutput, DesignParameter, ParameterSensitivities, SemiAnalytical,
+    StateSpaceDerivative, property_index,
 };
 use crate::blade::mode_sensitivity::ModeSensitivity;
 use crate::hq::{HqMetric, HqSensitivityContext};
@@ -645,6 +645,14 @@ impl<'a> TotalSensitivity<'a> {
         let lanes = match self.options.method {
             TotalMethod::Forward => None,
             _ if terms.is_empty() || !self.moves() => None,
+            // the outputs alone (poles, zeros) cost more than the directions: the
+            // functionals' lanes (their factorization, 15-25 ms at 10 elements)
+            // cannot make the adjoint route the cheaper
+            TotalMethod::Auto
+                if choose_for_passes(alone as f64, self.own.len()) == TotalMethod::Forward =>
+            {
+                None
+            }
             _ => Some(
                 self.pass_plan()?
                     .functional_lanes(self.lin, outputs, &terms, run),
@@ -879,6 +887,22 @@ impl<'a> TotalSensitivity<'a> {
         poles: Option<&[bool]>,
         run: &impl Independent,
     ) -> Result<Vec<ParameterSensitivities>, LinearError> {
+        self.derivatives_with_forms(kernel, contexts, metrics, poles, &[], run)
+    }
+
+    /// [`Self::derivatives_of_metrics`] with the bilinear forms `forms` too
+    /// ([`ParameterSensitivities::d_forms`]: the transmission zeros of the
+    /// switch margins). On the adjoint route each form is one pass, as a pole
+    /// is, so a switch margin no longer needs ∂A and ∂B of every parameter.
+    pub fn derivatives_with_forms(
+        &self,
+        kernel: &PoleDerivativeKernel,
+        contexts: &[Option<HqSensitivityContext>],
+        metrics: &[Option<Vec<HqMetric>>],
+        poles: Option<&[bool]>,
+        forms: &[BilinearForm],
+        run: &impl Independent,
+    ) -> Result<Vec<ParameterSensitivities>, LinearError> {
         // the axes' rows among the outputs: the asked poles first, then every
         // axis' plan frequencies in order (`bilinear_outputs`)
         let mut start = super::output_count(kernel, &[], poles);
@@ -904,6 +928,7 @@ impl<'a> TotalSensitivity<'a> {
             kernel,
             contexts,
             poles,
+            forms,
             |outputs| match self.term(outputs, &functionals, run) {
                 Ok(t) => Some(t),
                 Err(e) => {
@@ -940,7 +965,7 @@ impl<'a> TotalSensitivity<'a> {
         term: impl FnOnce(&Mat<f64>, &Mat<f64>, usize) -> Mat<f64>,
     ) -> Result<Vec<ParameterSensitivities>, LinearError> {
         self.semi
-            .derivatives_plus(&self.params, kernel, contexts, None, |outputs| {
+            .derivatives_plus(&self.params, kernel, contexts, None, &[], |outputs| {
                 let mut all = self
                     .forward_directions(&crate::independent::InOrder)
                     .ok()?

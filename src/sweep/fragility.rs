@@ -1,6 +1,7 @@
 //! The switch margins of a baseline's `hq` rows from its sensitivities
 //! ([`crate::hq::switch_margin`]): ∂s/∂p of every switch candidate of every axis for every
-//! sensitivity parameter, the nearest switch (`switch_margin_*` columns), and `smooth`
+//! sensitivity parameter (a transmission zero's as an output of the sensitivities,
+//! [`ZeroCandidate`]), the nearest switch (`switch_margin_*` columns), and `smooth`
 //! judged on the sweep's own design steps (the neighbouring values of every design scale
 //! the spec varies; [`DEFAULT_SWITCH_STEP`] of every parameter where it varies none).
 use super::analysis::BaselineJob;
@@ -10,8 +11,9 @@ use crate::hq::{
     DEFAULT_SWITCH_STEP, DesignStep, SwitchMeasure, ZeroSensitivity, attitude_channel,
     attitude_input_sign, nearest_along, nearest_switch, switch_within,
 };
-use crate::linear::LinearError;
-use crate::sensitivity::{DesignParameter, ParameterSensitivities, StateSpaceDerivative};
+use crate::sensitivity::{
+    BilinearForm, DesignParameter, ParameterSensitivities, StateSpaceDerivative,
+};
 use faer::c64;
 
 /// The switch margin of one axis and its `smooth` flag.
@@ -43,20 +45,86 @@ impl AxisFragility {
     }
 }
 
+/// A transmission zero among the switch candidates of an axis whose derivatives are
+/// asked for ([`zero_candidates`]): where it is, and its derivative as a bilinear form
+/// of the model's change, which the sensitivities compute beside the poles
+/// ([`crate::sensitivity::ParameterSensitivities::d_forms`]).
+#[derive(Debug, Clone)]
+pub struct ZeroCandidate {
+    /// Axis (of the hq setup) and switch candidate of that axis.
+    pub axis: usize,
+    pub candidate: usize,
+    pub zero: ZeroSensitivity,
+    /// The channel's input and its sign: ∂b = sign·∂B e_input.
+    input: usize,
+    sign: f64,
+}
+
+impl ZeroCandidate {
+    /// dz/dp = aᵀ ∂A b + sign·aᵀ ∂B e_input as an output of the sensitivities.
+    pub fn form(&self) -> BilinearForm {
+        let (a, b) = self.zero.form_vectors();
+        BilinearForm::new(&a, &b, Some((self.input, self.sign)))
+    }
+
+    /// dz/dp from ∂A (closed loop) and ∂B.
+    pub fn rate(&self, d: &StateSpaceDerivative) -> c64 {
+        let db: Vec<f64> = (0..d.d_b.nrows())
+            .map(|i| self.sign * d.d_b[(i, self.input)])
+            .collect();
+        self.zero.rate(d.d_a.as_ref(), &db)
+    }
+}
+
+/// The transmission zeros among the switch candidates of the axes `wanted` asks for
+/// (by axis name), in axis and candidate order.
+pub fn zero_candidates(
+    inputs: &SensitivityInputs<'_>,
+    wanted: impl Fn(&str) -> bool,
+) -> Vec<ZeroCandidate> {
+    let lin = inputs.lin;
+    let n = lin.a.nrows();
+    let mut zeros = Vec::new();
+    for (a, axis) in inputs.setup.axes.iter().enumerate() {
+        let Some(e) = inputs.evaluations[a]
+            .as_ref()
+            .filter(|_| wanted(axis.as_str()))
+        else {
+            continue;
+        };
+        let (input, output) = attitude_channel(*axis);
+        let sign = attitude_input_sign(input);
+        for (ci, c) in e.evaluation.metrics.switch_candidates.iter().enumerate() {
+            if let SwitchMeasure::Zero(z) = c.measure {
+                let b: Vec<f64> = (0..n).map(|i| sign * lin.b[(i, input)]).collect();
+                let c: Vec<f64> = (0..n).map(|i| f64::from(i == output)).collect();
+                zeros.push(ZeroCandidate {
+                    axis: a,
+                    candidate: ci,
+                    zero: ZeroSensitivity::new(lin.a.as_ref(), &b, &c, z),
+                    input,
+                    sign,
+                });
+            }
+        }
+    }
+    zeros
+}
+
 /// The fragility of every axis of `inputs` whose derivatives are asked for
 /// (`wanted`, by axis name; the others keep their rows' own `smooth` and no
 /// margin) from the derivatives `all` of the parameters (`method`: total or
-/// semi_analytical); `state_space()` gives ∂A, ∂B of every parameter of `all`
-/// (only called when a transmission zero is a candidate; its error is the
-/// result's).
+/// semi_analytical), whose [`d_forms`](crate::sensitivity::ParameterSensitivities::d_forms)
+/// are the rates of the transmission zeros `zeros` (made by [`zero_candidates`]
+/// with the same `wanted`).
 pub fn axis_fragility(
     job: &BaselineJob<'_>,
     inputs: &SensitivityInputs<'_>,
     all: &[ParameterSensitivities],
     method: &'static str,
     wanted: impl Fn(&str) -> bool,
-    state_space: impl Fn() -> Result<Vec<StateSpaceDerivative>, LinearError>,
-) -> Result<Vec<AxisFragility>, LinearError> {
+    zeros: &[ZeroCandidate],
+) -> Vec<AxisFragility> {
     let params: Vec<DesignParameter> = all.iter().map(|s| s.parameter).collect();
     let values: Vec<f64> = all.iter().map(|s| s.value).collect();
     let (names, scales) = design_steps(job, &params, inputs.heli.blade.elements.len());
@@ -65,10 +133,7 @@ pub fn axis_fragility(
     } else {
         scales.clone()
     };
-    let mut derivatives: Option<Result<Vec<StateSpaceDerivative>, LinearError>> = None;
-    let mut failure: Option<LinearError> = None;
-    let lin = inputs.lin;
-    let fragility = inputs
+    inputs
         .setup
         .axes
         .iter()
@@ -89,39 +154,17 @@ pub fn axis_fragility(
                 };
             }
             let candidates = &e.evaluation.metrics.switch_candidates;
-            let (input, output) = attitude_channel(axis);
-            let sign = attitude_input_sign(input);
-            let n = lin.a.nrows();
             let rates: Vec<Vec<Option<f64>>> = candidates
                 .iter()
-                .map(|c| {
-                    let root: Box<dyn Fn(usize) -> Option<c64>> = match c.measure {
-                        SwitchMeasure::Pole(l) => {
-                            let i = nearest_pole(inputs, l);
-                            Box::new(move |k| Some(all[k].d_lambda[i]))
-                        }
-                        SwitchMeasure::Zero(z) => {
-                            let b: Vec<f64> = (0..n).map(|i| sign * lin.b[(i, input)]).collect();
-                            let c: Vec<f64> = (0..n).map(|i| f64::from(i == output)).collect();
-                            let zero = ZeroSensitivity::new(lin.a.as_ref(), &b, &c, z);
-                            let d = match derivatives.get_or_insert_with(&state_space) {
-                                Ok(d) => d,
-                                Err(e) => {
-                                    failure = Some(e.clone());
-                                    return (0..all.len()).map(|_| None).collect();
-                                }
-                            };
-                            let r: Vec<c64> = d
-                                .iter()
-                                .map(|d| {
-                                    let db: Vec<f64> =
-                                        (0..n).map(|i| sign * d.d_b[(i, input)]).collect();
-                                    zero.rate(d.d_a.as_ref(), &db)
-                                })
-                                .collect();
-                            Box::new(move |k| Some(r[k]))
-                        }
-                        _ => Box::new(|_| None),
+                .enumerate()
+                .map(|(ci, c)| {
+                    let root = |k: usize| match c.measure {
+                        SwitchMeasure::Pole(l) => Some(all[k].d_lambda[nearest_pole(inputs, l)]),
+                        SwitchMeasure::Zero(_) => zeros
+                            .iter()
+                            .position(|z| z.axis == a && z.candidate == ci)
+                            .and_then(|z| all[k].d_forms.get(z).copied()),
+                        _ => None,
                     };
                     (0..all.len())
                         .map(|k| c.rate(all[k].hq[a].as_ref()?, root(k)))
@@ -138,11 +181,7 @@ pub fn axis_fragility(
                 smooth: !switch_within(candidates, &rates, &values, &steps),
             }
         })
-        .collect::<Vec<_>>();
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(fragility),
-    }
+        .collect()
 }
 
 /// The baseline pole nearest λ (the channel's poles are the eigenvalues of A).

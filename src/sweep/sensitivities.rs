@@ -7,7 +7,7 @@
 //! leaves its rows out and is reported in the baseline's message; the
 //! semi-analytical rows are still written.
 use super::analysis::{BaselineFailure, BaselineJob, BaselineOutput};
-use super::fragility::{AxisFragility, axis_fragility};
+use super::fragility::{AxisFragility, ZeroCandidate, axis_fragility, zero_candidates};
 use super::spec::{OutputRequest, SensitivityMethod, SensitivityParameter};
 use super::table::{self, Cell};
 use crate::blade::modes::BladeModes;
@@ -27,7 +27,7 @@ use crate::sensitivity::finite_difference::{
     Baseline, Comparator, FdDerivatives, fd_derivatives_with_floquet,
 };
 use crate::sensitivity::outputs::{AxisEvaluation, HqSetup, hq_context};
-use crate::sensitivity::total::{TotalMethod, TotalOptions, TotalSensitivity};
+use crate::sensitivity::total::{TotalOptions, TotalSensitivity};
 use crate::sensitivity::{DesignParameter, ParameterSensitivities, SemiAnalytical};
 use crate::trim::{FlightCondition, TrimOptions, TrimSolution};
 use faer::c64;
@@ -148,13 +148,17 @@ pub fn push_sensitivity_rows(
     // trim is the rotor's (docs/model.md §5.5): the analytical methods differentiate it
     let equivalent = heli.constant_coefficient_equivalent();
     let analysed = equivalent.as_ref().unwrap_or(heli);
+    // the transmission zeros among the switch candidates of the axes asked for whole:
+    // outputs of the sensitivities like the poles (bilinear forms of the model's change)
+    let zeros = zero_candidates(inputs, |axis| request.wants_whole_axis(axis));
+    let forms: Vec<_> = zeros.iter().map(ZeroCandidate::form).collect();
     let semi = if settings
         .methods
         .contains(&SensitivityMethod::SemiAnalytical)
     {
         let sa = SemiAnalytical::new(analysed, inputs.sol, inputs.lin);
         let all = sa
-            .all_derivatives(&params, &kernel, &contexts)
+            .derivatives_with_forms(&params, &kernel, &contexts, &forms)
             .map_err(BaselineFailure::error)?;
         Some((sa, all))
     } else {
@@ -173,25 +177,8 @@ pub fn push_sensitivity_rows(
                 total_params.push(u);
             }
         }
-        // the switch margins of an asked-for axis with a transmission zero among
-        // its switch candidates need ∂A, ∂B of every parameter: the forward
-        // route's directions, which then give the outputs too
-        let zeros = inputs
-            .evaluations
-            .iter()
-            .zip(&inputs.setup.axes)
-            .filter(|(_, axis)| request.wants_whole_axis(axis.as_str()))
-            .filter_map(|(e, _)| e.as_ref())
-            .flat_map(|e| &e.evaluation.metrics.switch_candidates)
-            .any(|c| matches!(c.measure, crate::hq::SwitchMeasure::Zero(_)));
-        let options = TotalOptions {
-            method: if zeros {
-                TotalMethod::Forward
-            } else {
-                TotalMethod::Auto
-            },
-            ..TotalOptions::default()
-        };
+        // the route follows the outputs asked for (the switch margins' zeros among them)
+        let options = TotalOptions::default();
         let total = TotalSensitivity::new(
             analysed,
             condition,
@@ -244,37 +231,38 @@ pub fn push_sensitivity_rows(
             .map(|axis| request.metrics_of(axis.as_str()).map(<[_]>::to_vec))
             .collect();
         let all = total
-            .derivatives_of_metrics(&kernel, &asked, &metrics, Some(&poles_asked), &OnPool)
+            .derivatives_with_forms(
+                &kernel,
+                &asked,
+                &metrics,
+                Some(&poles_asked),
+                &forms,
+                &OnPool,
+            )
             .map_err(BaselineFailure::error)?;
         Some((total, total_params, all))
     } else {
         None
     };
     let fragility = match (&total, &semi) {
-        (Some((t, _, all)), _) => axis_fragility(
+        (Some((_, _, all)), _) => axis_fragility(
             job,
             inputs,
             &all[..params.len()],
             "total",
             |axis| request.wants_whole_axis(axis),
-            || t.state_space_derivatives(params.len(), &OnPool),
+            &zeros,
         ),
-        (None, Some((sa, all))) => axis_fragility(
+        (None, Some((_, all))) => axis_fragility(
             job,
             inputs,
             all,
             "semi_analytical",
             |axis| request.wants_whole_axis(axis),
-            || {
-                Ok(all
-                    .iter()
-                    .map(|s| sa.state_space_derivative(s.parameter))
-                    .collect())
-            },
+            &zeros,
         ),
-        (None, None) => Ok(Vec::new()),
-    }
-    .map_err(BaselineFailure::error)?;
+        (None, None) => Vec::new(),
+    };
     // (axis, smooth): the sensitivity rows carry the `smooth` flag of their `hq` row
     let axes: Vec<(&str, bool)> = inputs
         .setup
