@@ -24,7 +24,10 @@ pub mod kept;
 pub mod tape;
 
 pub use dual::Dual;
-pub use tape::{Adjoint, ComplexSecondOrderWork, Recorder, SecondOrderWork, Tape, Taped};
+pub use tape::{
+    Adjoint, ComplexSecondOrderWork, LaneScratch, LaneWork, Recorder, SecondOrderWork, Tape, Taped,
+    with_lane_scratch,
+};
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};

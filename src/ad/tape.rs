@@ -901,6 +901,7 @@ fn lane_dot<const L: usize>(a: &[f64; L], b: &[f64; L]) -> f64 {
 /// (one replay of the lanes, G gradients): per seed its value part and its
 /// L lanes.
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 struct Adjoints<const L: usize, const G: usize> {
     value: [f64; G],
     lanes: [[f64; L]; G],
@@ -1075,22 +1076,103 @@ fn prefetch<T>(x: &T) {
     let _ = x;
 }
 
+/// The memory of a replay and its sweeps, whatever their lane count: every
+/// node's lanes and adjoints as plain numbers, which a work of L lanes
+/// ([`SecondOrderWork`], [`ComplexSecondOrderWork`]) views as its own
+/// types. One scratch so serves every lane count in turn: kept per thread
+/// ([`with_lane_scratch`]), it is as large as the largest replay it served,
+/// where a scratch per lane count kept the sum of them. A sweep leaves its
+/// adjoints zero (every node it visits, the sink and the inputs taken), so
+/// a view of another lane count starts from zeros too.
+#[derive(Default)]
+pub struct LaneScratch {
+    lanes: Vec<f64>,
+    adjoints: Vec<f64>,
+}
+
+/// Values made of f64s alone, so that a buffer of f64s may be viewed as a
+/// slice of them ([`view`]).
+///
+/// # Safety
+/// An implementor's size is a multiple of that of f64, its alignment at
+/// most f64's, it has no padding, and every bit pattern of its f64s is a
+/// valid value: an array of f64s, or a `#[repr(C)]` struct of such arrays.
+unsafe trait F64s: Copy {}
+// SAFETY: an array of f64s.
+unsafe impl<const L: usize> F64s for [f64; L] {}
+// SAFETY: `#[repr(C)]`, fields arrays of f64s only.
+unsafe impl<const L: usize, const G: usize> F64s for Adjoints<L, G> {}
+// SAFETY: `#[repr(C)]`, fields arrays of f64s only.
+unsafe impl<const L: usize, const P: usize> F64s for ComplexAdjoints<L, P> {}
+
+/// The first `len` values of T held in `buf`, which grows with zeros to
+/// hold them (its numbers beyond are kept).
+fn view<T: F64s>(buf: &mut Vec<f64>, len: usize) -> &mut [T] {
+    let per = std::mem::size_of::<T>() / std::mem::size_of::<f64>();
+    if buf.len() < len * per {
+        buf.resize(len * per, 0.0);
+    }
+    // SAFETY: T is `per` f64s with at most f64's alignment and any bit
+    // pattern valid (F64s); `buf` holds at least len·per initialized f64s,
+    // borrowed mutably for the slice's life. A zero-sized T (no lanes) makes
+    // a slice of `len` ZSTs at the buffer's aligned, non-null pointer.
+    unsafe { std::slice::from_raw_parts_mut(buf.as_mut_ptr().cast::<T>(), len) }
+}
+
+impl LaneScratch {
+    /// The lanes (L per node) and adjoints (of type A) of `nodes` nodes.
+    fn views<const L: usize, A: F64s>(&mut self, nodes: usize) -> (&mut [[f64; L]], &mut [A]) {
+        (
+            view(&mut self.lanes, nodes),
+            view(&mut self.adjoints, nodes),
+        )
+    }
+}
+
+/// A work that views a [`LaneScratch`] ([`with_lane_scratch`]).
+pub trait LaneWork: Sized {
+    /// The work on `scratch` (its numbers are the work's scratch).
+    fn from_scratch(scratch: LaneScratch) -> Self;
+    /// The scratch back, for a work of another lane count.
+    fn into_scratch(self) -> LaneScratch;
+}
+
+/// `f` on a work of this thread's kept [`LaneScratch`] (kept again after;
+/// `ad::kept`): every lane count shares the thread's scratch.
+pub fn with_lane_scratch<W: LaneWork, R>(f: impl FnOnce(&mut W) -> R) -> R {
+    let mut work = W::from_scratch(super::kept::take::<LaneScratch>());
+    let out = f(&mut work);
+    super::kept::keep(work.into_scratch());
+    out
+}
+
 /// Scratch of [`Tape::second_order`] with L lanes and G seeds per sweep:
 /// every node's lanes and adjoint. Kept from one call to the next, it
 /// allocates nothing in steady state.
 pub struct SecondOrderWork<const L: usize, const G: usize = 1> {
-    lanes: Vec<[f64; L]>,
-    adjoints: Vec<Adjoints<L, G>>,
+    scratch: LaneScratch,
+    /// Nodes of the recording last replayed (0: none).
+    replayed: usize,
     inputs: [Vec<f64>; G],
 }
 
 impl<const L: usize, const G: usize> Default for SecondOrderWork<L, G> {
     fn default() -> Self {
+        Self::from_scratch(LaneScratch::default())
+    }
+}
+
+impl<const L: usize, const G: usize> LaneWork for SecondOrderWork<L, G> {
+    fn from_scratch(scratch: LaneScratch) -> Self {
         SecondOrderWork {
-            lanes: Vec::new(),
-            adjoints: Vec::new(),
+            scratch,
+            replayed: 0,
             inputs: std::array::from_fn(|_| Vec::new()),
         }
+    }
+
+    fn into_scratch(self) -> LaneScratch {
+        self.scratch
     }
 }
 
@@ -1103,18 +1185,18 @@ impl<const L: usize, const G: usize> SecondOrderWork<L, G> {
 }
 
 impl Tape<0> {
-    /// `adj` sized to this recording's nodes (zero: every sweep leaves it
-    /// so, no clearing pass) with `seeds` added by `add(adjoint, seed, k)`
+    /// `adj`, one per node of this recording (zero: every sweep leaves it
+    /// so, no clearing pass), with `seeds` added by `add(adjoint, seed, k)`
     /// at their nodes, k the value's scale on its node; a constant's seed is
     /// ignored, a value seeded twice gets both.
     fn seeded<A: Default + Clone, S>(
         &self,
         seeds: &[(Taped<0>, S)],
-        adj: &mut Vec<A>,
+        adj: &mut [A],
         add: impl Fn(&mut A, &S, f64),
     ) {
         self.assert_own(seeds.iter().map(|(x, _)| x));
-        adj.resize(self.recording.nodes.len(), A::default());
+        assert_eq!(adj.len(), self.recording.nodes.len());
         for (x, seed) in seeds.iter().filter(|(x, _)| x.recording != 0) {
             add(&mut adj[x.index as usize], seed, x.scale);
         }
@@ -1142,15 +1224,18 @@ impl Tape<0> {
         input_lanes: &[[f64; L]],
         work: &mut SecondOrderWork<L, G>,
     ) {
-        self.replay_lanes(input_lanes, &mut work.lanes);
-        work.adjoints
-            .resize(self.recording.nodes.len(), Adjoints::default());
+        let nodes = self.recording.nodes.len();
+        self.replay_lanes(
+            input_lanes,
+            work.scratch.views::<L, Adjoints<L, G>>(nodes).0,
+        );
+        work.replayed = nodes;
     }
 
     /// The lanes of every node from the inputs' `input_lanes` into `lanes`
     /// ([`Tape::second_order`]).
     #[inline(never)]
-    fn replay_lanes<const L: usize>(&self, input_lanes: &[[f64; L]], lanes: &mut Vec<[f64; L]>) {
+    fn replay_lanes<const L: usize>(&self, input_lanes: &[[f64; L]], lanes: &mut [[f64; L]]) {
         let r = &self.recording;
         assert_eq!(
             input_lanes.len(),
@@ -1159,7 +1244,7 @@ impl Tape<0> {
         );
         // every node's lanes are written below (the sink's are zero), and
         // every sweep leaves the adjoints zero: no clearing pass over them
-        lanes.resize(r.nodes.len(), [0.0; L]);
+        assert_eq!(lanes.len(), r.nodes.len());
         lanes[SINK as usize] = [0.0; L];
         for (&i, l) in r.inputs.iter().zip(input_lanes) {
             lanes[i as usize] = *l;
@@ -1199,11 +1284,11 @@ impl Tape<0> {
     ) {
         let r = &self.recording;
         assert_eq!(
-            work.lanes.len(),
+            work.replayed,
             r.nodes.len(),
             "second_order must replay this recording first"
         );
-        let adj = &mut work.adjoints;
+        let (lanes, adj) = work.scratch.views::<L, Adjoints<L, G>>(r.nodes.len());
         self.seeded(seeds, adj, |a, seed, k| {
             for g in 0..G {
                 for l in 0..L {
@@ -1211,7 +1296,7 @@ impl Tape<0> {
                 }
             }
         });
-        sweep_seeds(&r.nodes, &work.lanes, adj);
+        sweep_seeds(&r.nodes, lanes, adj);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
@@ -1227,7 +1312,7 @@ impl Tape<0> {
         work: &mut SecondOrderWork<0, G>,
     ) {
         let r = &self.recording;
-        let adj = &mut work.adjoints;
+        let adj = view::<Adjoints<0, G>>(&mut work.scratch.adjoints, r.nodes.len());
         self.seeded(seeds, adj, |a, seed, k| {
             for g in 0..G {
                 a.value[g] += seed[g] * k;
@@ -1268,15 +1353,17 @@ impl Tape<0> {
                 "complex lanes come in pairs, the same number per output"
             )
         };
-        self.replay_lanes(input_lanes, &mut work.lanes);
         let r = &self.recording;
-        let adj = &mut work.adjoints;
+        let (lanes, adj) = work
+            .scratch
+            .views::<L, ComplexAdjoints<L, P>>(r.nodes.len());
+        self.replay_lanes(input_lanes, lanes);
         self.seeded(seeds, adj, |a, seed, k| {
             for l in 0..L {
                 a.lanes[l] += seed[l] * k;
             }
         });
-        sweep_seeds(&r.nodes, &work.lanes, adj);
+        sweep_seeds(&r.nodes, lanes, adj);
         take_inputs(
             &r.inputs,
             adj,
@@ -1291,6 +1378,7 @@ impl Tape<0> {
 /// part and its L/(2P) complex tangent adjoints (lane 2m real, 2m + 1
 /// imaginary, output p's from lane p·L/P on).
 #[derive(Debug, Clone, Copy)]
+#[repr(C)]
 struct ComplexAdjoints<const L: usize, const P: usize> {
     value: [[f64; 2]; P],
     lanes: [f64; L],
@@ -1369,19 +1457,27 @@ impl<const L: usize, const P: usize> SweepAdjoint<L> for ComplexAdjoints<L, P> {
 /// node's lanes and complex adjoints. Kept from one call to the next, it
 /// allocates nothing in steady state.
 pub struct ComplexSecondOrderWork<const L: usize, const P: usize = 1> {
-    lanes: Vec<[f64; L]>,
-    adjoints: Vec<ComplexAdjoints<L, P>>,
+    scratch: LaneScratch,
     /// Per output its Re and Im parts: list 2p + part.
     inputs: Vec<Vec<f64>>,
 }
 
 impl<const L: usize, const P: usize> Default for ComplexSecondOrderWork<L, P> {
     fn default() -> Self {
+        Self::from_scratch(LaneScratch::default())
+    }
+}
+
+impl<const L: usize, const P: usize> LaneWork for ComplexSecondOrderWork<L, P> {
+    fn from_scratch(scratch: LaneScratch) -> Self {
         ComplexSecondOrderWork {
-            lanes: Vec::new(),
-            adjoints: Vec::new(),
+            scratch,
             inputs: vec![Vec::new(); 2 * P],
         }
+    }
+
+    fn into_scratch(self) -> LaneScratch {
+        self.scratch
     }
 }
 
@@ -1597,6 +1693,70 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// One [`LaneScratch`] handed from a work of one lane count to another
+    /// (4 lanes and 2 seeds, 2 lanes, complex 4 lanes, in turn over
+    /// recordings of different sizes, each view larger or smaller than the
+    /// last): every sweep's input adjoints bit for bit those of a work of
+    /// its own that served only its lane count.
+    #[test]
+    fn one_scratch_serves_every_lane_count() {
+        let tape = &mut Tape::<0>::new();
+        let (mut own4, mut own2, mut own_c) = (
+            SecondOrderWork::<4, 2>::default(),
+            SecondOrderWork::<2>::default(),
+            ComplexSecondOrderWork::<4>::default(),
+        );
+        let mut scratch = LaneScratch::default();
+        let lanes4 = [[0.3, -1.1, 0.7, 0.25], [-0.6, 0.4, 1.3, -0.9]];
+        let lanes2 = [[0.3, -1.1], [-0.6, 0.4]];
+        let w = [0.8, -0.35, -1.2, 0.6];
+        for (i, (case, other)) in CASES.iter().zip(CASES.iter().rev()).enumerate() {
+            let (x0, y0) = POINTS[i % POINTS.len()];
+            let out = tape.record(|r| {
+                let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                [f(case, x, y), f(other, x, y)]
+            });
+            let mut got: Vec<Vec<u64>> = Vec::new();
+            let mut want: Vec<Vec<u64>> = Vec::new();
+            // 4 lanes, 2 seeds
+            let seeds: Vec<(Taped<0>, [[f64; 4]; 2])> = (0..2)
+                .map(|o| (out[o], [w, w.map(|v| v * (o as f64 + 0.5))]))
+                .collect();
+            let mut work = SecondOrderWork::<4, 2>::from_scratch(scratch);
+            tape.second_order(&lanes4, &mut work);
+            tape.second_order_sweep(&seeds, &mut work);
+            tape.second_order(&lanes4, &mut own4);
+            tape.second_order_sweep(&seeds, &mut own4);
+            for g in 0..2 {
+                got.push(bits(work.input_adjoints(g)));
+                want.push(bits(own4.input_adjoints(g)));
+            }
+            scratch = work.into_scratch();
+            // 2 lanes, 1 seed
+            let seeds: Vec<(Taped<0>, [[f64; 2]; 1])> =
+                (0..2).map(|o| (out[o], [[w[o], w[o + 2]]])).collect();
+            let mut work = SecondOrderWork::<2>::from_scratch(scratch);
+            tape.second_order(&lanes2, &mut work);
+            tape.second_order_sweep(&seeds, &mut work);
+            tape.second_order(&lanes2, &mut own2);
+            tape.second_order_sweep(&seeds, &mut own2);
+            got.push(bits(work.input_adjoints(0)));
+            want.push(bits(own2.input_adjoints(0)));
+            scratch = work.into_scratch();
+            // complex, 4 lanes
+            let seeds: Vec<(Taped<0>, [f64; 4])> = (0..2).map(|o| (out[o], w)).collect();
+            let mut work = ComplexSecondOrderWork::<4>::from_scratch(scratch);
+            tape.complex_second_order(&lanes4, &seeds, &mut work);
+            tape.complex_second_order(&lanes4, &seeds, &mut own_c);
+            for part in 0..2 {
+                got.push(bits(work.input_adjoints(part)));
+                want.push(bits(own_c.input_adjoints(part)));
+            }
+            scratch = work.into_scratch();
+            assert_eq!(got, want, "{case}, {other}");
         }
     }
 

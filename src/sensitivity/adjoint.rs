@@ -52,7 +52,9 @@
 //! recorded.
 
 use super::BilinearOutput;
-use crate::ad::{ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped, kept};
+use crate::ad::{
+    ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped, kept, with_lane_scratch,
+};
 use crate::independent::Independent;
 use crate::linear::LinearError;
 use crate::linear::linearize::LinearModel;
@@ -554,10 +556,10 @@ impl AdjointPasses {
             let mut out = Vec::with_capacity(groups[g].len());
             for pair in groups[g].chunks(2) {
                 match pair {
-                    [a, b] => kept::with_kept(|work: &mut ComplexSecondOrderWork<L2, 2>| {
+                    [a, b] => with_lane_scratch(|work: &mut ComplexSecondOrderWork<L2, 2>| {
                         out.extend(self.gradient::<L2, 2>(lin, [a, b], work));
                     }),
-                    [a] => kept::with_kept(|work: &mut ComplexSecondOrderWork<L, 1>| {
+                    [a] => with_lane_scratch(|work: &mut ComplexSecondOrderWork<L, 1>| {
                         out.extend(self.gradient::<L, 1>(lin, [a], work));
                     }),
                     _ => unreachable!("chunks of two"),
@@ -680,7 +682,7 @@ impl AdjointPasses {
             }
             let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
             with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| {
-                kept::with_kept(|work| self.add_functional_gradient::<C>(rec, f, work, &mut out))
+                with_lane_scratch(|work| self.add_functional_gradient::<C>(rec, f, work, &mut out))
             })
         }
         out
