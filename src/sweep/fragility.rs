@@ -11,9 +11,7 @@ use crate::hq::{
     DEFAULT_SWITCH_STEP, DesignStep, SwitchMeasure, ZeroSensitivity, attitude_channel,
     attitude_input_sign, nearest_along, nearest_switch, switch_within,
 };
-use crate::sensitivity::{
-    BilinearForm, DesignParameter, ParameterSensitivities, StateSpaceDerivative,
-};
+use crate::sensitivity::{BilinearForm, DesignParameter, ParameterSensitivities};
 use faer::c64;
 
 /// The switch margin of one axis and its `smooth` flag.
@@ -65,14 +63,6 @@ impl ZeroCandidate {
     pub fn form(&self) -> BilinearForm {
         let (a, b) = self.zero.form_vectors();
         BilinearForm::new(&a, &b, Some((self.input, self.sign)))
-    }
-
-    /// dz/dp from ∂A (closed loop) and ∂B.
-    pub fn rate(&self, d: &StateSpaceDerivative) -> c64 {
-        let db: Vec<f64> = (0..d.d_b.nrows())
-            .map(|i| self.sign * d.d_b[(i, self.input)])
-            .collect();
-        self.zero.rate(d.d_a.as_ref(), &db)
     }
 }
 
