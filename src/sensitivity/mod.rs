@@ -681,23 +681,6 @@ impl BilinearForm {
         }
     }
 
-    /// Its value for the changes `d_a` (closed loop) and `d_b`.
-    pub fn value(&self, d_a: faer::MatRef<'_, f64>, d_b: faer::MatRef<'_, f64>) -> faer::c64 {
-        let n = self.a_re.len();
-        let mut d = faer::c64::new(0.0, 0.0);
-        for i in 0..n {
-            let mut row = faer::c64::new(0.0, 0.0);
-            for j in 0..n {
-                row += faer::c64::new(self.b_re[j], self.b_im[j]) * d_a[(i, j)];
-            }
-            if let Some((input, g)) = self.input {
-                row += faer::c64::new(g * d_b[(i, input)], 0.0);
-            }
-            d += faer::c64::new(self.a_re[i], self.a_im[i]) * row;
-        }
-        d
-    }
-
     fn output(&self) -> BilinearOutput<'_> {
         BilinearOutput {
             a_re: &self.a_re,

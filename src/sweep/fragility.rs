@@ -84,10 +84,10 @@ pub fn zero_candidates(
         };
         let (input, output) = attitude_channel(*axis);
         let sign = attitude_input_sign(input);
-        for (ci, c) in e.evaluation.metrics.switch_candidates.iter().enumerate() {
-            if let SwitchMeasure::Zero(z) = c.measure {
-                let b: Vec<f64> = (0..n).map(|i| sign * lin.b[(i, input)]).collect();
-                let c: Vec<f64> = (0..n).map(|i| f64::from(i == output)).collect();
+        let b: Vec<f64> = (0..n).map(|i| sign * lin.b[(i, input)]).collect();
+        let c: Vec<f64> = (0..n).map(|i| f64::from(i == output)).collect();
+        for (ci, cand) in e.evaluation.metrics.switch_candidates.iter().enumerate() {
+            if let SwitchMeasure::Zero(z) = cand.measure {
                 zeros.push(ZeroCandidate {
                     axis: a,
                     candidate: ci,
@@ -148,12 +148,18 @@ pub fn axis_fragility(
                 .iter()
                 .enumerate()
                 .map(|(ci, c)| {
-                    let root = |k: usize| match c.measure {
-                        SwitchMeasure::Pole(l) => Some(all[k].d_lambda[nearest_pole(inputs, l)]),
-                        SwitchMeasure::Zero(_) => zeros
-                            .iter()
-                            .position(|z| z.axis == a && z.candidate == ci)
-                            .and_then(|z| all[k].d_forms.get(z).copied()),
+                    // the candidate's root among the poles or the forms, found once
+                    let (pole, form) = match c.measure {
+                        SwitchMeasure::Pole(l) => (Some(nearest_pole(inputs, l)), None),
+                        SwitchMeasure::Zero(_) => (
+                            None,
+                            zeros.iter().position(|z| z.axis == a && z.candidate == ci),
+                        ),
+                        _ => (None, None),
+                    };
+                    let root = |k: usize| match (pole, form) {
+                        (Some(i), _) => Some(all[k].d_lambda[i]),
+                        (_, Some(z)) => all[k].d_forms.get(z).copied(),
                         _ => None,
                     };
                     (0..all.len())
