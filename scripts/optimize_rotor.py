@@ -134,7 +134,13 @@ def build_problem(args, gradient: str, label: str, target: float, d_lower: dict)
                         promotes=["*"])
     for d in dvs:
         model.add_design_var(d["name"], lower=args.lower, upper=args.upper)
-    model.add_objective("f", scaler=100.0)
+    # the objective scaled so that its Hessian, diag(2 w), has a largest entry of
+    # one: SLSQP's quasi-Newton matrix starts at the identity, so it then starts
+    # right where the objective's curvature decides the step. Scaled by 100 (5 on
+    # the 120-variable problem's diagonal) the runs took 28 and 53 iterations and
+    # stalled at a point that met the optimality conditions to 6e-5 (measured),
+    # alternating between the boundary and steps 1e-5 outside it
+    model.add_objective("f", scaler=1.0 / (2.0 * max(weights.values())))
     for v in args.speeds:
         model.add_constraint(f"zeta_{v:g}kt", lower=target, scaler=100.0)
         for axis in ("pitch", "roll"):
@@ -270,11 +276,11 @@ def main(argv=None) -> int:
                     help="target ζ = the nominal ζ of the mode (lowest over the speeds) + this")
     ap.add_argument("--lower", type=float, default=0.5)
     ap.add_argument("--upper", type=float, default=2.0)
-    # SLSQP's tolerance on the scaled objective (100 × the change, about 11 at the
-    # optimum): 1e-5 asks for 1e-6 of it
-    ap.add_argument("--tol", type=float, default=1e-5)
-    # SLSQP's iteration limit: the 120-variable problem's total run needs 41
-    # iterations (fd 39); the limit is a guard, not a stopping rule
+    # SLSQP's tolerance on the scaled objective (0.28 at the 15-variable optimum,
+    # 1.26 at the 120-variable one): 1e-6 asks for 4e-6 and 8e-7 of it
+    ap.add_argument("--tol", type=float, default=1e-6)
+    # SLSQP's iteration limit: the runs need 7-9 iterations; the limit is a guard,
+    # not a stopping rule
     ap.add_argument("--maxiter", type=int, default=100)
     ap.add_argument("--feas-tol", type=float, default=1e-6, help="constraint tolerance of the CLI check")
     ap.add_argument("--threads", type=int, default=0)

@@ -44,10 +44,11 @@ def test_optimum_is_confirmed_by_the_cli(binary, tmp_path):
     assert total["sensitivity_pairs"] == [15, 15]
     # finite differences reach the same design with at least 5x the analyses
     assert fd["objective"] == pytest.approx(total["objective"], rel=1e-2)
-    # and the same multipliers, to 0.05: the optimum is flat along some (measured:
-    # EI_lag of elements 5-6 differs by 0.017 while the objectives agree to 6e-4)
+    # and the same multipliers, to 5e-3: the optimum is flat along some (measured
+    # with the objective scaled to a unit Hessian: 1.3e-4 at most, EI_lag of
+    # elements 3-4; at the old scale of 100 the runs stopped 0.017 apart)
     for k in total["x"]:
-        assert fd["x"][k] == pytest.approx(total["x"][k], abs=5e-2), k
+        assert fd["x"][k] == pytest.approx(total["x"][k], abs=5e-3), k
     # the designs analysed (a `total` gradient re-runs its design's analysis with
     # the sensitivities: `analyses` counts both runs)
     ratio = fd["designs_analysed"] / total["designs_analysed"]
