@@ -6,7 +6,8 @@
 //! faster linearization does not move the reference) — and `fd_retrim` for
 //! the same parameter set; with the per-phase split, the exact linearization
 //! the pipeline uses, and the wall time with the independent loops on a
-//! 2-thread pool, as the sweep runs them.
+//! 2-thread pool, as the sweep runs them; and the smaller requests: every
+//! ADS-33 field of both axes, their three metrics (ω_BW, τp, D), D alone.
 //! Medians of interleaved repetitions. `cargo bench --bench total_sensitivity [-- CONFIG SPEED_KT ELEMENTS]`
 //! (ELEMENTS overrides `blade.elements`; FD_REPS=0 skips fd_retrim).
 use rotorsweep::aero::airfoil::load_airfoil;
@@ -169,6 +170,8 @@ fn main() {
     let mut pole_count = 0;
     let mut t_stations = Vec::new();
     let mut t_distance = Vec::new();
+    let mut t_metrics = Vec::new();
+    let mut metrics_route = None;
     let mut distance_phases: Vec<TotalTimings> = Vec::new();
     let mut distance_route = None;
     let mut functionals = 0;
@@ -259,6 +262,21 @@ fn main() {
         t_distance.push(t10.elapsed().as_secs_f64());
         distance_phases.push(t.timings());
         distance_route = t.route();
+        // the three ADS-33 metrics of every axis (bandwidth, phase delay,
+        // distance), no pole: what "HQ metrics only" names, against the
+        // every-field request of `hq_derivatives` above
+        let metrics: Vec<_> = contexts
+            .iter()
+            .map(|_| Some(vec![HqMetric::OmegaBw, HqMetric::TauP, HqMetric::Distance]))
+            .collect();
+        let t11 = Instant::now();
+        let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
+        black_box(
+            t.derivatives_of_metrics(&kernel, &contexts, &metrics, Some(&none), &InOrder)
+                .unwrap(),
+        );
+        t_metrics.push(t11.elapsed().as_secs_f64());
+        metrics_route = t.route();
         if r < fd_reps {
             let base = Baseline {
                 config: &cfg,
@@ -364,6 +382,12 @@ fn main() {
         "  HQ metrics only (both axes), all parameters ({hq_route:?}) {:9.2} ms = {:.2} × the baseline",
         1e3 * hq,
         hq / baseline
+    );
+    let tm = median(&mut t_metrics);
+    println!(
+        "  ω_BW, τp and D of both axes, all parameters ({metrics_route:?}) {:9.2} ms = {:.2} × the baseline",
+        1e3 * tm,
+        tm / baseline
     );
     let dt = median(&mut t_distance);
     let mut per_functional: Vec<f64> = distance_phases
