@@ -246,37 +246,31 @@ fn main() {
         let t = build(&heli, condition, &sol, &lin, &stations, options, &InOrder);
         black_box(t.derivatives(&kernel, &contexts).unwrap());
         t_stations.push(t9.elapsed().as_secs_f64());
-        // D of every axis alone: one functional per axis on the adjoint route
+        // some metrics of every axis, no pole: the wall time, phases and route
         let none = vec![false; kernel.len()];
-        let distance: Vec<_> = contexts
-            .iter()
-            .map(|_| Some(vec![HqMetric::Distance]))
-            .collect();
+        let metrics_alone = |metrics: &[HqMetric]| {
+            let request: Vec<_> = contexts.iter().map(|_| Some(metrics.to_vec())).collect();
+            let t0 = Instant::now();
+            let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
+            black_box(
+                t.derivatives_of_metrics(&kernel, &contexts, &request, Some(&none), &InOrder)
+                    .unwrap(),
+            );
+            (t0.elapsed().as_secs_f64(), t.timings(), t.route())
+        };
+        // D of every axis alone: one functional per axis on the adjoint route
         functionals = contexts.iter().flatten().count();
-        let t10 = Instant::now();
-        let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
-        black_box(
-            t.derivatives_of_metrics(&kernel, &contexts, &distance, Some(&none), &InOrder)
-                .unwrap(),
-        );
-        t_distance.push(t10.elapsed().as_secs_f64());
-        distance_phases.push(t.timings());
-        distance_route = t.route();
+        let (time, phases, route) = metrics_alone(&[HqMetric::Distance]);
+        t_distance.push(time);
+        distance_phases.push(phases);
+        distance_route = route;
         // the three ADS-33 metrics of every axis (bandwidth, phase delay,
-        // distance), no pole: what "HQ metrics only" names, against the
-        // every-field request of `hq_derivatives` above
-        let metrics: Vec<_> = contexts
-            .iter()
-            .map(|_| Some(vec![HqMetric::OmegaBw, HqMetric::TauP, HqMetric::Distance]))
-            .collect();
-        let t11 = Instant::now();
-        let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
-        black_box(
-            t.derivatives_of_metrics(&kernel, &contexts, &metrics, Some(&none), &InOrder)
-                .unwrap(),
-        );
-        t_metrics.push(t11.elapsed().as_secs_f64());
-        metrics_route = t.route();
+        // distance): what "HQ metrics only" names, against the every-field
+        // request of `hq_derivatives` above
+        let (time, _, route) =
+            metrics_alone(&[HqMetric::OmegaBw, HqMetric::TauP, HqMetric::Distance]);
+        t_metrics.push(time);
+        metrics_route = route;
         if r < fd_reps {
             let base = Baseline {
                 config: &cfg,
