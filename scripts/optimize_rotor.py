@@ -279,7 +279,7 @@ def main(argv=None) -> int:
     # SLSQP's tolerance on the scaled objective (0.28 at the 15-variable optimum,
     # 1.26 at the 120-variable one): 1e-6 asks for 4e-6 and 8e-7 of it
     ap.add_argument("--tol", type=float, default=1e-6)
-    # SLSQP's iteration limit: the runs need 7-9 iterations; the limit is a guard,
+    # SLSQP's iteration limit: the runs need 7-10 iterations; the limit is a guard,
     # not a stopping rule
     ap.add_argument("--maxiter", type=int, default=100)
     ap.add_argument("--feas-tol", type=float, default=1e-6, help="constraint tolerance of the CLI check")
