@@ -1236,7 +1236,7 @@ fn trim_shape_gradients_equal_forward_shape_derivatives() {
             .map(|_| (0..eq.len()).map(|_| next()).collect())
             .collect();
         let (r_phi, _) = eq.shape_derivatives(&y, &changes);
-        let gradients = eq.shape_gradients(&y, &weights);
+        let gradients = eq.shape_gradients(&y, &weights, &InOrder);
         let mut worst: f64 = 0.0;
         for (w, g) in weights.iter().zip(&gradients) {
             for (k, d) in changes.iter().enumerate() {

@@ -853,6 +853,7 @@ impl<const L: usize> Tape<L> {
             &self.recording.nodes,
             &self.recording.second,
             &mut self.adjoints,
+            &(),
         );
         self.dirty = false;
         self.swept = true;
@@ -934,6 +935,7 @@ fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
     nodes: &[Node],
     lanes: &[[f64; L]],
     adj: &mut [A],
+    layout: &A::Layout,
 ) {
     for i in (1..nodes.len()).rev() {
         let Node {
@@ -971,7 +973,7 @@ fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
         } else {
             (&lanes[a], &lanes[b])
         };
-        let (ta, tb) = zbar.dots(la, lb);
+        let (ta, tb) = zbar.dots(layout, la, lb);
         zbar.pass(&mut adj[a], fa, caa, ta, cab, tb);
         if fb != 0.0 || cab != 0.0 || cbb != 0.0 {
             zbar.pass(&mut adj[b], fb, cab, ta, cbb, tb);
@@ -985,7 +987,11 @@ trait SweepAdjoint<const L: usize>: Default {
     /// The contractions of the tangent adjoints with the operands' lanes,
     /// one per value part.
     type Dots: Copy;
-    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> (Self::Dots, Self::Dots);
+    /// Which lanes each value part contracts, when a sweep says so at run
+    /// time ([`BlockAdjoints`]; `()` otherwise).
+    type Layout;
+    fn dots(&self, layout: &Self::Layout, la: &[f64; L], lb: &[f64; L])
+    -> (Self::Dots, Self::Dots);
     /// To the operand's adjoint x: x += f z̄ (value parts and tangent
     /// adjoints) + c₁ t₁ + c₂ t₂ (value parts), with f its first partial and
     /// c₁, c₂ the second partials that meet the contractions t₁, t₂.
@@ -998,8 +1004,9 @@ trait SweepAdjoint<const L: usize>: Default {
 
 impl<const L: usize, const G: usize> SweepAdjoint<L> for Adjoints<L, G> {
     type Dots = [f64; G];
+    type Layout = ();
     #[inline(always)]
-    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> ([f64; G], [f64; G]) {
+    fn dots(&self, _: &(), la: &[f64; L], lb: &[f64; L]) -> ([f64; G], [f64; G]) {
         // both operands' sums side by side: two independent chains
         let (mut ta, mut tb) = ([0.0; G], [0.0; G]);
         for g in 0..G {
@@ -1296,7 +1303,7 @@ impl Tape<0> {
                 }
             }
         });
-        sweep_seeds(&r.nodes, lanes, adj);
+        sweep_seeds(&r.nodes, lanes, adj, &());
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
@@ -1318,7 +1325,7 @@ impl Tape<0> {
                 a.value[g] += seed[g] * k;
             }
         });
-        sweep_seeds(&r.nodes, &[], adj);
+        sweep_seeds(&r.nodes, &[], adj, &());
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
@@ -1363,7 +1370,7 @@ impl Tape<0> {
                 a.lanes[l] += seed[l] * k;
             }
         });
-        sweep_seeds(&r.nodes, lanes, adj);
+        sweep_seeds(&r.nodes, lanes, adj, &());
         take_inputs(
             &r.inputs,
             adj,
@@ -1421,8 +1428,9 @@ fn complex_lane_dot<const L: usize>(
 /// are complex products of each output's own lanes.
 impl<const L: usize, const P: usize> SweepAdjoint<L> for ComplexAdjoints<L, P> {
     type Dots = [[f64; 2]; P];
+    type Layout = ();
     #[inline(always)]
-    fn dots(&self, la: &[f64; L], lb: &[f64; L]) -> (Self::Dots, Self::Dots) {
+    fn dots(&self, _: &(), la: &[f64; L], lb: &[f64; L]) -> (Self::Dots, Self::Dots) {
         let per = L / P;
         (
             std::array::from_fn(|p| complex_lane_dot(&self.lanes, la, p * per, per)),
@@ -1492,6 +1500,147 @@ impl<const L: usize, const P: usize> ComplexSecondOrderWork<L, P> {
     /// [`Self::input_adjoints`] of output `p` of the P.
     pub fn input_adjoints_of(&self, p: usize, part: usize) -> &[f64] {
         &self.inputs[2 * p + part]
+    }
+}
+
+/// The most seeds of one blocked sweep ([`Tape::block_second_order`]).
+pub const MAX_BLOCKS: usize = 4;
+
+/// The adjoint of one node in a blocked second-order sweep
+/// ([`Tape::block_second_order`]) of B real seeds on disjoint blocks of the
+/// L lanes: each seed's value part, and the tangent adjoints of every lane
+/// (a lane's seed is its block's, so each carries one seed's alone).
+#[derive(Debug, Clone, Copy)]
+#[repr(C)]
+struct BlockAdjoints<const L: usize, const B: usize> {
+    value: [f64; B],
+    lanes: [f64; L],
+}
+
+impl<const L: usize, const B: usize> Default for BlockAdjoints<L, B> {
+    fn default() -> Self {
+        BlockAdjoints {
+            value: [0.0; B],
+            lanes: [0.0; L],
+        }
+    }
+}
+
+// SAFETY: `#[repr(C)]`, fields arrays of f64s only.
+unsafe impl<const L: usize, const B: usize> F64s for BlockAdjoints<L, B> {}
+
+/// B real seeds, each on its own block of lanes (start..end, in the
+/// [`Tape::block_second_order`] layout): a value part contracts its own
+/// block's lanes only, in the order of [`lane_dot`].
+impl<const L: usize, const B: usize> SweepAdjoint<L> for BlockAdjoints<L, B> {
+    type Dots = [f64; B];
+    type Layout = [(usize, usize); B];
+    #[inline(always)]
+    fn dots(&self, layout: &Self::Layout, la: &[f64; L], lb: &[f64; L]) -> ([f64; B], [f64; B]) {
+        let (mut ta, mut tb) = ([0.0; B], [0.0; B]);
+        for (g, &(start, end)) in layout.iter().enumerate() {
+            let (z, a, b) = (&self.lanes[start..end], &la[start..end], &lb[start..end]);
+            for ((z, a), b) in z.iter().zip(a).zip(b) {
+                ta[g] += z * a;
+                tb[g] += z * b;
+            }
+        }
+        (ta, tb)
+    }
+    #[inline(always)]
+    fn pass(&self, x: &mut Self, f: f64, c1: f64, t1: [f64; B], c2: f64, t2: [f64; B]) {
+        for g in 0..B {
+            x.value[g] += f * self.value[g] + c1 * t1[g] + c2 * t2[g];
+        }
+        for l in 0..L {
+            x.lanes[l] += f * self.lanes[l];
+        }
+    }
+    #[inline(always)]
+    fn pass_linear(&self, x: &mut Self, f: f64) {
+        for g in 0..B {
+            x.value[g] += f * self.value[g];
+        }
+        for l in 0..L {
+            x.lanes[l] += f * self.lanes[l];
+        }
+    }
+}
+
+/// Scratch of [`Tape::block_second_order`] with L lanes and B seeds: every
+/// node's lanes and adjoint. Kept from one call to the next, it allocates
+/// nothing in steady state.
+pub struct BlockSecondOrderWork<const L: usize, const B: usize = MAX_BLOCKS> {
+    scratch: LaneScratch,
+    inputs: [Vec<f64>; B],
+}
+
+impl<const L: usize, const B: usize> Default for BlockSecondOrderWork<L, B> {
+    fn default() -> Self {
+        Self::from_scratch(LaneScratch::default())
+    }
+}
+
+impl<const L: usize, const B: usize> LaneWork for BlockSecondOrderWork<L, B> {
+    fn from_scratch(scratch: LaneScratch) -> Self {
+        BlockSecondOrderWork {
+            scratch,
+            inputs: std::array::from_fn(|_| Vec::new()),
+        }
+    }
+
+    fn into_scratch(self) -> LaneScratch {
+        self.scratch
+    }
+}
+
+impl<const L: usize, const B: usize> BlockSecondOrderWork<L, B> {
+    /// The value-part adjoints of the inputs for seed `g` after
+    /// [`Tape::block_second_order`], in the order they were registered.
+    pub fn input_adjoints(&self, g: usize) -> &[f64] {
+        &self.inputs[g]
+    }
+}
+
+impl Tape<0> {
+    /// Several second-order adjoints of one seed each in one replay and one
+    /// sweep: seed g's directions are the lanes `blocks[g].0..blocks[g].1`
+    /// of `input_lanes` (one set per input), and its lane seeds the same
+    /// lanes of `seeds` (per value of this recording; a constant's seed is
+    /// ignored). Seed g's value-part adjoints at the inputs, ∇_z of
+    /// Σ_l ω_lᵀ J δ_l over its lanes, are then
+    /// [`BlockSecondOrderWork::input_adjoints`]`(g)`: bit for bit those of
+    /// its own [`Tape::second_order`] and [`Tape::second_order_sweep`] with
+    /// its lanes alone (a sign of zero aside; the lanes are independent,
+    /// and its contractions run over its own lanes in the same order). A
+    /// replay and a sweep cost a part that grows with the lanes and one
+    /// that does not (reading the nodes, waiting for their operands): the
+    /// seeds share the second. Unused blocks are empty ranges.
+    pub fn block_second_order<const L: usize, const B: usize>(
+        &self,
+        input_lanes: &[[f64; L]],
+        seeds: &[(Taped<0>, [f64; L])],
+        blocks: &[(usize, usize); B],
+        work: &mut BlockSecondOrderWork<L, B>,
+    ) {
+        let mut next = 0;
+        for &(start, end) in blocks {
+            assert!(
+                start <= end && end <= L && (start >= next || start == end),
+                "blocks {blocks:?}: disjoint, in order, within the {L} lanes"
+            );
+            next = next.max(end);
+        }
+        let r = &self.recording;
+        let (lanes, adj) = work.scratch.views::<L, BlockAdjoints<L, B>>(r.nodes.len());
+        self.replay_lanes(input_lanes, lanes);
+        self.seeded(seeds, adj, |a, seed, k| {
+            for l in 0..L {
+                a.lanes[l] += seed[l] * k;
+            }
+        });
+        sweep_seeds(&r.nodes, lanes, adj, blocks);
+        take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 }
 
@@ -1806,6 +1955,70 @@ mod tests {
                             "{case}, {other} at ({x0}, {y0}), output {p}, part {part}: {a:?} against {b:?}"
                         );
                     }
+                }
+            }
+        }
+    }
+
+    /// Three seeds in one blocked sweep (blocks of 2, 1 and 3 lanes of 6,
+    /// one block empty) against each seed's own second-order replay and
+    /// sweep of its lanes alone: bit for bit (a sign of zero aside), on
+    /// every case, each seed on both recorded values.
+    #[test]
+    fn blocked_sweep_is_each_seeds_own() {
+        let bits = |v: &[f64]| bits(&v.iter().map(|x| x + 0.0).collect::<Vec<_>>());
+        let tape = &mut Tape::<0>::new();
+        let mut blocked = BlockSecondOrderWork::<6, 4>::default();
+        let (mut one, mut two, mut three) = (
+            SecondOrderWork::<1>::default(),
+            SecondOrderWork::<2>::default(),
+            SecondOrderWork::<3>::default(),
+        );
+        let lanes = [
+            [0.3, -1.1, 0.7, 0.25, -0.45, 0.9],
+            [-0.6, 0.4, 1.3, -0.9, 1.2, -0.2],
+        ];
+        let w = [
+            [0.8, -0.35, -1.2, 0.6, 0.45, 1.05],
+            [0.2, -0.7, 0.15, -1.3, -0.5, 0.65],
+        ];
+        let blocks = [(0, 2), (2, 3), (3, 3), (3, 6)];
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                let out = tape.record(|r| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    [f(case, x, y), f(other, x, y)]
+                });
+                let seeds: Vec<(Taped<0>, [f64; 6])> = (0..2).map(|v| (out[v], w[v])).collect();
+                tape.block_second_order(&lanes, &seeds, &blocks, &mut blocked);
+                let part =
+                    |i: usize, (s, e): (usize, usize)| -> Vec<f64> { lanes[i][s..e].to_vec() };
+                let seed = |v: usize, (s, e): (usize, usize)| -> Vec<f64> { w[v][s..e].to_vec() };
+                macro_rules! own {
+                    ($work:expr, $n:literal, $block:expr) => {{
+                        let b = $block;
+                        let l: Vec<[f64; $n]> =
+                            (0..2).map(|i| part(i, b).try_into().unwrap()).collect();
+                        let s: Vec<(Taped<0>, [[f64; $n]; 1])> = (0..2)
+                            .map(|v| (out[v], [seed(v, b).try_into().unwrap()]))
+                            .collect();
+                        tape.second_order(&l, $work);
+                        tape.second_order_sweep(&s, $work);
+                        bits($work.input_adjoints(0))
+                    }};
+                }
+                let want = [
+                    own!(&mut two, 2, blocks[0]),
+                    own!(&mut one, 1, blocks[1]),
+                    vec![0; 2],
+                    own!(&mut three, 3, blocks[3]),
+                ];
+                for (g, want) in want.iter().enumerate() {
+                    assert_eq!(
+                        &bits(blocked.input_adjoints(g)),
+                        want,
+                        "{case}, {other} at ({x0}, {y0}), seed {g}"
+                    );
                 }
             }
         }

@@ -48,12 +48,14 @@
 //! nonzero columns (14-16 of 36 at the BO-105, 2-4 at the UH-60): the
 //! resolvent vectors of neighbouring frequencies are nearly parallel.
 //! [`PassPlan::functional_lanes`] factors, [`AdjointPasses::functional_gradients`]
-//! sweeps; the route choice counts a functional's lanes before anything is
-//! recorded.
+//! sweeps, the chunks of several functionals at one azimuth sharing a replay
+//! and a sweep on lanes of their own (`Tape::block_second_order`); the route
+//! choice counts a functional's lanes before anything is recorded.
 
 use super::BilinearOutput;
 use crate::ad::{
-    ComplexSecondOrderWork, Dual, SecondOrderWork, Tape, Taped, kept, with_lane_scratch,
+    BlockSecondOrderWork, ComplexSecondOrderWork, Dual, MAX_BLOCKS, SecondOrderWork, Tape, Taped,
+    kept, with_lane_scratch,
 };
 use crate::independent::Independent;
 use crate::linear::LinearError;
@@ -493,25 +495,24 @@ impl PassPlan {
 
 impl AdjointPasses {
     /// Records the residual of `heli` at the representative azimuths of
-    /// `plan`, trimmed at the unknowns `y` of `eq`.
+    /// `plan`, trimmed at the unknowns `y` of `eq`, the azimuths
+    /// (independent) run as `run` chooses.
     pub fn record(
         heli: &Helicopter,
         eq: &TrimEquations<'_>,
         y: &[f64],
         plan: &PassPlan,
+        run: &impl Independent,
     ) -> AdjointPasses {
-        let azimuths: Vec<AzimuthRecording> = plan
-            .representatives
-            .iter()
-            .map(|r| {
-                let mut tape = kept::take::<Tape<0>>();
-                let mut residual = record_residual(heli, eq, y, r.psi, &mut tape);
-                // what the evaluation computes besides the residual (14 % of
-                // the operations at the 10-element BO-105): swept by no pass
-                tape.retain_reaching(&mut residual);
-                AzimuthRecording { tape, residual }
-            })
-            .collect();
+        let azimuths: Vec<AzimuthRecording> = run.map(plan.representatives.len(), |k| {
+            let mut tape = kept::take::<Tape<0>>();
+            let psi = plan.representatives[k].psi;
+            let mut residual = record_residual(heli, eq, y, psi, &mut tape);
+            // what the evaluation computes besides the residual (14 % of
+            // the operations at the 10-element BO-105): swept by no pass
+            tape.retain_reaching(&mut residual);
+            AzimuthRecording { tape, residual }
+        });
         let n_shapes = heli.modes.iter().map(Vec::len).sum();
         let tape_length = azimuths.iter().map(|a| a.tape.len()).sum();
         AdjointPasses {
@@ -654,85 +655,187 @@ impl AdjointPasses {
     /// The gradient of each functional with respect to the trim unknowns and
     /// the modal basis (module header, "Functionals"), in the order of
     /// `lanes` ([`PassPlan::functional_lanes`]): per representative
-    /// azimuth its lanes in the fewest replays of at most
-    /// [`FUNCTIONAL_LANES`] lanes. The functionals are independent.
+    /// azimuth its lanes in the fewest chunks of at most
+    /// [`FUNCTIONAL_LANES`] lanes, and the chunks of every functional there
+    /// packed into shared replays ([`replays_of`]), each chunk a seed of its
+    /// own on its own lanes (`Tape::block_second_order`). The replays are
+    /// independent; each chunk's gradient is bit for bit what a replay of
+    /// its own gives, and a functional's are summed in the order of its
+    /// representatives and chunks, so the packing changes no number.
     pub(super) fn functional_gradients(
         &self,
         lanes: &FunctionalLanes,
         run: &impl Independent,
     ) -> Vec<FunctionalGradient> {
         let factors = &lanes.factors;
-        run.map(factors.len(), |f| self.functional_gradient(&factors[f]))
-    }
-
-    /// One functional's gradient ([`Self::functional_gradients`]) from its
-    /// factors at each representative azimuth: per C of its lanes there one
-    /// replay and one sweep, C the fewest lanes that take its rank there
-    /// in as few replays (a replay and a sweep cost about as many lanes as
-    /// they carry, used or not: a rank-2 functional's replays carry 2).
-    fn functional_gradient(&self, factors: &[FunctionalFactors]) -> FunctionalGradient {
-        let mut out = FunctionalGradient {
-            unknowns: vec![0.0; self.n_unknowns],
-            shapes: vec![0.0; self.n_shapes],
-        };
-        for (rec, f) in self.azimuths.iter().zip(factors) {
-            let rank = f.lanes.ncols();
-            if rank == 0 {
-                continue;
-            }
-            let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES));
-            with_lanes!(per, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| {
-                with_lane_scratch(|work| self.add_functional_gradient::<C>(rec, f, work, &mut out))
+        // per representative, its chunks: (functional, first lane, count)
+        let replays: Vec<(usize, Vec<Chunk>)> = (0..self.azimuths.len())
+            .flat_map(|r| {
+                let chunks = factors
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(f, per_rep)| chunks_of(f, per_rep[r].lanes.ncols()))
+                    .collect();
+                replays_of(chunks).into_iter().map(move |c| (r, c))
             })
+            .collect();
+        let gradients = run.map(replays.len(), |k| {
+            let (r, chunks) = &replays[k];
+            let total: usize = chunks.iter().map(|c| c.count).sum();
+            let rec = &self.azimuths[*r];
+            with_lanes!(total, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| {
+                // a chunk alone takes the sweep of one seed; a blocked one
+                // carries a value part per block, used or not
+                match chunks.len() {
+                    1 => with_lane_scratch(|work: &mut SecondOrderWork<C, 1>| {
+                        self.chunk_gradients::<C, 1>(rec, factors, *r, chunks, |l, s, _| {
+                            let seeds: Vec<_> = s.into_iter().map(|(v, s)| (v, [s])).collect();
+                            rec.tape.second_order(l, work);
+                            rec.tape.second_order_sweep(&seeds, work);
+                            vec![work.input_adjoints(0).to_vec()]
+                        })
+                    }),
+                    2 => with_lane_scratch(|work: &mut BlockSecondOrderWork<C, 2>| {
+                        self.chunk_gradients::<C, 2>(rec, factors, *r, chunks, |l, s, b| {
+                            rec.tape.block_second_order(l, &s, b, work);
+                            (0..2).map(|g| work.input_adjoints(g).to_vec()).collect()
+                        })
+                    }),
+                    _ => with_lane_scratch(|work: &mut BlockSecondOrderWork<C, MAX_BLOCKS>| {
+                        self.chunk_gradients::<C, MAX_BLOCKS>(
+                            rec,
+                            factors,
+                            *r,
+                            chunks,
+                            |l, s, b| {
+                                rec.tape.block_second_order(l, &s, b, work);
+                                (0..MAX_BLOCKS)
+                                    .map(|g| work.input_adjoints(g).to_vec())
+                                    .collect()
+                            },
+                        )
+                    }),
+                }
+            })
+        });
+        // each functional's chunks in the order of its representatives and lanes
+        let mut found: std::collections::BTreeMap<(usize, usize, usize), &[f64]> =
+            std::collections::BTreeMap::new();
+        for ((r, chunks), g) in replays.iter().zip(&gradients) {
+            for (c, g) in chunks.iter().zip(g) {
+                found.insert((c.functional, *r, c.first), g);
+            }
         }
-        out
-    }
-
-    /// Adds to `out` the gradient of a functional's products at one
-    /// representative azimuth, its factors there `f`, C lanes a replay.
-    fn add_functional_gradient<const C: usize>(
-        &self,
-        rec: &AzimuthRecording,
-        f: &FunctionalFactors,
-        work: &mut SecondOrderWork<C, 1>,
-        out: &mut FunctionalGradient,
-    ) {
         let (ny, ns) = (self.n_unknowns, self.n_shapes);
-        let mut input_lanes: Vec<[f64; C]> = Vec::new();
-        let mut seeds: Vec<(Taped<0>, [[f64; C]; 1])> = Vec::new();
-        let rank = f.lanes.ncols();
-        for first in (0..rank).step_by(C) {
-            let count = C.min(rank - first);
-            input_lanes.clear();
-            input_lanes.resize(ny + ns, [0.0; C]);
-            input_lanes.extend((0..f.lanes.nrows()).map(|q| {
-                let mut lane = [0.0; C];
-                for (l, v) in lane.iter_mut().take(count).enumerate() {
-                    *v = f.lanes[(q, first + l)];
-                }
-                lane
-            }));
-            rec.tape.second_order(&input_lanes, work);
-            seeds.clear();
-            seeds.extend(rec.residual.iter().enumerate().map(|(k, &row)| {
-                let mut seed = [[0.0; C]; 1];
-                for (l, v) in seed[0].iter_mut().take(count).enumerate() {
-                    *v = f.seeds[(k, first + l)];
-                }
-                (row, seed)
-            }));
-            rec.tape.second_order_sweep(&seeds, work);
-            let g = work.input_adjoints(0);
-            out.unknowns
+        let mut out: Vec<FunctionalGradient> = (0..factors.len())
+            .map(|_| FunctionalGradient {
+                unknowns: vec![0.0; ny],
+                shapes: vec![0.0; ns],
+            })
+            .collect();
+        for ((f, _, _), g) in found {
+            let o = &mut out[f];
+            o.unknowns
                 .iter_mut()
                 .zip(&g[..ny])
                 .for_each(|(a, b)| *a += b);
-            out.shapes
+            o.shapes
                 .iter_mut()
                 .zip(&g[ny..ny + ns])
                 .for_each(|(a, b)| *a += b);
         }
+        out
     }
+
+    /// The input adjoints of each of `chunks` (functionals' lanes at the
+    /// representative `r`, recorded in `rec`) from one replay and one sweep
+    /// of C lanes, chunk after chunk on them, B blocks (`sweep`: the input
+    /// lanes, the seeds and the blocks to every block's input adjoints).
+    fn chunk_gradients<const C: usize, const B: usize>(
+        &self,
+        rec: &AzimuthRecording,
+        factors: &[Vec<FunctionalFactors>],
+        r: usize,
+        chunks: &[Chunk],
+        sweep: impl FnOnce(
+            &[[f64; C]],
+            Vec<(Taped<0>, [f64; C])>,
+            &[(usize, usize); B],
+        ) -> Vec<Vec<f64>>,
+    ) -> Vec<Vec<f64>> {
+        let (ny, ns) = (self.n_unknowns, self.n_shapes);
+        let rows = factors[chunks[0].functional][r].lanes.nrows();
+        let mut input_lanes: Vec<[f64; C]> = vec![[0.0; C]; ny + ns + rows];
+        let mut seeds: Vec<(Taped<0>, [f64; C])> =
+            rec.residual.iter().map(|&row| (row, [0.0; C])).collect();
+        let mut blocks = [(0, 0); B];
+        let mut next = 0;
+        for (b, c) in chunks.iter().enumerate() {
+            let f = &factors[c.functional][r];
+            for l in 0..c.count {
+                for (q, lane) in input_lanes[ny + ns..].iter_mut().enumerate() {
+                    lane[next + l] = f.lanes[(q, c.first + l)];
+                }
+                for (k, (_, seed)) in seeds.iter_mut().enumerate() {
+                    seed[next + l] = f.seeds[(k, c.first + l)];
+                }
+            }
+            blocks[b] = (next, next + c.count);
+            next += c.count;
+        }
+        for block in &mut blocks[chunks.len()..] {
+            *block = (next, next);
+        }
+        let mut out = sweep(&input_lanes, seeds, &blocks);
+        out.truncate(chunks.len());
+        for g in &mut out {
+            g.truncate(ny + ns);
+        }
+        out
+    }
+}
+
+/// Some lanes of one functional at one representative azimuth: its
+/// products `first..first + count`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Chunk {
+    functional: usize,
+    first: usize,
+    count: usize,
+}
+
+/// The chunks of functional `f`'s `rank` products: the fewest of at most
+/// [`FUNCTIONAL_LANES`], of equal size but the last.
+fn chunks_of(f: usize, rank: usize) -> impl Iterator<Item = Chunk> {
+    let per = rank.div_ceil(rank.div_ceil(FUNCTIONAL_LANES).max(1)).max(1);
+    (0..rank).step_by(per).map(move |first| Chunk {
+        functional: f,
+        first,
+        count: per.min(rank - first),
+    })
+}
+
+/// `chunks` packed into replays of at most [`FUNCTIONAL_LANES`] lanes and
+/// [`MAX_BLOCKS`] chunks, largest first, each into the first replay it
+/// fits (first-fit decreasing). A replay's cost is a part that grows with
+/// its lanes and one that does not: at the 10-element BO-105 a rank-2
+/// functional's own replay and sweep cost about half of a rank-16 one's.
+fn replays_of(mut chunks: Vec<Chunk>) -> Vec<Vec<Chunk>> {
+    chunks.sort_by_key(|c| std::cmp::Reverse(c.count));
+    let mut replays: Vec<(usize, Vec<Chunk>)> = Vec::new();
+    for c in chunks {
+        match replays
+            .iter_mut()
+            .find(|(lanes, r)| lanes + c.count <= FUNCTIONAL_LANES && r.len() < MAX_BLOCKS)
+        {
+            Some((lanes, r)) => {
+                *lanes += c.count;
+                r.push(c);
+            }
+            None => replays.push((c.count, vec![c])),
+        }
+    }
+    replays.into_iter().map(|(_, r)| r).collect()
 }
 
 impl Drop for AdjointPasses {

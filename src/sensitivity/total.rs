@@ -357,8 +357,11 @@ impl<'a> TotalSensitivity<'a> {
                 &heli.modes,
                 &heli.mode_frequencies_rad_s,
             );
-            for (k, p) in params.iter().enumerate() {
-                let d = ms.derivative(property_index(p.property), &p.weights(&heli.blade));
+            let derivatives = run.map(params.len(), |k| {
+                let p = &params[k];
+                ms.derivative(property_index(p.property), &p.weights(&heli.blade))
+            });
+            for (k, d) in derivatives.into_iter().enumerate() {
                 for j in 0..nm {
                     d_damping[(j, k)] = 2.0 * zeta * d.d_frequency[j];
                 }
@@ -478,11 +481,12 @@ impl<'a> TotalSensitivity<'a> {
         }
     }
 
-    /// The residual's recordings (adjoint route), made on first use.
-    fn adjoint_passes(&self) -> Result<&AdjointPasses, LinearError> {
+    /// The residual's recordings (adjoint route), made on first use, the
+    /// azimuths run as `run` chooses.
+    fn adjoint_passes(&self, run: &impl Independent) -> Result<&AdjointPasses, LinearError> {
         let r = self.passes.get_or_init(|| {
             let t = Instant::now();
-            let p = AdjointPasses::record(self.heli, &self.eq, &self.y, self.pass_plan()?);
+            let p = AdjointPasses::record(self.heli, &self.eq, &self.y, self.pass_plan()?, run);
             Ok((p, t.elapsed().as_secs_f64()))
         });
         match r {
@@ -700,7 +704,7 @@ impl<'a> TotalSensitivity<'a> {
         lanes: &FunctionalLanes,
         run: &impl Independent,
     ) -> Result<Mat<f64>, LinearError> {
-        let passes = self.adjoint_passes()?;
+        let passes = self.adjoint_passes(run)?;
         let t = Instant::now();
         let alone = rows_alone(outputs.len(), functionals);
         let alone_outputs: Vec<BilinearOutput<'_>> = alone.iter().map(|&r| outputs[r]).collect();
@@ -724,7 +728,7 @@ impl<'a> TotalSensitivity<'a> {
             grads.push((&g.re_unknowns, &g.re_shapes));
             grads.push((&g.im_unknowns, &g.im_shapes));
         }
-        let trim = self.trim_term(&grads, shapes);
+        let trim = self.trim_term(&grads, shapes, run);
         // gradient i along parameter k's (dy/dp, dΦ/dp)
         let along = |i: usize, k: usize| {
             let (unknowns, mut shapes_gradient) = grads[i];
@@ -777,7 +781,12 @@ impl<'a> TotalSensitivity<'a> {
     /// trim adjoints λ = −R_y⁻ᵀ ∇_y s, or, with dy/dp already made, the
     /// forward duals cheaper ([`shape_by_adjoint`]) or no shape term,
     /// through dy/dp.
-    fn trim_term(&self, grads: &[(&[f64], &[f64])], shapes: bool) -> TrimTerm<'_> {
+    fn trim_term(
+        &self,
+        grads: &[(&[f64], &[f64])],
+        shapes: bool,
+        run: &impl Independent,
+    ) -> TrimTerm<'_> {
         if !self.options.trim {
             return TrimTerm::Frozen;
         }
@@ -804,7 +813,7 @@ impl<'a> TotalSensitivity<'a> {
             .filter(|&i| !grads[i].0.is_empty())
             .map(|i| lambda.col_as_slice(i).to_vec())
             .collect();
-        let mut shape = self.eq.shape_gradients(&self.y, &weights).into_iter();
+        let mut shape = self.eq.shape_gradients(&self.y, &weights, run).into_iter();
         let shapes = grads
             .iter()
             .map(|(unknowns, shapes_gradient)| {

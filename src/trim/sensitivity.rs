@@ -260,8 +260,16 @@ impl<'a> TrimEquations<'a> {
     /// gives their seeds ∂(λ_gᵀR)/∂b_i, and per azimuth one recording of the
     /// contribution on the taped basis, swept with them, its share. The
     /// same numbers as λ_gᵀ([`Self::shape_derivatives`]) column by column,
-    /// to rounding, at a cost set by the weights, not by the changes.
-    pub fn shape_gradients(&self, y: &[f64], weights: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    /// to rounding, at a cost set by the weights, not by the changes. The
+    /// azimuths' recordings and sweeps (independent) run as `run` chooses,
+    /// their shares summed in the azimuths' order: the same numbers however
+    /// they run.
+    pub fn shape_gradients(
+        &self,
+        y: &[f64],
+        weights: &[Vec<f64>],
+        run: &impl crate::independent::Independent,
+    ) -> Vec<Vec<f64>> {
         use crate::ad::{Dual, SecondOrderWork, Tape, Taped, kept};
         use crate::model::jacobian::{contribution_outputs, flatten, unflatten};
         const G: usize = SHAPE_SEEDS;
@@ -317,10 +325,16 @@ impl<'a> TrimEquations<'a> {
                     .collect()
             })
             .collect();
-        // each azimuth's contribution on the taped basis, swept with its seeds
-        let mut tape = kept::take::<Tape<0>>();
-        let mut tws = heli.workspace::<Taped<0>>();
-        for (i, a) in azimuths.iter().enumerate() {
+        kept::keep(accumulation);
+        kept::keep(work);
+        // each azimuth's contribution on the taped basis, swept with its
+        // seeds: its share of every weight's gradient
+        let shares = run.map(azimuths.len(), |i| {
+            let a = &azimuths[i];
+            let mut tape = kept::take::<Tape<0>>();
+            let mut work = kept::take::<SecondOrderWork<0, G>>();
+            let mut tws = heli.workspace::<Taped<0>>();
+            let mut share = vec![Vec::new(); weights.len()];
             let flat = tape.record(|rec| {
                 let basis: Vec<Vec<Taped<0>>> = heli
                     .modes
@@ -350,16 +364,18 @@ impl<'a> TrimEquations<'a> {
                     .collect();
                 tape.gradients(&seeds, &mut work);
                 for g in 0..group.len() {
-                    let out = &mut gradients[k * G + g];
-                    out.iter_mut()
-                        .zip(work.input_adjoints(g))
-                        .for_each(|(o, a)| *o += a);
+                    share[k * G + g] = work.input_adjoints(g).to_vec();
                 }
             }
+            kept::keep(tape);
+            kept::keep(work);
+            share
+        });
+        for share in shares {
+            for (out, s) in gradients.iter_mut().zip(share) {
+                out.iter_mut().zip(&s).for_each(|(o, a)| *o += a);
+            }
         }
-        kept::keep(accumulation);
-        kept::keep(tape);
-        kept::keep(work);
         gradients
     }
 
