@@ -25,8 +25,8 @@ pub mod tape;
 
 pub use dual::Dual;
 pub use tape::{
-    Adjoint, BlockSecondOrderWork, ComplexSecondOrderWork, LaneScratch, LaneWork, MAX_BLOCKS,
-    Recorder, SecondOrderWork, Tape, Taped, with_lane_scratch,
+    Adjoint, ComplexSecondOrderWork, LaneScratch, LaneWork, MAX_BLOCKS, Recorder, SecondOrderWork,
+    Tape, Taped, with_lane_scratch,
 };
 
 use std::fmt::Debug;

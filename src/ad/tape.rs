@@ -1567,41 +1567,6 @@ impl<const L: usize, const B: usize> SweepAdjoint<L> for BlockAdjoints<L, B> {
     }
 }
 
-/// Scratch of [`Tape::block_second_order`] with L lanes and B seeds: every
-/// node's lanes and adjoint. Kept from one call to the next, it allocates
-/// nothing in steady state.
-pub struct BlockSecondOrderWork<const L: usize, const B: usize = MAX_BLOCKS> {
-    scratch: LaneScratch,
-    inputs: [Vec<f64>; B],
-}
-
-impl<const L: usize, const B: usize> Default for BlockSecondOrderWork<L, B> {
-    fn default() -> Self {
-        Self::from_scratch(LaneScratch::default())
-    }
-}
-
-impl<const L: usize, const B: usize> LaneWork for BlockSecondOrderWork<L, B> {
-    fn from_scratch(scratch: LaneScratch) -> Self {
-        BlockSecondOrderWork {
-            scratch,
-            inputs: std::array::from_fn(|_| Vec::new()),
-        }
-    }
-
-    fn into_scratch(self) -> LaneScratch {
-        self.scratch
-    }
-}
-
-impl<const L: usize, const B: usize> BlockSecondOrderWork<L, B> {
-    /// The value-part adjoints of the inputs for seed `g` after
-    /// [`Tape::block_second_order`], in the order they were registered.
-    pub fn input_adjoints(&self, g: usize) -> &[f64] {
-        &self.inputs[g]
-    }
-}
-
 impl Tape<0> {
     /// Several second-order adjoints of one seed each in one replay and one
     /// sweep: seed g's directions are the lanes `blocks[g].0..blocks[g].1`
@@ -1609,7 +1574,7 @@ impl Tape<0> {
     /// lanes of `seeds` (per value of this recording; a constant's seed is
     /// ignored). Seed g's value-part adjoints at the inputs, ∇_z of
     /// Σ_l ω_lᵀ J δ_l over its lanes, are then
-    /// [`BlockSecondOrderWork::input_adjoints`]`(g)`: bit for bit those of
+    /// [`SecondOrderWork::input_adjoints`]`(g)`: bit for bit those of
     /// its own [`Tape::second_order`] and [`Tape::second_order_sweep`] with
     /// its lanes alone (a sign of zero aside; the lanes are independent,
     /// and its contractions run over its own lanes in the same order). A
@@ -1621,7 +1586,7 @@ impl Tape<0> {
         input_lanes: &[[f64; L]],
         seeds: &[(Taped<0>, [f64; L])],
         blocks: &[(usize, usize); B],
-        work: &mut BlockSecondOrderWork<L, B>,
+        work: &mut SecondOrderWork<L, B>,
     ) {
         let mut next = 0;
         for &(start, end) in blocks {
@@ -1641,6 +1606,9 @@ impl Tape<0> {
         });
         sweep_seeds(&r.nodes, lanes, adj, blocks);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
+        // the lanes are this recording's, the adjoints zero again: a plain
+        // sweep may follow
+        work.replayed = r.nodes.len();
     }
 }
 
@@ -1968,7 +1936,7 @@ mod tests {
     fn blocked_sweep_is_each_seeds_own() {
         let bits = |v: &[f64]| bits(&v.iter().map(|x| x + 0.0).collect::<Vec<_>>());
         let tape = &mut Tape::<0>::new();
-        let mut blocked = BlockSecondOrderWork::<6, 4>::default();
+        let mut blocked = SecondOrderWork::<6, 4>::default();
         let (mut one, mut two, mut three) = (
             SecondOrderWork::<1>::default(),
             SecondOrderWork::<2>::default(),

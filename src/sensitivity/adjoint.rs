@@ -54,8 +54,7 @@
 
 use super::BilinearOutput;
 use crate::ad::{
-    BlockSecondOrderWork, ComplexSecondOrderWork, Dual, MAX_BLOCKS, SecondOrderWork, Tape, Taped,
-    kept, with_lane_scratch,
+    ComplexSecondOrderWork, Dual, MAX_BLOCKS, SecondOrderWork, Tape, Taped, kept, with_lane_scratch,
 };
 use crate::independent::Independent;
 use crate::linear::LinearError;
@@ -695,13 +694,13 @@ impl AdjointPasses {
                             vec![work.input_adjoints(0).to_vec()]
                         })
                     }),
-                    2 => with_lane_scratch(|work: &mut BlockSecondOrderWork<C, 2>| {
+                    2 => with_lane_scratch(|work: &mut SecondOrderWork<C, 2>| {
                         self.chunk_gradients::<C, 2>(rec, factors, *r, chunks, |l, s, b| {
                             rec.tape.block_second_order(l, &s, b, work);
                             (0..2).map(|g| work.input_adjoints(g).to_vec()).collect()
                         })
                     }),
-                    _ => with_lane_scratch(|work: &mut BlockSecondOrderWork<C, MAX_BLOCKS>| {
+                    _ => with_lane_scratch(|work: &mut SecondOrderWork<C, MAX_BLOCKS>| {
                         self.chunk_gradients::<C, MAX_BLOCKS>(
                             rec,
                             factors,
