@@ -683,36 +683,15 @@ impl AdjointPasses {
             let total: usize = chunks.iter().map(|c| c.count).sum();
             let rec = &self.azimuths[*r];
             with_lanes!(total, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20], |C| {
-                // a chunk alone takes the sweep of one seed; a blocked one
-                // carries a value part per block, used or not
                 match chunks.len() {
                     1 => with_lane_scratch(|work: &mut SecondOrderWork<C, 1>| {
-                        self.chunk_gradients::<C, 1>(rec, factors, *r, chunks, |l, s, _| {
-                            let seeds: Vec<_> = s.into_iter().map(|(v, s)| (v, [s])).collect();
-                            rec.tape.second_order(l, work);
-                            rec.tape.second_order_sweep(&seeds, work);
-                            vec![work.input_adjoints(0).to_vec()]
-                        })
+                        self.chunk_gradients(rec, factors, *r, chunks, work)
                     }),
                     2 => with_lane_scratch(|work: &mut SecondOrderWork<C, 2>| {
-                        self.chunk_gradients::<C, 2>(rec, factors, *r, chunks, |l, s, b| {
-                            rec.tape.block_second_order(l, &s, b, work);
-                            (0..2).map(|g| work.input_adjoints(g).to_vec()).collect()
-                        })
+                        self.chunk_gradients(rec, factors, *r, chunks, work)
                     }),
                     _ => with_lane_scratch(|work: &mut SecondOrderWork<C, MAX_BLOCKS>| {
-                        self.chunk_gradients::<C, MAX_BLOCKS>(
-                            rec,
-                            factors,
-                            *r,
-                            chunks,
-                            |l, s, b| {
-                                rec.tape.block_second_order(l, &s, b, work);
-                                (0..MAX_BLOCKS)
-                                    .map(|g| work.input_adjoints(g).to_vec())
-                                    .collect()
-                            },
-                        )
+                        self.chunk_gradients(rec, factors, *r, chunks, work)
                     }),
                 }
             })
@@ -748,19 +727,16 @@ impl AdjointPasses {
 
     /// The input adjoints of each of `chunks` (functionals' lanes at the
     /// representative `r`, recorded in `rec`) from one replay and one sweep
-    /// of C lanes, chunk after chunk on them, B blocks (`sweep`: the input
-    /// lanes, the seeds and the blocks to every block's input adjoints).
+    /// of C lanes, chunk after chunk on them: B blocks of a blocked sweep,
+    /// or one chunk alone the plain sweep of one seed (a blocked one reads
+    /// its block's bounds at every node).
     fn chunk_gradients<const C: usize, const B: usize>(
         &self,
         rec: &AzimuthRecording,
         factors: &[Vec<FunctionalFactors>],
         r: usize,
         chunks: &[Chunk],
-        sweep: impl FnOnce(
-            &[[f64; C]],
-            Vec<(Taped<0>, [f64; C])>,
-            &[(usize, usize); B],
-        ) -> Vec<Vec<f64>>,
+        work: &mut SecondOrderWork<C, B>,
     ) -> Vec<Vec<f64>> {
         let (ny, ns) = (self.n_unknowns, self.n_shapes);
         let rows = factors[chunks[0].functional][r].lanes.nrows();
@@ -785,18 +761,24 @@ impl AdjointPasses {
         for block in &mut blocks[chunks.len()..] {
             *block = (next, next);
         }
-        let mut out = sweep(&input_lanes, seeds, &blocks);
-        out.truncate(chunks.len());
-        for g in &mut out {
-            g.truncate(ny + ns);
+        if B == 1 {
+            let seeds: Vec<(Taped<0>, [[f64; C]; B])> =
+                seeds.into_iter().map(|(v, s)| (v, [s; B])).collect();
+            rec.tape.second_order(&input_lanes, work);
+            rec.tape.second_order_sweep(&seeds, work);
+        } else {
+            rec.tape
+                .block_second_order(&input_lanes, &seeds, &blocks, work);
         }
-        out
+        (0..chunks.len())
+            .map(|g| work.input_adjoints(g)[..ny + ns].to_vec())
+            .collect()
     }
 }
 
 /// Some lanes of one functional at one representative azimuth: its
 /// products `first..first + count`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 struct Chunk {
     functional: usize,
     first: usize,
@@ -816,9 +798,10 @@ fn chunks_of(f: usize, rank: usize) -> impl Iterator<Item = Chunk> {
 
 /// `chunks` packed into replays of at most [`FUNCTIONAL_LANES`] lanes and
 /// [`MAX_BLOCKS`] chunks, largest first, each into the first replay it
-/// fits (first-fit decreasing). A replay's cost is a part that grows with
-/// its lanes and one that does not: at the 10-element BO-105 a rank-2
-/// functional's own replay and sweep cost about half of a rank-16 one's.
+/// fits (first-fit decreasing). A replay's cost is mostly its lanes', but
+/// not only: at the 10-element BO-105 the two rank-2 functionals of the
+/// three-metric request cost 7.1 ms in replays of their own and 4.7 ms in
+/// the distance functionals' (docs/total-sensitivities.md).
 fn replays_of(mut chunks: Vec<Chunk>) -> Vec<Vec<Chunk>> {
     chunks.sort_by_key(|c| std::cmp::Reverse(c.count));
     let mut replays: Vec<(usize, Vec<Chunk>)> = Vec::new();
