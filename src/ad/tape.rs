@@ -23,7 +23,11 @@
 //! (and the same for b), its one branch the nodes without second partials
 //! (sums, differences, inputs), whose contractions it skips with the
 //! operands' lanes they would read. What reaches none of a sweep's outputs
-//! can be dropped from a recording first ([`Tape::retain_reaching`]).
+//! can be dropped from a recording first ([`Tape::retain_reaching`]), and
+//! its partial sums folded into the sums they are terms of
+//! ([`Tape::retain_reaching_and_fold`]): a sum then has as many operands as
+//! terms, those beyond two kept beside the nodes ([`ExtraTerms`]), and
+//! passes the same first partials (a sum has no second ones).
 //! Node 0 is a sink standing for every constant
 //! operand (no lanes, its adjoint never read), so a one-operand operation is
 //! a two-operand one with φ_b = 0. Linear operations with a constant record
@@ -119,7 +123,36 @@ struct Recording<const L: usize> {
     /// ż_l, one per node when L > 0, empty otherwise.
     second: Vec<[f64; L]>,
     inputs: Vec<u32>,
+    /// The terms of the sums [`Tape::retain_reaching_and_fold`] formed beyond their
+    /// first two (none before).
+    extra: ExtraTerms,
     id: u32,
+}
+
+/// The terms of linear nodes beyond the two a [`Node`] holds: node i's are
+/// `terms[ends[i]..ends[i + 1]]` once a recording is folded
+/// ([`Tape::retain_reaching_and_fold`]); `ends` is empty (no node has any) before.
+#[derive(Default)]
+struct ExtraTerms {
+    ends: Vec<u32>,
+    terms: Vec<(u32, f64)>,
+}
+
+impl ExtraTerms {
+    /// Node i's terms beyond its two, each (operand, φ).
+    #[inline(always)]
+    fn of(&self, i: usize) -> &[(u32, f64)] {
+        if self.ends.is_empty() {
+            &[]
+        } else {
+            &self.terms[self.ends[i] as usize..self.ends[i + 1] as usize]
+        }
+    }
+
+    fn clear(&mut self) {
+        self.ends.clear();
+        self.terms.clear();
+    }
 }
 
 impl<const L: usize> Recording<L> {
@@ -697,6 +730,12 @@ pub struct Tape<const L: usize> {
     dirty: bool,
     /// Each node's new index in [`Tape::retain_reaching`], its memory kept.
     moved: Vec<u32>,
+    /// How often each node is used, the operands and partials of the
+    /// folded ones and the terms being gathered, in [`Tape::compact`],
+    /// their memory kept.
+    uses: Vec<u32>,
+    folded: Vec<([u32; 2], [f64; 2])>,
+    stack: Vec<(u32, f64)>,
 }
 
 impl<const L: usize> Default for Tape<L> {
@@ -712,12 +751,16 @@ impl<const L: usize> Tape<L> {
                 nodes: Vec::new(),
                 second: Vec::new(),
                 inputs: Vec::new(),
+                extra: ExtraTerms::default(),
                 id: 0,
             },
             adjoints: Vec::new(),
             swept: false,
             dirty: false,
             moved: Vec::new(),
+            uses: Vec::new(),
+            folded: Vec::new(),
+            stack: Vec::new(),
         }
     }
 
@@ -731,6 +774,7 @@ impl<const L: usize> Tape<L> {
         r.nodes.clear();
         r.second.clear();
         r.inputs.clear();
+        r.extra.clear();
         r.id = next_recording();
         r.push([SINK; 2], [0.0; 2], [0.0; 3], &[0.0; L]);
         self.swept = false;
@@ -758,49 +802,153 @@ impl<const L: usize> Tape<L> {
     /// that reach them. The shorter recording is a new one: any other value
     /// of the old one is invalid from here on, a panic if given to a sweep.
     pub fn retain_reaching(&mut self, outputs: &mut [Taped<L>]) {
+        self.compact(outputs, false);
+    }
+
+    /// [`Tape::retain_reaching`], and every sum folded into the sum it is
+    /// a term of: a linear operation (no second partials; not an input,
+    /// not one of `outputs`) that is the operand of exactly one operation,
+    /// itself linear, is dropped, and its terms become that operation's,
+    /// their partials multiplied by its own. A chain of sums (Σ_k t_k
+    /// recorded two operands at a time, a modal projection, a quadrature)
+    /// becomes one node of many terms, so a replay writes and a sweep reads
+    /// no lanes and no adjoints of the partial sums: 44 % of the nodes that
+    /// reach the residual of the 40-element BO-105. The sweeps give what
+    /// they gave before to rounding: a folded term's partial is a product
+    /// of partials, and a sum runs over its terms in the order the operands
+    /// were nested (the same numbers where the partials are ±1 and the
+    /// chain grew on its first operand, as `Σ` does).
+    pub fn retain_reaching_and_fold(&mut self, outputs: &mut [Taped<L>]) {
+        self.compact(outputs, true);
+    }
+
+    /// [`Tape::retain_reaching`], the sums folded when `fold`
+    /// ([`Tape::retain_reaching_and_fold`]): one pass from the last node
+    /// to the first (what is live, how often and by what each node is
+    /// used: all its users come after it), then one in order that moves
+    /// the kept nodes down in place.
+    fn compact(&mut self, outputs: &mut [Taped<L>], fold: bool) {
         self.clear_adjoints();
         self.swept = false;
         let r = &mut self.recording;
+        assert!(
+            r.extra.ends.is_empty(),
+            "a recording whose sums are folded is not compacted again"
+        );
         for x in outputs.iter() {
             assert!(
                 x.recording == 0 || x.recording == r.id,
                 "a taped value of another recording given to this tape"
             );
         }
-        // live (DEAD when not): the sink, the inputs, the outputs and every
-        // operand of a live node; then each live node's new index
-        const DEAD: u32 = u32::MAX;
+        // per node, until it is moved: how many live operations use it, and
+        // whether one of them has second partials (BY_NONLINEAR); the sink,
+        // the inputs and the outputs are PINNED (live, never folded)
+        const BY_NONLINEAR: u32 = 1 << 31;
+        const PINNED: u32 = 1 << 30;
         let n = r.nodes.len();
+        let is_input = |i: usize, node: &Node| node.operands[0] as usize == i;
+        let is_linear = |node: &Node| node.curvature == [0.0; 3];
+        let uses = &mut self.uses;
+        uses.clear();
+        uses.resize(n, 0);
+        uses[SINK as usize] = PINNED;
+        for &i in &r.inputs {
+            uses[i as usize] = PINNED;
+        }
+        for x in outputs.iter().filter(|x| x.recording != 0) {
+            uses[x.index as usize] |= PINNED;
+        }
+        // then what becomes of each: DEAD, FOLDED (into its one user) or kept
+        // (in the pass in order, a folded node's becomes FOLDED_TERMS and
+        // its place in `folded`, a kept one's its new index)
+        const DEAD: u32 = u32::MAX;
+        const FOLDED: u32 = u32::MAX - 1;
+        const KEPT: u32 = 0;
+        const FOLDED_TERMS: u32 = 1 << 31;
+        assert!(n < FOLDED_TERMS as usize, "tape longer than 2³¹ nodes");
         let moved = &mut self.moved;
         moved.clear();
         moved.resize(n, DEAD);
-        moved[SINK as usize] = SINK;
-        for &i in &r.inputs {
-            moved[i as usize] = SINK;
-        }
-        for x in outputs.iter().filter(|x| x.recording != 0) {
-            moved[x.index as usize] = SINK;
-        }
         for i in (1..n).rev() {
-            if moved[i] != DEAD {
-                let [a, b] = r.nodes[i].operands;
-                moved[a as usize] = SINK;
-                moved[b as usize] = SINK;
+            let node = &r.nodes[i];
+            let u = uses[i];
+            if u == 0 {
+                continue; // reaches no output
+            }
+            let linear = is_linear(node);
+            moved[i] = if fold && u == 1 && linear {
+                FOLDED // used once, by a linear operation, not pinned
+            } else {
+                KEPT
+            };
+            if !is_input(i, node) {
+                for o in node.operands {
+                    let o = &mut uses[o as usize];
+                    *o += 1;
+                    if !linear {
+                        *o |= BY_NONLINEAR;
+                    }
+                }
             }
         }
-        // compacted in place, in order (an operand precedes its node, an
-        // input is its own operand)
+        moved[SINK as usize] = KEPT;
+        // in order: a kept node's operands are moved before it, a folded
+        // one's terms wait in `folded` (by their index there) for its user
+        let (folded, stack, extra) = (&mut self.folded, &mut self.stack, &mut r.extra);
+        folded.clear();
+        if fold {
+            extra.ends.push(0);
+        }
         let mut k = 0;
         for i in 0..n {
-            if moved[i] == DEAD {
-                continue;
+            let node = r.nodes[i];
+            match moved[i] {
+                DEAD => continue,
+                FOLDED => {
+                    moved[i] = FOLDED_TERMS | folded.len() as u32;
+                    folded.push((node.operands, node.partials));
+                    continue;
+                }
+                _ => {}
             }
             moved[i] = k as u32;
-            let mut node = r.nodes[i];
-            node.operands = node.operands.map(|o| moved[o as usize]);
-            r.nodes[k] = node;
+            let mut kept = node;
+            if i == SINK as usize || is_input(i, &node) {
+                kept.operands = [k as u32, SINK];
+            } else if !fold || !is_linear(&node) {
+                kept.operands = node.operands.map(|o| moved[o as usize]);
+            } else {
+                // the terms depth first, first operand first
+                let mut terms = [(SINK, 0.0); 2];
+                let mut count = 0;
+                stack.clear();
+                stack.push((node.operands[1], node.partials[1]));
+                stack.push((node.operands[0], node.partials[0]));
+                while let Some((o, f)) = stack.pop() {
+                    let m = moved[o as usize];
+                    if o == SINK {
+                        continue; // a constant: no term
+                    } else if m & FOLDED_TERMS != 0 && m != DEAD {
+                        let ([a, b], [fa, fb]) = folded[(m & !FOLDED_TERMS) as usize];
+                        stack.push((b, f * fb));
+                        stack.push((a, f * fa));
+                    } else if count < 2 {
+                        terms[count] = (m, f);
+                        count += 1;
+                    } else {
+                        extra.terms.push((m, f));
+                    }
+                }
+                kept.operands = [terms[0].0, terms[1].0];
+                kept.partials = [terms[0].1, terms[1].1];
+            }
+            r.nodes[k] = kept;
             if L > 0 {
                 r.second[k] = r.second[i];
+            }
+            if fold {
+                extra.ends.push(extra.terms.len() as u32);
             }
             k += 1;
         }
@@ -851,6 +999,7 @@ impl<const L: usize> Tape<L> {
         }
         sweep_seeds(
             &self.recording.nodes,
+            &self.recording.extra,
             &self.recording.second,
             &mut self.adjoints,
             &(),
@@ -933,6 +1082,7 @@ impl<const L: usize, const G: usize> Default for Adjoints<L, G> {
 #[inline(never)]
 fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
     nodes: &[Node],
+    extra: &ExtraTerms,
     lanes: &[[f64; L]],
     adj: &mut [A],
     layout: &A::Layout,
@@ -954,8 +1104,15 @@ fn sweep_seeds<const L: usize, A: SweepAdjoint<L>>(
             }
             prefetch(&adj[pa as usize]);
             prefetch(&adj[pb as usize]);
+            for &(o, _) in extra.of(i - PREFETCH_AHEAD) {
+                prefetch(&adj[o as usize]);
+            }
         }
         let zbar = std::mem::take(&mut adj[i]);
+        // a folded sum's terms beyond its two (none but on a sum)
+        for &(o, f) in extra.of(i) {
+            zbar.pass_linear(&mut adj[o as usize], f);
+        }
         if L > 0 && caa == 0.0 && cab == 0.0 && cbb == 0.0 {
             // linear in its operands (a sum, a difference, an input): no
             // second derivatives, so the operands' lanes are not read (a
@@ -1265,15 +1422,26 @@ impl Tape<0> {
             if let Some(ahead) = r.nodes.get(i + PREFETCH_AHEAD) {
                 prefetch(&lanes[ahead.operands[0] as usize]);
                 prefetch(&lanes[ahead.operands[1] as usize]);
+                for &(o, _) in r.extra.of(i + PREFETCH_AHEAD) {
+                    prefetch(&lanes[o as usize]);
+                }
             }
             if a as usize == i {
                 continue; // an input: its lanes are given
             }
-            let (la, lb) = (lanes[a as usize], lanes[b as usize]);
-            let z = &mut lanes[i];
+            let (la, lb) = (&lanes[a as usize], &lanes[b as usize]);
+            let mut z = [0.0; L];
             for l in 0..L {
                 z[l] = fa * la[l] + fb * lb[l];
             }
+            // a folded sum's terms beyond its two, in their order
+            for &(o, f) in r.extra.of(i) {
+                let lo = &lanes[o as usize];
+                for l in 0..L {
+                    z[l] += f * lo[l];
+                }
+            }
+            lanes[i] = z;
         }
     }
 
@@ -1303,7 +1471,7 @@ impl Tape<0> {
                 }
             }
         });
-        sweep_seeds(&r.nodes, lanes, adj, &());
+        sweep_seeds(&r.nodes, &r.extra, lanes, adj, &());
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
@@ -1325,7 +1493,7 @@ impl Tape<0> {
                 a.value[g] += seed[g] * k;
             }
         });
-        sweep_seeds(&r.nodes, &[], adj, &());
+        sweep_seeds(&r.nodes, &r.extra, &[], adj, &());
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
     }
 
@@ -1370,7 +1538,7 @@ impl Tape<0> {
                 a.lanes[l] += seed[l] * k;
             }
         });
-        sweep_seeds(&r.nodes, lanes, adj, &());
+        sweep_seeds(&r.nodes, &r.extra, lanes, adj, &());
         take_inputs(
             &r.inputs,
             adj,
@@ -1604,7 +1772,7 @@ impl Tape<0> {
                 a.lanes[l] += seed[l] * k;
             }
         });
-        sweep_seeds(&r.nodes, lanes, adj, blocks);
+        sweep_seeds(&r.nodes, &r.extra, lanes, adj, blocks);
         take_inputs(&r.inputs, adj, |a| a.value, &mut work.inputs);
         // the lanes are this recording's, the adjoints zero again: a plain
         // sweep may follow
@@ -1992,6 +2160,37 @@ mod tests {
         }
     }
 
+    /// Two of a work (one per recording compared).
+    fn two<W: Default>() -> (W, W) {
+        (W::default(), W::default())
+    }
+
+    /// Two inputs' lanes and two outputs' seeds, for a sweep of two lanes.
+    const LANES: [[f64; 2]; 2] = [[0.3, -1.1], [-0.6, 0.4]];
+    const SEEDS: [[f64; 2]; 2] = [[0.8, -0.35], [0.45, 1.05]];
+
+    /// The inputs (x0, y0) of a recording with lanes, DIRECTION in them.
+    fn lane_inputs(r: &Recorder<1>, x0: f64, y0: f64) -> (Taped<1>, Taped<1>) {
+        let [dx, dy] = DIRECTION;
+        (
+            r.variable(Dual::new(x0, [dx])),
+            r.variable(Dual::new(y0, [dy])),
+        )
+    }
+
+    /// The first-order sweep of a recording with lanes from `out` (value
+    /// seed 0.7, lane seed 1.3): each input's value and lane adjoint.
+    fn lane_sweep(tape: &mut Tape<1>, out: Taped<1>) -> Vec<f64> {
+        let seed = Adjoint {
+            value: 0.7,
+            lanes: [1.3],
+        };
+        tape.reverse(&[(out, seed)]);
+        tape.input_adjoints()
+            .flat_map(|a| [a.value, a.lanes[0]])
+            .collect()
+    }
+
     /// A recording with operations that reach no output (consumers of the
     /// live values among them), swept before and after they are dropped:
     /// the same input adjoints bit for bit (a sign of zero aside) in a
@@ -2003,16 +2202,9 @@ mod tests {
         // −0 and +0 alike: a dropped operation passed on zeros
         let bits = |v: &[f64]| bits(&v.iter().map(|x| x + 0.0).collect::<Vec<_>>());
         let (mut full, mut kept) = (Tape::<0>::new(), Tape::<0>::new());
-        let (mut real_full, mut real_kept) = (
-            SecondOrderWork::<2, 2>::default(),
-            SecondOrderWork::<2, 2>::default(),
-        );
-        let (mut cx_full, mut cx_kept) = (
-            ComplexSecondOrderWork::<2>::default(),
-            ComplexSecondOrderWork::<2>::default(),
-        );
-        let lanes = [[0.3, -1.1], [-0.6, 0.4]];
-        let w = [[0.8, -0.35], [0.45, 1.05]];
+        let (mut real_full, mut real_kept) = two::<SecondOrderWork<2, 2>>();
+        let (mut cx_full, mut cx_kept) = two::<ComplexSecondOrderWork<2>>();
+        let (lanes, w) = (LANES, SEEDS);
         for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
             for (x0, y0) in POINTS {
                 // outputs f(case) and f(other) · x; dead: what else uses them
@@ -2058,14 +2250,10 @@ mod tests {
         }
         // with lanes recorded (Tape<1>): the first-order sweep of value and lane
         let (mut full, mut kept) = (Tape::<1>::new(), Tape::<1>::new());
-        let [dx, dy] = DIRECTION;
         for case in CASES {
             for (x0, y0) in POINTS {
                 let program = |r: &Recorder<1>| {
-                    let (x, y) = (
-                        r.variable(Dual::new(x0, [dx])),
-                        r.variable(Dual::new(y0, [dy])),
-                    );
+                    let (x, y) = lane_inputs(r, x0, y0);
                     let a = f(case, x, y);
                     let _dead = a * a + y;
                     a * x
@@ -2073,22 +2261,143 @@ mod tests {
                 let out = full.record(program);
                 let mut out_kept = [kept.record(program)];
                 kept.retain_reaching(&mut out_kept);
-                let seed = Adjoint {
-                    value: 0.7,
-                    lanes: [1.3],
-                };
-                full.reverse(&[(out, seed)]);
-                kept.reverse(&[(out_kept[0], seed)]);
-                let values = |t: &Tape<1>| {
-                    t.input_adjoints()
-                        .flat_map(|a| [a.value, a.lanes[0]])
-                        .collect::<Vec<_>>()
-                };
                 assert_eq!(
-                    bits(&values(&full)),
-                    bits(&values(&kept)),
+                    bits(&lane_sweep(&mut full, out)),
+                    bits(&lane_sweep(&mut kept, out_kept[0])),
                     "{case} at ({x0}, {y0})"
                 );
+            }
+        }
+    }
+
+    /// A recording of sums (left- and right-nested chains, weighted terms,
+    /// a term used twice, a partial sum that is an output itself) around
+    /// every operation, its sums folded or not (both cut to what reaches
+    /// the outputs): fewer nodes, and the same input adjoints to rounding
+    /// in a second-order sweep of two seeds, a complex one, a blocked one
+    /// and a first-order one, and with lanes recorded (Tape<1>) in the
+    /// first-order sweep of value and lane; a value of the unfolded
+    /// recording is refused.
+    #[test]
+    fn folding_sums_changes_no_sweep_beyond_rounding() {
+        let (mut full, mut folded) = (Tape::<0>::new(), Tape::<0>::new());
+        let (mut real_full, mut real_folded) = two::<SecondOrderWork<2, 2>>();
+        let (mut cx_full, mut cx_folded) = two::<ComplexSecondOrderWork<2>>();
+        let (mut block_full, mut block_folded) = two::<SecondOrderWork<2, 2>>();
+        let (mut first_full, mut first_folded) = two::<SecondOrderWork<0, 2>>();
+        let (lanes, w) = (LANES, SEEDS);
+        for (case, other) in CASES.iter().zip(CASES.iter().rev()) {
+            for (x0, y0) in POINTS {
+                let program = |r: &Recorder<0>| {
+                    let (x, y) = (r.variable(Dual::new(x0, [])), r.variable(Dual::new(y0, [])));
+                    let (a, b) = (f(case, x, y), f(other, x, y));
+                    // Σ_k (a·c_k + b·y): left-nested, the first terms' sum an output
+                    let mut left = a * 0.5 + b;
+                    let partial = left;
+                    for k in 1..7 {
+                        left = left + a * (0.3 * k as f64) - b * y;
+                    }
+                    // right-nested, with a term twice and a product of sums
+                    let mut right = x - y;
+                    for k in 0..5 {
+                        right = (a * x + b * (k as f64)) + (right - a);
+                    }
+                    let product = (left + right) * (a - b * 2.0);
+                    ([product.sin() + left * right + right * y, partial], partial)
+                };
+                let (mut out_full, _) = full.record(program);
+                full.retain_reaching(&mut out_full);
+                let (mut out, old) = folded.record(program);
+                folded.retain_reaching_and_fold(&mut out);
+                assert!(folded.len() < full.len(), "{case}, {other}: nothing folded");
+                let real_seeds = |o: [Taped<0>; 2]| -> Vec<(Taped<0>, [[f64; 2]; 2])> {
+                    (0..2).map(|v| (o[v], [w[v], w[1 - v]])).collect()
+                };
+                let cx_seeds = |o: [Taped<0>; 2]| -> Vec<(Taped<0>, [f64; 2])> {
+                    (0..2).map(|v| (o[v], w[v])).collect()
+                };
+                let first_seeds = |o: [Taped<0>; 2]| -> Vec<(Taped<0>, [f64; 2])> {
+                    (0..2).map(|v| (o[v], [w[v][0], w[1 - v][1]])).collect()
+                };
+                full.second_order(&lanes, &mut real_full);
+                full.second_order_sweep(&real_seeds(out_full), &mut real_full);
+                folded.second_order(&lanes, &mut real_folded);
+                folded.second_order_sweep(&real_seeds(out), &mut real_folded);
+                full.complex_second_order(&lanes, &cx_seeds(out_full), &mut cx_full);
+                folded.complex_second_order(&lanes, &cx_seeds(out), &mut cx_folded);
+                let blocks = [(0, 1), (1, 2)];
+                full.block_second_order(&lanes, &cx_seeds(out_full), &blocks, &mut block_full);
+                folded.block_second_order(&lanes, &cx_seeds(out), &blocks, &mut block_folded);
+                full.gradients(&first_seeds(out_full), &mut first_full);
+                folded.gradients(&first_seeds(out), &mut first_folded);
+                let pairs = [
+                    ("real", &real_full, &real_folded),
+                    ("blocked", &block_full, &block_folded),
+                ]
+                .into_iter()
+                .flat_map(|(what, a, b)| {
+                    (0..2).map(move |g| (what, a.input_adjoints(g), b.input_adjoints(g)))
+                })
+                .chain((0..2).map(|g| {
+                    (
+                        "complex",
+                        cx_full.input_adjoints(g),
+                        cx_folded.input_adjoints(g),
+                    )
+                }))
+                .chain((0..2).map(|g| {
+                    (
+                        "first-order",
+                        first_full.input_adjoints(g),
+                        first_folded.input_adjoints(g),
+                    )
+                }));
+                for (what, want, got) in pairs {
+                    let scale = want.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+                    for (a, b) in want.iter().zip(got) {
+                        assert!(
+                            (a - b).abs() <= 1e-13 * scale,
+                            "{case}, {other} at ({x0}, {y0}), {what}: {a} against {b}"
+                        );
+                    }
+                }
+                let refused = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    folded.second_order_sweep(&[(old, [[1.0; 2]; 2])], &mut real_folded)
+                }));
+                assert!(
+                    refused.is_err(),
+                    "a value of the unfolded recording seeded a sweep"
+                );
+            }
+        }
+        let (mut full, mut folded) = (Tape::<1>::new(), Tape::<1>::new());
+        for case in CASES {
+            for (x0, y0) in POINTS {
+                let program = |r: &Recorder<1>| {
+                    let (x, y) = lane_inputs(r, x0, y0);
+                    let a = f(case, x, y);
+                    let mut sum = a + y;
+                    for k in 1..5 {
+                        sum = sum + a * (k as f64) - x;
+                    }
+                    [sum * a + (sum - y) * x]
+                };
+                let mut out_full = full.record(program);
+                full.retain_reaching(&mut out_full);
+                let mut out = folded.record(program);
+                folded.retain_reaching_and_fold(&mut out);
+                assert!(folded.len() < full.len(), "{case}: nothing folded");
+                let (want, got) = (
+                    lane_sweep(&mut full, out_full[0]),
+                    lane_sweep(&mut folded, out[0]),
+                );
+                let scale = want.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+                for (a, b) in want.iter().zip(&got) {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * scale,
+                        "{case} at ({x0}, {y0}): {a} against {b}"
+                    );
+                }
             }
         }
     }

@@ -507,9 +507,11 @@ impl AdjointPasses {
             let mut tape = kept::take::<Tape<0>>();
             let psi = plan.representatives[k].psi;
             let mut residual = record_residual(heli, eq, y, psi, &mut tape);
-            // what the evaluation computes besides the residual (14 % of
-            // the operations at the 10-element BO-105): swept by no pass
-            tape.retain_reaching(&mut residual);
+            // what the evaluation computes besides the residual (7 % of
+            // the operations at the 10-element BO-105) is swept by no pass,
+            // and the partial sums of what is left (44 % at 10 and 40
+            // elements) need no lanes or adjoints of their own
+            tape.retain_reaching_and_fold(&mut residual);
             AzimuthRecording { tape, residual }
         });
         let n_shapes = heli.modes.iter().map(Vec::len).sum();
