@@ -926,10 +926,12 @@ impl<const L: usize> Tape<L> {
                 stack.push((node.operands[1], node.partials[1]));
                 stack.push((node.operands[0], node.partials[0]));
                 while let Some((o, f)) = stack.pop() {
-                    let m = moved[o as usize];
                     if o == SINK {
                         continue; // a constant: no term
-                    } else if m & FOLDED_TERMS != 0 && m != DEAD {
+                    }
+                    // a live node's operands are live: folded or moved
+                    let m = moved[o as usize];
+                    if m & FOLDED_TERMS != 0 {
                         let ([a, b], [fa, fb]) = folded[(m & !FOLDED_TERMS) as usize];
                         stack.push((b, f * fb));
                         stack.push((a, f * fa));
