@@ -62,14 +62,17 @@ fn build<'a>(
     .unwrap()
 }
 
+/// The median of one phase over `phases`, in ms.
+fn phase_ms(phases: &[TotalTimings], f: fn(&TotalTimings) -> f64) -> f64 {
+    let mut v: Vec<f64> = phases.iter().map(f).collect();
+    1e3 * median(&mut v)
+}
+
 /// The medians of the phases every route pays (the fixed part), in ms: the
 /// trim's shape term by the forward duals (shape residuals) or by the
 /// outputs' trim adjoints (λᵀR_Φ), whichever the route took.
 fn fixed_phases(phases: &[TotalTimings]) -> String {
-    let phase = |f: fn(&TotalTimings) -> f64| {
-        let mut v: Vec<f64> = phases.iter().map(f).collect();
-        1e3 * median(&mut v)
-    };
+    let phase = |f| phase_ms(phases, f);
     format!(
         "semi-analytical setup {:.2} ms, mode derivatives {:.2} ms, trim Jacobian {:.2} ms, shape residuals {:.2} ms, λᵀR_Φ {:.2} ms, trim sensitivities {:.2} ms",
         phase(|t| t.semi_analytical_setup),
@@ -78,6 +81,18 @@ fn fixed_phases(phases: &[TotalTimings]) -> String {
         phase(|t| t.shape_residuals),
         phase(|t| t.shape_adjoint),
         phase(|t| t.trim_sensitivities),
+    )
+}
+
+/// The medians of the adjoint route's phases, in ms: the whole (recordings,
+/// the functionals' plan, the passes and λᵀR_Φ) and its recordings and plan.
+fn adjoint_phases(phases: &[TotalTimings]) -> String {
+    let phase = |f| phase_ms(phases, f);
+    format!(
+        "adjoint (recordings, plan, passes and λᵀR_Φ) {:.2} ms, of which recordings {:.2} ms and the functionals' plan {:.2} ms",
+        phase(|t| t.adjoint),
+        phase(|t| t.recording),
+        phase(|t| t.functional_plan),
     )
 }
 
@@ -174,6 +189,7 @@ fn main() {
     let mut metrics_route = None;
     let mut distance_phases: Vec<TotalTimings> = Vec::new();
     let mut distance_route = None;
+    let (mut t_optimization, mut optimization_phases) = (Vec::new(), Vec::new());
     let mut functionals = 0;
     let mut route_phases: Vec<Vec<TotalTimings>> = vec![Vec::new(); routes.len()];
     let mut chosen = None;
@@ -213,6 +229,10 @@ fn main() {
         });
         t_parallel.push(t6.elapsed().as_secs_f64());
         chosen = total.route();
+        // each request's recordings are dropped before the next request is
+        // made, as a sweep's baseline drops its own before the next: kept
+        // per thread (`ad::kept`), the next one records on them
+        drop(total);
         // all parameters, in order, by one route
         let by_route = |method| {
             build(
@@ -237,15 +257,18 @@ fn main() {
         black_box(t.hq_derivatives(&kernel, &contexts, &InOrder).unwrap());
         t_hq_only.push(t8.elapsed().as_secs_f64());
         hq_route = t.route();
+        drop(t);
         let no_axes: Vec<_> = contexts.iter().map(|_| None).collect();
         pole_count = rotorsweep::sensitivity::output_count(&kernel, &no_axes, None);
         let t = by_route(TotalMethod::Adjoint);
         black_box(t.derivatives(&kernel, &no_axes).unwrap());
         pole_passes.push(t.timings().adjoint / pole_count.max(1) as f64);
+        drop(t);
         let t9 = Instant::now();
         let t = build(&heli, condition, &sol, &lin, &stations, options, &InOrder);
         black_box(t.derivatives(&kernel, &contexts).unwrap());
         t_stations.push(t9.elapsed().as_secs_f64());
+        drop(t);
         // some metrics of every axis, no pole: the wall time, phases and route
         let none = vec![false; kernel.len()];
         let metrics_alone = |metrics: &[HqMetric]| {
@@ -264,6 +287,28 @@ fn main() {
         t_distance.push(time);
         distance_phases.push(phases);
         distance_route = route;
+        // the worked optimization's request (scripts/optimize_rotor.py): the
+        // least-damped lag pole and D of both axes
+        let lag: Vec<bool> = eval
+            .outputs
+            .poles
+            .poles
+            .iter()
+            .map(|p| p.label == "rotor.lag1.advancing")
+            .collect();
+        let request: Vec<_> = contexts
+            .iter()
+            .map(|_| Some(vec![HqMetric::Distance]))
+            .collect();
+        let t0 = Instant::now();
+        let t = build(&heli, condition, &sol, &lin, &params, options, &InOrder);
+        black_box(
+            t.derivatives_of_metrics(&kernel, &contexts, &request, Some(&lag), &InOrder)
+                .unwrap(),
+        );
+        t_optimization.push(t0.elapsed().as_secs_f64());
+        optimization_phases.push(t.timings());
+        drop(t);
         // the three ADS-33 metrics of every axis (bandwidth, phase delay,
         // distance): what "HQ metrics only" names, against the every-field
         // request of `hq_derivatives` above
@@ -295,10 +340,7 @@ fn main() {
     let out = median(&mut t_out);
     let total = median(&mut t_total);
     let baseline = lin + out;
-    let phase = |f: fn(&TotalTimings) -> f64| {
-        let mut v: Vec<f64> = phases.iter().map(f).collect();
-        1e3 * median(&mut v)
-    };
+    let phase = |f| phase_ms(&phases, f);
     println!(
         "{name} {speed} kt, {n_el} elements, {} parameters, {} poles, 2 axes; medians of {reps} (fd_retrim: {fd_reps})",
         params.len(),
@@ -394,11 +436,21 @@ fn main() {
         1e3 * dt,
         dt / baseline
     );
-    let mut adjoint: Vec<f64> = distance_phases.iter().map(|t| t.adjoint).collect();
     println!(
-        "    its phases: {}, adjoint (recording, plan and passes) {:.2} ms",
+        "    its phases: {}, {}",
         fixed_phases(&distance_phases),
-        1e3 * median(&mut adjoint)
+        adjoint_phases(&distance_phases)
+    );
+    let to = median(&mut t_optimization);
+    println!(
+        "  the worked optimization's request (rotor.lag1.advancing and D of both axes) {:9.2} ms = {:.2} × the baseline",
+        1e3 * to,
+        to / baseline
+    );
+    println!(
+        "    its phases: {}, {}",
+        fixed_phases(&optimization_phases),
+        adjoint_phases(&optimization_phases)
     );
     println!(
         "  functional / pass: {:.2} ms per functional ({functionals}) / {:.2} ms per output = {:.2}",

@@ -245,11 +245,18 @@ pub struct TotalTimings {
     /// The linear model's change along the parameters' joint changes
     /// (forward route).
     pub directions: f64,
-    /// The residual's recordings and the outputs' passes (adjoint route).
+    /// The residual's recordings, the functionals' plan, the outputs'
+    /// passes and λᵀR_Φ (adjoint route).
     pub adjoint: f64,
     /// λᵀR_Φ of the outputs' trim adjoints (adjoint route, the trim's
-    /// shape term by reverse passes: no `shape_residuals` then).
+    /// shape term by reverse passes: no `shape_residuals` then). Part of
+    /// `adjoint`.
     pub shape_adjoint: f64,
+    /// The residual's recordings (adjoint route). Part of `adjoint`.
+    pub recording: f64,
+    /// The functionals' plan: resolvent products, W and its factors
+    /// (adjoint route). Part of `adjoint`.
+    pub functional_plan: f64,
 }
 
 /// The trim's change per parameter (one column each).
@@ -310,6 +317,7 @@ pub struct TotalSensitivity<'a> {
     pass_time: std::sync::Mutex<f64>,
     /// Time in the trim's shape term by its adjoint so far, s.
     shape_adjoint_time: std::sync::Mutex<f64>,
+    functional_plan_time: std::sync::Mutex<f64>,
     /// ∂A_nr/∂c_j per mode (the damping term; empty when ζ_s = 0).
     damping: Vec<StateSpaceDerivative>,
     /// Dual evaluations of blade contributions the directions take.
@@ -427,6 +435,7 @@ impl<'a> TotalSensitivity<'a> {
             route: OnceLock::new(),
             pass_time: std::sync::Mutex::new(0.0),
             shape_adjoint_time: std::sync::Mutex::new(0.0),
+            functional_plan_time: std::sync::Mutex::new(0.0),
             damping,
             direction_evaluations: own_count.div_ceil(DIRECTION_LANES)
                 * directional_evaluations(heli, lin),
@@ -507,7 +516,12 @@ impl<'a> TotalSensitivity<'a> {
         }
         if let Some(Ok((_, s))) = self.passes.get() {
             t.adjoint += *s;
+            t.recording = *s;
         }
+        t.functional_plan = *self
+            .functional_plan_time
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         t.adjoint += *self.pass_time.lock().unwrap_or_else(|e| e.into_inner());
         t.shape_adjoint = *self
             .shape_adjoint_time
@@ -662,7 +676,12 @@ impl<'a> TotalSensitivity<'a> {
                     .functional_lanes(self.lin, outputs, &terms, run),
             ),
         };
-        *self.pass_time.lock().unwrap_or_else(|e| e.into_inner()) += t.elapsed().as_secs_f64();
+        let plan = t.elapsed().as_secs_f64();
+        *self.pass_time.lock().unwrap_or_else(|e| e.into_inner()) += plan;
+        *self
+            .functional_plan_time
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) += plan;
         let route = match self.options.method {
             TotalMethod::Auto => {
                 let cost = alone as f64
