@@ -77,6 +77,15 @@ struct Representative {
     members: Vec<(usize, Option<Vec<usize>>)>,
 }
 
+/// A residual recording's tape as `ad::kept` keeps it: a kind of its own,
+/// apart from the trim's tapes of λᵀR_Φ (`TrimEquations::shape_gradients`),
+/// since a kept value is handed out by its kind, whatever its size. Of one
+/// kind, the next baseline's recordings (595 000 nodes at 40 elements) took
+/// the trim's small tapes and grew them, faulting in every page again, and
+/// the trim took the large ones.
+#[derive(Default)]
+struct RecordingTape(Tape<0>);
+
 /// The residual at one representative azimuth, recorded.
 struct AzimuthRecording {
     tape: Tape<0>,
@@ -504,7 +513,7 @@ impl AdjointPasses {
         run: &impl Independent,
     ) -> AdjointPasses {
         let azimuths: Vec<AzimuthRecording> = run.map(plan.representatives.len(), |k| {
-            let mut tape = kept::take::<Tape<0>>();
+            let RecordingTape(mut tape) = kept::take();
             let psi = plan.representatives[k].psi;
             let mut residual = record_residual(heli, eq, y, psi, &mut tape);
             // what the evaluation computes besides the residual (7 % of
@@ -827,7 +836,7 @@ impl Drop for AdjointPasses {
     /// baseline's (`ad::kept`): 10 MB each at 10 elements, 41 MB at 40.
     fn drop(&mut self) {
         for a in self.azimuths.drain(..) {
-            kept::keep(a.tape);
+            kept::keep(RecordingTape(a.tape));
         }
     }
 }
