@@ -195,17 +195,18 @@ macro_rules! with_lanes {
     };
 }
 
-/// The (ŵ, δ) pairs of one output at one representative azimuth (module
-/// header), real and imaginary parts, in the representative's blade labels.
+/// The (ŵ, δ) pairs of some outputs at one representative azimuth (module
+/// header), in the representative's blade labels: per member one matrix of
+/// each part, column 2j the real and 2j + 1 the imaginary part of output j.
 struct MemberPairs {
-    /// ŵ per member: [Re, Im].
-    weights: Vec<[Mat<f64>; 2]>,
-    /// δ's x part per member: [Re, Im].
-    states: Vec<[Mat<f64>; 2]>,
-    /// γ = K b + g e_in: [Re, Im].
-    gamma: [Mat<f64>; 2],
-    /// δ's ẋ part per member, A_r δ_x + B_r γ: [Re, Im].
-    rates: Vec<[Mat<f64>; 2]>,
+    /// ŵ per member, n × 2K.
+    weights: Vec<Mat<f64>>,
+    /// δ's x part per member, n × 2K.
+    states: Vec<Mat<f64>>,
+    /// γ = K b + g e_in, inputs × 2K.
+    gamma: Mat<f64>,
+    /// δ's ẋ part per member, A_r δ_x + B_r γ, n × 2K.
+    rates: Vec<Mat<f64>>,
 }
 
 /// A functional's W at one representative azimuth as a sum of as few
@@ -347,23 +348,30 @@ impl PassPlan {
         functionals: &[Functional],
         run: &impl Independent,
     ) -> FunctionalLanes {
-        // every term's pairs once per azimuth (an axis' functionals share
-        // its frequencies)
-        let used: std::collections::BTreeSet<usize> =
-            functionals.iter().flatten().map(|t| t.0).collect();
-        let pairs: Vec<std::collections::BTreeMap<usize, MemberPairs>> = self
+        // every term's pairs once per azimuth, all outputs at once (an
+        // axis' functionals share its frequencies); `column[o]`: output o's
+        // place among them
+        let used: Vec<usize> = functionals
+            .iter()
+            .flatten()
+            .map(|t| t.0)
+            .collect::<std::collections::BTreeSet<usize>>()
+            .into_iter()
+            .collect();
+        let mut column = vec![usize::MAX; outputs.len()];
+        for (j, &o) in used.iter().enumerate() {
+            column[o] = j;
+        }
+        let used_outputs: Vec<&BilinearOutput<'_>> = used.iter().map(|&o| &outputs[o]).collect();
+        let pairs: Vec<MemberPairs> = self
             .representatives
             .iter()
-            .map(|rep| {
-                used.iter()
-                    .map(|&o| (o, self.member_pairs(lin, rep, &outputs[o])))
-                    .collect()
-            })
+            .map(|rep| self.member_pairs(lin, rep, &used_outputs))
             .collect();
         let factors = run.map(functionals.len(), |f| {
             pairs
                 .iter()
-                .map(|p| self.functional_factors(p, &functionals[f]))
+                .map(|p| self.functional_factors(p, &column, &functionals[f]))
                 .collect()
         });
         FunctionalLanes {
@@ -377,124 +385,118 @@ impl PassPlan {
     }
 
     /// A functional's W = Σ_l δ_l ω_lᵀ at one representative azimuth from
-    /// its terms' `pairs` there, factored to its rank.
+    /// its terms' `pairs` there (output o's in its columns `column[o]`),
+    /// factored to its rank.
     fn functional_factors(
         &self,
-        pairs: &std::collections::BTreeMap<usize, MemberPairs>,
+        pairs: &MemberPairs,
+        column: &[usize],
         functional: &Functional,
     ) -> FunctionalFactors {
         let n = self.n;
-        let mut constant = vec![false; n];
-        for &k in &self.constant_rows {
-            constant[k] = true;
-        }
-        let column = |m: &Mat<f64>| -> Vec<f64> { (0..m.nrows()).map(|q| m[(q, 0)]).collect() };
-        // W = Σ δ ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n; no column
-        // for a row whose Jacobian is constant. Each term added column by
-        // column, every entry in the terms' order
-        let mut w = Mat::<f64>::zeros(2 * n + 4, n);
+        let members = pairs.weights.len();
+        // W = D Ωᵀ, its (x, ẋ, u) rows stacked: (2n + 4) × n, one product
+        // of D's columns δ_l and Ω's ω_l per term, member and part; Ω is
+        // zero on the rows whose Jacobian is constant (no lanes there)
+        let terms = 2 * members * functional.len();
+        let mut d = Mat::<f64>::zeros(2 * n + 4, terms);
+        let mut omega = Mat::<f64>::zeros(n, terms);
+        let mut t = 0;
         for &(o, c_re, c_im) in functional {
-            let pairs = &pairs[&o];
-            for ((pw, d), rate) in pairs.weights.iter().zip(&pairs.states).zip(&pairs.rates) {
-                let (w_re, w_im) = (column(&pw[0]), column(&pw[1]));
+            let j = column[o];
+            for m in 0..members {
+                let w = &pairs.weights[m];
                 for part in 0..2 {
-                    let (dx, dxd, gamma) = (
-                        column(&d[part]),
-                        column(&rate[part]),
-                        column(&pairs.gamma[part]),
-                    );
-                    for k in (0..n).filter(|&k| !constant[k]) {
+                    let c = 2 * j + part;
+                    for q in 0..n {
+                        d[(q, t)] = pairs.states[m][(q, c)];
+                        d[(n + q, t)] = pairs.rates[m][(q, c)];
                         // Re s = Σ ŵ_reᵀJδ_re − ŵ_imᵀJδ_im, Im s = Σ ŵ_reᵀJδ_im + ŵ_imᵀJδ_re
-                        let wk = if part == 0 {
-                            w_re[k] * c_re + w_im[k] * c_im
+                        let (w_re, w_im) = (w[(q, 2 * j)], w[(q, 2 * j + 1)]);
+                        omega[(q, t)] = if part == 0 {
+                            w_re * c_re + w_im * c_im
                         } else {
-                            w_im[k] * -c_re + w_re[k] * c_im
+                            w_im * -c_re + w_re * c_im
                         };
-                        if wk == 0.0 {
-                            continue;
-                        }
-                        let col = w
-                            .col_mut(k)
-                            .try_as_col_major_mut()
-                            .expect("an owned column is contiguous")
-                            .as_slice_mut();
-                        let (cx, rest) = col.split_at_mut(n);
-                        let (cxd, cu) = rest.split_at_mut(n);
-                        for (c, v) in cx.iter_mut().zip(&dx) {
-                            *c += v * wk;
-                        }
-                        for (c, v) in cxd.iter_mut().zip(&dxd) {
-                            *c += v * wk;
-                        }
-                        for (c, v) in cu.iter_mut().zip(&gamma) {
-                            *c += v * wk;
-                        }
                     }
+                    for i in 0..pairs.gamma.nrows() {
+                        d[(2 * n + i, t)] = pairs.gamma[(i, c)];
+                    }
+                    t += 1;
                 }
             }
         }
+        for &k in &self.constant_rows {
+            omega.row_mut(k).fill(0.0);
+        }
+        let w = &d * omega.transpose();
         FunctionalFactors::of(w.as_ref())
     }
 
-    /// An output's (ŵ, δ) pairs at the representative azimuth `rec`.
+    /// The (ŵ, δ) pairs of `outputs` at the representative azimuth `rec`,
+    /// all outputs in each product.
     fn member_pairs(
         &self,
         lin: &LinearModel,
         rec: &Representative,
-        o: &BilinearOutput<'_>,
+        outputs: &[&BilinearOutput<'_>],
     ) -> MemberPairs {
         let n = self.n;
         let rot = &lin.rotating;
         let n_psi = rot.azimuths.len() as f64;
-        let sign = if o.conjugate_a { -1.0 } else { 1.0 };
-        let a_re = Mat::from_fn(n, 1, |r, _| o.a_re[r]);
-        let a_im = Mat::from_fn(n, 1, |r, _| o.a_im.map_or(0.0, |v| sign * v[r]));
-        let b_re = Mat::from_fn(n, 1, |r, _| o.b_re[r]);
-        let b_im = Mat::from_fn(n, 1, |r, _| o.b_im.map_or(0.0, |v| v[r]));
+        let k = 2 * outputs.len();
+        // column 2j: output j's real part, 2j + 1 its imaginary part
+        let a = Mat::from_fn(n, k, |r, c| {
+            let o = outputs[c / 2];
+            let sign = if o.conjugate_a { -1.0 } else { 1.0 };
+            match c % 2 {
+                0 => o.a_re[r],
+                _ => o.a_im.map_or(0.0, |v| sign * v[r]),
+            }
+        });
+        let b = Mat::from_fn(n, k, |r, c| {
+            let o = outputs[c / 2];
+            match c % 2 {
+                0 => o.b_re[r],
+                _ => o.b_im.map_or(0.0, |v| v[r]),
+            }
+        });
         // γ = K b + g e_in
-        let mut gamma_re = &lin.feedback * &b_re;
-        let gamma_im = &lin.feedback * &b_im;
-        if let Some((i, g)) = o.input {
-            gamma_re[(i, 0)] += g;
+        let mut gamma = &lin.feedback * &b;
+        for (j, o) in outputs.iter().enumerate() {
+            if let Some((i, g)) = o.input {
+                gamma[(i, 2 * j)] += g;
+            }
         }
         let r = rec.index;
-        let mut w: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
-        let mut dx: Vec<[Mat<f64>; 2]> = Vec::with_capacity(rec.members.len());
+        // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
+        let scale = -1.0 / n_psi;
+        let relabel = |m: Mat<f64>, sigma: &Option<Vec<usize>>| match sigma {
+            None => m,
+            Some(s) => {
+                let mut p = Mat::<f64>::zeros(n, k);
+                for c in 0..k {
+                    for q in 0..n {
+                        p[(s[q], c)] = m[(q, c)];
+                    }
+                }
+                p
+            }
+        };
+        let mut weights = Vec::with_capacity(rec.members.len());
+        let mut states = Vec::with_capacity(rec.members.len());
         for (i, sigma) in &rec.members {
             let (t, t_inv) = &self.transforms[*i];
-            // −1/N_ψ: the average and ŵ = −M⁻ᵀ α
-            let scale = -1.0 / n_psi;
-            let alpha = [
-                t_inv.transpose() * &a_re * scale,
-                t_inv.transpose() * &a_im * scale,
-            ];
-            let beta = [t * &b_re, t * &b_im];
-            let relabel = |m: &Mat<f64>| match sigma {
-                None => m.clone(),
-                Some(s) => {
-                    let mut p = Mat::<f64>::zeros(n, 1);
-                    for q in 0..n {
-                        p[(s[q], 0)] = m[(q, 0)];
-                    }
-                    p
-                }
-            };
-            let mut pair_w = alpha.map(|m| relabel(&m));
-            for m in &mut pair_w {
-                rot.df_dxdot[r].solve_transpose_in_place(m.as_mut());
-            }
-            w.push(pair_w);
-            dx.push(beta.map(|m| relabel(&m)));
+            let mut w = relabel(t_inv.transpose() * &a * scale, sigma);
+            rot.df_dxdot[r].solve_transpose_in_place(w.as_mut());
+            weights.push(w);
+            states.push(relabel(t * &b, sigma));
         }
         let (a_r, b_r) = (&rot.a[r], &rot.b[r]);
-        let gamma = [gamma_re, gamma_im];
-        let rates = dx
-            .iter()
-            .map(|d| [0, 1].map(|part| a_r * &d[part] + b_r * &gamma[part]))
-            .collect();
+        let rates = states.iter().map(|d| a_r * d + b_r * &gamma).collect();
         MemberPairs {
-            weights: w,
-            states: dx,
+            weights,
+            states,
             gamma,
             rates,
         }
@@ -613,33 +615,32 @@ impl AdjointPasses {
             // replay and one sweep
             seeds.clear();
             seeds.extend(rec.residual.iter().map(|f| (*f, [0.0; LP])));
-            for (p, o) in outputs.iter().enumerate() {
-                let MemberPairs {
-                    weights: w,
-                    states: dx,
-                    gamma: [gamma_re, gamma_im],
-                    rates,
-                } = self.plan.member_pairs(lin, rep, o);
+            let MemberPairs {
+                weights,
+                states,
+                gamma,
+                rates,
+            } = self.plan.member_pairs(lin, rep, &outputs);
+            for p in 0..P {
                 let lanes = &mut input_lanes[ny + ns..];
                 let (lanes_x, rest) = lanes.split_at_mut(n);
                 let (lanes_xd, lanes_u) = rest.split_at_mut(n);
-                for (j, (d, rate)) in dx.iter().zip(&rates).enumerate() {
+                for (j, (d, rate)) in states.iter().zip(&rates).enumerate() {
                     for part in 0..2 {
-                        let gamma = if part == 0 { &gamma_re } else { &gamma_im };
-                        let l = p * per + 2 * j + part;
+                        let (c, l) = (2 * p + part, p * per + 2 * j + part);
                         for q in 0..n {
-                            lanes_x[q][l] = d[part][(q, 0)];
-                            lanes_xd[q][l] = rate[part][(q, 0)];
+                            lanes_x[q][l] = d[(q, c)];
+                            lanes_xd[q][l] = rate[(q, c)];
                         }
-                        for (c, lane) in lanes_u.iter_mut().enumerate() {
-                            lane[l] = gamma[(c, 0)];
+                        for (i, lane) in lanes_u.iter_mut().enumerate() {
+                            lane[l] = gamma[(i, c)];
                         }
                     }
                 }
                 for (row, (_, s)) in seeds.iter_mut().enumerate() {
-                    for (j, pw) in w.iter().enumerate() {
-                        s[p * per + 2 * j] = pw[0][(row, 0)];
-                        s[p * per + 2 * j + 1] = pw[1][(row, 0)];
+                    for (j, w) in weights.iter().enumerate() {
+                        s[p * per + 2 * j] = w[(row, 2 * p)];
+                        s[p * per + 2 * j + 1] = w[(row, 2 * p + 1)];
                     }
                 }
             }
