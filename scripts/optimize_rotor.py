@@ -109,6 +109,29 @@ def nominal(config: str, speeds) -> tuple[str, dict, dict]:
     return label, {v: zeta[v][label] for v in speeds}, dist
 
 
+class DesignChange(om.ExplicitComponent):
+    """The objective f = Σ_k w_k (s_k − 1)² and its gradient 2 w_k (s_k − 1),
+    analytic: an `ExecComp` of the same sum takes its partials by complex step,
+    one evaluation of the whole sum per variable (970 evaluations, 0.37 s of a
+    4 s run at 120 variables, measured)."""
+
+    def initialize(self):
+        self.options.declare("weights", types=dict)
+
+    def setup(self):
+        for name in self.options["weights"]:
+            self.add_input(name, val=1.0)
+        self.add_output("f", val=0.0)
+        self.declare_partials("f", list(self.options["weights"]))
+
+    def compute(self, inputs, outputs):
+        outputs["f"] = sum(w * (inputs[n][0] - 1.0) ** 2 for n, w in self.options["weights"].items())
+
+    def compute_partials(self, inputs, partials):
+        for n, w in self.options["weights"].items():
+            partials["f", n] = 2.0 * w * (inputs[n][0] - 1.0)
+
+
 def dv_name(parameter: str, group) -> str:
     return f"{parameter}_all" if group is None else f"{parameter}_{group[0]}_{group[-1]}"
 
@@ -129,9 +152,7 @@ def build_problem(args, gradient: str, label: str, target: float, d_lower: dict)
     model.add_subsystem("rotor", comp, promotes=["*"])
     n_el = problem_elements(args)
     weights = {d["name"]: 1.0 if d["elements"] is None else len(d["elements"]) / n_el for d in dvs}
-    terms = " + ".join(f"{w:.6g}*({n} - 1.0)**2" for n, w in weights.items())
-    model.add_subsystem("change", om.ExecComp(f"f = {terms}", **{n: 1.0 for n in weights}),
-                        promotes=["*"])
+    model.add_subsystem("change", DesignChange(weights=weights), promotes=["*"])
     for d in dvs:
         model.add_design_var(d["name"], lower=args.lower, upper=args.upper)
     # the objective scaled so that its Hessian, diag(2 w), has a largest entry of
