@@ -332,6 +332,12 @@ pub(crate) struct Averages<S = f64> {
     power: S,
 }
 
+/// The lanes of the trim Jacobian's dual evaluations of a contribution when
+/// fewer than [`crate::model::jacobian::LANES`] split its local variables
+/// more evenly: 3·N_m + 8 = 26 of a 6-mode blade are two chunks of 13
+/// (each chunk costs its lanes + 1 numbers per operation: 28 against 40).
+const CONTRIBUTION_LANES: usize = 13;
+
 impl<'a> TrimProblem<'a> {
     pub fn new(
         heli: &'a Helicopter,
@@ -387,7 +393,8 @@ impl<'a> TrimProblem<'a> {
     /// blade's contribution is differentiated in dual numbers with respect to
     /// what it reads there (its modal coordinates and their ψ-derivatives,
     /// pitch, roll, the inflow and the three main-rotor controls: 3·N_m + 8
-    /// variables, [`crate::model::jacobian::LANES`] at a time); then the
+    /// variables, in the evener chunks of [`CONTRIBUTION_LANES`] or
+    /// [`crate::model::jacobian::LANES`] lanes); then the
     /// residual is evaluated once per chunk of unknowns in duals with each
     /// azimuth's contribution replaced by that Jacobian applied to the
     /// chunk's lanes (the chain rule through the harmonic series, the body
@@ -396,93 +403,23 @@ impl<'a> TrimProblem<'a> {
     /// blade-contribution evaluations.
     pub fn exact_jacobian(&self, z: &[f64]) -> (Mat<f64>, Vec<f64>, usize) {
         use crate::ad::Dual;
-        use crate::model::jacobian::{LANES, Lanes, contribution_outputs, flatten, unflatten};
-        let h = self.heli;
+        use crate::model::jacobian::{LANES, Lanes, contribution_outputs, unflatten};
         let uk = &self.unknowns;
-        let (nm, np, n) = (uk.modes, uk.per_mode, uk.len());
+        let (nm, n) = (uk.modes, uk.len());
         let n_out = contribution_outputs(nm);
         let teeter = uk.teeter > 0;
-        let teeter_series = teeter.then(|| uk.teeter_series(z));
         let n_var = 3 * nm + 8 + if teeter { 3 } else { 0 };
-        let om = h.omega;
         let n_psi = self.options.azimuths;
-        // 1. each azimuth's contribution and its Jacobian in the local variables
-        // (η, η̇, η̈, pitch, roll, ν₀, ν_s, ν_c, θ0, θ1c, θ1s)
-        let mut ws: ModelWorkspace<Lanes<f64>> = h.workspace();
+        // 1. each azimuth's contribution and its Jacobian in the local
+        // variables, in as few lanes per evaluation as the chunks allow
         let mut values = vec![vec![0.0; n_out]; n_psi];
         let mut local = vec![vec![0.0; n_out * n_var]; n_psi];
-        let mut flat = vec![Lanes::<f64>::default(); n_out];
-        let mut evaluations = 0;
-        for i in 0..n_psi {
-            let psi = 2.0 * PI * i as f64 / n_psi as f64;
-            let mut vars = vec![0.0; n_var];
-            for j in 0..nm {
-                let s = harmonic_series(&z[j * np..(j + 1) * np], psi);
-                vars[j] = s[0];
-                vars[nm + j] = s[1] * om;
-                vars[2 * nm + j] = s[2] * (om * om);
-            }
-            vars[3 * nm] = z[uk.attitude()];
-            vars[3 * nm + 1] = z[uk.attitude() + 1];
-            vars[3 * nm + 2..3 * nm + 5].copy_from_slice(&z[uk.inflow()..uk.inflow() + 3]);
-            vars[3 * nm + 5..3 * nm + 8].copy_from_slice(&z[uk.controls()..uk.controls() + 3]);
-            if let Some(a) = &teeter_series {
-                let s = harmonic_series(a, psi);
-                vars[3 * nm + 8] = s[0];
-                vars[3 * nm + 9] = s[1] * om;
-                vars[3 * nm + 10] = s[2] * (om * om);
-            }
-            for start in (0..n_var).step_by(LANES) {
-                let end = (start + LANES).min(n_var);
-                let v: Vec<Lanes<f64>> = (0..n_var)
-                    .map(|k| {
-                        if (start..end).contains(&k) {
-                            Dual::variable(vars[k], k - start)
-                        } else {
-                            Dual::lift(vars[k])
-                        }
-                    })
-                    .collect();
-                let (pitch, roll) = (v[3 * nm], v[3 * nm + 1]);
-                let zero = [Lanes::<f64>::zero(); 3];
-                let body = BodyMotion {
-                    attitude: body_to_inertial(roll, pitch, Lanes::zero()),
-                    velocity: self.velocity(pitch, roll),
-                    rates: zero,
-                    velocity_dot: zero,
-                    rates_dot: zero,
-                };
-                let controls = [
-                    v[3 * nm + 5],
-                    v[3 * nm + 6],
-                    v[3 * nm + 7],
-                    Lanes::constant(z[uk.controls() + 3]),
-                ];
-                let b = h.blade_contribution(
-                    &body,
-                    [v[3 * nm + 2], v[3 * nm + 3], v[3 * nm + 4]],
-                    &controls,
-                    psi,
-                    &v[..nm],
-                    &v[nm..2 * nm],
-                    &v[2 * nm..3 * nm],
-                    if teeter {
-                        [v[3 * nm + 8], v[3 * nm + 9], v[3 * nm + 10]]
-                    } else {
-                        [Lanes::zero(); 3]
-                    },
-                    &mut ws,
-                );
-                evaluations += 1;
-                flatten(&b, nm, &mut flat);
-                for (o, d) in flat.iter().enumerate() {
-                    values[i][o] = d.re();
-                    for k in start..end {
-                        local[i][o * n_var + k] = d.eps()[k - start];
-                    }
-                }
-            }
-        }
+        let cost = |lanes: usize| n_var.div_ceil(lanes) * (lanes + 1);
+        let evaluations = if cost(CONTRIBUTION_LANES) < cost(LANES) {
+            self.contribution_jacobians::<CONTRIBUTION_LANES>(z, n_var, &mut values, &mut local)
+        } else {
+            self.contribution_jacobians::<LANES>(z, n_var, &mut values, &mut local)
+        };
         // 2. the residual in duals over chunks of unknowns, each contribution
         // its Jacobian applied to the lanes of what it reads
         let mut jac = Mat::<f64>::zeros(n, n);
@@ -535,6 +472,106 @@ impl<'a> TrimProblem<'a> {
             }
         }
         (jac, power, evaluations)
+    }
+
+    /// Step 1 of [`Self::exact_jacobian`]: at each trim azimuth the reference
+    /// blade's contribution (`values`) and its Jacobian in the `n_var` local
+    /// variables it reads (`local`, row-major by output), in dual numbers of
+    /// L lanes, ⌈n_var / L⌉ evaluations per azimuth. Each lane's arithmetic
+    /// is its own, so the lane count changes no number. Returns the number
+    /// of evaluations.
+    fn contribution_jacobians<const L: usize>(
+        &self,
+        z: &[f64],
+        n_var: usize,
+        values: &mut [Vec<f64>],
+        local: &mut [Vec<f64>],
+    ) -> usize {
+        use crate::ad::Dual;
+        use crate::model::jacobian::{contribution_outputs, flatten};
+        let h = self.heli;
+        let uk = &self.unknowns;
+        let (nm, np) = (uk.modes, uk.per_mode);
+        let n_out = contribution_outputs(nm);
+        let teeter = uk.teeter > 0;
+        let teeter_series = teeter.then(|| uk.teeter_series(z));
+        let om = h.omega;
+        let n_psi = self.options.azimuths;
+        // the local variables: (η, η̇, η̈, pitch, roll, ν₀, ν_s, ν_c, θ0, θ1c, θ1s)
+        let mut ws: ModelWorkspace<Dual<L, f64>> = h.workspace();
+        let mut flat = vec![Dual::<L, f64>::default(); n_out];
+        let mut evaluations = 0;
+        for i in 0..n_psi {
+            let psi = 2.0 * PI * i as f64 / n_psi as f64;
+            let mut vars = vec![0.0; n_var];
+            for j in 0..nm {
+                let s = harmonic_series(&z[j * np..(j + 1) * np], psi);
+                vars[j] = s[0];
+                vars[nm + j] = s[1] * om;
+                vars[2 * nm + j] = s[2] * (om * om);
+            }
+            vars[3 * nm] = z[uk.attitude()];
+            vars[3 * nm + 1] = z[uk.attitude() + 1];
+            vars[3 * nm + 2..3 * nm + 5].copy_from_slice(&z[uk.inflow()..uk.inflow() + 3]);
+            vars[3 * nm + 5..3 * nm + 8].copy_from_slice(&z[uk.controls()..uk.controls() + 3]);
+            if let Some(a) = &teeter_series {
+                let s = harmonic_series(a, psi);
+                vars[3 * nm + 8] = s[0];
+                vars[3 * nm + 9] = s[1] * om;
+                vars[3 * nm + 10] = s[2] * (om * om);
+            }
+            for start in (0..n_var).step_by(L) {
+                let end = (start + L).min(n_var);
+                let v: Vec<Dual<L, f64>> = (0..n_var)
+                    .map(|k| {
+                        if (start..end).contains(&k) {
+                            Dual::variable(vars[k], k - start)
+                        } else {
+                            Dual::lift(vars[k])
+                        }
+                    })
+                    .collect();
+                let (pitch, roll) = (v[3 * nm], v[3 * nm + 1]);
+                let zero = [Dual::<L, f64>::zero(); 3];
+                let body = BodyMotion {
+                    attitude: body_to_inertial(roll, pitch, Dual::<L, f64>::zero()),
+                    velocity: self.velocity(pitch, roll),
+                    rates: zero,
+                    velocity_dot: zero,
+                    rates_dot: zero,
+                };
+                let controls = [
+                    v[3 * nm + 5],
+                    v[3 * nm + 6],
+                    v[3 * nm + 7],
+                    Dual::<L, f64>::constant(z[uk.controls() + 3]),
+                ];
+                let b = h.blade_contribution(
+                    &body,
+                    [v[3 * nm + 2], v[3 * nm + 3], v[3 * nm + 4]],
+                    &controls,
+                    psi,
+                    &v[..nm],
+                    &v[nm..2 * nm],
+                    &v[2 * nm..3 * nm],
+                    if teeter {
+                        [v[3 * nm + 8], v[3 * nm + 9], v[3 * nm + 10]]
+                    } else {
+                        [Dual::<L, f64>::zero(); 3]
+                    },
+                    &mut ws,
+                );
+                evaluations += 1;
+                flatten(&b, nm, &mut flat);
+                for (o, d) in flat.iter().enumerate() {
+                    values[i][o] = d.re();
+                    for k in start..end {
+                        local[i][o * n_var + k] = d.eps()[k - start];
+                    }
+                }
+            }
+        }
+        evaluations
     }
 
     /// Moves a Jacobian taken for a blade with modal frequencies `omega_from`
